@@ -1,0 +1,14 @@
+#!/usr/bin/env bash
+# The whole test suite: build, every ctest test (GPU tests run on lavapipe with the Khronos
+# validation layer, whose messages fail them), then the CPU tests again under ASan + UBSan.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/build.sh
+echo "== tests (Release, GPU tests on the Vulkan device with validation)"
+ctest --test-dir build --output-on-failure -j2 --timeout 600
+echo "== CPU tests under AddressSanitizer + UndefinedBehaviorSanitizer"
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVKSKIN_GPU=OFF -DVKSKIN_BENCH=OFF \
+  -DVKSKIN_SANITIZE=ON > build-asan.log 2>&1 || { cat build-asan.log; exit 1; }
+cmake --build build-asan -j"$(nproc)" >> build-asan.log 2>&1 || { tail -n 60 build-asan.log; exit 1; }
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir build-asan --output-on-failure -j2 -L cpu --timeout 600

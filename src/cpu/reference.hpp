@@ -1,0 +1,58 @@
+// The CPU reference evaluator: plain loops in double precision, written to be read and trusted.
+// The GPU path (src/gpu) is held to it by the conformance tests (SPEC section 6).
+#pragma once
+
+#include "model/clip.hpp"
+#include "model/mesh.hpp"
+#include "model/skeleton.hpp"
+
+#include <glm/glm.hpp>
+#include <glm/gtc/quaternion.hpp>
+
+#include <vector>
+
+namespace vkskin::cpu {
+
+struct LocalPose {
+  std::vector<glm::dvec3> translation;
+  std::vector<glm::dquat> rotation;
+  std::vector<glm::dvec3> scale;
+};
+
+// The clip's local time for a global time t: clamped per track (SPEC section 2) unless wrap is
+// Loop, where t wraps into [0, duration).
+double wrap_time(double t, double duration, WrapMode wrap);
+
+// Samples one track at time t (already wrapped). Clamps to the first/last key.
+glm::dvec3 sample_track(const Track<glm::vec3>& track, double t);
+glm::dquat sample_track(const Track<glm::quat>& track, double t);
+
+// Local pose of every joint at time t: sampled tracks, rest values where a joint has no track.
+// clip may be null (rest pose).
+LocalPose sample_clip(const Skeleton& skeleton, const Clip* clip, double t, WrapMode wrap);
+LocalPose rest_pose(const Skeleton& skeleton);
+
+// world[j] = root * world[parent] * local[j] (root applies to every root joint).
+std::vector<glm::dmat4> compose(const Skeleton& skeleton, const LocalPose& pose,
+                                const glm::dmat4& root = glm::dmat4(1.0));
+
+// joint_matrix[k] = world[skin_joints[k]] * inverse_bind[k] (SPEC section 3).
+std::vector<glm::dmat4> skinning_matrices(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& world);
+
+struct SkinnedVertices {
+  std::vector<glm::dvec3> positions;
+  std::vector<glm::dvec3> normals;   // empty when the mesh has none
+  std::vector<glm::dvec3> tangents;  // empty when the mesh has none (xyz only; w is unchanged)
+};
+
+// Linear blend skinning exactly as SPEC section 3: positions blend joint matrices; normals blend
+// per-joint normal matrices inverse(J)^T and are normalized; tangents blend J's 3x3 and normalize.
+SkinnedVertices skin_linear_blend(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices);
+
+// Dual quaternion skinning (Kavan et al. 2007). Each joint matrix is split into a rigid part
+// (rotation + translation, as a unit dual quaternion) and a remaining scale/shear 3x3
+// S = R^T * M3 that is applied first, blended linearly (Kavan's two-phase scheme); for rigid
+// joints S = I and this is plain DQS.
+SkinnedVertices skin_dual_quaternion(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices);
+
+}  // namespace vkskin::cpu

@@ -1,0 +1,65 @@
+#include "io/asset.hpp"
+
+#include "io/detail.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <fstream>
+#include <system_error>
+
+namespace vkskin::io {
+
+namespace detail {
+
+std::vector<uint8_t> read_file(const std::filesystem::path& path, const std::string& file_name,
+                               const std::string& item) {
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status)) {
+    throw Error(at(file_name, item), "cannot open '" + path.string() + "': no such file");
+  }
+  if (!std::filesystem::is_regular_file(status)) {
+    throw Error(at(file_name, item), "'" + path.string() + "' is not a regular file");
+  }
+  const uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) {
+    throw Error(at(file_name, item), "cannot read the size of '" + path.string() + "': " + ec.message());
+  }
+  if (size > kMaxFileBytes) {
+    throw Error(at(file_name, item), "file is " + std::to_string(size) + " bytes, more than the limit of " +
+                                         std::to_string(kMaxFileBytes));
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    throw Error(at(file_name, item), "cannot open '" + path.string() + "'");
+  }
+  std::vector<uint8_t> bytes(static_cast<size_t>(size));
+  if (size > 0 && !in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size))) {
+    throw Error(at(file_name, item), "cannot read '" + path.string() + "'");
+  }
+  return bytes;
+}
+
+void rethrow_with_file(const Error& e, const std::string& file, const std::string& context) {
+  std::string item = context;
+  if (!e.item().empty()) {
+    item = item.empty() ? e.item() : item + ": " + e.item();
+  }
+  throw Error(at(file, item), e.problem());
+}
+
+}  // namespace detail
+
+Asset load_model(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  if (ext == ".gltf" || ext == ".glb") {
+    return load_gltf(path);
+  }
+  if (ext == ".bvh") {
+    return load_bvh(path);
+  }
+  throw Error(path.filename().string(), "unknown model format '" + ext + "' (expected .gltf, .glb or .bvh)");
+}
+
+}  // namespace vkskin::io

@@ -1,0 +1,111 @@
+#include "model/clip.hpp"
+
+#include "model/error.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace vkskin {
+namespace {
+
+bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+bool finite(const glm::quat& q) {
+  return std::isfinite(q.x) && std::isfinite(q.y) && std::isfinite(q.z) && std::isfinite(q.w);
+}
+
+template <class T>
+void validate_track(Track<T>& track, const std::string& item) {
+  if (track.empty()) {
+    if (!track.values.empty()) throw Error(item, "has values but no key times");
+    return;
+  }
+  const size_t per_key = track.interpolation == Interpolation::CubicSpline ? 3 : 1;
+  if (track.values.size() != track.times.size() * per_key) {
+    throw Error(item, std::to_string(track.values.size()) + " values for " + std::to_string(track.times.size()) +
+                          " keys (" + interpolation_name(track.interpolation) + " needs " +
+                          std::to_string(per_key) + " per key)");
+  }
+  for (size_t k = 0; k < track.times.size(); ++k) {
+    if (!std::isfinite(track.times[k])) throw Error(item + ": key " + std::to_string(k), "time is not finite");
+    if (k > 0 && !(track.times[k] > track.times[k - 1])) {
+      throw Error(item + ": key " + std::to_string(k), "time " + std::to_string(track.times[k]) +
+                                                           " is not after the previous key's " +
+                                                           std::to_string(track.times[k - 1]));
+    }
+  }
+  for (size_t v = 0; v < track.values.size(); ++v) {
+    if (!finite(track.values[v])) {
+      throw Error(item + ": key " + std::to_string(v / per_key), "value is not finite");
+    }
+  }
+  if constexpr (std::is_same_v<T, glm::quat>) {
+    // glTF requires unit rotation keys; some files are off by ~1e-4, so normalize (SPEC section 2).
+    // Cubic tangents are not rotations and stay as they are.
+    for (size_t v = per_key / 3; v < track.values.size(); v += per_key) {
+      glm::quat& q = track.values[v];
+      const double len = std::sqrt(double(q.x) * q.x + double(q.y) * q.y + double(q.z) * q.z + double(q.w) * q.w);
+      if (len < 1e-6) throw Error(item + ": key " + std::to_string(v / per_key), "rotation is a zero quaternion");
+      q = q * float(1.0 / len);
+    }
+  }
+}
+
+template <class T>
+size_t keys(const Track<T>& t) { return t.key_count(); }
+
+}  // namespace
+
+const char* interpolation_name(Interpolation interpolation) {
+  switch (interpolation) {
+    case Interpolation::Step: return "STEP";
+    case Interpolation::Linear: return "LINEAR";
+    case Interpolation::CubicSpline: return "CUBICSPLINE";
+  }
+  return "unknown";
+}
+
+size_t Clip::track_count() const {
+  size_t count = 0;
+  for (const JointTracks& j : joints) {
+    count += !j.translation.empty() + !j.rotation.empty() + !j.scale.empty();
+  }
+  return count;
+}
+
+size_t Clip::key_count() const {
+  size_t count = 0;
+  for (const JointTracks& j : joints) count += keys(j.translation) + keys(j.rotation) + keys(j.scale);
+  return count;
+}
+
+void validate_clip(Clip& clip, const Skeleton& skeleton) {
+  const std::string clip_item = "clip '" + clip.name + "'";
+  if (clip.joints.size() != skeleton.joint_count()) {
+    throw Error(clip_item, "has tracks for " + std::to_string(clip.joints.size()) + " joints, skeleton has " +
+                               std::to_string(skeleton.joint_count()));
+  }
+  float duration = 0.0f;
+  for (size_t j = 0; j < clip.joints.size(); ++j) {
+    std::string joint = clip_item + ": joint " + std::to_string(j);
+    if (!skeleton.names[j].empty()) joint += " '" + skeleton.names[j] + "'";
+    JointTracks& tracks = clip.joints[j];
+    validate_track(tracks.translation, joint + ": translation track");
+    validate_track(tracks.rotation, joint + ": rotation track");
+    validate_track(tracks.scale, joint + ": scale track");
+    for (const std::vector<float>* times : {&tracks.translation.times, &tracks.rotation.times, &tracks.scale.times}) {
+      if (!times->empty()) duration = std::max(duration, times->back());
+    }
+  }
+  clip.duration = duration;
+}
+
+void remap_clip(Clip& clip, const std::vector<int32_t>& old_to_new) {
+  if (clip.joints.size() != old_to_new.size()) {
+    throw Error("clip '" + clip.name + "'", "joint remap does not match its track count");
+  }
+  std::vector<JointTracks> remapped(clip.joints.size());
+  for (size_t old = 0; old < old_to_new.size(); ++old) remapped[old_to_new[old]] = std::move(clip.joints[old]);
+  clip.joints = std::move(remapped);
+}
+
+}  // namespace vkskin

@@ -1,0 +1,107 @@
+#include "model/mesh.hpp"
+
+#include "model/error.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace vkskin {
+namespace {
+
+template <int N>
+bool finite(const glm::vec<N, float>& v) {
+  for (int i = 0; i < N; ++i) {
+    if (!std::isfinite(v[i])) return false;
+  }
+  return true;
+}
+
+std::string mesh_item(const SkinnedMesh& m) { return "mesh '" + m.name + "'"; }
+
+}  // namespace
+
+MeshValidation validate_mesh(SkinnedMesh& mesh, size_t skeleton_joint_count) {
+  const std::string item = mesh_item(mesh);
+  const size_t n = mesh.vertex_count();
+  const size_t k = mesh.influences_per_vertex;
+  if (mesh.skin_joints.empty()) throw Error(item, "skin has no joints");
+  if (n > 0 && k == 0) throw Error(item, "vertices have no joint influences");
+  if (!mesh.normals.empty() && mesh.normals.size() != n) {
+    throw Error(item, std::to_string(mesh.normals.size()) + " normals for " + std::to_string(n) + " vertices");
+  }
+  if (!mesh.tangents.empty() && mesh.tangents.size() != n) {
+    throw Error(item, std::to_string(mesh.tangents.size()) + " tangents for " + std::to_string(n) + " vertices");
+  }
+  if (mesh.joint_indices.size() != n * k || mesh.weights.size() != n * k) {
+    throw Error(item, "influence arrays hold " + std::to_string(mesh.joint_indices.size()) + " joints and " +
+                          std::to_string(mesh.weights.size()) + " weights, expected " + std::to_string(n * k));
+  }
+  if (mesh.inverse_bind.empty()) mesh.inverse_bind.assign(mesh.skin_joints.size(), glm::mat4(1.0f));
+  if (mesh.inverse_bind.size() != mesh.skin_joints.size()) {
+    throw Error(item, std::to_string(mesh.inverse_bind.size()) + " inverse bind matrices for " +
+                          std::to_string(mesh.skin_joints.size()) + " skin joints");
+  }
+  for (size_t s = 0; s < mesh.skin_joints.size(); ++s) {
+    const int32_t joint = mesh.skin_joints[s];
+    if (joint < 0 || size_t(joint) >= skeleton_joint_count) {
+      throw Error(item + ": skin joint " + std::to_string(s),
+                  "skeleton joint " + std::to_string(joint) + " out of range [0, " +
+                      std::to_string(skeleton_joint_count) + ")");
+    }
+    for (int c = 0; c < 4; ++c) {
+      if (!finite(mesh.inverse_bind[s][c])) {
+        throw Error(item + ": skin joint " + std::to_string(s), "inverse bind matrix is not finite");
+      }
+    }
+  }
+
+  MeshValidation result;
+  for (size_t v = 0; v < n; ++v) {
+    const std::string vertex = item + ": vertex " + std::to_string(v);
+    if (!finite(mesh.positions[v])) throw Error(vertex, "position is not finite");
+    if (!mesh.normals.empty() && !finite(mesh.normals[v])) throw Error(vertex, "normal is not finite");
+    if (!mesh.tangents.empty() && !finite(mesh.tangents[v])) throw Error(vertex, "tangent is not finite");
+    double sum = 0.0;
+    for (size_t i = v * k; i < (v + 1) * k; ++i) {
+      const float w = mesh.weights[i];
+      if (!std::isfinite(w) || w < 0.0f) {
+        throw Error(vertex, "weight " + std::to_string(i - v * k) + " is " + std::to_string(w) +
+                                " (must be finite and >= 0)");
+      }
+      if (mesh.joint_indices[i] >= mesh.skin_joints.size()) {
+        throw Error(vertex, "joint index " + std::to_string(mesh.joint_indices[i]) + " out of range [0, " +
+                                std::to_string(mesh.skin_joints.size()) + ")");
+      }
+      sum += w;
+    }
+    if (!(sum > 0.0)) throw Error(vertex, "all joint weights are zero");
+    if (std::abs(sum - 1.0) > 1e-3) {
+      for (size_t i = v * k; i < (v + 1) * k; ++i) mesh.weights[i] = float(mesh.weights[i] / sum);
+      ++result.renormalized_vertices;
+    }
+  }
+  return result;
+}
+
+void remap_mesh(SkinnedMesh& mesh, const std::vector<int32_t>& old_to_new) {
+  for (int32_t& joint : mesh.skin_joints) {
+    if (joint < 0 || size_t(joint) >= old_to_new.size()) {
+      throw Error(mesh_item(mesh), "skin joint " + std::to_string(joint) + " out of range for the joint remap");
+    }
+    joint = old_to_new[joint];
+  }
+}
+
+double bbox_diagonal(const SkinnedMesh& mesh) {
+  if (mesh.positions.empty()) return 0.0;
+  glm::dvec3 lo(std::numeric_limits<double>::max());
+  glm::dvec3 hi(-std::numeric_limits<double>::max());
+  for (const glm::vec3& p : mesh.positions) {
+    lo = glm::min(lo, glm::dvec3(p));
+    hi = glm::max(hi, glm::dvec3(p));
+  }
+  return glm::length(hi - lo);
+}
+
+}  // namespace vkskin

@@ -1,0 +1,47 @@
+// Skinned meshes: vertices with any number of joint influences, and the skin's joint list.
+#pragma once
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace vkskin {
+
+struct SkinnedMesh {
+  std::string name;
+  std::vector<glm::vec3> positions;
+  std::vector<glm::vec3> normals;   // empty, or one per vertex
+  std::vector<glm::vec4> tangents;  // empty, or one per vertex (w = handedness)
+
+  // influences_per_vertex slots per vertex, vertex-major. joint_indices index skin_joints.
+  // Unused slots have weight 0.
+  uint32_t influences_per_vertex = 0;
+  std::vector<uint32_t> joint_indices;
+  std::vector<float> weights;
+
+  // The skin: skin joint k is skeleton joint skin_joints[k], with inverse_bind[k].
+  std::vector<int32_t> skin_joints;
+  std::vector<glm::mat4> inverse_bind;
+
+  size_t vertex_count() const { return positions.size(); }
+};
+
+struct MeshValidation {
+  size_t renormalized_vertices = 0;  // vertices whose weight sum was off by more than 1e-3
+};
+
+// Checks sizes, joint indices (in range of skin_joints, skin_joints in range of the skeleton),
+// finite non-negative weights with a positive sum, finite positions/normals/inverse binds.
+// Renormalizes weight sums that differ from 1 by more than 1e-3 (SPEC section 3) and reports how
+// many. Throws vkskin::Error naming the vertex or joint.
+MeshValidation validate_mesh(SkinnedMesh& mesh, size_t skeleton_joint_count);
+
+// Applies a joint reorder (old_to_new from validate_skeleton) to the mesh's skin joint list.
+void remap_mesh(SkinnedMesh& mesh, const std::vector<int32_t>& old_to_new);
+
+// Bind-pose bounding-box diagonal (used by the position tolerance, SPEC section 6).
+double bbox_diagonal(const SkinnedMesh& mesh);
+
+}  // namespace vkskin
