@@ -165,7 +165,7 @@ SkinnedVertices skin_dual_quaternion(const SkinnedMesh& mesh, const std::vector<
   for (size_t k = 0; k < joints; ++k) {
     const glm::dmat3 m3(joint_matrices[k]);
     const PolarDecomposition<double> polar = polar_decompose(m3);
-    rigid[k] = dual_quat_from_rigid(quat_from_rotation_matrix(polar.rotation), glm::dvec3(joint_matrices[k][3]));
+    rigid[k] = dual_quat_from_rigid(matrix_to_quat(polar.rotation), glm::dvec3(joint_matrices[k][3]));
     stretch[k] = polar.stretch;
   }
   const size_t n = mesh.vertex_count();

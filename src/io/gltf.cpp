@@ -253,6 +253,8 @@ bool ignore_image(tinygltf::Image*, const int, std::string*, std::string*, int, 
   return true;
 }
 
+int component_size(int component_type);
+
 // Pre-scan of the JSON with nlohmann: checks the external buffer URIs before tinygltf opens any.
 void scan_uris(const uint8_t* json, size_t n, UriPolicy& policy, const std::string& file) {
   nlohmann::json doc;
@@ -263,6 +265,26 @@ void scan_uris(const uint8_t* json, size_t n, UriPolicy& policy, const std::stri
   }
   if (!doc.is_object()) {
     throw Error(at(file, "JSON"), "top level is not an object");
+  }
+  // Component types and types, so that the error names the accessor (tinygltf's does not).
+  if (auto acc = doc.find("accessors"); acc != doc.end() && acc->is_array()) {
+    for (size_t i = 0; i < acc->size(); ++i) {
+      const auto& a = (*acc)[i];
+      if (!a.is_object()) {
+        throw Error(at(file, "accessor " + std::to_string(i)), "is not an object");
+      }
+      auto ct = a.find("componentType");
+      const bool ct_ok = ct == a.end() || (ct->is_number_integer() && ct->get<int64_t>() >= 0 &&
+                                           ct->get<int64_t>() <= 0xffff && component_size(int(ct->get<int64_t>())) != 0);
+      if (!ct_ok) {
+        throw Error(at(file, "accessor " + std::to_string(i)), "bad component type " + ct->dump());
+      }
+      auto ty = a.find("type");
+      static const std::set<std::string> types{"SCALAR", "VEC2", "VEC3", "VEC4", "MAT2", "MAT3", "MAT4"};
+      if (ty != a.end() && (!ty->is_string() || types.count(ty->get<std::string>()) == 0)) {
+        throw Error(at(file, "accessor " + std::to_string(i)), "bad type " + ty->dump().substr(0, 40));
+      }
+    }
   }
   auto it = doc.find("buffers");
   if (it == doc.end()) {

@@ -48,7 +48,7 @@ bool is_proper_euler(EulerOrder order);
 // Below this |cos b| (Tait-Bryan) or sin b (proper Euler) matrix_to_euler applies the gimbal rule.
 template <class T>
 constexpr T euler_gimbal_threshold() {
-  return T(64) * std::numeric_limits<T>::epsilon();
+  return T(8) * std::numeric_limits<T>::epsilon();
 }
 
 template <class T>

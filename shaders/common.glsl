@@ -1,0 +1,77 @@
+// The one descriptor set layout every vkskin compute shader shares (src/gpu/layout.hpp mirrors
+// the structs). Per-lane reads go through texel buffers: on lavapipe they are branch-free gathers
+// while non-uniform storage-buffer reads become per-lane loops (shared/LAVAPIPE.md).
+#ifndef VKSKIN_COMMON_GLSL
+#define VKSKIN_COMMON_GLSL
+
+layout(constant_id = 0) const uint WORKGROUP_SIZE = 64;
+layout(local_size_x_id = 0) in;
+
+struct InstanceRec {
+  uint joint_base;   // first joint of the skeleton in the global joint arrays
+  uint joint_count;
+  uint track_base;   // first track of the clip (3 per joint: T, R, S); the skeleton's rest clip for none
+  uint level_base;   // skeleton's entry in `levels` (level-barrier composition)
+  uint local_w;      // vec4 index of joint 0's local pose in locals_out (relative to this pass)
+  uint world_w;      // vec4 index of joint 0's world matrix in world_out (relative to this pass)
+  uint local_r;      // the same places as absolute texel indices of locals_in / world_in
+  uint world_r;
+  uint skin_base;    // first skin joint of the mesh in skin_joints / inverse_binds
+  uint skin_count;
+  uint skinmat_w;    // vec4 index in skinmat_out (pass-relative)
+  uint skinmat_r;    // absolute texel index in skinmat_in
+  uint pad0;
+  uint pad1;
+  float time;        // clip-local seconds, wrapped on the host exactly as the CPU reference does
+  uint flags;
+  mat4 world;        // instance root transform
+};
+
+// Up to 16 instances of one mesh, skinned by one row of workgroups (thread per vertex).
+#define CHUNK_INSTANCES 16
+struct ChunkRec {
+  uint vertex_base;      // texel index of vertex 0 in `vertices`
+  uint vertex_count;
+  uint vertex_stride;    // texels per vertex: position, then normal, then tangent when present
+  uint attributes;       // bit 0 normals, bit 1 tangents
+  uint influence_base;   // texel index of vertex 0 in influence_joints / influence_weights
+  uint influence_groups; // texels per vertex (4 slots each)
+  uint count;            // instances in this chunk
+  uint out_stride;       // vec4 per output vertex
+  uint skinmat_r[CHUNK_INSTANCES];
+  uint vertex_w[CHUNK_INSTANCES];
+};
+
+layout(std430, set = 0, binding = 0) readonly buffer Instances { InstanceRec instances[]; };
+layout(set = 0, binding = 1) uniform isamplerBuffer parents;
+layout(set = 0, binding = 2) uniform samplerBuffer rest;
+layout(set = 0, binding = 3) uniform usamplerBuffer tracks;
+layout(set = 0, binding = 4) uniform samplerBuffer key_times;
+layout(set = 0, binding = 5) uniform samplerBuffer key_values;
+layout(std430, set = 0, binding = 6) writeonly buffer LocalsOut { vec4 locals_out[]; };
+layout(set = 0, binding = 7) uniform samplerBuffer locals_in;
+layout(std430, set = 0, binding = 8) buffer WorldOut { vec4 world_out[]; };
+layout(set = 0, binding = 9) uniform samplerBuffer world_in;
+layout(set = 0, binding = 10) uniform usamplerBuffer skin_joints;
+layout(set = 0, binding = 11) uniform samplerBuffer inverse_binds;
+layout(std430, set = 0, binding = 12) writeonly buffer SkinMatOut { vec4 skinmat_out[]; };
+layout(set = 0, binding = 13) uniform samplerBuffer skinmat_in;
+layout(set = 0, binding = 14) uniform samplerBuffer vertices;
+layout(set = 0, binding = 15) uniform usamplerBuffer influence_joints;
+layout(set = 0, binding = 16) uniform samplerBuffer influence_weights;
+layout(std430, set = 0, binding = 17) writeonly buffer VerticesOut { vec4 vertices_out[]; };
+layout(std430, set = 0, binding = 18) readonly buffer Chunks { ChunkRec chunks[]; };
+layout(set = 0, binding = 19) uniform isamplerBuffer levels;
+
+layout(push_constant) uniform Push {
+  uint first_instance;  // this pass's instances: [first_instance, first_instance + instance_count)
+  uint instance_count;
+  uint group_base;      // first chunk (skin) or first instance (level composition) of this dispatch
+  uint group_count;
+} pc;
+
+// Texels per skin joint in skinmat (linear blend: 3 rows of J, 3 rows of inverse(J3)^T;
+// dual quaternion: real, dual, 3 columns of the stretch).
+#define SKINMAT_TEXELS 6
+
+#endif

@@ -1,0 +1,103 @@
+// Quaternion and dual-quaternion math shared by the compute shaders. Names and formulas mirror
+// src/math/quat.hpp and src/cpu/reference.cpp so that both backends answer the same.
+// Quaternions are vec4(x, y, z, w), Hamilton product, rotating column vectors (SPEC 1).
+#ifndef VKSKIN_QUAT_GLSL
+#define VKSKIN_QUAT_GLSL
+
+vec4 quat_mul(vec4 a, vec4 b) {
+  return vec4(a.w * b.xyz + b.w * a.xyz + cross(a.xyz, b.xyz), a.w * b.w - dot(a.xyz, b.xyz));
+}
+
+vec4 quat_conjugate(vec4 q) { return vec4(-q.xyz, q.w); }
+
+vec3 quat_rotate(vec4 q, vec3 v) {
+  vec3 t = 2.0 * cross(q.xyz, v);
+  return v + q.w * t + cross(q.xyz, t);
+}
+
+// Spherical linear interpolation on the shorter arc; near-parallel inputs use normalized lerp
+// (the same threshold as slerp_shortest in math/quat.hpp).
+vec4 slerp_shortest(vec4 a, vec4 b, float u) {
+  float cos_theta = dot(a, b);
+  if (cos_theta < 0.0) {
+    b = -b;
+    cos_theta = -cos_theta;
+  }
+  if (cos_theta > 1.0 - 1e-6) return normalize(a * (1.0 - u) + b * u);
+  float theta = acos(cos_theta);
+  float sin_theta = sin(theta);
+  return a * (sin((1.0 - u) * theta) / sin_theta) + b * (sin(u * theta) / sin_theta);
+}
+
+// Cubic Hermite segment, tangents already scaled by the key interval (glTF 2.0 Appendix C).
+vec3 hermite(vec3 p0, vec3 m0, vec3 p1, vec3 m1, float u) {
+  float u2 = u * u, u3 = u2 * u;
+  return p0 * (2.0 * u3 - 3.0 * u2 + 1.0) + m0 * (u3 - 2.0 * u2 + u) + p1 * (3.0 * u2 - 2.0 * u3) + m1 * (u3 - u2);
+}
+vec4 hermite(vec4 p0, vec4 m0, vec4 p1, vec4 m1, float u) {
+  float u2 = u * u, u3 = u2 * u;
+  return p0 * (2.0 * u3 - 3.0 * u2 + 1.0) + m0 * (u3 - 2.0 * u2 + u) + p1 * (3.0 * u2 - 2.0 * u3) + m1 * (u3 - u2);
+}
+
+// glm::mat3_cast for a unit quaternion.
+mat3 mat3_cast(vec4 q) {
+  float xx = q.x * q.x, yy = q.y * q.y, zz = q.z * q.z;
+  float xy = q.x * q.y, xz = q.x * q.z, yz = q.y * q.z;
+  float wx = q.w * q.x, wy = q.w * q.y, wz = q.w * q.z;
+  return mat3(vec3(1.0 - 2.0 * (yy + zz), 2.0 * (xy + wz), 2.0 * (xz - wy)),
+              vec3(2.0 * (xy - wz), 1.0 - 2.0 * (xx + zz), 2.0 * (yz + wx)),
+              vec3(2.0 * (xz + wy), 2.0 * (yz - wx), 1.0 - 2.0 * (xx + yy)));
+}
+
+// local = T * R * S, column-major.
+mat4 trs_matrix(vec3 t, vec4 r, vec3 s) {
+  mat3 m = mat3_cast(r);
+  return mat4(vec4(m[0] * s.x, 0.0), vec4(m[1] * s.y, 0.0), vec4(m[2] * s.z, 0.0), vec4(t, 1.0));
+}
+
+// Quaternion of a proper rotation matrix (Shepperd's method: the largest diagonal term pivots).
+vec4 quat_from_rotation_matrix(mat3 m) {
+  float trace = m[0][0] + m[1][1] + m[2][2];
+  vec4 q;
+  if (trace > 0.0) {
+    float s = sqrt(trace + 1.0) * 2.0;
+    q = vec4((m[1][2] - m[2][1]) / s, (m[2][0] - m[0][2]) / s, (m[0][1] - m[1][0]) / s, 0.25 * s);
+  } else if (m[0][0] > m[1][1] && m[0][0] > m[2][2]) {
+    float s = sqrt(1.0 + m[0][0] - m[1][1] - m[2][2]) * 2.0;
+    q = vec4(0.25 * s, (m[1][0] + m[0][1]) / s, (m[2][0] + m[0][2]) / s, (m[1][2] - m[2][1]) / s);
+  } else if (m[1][1] > m[2][2]) {
+    float s = sqrt(1.0 + m[1][1] - m[0][0] - m[2][2]) * 2.0;
+    q = vec4((m[1][0] + m[0][1]) / s, 0.25 * s, (m[2][1] + m[1][2]) / s, (m[2][0] - m[0][2]) / s);
+  } else {
+    float s = sqrt(1.0 + m[2][2] - m[0][0] - m[1][1]) * 2.0;
+    q = vec4((m[2][0] + m[0][2]) / s, (m[2][1] + m[1][2]) / s, 0.25 * s, (m[0][1] - m[1][0]) / s);
+  }
+  return normalize(q);
+}
+
+// Polar decomposition m = rotation * stretch (stretch symmetric positive definite), by the scaled
+// Newton iteration Q <- (g Q + Q^-T / g) / 2 (Higham); converges quadratically from m.
+void polar_decompose(mat3 m, out mat3 rotation, out mat3 stretch) {
+  mat3 q = m;
+  for (int i = 0; i < 20; ++i) {
+    mat3 qit = transpose(inverse(q));
+    float g = sqrt(sqrt(dot(qit[0], qit[0]) + dot(qit[1], qit[1]) + dot(qit[2], qit[2])) /
+                   sqrt(dot(q[0], q[0]) + dot(q[1], q[1]) + dot(q[2], q[2])));
+    mat3 next = 0.5 * (g * q + qit / g);
+    mat3 d = next - q;
+    q = next;
+    if (dot(d[0], d[0]) + dot(d[1], d[1]) + dot(d[2], d[2]) < 1e-14) break;
+  }
+  rotation = q;
+  stretch = transpose(q) * m;
+  // The exact stretch is symmetric; symmetrize away the iteration's last rounding.
+  stretch = 0.5 * (stretch + transpose(stretch));
+}
+
+// Unit dual quaternion real + eps * dual of rotation r then translation t: dual = 0.5 * (t, 0) * r.
+void dual_quat_from_rigid(vec4 r, vec3 t, out vec4 real, out vec4 dual) {
+  real = r;
+  dual = 0.5 * quat_mul(vec4(t, 0.0), r);
+}
+
+#endif

@@ -1,0 +1,182 @@
+// The GPU evaluator: samples clips, composes hierarchies and skins meshes for a batch of instances
+// with Vulkan compute, answering what the CPU reference (src/cpu/reference.hpp) answers.
+//
+// Errors (see model/error.hpp): asset uploads throw vkskin::Error / vkskin::VulkanError; evaluate()
+// never throws and returns a Status. A frame allocates nothing once the evaluator has seen a batch
+// at least that large (or reserve() was called); a larger batch grows the frame buffers first,
+// which invalidates VkBuffer handles obtained earlier.
+//
+// Stages of a frame, each timed with GPU timestamps:
+//   sample  - every joint's T, R, S from its clip (one instance per lane);
+//   compose - local -> world (root = Instance::world), then the mesh's skinning matrices
+//             world * inverse_bind prepared for the skinning method;
+//   skin    - world-space positions, normals, tangents (one thread per vertex, up to 16 instances).
+// Batches whose per-instance outputs exceed maxStorageBufferRange are split into passes
+// automatically; an instance's outputs never straddle two passes.
+#pragma once
+
+#include "model/clip.hpp"
+#include "model/mesh.hpp"
+#include "model/skeleton.hpp"
+#include "vk/buffer.hpp"
+#include "vk/context.hpp"
+
+#include <glm/glm.hpp>
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace vkskin::gpu {
+
+constexpr uint32_t kNoClip = std::numeric_limits<uint32_t>::max();  // rest pose
+constexpr uint32_t kNoMesh = std::numeric_limits<uint32_t>::max();  // pose only
+
+struct Instance {
+  uint32_t skeleton = 0;
+  uint32_t clip = kNoClip;  // a clip added for this skeleton, or kNoClip
+  uint32_t mesh = kNoMesh;  // a mesh added for this skeleton, or kNoMesh
+  float time = 0.0f;        // seconds; the clip is sampled at wrap(time * speed)
+  float speed = 1.0f;
+  WrapMode wrap = WrapMode::Clamp;
+  glm::mat4 world{1.0f};    // root transform applied to every root joint
+};
+
+enum class SkinningMethod : uint8_t { LinearBlend, DualQuaternion };
+
+// How the hierarchy is composed; InstancePerLane is the measured winner on lavapipe and the
+// default; WorkgroupPerInstance (thread per joint, barrier per level) is kept for comparison.
+enum class ComposeScheme : uint8_t { InstancePerLane, WorkgroupPerInstance };
+
+struct FrameOptions {
+  SkinningMethod skinning = SkinningMethod::LinearBlend;
+  // false: pose only (W2) - joint world matrices, no skinning; instances' meshes are ignored.
+  // Joint world matrices are always produced (skinning needs them anyway).
+  bool skin_vertices = true;
+};
+
+struct EvaluatorOptions {
+  uint32_t workgroup_size = 64;
+  ComposeScheme compose = ComposeScheme::InstancePerLane;
+  uint64_t fence_timeout_ns = 20'000'000'000ull;  // a frame taking longer is treated as a hang
+  // Bytes one storage-buffer binding may cover; 0 = the device's maxStorageBufferRange. Lower
+  // values force pass splitting (tests).
+  uint64_t max_binding_bytes = 0;
+  bool warm_pipelines = true;  // run every pipeline once at construction (lavapipe JIT-compiles then)
+};
+
+enum class StatusCode : uint8_t {
+  Ok,
+  EmptyBatch,          // no instances
+  UnknownSkeleton,     // Status::instance names the instance
+  UnknownClip,
+  UnknownMesh,
+  AssetMismatch,       // the clip or mesh was added for another skeleton
+  NonFiniteTime,       // time or speed (or their product) is NaN or infinite
+  NonFiniteTransform,  // world has a NaN or infinite element
+  BatchTooLarge,       // one instance exceeds a binding, or more passes than supported
+  OutOfDeviceMemory,   // the batch's buffers do not fit the device
+  DeviceLost,          // the device was lost (now or in an earlier frame); recreate the Context
+  Timeout,             // the frame did not finish within fence_timeout_ns; the device counts as lost
+  VulkanFailure,       // another Vulkan error; Status::result has it
+};
+
+struct Status {
+  StatusCode code = StatusCode::Ok;
+  uint32_t instance = std::numeric_limits<uint32_t>::max();  // offending instance, when one is to blame
+  VkResult result = VK_SUCCESS;
+
+  bool ok() const { return code == StatusCode::Ok; }
+  explicit operator bool() const { return ok(); }
+  const char* message() const;  // static text, no allocation
+};
+std::string describe(const Status& status);  // message plus instance and VkResult
+
+struct FrameTimings {
+  bool gpu_valid = false;  // false when the queue has no timestamps
+  double sample_ms = 0.0, compose_ms = 0.0, skin_ms = 0.0, gpu_total_ms = 0.0;
+  double wall_ms = 0.0;    // host time from recording to fence signalled
+  uint32_t passes = 0;     // storage-range splits of the last batch
+  uint32_t instances = 0;
+  uint64_t joints = 0, vertices = 0;
+};
+
+// Where an instance's output lies, for binding as a vertex/storage buffer by the caller.
+struct OutputRange {
+  VkBuffer buffer = VK_NULL_HANDLE;
+  VkDeviceSize offset = 0;
+  VkDeviceSize size = 0;
+  uint32_t stride = 0;  // bytes per element (joint matrix or vertex)
+  uint32_t count = 0;   // joints or vertices
+};
+
+// Skinned vertex output layout, per instance, per vertex, `stride` bytes:
+//   vec4 position (xyz, w = 1), then vec4 normal (xyz, 0) when the mesh has normals, then
+//   vec4 tangent (xyz, w = handedness) when it has tangents. World space (SPEC 3).
+// Joint world matrices: per instance, per joint (in the evaluator's joint order, see
+// joint_order()), one column-major mat4.
+struct SkinnedOutput {
+  std::vector<glm::vec3> positions;
+  std::vector<glm::vec3> normals;
+  std::vector<glm::vec4> tangents;
+};
+
+// The instance's clip-local time as the evaluator samples it: wrap(time * speed) in double
+// (cpu::wrap_time), rounded to float and, when looping, kept below the duration. The conformance
+// runner hands the same value to the CPU reference.
+float clip_local_time(const Instance& instance, float duration) noexcept;
+
+class Evaluator {
+ public:
+  explicit Evaluator(vk::Context& ctx, EvaluatorOptions options = {});
+  ~Evaluator();
+  Evaluator(const Evaluator&) = delete;
+  Evaluator& operator=(const Evaluator&) = delete;
+
+  // Validates a copy (validate_skeleton, which may reorder joints parent-before-child; clips and
+  // meshes for it are given in the caller's order and remapped) and uploads it. Throws on bad input.
+  uint32_t add_skeleton(const Skeleton& skeleton);
+  uint32_t add_clip(uint32_t skeleton, const Clip& clip);
+  uint32_t add_mesh(uint32_t skeleton, const SkinnedMesh& mesh);
+
+  // Grows the frame buffers for batches up to these totals (optional: evaluate grows on demand).
+  void reserve(uint32_t instances, uint64_t joints, uint64_t skin_joints, uint64_t vertices, bool tangents = false);
+
+  // Evaluates one frame and waits for it. No exceptions; no allocation in steady state.
+  Status evaluate(std::span<const Instance> instances, const FrameOptions& options = {});
+  const FrameTimings& timings() const { return timings_; }
+
+  // Readback of the last frame (slow helpers for tests and the CLI; they throw on misuse).
+  // joint_world returns matrices in the caller's original joint order.
+  std::vector<glm::mat4> joint_world(uint32_t instance) const;
+  SkinnedOutput skinned_vertices(uint32_t instance) const;
+  OutputRange joint_world_range(uint32_t instance) const;
+  OutputRange vertex_range(uint32_t instance) const;  // size 0 when the instance was not skinned
+
+  // Validated assets as the GPU sees them (the conformance runner feeds them to the CPU reference).
+  size_t skeleton_count() const;
+  size_t clip_count() const;
+  size_t mesh_count() const;
+  const Skeleton& skeleton(uint32_t id) const;
+  const Clip& clip(uint32_t id) const;
+  const SkinnedMesh& mesh(uint32_t id) const;
+  uint32_t clip_skeleton(uint32_t clip) const;
+  uint32_t mesh_skeleton(uint32_t mesh) const;
+  // old_to_new of validate_skeleton: the caller's joint j is the evaluator's joint_order(s)[j].
+  const std::vector<int32_t>& joint_order(uint32_t skeleton) const;
+
+  vk::Context& context() const { return ctx_; }
+  uint64_t device_memory_bytes() const;  // asset + frame buffers
+
+ private:
+  struct Impl;
+  vk::Context& ctx_;
+  std::unique_ptr<Impl> impl_;
+  FrameTimings timings_;
+};
+
+}  // namespace vkskin::gpu

@@ -1,0 +1,306 @@
+#include "math/curves.hpp"
+#include "math/rotation.hpp"
+#include "test_util.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+#include <vector>
+
+namespace vkskin {
+namespace {
+
+using test::quat_diff_up_to_sign;
+
+// --- key segments and glTF sampling ------------------------------------------------------------
+
+TEST(KeySegment, ClampsAndFindsSegment) {
+  const std::vector<double> times = {0.0, 1.0, 3.0};
+  const std::span<const double> ts(times);
+  auto s = find_key_segment(ts, -1.0);
+  EXPECT_EQ(s.i0, 0u);
+  EXPECT_EQ(s.i1, 0u);
+  EXPECT_EQ(s.u, 0.0);
+  s = find_key_segment(ts, 0.0);
+  EXPECT_EQ(s.i0, 0u);
+  EXPECT_EQ(s.u, 0.0);
+  s = find_key_segment(ts, 0.5);
+  EXPECT_EQ(s.i0, 0u);
+  EXPECT_EQ(s.i1, 1u);
+  EXPECT_DOUBLE_EQ(s.u, 0.5);
+  EXPECT_DOUBLE_EQ(s.dt, 1.0);
+  s = find_key_segment(ts, 2.0);
+  EXPECT_EQ(s.i0, 1u);
+  EXPECT_EQ(s.i1, 2u);
+  EXPECT_DOUBLE_EQ(s.u, 0.5);
+  EXPECT_DOUBLE_EQ(s.dt, 2.0);
+  s = find_key_segment(ts, 3.0);
+  EXPECT_EQ(s.i0, 2u);
+  EXPECT_EQ(s.i1, 2u);
+  s = find_key_segment(ts, 7.0);
+  EXPECT_EQ(s.i0, 2u);
+  const std::vector<double> one = {2.0};
+  EXPECT_EQ(find_key_segment(std::span<const double>(one), 5.0).i0, 0u);
+}
+
+TEST(KeySegment, MatchesLinearScan) {
+  std::mt19937_64 rng(41);
+  std::uniform_real_distribution<double> step(0.001, 0.1);
+  std::vector<double> times(1000);
+  double acc = 0;
+  for (double& t : times) {
+    t = acc;
+    acc += step(rng);
+  }
+  std::uniform_real_distribution<double> pick(-1.0, acc + 1.0);
+  for (int n = 0; n < 2000; ++n) {
+    const double t = pick(rng);
+    std::size_t expect = 0;
+    for (std::size_t i = 0; i < times.size(); ++i) {
+      if (times[i] <= t) {
+        expect = i;
+      }
+    }
+    const auto s = find_key_segment(std::span<const double>(times), t);
+    EXPECT_EQ(s.i0, expect);
+    if (s.i0 != s.i1) {
+      EXPECT_NEAR(times[s.i0] + s.u * s.dt, t, 1e-12);
+    }
+  }
+}
+
+TEST(KeyframeSampling, StepAndLinear) {
+  const std::vector<double> times = {0.0, 1.0, 3.0};
+  const std::vector<glm::dvec3> values = {{0, 0, 0}, {2, 4, 6}, {0, 0, 10}};
+  const std::span<const double> ts(times);
+  const std::span<const glm::dvec3> vs(values);
+  EXPECT_EQ(sample_keyframes(Interpolation::Step, ts, vs, 0.99), values[0]);
+  EXPECT_EQ(sample_keyframes(Interpolation::Step, ts, vs, 1.0), values[1]);
+  EXPECT_EQ(sample_keyframes(Interpolation::Step, ts, vs, 2.9), values[1]);
+  EXPECT_EQ(sample_keyframes(Interpolation::Step, ts, vs, 5.0), values[2]);
+  EXPECT_EQ(sample_keyframes(Interpolation::Linear, ts, vs, 0.5), glm::dvec3(1, 2, 3));
+  EXPECT_EQ(sample_keyframes(Interpolation::Linear, ts, vs, 2.5), glm::dvec3(0.5, 1, 9));
+  EXPECT_EQ(sample_keyframes(Interpolation::Linear, ts, vs, -4.0), values[0]);
+  EXPECT_EQ(sample_keyframes(Interpolation::Linear, ts, vs, 4.0), values[2]);
+}
+
+TEST(KeyframeSampling, CubicSplineReproducesCubicWithUnevenKeys) {
+  // f(t) = t^3 - 2t with exact tangents at uneven keys: the glTF Hermite (tangents x dt) is exact.
+  const auto f = [](double t) { return t * t * t - 2 * t; };
+  const auto df = [](double t) { return 3 * t * t - 2; };
+  const std::vector<double> times = {-1.0, -0.2, 0.5, 2.0};
+  std::vector<double> values;
+  for (double t : times) {
+    values.push_back(df(t));  // in-tangent
+    values.push_back(f(t));
+    values.push_back(df(t));  // out-tangent
+  }
+  for (double t = -1.0; t <= 2.0; t += 0.01) {
+    EXPECT_NEAR(sample_keyframes(Interpolation::CubicSpline, std::span<const double>(times),
+                                 std::span<const double>(values), t),
+                f(t), 1e-12)
+        << t;
+  }
+  EXPECT_EQ(sample_keyframes(Interpolation::CubicSpline, std::span<const double>(times),
+                             std::span<const double>(values), 9.0),
+            f(2.0));
+}
+
+TEST(KeyframeSampling, Rotations) {
+  const std::vector<double> times = {0.0, 2.0};
+  const glm::dquat a = axis_angle_to_quat(glm::dvec3(0, 0, 1), 0.0);
+  const glm::dquat b = axis_angle_to_quat(glm::dvec3(0, 0, 1), 1.0);
+  const std::vector<glm::dquat> keys = {a, -b};  // second key written in the other hemisphere
+  const glm::dquat m =
+      sample_rotation_keyframes(Interpolation::Linear, std::span<const double>(times), std::span<const glm::dquat>(keys), 0.5);
+  EXPECT_LT(quat_diff_up_to_sign(m, axis_angle_to_quat(glm::dvec3(0, 0, 1), 0.25)), 1e-15);
+  const std::vector<glm::dquat> cubic = {glm::dquat(0, 0, 0, 0), a, glm::dquat(0, 0, 0, 0.3),
+                                         glm::dquat(0, 0, 0, 0.3), b, glm::dquat(0, 0, 0, 0)};
+  const glm::dquat c = sample_rotation_keyframes(Interpolation::CubicSpline, std::span<const double>(times),
+                                                 std::span<const glm::dquat>(cubic), 1.0);
+  EXPECT_NEAR(quat_length(c), 1.0, 1e-15);
+  EXPECT_LT(quat_diff_up_to_sign(
+                sample_rotation_keyframes(Interpolation::CubicSpline, std::span<const double>(times),
+                                          std::span<const glm::dquat>(cubic), 2.0),
+                b),
+            1e-15);
+}
+
+// --- Catmull-Rom ---------------------------------------------------------------------------------
+
+TEST(CatmullRom, SegmentPassesThroughPointsWithHalfDifferenceTangents) {
+  const glm::dvec3 p0(0, 0, 0), p1(1, 2, 0), p2(3, 1, 1), p3(4, 4, -2);
+  EXPECT_EQ(catmull_rom(p0, p1, p2, p3, 0.0), p1);
+  EXPECT_EQ(catmull_rom(p0, p1, p2, p3, 1.0), p2);
+  EXPECT_LT(glm::length(catmull_rom_derivative(p0, p1, p2, p3, 0.0) - (p2 - p0) * 0.5), 1e-15);
+  EXPECT_LT(glm::length(catmull_rom_derivative(p0, p1, p2, p3, 1.0) - (p3 - p1) * 0.5), 1e-15);
+  // Textbook matrix form 0.5 [1 u u^2 u^3] M [p0 p1 p2 p3].
+  for (double u = 0.0; u <= 1.0; u += 0.1) {
+    const double u2 = u * u, u3 = u2 * u;
+    const glm::dvec3 ref = 0.5 * (2.0 * p1 + (p2 - p0) * u + (2.0 * p0 - 5.0 * p1 + 4.0 * p2 - p3) * u2 +
+                                  (-p0 + 3.0 * p1 - 3.0 * p2 + p3) * u3);
+    EXPECT_LT(glm::length(catmull_rom(p0, p1, p2, p3, u) - ref), 1e-14);
+  }
+  // Evenly spaced collinear points: uniform motion.
+  EXPECT_NEAR(catmull_rom(0.0, 1.0, 2.0, 3.0, 0.3), 1.3, 1e-15);
+}
+
+TEST(CatmullRom, SplineThroughAllPointsC1) {
+  const std::vector<glm::dvec3> pts = {{0, 0, 0}, {1, 0, 0}, {1.5, 1, 0}, {1.5, 3, 1}, {0, 4, 2}};
+  const CatmullRomSpline sp(pts);
+  EXPECT_EQ(sp.span_count(), 4u);
+  for (std::size_t k = 0; k < pts.size(); ++k) {
+    EXPECT_LT(glm::length(sp.position(double(k)) - pts[k]), 1e-15);
+  }
+  for (int k = 1; k < 4; ++k) {
+    const double e = 1e-9;
+    EXPECT_LT(glm::length(sp.derivative(k - e) - sp.derivative(k + e)), 1e-7);
+  }
+  EXPECT_LT(glm::length(sp.position(-1.0) - pts.front()), 1e-15);
+  EXPECT_LT(glm::length(sp.position(9.0) - pts.back()), 1e-15);
+  EXPECT_THROW(CatmullRomSpline({glm::dvec3(0)}), std::invalid_argument);
+}
+
+// --- ease curves ---------------------------------------------------------------------------------
+
+TEST(Ease, EndpointsMonotonicSymmetry) {
+  const Ease all[] = {Ease::Linear, Ease::SmoothStep, Ease::EaseIn, Ease::EaseOut, Ease::EaseInOut};
+  for (Ease e : all) {
+    EXPECT_EQ(apply_ease(e, 0.0), 0.0);
+    EXPECT_EQ(apply_ease(e, 1.0), 1.0);
+    EXPECT_EQ(apply_ease(e, -0.5), 0.0);
+    EXPECT_EQ(apply_ease(e, 1.5), 1.0);
+    double prev = 0;
+    for (int i = 1; i <= 1000; ++i) {
+      const double v = apply_ease(e, i / 1000.0);
+      EXPECT_GE(v, prev);
+      prev = v;
+    }
+  }
+  for (double u = 0; u <= 1.0; u += 0.01) {
+    EXPECT_NEAR(ease_smoothstep(1 - u), 1 - ease_smoothstep(u), 1e-15);
+    EXPECT_NEAR(ease_in_out(1 - u), 1 - ease_in_out(u), 1e-15);
+    EXPECT_NEAR(ease_out(u), 1 - ease_in(1 - u), 1e-15);
+  }
+  EXPECT_EQ(ease_in(0.5), 0.25);
+  EXPECT_EQ(ease_out(0.5), 0.75);
+  EXPECT_EQ(ease_smoothstep(0.5), 0.5);
+  EXPECT_EQ(ease_in_out(0.25), 0.125);
+  EXPECT_EQ(ease_linear(0.3), 0.3);
+  // Slow start / stop: small slope at the ends.
+  EXPECT_LT(ease_in(0.01), 0.001);
+  EXPECT_GT(ease_out(0.01), 0.0199);
+  EXPECT_LT(ease_smoothstep(0.01), 0.001);
+}
+
+TEST(CubicBezierTiming, LinearEndpointsAndCssEase) {
+  const CubicBezierTiming<double> lin(0.25, 0.25, 0.75, 0.75);
+  for (double x = 0; x <= 1; x += 0.05) {
+    EXPECT_NEAR(lin(x), x, 1e-14);
+  }
+  const CubicBezierTiming<double> ease(0.25, 0.1, 0.25, 1.0);  // CSS "ease"
+  EXPECT_EQ(ease(0.0), 0.0);
+  EXPECT_NEAR(ease(1.0), 1.0, 1e-15);
+  // Independent reference: bisection on a dense monotonic sampling of the Bezier.
+  const auto bez = [](double p1, double p2, double s) {
+    return 3 * (1 - s) * (1 - s) * s * p1 + 3 * (1 - s) * s * s * p2 + s * s * s;
+  };
+  for (double x = 0.05; x < 1.0; x += 0.05) {
+    double lo = 0, hi = 1;
+    for (int i = 0; i < 100; ++i) {
+      const double m = 0.5 * (lo + hi);
+      (bez(0.25, 0.25, m) < x ? lo : hi) = m;
+    }
+    EXPECT_NEAR(ease(x), bez(0.1, 1.0, 0.5 * (lo + hi)), 1e-12) << x;
+    EXPECT_NEAR(ease.x_of(ease.solve_parameter(x)), x, 1e-14);
+  }
+  // Steep start (x1 = 0, Newton has a zero derivative at s = 0) and overshooting y.
+  const CubicBezierTiming<double> steep(0.0, 0.9, 0.0, 1.0);
+  const CubicBezierTiming<double> back(0.6, -0.3, 0.7, 1.4);
+  for (double x = 0.0; x <= 1.0; x += 0.01) {
+    EXPECT_NEAR(steep.x_of(steep.solve_parameter(x)), x, 1e-13);
+    EXPECT_NEAR(back.x_of(back.solve_parameter(x)), x, 1e-13);
+  }
+  EXPECT_LT(back(0.2), 0.0);
+  EXPECT_GT(back(0.9), 1.0);
+  // CSS ease-in-out is point-symmetric.
+  const CubicBezierTiming<double> io(0.42, 0.0, 0.58, 1.0);
+  for (double x = 0; x <= 1; x += 0.05) {
+    EXPECT_NEAR(io(1 - x), 1 - io(x), 1e-13);
+  }
+  const CubicBezierTiming<float> f(0.25f, 0.1f, 0.25f, 1.0f);
+  EXPECT_NEAR(f(0.5f), ease(0.5), 1e-5);
+}
+
+// --- arc length ----------------------------------------------------------------------------------
+
+glm::dvec3 helix(double t) {
+  return {2.0 * std::cos(t), 2.0 * std::sin(t), 0.5 * t};
+}
+glm::dvec3 helix_d(double t) {
+  return {-2.0 * std::sin(t), 2.0 * std::cos(t), 0.5};
+}
+
+// Largest relative deviation of chord length per step from the requested step.
+double speed_error(const std::function<glm::dvec3(double)>& at, double total, int steps) {
+  const double ds = total / steps;
+  double worst = 0;
+  for (int k = 0; k < steps; ++k) {
+    const double chord = glm::length(at((k + 1) * ds) - at(k * ds));
+    worst = std::max(worst, std::abs(chord / ds - 1.0));
+  }
+  return worst;
+}
+
+TEST(ArcLength, HelixExactLength) {
+  const ArcLengthTable table(helix, helix_d, 0.0, 12.0, 32);
+  const double speed = std::sqrt(4.0 + 0.25);
+  EXPECT_NEAR(table.total_length(), speed * 12.0, 1e-9);
+  for (double t = 0.0; t <= 12.0; t += 0.37) {
+    EXPECT_NEAR(table.length_at(t), speed * t, 1e-9);
+    EXPECT_NEAR(table.parameter_at(speed * t), t, 1e-9);
+  }
+  EXPECT_EQ(table.parameter_at(-1.0), 0.0);
+  EXPECT_EQ(table.parameter_at(1e9), 12.0);
+  // Without an analytic derivative (finite differences).
+  const ArcLengthTable numeric(helix, nullptr, 0.0, 12.0, 32);
+  EXPECT_NEAR(numeric.total_length(), speed * 12.0, 1e-7);
+}
+
+TEST(ArcLength, ConstantSpeedAlongNonUniformHelix) {
+  // Parameter runs as t^2, so the raw speed varies by a factor of ~100 along the path.
+  const auto c = [](double t) { return helix(t * t); };
+  const auto dc = [](double t) { return helix_d(t * t) * (2.0 * t); };
+  const ArcLengthTable table(c, dc, 0.0, 3.5, 64);
+  const int steps = 2000;
+  const double err = speed_error([&](double s) { return table.position_at_distance(s); }, table.total_length(), steps);
+  EXPECT_LT(err, 1e-3);
+  // Guard: stepping the raw parameter uniformly is far from constant speed.
+  const double naive = speed_error([&](double s) { return c(3.5 * s / table.total_length()); }, table.total_length(), steps);
+  EXPECT_GT(naive, 0.5);
+}
+
+TEST(ArcLength, ConstantSpeedAlongCatmullRomSpline) {
+  // Unevenly spaced control points make the uniform spline parameter very non-uniform in distance.
+  const CatmullRomSpline sp({{0, 0, 0}, {0.2, 0, 0}, {5, 1, 0}, {5.5, 4, 1}, {2, 6, 1}, {1.8, 6.1, 1.2}});
+  const ArcLengthTable table = ArcLengthTable::for_spline(sp);
+  const int steps = 3000;
+  const double err = speed_error([&](double s) { return table.position_at_distance(s); }, table.total_length(), steps);
+  EXPECT_LT(err, 1e-3);
+  const double end = sp.parameter_end();
+  const double naive =
+      speed_error([&](double s) { return sp.position(end * s / table.total_length()); }, table.total_length(), steps);
+  EXPECT_GT(naive, 0.1);
+  // Total length is at least the polyline through the points and matches a fine chord sum.
+  double chord_sum = 0;
+  for (int i = 0; i < 200000; ++i) {
+    chord_sum += glm::length(sp.position(end * (i + 1) / 200000.0) - sp.position(end * i / 200000.0));
+  }
+  EXPECT_NEAR(table.total_length(), chord_sum, 1e-6 * chord_sum);
+  // Ends.
+  EXPECT_LT(glm::length(table.position_at_distance(0.0) - sp.points().front()), 1e-15);
+  EXPECT_LT(glm::length(table.position_at_distance(table.total_length()) - sp.points().back()), 1e-12);
+}
+
+}  // namespace
+}  // namespace vkskin
