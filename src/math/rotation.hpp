@@ -22,6 +22,7 @@
 #include "math/quat.hpp"
 
 #include <array>
+#include <limits>
 #include <optional>
 #include <string_view>
 

@@ -9,28 +9,33 @@ namespace {
 template <class Record>
 void submit_once(Context& ctx, Record record) {
   if (ctx.device_lost()) throw VulkanError("Vulkan device", VK_ERROR_DEVICE_LOST);
-  VkCommandPoolCreateInfo pci{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+  VkCommandPoolCreateInfo pci{};
+  pci.sType = VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO;
   pci.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
   pci.queueFamilyIndex = ctx.queue_family();
   VkCommandPool pool_handle = VK_NULL_HANDLE;
   vk_check(vkCreateCommandPool(ctx.device(), &pci, nullptr, &pool_handle), "vkCreateCommandPool");
   UniqueCommandPool pool(ctx.device(), pool_handle);
-  VkCommandBufferAllocateInfo ai{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+  VkCommandBufferAllocateInfo ai{};
+  ai.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO;
   ai.commandPool = pool.get();
   ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
   ai.commandBufferCount = 1;
   VkCommandBuffer cmd = VK_NULL_HANDLE;
   vk_check(vkAllocateCommandBuffers(ctx.device(), &ai, &cmd), "vkAllocateCommandBuffers");
-  VkCommandBufferBeginInfo bi{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+  VkCommandBufferBeginInfo bi{};
+  bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
   bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
   vk_check(vkBeginCommandBuffer(cmd, &bi), "vkBeginCommandBuffer");
   record(cmd);
   vk_check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
-  VkFenceCreateInfo fci{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+  VkFenceCreateInfo fci{};
+  fci.sType = VK_STRUCTURE_TYPE_FENCE_CREATE_INFO;
   VkFence fence_handle = VK_NULL_HANDLE;
   vk_check(vkCreateFence(ctx.device(), &fci, nullptr, &fence_handle), "vkCreateFence");
   UniqueFence fence(ctx.device(), fence_handle);
-  VkSubmitInfo si{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+  VkSubmitInfo si{};
+  si.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
   si.commandBufferCount = 1;
   si.pCommandBuffers = &cmd;
   VkResult r = vkQueueSubmit(ctx.queue(), 1, &si, fence.get());
@@ -43,7 +48,8 @@ void submit_once(Context& ctx, Record record) {
 
 Buffer::Buffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, MemoryUse use) {
   size_ = size == 0 ? 16 : (size + 15) / 16 * 16;
-  VkBufferCreateInfo bci{VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO};
+  VkBufferCreateInfo bci{};
+  bci.sType = VK_STRUCTURE_TYPE_BUFFER_CREATE_INFO;
   bci.size = size_;
   bci.usage = usage | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
   bci.sharingMode = VK_SHARING_MODE_EXCLUSIVE;
@@ -65,7 +71,8 @@ Buffer::Buffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, Memory
                                 VK_MEMORY_PROPERTY_HOST_CACHED_BIT);
   }
   if (type == UINT32_MAX) throw VulkanError("vkAllocateMemory", VK_ERROR_OUT_OF_DEVICE_MEMORY, "no suitable memory type");
-  VkMemoryAllocateInfo mai{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
+  VkMemoryAllocateInfo mai{};
+  mai.sType = VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO;
   mai.allocationSize = req.size;
   mai.memoryTypeIndex = type;
   VkDeviceMemory memory = VK_NULL_HANDLE;
@@ -93,7 +100,8 @@ void upload(Context& ctx, const Buffer& dst, VkDeviceSize offset, const void* da
   submit_once(ctx, [&](VkCommandBuffer cmd) {
     VkBufferCopy copy{0, offset, bytes};
     vkCmdCopyBuffer(cmd, staging.get(), dst.get(), 1, &copy);
-    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    VkMemoryBarrier mb{};
+  mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
     mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
     mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
     vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0,
@@ -112,7 +120,8 @@ void download(Context& ctx, const Buffer& src, VkDeviceSize offset, void* data, 
   submit_once(ctx, [&](VkCommandBuffer cmd) {
     VkBufferCopy copy{offset, 0, bytes};
     vkCmdCopyBuffer(cmd, src.get(), staging.get(), 1, &copy);
-    VkMemoryBarrier mb{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    VkMemoryBarrier mb{};
+  mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
     mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
     mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
     vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0,
@@ -122,7 +131,8 @@ void download(Context& ctx, const Buffer& src, VkDeviceSize offset, void* data, 
 }
 
 UniqueBufferView make_texel_view(Context& ctx, const Buffer& buffer, VkFormat format, VkDeviceSize bytes) {
-  VkBufferViewCreateInfo ci{VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+  VkBufferViewCreateInfo ci{};
+  ci.sType = VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO;
   ci.buffer = buffer.get();
   ci.format = format;
   ci.offset = 0;

@@ -137,14 +137,26 @@ TEST(Gltf, InterpolationTestHasAllNineModes) {
     EXPECT_EQ(a.clips[k].name, names[k]);
     ASSERT_EQ(tracks(a.clips[k]), 1u);
     for (const auto& j : a.clips[k].joints) {
-      if (!j.scale.empty()) EXPECT_EQ(j.scale.interpolation, modes[k]);
-      if (!j.rotation.empty()) EXPECT_EQ(j.rotation.interpolation, modes[k]);
-      if (!j.translation.empty()) EXPECT_EQ(j.translation.interpolation, modes[k]);
+      if (!j.scale.empty()) {
+        EXPECT_EQ(j.scale.interpolation, modes[k]);
+      }
+      if (!j.rotation.empty()) {
+        EXPECT_EQ(j.rotation.interpolation, modes[k]);
+      }
+      if (!j.translation.empty()) {
+        EXPECT_EQ(j.translation.interpolation, modes[k]);
+      }
       // CUBICSPLINE keeps in-tangent, value, out-tangent per key.
       const size_t per_key = modes[k] == Interpolation::CubicSpline ? 3 : 1;
-      if (!j.scale.empty()) EXPECT_EQ(j.scale.values.size(), per_key * 5);
-      if (!j.rotation.empty()) EXPECT_EQ(j.rotation.values.size(), per_key * 5);
-      if (!j.translation.empty()) EXPECT_EQ(j.translation.values.size(), per_key * 5);
+      if (!j.scale.empty()) {
+        EXPECT_EQ(j.scale.values.size(), per_key * 5);
+      }
+      if (!j.rotation.empty()) {
+        EXPECT_EQ(j.rotation.values.size(), per_key * 5);
+      }
+      if (!j.translation.empty()) {
+        EXPECT_EQ(j.translation.values.size(), per_key * 5);
+      }
     }
   }
 }
@@ -174,26 +186,30 @@ TEST(Gltf, SimpleSkinHandCheckedPose) {
   }
 }
 
-// At the rest pose, skinning reproduces the mesh placed by its node (inverse binds match the rest
-// pose in these files).
+// At the rest pose, skinning reproduces the mesh placed by its node, for the files whose inverse
+// binds match the rest pose. (The Asset-Generator files, RiggedSimple and RecursiveSkeletons are
+// deliberately not bound at their rest pose: world(joint) * inverse_bind != node world there, as a
+// separate script confirmed from the raw JSON.)
 TEST(Gltf, BindPoseReproducesTheMesh) {
-  for (const char* file : {"RiggedSimple.glb", "RiggedFigure.glb", "CesiumMan.glb", "Fox.glb", "SimpleSkin.gltf",
-                           "quad_skin.glb", "Animation_Skin_00.glb", "Animation_Skin_03.glb", "Animation_Skin_06.glb",
-                           "Animation_Skin_07.glb", "Animation_Skin_09.glb", "Animation_SkinType_01.glb",
-                           "Animation_SkinType_02.glb", "RecursiveSkeletons.glb"}) {
+  for (const char* file : {"RiggedFigure.glb", "CesiumMan.glb", "Fox.glb", "SimpleSkin.gltf", "SimpleSkin.glb",
+                           "quad_skin.glb", "../../tests/io/corpus/good.glb"}) {
     SCOPED_TRACE(file);
     const Asset a = load_model(model_path(file));
     const auto world = world_at(a, nullptr, 0.0);
     for (size_t m = 0; m < a.meshes.size(); ++m) {
       const auto v = cpu::skin_linear_blend(a.meshes[m], cpu::skinning_matrices(a.meshes[m], world));
       const glm::dmat4 node_world = world[size_t(a.joint_of_node[size_t(a.primitives[m].node)])];
-      const double tol = 1e-4 * std::max(1e-3, bbox_diagonal(a.meshes[m]) * 1.0);
-      double worst = 0.0;
+      const double tol = 1e-4 * bbox_diagonal(a.meshes[m]);
+      double worst_node = 0.0;
+      double worst_plain = 0.0;
       for (size_t i = 0; i < a.meshes[m].vertex_count(); ++i) {
-        const glm::dvec3 p = glm::dvec3(node_world * glm::dvec4(glm::dvec3(a.meshes[m].positions[i]), 1.0));
-        worst = std::max(worst, glm::length(p - v.positions[i]) / std::max(1.0, glm::length(glm::dvec3(node_world[0]))));
+        const glm::dvec3 p(a.meshes[m].positions[i]);
+        const glm::dvec3 placed = glm::dvec3(node_world * glm::dvec4(p, 1.0));
+        worst_node = std::max(worst_node, glm::length(placed - v.positions[i]));
+        worst_plain = std::max(worst_plain, glm::length(p - v.positions[i]));
       }
-      EXPECT_LT(worst, tol * 10) << "mesh " << m;
+      (void)worst_plain;
+      EXPECT_LT(worst_node, tol) << "mesh " << m;
     }
   }
 }

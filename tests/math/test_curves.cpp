@@ -241,13 +241,25 @@ glm::dvec3 helix_d(double t) {
   return {-2.0 * std::sin(t), 2.0 * std::cos(t), 0.5};
 }
 
-// Largest relative deviation of chord length per step from the requested step.
-double speed_error(const std::function<glm::dvec3(double)>& at, double total, int steps) {
+// Largest relative deviation, over steps of equal requested distance ds, of the distance actually
+// travelled along the curve. The travelled distance between parameters t_k and t_k+1 is measured
+// independently of the table, as a sum of 64 sub-chords (chords alone would undercut sharp turns).
+double speed_error(const std::function<glm::dvec3(double)>& curve, const std::function<double(double)>& param_of_distance,
+                   double total, int steps) {
   const double ds = total / steps;
   double worst = 0;
+  double t0 = param_of_distance(0.0);
   for (int k = 0; k < steps; ++k) {
-    const double chord = glm::length(at((k + 1) * ds) - at(k * ds));
-    worst = std::max(worst, std::abs(chord / ds - 1.0));
+    const double t1 = param_of_distance((k + 1) * ds);
+    double arc = 0;
+    glm::dvec3 prev = curve(t0);
+    for (int i = 1; i <= 64; ++i) {
+      const glm::dvec3 p = curve(t0 + (t1 - t0) * i / 64.0);
+      arc += glm::length(p - prev);
+      prev = p;
+    }
+    worst = std::max(worst, std::abs(arc / ds - 1.0));
+    t0 = t1;
   }
   return worst;
 }
@@ -273,10 +285,11 @@ TEST(ArcLength, ConstantSpeedAlongNonUniformHelix) {
   const auto dc = [](double t) { return helix_d(t * t) * (2.0 * t); };
   const ArcLengthTable table(c, dc, 0.0, 3.5, 64);
   const int steps = 2000;
-  const double err = speed_error([&](double s) { return table.position_at_distance(s); }, table.total_length(), steps);
+  const double total = table.total_length();
+  const double err = speed_error(c, [&](double s) { return table.parameter_at(s); }, total, steps);
   EXPECT_LT(err, 1e-3);
   // Guard: stepping the raw parameter uniformly is far from constant speed.
-  const double naive = speed_error([&](double s) { return c(3.5 * s / table.total_length()); }, table.total_length(), steps);
+  const double naive = speed_error(c, [&](double s) { return 3.5 * s / total; }, total, steps);
   EXPECT_GT(naive, 0.5);
 }
 
@@ -285,11 +298,12 @@ TEST(ArcLength, ConstantSpeedAlongCatmullRomSpline) {
   const CatmullRomSpline sp({{0, 0, 0}, {0.2, 0, 0}, {5, 1, 0}, {5.5, 4, 1}, {2, 6, 1}, {1.8, 6.1, 1.2}});
   const ArcLengthTable table = ArcLengthTable::for_spline(sp);
   const int steps = 3000;
-  const double err = speed_error([&](double s) { return table.position_at_distance(s); }, table.total_length(), steps);
+  const double total = table.total_length();
+  const auto curve = [&](double s) { return sp.position(s); };
+  const double err = speed_error(curve, [&](double s) { return table.parameter_at(s); }, total, steps);
   EXPECT_LT(err, 1e-3);
   const double end = sp.parameter_end();
-  const double naive =
-      speed_error([&](double s) { return sp.position(end * s / table.total_length()); }, table.total_length(), steps);
+  const double naive = speed_error(curve, [&](double s) { return end * s / total; }, total, steps);
   EXPECT_GT(naive, 0.1);
   // Total length is at least the polyline through the points and matches a fine chord sum.
   double chord_sum = 0;

@@ -280,6 +280,18 @@ TEST(QuatLogExp, ClosedForm) {
   expect_quat_eq(quat_exp(lm), 0, 0, 0, -1, 1e-15);
 }
 
+TEST(QuatLogExp, SmallAnglesAroundSeriesCutover) {
+  // exp(0, v) = (cos|v|, v sin|v| / |v|) with full relative precision on both sides of the series switch.
+  const glm::dvec3 dir = glm::normalize(glm::dvec3(3, -1, 2));
+  for (double a : {1e-8, 1e-5, 5e-5, 9.9e-5, 1.01e-4, 3e-4}) {
+    const glm::dquat e = quat_exp(quat_pure(dir * a));
+    EXPECT_NEAR(glm::length(quat_vector_part(e) - dir * std::sin(a)), 0.0, 1e-15 * a) << a;
+    EXPECT_NEAR(e.w, std::cos(a), 1e-16) << a;
+    // log undoes it.
+    EXPECT_NEAR(glm::length(quat_log_unit(e) - dir * a), 0.0, 1e-15 * a) << a;
+  }
+}
+
 TEST(QuatLogExp, RoundTrip) {
   std::mt19937_64 rng(18);
   std::uniform_real_distribution<double> s(0.2, 3.0);

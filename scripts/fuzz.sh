@@ -1,0 +1,32 @@
+#!/bin/sh
+# Builds the libFuzzer importer target with clang (ASan + UBSan) and runs it for N seconds.
+#   scripts/fuzz.sh [SECONDS=60] [JOBS=1]
+# Seeds: tests/io/corpus (hand-made valid and malformed files) and the small sample models; the
+# growing corpus is kept in build-fuzz/corpus. Crashes land in build-fuzz/artifacts/; copy each
+# one into tests/io/corpus/crashers/ (the tests load every file there) and fix it.
+# SRC may point at another source tree (default: the repository this script is in).
+set -eu
+SECONDS_TO_RUN=${1:-60}
+JOBS=${2:-1}
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+SRC=${SRC:-$ROOT}
+BUILD=${BUILD:-$ROOT/build-fuzz}
+CLANG=${CLANG:-clang++-14}
+command -v "$CLANG" >/dev/null 2>&1 || CLANG=clang++
+cmake -S "$SRC" -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER="$CLANG" \
+  -DCMAKE_CXX_FLAGS="-fsanitize=address,undefined,fuzzer-no-link -fno-omit-frame-pointer" \
+  -DVKSKIN_FUZZ=ON -DVKSKIN_GPU=OFF -DVKSKIN_TESTS=OFF -DVKSKIN_BENCH=OFF >/dev/null
+cmake --build "$BUILD" -j"$(nproc)" --target vkskin_fuzz_import
+mkdir -p "$BUILD/corpus" "$BUILD/seeds" "$BUILD/artifacts"
+for f in "$ROOT"/tests/io/corpus/*.gl* "$ROOT"/tests/io/corpus/*.bvh "$ROOT"/data/models/*.gl*; do
+  [ -f "$f" ] && [ "$(wc -c <"$f")" -le 65536 ] && cp "$f" "$BUILD/seeds/"
+done
+head -c 60000 "$ROOT/data/models/test_freebvh.bvh" >"$BUILD/seeds/test_freebvh_head.bvh"
+cp "$ROOT"/tests/io/corpus/crashers/* "$BUILD/seeds/" 2>/dev/null || true
+PARALLEL=""
+[ "$JOBS" -gt 1 ] && PARALLEL="-jobs=$JOBS -workers=$JOBS"
+cd "$BUILD"  # libFuzzer writes fuzz-N.log files into the working directory with -jobs
+# shellcheck disable=SC2086
+UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 ASAN_OPTIONS=detect_leaks=1 \
+  "$BUILD/fuzz/vkskin_fuzz_import" "$BUILD/corpus" "$BUILD/seeds" -max_len=65536 -rss_limit_mb=2048 -timeout=10 \
+  -max_total_time="$SECONDS_TO_RUN" $PARALLEL -artifact_prefix="$BUILD/artifacts/" -print_final_stats=1

@@ -1,0 +1,227 @@
+// vkskin crowd: the crowd batch (W1 by default, or a file's character), frame after frame, with
+// throughput and a GPU-vs-CPU check of the last frame.
+#include "app/commands.hpp"
+#include "app/common.hpp"
+#include "app/crowd_check.hpp"
+#include "app/gpu_session.hpp"
+#include "app/stats.hpp"
+
+#include "cpu/reference.hpp"
+#include "model/error.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <unistd.h>
+
+namespace vkskin::app {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+struct FrameRecord {
+  std::vector<double> frame_ms, sample_ms, compose_ms, skin_ms;
+};
+
+class Progress {
+ public:
+  explicit Progress(uint32_t total) : total_(total), enabled_(isatty(STDERR_FILENO) != 0) {}
+  void update(uint32_t done) {
+    if (!enabled_) return;
+    const int width = 40;
+    const int filled = int(double(done) / total_ * width);
+    std::fprintf(stderr, "\r[%.*s%*s] %u/%u frames", filled, "########################################",
+                 width - filled, "", done, total_);
+    if (done == total_) std::fprintf(stderr, "\r%*s\r", width + 30, "");
+    std::fflush(stderr);
+  }
+
+ private:
+  uint32_t total_;
+  bool enabled_;
+};
+
+// Crowd layout: character c, frame k: SPEC section 5's time rule and grid, every skinned
+// primitive of the character an instance of its own.
+struct Crowd {
+  uint32_t characters = 0;
+  size_t joints = 0;
+  size_t vertices_per_character = 0;
+  double duration = 0.0;
+};
+
+void write_vertices(const std::string& path, const std::vector<CharacterVertices>& frame) {
+  // Layout (little-endian): "VKSKVTX1", u32 characters, u32 vertices per character, u32 has_normals,
+  // u32 reserved, then float32 [character][vertex] position xyz (+ normal xyz when has_normals).
+  std::string bytes = "VKSKVTX1";
+  const uint32_t vertices = frame.empty() ? 0u : uint32_t(frame[0].positions.size());
+  const uint32_t has_normals = !frame.empty() && !frame[0].normals.empty();
+  auto put = [&bytes](const void* p, size_t n) { bytes.append(static_cast<const char*>(p), n); };
+  const uint32_t header[4] = {uint32_t(frame.size()), vertices, has_normals, 0};
+  put(header, sizeof header);
+  for (const CharacterVertices& c : frame) {
+    for (size_t v = 0; v < c.positions.size(); ++v) {
+      put(&c.positions[v], 12);
+      if (has_normals) put(&c.normals[v], 12);
+    }
+  }
+  write_file_atomic(path, bytes);
+}
+
+nlohmann::ordered_json summary_json(const Summary& s) { return {{"median", s.median}, {"min", s.min}, {"max", s.max}}; }
+
+}  // namespace
+
+int run_crowd(const CrowdArgs& args) {
+  try {
+    io::Asset asset = load_asset_or_w1(args.file);
+    print_warnings(asset);
+    const std::optional<size_t> clip = resolve_clip(asset, args.clip);
+    Crowd crowd;
+    crowd.characters = args.instances;
+    crowd.joints = asset.skeleton.joint_count();
+    for (const SkinnedMesh& m : asset.meshes) crowd.vertices_per_character += m.vertex_count();
+    crowd.duration = clip ? asset.clips[*clip].duration : 0.0;
+    auto time_of = [&](uint32_t c, uint32_t frame) {
+      return crowd.duration > 0.0 ? w1_instance_time(c, frame, crowd.duration) : 0.0;
+    };
+
+    FrameRecord rec;
+    std::string device_name = "cpu reference (double precision, 1 thread)";
+    std::optional<ConformanceReport> check;
+    std::vector<CharacterVertices> last_frame;
+    Progress progress(args.frames);
+
+    if (args.backend == Backend::Gpu) {
+      GpuSession session(args.device, asset.file_name);
+      gpu::Evaluator& evaluator = session.evaluator();
+      device_name = session.context().device_name();
+      const GpuAsset uploaded = upload_asset(evaluator, asset);
+      const std::vector<uint32_t>& mesh_ids = uploaded.meshes;
+      const size_t per_character = std::max<size_t>(1, mesh_ids.size());
+      std::vector<gpu::Instance> instances(size_t(crowd.characters) * per_character);
+      for (uint32_t c = 0; c < crowd.characters; ++c) {
+        for (size_t m = 0; m < per_character; ++m) {
+          gpu::Instance& inst = instances[c * per_character + m];
+          inst.skeleton = uploaded.skeleton;
+          inst.clip = clip ? uploaded.clips[*clip] : gpu::kNoClip;
+          inst.mesh = mesh_ids.empty() ? gpu::kNoMesh : mesh_ids[m];
+          inst.world = w1_instance_world(c, crowd.characters);
+        }
+      }
+      gpu::FrameOptions options;
+      options.skinning = args.dual_quaternion ? gpu::SkinningMethod::DualQuaternion : gpu::SkinningMethod::LinearBlend;
+      options.skin_vertices = !mesh_ids.empty();
+      for (uint32_t frame = 0; frame < args.frames; ++frame) {
+        for (uint32_t c = 0; c < crowd.characters; ++c) {
+          for (size_t m = 0; m < per_character; ++m) instances[c * per_character + m].time = float(time_of(c, frame));
+        }
+        const gpu::Status status = evaluator.evaluate(instances, options);
+        if (!status) throw Error(asset.file_name + ": gpu frame " + std::to_string(frame), gpu::describe(status));
+        const gpu::FrameTimings& t = evaluator.timings();
+        rec.frame_ms.push_back(t.wall_ms);
+        rec.sample_ms.push_back(t.sample_ms);
+        rec.compose_ms.push_back(t.compose_ms);
+        rec.skin_ms.push_back(t.skin_ms);
+        progress.update(frame + 1);
+      }
+      if (args.check_instances > 0) {
+        check = check_crowd(evaluator, asset, clip, instances, per_character, args.check_instances,
+                            args.dual_quaternion);
+      }
+      if (!args.out.empty()) last_frame = read_crowd_vertices(evaluator, crowd.characters, per_character);
+      session.check_validation(asset.file_name);
+    } else {
+      const Clip* c = clip ? &asset.clips[*clip] : nullptr;
+      for (uint32_t frame = 0; frame < args.frames; ++frame) {
+        double sample = 0, compose = 0, skin = 0;
+        const auto frame_start = Clock::now();
+        const bool keep = frame + 1 == args.frames && !args.out.empty();
+        for (uint32_t ch = 0; ch < crowd.characters; ++ch) {
+          auto t0 = Clock::now();
+          const cpu::LocalPose pose = cpu::sample_clip(asset.skeleton, c, time_of(ch, frame), WrapMode::Clamp);
+          sample += ms_since(t0);
+          t0 = Clock::now();
+          const std::vector<glm::dmat4> world =
+              cpu::compose(asset.skeleton, pose, glm::dmat4(w1_instance_world(ch, crowd.characters)));
+          compose += ms_since(t0);
+          t0 = Clock::now();
+          CharacterVertices out;
+          for (const SkinnedMesh& m : asset.meshes) {
+            const std::vector<glm::dmat4> joints = cpu::skinning_matrices(m, world);
+            const cpu::SkinnedVertices v =
+                args.dual_quaternion ? cpu::skin_dual_quaternion(m, joints) : cpu::skin_linear_blend(m, joints);
+            if (keep) append_vertices(out, v);
+          }
+          skin += ms_since(t0);
+          if (keep) last_frame.push_back(std::move(out));
+        }
+        rec.frame_ms.push_back(ms_since(frame_start));
+        rec.sample_ms.push_back(sample);
+        rec.compose_ms.push_back(compose);
+        rec.skin_ms.push_back(skin);
+        progress.update(frame + 1);
+      }
+    }
+
+    const Summary frame = summarize(rec.frame_ms);
+    const Summary sample = summarize(rec.sample_ms), compose = summarize(rec.compose_ms), skin = summarize(rec.skin_ms);
+    const double joints = double(crowd.joints) * crowd.characters;
+    const double vertices = double(crowd.vertices_per_character) * crowd.characters;
+    const Summary joints_per_s = rate_per_s(joints, frame);
+    const Summary vertices_per_s = rate_per_s(vertices, frame);
+    const Summary skin_vertices_per_s = rate_per_s(vertices, skin);
+    const char* backend = args.backend == Backend::Gpu ? "gpu" : "cpu";
+
+    if (args.json) {
+      nlohmann::ordered_json j;
+      j["model"] = asset.file_name;
+      j["backend"] = backend;
+      j["device"] = device_name;
+      j["skinning"] = args.dual_quaternion ? "dual_quaternion" : "linear_blend";
+      j["instances"] = crowd.characters;
+      j["frames"] = args.frames;
+      j["joints_per_instance"] = crowd.joints;
+      j["vertices_per_instance"] = crowd.vertices_per_character;
+      j["frame_ms"] = summary_json(frame);
+      j["stage_ms"] = {{"sample", summary_json(sample)}, {"compose", summary_json(compose)}, {"skin", summary_json(skin)}};
+      j["joints_per_s"] = summary_json(joints_per_s);
+      j["skinned_vertices_per_s"] = summary_json(vertices_per_s);
+      j["skin_stage_vertices_per_s"] = summary_json(skin_vertices_per_s);
+      if (check) j["check"] = check->to_json();
+      std::printf("%s\n", j.dump(2).c_str());
+    } else {
+      std::printf("vkskin crowd: %s, %u instances x %zu joints x %zu vertices, %u frames, backend %s (%s), %s\n",
+                  asset.file_name.c_str(), crowd.characters, crowd.joints, crowd.vertices_per_character, args.frames,
+                  backend, device_name.c_str(), args.dual_quaternion ? "dual quaternion" : "linear blend");
+      std::printf("%-26s %12s %12s %12s\n", "per frame", "median", "min", "max");
+      auto row = [](const char* name, const Summary& s, const char* unit, double scale) {
+        std::printf("%-26s %12.3f %12.3f %12.3f %s\n", name, s.median * scale, s.min * scale, s.max * scale, unit);
+      };
+      row("frame (wall)", frame, "ms", 1.0);
+      const char* timing = args.backend == Backend::Gpu ? " (GPU timestamps)" : " (host clock)";
+      row((std::string("  sample") + timing).c_str(), sample, "ms", 1.0);
+      row((std::string("  compose") + timing).c_str(), compose, "ms", 1.0);
+      row((std::string("  skin") + timing).c_str(), skin, "ms", 1.0);
+      row("joints/s", joints_per_s, "M/s", 1e-6);
+      row("skinned vertices/s", vertices_per_s, "M/s", 1e-6);
+      row("  skin stage alone", skin_vertices_per_s, "M/s", 1e-6);
+      if (check) check->print(stdout);
+    }
+    if (!args.out.empty()) write_vertices(args.out, last_frame);
+    if (check && !check->pass()) {
+      return report_error(asset.file_name + ": GPU-vs-CPU check: outside the SPEC section 6 tolerances");
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    return report_error(e.what());
+  }
+}
+
+}  // namespace vkskin::app

@@ -1,0 +1,97 @@
+// vkskin eval: one pose of a file, exactly SPEC section 4.
+#include "app/commands.hpp"
+#include "app/common.hpp"
+#include "app/evaluate.hpp"
+#include "app/gpu_session.hpp"
+
+#include "model/error.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <iostream>
+
+namespace vkskin::app {
+namespace {
+
+nlohmann::ordered_json numbers(const std::vector<glm::dvec3>& v) {
+  nlohmann::ordered_json a = nlohmann::ordered_json::array();
+  for (const glm::dvec3& p : v) {
+    a.push_back(p.x);
+    a.push_back(p.y);
+    a.push_back(p.z);
+  }
+  return a;
+}
+
+std::string eval_json(const io::Asset& asset, std::optional<size_t> clip, double time, Backend backend,
+                      const AssetPose& pose) {
+  nlohmann::ordered_json j;
+  j["model"] = asset.file_name;
+  j["clip"] = clip ? nlohmann::ordered_json(*clip) : nlohmann::ordered_json(nullptr);
+  // An unnamed animation has a null name, as in the glTF JSON.
+  j["clip_name"] = clip && !asset.clips[*clip].name.empty() ? nlohmann::ordered_json(asset.clips[*clip].name)
+                                                             : nlohmann::ordered_json(nullptr);
+  j["time"] = time;
+  j["backend"] = backend == Backend::Gpu ? "gpu" : "cpu";
+  nlohmann::ordered_json nodes = nlohmann::ordered_json::array();
+  for (size_t n = 0; n < pose.node_world.size(); ++n) {
+    nlohmann::ordered_json node;
+    node["index"] = n;
+    node["name"] = asset.skeleton.names[asset.joint_of_node[n]];
+    nlohmann::ordered_json m = nlohmann::ordered_json::array();
+    for (int c = 0; c < 4; ++c) {
+      for (int r = 0; r < 4; ++r) m.push_back(pose.node_world[n][c][r]);
+    }
+    node["world"] = std::move(m);
+    nodes.push_back(std::move(node));
+  }
+  j["nodes"] = std::move(nodes);
+  nlohmann::ordered_json prims = nlohmann::ordered_json::array();
+  for (size_t p = 0; p < asset.primitives.size(); ++p) {
+    const io::SkinnedPrimitive& sp = asset.primitives[p];
+    const PrimitiveResult& r = pose.primitives[sp.mesh_index];
+    nlohmann::ordered_json o;
+    o["node"] = sp.node;
+    o["mesh"] = sp.mesh;
+    o["primitive"] = sp.primitive;
+    o["skin"] = sp.skin;
+    o["vertex_count"] = r.positions.size();
+    o["positions"] = numbers(r.positions);
+    o["normals"] = r.normals.empty() ? nlohmann::ordered_json(nullptr) : numbers(r.normals);
+    prims.push_back(std::move(o));
+  }
+  j["primitives"] = std::move(prims);
+  return j.dump() + "\n";
+}
+
+}  // namespace
+
+int run_eval(const EvalArgs& args) {
+  try {
+    io::Asset asset = io::load_model(args.file);
+    print_warnings(asset);
+    const std::optional<size_t> clip = resolve_clip(asset, args.clip);
+    AssetPose pose;
+    if (args.backend == Backend::Gpu) {
+      GpuSession session(args.device, asset.file_name);
+      const GpuAsset uploaded = upload_asset(session.evaluator(), asset);
+      pose = evaluate_gpu(session.evaluator(), uploaded, asset, clip, args.time, args.dual_quaternion);
+      session.check_validation(asset.file_name);
+    } else {
+      pose = evaluate_cpu(asset, clip, args.time, args.dual_quaternion);
+    }
+    const std::string json = eval_json(asset, clip, args.time, args.backend, pose);
+    if (args.out.empty()) {
+      std::fwrite(json.data(), 1, json.size(), stdout);
+      std::fflush(stdout);
+    } else {
+      write_file_atomic(args.out, json);
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    return report_error(e.what());
+  }
+}
+
+}  // namespace vkskin::app

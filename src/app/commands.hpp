@@ -1,0 +1,56 @@
+// The vkskin subcommands. Each returns the process exit status; errors are printed by
+// report_error (one line, SPEC section 8).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+namespace vkskin::app {
+
+enum class Backend { Cpu, Gpu };
+
+struct DeviceArgs {
+  std::string device;       // --device, else VKSKIN_DEVICE, else the default choice
+  bool validation = false;  // --validate: Khronos validation layer, messages on stderr
+};
+
+struct InfoArgs {
+  std::string file;
+};
+int run_info(const InfoArgs& args);
+
+struct EvalArgs {
+  std::string file;
+  std::optional<std::string> clip;
+  double time = 0.0;
+  Backend backend = Backend::Gpu;
+  std::string out;  // empty: stdout
+  bool dual_quaternion = false;
+  DeviceArgs device;
+};
+int run_eval(const EvalArgs& args);
+
+struct CrowdArgs {
+  std::string file;  // empty: the built-in W1 character
+  uint32_t instances = 1024;
+  uint32_t frames = 60;
+  Backend backend = Backend::Gpu;
+  std::optional<std::string> clip;
+  bool dual_quaternion = false;
+  bool json = false;
+  std::string out;  // last frame's skinned vertices (binary, README "crowd --out")
+  uint32_t check_instances = 8;  // GPU-vs-CPU check on this many instances of the last frame
+  DeviceArgs device;
+};
+int run_crowd(const CrowdArgs& args);
+
+struct ConformArgs {
+  std::string file;  // empty: W1
+  std::optional<std::string> clip;
+  bool dual_quaternion = false;
+  DeviceArgs device;
+};
+int run_conform(const ConformArgs& args);
+
+}  // namespace vkskin::app

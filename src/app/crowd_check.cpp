@@ -1,0 +1,42 @@
+#include "app/crowd_check.hpp"
+
+namespace vkskin::app {
+
+ConformanceReport check_crowd(const gpu::Evaluator& evaluator, const io::Asset& asset, std::optional<size_t> clip,
+                              std::span<const gpu::Instance> instances, size_t instances_per_character,
+                              uint32_t count, bool dual_quaternion) {
+  ConformanceReport report;
+  const size_t characters = instances.size() / instances_per_character;
+  count = uint32_t(std::min<size_t>(count, characters));
+  for (uint32_t k = 0; k < count; ++k) {
+    const size_t character = count == 1 ? 0 : k * (characters - 1) / (count - 1);
+    const uint32_t first = uint32_t(character * instances_per_character);
+    const gpu::Instance& instance = instances[first];
+    const AssetPose gpu_pose = read_gpu_pose(evaluator, asset, first);
+    // The GPU sampled the float time it was given; the reference takes the same value.
+    const AssetPose cpu_pose =
+        evaluate_cpu(asset, clip, double(instance.time), dual_quaternion, glm::dmat4(instance.world));
+    compare_pose(asset, gpu_pose, cpu_pose, "instance " + std::to_string(character), report);
+  }
+  return report;
+}
+
+void append_vertices(CharacterVertices& character, const cpu::SkinnedVertices& vertices) {
+  for (const glm::dvec3& p : vertices.positions) character.positions.emplace_back(p);
+  for (const glm::dvec3& n : vertices.normals) character.normals.emplace_back(n);
+}
+
+std::vector<CharacterVertices> read_crowd_vertices(const gpu::Evaluator& evaluator, uint32_t characters,
+                                                   size_t instances_per_character) {
+  std::vector<CharacterVertices> out(characters);
+  for (uint32_t c = 0; c < characters; ++c) {
+    for (size_t m = 0; m < instances_per_character; ++m) {
+      const gpu::SkinnedOutput v = evaluator.skinned_vertices(uint32_t(c * instances_per_character + m));
+      out[c].positions.insert(out[c].positions.end(), v.positions.begin(), v.positions.end());
+      out[c].normals.insert(out[c].normals.end(), v.normals.begin(), v.normals.end());
+    }
+  }
+  return out;
+}
+
+}  // namespace vkskin::app

@@ -1,0 +1,29 @@
+// The crowd command's GPU-vs-CPU check and its vertex output.
+#pragma once
+
+#include "app/compare.hpp"
+#include "cpu/reference.hpp"
+#include "gpu/evaluator.hpp"
+
+#include <optional>
+#include <span>
+#include <vector>
+
+namespace vkskin::app {
+
+// Checks `count` characters spread over the crowd (first and last included) of the last GPU
+// frame against the CPU reference at the same times and root transforms.
+ConformanceReport check_crowd(const gpu::Evaluator& evaluator, const io::Asset& asset, std::optional<size_t> clip,
+                              std::span<const gpu::Instance> instances, size_t instances_per_character,
+                              uint32_t count, bool dual_quaternion);
+
+// One character's skinned vertices, its primitives one after another.
+struct CharacterVertices {
+  std::vector<glm::vec3> positions;
+  std::vector<glm::vec3> normals;
+};
+void append_vertices(CharacterVertices& character, const cpu::SkinnedVertices& vertices);
+std::vector<CharacterVertices> read_crowd_vertices(const gpu::Evaluator& evaluator, uint32_t characters,
+                                                   size_t instances_per_character);
+
+}  // namespace vkskin::app

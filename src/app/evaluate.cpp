@@ -1,0 +1,66 @@
+#include "app/evaluate.hpp"
+
+#include "cpu/reference.hpp"
+#include "model/error.hpp"
+
+namespace vkskin::app {
+
+AssetPose evaluate_cpu(const io::Asset& asset, std::optional<size_t> clip, double time, bool dual_quaternion,
+                       const glm::dmat4& root) {
+  const Clip* c = clip ? &asset.clips[*clip] : nullptr;
+  const cpu::LocalPose pose = cpu::sample_clip(asset.skeleton, c, time, WrapMode::Clamp);
+  const std::vector<glm::dmat4> world = cpu::compose(asset.skeleton, pose, root);
+  AssetPose out;
+  for (int32_t joint : asset.joint_of_node) out.node_world.push_back(world[joint]);
+  for (const SkinnedMesh& mesh : asset.meshes) {
+    const std::vector<glm::dmat4> joints = cpu::skinning_matrices(mesh, world);
+    cpu::SkinnedVertices v =
+        dual_quaternion ? cpu::skin_dual_quaternion(mesh, joints) : cpu::skin_linear_blend(mesh, joints);
+    out.primitives.push_back({std::move(v.positions), std::move(v.normals)});
+  }
+  return out;
+}
+
+GpuAsset upload_asset(gpu::Evaluator& evaluator, const io::Asset& asset) {
+  GpuAsset uploaded;
+  uploaded.skeleton = evaluator.add_skeleton(asset.skeleton);
+  for (const Clip& clip : asset.clips) uploaded.clips.push_back(evaluator.add_clip(uploaded.skeleton, clip));
+  for (const SkinnedMesh& mesh : asset.meshes) uploaded.meshes.push_back(evaluator.add_mesh(uploaded.skeleton, mesh));
+  return uploaded;
+}
+
+AssetPose evaluate_gpu(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                       std::optional<size_t> clip, double time, bool dual_quaternion) {
+  gpu::Instance instance;
+  instance.skeleton = uploaded.skeleton;
+  instance.clip = clip ? uploaded.clips[*clip] : gpu::kNoClip;
+  instance.time = float(time);
+  std::vector<gpu::Instance> instances;
+  for (uint32_t mesh : uploaded.meshes) {
+    instance.mesh = mesh;
+    instances.push_back(instance);
+  }
+  if (instances.empty()) instances.push_back(instance);  // pose only
+  gpu::FrameOptions options;
+  options.skinning = dual_quaternion ? gpu::SkinningMethod::DualQuaternion : gpu::SkinningMethod::LinearBlend;
+  options.skin_vertices = !uploaded.meshes.empty();
+  const gpu::Status status = evaluator.evaluate(instances, options);
+  if (!status) throw Error(asset.file_name + ": gpu", gpu::describe(status));
+  return read_gpu_pose(evaluator, asset, 0);
+}
+
+AssetPose read_gpu_pose(const gpu::Evaluator& evaluator, const io::Asset& asset, uint32_t first) {
+  AssetPose out;
+  const std::vector<glm::mat4> world = evaluator.joint_world(first);
+  for (int32_t joint : asset.joint_of_node) out.node_world.push_back(glm::dmat4(world[joint]));
+  for (size_t m = 0; m < asset.meshes.size(); ++m) {
+    const gpu::SkinnedOutput skinned = evaluator.skinned_vertices(first + uint32_t(m));
+    PrimitiveResult result;
+    for (const glm::vec3& p : skinned.positions) result.positions.emplace_back(p);
+    for (const glm::vec3& n : skinned.normals) result.normals.emplace_back(n);
+    out.primitives.push_back(std::move(result));
+  }
+  return out;
+}
+
+}  // namespace vkskin::app

@@ -1,0 +1,44 @@
+// One asset evaluated at one time on either backend, in file order (what `eval` and `conform`
+// report). Both backends answer from the same validated Asset.
+#pragma once
+
+#include "gpu/evaluator.hpp"
+#include "io/asset.hpp"
+
+#include <glm/glm.hpp>
+
+#include <optional>
+#include <vector>
+
+namespace vkskin::app {
+
+struct PrimitiveResult {
+  std::vector<glm::dvec3> positions;
+  std::vector<glm::dvec3> normals;  // empty when the mesh has none
+};
+
+struct AssetPose {
+  std::vector<glm::dmat4> node_world;  // file node (glTF) / file joint (BVH) order
+  std::vector<PrimitiveResult> primitives;  // parallel to Asset::meshes
+};
+
+AssetPose evaluate_cpu(const io::Asset& asset, std::optional<size_t> clip, double time, bool dual_quaternion = false,
+                       const glm::dmat4& root = glm::dmat4(1.0));
+
+// The asset's skeleton, clips and meshes uploaded once to an evaluator.
+struct GpuAsset {
+  uint32_t skeleton = 0;
+  std::vector<uint32_t> clips;   // parallel to Asset::clips
+  std::vector<uint32_t> meshes;  // parallel to Asset::meshes
+};
+GpuAsset upload_asset(gpu::Evaluator& evaluator, const io::Asset& asset);
+
+// One pose on the GPU: one instance per skinned primitive (an instance skins one mesh).
+AssetPose evaluate_gpu(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                       std::optional<size_t> clip, double time, bool dual_quaternion = false);
+
+// Reads back one character of the last GPU frame: instances first .. first + meshes - 1 hold its
+// skinned primitives in Asset::meshes order (instance `first` alone when it has no mesh).
+AssetPose read_gpu_pose(const gpu::Evaluator& evaluator, const io::Asset& asset, uint32_t first);
+
+}  // namespace vkskin::app

@@ -1,0 +1,85 @@
+// vkskin: command-line front end (CLI11). See README "Command line".
+#include "app/commands.hpp"
+#include "app/common.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <map>
+
+using namespace vkskin::app;
+
+namespace {
+
+void add_device_options(CLI::App* cmd, DeviceArgs& device) {
+  cmd->add_option("--device", device.device, "Vulkan device: index or name substring (default: $VKSKIN_DEVICE, else a GPU, else lavapipe)");
+  cmd->add_flag("--validate", device.validation, "Enable the Khronos validation layer; any message is an error");
+}
+
+const std::map<std::string, Backend> kBackends = {{"cpu", Backend::Cpu}, {"gpu", Backend::Gpu}};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"vkskin: skeletal animation and skinning on Vulkan compute, with a CPU reference"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "vkskin 0.1.0");
+
+  InfoArgs info;
+  CLI::App* info_cmd = app.add_subcommand("info", "Skeletons, clips and meshes of a glTF/BVH file");
+  info_cmd->add_option("FILE", info.file, "glTF (.gltf/.glb) or BVH file")->required();
+
+  EvalArgs eval;
+  CLI::App* eval_cmd = app.add_subcommand("eval", "One pose of a file as JSON (SPEC section 4)");
+  eval_cmd->add_option("FILE", eval.file, "glTF (.gltf/.glb) or BVH file")->required();
+  eval_cmd->add_option("--clip", eval.clip, "Animation index or name (default 0)");
+  eval_cmd->add_option("--time", eval.time, "Time in seconds (clamped to the clip)")->required()->allow_extra_args(false);
+  eval_cmd->add_option("--backend", eval.backend, "cpu or gpu (default gpu)")
+      ->transform(CLI::CheckedTransformer(kBackends, CLI::ignore_case));
+  eval_cmd->add_option("--out", eval.out, "Write the JSON here instead of stdout");
+  eval_cmd->add_flag("--dqs", eval.dual_quaternion, "Dual quaternion skinning instead of linear blend");
+  add_device_options(eval_cmd, eval.device);
+
+  CrowdArgs crowd;
+  CLI::App* crowd_cmd = app.add_subcommand("crowd", "Evaluate a crowd for several frames and report throughput");
+  crowd_cmd->add_option("FILE", crowd.file, "glTF/BVH file (default: the built-in W1 character)");
+  crowd_cmd->add_option("--instances", crowd.instances, "Number of characters (default 1024)")->check(CLI::Range(1u, 1u << 22));
+  crowd_cmd->add_option("--frames", crowd.frames, "Frames to evaluate (default 60)")->check(CLI::Range(1u, 1u << 20));
+  crowd_cmd->add_option("--backend", crowd.backend, "gpu or cpu (default gpu)")
+      ->transform(CLI::CheckedTransformer(kBackends, CLI::ignore_case));
+  crowd_cmd->add_option("--clip", crowd.clip, "Animation index or name (default 0)");
+  crowd_cmd->add_flag("--dqs", crowd.dual_quaternion, "Dual quaternion skinning instead of linear blend");
+  crowd_cmd->add_flag("--json", crowd.json, "Print the summary as one JSON object");
+  crowd_cmd->add_option("--out", crowd.out, "Write the last frame's skinned vertices (binary, see README)");
+  crowd_cmd->add_option("--check", crowd.check_instances, "Instances of the last frame checked against the CPU reference (default 8, 0 = none)");
+  add_device_options(crowd_cmd, crowd.device);
+
+  ConformArgs conform;
+  CLI::App* conform_cmd = app.add_subcommand("conform", "GPU vs CPU reference error report (SPEC section 6)");
+  conform_cmd->add_option("FILE", conform.file, "glTF/BVH file (default: the built-in W1 character)");
+  conform_cmd->add_option("--clip", conform.clip, "Animation index or name (default: every animation)");
+  conform_cmd->add_flag("--dqs", conform.dual_quaternion, "Dual quaternion skinning instead of linear blend");
+  add_device_options(conform_cmd, conform.device);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::string what = e.what();
+    for (char& c : what) {
+      if (c == '\n') c = ' ';
+    }
+    return report_error("command line: " + what);
+  }
+
+  if (info_cmd->parsed()) return run_info(info);
+  if (eval_cmd->parsed()) return run_eval(eval);
+  if (crowd_cmd->parsed()) return run_crowd(crowd);
+  if (conform_cmd->parsed()) return run_conform(conform);
+  return kExitError;
+}

@@ -1,0 +1,227 @@
+// GPU vs CPU reference (SPEC 6) on W1, randomized assets, mixed batches and split batches.
+#include "test_util.hpp"
+
+namespace vkskin::test {
+namespace {
+
+using gpu::Instance;
+
+std::vector<Instance> w1_crowd(uint32_t skeleton, uint32_t clip, uint32_t mesh, size_t count, size_t frame, double duration) {
+  std::vector<Instance> out(count);
+  for (size_t i = 0; i < count; ++i) {
+    out[i].skeleton = skeleton;
+    out[i].clip = clip;
+    out[i].mesh = mesh;
+    out[i].time = float(w1_instance_time(i, frame, duration));
+    out[i].world = w1_instance_world(i, count);
+  }
+  return out;
+}
+
+class Conformance : public GpuTest {};
+
+TEST_F(Conformance, W1ManyTimesLinearBlend) {
+  gpu::Evaluator& ev = make_evaluator();
+  const Character w1 = make_w1_character();
+  const uint32_t s = ev.add_skeleton(w1.skeleton);
+  const uint32_t c = ev.add_clip(s, w1.clip);
+  const uint32_t m = ev.add_mesh(s, w1.mesh);
+  // 64 instances x 4 frames: 256 distinct times across the clip, on the W1 grid.
+  for (size_t frame : {0, 17, 45, 119}) {
+    const auto batch = w1_crowd(s, c, m, 64, frame, w1.clip.duration);
+    expect_pass(gpu::run_conformance(ev, batch));
+  }
+}
+
+TEST_F(Conformance, W1DualQuaternion) {
+  gpu::Evaluator& ev = make_evaluator();
+  const Character w1 = make_w1_character();
+  const uint32_t s = ev.add_skeleton(w1.skeleton);
+  const uint32_t c = ev.add_clip(s, w1.clip);
+  const uint32_t m = ev.add_mesh(s, w1.mesh);
+  gpu::ConformanceOptions o;
+  o.frame.skinning = gpu::SkinningMethod::DualQuaternion;
+  expect_pass(gpu::run_conformance(ev, w1_crowd(s, c, m, 48, 7, w1.clip.duration), o));
+}
+
+}  // namespace
+}  // namespace vkskin::test
+
+namespace vkskin::test {
+namespace {
+
+struct RandomCase {
+  uint32_t joints, depth, roots, influences, vertices;
+  bool shuffle, tangents;
+};
+
+// Key times of a clip's tracks, for instances placed exactly on keys.
+std::vector<float> some_key_times(const Clip& c) {
+  std::vector<float> out;
+  for (const JointTracks& jt : c.joints) {
+    if (!jt.rotation.empty()) out.push_back(jt.rotation.times[jt.rotation.times.size() / 2]);
+    if (!jt.translation.empty()) out.push_back(jt.translation.times.back());
+    if (!jt.scale.empty()) out.push_back(jt.scale.times.front());
+  }
+  return out;
+}
+
+// Times before the first key, exactly on keys, inside, after the last key, and looping
+// (forwards, backwards, several periods), at several speeds.
+std::vector<gpu::Instance> varied_instances(Random& rng, uint32_t skeleton, uint32_t clip, uint32_t mesh, const Clip& c,
+                                            uint32_t count) {
+  const std::vector<float> keys = some_key_times(c);
+  std::vector<gpu::Instance> out;
+  for (uint32_t i = 0; i < count; ++i) {
+    gpu::Instance inst;
+    inst.skeleton = skeleton;
+    inst.clip = clip;
+    inst.mesh = mesh;
+    inst.world = glm::translate(glm::mat4(1.0f), rng.vec3(-20, 20)) * glm::mat4_cast(rng.rotation());
+    switch (i % 6) {
+      case 0: inst.time = -0.7f; break;
+      case 1: inst.time = keys.empty() ? 0.0f : keys[rng.index(uint32_t(keys.size()))]; break;
+      case 2: inst.time = float(rng.uniform(0.0, c.duration)); break;
+      case 3: inst.time = c.duration + 1.5f; break;
+      case 4:
+        inst.time = float(rng.uniform(-3.0 * c.duration, 5.0 * c.duration));
+        inst.wrap = WrapMode::Loop;
+        break;
+      case 5:
+        inst.time = float(rng.uniform(0.0, 4.0));
+        inst.speed = rng.chance(0.5) ? -1.3f : 0.5f;
+        inst.wrap = rng.chance(0.5) ? WrapMode::Loop : WrapMode::Clamp;
+        break;
+    }
+    out.push_back(inst);
+  }
+  return out;
+}
+
+class RandomizedConformance : public GpuTest {
+ protected:
+  // Adds every case's skeleton, clip and mesh to one evaluator and returns one mixed batch
+  // (interleaved skeletons, rest-pose and pose-only instances included).
+  std::vector<gpu::Instance> build(gpu::Evaluator& ev, const std::vector<RandomCase>& cases, uint32_t seed,
+                                   const ClipShape& shape = {}) {
+    Random rng(seed);
+    std::vector<std::vector<gpu::Instance>> per_case;
+    for (const RandomCase& rc : cases) {
+      const Skeleton s = random_skeleton(rng, rc.joints, rc.depth, rc.roots, rc.shuffle);
+      const Clip c = random_clip(rng, s, shape);
+      const SkinnedMesh m = random_mesh(rng, s, rc.vertices, rc.influences, true, rc.tangents);
+      const uint32_t sid = ev.add_skeleton(s);
+      const uint32_t cid = ev.add_clip(sid, c);
+      const uint32_t mid = ev.add_mesh(sid, m);
+      auto batch = varied_instances(rng, sid, cid, mid, ev.clip(cid), 12);
+      batch[0].clip = gpu::kNoClip;  // rest pose
+      batch[1].mesh = gpu::kNoMesh;  // pose only
+      per_case.push_back(std::move(batch));
+    }
+    std::vector<gpu::Instance> mixed;
+    for (size_t k = 0; k < 12; ++k)
+      for (auto& b : per_case) mixed.push_back(b[k]);
+    return mixed;
+  }
+};
+
+const std::vector<RandomCase> kCases = {
+    {1, 1, 1, 1, 50, false, false},     {7, 4, 2, 3, 200, true, true},       {64, 12, 3, 4, 500, false, false},
+    {130, 64, 5, 8, 300, true, false},  {1024, 64, 4, 16, 400, false, true}, {300, 30, 1, 12, 100, true, false},
+};
+
+TEST_F(RandomizedConformance, MixedBatchLinearBlend) {
+  gpu::Evaluator& ev = make_evaluator();
+  const auto batch = build(ev, kCases, 1234);
+  expect_pass(gpu::run_conformance(ev, batch));
+}
+
+TEST_F(RandomizedConformance, MixedBatchDualQuaternion) {
+  gpu::Evaluator& ev = make_evaluator();
+  const auto batch = build(ev, kCases, 99);
+  gpu::ConformanceOptions o;
+  o.frame.skinning = gpu::SkinningMethod::DualQuaternion;
+  expect_pass(gpu::run_conformance(ev, batch, o));
+}
+
+TEST_F(RandomizedConformance, UniformKeysUseRateLookup) {
+  gpu::Evaluator& ev = make_evaluator();
+  ClipShape shape;
+  shape.uniform_keys = true;
+  shape.max_keys = 40;
+  const auto batch = build(ev, {{64, 10, 2, 4, 200, false, false}, {200, 40, 3, 6, 100, true, false}}, 7, shape);
+  expect_pass(gpu::run_conformance(ev, batch));
+}
+
+TEST_F(RandomizedConformance, ManySeeds) {
+  for (uint32_t seed = 1; seed <= 4; ++seed) {
+    gpu::Evaluator& ev = make_evaluator();
+    Random rng(seed * 17);
+    std::vector<RandomCase> cases;
+    for (int k = 0; k < 4; ++k) {
+      const uint32_t joints = 1 + rng.index(1024);
+      cases.push_back({joints, 1 + rng.index(64), 1 + rng.index(5), 1 + rng.index(16), 1 + rng.index(300),
+                       rng.chance(0.5), rng.chance(0.3)});
+    }
+    const auto batch = build(ev, cases, seed);
+    gpu::ConformanceOptions o;
+    o.frame.skinning = seed % 2 ? gpu::SkinningMethod::LinearBlend : gpu::SkinningMethod::DualQuaternion;
+    expect_pass(gpu::run_conformance(ev, batch, o));
+  }
+}
+
+TEST_F(RandomizedConformance, LevelBarrierSchemeAgrees) {
+  gpu::EvaluatorOptions opt;
+  opt.compose = gpu::ComposeScheme::WorkgroupPerInstance;
+  gpu::Evaluator& ev = make_evaluator(opt);
+  const auto batch = build(ev, kCases, 555);
+  expect_pass(gpu::run_conformance(ev, batch));
+}
+
+TEST_F(RandomizedConformance, SmallBindingsSplitIntoPasses) {
+  gpu::EvaluatorOptions opt;
+  opt.max_binding_bytes = 96 * 1024;  // forces many passes; the 1024-joint skeleton still fits one
+  gpu::Evaluator& ev = make_evaluator(opt);
+  const auto batch = build(ev, kCases, 4321);
+  const auto report = gpu::run_conformance(ev, batch);
+  expect_pass(report);
+  EXPECT_GT(ev.timings().passes, 5u);
+}
+
+TEST_F(RandomizedConformance, PoseOnlyBeyond128MiB) {
+  gpu::Evaluator& ev = make_evaluator();
+  Random rng(77);
+  const Skeleton s = random_skeleton(rng, 1024, 64, 3);
+  const Clip c = random_clip(rng, s);
+  const uint32_t sid = ev.add_skeleton(s);
+  const uint32_t cid = ev.add_clip(sid, c);
+  // 2200 instances x 1024 joints x 64 bytes = 137 MiB of joint matrices (> maxStorageBufferRange).
+  std::vector<gpu::Instance> batch(2200);
+  for (uint32_t i = 0; i < batch.size(); ++i) {
+    batch[i].skeleton = sid;
+    batch[i].clip = cid;
+    batch[i].time = float(i) * 0.01f;
+    batch[i].wrap = WrapMode::Loop;
+    batch[i].world = glm::translate(glm::mat4(1.0f), glm::vec3(float(i % 40), 0.0f, float(i / 40)));
+  }
+  gpu::ConformanceOptions o;
+  o.frame.skin_vertices = false;
+  o.instance_stride = 97;
+  const auto report = gpu::run_conformance(ev, batch, o);
+  expect_pass(report);
+  EXPECT_GE(ev.timings().passes, 2u);
+  EXPECT_GT(ev.timings().joints * 64, uint64_t(ctx->properties().limits.maxStorageBufferRange));
+  // Instances 2134 and 2231 - 97 lie beyond the first binding's 128 MiB and are among those checked.
+  EXPECT_EQ(report.instances_checked, (batch.size() + 96) / 97);
+}
+
+TEST_F(RandomizedConformance, TangentsAndManyInfluences) {
+  gpu::Evaluator& ev = make_evaluator();
+  const auto batch = build(ev, {{40, 8, 1, 16, 500, false, true}, {40, 8, 2, 13, 300, true, true}}, 31337);
+  const auto report = gpu::run_conformance(ev, batch);
+  expect_pass(report);
+  EXPECT_GT(report.tangents.count, 0u);
+}
+
+}  // namespace
+}  // namespace vkskin::test
