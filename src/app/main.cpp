@@ -6,6 +6,7 @@
 
 #include <cstdio>
 #include <map>
+#include <set>
 
 using namespace vkskin::app;
 
@@ -61,6 +62,11 @@ int main(int argc, char** argv) {
   conform_cmd->add_flag("--dqs", conform.dual_quaternion, "Dual quaternion skinning instead of linear blend");
   add_device_options(conform_cmd, conform.device);
 
+  const std::set<std::string> commands = {"info", "eval", "crowd", "conform"};
+  if (argc > 1 && argv[1][0] != '-' && commands.count(argv[1]) == 0) {
+    return report_error(std::string("command line: '") + argv[1] +
+                        "': unknown command (info, eval, crowd, conform; see --help)");
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

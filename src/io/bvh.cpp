@@ -257,7 +257,7 @@ Asset Parser::run() {
     fail(nt.line, "frame count " + shown(nt.text) + " is not a positive integer");
   }
   // Every frame needs at least one byte per channel: bound the count by the file size.
-  const double max_frames = channel_count_ == 0 ? 1e7 : double(s_.size()) / double(channel_count_);
+  const double max_frames = channel_count_ == 0 ? double(s_.size()) + 1.0 : double(s_.size()) / double(channel_count_);
   if (frames_d > max_frames) {
     fail(nt.line, "frame count " + shown(nt.text) + " is more than the file can hold");
   }

@@ -24,6 +24,10 @@ using detail::at;
 namespace fs = std::filesystem;
 
 constexpr int kMaxJsonDepth = 64;
+// Limits against amplification (a mesh used by many skinned nodes is copied per node; every clip
+// has a slot per node). Far above the sample models (RecursiveSkeletons: 3360 vertices, 924 nodes).
+constexpr uint64_t kMaxClipJoints = uint64_t(1) << 21;
+constexpr uint64_t kMaxSkinnedSlots = uint64_t(1) << 26;  // vertices x influence slots, all primitives
 
 std::string first_line(const std::string& s) {
   std::string out = s.substr(0, s.find('\n'));
@@ -442,7 +446,6 @@ class Importer {
     asset_.warnings.push_back(at(file_, item) + ": " + problem);
   }
 
-  void check_buffers();
   // Byte range [offset, offset + length) of bufferView `view`, checked against its buffer.
   const tinygltf::BufferView& view_checked(int view, const std::string& item) const;
   AccessorData read_accessor(int index, const std::string& use, const AccessorRule& rule) const;
@@ -459,17 +462,11 @@ class Importer {
   const tinygltf::Model& m_;
   std::string file_;
   uint64_t total_bytes_;
+  uint64_t skinned_slots_ = 0;
   Asset asset_;
   std::vector<std::vector<int32_t>> skin_nodes_;      // per skin: joint node indices
   std::vector<std::vector<glm::mat4>> skin_inverse_;  // per skin
 };
-
-void Importer::check_buffers() {
-  for (size_t i = 0; i < m_.buffers.size(); ++i) {
-    // tinygltf checks byteLength against the data it loaded; the real size is data.size().
-    (void)i;
-  }
-}
 
 const tinygltf::BufferView& Importer::view_checked(int view, const std::string& item) const {
   if (view < 0 || size_t(view) >= m_.bufferViews.size()) {
@@ -570,8 +567,15 @@ AccessorData Importer::read_accessor(int index, const std::string& use, const Ac
   if (a.bufferView >= 0) {
     read_elements(item, a.bufferView, a.byteOffset, a.count, a.componentType, components, a.normalized,
                   out.values.data());
-  } else if (a.byteOffset != 0) {
-    fail(item, "byteOffset without a bufferView");
+  } else {
+    if (a.byteOffset != 0) {
+      fail(item, "byteOffset without a bufferView");
+    }
+    // Zero-filled accessor: bound its size by the file's (4 bytes per component).
+    if (uint64_t(a.count) * uint64_t(components) > total_bytes_ / 4 + 1024) {
+      fail(item, "count " + std::to_string(a.count) + " without a bufferView is more than the file's " +
+                     std::to_string(total_bytes_) + " bytes can justify");
+    }
   }
   if (a.sparse.isSparse) {
     const std::string sitem = item + " sparse";
@@ -878,6 +882,11 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
   if (slots > 4096) {
     fail(item, "too many influence sets");
   }
+  skinned_slots_ += uint64_t(count) * (slots + 8);
+  if (skinned_slots_ > kMaxSkinnedSlots) {
+    fail(where, "skinned primitives exceed the limit of " + std::to_string(kMaxSkinnedSlots) +
+                    " vertex influence slots in all");
+  }
   mesh.influences_per_vertex = uint32_t(slots);
   mesh.joint_indices.assign(count * slots, 0);
   mesh.weights.assign(count * slots, 0.0f);
@@ -924,7 +933,6 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
   sp.mesh_index = asset_.meshes.size();
   asset_.meshes.push_back(std::move(mesh));
   asset_.primitives.push_back(sp);
-  (void)where;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1052,6 +1060,12 @@ Clip Importer::build_clip(int index) {
 }
 
 void Importer::build_clips() {
+  // Each clip holds one JointTracks per node: bound animations x nodes (a small file could ask for
+  // millions of empty animations over thousands of nodes).
+  if (uint64_t(m_.animations.size()) * uint64_t(m_.nodes.size()) > kMaxClipJoints) {
+    fail("animations", std::to_string(m_.animations.size()) + " animations x " + std::to_string(m_.nodes.size()) +
+                           " nodes exceed the limit of " + std::to_string(kMaxClipJoints) + " animated node slots");
+  }
   for (size_t a = 0; a < m_.animations.size(); ++a) {
     asset_.clips.push_back(build_clip(int(a)));
   }
@@ -1060,7 +1074,14 @@ void Importer::build_clips() {
 Asset Importer::run() {
   asset_.file_name = file_;
   asset_.format = SourceFormat::Gltf;
-  check_buffers();
+  for (const std::string& ext : m_.extensionsRequired) {
+    if (ext == "KHR_draco_mesh_compression" || ext == "EXT_meshopt_compression") {
+      fail("extensionsRequired", ext + " (compressed geometry) is not supported");
+    }
+    if (ext != "KHR_mesh_quantization" && ext.rfind("KHR_materials_", 0) != 0 && ext.rfind("KHR_texture_", 0) != 0) {
+      warn("extensionsRequired", ext + " is not supported; loading without it");
+    }
+  }
   build_nodes();
   build_meshes();
   build_clips();
@@ -1096,9 +1117,8 @@ Asset Importer::run() {
   return std::move(asset_);
 }
 
-Asset parse(const uint8_t* data, size_t size, const std::string& file, const fs::path& base_dir, bool binary,
-            uint64_t extra_bytes_limit) {
-  (void)extra_bytes_limit;
+// Buffer sizes: every range check below uses buffer.data.size(), the bytes actually loaded.
+Asset parse(const uint8_t* data, size_t size, const std::string& file, const fs::path& base_dir, bool binary) {
   if (size > detail::kMaxFileBytes) {
     throw Error(at(file, "file"), "too large");
   }
@@ -1159,7 +1179,7 @@ Asset parse(const uint8_t* data, size_t size, const std::string& file, const fs:
 
 Asset load_gltf_memory(const uint8_t* data, size_t size, const std::string& file_name, const fs::path& base_dir,
                        bool binary) {
-  return parse(data, size, file_name, base_dir, binary, 0);
+  return parse(data, size, file_name, base_dir, binary);
 }
 
 Asset load_gltf(const fs::path& path) {
@@ -1173,7 +1193,7 @@ Asset load_gltf(const fs::path& path) {
   }
   fs::path dir = path.parent_path();
   if (dir.empty()) dir = ".";
-  return parse(bytes.data(), bytes.size(), file, dir, binary, 0);
+  return parse(bytes.data(), bytes.size(), file, dir, binary);
 }
 
 }  // namespace vkskin::io

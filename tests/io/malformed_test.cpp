@@ -104,27 +104,55 @@ TEST(Malformed, EveryTruncationIsClean) {
   }
 }
 
-// Fuzzer findings (tests/io/corpus/crashers/): each must load or fail with a vkskin::Error.
-TEST(Malformed, FuzzCrashersAreHandled) {
-  const auto dir = corpus_path("crashers");
-  if (!std::filesystem::exists(dir)) GTEST_SKIP() << "no crashers kept";
+// Fuzzer findings (tests/io/corpus/crashers/ and fuzz/): each must load or fail with a vkskin::Error.
+TEST(Malformed, FuzzFindingsAreHandled) {
   size_t n = 0;
-  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
-    SCOPED_TRACE(entry.path().filename().string());
-    const auto bytes = read_bytes(entry.path());
-    const std::string name = entry.path().filename().string();
-    for (int kind = 0; kind < 3; ++kind) {
-      try {
-        if (kind == 2) {
-          (void)load_bvh_memory(reinterpret_cast<const char*>(bytes.data()), bytes.size(), name);
-        } else {
-          (void)load_gltf_memory(bytes.data(), bytes.size(), name, {}, kind == 1);
+  for (const char* folder : {"crashers", "fuzz"}) {
+    const auto dir = corpus_path(folder);
+    if (!std::filesystem::exists(dir)) continue;
+    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+      SCOPED_TRACE(entry.path().filename().string());
+      const auto bytes = read_bytes(entry.path());
+      const std::string name = entry.path().filename().string();
+      for (int kind = 0; kind < 3; ++kind) {
+        try {
+          if (kind == 2) {
+            (void)load_bvh_memory(reinterpret_cast<const char*>(bytes.data()), bytes.size(), name);
+          } else {
+            (void)load_gltf_memory(bytes.data(), bytes.size(), name, {}, kind == 1);
+          }
+        } catch (const vkskin::Error& e) {
+          EXPECT_EQ(std::string(e.what()).rfind(name + ": ", 0), 0u) << e.what();
         }
-      } catch (const vkskin::Error& e) {
-        EXPECT_EQ(std::string(e.what()).rfind(name + ": ", 0), 0u) << e.what();
       }
+      ++n;
     }
-    ++n;
   }
   EXPECT_GT(n, 0u);
+}
+
+TEST(Malformed, AmplificationIsBounded) {
+  // 3000 empty nodes and 1000 empty animations in about 30 KB: 3 million node slots.
+  std::string doc = R"({"asset":{"version":"2.0"},"nodes":[)";
+  for (int i = 0; i < 3000; ++i) doc += i ? ",{}" : "{}";
+  doc += R"(],"animations":[)";
+  for (int i = 0; i < 1000; ++i) doc += std::string(i ? "," : "") + R"({"channels":[],"samplers":[]})";
+  doc += "]}";
+  try {
+    (void)load_gltf_memory(reinterpret_cast<const uint8_t*>(doc.data()), doc.size(), "amp.gltf", {}, false);
+    FAIL() << "no error";
+  } catch (const vkskin::Error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("amp.gltf: animations: ", 0), 0u) << e.what();
+  }
+}
+
+TEST(Malformed, CompressedGeometryIsRefused) {
+  const std::string doc = R"({"asset":{"version":"2.0"},"extensionsUsed":["KHR_draco_mesh_compression"],
+    "extensionsRequired":["KHR_draco_mesh_compression"],"nodes":[{}]})";
+  try {
+    (void)load_gltf_memory(reinterpret_cast<const uint8_t*>(doc.data()), doc.size(), "draco.gltf", {}, false);
+    FAIL() << "no error";
+  } catch (const vkskin::Error& e) {
+    EXPECT_EQ(std::string(e.what()).rfind("draco.gltf: extensionsRequired: ", 0), 0u) << e.what();
+  }
 }

@@ -112,3 +112,46 @@ d = embedded(); d["nodes"][0]["mesh"] = 3; write_gltf("mesh_oob.gltf", d)
 d = embedded(); d["accessors"][0]["bufferView"] = 17; write_gltf("bufferview_index_oob.gltf", d)
 write("deep_json.gltf", b'{"asset":{"version":"2.0"},"extras":' + b'[' * 100000 + b']' * 100000 + b'}')
 write("not_json.gltf", b'{"asset": {"version": "2.0"}, "nodes": [ {')
+
+# --- BVH ---------------------------------------------------------------------------------------
+TWO_JOINT = """HIERARCHY
+ROOT Base
+{
+\tOFFSET 1.0 2.0 3.0
+\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+\tJOINT Arm
+\t{
+\t\tOFFSET 0.0 10.0 0.0
+\t\tCHANNELS 3 Xrotation Yrotation Zrotation
+\t\tEnd Site
+\t\t{
+\t\t\tOFFSET 0.0 5.0 0.0
+\t\t}
+\t}
+}
+MOTION
+Frames: 3
+Frame Time: 0.5
+0 0 0 0 0 0 0 0 0
+5 0 0 90 0 0 0 0 0
+0 0 0 0 0 0 90 0 90
+"""
+
+def w(name, text):
+    with open(os.path.join(HERE, name), 'w') as f:
+        f.write(text)
+
+good = TWO_JOINT
+w('two_joint.bvh', good)
+w('bvh_missing_brace.bvh', good.replace("\tJOINT Arm\n\t{", "\tJOINT Arm\n", 1))
+w('bvh_bad_channel.bvh', good.replace("Xrotation Yrotation Zrotation", "Xrotation Wrotation Zrotation"))
+w('bvh_channel_count.bvh', good.replace("CHANNELS 3", "CHANNELS 9"))
+w('bvh_truncated_motion.bvh', good[:good.rfind('0 0 0 0 0 0 90')] + "0 0 0 0\n")
+w('bvh_nan_value.bvh', good.replace("5 0 0 90", "5 nan 0 90"))
+w('bvh_bad_number.bvh', good.replace("5 0 0 90", "5 0x 0 90"))
+w('bvh_zero_frame_time.bvh', good.replace("Frame Time: 0.5", "Frame Time: 0"))
+w('bvh_no_motion.bvh', good[:good.find('MOTION')])
+w('bvh_not_bvh.bvh', "hello world\n")
+w('bvh_huge_frames.bvh', good.replace("Frames: 3", "Frames: 99999999999"))
+w('bvh_deep.bvh', "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\n" + "JOINT j\n{\nOFFSET 0 0 0\n" * 1000 + "}\n" * 1001 +
+  "MOTION\nFrames: 1\nFrame Time: 1\n\n")

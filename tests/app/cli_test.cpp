@@ -1,0 +1,146 @@
+// The command line as a user meets it: help, errors (SPEC section 8), eval's JSON shape
+// (SPEC section 4), crowd's summary and output file.
+#include "cli.hpp"
+
+#include <cstring>
+
+using namespace vkskin::cli_test;
+namespace fs = std::filesystem;
+
+namespace {
+
+TEST(Cli, HelpOnEveryCommand) {
+  for (const char* command : {"", "info", "eval", "crowd", "conform"}) {
+    const CliRun run = run_vkskin(std::string(command) + " --help");
+    EXPECT_EQ(run.status, 0) << command;
+    EXPECT_NE(run.out.find("Usage"), std::string::npos) << command;
+  }
+}
+
+TEST(Cli, EvalJsonHasTheSpecShape) {
+  const CliRun run = run_vkskin("eval " + model("Fox.glb") + " --clip Walk --time 0.25 --backend cpu");
+  ASSERT_EQ(run.status, 0) << run.err;
+  const nlohmann::json j = nlohmann::json::parse(run.out);
+  EXPECT_EQ(j["model"], "Fox.glb");
+  EXPECT_EQ(j["clip"], 1);
+  EXPECT_EQ(j["clip_name"], "Walk");
+  EXPECT_EQ(j["time"], 0.25);
+  EXPECT_EQ(j["backend"], "cpu");
+  ASSERT_EQ(j["nodes"].size(), 26u);
+  EXPECT_EQ(j["nodes"][3]["index"], 3);
+  EXPECT_EQ(j["nodes"][3]["world"].size(), 16u);
+  ASSERT_EQ(j["primitives"].size(), 1u);
+  const nlohmann::json& p = j["primitives"][0];
+  EXPECT_EQ(p["vertex_count"], 1728);
+  EXPECT_EQ(p["positions"].size(), 3u * 1728u);
+  EXPECT_TRUE(p["normals"].is_null());  // Fox has no NORMAL
+  for (const char* key : {"node", "mesh", "primitive", "skin"}) EXPECT_TRUE(p[key].is_number_integer()) << key;
+}
+
+TEST(Cli, EvalWithoutAnimationGivesRestPoseAndNullClip) {
+  const CliRun run = run_vkskin("eval " + model("quad_skin.glb") + " --time 0 --backend cpu");
+  ASSERT_EQ(run.status, 0) << run.err;
+  const nlohmann::json j = nlohmann::json::parse(run.out);
+  EXPECT_TRUE(j["clip"].is_null());
+  EXPECT_TRUE(j["clip_name"].is_null());
+  expect_one_error(run_vkskin("eval " + model("quad_skin.glb") + " --clip 0 --time 0 --backend cpu"),
+                   "quad_skin.glb");
+}
+
+TEST(Cli, EvalAcceptsNegativeTimeAndClampsIt) {
+  const CliRun before = run_vkskin("eval " + model("CesiumMan.glb") + " --time -0.2 --backend cpu");
+  const CliRun start = run_vkskin("eval " + model("CesiumMan.glb") + " --time 0 --backend cpu");
+  ASSERT_EQ(before.status, 0) << before.err;
+  ASSERT_EQ(start.status, 0) << start.err;
+  const nlohmann::json a = nlohmann::json::parse(before.out), b = nlohmann::json::parse(start.out);
+  EXPECT_EQ(a["time"], -0.2);
+  EXPECT_EQ(a["nodes"], b["nodes"]);  // CesiumMan's keys start at 0.0417 s: both clamp to the first key
+}
+
+TEST(Cli, EvalOutWritesTheFileAndNothingOnStdout) {
+  const fs::path out = scratch_dir() / "pose.json";
+  const CliRun run = run_vkskin("eval " + model("RiggedSimple.glb") + " --time 1 --backend cpu --out '" + out.string() + "'");
+  ASSERT_EQ(run.status, 0) << run.err;
+  EXPECT_TRUE(run.out.empty());
+  EXPECT_EQ(nlohmann::json::parse(read_text(out))["nodes"].size(), 5u);
+  EXPECT_EQ(std::distance(fs::directory_iterator(out.parent_path()), fs::directory_iterator{}), 1);  // no temp left
+}
+
+TEST(Cli, FailuresLeaveNoOutputFile) {
+  const fs::path dir = scratch_dir();
+  const fs::path bad = dir / "broken.glb";
+  std::ofstream(bad, std::ios::binary) << "glTF\x02\0\0\0garbage";
+  const fs::path out = dir / "pose.json";
+  expect_one_error(run_vkskin("eval '" + bad.string() + "' --time 0 --backend cpu --out '" + out.string() + "'"),
+                   "broken.glb");
+  expect_one_error(run_vkskin("eval " + model("CesiumMan.glb") + " --clip 3 --time 0 --backend cpu --out '" +
+                              out.string() + "'"),
+                   "--clip 3");
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir), fs::directory_iterator{}), 1);  // only broken.glb
+  expect_one_error(run_vkskin("eval " + model("CesiumMan.glb") + " --time 0 --backend cpu --out '" +
+                              (dir / "missing" / "pose.json").string() + "'"),
+                   "missing/pose.json");
+}
+
+TEST(Cli, ErrorsAreOneLineNamingTheFile) {
+  expect_one_error(run_vkskin("info /nonexistent/model.glb"), "model.glb");
+  expect_one_error(run_vkskin("info " + model("../SOURCES.md")), "SOURCES.md");
+  expect_one_error(run_vkskin("eval " + model("CesiumMan.glb") + " --clip nosuch --time 0 --backend cpu"), "nosuch");
+  expect_one_error(run_vkskin("eval " + model("CesiumMan.glb") + " --backend cpu"), "--time");
+  expect_one_error(run_vkskin("eval " + model("CesiumMan.glb") + " --time 0 --backend metal"), "metal");
+  expect_one_error(run_vkskin("crowd --instances 0"), "instances");
+  expect_one_error(run_vkskin("frobnicate"), "frobnicate");
+  for (const fs::directory_entry& entry : fs::directory_iterator(VKSKIN_CORPUS_DIR)) {
+    const CliRun run = run_vkskin("info '" + entry.path().string() + "'");
+    if (run.status == 0) continue;  // the corpus also keeps valid regression inputs
+    SCOPED_TRACE(entry.path().filename().string());
+    expect_one_error(run, entry.path().filename().string());
+  }
+}
+
+TEST(Cli, MissingVulkanDeviceSuggestsTheCpuBackend) {
+  expect_one_error(run_vkskin("eval " + model("CesiumMan.glb") + " --time 0 --device no-such-device-xyz"),
+                   "--backend cpu");
+}
+
+TEST(Cli, CrowdJsonReportsThroughputAndAPassingCheck) {
+  const CliRun run = run_vkskin("crowd --instances 20 --frames 3 --json --validate");
+  ASSERT_EQ(run.status, 0) << run.err;
+  const nlohmann::json j = nlohmann::json::parse(run.out);
+  EXPECT_EQ(j["instances"], 20);
+  EXPECT_EQ(j["joints_per_instance"], 64);
+  EXPECT_EQ(j["vertices_per_instance"], 5000);
+  EXPECT_GT(j["frame_ms"]["median"].get<double>(), 0.0);
+  EXPECT_GT(j["skinned_vertices_per_s"]["median"].get<double>(), 0.0);
+  EXPECT_EQ(j["check"]["cases"], 8);
+  EXPECT_EQ(j["check"]["pass"], true);
+}
+
+TEST(Cli, CrowdOutWritesTheDocumentedLayout) {
+  const fs::path out = scratch_dir() / "crowd.bin";
+  for (const char* backend : {"gpu", "cpu"}) {
+    const CliRun run = run_vkskin(std::string("crowd --instances 3 --frames 2 --backend ") + backend + " --out '" +
+                               out.string() + "'");
+    ASSERT_EQ(run.status, 0) << run.err;
+    const std::string bytes = read_text(out);
+    ASSERT_GE(bytes.size(), 24u);
+    EXPECT_EQ(bytes.substr(0, 8), "VKSKVTX1");
+    uint32_t header[4];
+    std::memcpy(header, bytes.data() + 8, sizeof header);
+    EXPECT_EQ(header[0], 3u);
+    EXPECT_EQ(header[1], 5000u);
+    EXPECT_EQ(header[2], 1u);
+    EXPECT_EQ(bytes.size(), 24u + 3u * 5000u * 24u);
+  }
+}
+
+TEST(Cli, CrowdOnAFileAndOnTheCpu) {
+  const CliRun gpu = run_vkskin("crowd " + model("CesiumMan.glb") + " --instances 8 --frames 2 --dqs --validate");
+  ASSERT_EQ(gpu.status, 0) << gpu.err;
+  EXPECT_NE(gpu.out.find("result: PASS"), std::string::npos) << gpu.out;
+  const CliRun cpu = run_vkskin("crowd --instances 2 --frames 2 --backend cpu");
+  ASSERT_EQ(cpu.status, 0) << cpu.err;
+  EXPECT_NE(cpu.out.find("skinned vertices/s"), std::string::npos);
+}
+
+}  // namespace
