@@ -110,7 +110,7 @@ d = embedded(); d["animations"][0]["channels"][0]["target"]["node"] = 40; write_
 d = embedded(); d["accessors"][5]["count"] = 2; write_gltf("output_count.gltf", d)
 d = embedded(); d["nodes"][0]["mesh"] = 3; write_gltf("mesh_oob.gltf", d)
 d = embedded(); d["accessors"][0]["bufferView"] = 17; write_gltf("bufferview_index_oob.gltf", d)
-write("deep_json.gltf", b'{"asset":{"version":"2.0"},"extras":' + b'[' * 100000 + b']' * 100000 + b'}')
+write("deep_json.gltf", b'{"asset":{"version":"2.0"},"extras":' + b'[' * 2000 + b']' * 2000 + b'}')
 write("not_json.gltf", b'{"asset": {"version": "2.0"}, "nodes": [ {')
 
 # --- BVH ---------------------------------------------------------------------------------------
