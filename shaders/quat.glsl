@@ -15,18 +15,34 @@ vec3 quat_rotate(vec4 q, vec3 v) {
   return v + q.w * t + cross(q.xyz, t);
 }
 
-// Spherical linear interpolation on the shorter arc; near-parallel inputs use normalized lerp
-// (the same threshold as slerp_shortest in math/quat.hpp).
-vec4 slerp_shortest(vec4 a, vec4 b, float u) {
-  float cos_theta = dot(a, b);
-  if (cos_theta < 0.0) {
-    b = -b;
-    cos_theta = -cos_theta;
+// Spherical linear interpolation on the shorter arc, without trigonometry: Mesa lowers acos/atan
+// to low-degree polynomials (errors of 1e-5..1e-3 rad on lavapipe). The weights sin(u t)/sin(t)
+// are the series in (cos t - 1) of Eberly, "A Fast and Accurate Algorithm for Computing SLERP"
+// (2011), 8 terms; arcs wider than 90 degrees are first halved at the exact midpoint, keeping
+// cos t >= 0.7 where the weights' error is below 5e-9.
+float slerp_weight(float u, float x_minus_1) {
+  float s = 1.0;
+  for (int i = 8; i >= 1; --i) {
+    float fi = float(i);
+    s = 1.0 + ((u * u / (fi * (2.0 * fi + 1.0))) - fi / (2.0 * fi + 1.0)) * x_minus_1 * s;
   }
-  if (cos_theta > 1.0 - 1e-6) return normalize(a * (1.0 - u) + b * u);
-  float theta = acos(cos_theta);
-  float sin_theta = sin(theta);
-  return a * (sin((1.0 - u) * theta) / sin_theta) + b * (sin(u * theta) / sin_theta);
+  return u * s;
+}
+
+vec4 slerp_shortest(vec4 a, vec4 b, float u) {
+  if (dot(a, b) < 0.0) b = -b;
+  if (dot(a, b) < 0.7071) {
+    vec4 mid = normalize(a + b);
+    if (u < 0.5) {
+      b = mid;
+      u = 2.0 * u;
+    } else {
+      a = mid;
+      u = 2.0 * u - 1.0;
+    }
+  }
+  float x_minus_1 = dot(a, b) - 1.0;
+  return normalize(a * slerp_weight(1.0 - u, x_minus_1) + b * slerp_weight(u, x_minus_1));
 }
 
 // Cubic Hermite segment, tangents already scaled by the key interval (glTF 2.0 Appendix C).

@@ -563,6 +563,12 @@ struct Evaluator::Impl {
     std::copy(cursor, cursor + kFrameBufferCount, pass.end);
     passes.push_back(pass);
     std::copy(cursor, cursor + kFrameBufferCount, totals);
+    // Memory first: a batch that cannot fit the device is reported as such, whatever else it exceeds.
+    uint64_t frame_bytes = 0;
+    for (uint32_t b = 0; b < kFrameBufferCount; ++b) frame_bytes += totals[b];
+    if (asset_bytes() + frame_bytes > ctx.device_local_heap_size()) {
+      return fail(StatusCode::OutOfDeviceMemory, UINT32_MAX, VK_ERROR_OUT_OF_DEVICE_MEMORY);
+    }
     for (uint32_t b = 0; b < 3; ++b) {
       if (totals[b] / 16 > max_texel_elements) return fail(StatusCode::BatchTooLarge);
     }

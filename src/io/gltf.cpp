@@ -4,6 +4,7 @@
 
 #include "io/detail.hpp"
 #include "math/quat.hpp"
+#include "math/rotation.hpp"
 
 #include <nlohmann/json.hpp>
 #include <tiny_gltf.h>
@@ -634,39 +635,19 @@ Transform Importer::node_rest(int index, const tinygltf::Node& node) {
     glm::dmat4 mat;
     for (int c = 0; c < 4; ++c)
       for (int r = 0; r < 4; ++r) mat[c][r] = node.matrix[size_t(c * 4 + r)];
-    if (std::abs(mat[0][3]) > 1e-6 || std::abs(mat[1][3]) > 1e-6 || std::abs(mat[2][3]) > 1e-6 ||
-        std::abs(mat[3][3] - 1.0) > 1e-6) {
-      fail(item, "matrix is not affine (last row is not 0 0 0 1)");
+    const TrsDecomposition<double> trs = decompose_trs(mat, 1e-6);
+    if (trs.projective) fail(item, "matrix is not affine (last row is not 0 0 0 1)");
+    if (trs.scale.x == 0.0 || trs.scale.y == 0.0 || trs.scale.z == 0.0) {
+      warn(item, "matrix is singular; the zero-scale axis is rebuilt orthogonally");
     }
-    glm::dvec3 scale(glm::length(glm::dvec3(mat[0])), glm::length(glm::dvec3(mat[1])),
-                     glm::length(glm::dvec3(mat[2])));
-    glm::dmat3 r3(mat);
-    if (glm::determinant(r3) < 0.0) {
-      scale.x = -scale.x;
+    // glTF requires decomposable node matrices; say so when one is not (its shear is dropped).
+    if (trs.shear > 1e-4) {
+      warn(item, "matrix has shear that translation/rotation/scale cannot represent (column cosine " +
+                     num(trs.shear) + ")");
     }
-    if (scale.x == 0.0 || scale.y == 0.0 || scale.z == 0.0) {
-      // A degenerate matrix: keep the scale, use an identity rotation.
-      warn(item, "matrix is singular; decomposed with identity rotation");
-      t.translation = glm::vec3(glm::dvec3(mat[3]));
-      t.scale = glm::vec3(scale);
-      return t;
-    }
-    for (int c = 0; c < 3; ++c) r3[c] /= scale[c];
-    glm::dquat q = glm::normalize(glm::quat_cast(r3));
-    const glm::dmat4 back = trs_matrix(glm::dvec3(mat[3]), q, scale);
-    double err = 0.0;
-    double mag = 0.0;
-    for (int c = 0; c < 4; ++c)
-      for (int r = 0; r < 4; ++r) {
-        err = std::max(err, std::abs(back[c][r] - mat[c][r]));
-        mag = std::max(mag, std::abs(mat[c][r]));
-      }
-    if (err > 1e-4 * std::max(1.0, mag)) {
-      warn(item, "matrix has shear that translation/rotation/scale cannot represent (max error " + num(err) + ")");
-    }
-    t.translation = glm::vec3(glm::dvec3(mat[3]));
-    t.rotation = glm::quat(q);
-    t.scale = glm::vec3(scale);
+    t.translation = glm::vec3(trs.translation);
+    t.rotation = glm::quat(trs.rotation);
+    t.scale = glm::vec3(trs.scale);
     return t;
   }
   if (!node.translation.empty()) {

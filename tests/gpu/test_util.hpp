@@ -75,6 +75,7 @@ class Random {
 inline Skeleton random_skeleton(Random& rng, uint32_t joints, uint32_t depth, uint32_t roots, bool shuffle = false) {
   roots = std::max(1u, std::min(roots, joints));
   depth = std::max(1u, std::min(depth, joints - roots + 1));
+  if (depth == 1) roots = joints;  // a forest of depth 1 is all roots
   std::vector<int32_t> parents(joints), level(joints);
   for (uint32_t j = 0; j < roots; ++j) parents[j] = -1, level[j] = 1;
   uint32_t j = roots;
