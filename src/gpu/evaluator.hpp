@@ -99,7 +99,10 @@ std::string describe(const Status& status);  // message plus instance and VkResu
 struct FrameTimings {
   bool gpu_valid = false;  // false when the queue has no timestamps
   double sample_ms = 0.0, compose_ms = 0.0, skin_ms = 0.0, gpu_total_ms = 0.0;
-  double wall_ms = 0.0;    // host time from recording to fence signalled
+  double wall_ms = 0.0;    // host time of evaluate(): checks, table upload, recording, submit, wait
+  double upload_ms = 0.0;  // host: validating the batch and writing the instance/chunk tables
+  double record_ms = 0.0;  // host: recording the command buffer
+  double submit_wait_ms = 0.0;  // host: vkQueueSubmit until the fence signalled
   uint32_t passes = 0;     // storage-range splits of the last batch
   uint32_t instances = 0;
   uint64_t joints = 0, vertices = 0;
