@@ -53,4 +53,15 @@ struct ConformArgs {
 };
 int run_conform(const ConformArgs& args);
 
+struct BenchArgs {
+  bool json = false;
+  uint32_t frames = 7;   // measured frames per workload
+  uint32_t warmup = 2;   // frames run first and discarded
+  std::string workloads = "W1,W2,W3";
+  std::string w3_model;  // empty: data/models/CesiumMan.glb of the source tree
+  bool cold_start_child = false;  // hidden: the child process that cold_start_ms times
+  DeviceArgs device;
+};
+int run_bench(const BenchArgs& args);
+
 }  // namespace vkskin::app

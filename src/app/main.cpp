@@ -62,10 +62,21 @@ int main(int argc, char** argv) {
   conform_cmd->add_flag("--dqs", conform.dual_quaternion, "Dual quaternion skinning instead of linear blend");
   add_device_options(conform_cmd, conform.device);
 
-  const std::set<std::string> commands = {"info", "eval", "crowd", "conform"};
+  BenchArgs bench;
+  CLI::App* bench_cmd = app.add_subcommand("bench", "Benchmark workloads W1, W2, W3 (SPEC sections 5 and 7)");
+  bench_cmd->add_flag("--json", bench.json, "Print one JSON object (SPEC section 7) instead of the table");
+  bench_cmd->add_option("--frames", bench.frames, "Measured frames per workload (default 7)")->check(CLI::Range(1u, 10000u));
+  bench_cmd->add_option("--warmup", bench.warmup, "Warm-up frames per workload, discarded (default 2)")->check(CLI::Range(0u, 10000u));
+  bench_cmd->add_option("--workloads", bench.workloads, "Comma-separated subset of W1,W2,W3 (default all)");
+  bench_cmd->add_option("--w3-model", bench.w3_model, "Model of W3 (default: data/models/CesiumMan.glb)");
+  // The child process whose spawn-to-exit time is cold_start_ms; not for users.
+  bench_cmd->add_flag("--cold-start-child", bench.cold_start_child)->group("");
+  add_device_options(bench_cmd, bench.device);
+
+  const std::set<std::string> commands = {"info", "eval", "crowd", "conform", "bench"};
   if (argc > 1 && argv[1][0] != '-' && commands.count(argv[1]) == 0) {
     return report_error(std::string("command line: '") + argv[1] +
-                        "': unknown command (info, eval, crowd, conform; see --help)");
+                        "': unknown command (info, eval, crowd, conform, bench; see --help)");
   }
   try {
     app.parse(argc, argv);
@@ -87,5 +98,6 @@ int main(int argc, char** argv) {
   if (eval_cmd->parsed()) return run_eval(eval);
   if (crowd_cmd->parsed()) return run_crowd(crowd);
   if (conform_cmd->parsed()) return run_conform(conform);
+  if (bench_cmd->parsed()) return run_bench(bench);
   return kExitError;
 }
