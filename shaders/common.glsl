@@ -27,20 +27,16 @@ struct InstanceRec {
   mat4 world;        // instance root transform
 };
 
-// Up to 16 instances of one mesh, skinned by one row of workgroups (thread per vertex).
+// Up to 16 instances of one mesh, skinned by one row of workgroups (thread per vertex). The chunk
+// table (GpuChunk in src/gpu/evaluator.cpp) is read through texels, CHUNK_TEXELS uvec4 per chunk:
+//   0: vertex_base (texel of vertex 0 in `vertices`), vertex_count, influence_base (texel of
+//      vertex 0 in influence_joints/weights), influence_groups (texels per vertex, 4 slots each)
+//   1: skinmat_r (absolute texel of instance 0's skinning matrices), skinmat_step (texels between
+//      instances), vertex_w (vec4 index of instance 0's vertex 0 in vertices_out, pass-relative),
+//      vertex_step
+//   2: count (instances in this chunk)
 #define CHUNK_INSTANCES 16
-struct ChunkRec {
-  uint vertex_base;      // texel index of vertex 0 in `vertices`
-  uint vertex_count;
-  uint vertex_stride;    // texels per vertex: position, then normal, then tangent when present
-  uint attributes;       // bit 0 normals, bit 1 tangents
-  uint influence_base;   // texel index of vertex 0 in influence_joints / influence_weights
-  uint influence_groups; // texels per vertex (4 slots each)
-  uint count;            // instances in this chunk
-  uint out_stride;       // vec4 per output vertex
-  uint skinmat_r[CHUNK_INSTANCES];
-  uint vertex_w[CHUNK_INSTANCES];
-};
+#define CHUNK_TEXELS 3
 
 layout(std430, set = 0, binding = 0) readonly buffer Instances { InstanceRec instances[]; };
 layout(set = 0, binding = 1) uniform isamplerBuffer parents;
@@ -60,7 +56,7 @@ layout(set = 0, binding = 14) uniform samplerBuffer vertices;
 layout(set = 0, binding = 15) uniform usamplerBuffer influence_joints;
 layout(set = 0, binding = 16) uniform samplerBuffer influence_weights;
 layout(std430, set = 0, binding = 17) writeonly buffer VerticesOut { vec4 vertices_out[]; };
-layout(std430, set = 0, binding = 18) readonly buffer Chunks { ChunkRec chunks[]; };
+layout(set = 0, binding = 18) uniform usamplerBuffer chunk_table;
 layout(set = 0, binding = 19) uniform isamplerBuffer levels;
 
 layout(push_constant) uniform Push {
@@ -70,8 +66,9 @@ layout(push_constant) uniform Push {
   uint group_count;
 } pc;
 
-// Texels per skin joint in skinmat (linear blend: 3 rows of J, 3 rows of inverse(J3)^T;
-// dual quaternion: real, dual, 3 columns of the stretch).
-#define SKINMAT_TEXELS 6
+// Texels per skin joint in skinmat: linear blend, the 3 rows of J = world * inverse_bind; dual
+// quaternion, real, dual and the 3 columns of the polar stretch.
+#define SKINMAT_TEXELS_LB 3u
+#define SKINMAT_TEXELS_DQ 5u
 
 #endif

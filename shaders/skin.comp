@@ -1,70 +1,76 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Stage 3: skinning. One thread per vertex looping over the up to 16 instances of its chunk, so
-// the vertex's attributes and influences are fetched once per instance from cache-warm texels and
-// each output is one 16-byte store per attribute (shared/LAVAPIPE.md). Output is world space.
+// Stage 3: skinning. One thread per vertex looping over the up to 16 instances of its chunk: the
+// vertex's attributes and influences are fetched once and reused for every instance; per
+// instance the only per-lane reads are the influencing joints' skinning matrices (texel gathers,
+// the cheap per-lane read on lavapipe, shared/LAVAPIPE.md). Output is world space.
+//
+// Each mesh layout is its own pipeline (specialization constants below): with the influence count
+// and attributes known, the loops unroll and the branches vanish, which halved the time on
+// lavapipe compared with run-time loop bounds (README, Performance).
 #include "common.glsl"
 #include "quat.glsl"
 
 layout(constant_id = 1) const uint DUAL_QUATERNION = 0;
+// Texels of 4 influence slots per vertex; 0 = read from the chunk table (meshes beyond 16 slots).
+layout(constant_id = 2) const uint INFLUENCE_GROUPS = 1;
+layout(constant_id = 3) const bool HAS_NORMALS = true;
+layout(constant_id = 4) const bool HAS_TANGENTS = false;
+const uint SKINMAT_TEXELS = DUAL_QUATERNION != 0u ? SKINMAT_TEXELS_DQ : SKINMAT_TEXELS_LB;
+const uint VERTEX_TEXELS = 1u + (HAS_NORMALS ? 1u : 0u) + (HAS_TANGENTS ? 1u : 0u);
+const uint MAX_GROUPS = INFLUENCE_GROUPS == 0u ? 64u : INFLUENCE_GROUPS;
 
 vec4 skinmat(uint i) { return texelFetch(skinmat_in, int(i)); }
 
 void main() {
-  uint c = pc.group_base + gl_WorkGroupID.y;
+  uint c = (pc.group_base + gl_WorkGroupID.y) * CHUNK_TEXELS;
   uint v = gl_GlobalInvocationID.x;
-  uint vertex_count = chunks[c].vertex_count;
+  uvec4 mesh = texelFetch(chunk_table, int(c));
+  uvec4 places = texelFetch(chunk_table, int(c + 1u));
+  uint vertex_count = mesh.y;
   if (v >= vertex_count) return;
-  uint stride = chunks[c].vertex_stride;
-  uint attributes = chunks[c].attributes;
-  bool has_normal = (attributes & 1u) != 0u;
-  bool has_tangent = (attributes & 2u) != 0u;
-  uint groups = chunks[c].influence_groups;
-  uint ibase = chunks[c].influence_base + v * groups;
-  uint count = chunks[c].count;
-  uint out_stride = chunks[c].out_stride;
+  uint groups = INFLUENCE_GROUPS == 0u ? mesh.w : INFLUENCE_GROUPS;
+  uint ibase = mesh.z + v * groups;
+  uint count = texelFetch(chunk_table, int(c + 2u)).x;
 
-  uint vb = chunks[c].vertex_base + v * stride;
+  uint vb = mesh.x + v * VERTEX_TEXELS;
   vec4 position = vec4(texelFetch(vertices, int(vb)).xyz, 1.0);
-  vec3 normal = has_normal ? texelFetch(vertices, int(vb + 1u)).xyz : vec3(0.0);
-  vec4 tangent = has_tangent ? texelFetch(vertices, int(vb + (has_normal ? 2u : 1u))) : vec4(0.0);
+  vec3 normal = HAS_NORMALS ? texelFetch(vertices, int(vb + 1u)).xyz : vec3(0.0);
+  vec4 tangent = HAS_TANGENTS ? texelFetch(vertices, int(vb + (HAS_NORMALS ? 2u : 1u))) : vec4(0.0);
+  // Loaded once for all instances (a dynamic group count reloads them per instance).
+  uvec4 joints0 = texelFetch(influence_joints, int(ibase));
+  vec4 weights0 = texelFetch(influence_weights, int(ibase));
 
   for (uint k = 0u; k < count; ++k) {
-    uint base = chunks[c].skinmat_r[k];
+    // The chunk's instances lie at a constant stride in skinmat and in the output (placed so).
+    uint base = places.x + k * places.y;
     vec3 p = vec3(0.0), n = vec3(0.0), t = vec3(0.0);
-    if (DUAL_QUATERNION == 0u) {
-      for (uint g = 0u; g < groups; ++g) {
-        uvec4 joints = texelFetch(influence_joints, int(ibase + g));
-        vec4 weights = texelFetch(influence_weights, int(ibase + g));
-        for (int s = 0; s < 4; ++s) {
-          float w = weights[s];
-          if (w == 0.0) continue;
-          uint m = base + joints[s] * SKINMAT_TEXELS;
+    vec4 real = vec4(0.0), dual = vec4(0.0), pivot = vec4(0.0);
+    mat3 s3 = mat3(0.0);
+    bool have_pivot = false;
+    for (uint g = 0u; g < MAX_GROUPS; ++g) {
+      if (g >= groups) break;
+      uvec4 joints = g == 0u ? joints0 : texelFetch(influence_joints, int(ibase + g));
+      vec4 weights = g == 0u ? weights0 : texelFetch(influence_weights, int(ibase + g));
+      for (int s = 0; s < 4; ++s) {
+        // Empty slots have weight 0 and joint 0: they add nothing, and skipping them would branch.
+        float w = weights[s];
+        uint m = base + joints[s] * SKINMAT_TEXELS;
+        if (DUAL_QUATERNION == 0u) {
           vec4 r0 = skinmat(m), r1 = skinmat(m + 1u), r2 = skinmat(m + 2u);
           p += w * vec3(dot(r0, position), dot(r1, position), dot(r2, position));
-          if (has_normal) {
-            vec3 n0 = skinmat(m + 3u).xyz, n1 = skinmat(m + 4u).xyz, n2 = skinmat(m + 5u).xyz;
-            n += w * vec3(dot(n0, normal), dot(n1, normal), dot(n2, normal));
+          if (HAS_NORMALS) {
+            // SPEC 3 normal matrix inverse(J3)^T = cofactor(J3) / det(J3), from the rows of J3.
+            vec3 c0 = cross(r1.xyz, r2.xyz), c1 = cross(r2.xyz, r0.xyz), c2 = cross(r0.xyz, r1.xyz);
+            n += (w / dot(r0.xyz, c0)) * vec3(dot(c0, normal), dot(c1, normal), dot(c2, normal));
           }
-          if (has_tangent) t += w * vec3(dot(r0.xyz, tangent.xyz), dot(r1.xyz, tangent.xyz), dot(r2.xyz, tangent.xyz));
-        }
-      }
-    } else {
-      vec4 real = vec4(0.0), dual = vec4(0.0), pivot = vec4(0.0);
-      mat3 s3 = mat3(0.0);
-      bool first = true;
-      for (uint g = 0u; g < groups; ++g) {
-        uvec4 joints = texelFetch(influence_joints, int(ibase + g));
-        vec4 weights = texelFetch(influence_weights, int(ibase + g));
-        for (int s = 0; s < 4; ++s) {
-          float w = weights[s];
-          if (w == 0.0) continue;
-          uint m = base + joints[s] * SKINMAT_TEXELS;
+          if (HAS_TANGENTS) t += w * vec3(dot(r0.xyz, tangent.xyz), dot(r1.xyz, tangent.xyz), dot(r2.xyz, tangent.xyz));
+        } else {
           vec4 r = skinmat(m);
-          if (first) {
-            pivot = r;
-            first = false;
-          }
+          // The pivot is the first influence with weight (as the CPU reference), chosen without branches.
+          bool take = !have_pivot && w != 0.0;
+          pivot = take ? r : pivot;
+          have_pivot = have_pivot || take;
           // Blend in the pivot's hemisphere so that q and -q do not cancel.
           float ws = dot(pivot, r) < 0.0 ? -w : w;
           real += ws * r;
@@ -72,18 +78,20 @@ void main() {
           s3 += w * mat3(skinmat(m + 2u).xyz, skinmat(m + 3u).xyz, skinmat(m + 4u).xyz);
         }
       }
+    }
+    if (DUAL_QUATERNION != 0u) {
       float norm = length(real);
       real /= norm;
       dual /= norm;
       vec3 translation = 2.0 * quat_mul(dual, quat_conjugate(real)).xyz;
       mat3 rotation = mat3_cast(real);
       p = rotation * (s3 * position.xyz) + translation;
-      if (has_normal) n = rotation * (transpose(inverse(s3)) * normal);
-      if (has_tangent) t = rotation * (s3 * tangent.xyz);
+      if (HAS_NORMALS) n = rotation * (transpose(inverse(s3)) * normal);
+      if (HAS_TANGENTS) t = rotation * (s3 * tangent.xyz);
     }
-    uint o = chunks[c].vertex_w[k] + v * out_stride;
+    uint o = places.z + k * places.w + v * VERTEX_TEXELS;
     vertices_out[o] = vec4(p, 1.0);
-    if (has_normal) vertices_out[o + 1u] = vec4(normalize(n), 0.0);
-    if (has_tangent) vertices_out[o + (has_normal ? 2u : 1u)] = vec4(normalize(t), tangent.w);
+    if (HAS_NORMALS) vertices_out[o + 1u] = vec4(normalize(n), 0.0);
+    if (HAS_TANGENTS) vertices_out[o + (HAS_NORMALS ? 2u : 1u)] = vec4(normalize(t), tangent.w);
   }
 }

@@ -1,13 +1,14 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Stage 2b: per instance and skin joint, J = world(skin joint) * inverse_bind, prepared for the
-// skinning method: linear blend stores J's rows and inverse(J3)^T's rows (SPEC 3: per-joint
-// normal matrices); dual quaternion stores the rigid part as a unit dual quaternion and the polar
-// stretch (the CPU reference's two-phase scheme).
+// skinning method: linear blend stores J's 3 rows (skin.comp derives the SPEC 3 normal matrix
+// from them: arithmetic is cheaper than 3 more gathers there); dual quaternion stores the rigid
+// part as a unit dual quaternion and the polar stretch (the CPU reference's two-phase scheme).
 #include "common.glsl"
 #include "quat.glsl"
 
 layout(constant_id = 1) const uint DUAL_QUATERNION = 0;
+const uint SKINMAT_TEXELS = DUAL_QUATERNION != 0u ? SKINMAT_TEXELS_DQ : SKINMAT_TEXELS_LB;
 
 void main() {
   uint lane = gl_GlobalInvocationID.x;
@@ -29,14 +30,9 @@ void main() {
     uint o = out_base + k * SKINMAT_TEXELS;
     if (DUAL_QUATERNION == 0u) {
       mat4 mt = transpose(m);
-      // Rows of inverse(J3)^T are the columns of inverse(J3).
-      mat3 inv = inverse(mat3(m));
       skinmat_out[o] = mt[0];
       skinmat_out[o + 1u] = mt[1];
       skinmat_out[o + 2u] = mt[2];
-      skinmat_out[o + 3u] = vec4(inv[0], 0.0);
-      skinmat_out[o + 4u] = vec4(inv[1], 0.0);
-      skinmat_out[o + 5u] = vec4(inv[2], 0.0);
     } else {
       mat3 rotation, stretch;
       polar_decompose(mat3(m), rotation, stretch);
@@ -47,7 +43,6 @@ void main() {
       skinmat_out[o + 2u] = vec4(stretch[0], 0.0);
       skinmat_out[o + 3u] = vec4(stretch[1], 0.0);
       skinmat_out[o + 4u] = vec4(stretch[2], 0.0);
-      skinmat_out[o + 5u] = vec4(0.0);
     }
   }
 }

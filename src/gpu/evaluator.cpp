@@ -15,7 +15,10 @@ namespace {
 
 constexpr uint32_t kChunkInstances = 16;  // instances per skinning thread (LAVAPIPE.md: peak at 16)
 constexpr uint32_t kMaxPasses = 64;
-constexpr uint32_t kSkinmatTexels = 6;
+// Texels per skin joint in skinmat (SKINMAT_TEXELS_LB / _DQ of shaders/common.glsl).
+constexpr uint32_t kSkinmatTexels[2] = {3, 5};
+constexpr uint32_t kMaxInfluenceGroups = 64;  // skin.comp's bound on texels of 4 slots per vertex
+constexpr uint32_t kStaticGroupVariants = 4;  // 1..4 texels (up to 16 slots) get unrolled pipelines
 constexpr uint32_t kMaxGroups = 65535;  // guaranteed maxComputeWorkGroupCount per dimension
 constexpr uint32_t kQueries = 4;
 
@@ -26,7 +29,7 @@ enum Binding : uint32_t {
   kVerticesOut, kChunks, kLevels, kBindingCount
 };
 
-// Mirrors InstanceRec / ChunkRec of shaders/common.glsl (std430).
+// Mirror InstanceRec (std430) and the chunk table layout of shaders/common.glsl.
 struct alignas(16) GpuInstance {
   uint32_t joint_base, joint_count, track_base, level_base;
   uint32_t local_w, world_w, local_r, world_r;
@@ -39,12 +42,11 @@ struct alignas(16) GpuInstance {
 static_assert(sizeof(GpuInstance) == 128);
 
 struct GpuChunk {
-  uint32_t vertex_base, vertex_count, vertex_stride, attributes;
-  uint32_t influence_base, influence_groups, count, out_stride;
-  uint32_t skinmat_r[kChunkInstances];
-  uint32_t vertex_w[kChunkInstances];
+  uint32_t vertex_base, vertex_count, influence_base, influence_groups;
+  uint32_t skinmat_r, skinmat_step, vertex_w, vertex_step;
+  uint32_t count, pad[3];
 };
-static_assert(sizeof(GpuChunk) == 160);
+static_assert(sizeof(GpuChunk) == 48);
 
 struct Push {
   uint32_t first_instance, instance_count, group_base, group_count;
@@ -64,6 +66,12 @@ struct ClipRec {
 struct MeshRec {
   uint32_t skeleton, vertex_base, vertex_count, vertex_stride, attributes;
   uint32_t influence_base, influence_groups, skin_base, skin_count, out_stride;
+  uint32_t variant;  // skin pipeline variant (Impl::skin_variant)
+};
+
+// One skinning dispatch: consecutive chunks of one pass that use the same pipeline variant.
+struct SkinRun {
+  uint32_t chunk_first, chunk_count, max_vertices, variant;
 };
 
 struct TexelArray {
@@ -75,12 +83,14 @@ struct Pass {
   uint32_t first = 0, count = 0;
   uint64_t base[kFrameBufferCount] = {};
   uint64_t end[kFrameBufferCount] = {};
-  uint32_t chunk_first = 0, chunk_count = 0, max_vertices = 0;
+  uint32_t run_first = 0, run_count = 0;
 };
 
 struct Placement {
   uint64_t offset[kFrameBufferCount];  // bytes
+  uint64_t size[kFrameBufferCount];    // bytes, aligned
   uint32_t skeleton, joints, vertices, out_stride;
+  uint32_t attributes;  // of the mesh: bit 0 normals, bit 1 tangents
   bool skinned;
 };
 
@@ -164,6 +174,7 @@ struct Evaluator::Impl {
       a_influence_joints, a_influence_weights, a_levels;
 
   vk::Buffer instance_buffer, chunk_buffer;
+  vk::UniqueBufferView chunk_view;  // the chunk table is read per lane, so through texels
   vk::Buffer frame[kFrameBufferCount];
   vk::UniqueBufferView frame_view[3];  // locals, world, skinmat read back as texels
   uint32_t cap_instances = 0;
@@ -173,7 +184,10 @@ struct Evaluator::Impl {
   vk::UniquePipelineLayout pipeline_layout;
   vk::UniqueDescriptorPool descriptor_pool;
   VkDescriptorSet sets[kMaxPasses] = {};
-  vk::UniquePipeline p_sample, p_compose, p_compose_levels, p_skinmat[2], p_skin[2];
+  vk::UniquePipeline p_sample, p_compose, p_compose_levels, p_skinmat[2];
+  // Skinning pipelines per method and mesh layout, created when a mesh first needs one.
+  static constexpr uint32_t kSkinVariants = (kStaticGroupVariants + 1) * 4;
+  vk::UniquePipeline p_skin[2][kSkinVariants];
   vk::UniqueCommandPool command_pool;
   VkCommandBuffer cmd = VK_NULL_HANDLE;
   vk::UniqueFence fence;
@@ -184,6 +198,7 @@ struct Evaluator::Impl {
   std::vector<uint32_t> order;
   std::vector<uint32_t> mesh_cursor;
   std::vector<Pass> passes;
+  std::vector<SkinRun> runs;
   uint32_t frame_instances = 0;  // of the last successful frame
   bool frame_ok = false;
 
@@ -241,12 +256,15 @@ struct Evaluator::Impl {
     chunk_buffer = vk::Buffer();
     instance_buffer = vk::Buffer(ctx, uint64_t(instances) * sizeof(GpuInstance), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
                                  vk::MemoryUse::HostMapped);
-    chunk_buffer = vk::Buffer(ctx, uint64_t(instances) * sizeof(GpuChunk), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+    chunk_view.reset();
+    chunk_buffer = vk::Buffer(ctx, uint64_t(instances) * sizeof(GpuChunk), VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
                               vk::MemoryUse::HostMapped);
+    chunk_view = vk::make_texel_view(ctx, chunk_buffer, VK_FORMAT_R32G32B32A32_UINT, chunk_buffer.size());
     std::memset(instance_buffer.mapped(), 0, instance_buffer.size());
     std::memset(chunk_buffer.mapped(), 0, chunk_buffer.size());
     placements.resize(instances);
     order.resize(instances);
+    runs.reserve(instances + kMaxPasses);  // a run holds at least one chunk of at least one instance
     cap_instances = instances;
   }
 
@@ -273,9 +291,9 @@ struct Evaluator::Impl {
     texel_views[kInfluenceJoints] = a_influence_joints.view.get();
     texel_views[kInfluenceWeights] = a_influence_weights.view.get();
     texel_views[kLevels] = a_levels.view.get();
+    texel_views[kChunks] = chunk_view.get();
     VkDescriptorBufferInfo infos[kBindingCount] = {};
     infos[kInstances] = {instance_buffer.get(), 0, VK_WHOLE_SIZE};
-    infos[kChunks] = {chunk_buffer.get(), 0, VK_WHOLE_SIZE};
     infos[kLocalsOut] = storage_info(frame[kLocals], 0, max_range);
     infos[kWorldOut] = storage_info(frame[kWorld], 0, max_range);
     infos[kSkinmatOut] = storage_info(frame[kSkinmat], 0, max_range);
@@ -301,7 +319,13 @@ struct Evaluator::Impl {
     }
   }
 
-  vk::UniquePipeline make_pipeline(std::span<const uint32_t> code, uint32_t method) {
+  // Variant index of a mesh layout: influence texels 1..kStaticGroupVariants unrolled, 0 =
+  // dynamic; attributes bit 0 normals, bit 1 tangents.
+  static uint32_t skin_variant(uint32_t groups, uint32_t attributes) {
+    return (groups <= kStaticGroupVariants ? groups : 0) * 4 + attributes;
+  }
+
+  vk::UniquePipeline make_pipeline(std::span<const uint32_t> code, uint32_t method, uint32_t variant = 0) {
     VkShaderModuleCreateInfo smci{};
   smci.sType = VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO;
     smci.codeSize = code.size_bytes();
@@ -309,9 +333,10 @@ struct Evaluator::Impl {
     VkShaderModule module = VK_NULL_HANDLE;
     vk_check(vkCreateShaderModule(ctx.device(), &smci, nullptr, &module), "vkCreateShaderModule");
     vk::UniqueShaderModule owned(ctx.device(), module);
-    const uint32_t constants[2] = {opt.workgroup_size, method};
-    const VkSpecializationMapEntry entries[2] = {{0, 0, 4}, {1, 4, 4}};
-    VkSpecializationInfo spec{2, entries, sizeof(constants), constants};
+    // constant_id 0 workgroup size, 1 skinning method, 2-4 skin.comp's mesh layout.
+    const uint32_t constants[5] = {opt.workgroup_size, method, variant / 4, variant & 1u, (variant >> 1) & 1u};
+    const VkSpecializationMapEntry entries[5] = {{0, 0, 4}, {1, 4, 4}, {2, 8, 4}, {3, 12, 4}, {4, 16, 4}};
+    VkSpecializationInfo spec{5, entries, sizeof(constants), constants};
     VkComputePipelineCreateInfo ci{};
   ci.sType = VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO;
     ci.stage = {};
@@ -331,7 +356,7 @@ struct Evaluator::Impl {
     VkDescriptorSetLayoutBinding bindings[kBindingCount];
     for (uint32_t b = 0; b < kBindingCount; ++b) {
       const bool storage = b == kInstances || b == kLocalsOut || b == kWorldOut || b == kSkinmatOut ||
-                           b == kVerticesOut || b == kChunks;
+                           b == kVerticesOut;
       bindings[b] = {b, storage ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER : VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 1,
                      VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
     }
@@ -354,8 +379,8 @@ struct Evaluator::Impl {
     vk_check(vkCreatePipelineLayout(ctx.device(), &plci, nullptr, &pl), "vkCreatePipelineLayout");
     pipeline_layout = vk::UniquePipelineLayout(ctx.device(), pl);
 
-    const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 6 * kMaxPasses},
-                                           {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 14 * kMaxPasses}};
+    const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 5 * kMaxPasses},
+                                           {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 15 * kMaxPasses}};
     VkDescriptorPoolCreateInfo dpci{};
   dpci.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
     dpci.maxSets = kMaxPasses;
@@ -376,10 +401,7 @@ struct Evaluator::Impl {
     p_sample = make_pipeline(shaders::sample, 0);
     p_compose = make_pipeline(shaders::compose, 0);
     p_compose_levels = make_pipeline(shaders::compose_levels, 0);
-    for (uint32_t m = 0; m < 2; ++m) {
-      p_skinmat[m] = make_pipeline(shaders::skin_matrices, m);
-      p_skin[m] = make_pipeline(shaders::skin, m);
-    }
+    for (uint32_t m = 0; m < 2; ++m) p_skinmat[m] = make_pipeline(shaders::skin_matrices, m);
 
     VkCommandPoolCreateInfo cpci{};
   cpci.sType = VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO;
@@ -454,28 +476,37 @@ struct Evaluator::Impl {
     vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_layout.get(), 0, 1, &sets[set], 0, nullptr);
   }
 
-  // Runs every pipeline once on empty work so lavapipe's JIT happens now, not in the first frame.
-  void warm_up() {
+  // Runs pipelines once on empty work so that lavapipe's JIT happens now, not in a frame.
+  void warm_up(std::span<const VkPipeline> pipelines) {
     vk_check(vkResetCommandBuffer(cmd, 0), "vkResetCommandBuffer");
     VkCommandBufferBeginInfo bi{};
-  bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
+    bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
     bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
     vk_check(vkBeginCommandBuffer(cmd, &bi), "vkBeginCommandBuffer");
-    const VkPipeline all[] = {p_sample.get(), p_compose.get(), p_skinmat[0].get(), p_skinmat[1].get(),
-                              p_skin[0].get(), p_skin[1].get()};
-    for (VkPipeline p : all) {
+    for (VkPipeline p : pipelines) {
       bind(p, 0);
-      push(0, 0, 0, 0);
-      vkCmdDispatch(cmd, 1, 1, 1);
-    }
-    if (opt.compose == ComposeScheme::WorkgroupPerInstance) {
-      bind(p_compose_levels.get(), 0);
       push(0, 0, 0, 0);
       vkCmdDispatch(cmd, 1, 1, 1);
     }
     vk_check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
     const Status s = submit_and_wait();
     if (!s.ok()) throw VulkanError("pipeline warm-up", s.result == VK_SUCCESS ? VK_ERROR_UNKNOWN : s.result);
+  }
+
+  void warm_up_frame_pipelines() {
+    std::vector<VkPipeline> all = {p_sample.get(), p_skinmat[0].get(), p_skinmat[1].get()};
+    all.push_back(opt.compose == ComposeScheme::InstancePerLane ? p_compose.get() : p_compose_levels.get());
+    warm_up(all);
+  }
+
+  // Creates (and warms) the skinning pipelines of a mesh layout for both methods.
+  void ensure_skin_pipelines(uint32_t variant) {
+    if (p_skin[0][variant]) return;
+    for (uint32_t method = 0; method < 2; ++method) p_skin[method][variant] = make_pipeline(shaders::skin, method, variant);
+    if (opt.warm_pipelines) {
+      const VkPipeline both[2] = {p_skin[0][variant].get(), p_skin[1][variant].get()};
+      warm_up(both);
+    }
   }
 
   uint64_t asset_bytes() const {
@@ -496,10 +527,12 @@ struct Evaluator::Impl {
   // Sweep 1: validates the batch and places every instance's outputs, splitting into passes so
   // that no storage binding exceeds max_range. No allocation while the batch fits the capacity.
   Status plan(std::span<const Instance> in, const FrameOptions& fo, uint64_t totals[kFrameBufferCount]) {
+    const uint32_t method = fo.skinning == SkinningMethod::DualQuaternion ? 1 : 0;
     if (in.size() > placements.size()) {
       try {
         placements.resize(in.size());
         order.resize(in.size());
+        runs.reserve(in.size() + kMaxPasses);
       } catch (const std::bad_alloc&) {
         return fail(StatusCode::OutOfDeviceMemory, UINT32_MAX, VK_ERROR_OUT_OF_HOST_MEMORY);
       }
@@ -533,12 +566,14 @@ struct Evaluator::Impl {
       p.skinned = skinned;
       p.vertices = 0;
       p.out_stride = 0;
+      p.attributes = 0;
       if (skinned) {
         const MeshRec& m = mesh_recs[inst.mesh];
-        size[kSkinmat] = align_up(16ull * kSkinmatTexels * m.skin_count, align);
+        size[kSkinmat] = align_up(16ull * kSkinmatTexels[method] * m.skin_count, align);
         size[kVertexOut] = align_up(16ull * m.out_stride * m.vertex_count, align);
         p.vertices = m.vertex_count;
         p.out_stride = m.out_stride * 16;
+        p.attributes = m.attributes;
       }
       bool split = false;
       for (uint32_t b = 0; b < kFrameBufferCount; ++b) {
@@ -555,6 +590,7 @@ struct Evaluator::Impl {
         std::copy(cursor, cursor + kFrameBufferCount, pass.base);
       }
       for (uint32_t b = 0; b < kFrameBufferCount; ++b) {
+        p.size[b] = size[b];
         p.offset[b] = cursor[b];
         cursor[b] += size[b];
       }
@@ -617,13 +653,69 @@ struct Evaluator::Impl {
     return {};
   }
 
-  // Sweep 2: instance records, skinning chunks (instances grouped by mesh, 16 at most), and the
-  // passes' storage ranges.
+  // Sweep 2: skinning chunks (a pass's skinned instances grouped by mesh, 16 at most) and their
+  // dispatch runs, then the instance records. Within a pass, skinned instances' skinmat and vertex
+  // outputs are re-placed in chunk order, so that a chunk's instances lie at a constant stride:
+  // the skinning kernel then computes their places instead of reading them per lane.
   void write_tables(std::span<const Instance> in, const FrameOptions& fo) {
     auto* records = static_cast<GpuInstance*>(instance_buffer.mapped());
     auto* chunks = static_cast<GpuChunk*>(chunk_buffer.mapped());
     uint32_t chunk_count = 0;
+    runs.clear();
     for (Pass& pass : passes) {
+      pass.run_first = uint32_t(runs.size());
+      if (fo.skin_vertices) {
+        // Counting sort of the pass's skinned instances by mesh.
+        std::fill(mesh_cursor.begin(), mesh_cursor.end(), 0u);
+        for (uint32_t i = pass.first; i < pass.first + pass.count; ++i) {
+          if (placements[i].skinned) ++mesh_cursor[in[i].mesh];
+        }
+        uint32_t sum = 0;
+        for (uint32_t& c : mesh_cursor) {
+          const uint32_t n = c;
+          c = sum;
+          sum += n;
+        }
+        for (uint32_t i = pass.first; i < pass.first + pass.count; ++i) {
+          if (placements[i].skinned) order[mesh_cursor[in[i].mesh]++] = i;
+        }
+        uint64_t skinmat_at = pass.base[kSkinmat], vertex_at = pass.base[kVertexOut];
+        for (uint32_t k = 0; k < sum;) {
+          const uint32_t mesh = in[order[k]].mesh;
+          const MeshRec& m = mesh_recs[mesh];
+          const uint64_t skinmat_size = placements[order[k]].size[kSkinmat];
+          const uint64_t vertex_size = placements[order[k]].size[kVertexOut];
+          GpuChunk& c = chunks[chunk_count];
+          c = GpuChunk{};
+          c.vertex_base = m.vertex_base;
+          c.vertex_count = m.vertex_count;
+          c.influence_base = m.influence_base;
+          c.influence_groups = m.influence_groups;
+          c.skinmat_r = uint32_t(skinmat_at / 16);
+          c.skinmat_step = uint32_t(skinmat_size / 16);
+          c.vertex_w = uint32_t((vertex_at - pass.base[kVertexOut]) / 16);
+          c.vertex_step = uint32_t(vertex_size / 16);
+          while (k < sum && c.count < kChunkInstances && in[order[k]].mesh == mesh) {
+            Placement& p = placements[order[k]];
+            p.offset[kSkinmat] = skinmat_at;
+            p.offset[kVertexOut] = vertex_at;
+            skinmat_at += skinmat_size;
+            vertex_at += vertex_size;
+            ++c.count;
+            ++k;
+          }
+          if (runs.size() > pass.run_first && runs.back().variant == m.variant &&
+              runs.back().chunk_count < kMaxGroups) {
+            SkinRun& run = runs.back();
+            ++run.chunk_count;
+            run.max_vertices = std::max(run.max_vertices, m.vertex_count);
+          } else {
+            runs.push_back({chunk_count, 1, m.vertex_count, m.variant});
+          }
+          ++chunk_count;
+        }
+      }
+      pass.run_count = uint32_t(runs.size()) - pass.run_first;
       for (uint32_t i = pass.first; i < pass.first + pass.count; ++i) {
         const Instance& inst = in[i];
         const Placement& p = placements[i];
@@ -648,46 +740,6 @@ struct Evaluator::Impl {
         r.world = inst.world;
         records[i] = r;
       }
-      pass.chunk_first = chunk_count;
-      pass.max_vertices = 0;
-      if (fo.skin_vertices) {
-        // Counting sort of the pass's skinned instances by mesh.
-        std::fill(mesh_cursor.begin(), mesh_cursor.end(), 0u);
-        for (uint32_t i = pass.first; i < pass.first + pass.count; ++i) {
-          if (placements[i].skinned) ++mesh_cursor[in[i].mesh];
-        }
-        uint32_t sum = 0;
-        for (uint32_t& c : mesh_cursor) {
-          const uint32_t n = c;
-          c = sum;
-          sum += n;
-        }
-        for (uint32_t i = pass.first; i < pass.first + pass.count; ++i) {
-          if (placements[i].skinned) order[mesh_cursor[in[i].mesh]++] = i;
-        }
-        for (uint32_t k = 0; k < sum;) {
-          const uint32_t mesh = in[order[k]].mesh;
-          const MeshRec& m = mesh_recs[mesh];
-          GpuChunk& c = chunks[chunk_count++];
-          c = GpuChunk{};
-          c.vertex_base = m.vertex_base;
-          c.vertex_count = m.vertex_count;
-          c.vertex_stride = m.vertex_stride;
-          c.attributes = m.attributes;
-          c.influence_base = m.influence_base;
-          c.influence_groups = m.influence_groups;
-          c.out_stride = m.out_stride;
-          while (k < sum && c.count < kChunkInstances && in[order[k]].mesh == mesh) {
-            const Placement& p = placements[order[k]];
-            c.skinmat_r[c.count] = uint32_t(p.offset[kSkinmat] / 16);
-            c.vertex_w[c.count] = uint32_t((p.offset[kVertexOut] - pass.base[kVertexOut]) / 16);
-            ++c.count;
-            ++k;
-          }
-          pass.max_vertices = std::max(pass.max_vertices, m.vertex_count);
-        }
-      }
-      pass.chunk_count = chunk_count - pass.chunk_first;
     }
   }
 
@@ -752,7 +804,7 @@ struct Evaluator::Impl {
     if (fo.skin_vertices) {
       compute_barrier();
       for (uint32_t p = 0; p < passes.size(); ++p) {
-        if (passes[p].chunk_count == 0) continue;
+        if (passes[p].run_count == 0) continue;
         bind(p_skinmat[method].get(), p);
         push(passes[p].first, passes[p].count, 0, 0);
         vkCmdDispatch(cmd, (passes[p].count + wg - 1) / wg, 1, 1);
@@ -763,12 +815,12 @@ struct Evaluator::Impl {
     if (fo.skin_vertices) {
       for (uint32_t p = 0; p < passes.size(); ++p) {
         const Pass& pass = passes[p];
-        if (pass.chunk_count == 0 || pass.max_vertices == 0) continue;
-        bind(p_skin[method].get(), p);
-        for (uint32_t c = 0; c < pass.chunk_count; c += kMaxGroups) {
-          const uint32_t n = std::min(kMaxGroups, pass.chunk_count - c);
-          push(pass.first, pass.count, pass.chunk_first + c, n);
-          vkCmdDispatch(cmd, (pass.max_vertices + wg - 1) / wg, n, 1);
+        for (uint32_t r = pass.run_first; r < pass.run_first + pass.run_count; ++r) {
+          const SkinRun& run = runs[r];
+          if (run.max_vertices == 0) continue;
+          bind(p_skin[method][run.variant].get(), p);
+          push(pass.first, pass.count, run.chunk_first, run.chunk_count);
+          vkCmdDispatch(cmd, (run.max_vertices + wg - 1) / wg, run.chunk_count, 1);
         }
       }
     }
@@ -834,7 +886,7 @@ Evaluator::Evaluator(vk::Context& ctx, EvaluatorOptions options) : ctx_(ctx), im
   m.create_table_buffers(1);
   for (uint32_t b = 0; b < kFrameBufferCount; ++b) m.create_frame_buffer(b, 16);
   m.write_all_sets();
-  if (options.warm_pipelines) m.warm_up();
+  if (options.warm_pipelines) m.warm_up_frame_pipelines();
 }
 
 Evaluator::~Evaluator() {
@@ -993,6 +1045,12 @@ uint32_t Evaluator::add_mesh(uint32_t skeleton, const SkinnedMesh& input) {
   rec.influence_groups = (mesh.influences_per_vertex + 3) / 4;
   rec.skin_count = uint32_t(mesh.skin_joints.size());
   rec.out_stride = rec.vertex_stride;
+  if (rec.influence_groups > kMaxInfluenceGroups) {
+    throw Error("mesh '" + input.name + "'", std::to_string(mesh.influences_per_vertex) + " influences per vertex; the GPU path supports " +
+                                                 std::to_string(4 * kMaxInfluenceGroups));
+  }
+  rec.variant = Impl::skin_variant(rec.influence_groups, rec.attributes);
+  m.ensure_skin_pipelines(rec.variant);
 
   auto skin_joints = m.skin_joints;
   auto inverse_binds = m.inverse_binds;
@@ -1053,7 +1111,7 @@ void Evaluator::reserve(uint32_t instances, uint64_t joints, uint64_t skin_joint
   Impl& m = *impl_;
   const uint64_t slack = uint64_t(instances) * m.align;  // per-instance alignment padding
   const uint64_t totals[kFrameBufferCount] = {48 * joints + slack, 64 * joints + slack,
-                                              16ull * kSkinmatTexels * skin_joints + slack,
+                                              16ull * kSkinmatTexels[1] * skin_joints + slack,
                                               (tangents ? 48 : 32) * vertices + slack};
   const Status s = m.ensure_capacity(std::max<uint32_t>(instances, 1), totals);
   if (!s.ok()) throw VulkanError("Evaluator::reserve", s.result == VK_SUCCESS ? VK_ERROR_OUT_OF_DEVICE_MEMORY : s.result, s.message());
@@ -1133,8 +1191,8 @@ SkinnedOutput Evaluator::skinned_vertices(uint32_t instance) const {
   std::vector<glm::vec4> raw(range.size / 16);
   vk::download(ctx_, m.frame[kVertexOut], range.offset, raw.data(), range.size);
   const uint32_t stride = range.stride / 16;
-  const bool normals = stride >= 2;
-  const bool tangents = stride == 3 || (stride == 2 && !normals);
+  const bool normals = (m.placements[instance].attributes & 1u) != 0;
+  const bool tangents = (m.placements[instance].attributes & 2u) != 0;
   out.positions.resize(range.count);
   if (normals) out.normals.resize(range.count);
   if (tangents) out.tangents.resize(range.count);

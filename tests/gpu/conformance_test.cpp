@@ -53,6 +53,7 @@ namespace {
 struct RandomCase {
   uint32_t joints, depth, roots, influences, vertices;
   bool shuffle, tangents;
+  bool normals = true;
 };
 
 // Key times of a clip's tracks, for instances placed exactly on keys.
@@ -109,7 +110,7 @@ class RandomizedConformance : public GpuTest {
     for (const RandomCase& rc : cases) {
       const Skeleton s = random_skeleton(rng, rc.joints, rc.depth, rc.roots, rc.shuffle);
       const Clip c = random_clip(rng, s, shape);
-      const SkinnedMesh m = random_mesh(rng, s, rc.vertices, rc.influences, true, rc.tangents);
+      const SkinnedMesh m = random_mesh(rng, s, rc.vertices, rc.influences, rc.normals, rc.tangents);
       const uint32_t sid = ev.add_skeleton(s);
       const uint32_t cid = ev.add_clip(sid, c);
       const uint32_t mid = ev.add_mesh(sid, m);
@@ -221,6 +222,26 @@ TEST_F(RandomizedConformance, TangentsAndManyInfluences) {
   const auto report = gpu::run_conformance(ev, batch);
   expect_pass(report);
   EXPECT_GT(report.tangents.count, 0u);
+}
+
+// Every skinning pipeline variant: 1-4 influence texels unrolled, more read at run time, with and
+// without normals and tangents, both methods, in one mixed batch.
+TEST_F(RandomizedConformance, EverySkinningVariant) {
+  for (auto method : {gpu::SkinningMethod::LinearBlend, gpu::SkinningMethod::DualQuaternion}) {
+    gpu::Evaluator& ev = make_evaluator();
+    const auto batch = build(ev,
+                             {{24, 6, 1, 2, 90, false, false, false},
+                              {30, 6, 2, 7, 80, true, true},
+                              {30, 6, 2, 6, 80, true, true, false},
+                              {40, 9, 1, 11, 70, false, false},
+                              {48, 9, 1, 15, 60, true, true},
+                              {64, 12, 2, 20, 50, false, false},
+                              {80, 12, 3, 37, 40, true, true}},
+                             4242 + uint32_t(method));
+    gpu::ConformanceOptions o;
+    o.frame.skinning = method;
+    expect_pass(gpu::run_conformance(ev, batch, o));
+  }
 }
 
 }  // namespace
