@@ -23,7 +23,7 @@ struct InstanceRec {
   uint pad0;
   uint pad1;
   float time;        // clip-local seconds, wrapped on the host exactly as the CPU reference does
-  uint flags;
+  uint flags;        // INSTANCE_* bits
   mat4 world;        // instance root transform
 };
 
@@ -35,6 +35,8 @@ struct InstanceRec {
 //      instances), vertex_w (vec4 index of instance 0's vertex 0 in vertices_out, pass-relative),
 //      vertex_step
 //   2: count (instances in this chunk)
+#define INSTANCE_DENSE_CLIP 1u  // sample.comp's shared-key-times layout of the instance's clip
+
 #define CHUNK_INSTANCES 16
 #define CHUNK_TEXELS 3
 

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <map>
 #include <new>
 
 namespace vkskin::gpu {
@@ -21,6 +22,7 @@ constexpr uint32_t kMaxInfluenceGroups = 64;  // skin.comp's bound on texels of 
 constexpr uint32_t kStaticGroupVariants = 4;  // 1..4 texels (up to 16 slots) get unrolled pipelines
 constexpr uint32_t kMaxGroups = 65535;  // guaranteed maxComputeWorkGroupCount per dimension
 constexpr uint32_t kQueries = 4;
+constexpr uint32_t kInstanceDenseClip = 1;  // INSTANCE_DENSE_CLIP of shaders/common.glsl
 
 // Bindings of shaders/common.glsl.
 enum Binding : uint32_t {
@@ -62,6 +64,7 @@ struct SkeletonRec {
 struct ClipRec {
   uint32_t skeleton, track_base;
   float duration;
+  uint32_t flags;  // GpuInstance::flags for instances of this clip
 };
 struct MeshRec {
   uint32_t skeleton, vertex_base, vertex_count, vertex_stride, attributes;
@@ -737,6 +740,7 @@ struct Evaluator::Impl {
           r.skinmat_r = uint32_t(p.offset[kSkinmat] / 16);
         }
         r.time = inst.clip == kNoClip ? 0.0f : clip_local_time(inst, clip_recs[inst.clip].duration);
+        r.flags = inst.clip == kNoClip ? 0u : clip_recs[inst.clip].flags;
         r.world = inst.world;
         records[i] = r;
       }
@@ -963,9 +967,12 @@ namespace {
 // the uniform grid).
 template <class T>
 void pack_track(const Track<T>& track, std::vector<glm::uvec4>& tracks, std::vector<float>& times,
-                std::vector<glm::vec4>& values) {
+                std::vector<glm::vec4>& values, std::map<std::vector<float>, uint32_t>& known_times) {
   const uint32_t n = uint32_t(track.times.size());
-  glm::uvec4 d(uint32_t(times.size()), uint32_t(values.size()), n, uint32_t(track.interpolation));
+  // Tracks with equal key times share one copy, so that the sampler reuses one key search.
+  const auto [at, added] = known_times.try_emplace(track.times, uint32_t(times.size()));
+  if (added) times.insert(times.end(), track.times.begin(), track.times.end());
+  glm::uvec4 d(at->second, uint32_t(values.size()), n, uint32_t(track.interpolation));
   glm::uvec4 p(0);
   if (n >= 3) {
     const double t0 = track.times.front();
@@ -982,7 +989,6 @@ void pack_track(const Track<T>& track, std::vector<glm::uvec4>& tracks, std::vec
   }
   tracks.push_back(d);
   tracks.push_back(p);
-  times.insert(times.end(), track.times.begin(), track.times.end());
   for (const T& v : track.values) values.push_back(to_vec4(v));
 }
 
@@ -1004,10 +1010,18 @@ uint32_t Evaluator::add_clip(uint32_t skeleton, const Clip& input) {
   auto times = m.times;
   auto values = m.values;
   const uint32_t track_base = uint32_t(tracks.size() / 2);
+  std::map<std::vector<float>, uint32_t> known_times;
   for (const JointTracks& jt : c.joints) {
-    pack_track(jt.translation, tracks, times, values);
-    pack_track(jt.rotation, tracks, times, values);
-    pack_track(jt.scale, tracks, times, values);
+    pack_track(jt.translation, tracks, times, values, known_times);
+    pack_track(jt.rotation, tracks, times, values, known_times);
+    pack_track(jt.scale, tracks, times, values, known_times);
+  }
+  // Dense (sample.comp): every track present with the first track's times and interpolation.
+  const Track<glm::vec3>& first = c.joints.front().translation;
+  bool dense = !first.empty();
+  for (const JointTracks& jt : c.joints) {
+    auto same = [&](const auto& tr) { return tr.interpolation == first.interpolation && tr.times == first.times; };
+    dense = dense && same(jt.translation) && same(jt.rotation) && same(jt.scale);
   }
   std::swap(m.tracks, tracks);
   std::swap(m.times, times);
@@ -1022,7 +1036,7 @@ uint32_t Evaluator::add_clip(uint32_t skeleton, const Clip& input) {
     m.write_all_sets();
     throw;
   }
-  m.clip_recs.push_back({skeleton, track_base, c.duration});
+  m.clip_recs.push_back({skeleton, track_base, c.duration, dense ? kInstanceDenseClip : 0u});
   m.clips.push_back(std::move(c));
   m.write_all_sets();
   return uint32_t(m.clips.size() - 1);
