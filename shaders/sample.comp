@@ -1,88 +1,10 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
-// Stage 1: sample every joint's T, R, S. One instance per lane walking its joints in order
-// (measured fastest on lavapipe: per-lane texel gathers, no barriers).
+// Stage 1 (the two-pass schemes): sample every joint's T, R, S into locals. One instance per lane
+// walking its joints in order. The default scheme fuses this with the composition (pose.comp).
 #include "common.glsl"
 #include "quat.glsl"
-
-#define INTERP_STEP 0u
-#define INTERP_LINEAR 1u
-#define INTERP_CUBIC 2u
-#define TRACK_UNIFORM 0x100u
-
-// Index k of the key at or before t, for first < t < last (the CPU reference's upper_bound - 1).
-uint find_key(uvec4 d, uint track, float t) {
-  uint n = d.z;
-  uint lo = 0u, hi = n - 1u;  // invariant: times[lo] <= t < times[hi]
-  if ((d.w & TRACK_UNIFORM) != 0u) {
-    // Near-uniform keys: guess from the rate, then step to the exact answer (the host checked
-    // that the guess is within one key).
-    uvec4 p = texelFetch(tracks, int(track * 2u + 1u));
-    float guess = floor((t - uintBitsToFloat(p.x)) * uintBitsToFloat(p.y));
-    uint k = uint(clamp(guess, 0.0, float(n - 2u)));
-    if (t < texelFetch(key_times, int(d.x + k)).x) k -= 1u;
-    else if (t >= texelFetch(key_times, int(d.x + k + 1u)).x) k += 1u;
-    return k;
-  }
-  while (hi - lo > 1u) {
-    uint mid = (lo + hi) >> 1u;
-    if (texelFetch(key_times, int(d.x + mid)).x <= t) lo = mid;
-    else hi = mid;
-  }
-  return lo;
-}
-
-vec4 key_value(uint i) { return texelFetch(key_values, int(i)); }
-float key_time(uint i) { return texelFetch(key_times, int(i)).x; }
-
-// Where t falls in a track's key times: key k and the fraction u towards key k + 1, or exactly
-// key k (before the first key, after the last, or a single key). It depends on the times only,
-// so tracks that share their times share it.
-struct KeySpan {
-  uint k;
-  float u;
-  float dt;    // time from key k to key k + 1 (cubic tangents scale by it)
-  bool exact;  // the value is key k itself
-};
-
-KeySpan locate(uvec4 d, uint track, float t) {
-  uint n = d.z;
-  if (n == 1u || t <= key_time(d.x)) return KeySpan(0u, 0.0, 0.0, true);
-  if (t >= key_time(d.x + n - 1u)) return KeySpan(n - 1u, 0.0, 0.0, true);
-  uint k = find_key(d, track, t);
-  float t0 = key_time(d.x + k);
-  float dt = key_time(d.x + k + 1u) - t0;
-  return KeySpan(k, (t - t0) / dt, dt, false);
-}
-
-// The value of a non-empty track (descriptor d) at a located span.
-vec4 interpolate(uvec4 d, KeySpan span, bool is_rotation) {
-  uint interp = d.w & 0xffu;
-  bool cubic = interp == INTERP_CUBIC;
-  uint stride = cubic ? 3u : 1u;
-  uint vbase = d.y + (cubic ? 1u : 0u);
-  vec4 a = key_value(vbase + span.k * stride);
-  if (span.exact || interp == INTERP_STEP) return a;
-  vec4 b = key_value(vbase + (span.k + 1u) * stride);
-  if (interp == INTERP_LINEAR) return is_rotation ? slerp_shortest(a, b, span.u) : a + (b - a) * span.u;
-  // glTF 2.0 Appendix C: out-tangent of key k, in-tangent of key k + 1, scaled by the interval.
-  vec4 m0 = key_value(d.y + 3u * span.k + 2u) * span.dt;
-  vec4 m1 = key_value(d.y + 3u * (span.k + 1u)) * span.dt;
-  vec4 h = hermite(a, m0, b, m1, span.u);
-  return is_rotation ? normalize(h) : h;
-}
-
-// A track of the generic layout: read its descriptor; reuse the last key search while
-// consecutive tracks share their times (the host stores equal times once).
-vec4 sample_generic(uint track, float t, uint rest_texel, bool is_rotation, inout KeySpan span, inout uint span_times) {
-  uvec4 d = texelFetch(tracks, int(track * 2u));
-  if (d.z == 0u) return texelFetch(rest, int(rest_texel));
-  if (d.x != span_times) {
-    span = locate(d, track, t);
-    span_times = d.x;
-  }
-  return interpolate(d, span, is_rotation);
-}
+#include "sampling.glsl"
 
 void store_local(uint o, vec4 translation, vec4 rotation, vec4 scale) {
   locals_out[o] = vec4(translation.xyz, 0.0);
@@ -99,17 +21,14 @@ void main() {
   uint track_base = instances[i].track_base;
   uint out_base = instances[i].local_w;
   float t = instances[i].time;
+  vec4 translation, rotation, scale;
+  // Separate loops for the two clip layouts: a layout test inside one loop ran 3x slower on lavapipe.
   if ((instances[i].flags & INSTANCE_DENSE_CLIP) != 0u) {
-    // A dense clip: every track present, one shared set of key times, one interpolation, values
-    // track after track. One key search per instance; descriptors are computed, not read.
-    uvec4 d = texelFetch(tracks, int(track_base * 2u));
-    uint values_per_track = d.z * ((d.w & 0xffu) == INTERP_CUBIC ? 3u : 1u);
-    KeySpan span = locate(d, track_base, t);
+    uvec4 d0 = texelFetch(tracks, int(track_base * 2u));
+    uint values_per_track = dense_values_per_track(d0);
+    KeySpan span = locate(d0, track_base, t);
     for (uint j = 0u; j < joint_count; ++j) {
-      uint v = d.y + j * 3u * values_per_track;
-      vec4 translation = interpolate(uvec4(d.x, v, d.zw), span, false);
-      vec4 rotation = interpolate(uvec4(d.x, v + values_per_track, d.zw), span, true);
-      vec4 scale = interpolate(uvec4(d.x, v + 2u * values_per_track, d.zw), span, false);
+      sample_dense_joint(d0, values_per_track, j, span, translation, rotation, scale);
       store_local(out_base + j * 3u, translation, rotation, scale);
     }
     return;
@@ -119,9 +38,9 @@ void main() {
   for (uint j = 0u; j < joint_count; ++j) {
     uint tr = track_base + j * 3u;
     uint rest_texel = (joint_base + j) * 3u;
-    vec4 translation = sample_generic(tr, t, rest_texel, false, span, span_times);
-    vec4 rotation = sample_generic(tr + 1u, t, rest_texel + 1u, true, span, span_times);
-    vec4 scale = sample_generic(tr + 2u, t, rest_texel + 2u, false, span, span_times);
+    translation = sample_generic(tr, t, rest_texel, false, span, span_times);
+    rotation = sample_generic(tr + 1u, t, rest_texel + 1u, true, span, span_times);
+    scale = sample_generic(tr + 2u, t, rest_texel + 2u, false, span, span_times);
     store_local(out_base + j * 3u, translation, rotation, scale);
   }
 }

@@ -187,7 +187,7 @@ struct Evaluator::Impl {
   vk::UniquePipelineLayout pipeline_layout;
   vk::UniqueDescriptorPool descriptor_pool;
   VkDescriptorSet sets[kMaxPasses] = {};
-  vk::UniquePipeline p_sample, p_compose, p_compose_levels, p_skinmat[2];
+  vk::UniquePipeline p_pose, p_sample, p_compose, p_compose_levels, p_skinmat[2];
   // Skinning pipelines per method and mesh layout, created when a mesh first needs one.
   static constexpr uint32_t kSkinVariants = (kStaticGroupVariants + 1) * 4;
   vk::UniquePipeline p_skin[2][kSkinVariants];
@@ -401,6 +401,7 @@ struct Evaluator::Impl {
     dsai.pSetLayouts = layouts;
     vk_check(vkAllocateDescriptorSets(ctx.device(), &dsai, sets), "vkAllocateDescriptorSets");
 
+    p_pose = make_pipeline(shaders::pose, 0);
     p_sample = make_pipeline(shaders::sample, 0);
     p_compose = make_pipeline(shaders::compose, 0);
     p_compose_levels = make_pipeline(shaders::compose_levels, 0);
@@ -497,8 +498,12 @@ struct Evaluator::Impl {
   }
 
   void warm_up_frame_pipelines() {
-    std::vector<VkPipeline> all = {p_sample.get(), p_skinmat[0].get(), p_skinmat[1].get()};
-    all.push_back(opt.compose == ComposeScheme::InstancePerLane ? p_compose.get() : p_compose_levels.get());
+    std::vector<VkPipeline> all = {p_skinmat[0].get(), p_skinmat[1].get()};
+    switch (opt.compose) {
+      case ComposeScheme::InstancePerLane: all.push_back(p_pose.get()); break;
+      case ComposeScheme::InstancePerLaneTwoPass: all.insert(all.end(), {p_sample.get(), p_compose.get()}); break;
+      case ComposeScheme::WorkgroupPerInstance: all.insert(all.end(), {p_sample.get(), p_compose_levels.get()}); break;
+    }
     warm_up(all);
   }
 
@@ -561,8 +566,9 @@ struct Evaluator::Impl {
 
       const SkeletonRec& sk = skeleton_recs[inst.skeleton];
       const bool skinned = fo.skin_vertices && inst.mesh != kNoMesh;
-      uint64_t size[kFrameBufferCount] = {align_up(48ull * sk.joint_count, align), align_up(64ull * sk.joint_count, align),
-                                          0, 0};
+      // The fused pose kernel keeps local poses in registers.
+      const uint64_t locals = opt.compose == ComposeScheme::InstancePerLane ? 0 : align_up(48ull * sk.joint_count, align);
+      uint64_t size[kFrameBufferCount] = {locals, align_up(64ull * sk.joint_count, align), 0, 0};
       Placement& p = placements[i];
       p.skeleton = inst.skeleton;
       p.joints = sk.joint_count;
@@ -782,16 +788,17 @@ struct Evaluator::Impl {
     if (queries) vkCmdResetQueryPool(cmd, queries.get(), 0, kQueries);
     const uint32_t wg = opt.workgroup_size;
     timestamp(0, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT);
+    const bool fused = opt.compose == ComposeScheme::InstancePerLane;
     for (uint32_t p = 0; p < passes.size(); ++p) {
-      bind(p_sample.get(), p);
+      bind(fused ? p_pose.get() : p_sample.get(), p);
       push(passes[p].first, passes[p].count, 0, 0);
       vkCmdDispatch(cmd, (passes[p].count + wg - 1) / wg, 1, 1);
     }
     compute_barrier();
     timestamp(1, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT);
-    for (uint32_t p = 0; p < passes.size(); ++p) {
+    for (uint32_t p = 0; p < passes.size() && !fused; ++p) {
       const Pass& pass = passes[p];
-      if (opt.compose == ComposeScheme::InstancePerLane) {
+      if (opt.compose == ComposeScheme::InstancePerLaneTwoPass) {
         bind(p_compose.get(), p);
         push(pass.first, pass.count, 0, 0);
         vkCmdDispatch(cmd, (pass.count + wg - 1) / wg, 1, 1);

@@ -48,9 +48,13 @@ struct Instance {
 
 enum class SkinningMethod : uint8_t { LinearBlend, DualQuaternion };
 
-// How the hierarchy is composed; InstancePerLane is the measured winner on lavapipe and the
-// default; WorkgroupPerInstance (thread per joint, barrier per level) is kept for comparison.
-enum class ComposeScheme : uint8_t { InstancePerLane, WorkgroupPerInstance };
+// How poses are sampled and composed (README, Performance, has the figures of each):
+//   InstancePerLane        - the default, the measured winner on lavapipe: one kernel, one instance
+//                            per lane sampling and composing its joints in order (pose.comp);
+//   InstancePerLaneTwoPass - the same mapping in two kernels, local poses through memory;
+//   WorkgroupPerInstance   - sampling per lane, then a workgroup per instance composing one
+//                            hierarchy level per step, thread per joint, barrier between levels.
+enum class ComposeScheme : uint8_t { InstancePerLane, InstancePerLaneTwoPass, WorkgroupPerInstance };
 
 struct FrameOptions {
   SkinningMethod skinning = SkinningMethod::LinearBlend;
@@ -96,6 +100,8 @@ struct Status {
 };
 std::string describe(const Status& status);  // message plus instance and VkResult
 
+// GPU stage times: sample_ms is the sampling kernel (with ComposeScheme::InstancePerLane the fused
+// sample + compose kernel), compose_ms the composition (if separate) and the skinning matrices.
 struct FrameTimings {
   bool gpu_valid = false;  // false when the queue has no timestamps
   double sample_ms = 0.0, compose_ms = 0.0, skin_ms = 0.0, gpu_total_ms = 0.0;

@@ -171,12 +171,14 @@ TEST_F(RandomizedConformance, ManySeeds) {
   }
 }
 
-TEST_F(RandomizedConformance, LevelBarrierSchemeAgrees) {
-  gpu::EvaluatorOptions opt;
-  opt.compose = gpu::ComposeScheme::WorkgroupPerInstance;
-  gpu::Evaluator& ev = make_evaluator(opt);
-  const auto batch = build(ev, kCases, 555);
-  expect_pass(gpu::run_conformance(ev, batch));
+TEST_F(RandomizedConformance, OtherComposeSchemesAgree) {
+  for (auto scheme : {gpu::ComposeScheme::InstancePerLaneTwoPass, gpu::ComposeScheme::WorkgroupPerInstance}) {
+    gpu::EvaluatorOptions opt;
+    opt.compose = scheme;
+    gpu::Evaluator& ev = make_evaluator(opt);
+    const auto batch = build(ev, kCases, 555);
+    expect_pass(gpu::run_conformance(ev, batch));
+  }
 }
 
 TEST_F(RandomizedConformance, SmallBindingsSplitIntoPasses) {

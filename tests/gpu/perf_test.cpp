@@ -62,7 +62,8 @@ TEST_F(Perf, W1FullCrowd) {
 
 TEST_F(Perf, W2PoseOnlyAndComposeSchemes) {
   const Character w1 = make_w1_character();
-  for (auto scheme : {gpu::ComposeScheme::InstancePerLane, gpu::ComposeScheme::WorkgroupPerInstance}) {
+  for (auto scheme : {gpu::ComposeScheme::InstancePerLane, gpu::ComposeScheme::InstancePerLaneTwoPass,
+                      gpu::ComposeScheme::WorkgroupPerInstance}) {
     gpu::EvaluatorOptions eo;
     eo.compose = scheme;
     gpu::Evaluator& ev = make_evaluator(eo);
@@ -81,7 +82,9 @@ TEST_F(Perf, W2PoseOnlyAndComposeSchemes) {
     }
     const double sm = sample.get(), cm = compose.get();
     std::printf("W2 %s: sample %.2f ms, compose %.2f ms, pose %.1f M joints/s, frame wall %.2f ms\n",
-                scheme == gpu::ComposeScheme::InstancePerLane ? "instance-per-lane" : "workgroup-per-instance+barriers",
+                scheme == gpu::ComposeScheme::InstancePerLane          ? "instance-per-lane fused"
+                : scheme == gpu::ComposeScheme::InstancePerLaneTwoPass ? "instance-per-lane two-pass"
+                                                                       : "workgroup-per-instance+barriers",
                 sm, cm, 640000.0 / (sm + cm) / 1e3, wall.get());
     gpu::ConformanceOptions o;
     o.frame = fo;

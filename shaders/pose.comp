@@ -1,0 +1,65 @@
+#version 450
+#extension GL_GOOGLE_include_directive : require
+// Stages 1 and 2a fused (ComposeScheme::InstancePerLane, the default): one instance per lane
+// walks its joints in parent-before-child order, samples each joint and composes it onto its
+// parent's world matrix, writing only the world matrices: no locals round trip through memory.
+// For most joints of real skeletons (chains) the parent is the previous joint, kept in registers.
+#include "common.glsl"
+#include "quat.glsl"
+#include "sampling.glsl"
+
+// world(j) = world(parent) * T R S, stored; `previous` becomes world(j).
+void compose_joint(uint joint_base, uint j, uint ww, mat4 root, vec4 translation, vec4 rotation, vec4 scale,
+                   inout mat4 previous) {
+  mat4 local = trs_matrix(translation.xyz, rotation, scale.xyz);
+  int parent = texelFetch(parents, int(joint_base + j)).x;
+  mat4 p = root;
+  if (parent == int(j) - 1) {
+    p = previous;
+  } else if (parent >= 0) {
+    uint pw = ww + uint(parent) * 4u;
+    p = mat4(world_out[pw], world_out[pw + 1u], world_out[pw + 2u], world_out[pw + 3u]);
+  }
+  mat4 w = p * local;
+  uint o = ww + j * 4u;
+  world_out[o] = w[0];
+  world_out[o + 1u] = w[1];
+  world_out[o + 2u] = w[2];
+  world_out[o + 3u] = w[3];
+  previous = w;
+}
+
+void main() {
+  uint lane = gl_GlobalInvocationID.x;
+  if (lane >= pc.instance_count) return;
+  uint i = pc.first_instance + lane;
+  uint joint_base = instances[i].joint_base;
+  uint joint_count = instances[i].joint_count;
+  uint track_base = instances[i].track_base;
+  uint ww = instances[i].world_w;
+  float t = instances[i].time;
+  mat4 root = instances[i].world;
+  mat4 previous = root;
+  vec4 translation, rotation, scale;
+  // Separate loops for the two clip layouts (see sample.comp).
+  if ((instances[i].flags & INSTANCE_DENSE_CLIP) != 0u) {
+    uvec4 d0 = texelFetch(tracks, int(track_base * 2u));
+    uint values_per_track = dense_values_per_track(d0);
+    KeySpan span = locate(d0, track_base, t);
+    for (uint j = 0u; j < joint_count; ++j) {
+      sample_dense_joint(d0, values_per_track, j, span, translation, rotation, scale);
+      compose_joint(joint_base, j, ww, root, translation, rotation, scale, previous);
+    }
+    return;
+  }
+  KeySpan span = KeySpan(0u, 0.0, 0.0, true);
+  uint span_times = 0xffffffffu;
+  for (uint j = 0u; j < joint_count; ++j) {
+    uint tr = track_base + j * 3u;
+    uint rest_texel = (joint_base + j) * 3u;
+    translation = sample_generic(tr, t, rest_texel, false, span, span_times);
+    rotation = sample_generic(tr + 1u, t, rest_texel + 1u, true, span, span_times);
+    scale = sample_generic(tr + 2u, t, rest_texel + 2u, false, span, span_times);
+    compose_joint(joint_base, j, ww, root, translation, rotation, scale, previous);
+  }
+}
