@@ -401,10 +401,18 @@ struct Evaluator::Impl {
     dsai.pSetLayouts = layouts;
     vk_check(vkAllocateDescriptorSets(ctx.device(), &dsai, sets), "vkAllocateDescriptorSets");
 
-    p_pose = make_pipeline(shaders::pose, 0);
-    p_sample = make_pipeline(shaders::sample, 0);
-    p_compose = make_pipeline(shaders::compose, 0);
-    p_compose_levels = make_pipeline(shaders::compose_levels, 0);
+    // Only the chosen scheme's kernels: creating a pipeline costs ~9 ms on lavapipe (cold start).
+    switch (opt.compose) {
+      case ComposeScheme::InstancePerLane: p_pose = make_pipeline(shaders::pose, 0); break;
+      case ComposeScheme::InstancePerLaneTwoPass:
+        p_sample = make_pipeline(shaders::sample, 0);
+        p_compose = make_pipeline(shaders::compose, 0);
+        break;
+      case ComposeScheme::WorkgroupPerInstance:
+        p_sample = make_pipeline(shaders::sample, 0);
+        p_compose_levels = make_pipeline(shaders::compose_levels, 0);
+        break;
+    }
     for (uint32_t m = 0; m < 2; ++m) p_skinmat[m] = make_pipeline(shaders::skin_matrices, m);
 
     VkCommandPoolCreateInfo cpci{};

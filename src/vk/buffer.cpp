@@ -1,5 +1,9 @@
 #include "vk/buffer.hpp"
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 #include <cstring>
 
 namespace vkskin::vk {
@@ -44,6 +48,22 @@ void submit_once(Context& ctx, Record record) {
   if (r != VK_SUCCESS) throw VulkanError("buffer transfer", r);
 }
 
+// Host-visible memory of unified-memory devices (lavapipe: plain process memory) is faulted in on
+// first touch; with 4 KiB pages W1's 172 MB of fresh frame buffers made the first frame 240 ms
+// slower. Transparent huge pages cut the fault count 512-fold. Advisory only: ignored elsewhere.
+void advise_huge_pages(void* mapped, VkDeviceSize bytes) {
+#if defined(__linux__)
+  constexpr uintptr_t kHugePage = 2u << 20;
+  if (bytes < 4 * kHugePage) return;
+  const uintptr_t begin = (reinterpret_cast<uintptr_t>(mapped) + kHugePage - 1) & ~(kHugePage - 1);
+  const uintptr_t end = (reinterpret_cast<uintptr_t>(mapped) + bytes) & ~(kHugePage - 1);
+  if (end > begin) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#else
+  (void)mapped;
+  (void)bytes;
+#endif
+}
+
 }  // namespace
 
 Buffer::Buffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, MemoryUse use) {
@@ -85,6 +105,7 @@ Buffer::Buffer(Context& ctx, VkDeviceSize size, VkBufferUsageFlags usage, Memory
   // Non-coherent host-visible memory would need flushes on every write; treat it as unmapped.
   if ((flags & VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT) && coherent_) {
     vk_check(vkMapMemory(ctx.device(), memory, 0, VK_WHOLE_SIZE, 0, &mapped_), "vkMapMemory");
+    advise_huge_pages(mapped_, req.size);
   }
 }
 
