@@ -24,7 +24,7 @@ void main() {
       uint pw = ww + uint(parent) * 4u;
       p = mat4(world_out[pw], world_out[pw + 1u], world_out[pw + 2u], world_out[pw + 3u]);
     }
-    mat4 w = p * local;
+    mat4 w = affine_mul(p, local);
     uint o = ww + j * 4u;
     world_out[o] = w[0];
     world_out[o + 1u] = w[1];

@@ -20,7 +20,7 @@ void compose_joint(uint joint_base, uint j, uint ww, mat4 root, vec4 translation
     uint pw = ww + uint(parent) * 4u;
     p = mat4(world_out[pw], world_out[pw + 1u], world_out[pw + 2u], world_out[pw + 3u]);
   }
-  mat4 w = p * local;
+  mat4 w = affine_mul(p, local);
   uint o = ww + j * 4u;
   world_out[o] = w[0];
   world_out[o + 1u] = w[1];

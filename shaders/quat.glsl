@@ -71,6 +71,13 @@ mat4 trs_matrix(vec3 t, vec4 r, vec3 s) {
   return mat4(vec4(m[0] * s.x, 0.0), vec4(m[1] * s.y, 0.0), vec4(m[2] * s.z, 0.0), vec4(t, 1.0));
 }
 
+// parent * local for affine matrices (last rows 0 0 0 1): 39 multiply-adds instead of mat4's 64.
+mat4 affine_mul(mat4 parent, mat4 local) {
+  mat3 p3 = mat3(parent);
+  return mat4(vec4(p3 * local[0].xyz, 0.0), vec4(p3 * local[1].xyz, 0.0), vec4(p3 * local[2].xyz, 0.0),
+              vec4(p3 * local[3].xyz + parent[3].xyz, 1.0));
+}
+
 // Quaternion of a proper rotation matrix (Shepperd's method: the largest diagonal term pivots).
 vec4 quat_from_rotation_matrix(mat3 m) {
   float trace = m[0][0] + m[1][1] + m[2][2];

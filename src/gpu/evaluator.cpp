@@ -131,6 +131,7 @@ const char* Status::message() const {
     case StatusCode::AssetMismatch: return "clip or mesh belongs to another skeleton";
     case StatusCode::NonFiniteTime: return "time or speed is not finite";
     case StatusCode::NonFiniteTransform: return "world transform is not finite";
+    case StatusCode::NonAffineTransform: return "world transform is not affine (last row must be 0 0 0 1)";
     case StatusCode::BatchTooLarge: return "batch too large for the device's buffer limits";
     case StatusCode::OutOfDeviceMemory: return "batch does not fit in device memory";
     case StatusCode::DeviceLost: return "Vulkan device lost; recreate the context";
@@ -571,6 +572,9 @@ struct Evaluator::Impl {
         return fail(StatusCode::NonFiniteTime, i);
       }
       if (!finite(inst.world)) return fail(StatusCode::NonFiniteTransform, i);
+      if (inst.world[0][3] != 0.0f || inst.world[1][3] != 0.0f || inst.world[2][3] != 0.0f || inst.world[3][3] != 1.0f) {
+        return fail(StatusCode::NonAffineTransform, i);
+      }
 
       const SkeletonRec& sk = skeleton_recs[inst.skeleton];
       const bool skinned = fo.skin_vertices && inst.mesh != kNoMesh;

@@ -82,6 +82,7 @@ enum class StatusCode : uint8_t {
   AssetMismatch,       // the clip or mesh was added for another skeleton
   NonFiniteTime,       // time or speed (or their product) is NaN or infinite
   NonFiniteTransform,  // world has a NaN or infinite element
+  NonAffineTransform,  // world's last row is not 0 0 0 1 (joint matrices are affine)
   BatchTooLarge,       // one instance exceeds a binding, or more passes than supported
   OutOfDeviceMemory,   // the batch's buffers do not fit the device
   DeviceLost,          // the device was lost (now or in an earlier frame); recreate the Context

@@ -96,6 +96,9 @@ TEST_F(EvaluatorErrors, NonFiniteTimeAndTransform) {
   i = good();
   i.world[0][2] = std::numeric_limits<float>::quiet_NaN();
   EXPECT_EQ(run_with(i).code, StatusCode::NonFiniteTransform);
+  i = good();
+  i.world[1][3] = 0.5f;  // a projective last row
+  EXPECT_EQ(run_with(i).code, StatusCode::NonAffineTransform);
   // The evaluator stays usable after rejected frames.
   std::vector<gpu::Instance> batch(2, good());
   EXPECT_TRUE(evaluator->evaluate(batch).ok());
