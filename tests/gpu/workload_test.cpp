@@ -1,0 +1,56 @@
+// The full W1 and W2 workloads (SPEC 5) through the evaluator, held to the CPU reference on
+// instances spread over the batch. W1's 164 MB of vertex output crosses one 128 MiB storage
+// binding, so this is also the split-batch test at real size. Timings live in `vkskin bench`.
+#include "test_util.hpp"
+
+namespace vkskin::test {
+namespace {
+
+std::vector<gpu::Instance> crowd(uint32_t s, uint32_t c, uint32_t m, size_t n, size_t frame, double duration) {
+  std::vector<gpu::Instance> out(n);
+  for (size_t i = 0; i < n; ++i) {
+    out[i] = {s, c, m, float(w1_instance_time(i, frame, duration)), 1.0f, WrapMode::Loop, w1_instance_world(i, n)};
+  }
+  return out;
+}
+
+class Workloads : public GpuTest {};
+
+TEST_F(Workloads, W1FullCrowdBothSkinningMethods) {
+  gpu::Evaluator& ev = make_evaluator();
+  const Character w1 = make_w1_character();
+  const uint32_t s = ev.add_skeleton(w1.skeleton);
+  const uint32_t c = ev.add_clip(s, w1.clip);
+  const uint32_t m = ev.add_mesh(s, w1.mesh);
+  for (auto method : {gpu::SkinningMethod::LinearBlend, gpu::SkinningMethod::DualQuaternion}) {
+    gpu::ConformanceOptions o;
+    o.frame.skinning = method;
+    o.instance_stride = 61;  // includes instances in the second pass
+    const auto report = gpu::run_conformance(ev, crowd(s, c, m, 1024, 9, w1.clip.duration), o);
+    expect_pass(report);
+    // 5.12 M vertices x 32 bytes = 164 MB: more than one 128 MiB storage binding.
+    EXPECT_GE(ev.timings().passes, 2u);
+    EXPECT_EQ(ev.timings().vertices, 1024u * 5000u);
+  }
+}
+
+TEST_F(Workloads, W2PoseOnlyEveryComposeScheme) {
+  const Character w1 = make_w1_character();
+  for (auto scheme : {gpu::ComposeScheme::InstancePerLane, gpu::ComposeScheme::InstancePerLaneTwoPass,
+                      gpu::ComposeScheme::WorkgroupPerInstance}) {
+    gpu::EvaluatorOptions eo;
+    eo.compose = scheme;
+    gpu::Evaluator& ev = make_evaluator(eo);
+    const uint32_t s = ev.add_skeleton(w1.skeleton);
+    const uint32_t c = ev.add_clip(s, w1.clip);
+    gpu::ConformanceOptions o;
+    o.frame.skin_vertices = false;
+    o.instance_stride = 499;
+    expect_pass(gpu::run_conformance(ev, crowd(s, c, gpu::kNoMesh, 10000, 3, w1.clip.duration), o));
+    EXPECT_EQ(ev.timings().joints, 10000u * 64u);
+    EXPECT_EQ(ev.timings().vertices, 0u);
+  }
+}
+
+}  // namespace
+}  // namespace vkskin::test
