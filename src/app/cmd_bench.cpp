@@ -101,6 +101,7 @@ struct WorkloadResult {
   std::vector<double> cpu_frame;
   uint64_t device_memory_bytes = 0;
   uint32_t passes = 0;
+  bool dual_quaternion = false;
   std::optional<uint32_t> baseline_bindings;
   double baseline_max_position_difference = 0.0;  // vs the production output, kChecked instances
 };
@@ -152,6 +153,7 @@ WorkloadResult run_workload(vk::Context& ctx, Workload workload, const io::Asset
   r.characters = characters;
   r.joints_per_instance = asset.skeleton.joint_count();
   r.skinned = workload != Workload::W2 && !asset.meshes.empty();
+  r.dual_quaternion = args.dual_quaternion;
   if (r.skinned) {
     for (const SkinnedMesh& m : asset.meshes) r.vertices_per_instance += m.vertex_count();
   }
@@ -159,7 +161,9 @@ WorkloadResult run_workload(vk::Context& ctx, Workload workload, const io::Asset
   const Clip* clip = clip_index ? &asset.clips[*clip_index] : nullptr;
 
   // A fresh evaluator per workload, so that device_memory_bytes is this workload's alone.
-  gpu::Evaluator evaluator(ctx);
+  gpu::EvaluatorOptions evaluator_options;
+  evaluator_options.compose = args.compose;
+  gpu::Evaluator evaluator(ctx, evaluator_options);
   const GpuAsset uploaded = upload_asset(evaluator, asset);
   const size_t per_character = r.skinned ? uploaded.meshes.size() : 1;
   std::vector<gpu::Instance> instances(size_t(characters) * per_character);
@@ -174,11 +178,13 @@ WorkloadResult run_workload(vk::Context& ctx, Workload workload, const io::Asset
   }
   gpu::FrameOptions options;
   options.skin_vertices = r.skinned;
+  if (args.dual_quaternion) options.skinning = gpu::SkinningMethod::DualQuaternion;
   const uint32_t total_frames = args.warmup + args.frames;
   const uint32_t last_frame = total_frames - 1;
 
+  // The baseline is a linear-blend kernel: it is compared with the linear-blend production kernel.
   std::optional<gpu::BaselineSkinner> baseline;
-  if (workload == Workload::W1) {
+  if (workload == Workload::W1 && !args.dual_quaternion) {
     baseline.emplace(ctx, asset.meshes[0]);
     baseline->set_palettes(reference_palettes(asset, clip, 0, characters, last_frame), characters);
     r.baseline_bindings = baseline->bindings();
@@ -308,7 +314,7 @@ nlohmann::ordered_json workload_json(const WorkloadResult& r) {
   j["instances"] = r.characters;
   j["joints_per_instance"] = r.joints_per_instance;
   j["vertices_per_instance"] = r.vertices_per_instance;
-  j["skinning"] = r.skinned ? "linear_blend" : "none";
+  j["skinning"] = !r.skinned ? "none" : r.dual_quaternion ? "dual_quaternion" : "linear_blend";
   j["frame_ms"] = summary_json(frame);
   j["stage_ms"] = {{"sample", summary_json(summarize(r.gpu.sample))},
                    {"compose", summary_json(summarize(r.gpu.compose))},
@@ -358,7 +364,7 @@ void print_table(const std::string& device, const BenchArgs& args, const ColdSta
     const double vertices = double(r.vertices_per_instance) * r.characters;
     const Summary frame = summarize(r.gpu.frame), skin = summarize(r.gpu.skin), cpu = summarize(r.cpu_frame);
     std::string shape = std::to_string(r.characters) + " x " + std::to_string(r.joints_per_instance) + " joints";
-    if (r.skinned) shape += " x " + std::to_string(r.vertices_per_instance) + " vertices, LBS";
+    if (r.skinned) shape += " x " + std::to_string(r.vertices_per_instance) + " vertices, " + (args.dual_quaternion ? "DQS" : "LBS");
     else shape += ", pose only";
     std::printf("%-4s %s (model %s)\n", w, shape.c_str(), r.model.c_str());
     row(w, "frame (host wall, evaluate() call)", frame, 1.0, "ms");
@@ -415,6 +421,9 @@ int run_bench(const BenchArgs& args) {
     if (args.json) {
       nlohmann::ordered_json j;
       j["device"] = ctx.device_name();
+      j["compose_scheme"] = args.compose == gpu::ComposeScheme::InstancePerLane          ? "lane"
+                            : args.compose == gpu::ComposeScheme::InstancePerLaneTwoPass ? "lane-two-pass"
+                                                                                         : "workgroup";
       j["cold_start_ms"] = summarize(cold.warm_cache).median;
       j["cold_start_cold_cache_ms"] = cold.cold_cache;
       j["cold_start_runs_ms"] = summary_json(summarize(cold.warm_cache));

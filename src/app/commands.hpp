@@ -2,6 +2,8 @@
 // report_error (one line, SPEC section 8).
 #pragma once
 
+#include "gpu/evaluator.hpp"
+
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -59,6 +61,8 @@ struct BenchArgs {
   uint32_t warmup = 2;   // frames run first and discarded
   std::string workloads = "W1,W2,W3";
   std::string w3_model;  // empty: data/models/CesiumMan.glb of the source tree
+  gpu::ComposeScheme compose = gpu::ComposeScheme::InstancePerLane;  // --compose, to compare schemes
+  bool dual_quaternion = false;
   bool cold_start_child = false;  // hidden: the child process that cold_start_ms times
   DeviceArgs device;
 };

@@ -69,6 +69,12 @@ int main(int argc, char** argv) {
   bench_cmd->add_option("--warmup", bench.warmup, "Warm-up frames per workload, discarded (default 2)")->check(CLI::Range(0u, 10000u));
   bench_cmd->add_option("--workloads", bench.workloads, "Comma-separated subset of W1,W2,W3 (default all)");
   bench_cmd->add_option("--w3-model", bench.w3_model, "Model of W3 (default: data/models/CesiumMan.glb)");
+  const std::map<std::string, vkskin::gpu::ComposeScheme> schemes = {{"lane", vkskin::gpu::ComposeScheme::InstancePerLane},
+                                                             {"lane-two-pass", vkskin::gpu::ComposeScheme::InstancePerLaneTwoPass},
+                                                             {"workgroup", vkskin::gpu::ComposeScheme::WorkgroupPerInstance}};
+  bench_cmd->add_option("--compose", bench.compose, "Pose scheme: lane (default), lane-two-pass or workgroup")
+      ->transform(CLI::CheckedTransformer(schemes, CLI::ignore_case));
+  bench_cmd->add_flag("--dqs", bench.dual_quaternion, "Dual quaternion skinning instead of linear blend");
   // The child process whose spawn-to-exit time is cold_start_ms; not for users.
   bench_cmd->add_flag("--cold-start-child", bench.cold_start_child)->group("");
   add_device_options(bench_cmd, bench.device);
