@@ -92,42 +92,8 @@ void BaselineSkinner::create_pipeline() {
   for (uint32_t b = 0; b < kBindingCount; ++b) {
     bindings[b] = {b, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
   }
-  VkDescriptorSetLayoutCreateInfo lci{};
-  lci.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO;
-  lci.bindingCount = kBindingCount;
-  lci.pBindings = bindings;
-  VkDescriptorSetLayout layout = VK_NULL_HANDLE;
-  vk_check(vkCreateDescriptorSetLayout(device, &lci, nullptr, &layout), "vkCreateDescriptorSetLayout");
-  set_layout_ = vk::UniqueDescriptorSetLayout(device, layout);
-
-  const VkPushConstantRange push{VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(Push)};
-  VkPipelineLayoutCreateInfo plci{};
-  plci.sType = VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO;
-  plci.setLayoutCount = 1;
-  plci.pSetLayouts = &layout;
-  plci.pushConstantRangeCount = 1;
-  plci.pPushConstantRanges = &push;
-  VkPipelineLayout pipeline_layout = VK_NULL_HANDLE;
-  vk_check(vkCreatePipelineLayout(device, &plci, nullptr, &pipeline_layout), "vkCreatePipelineLayout");
-  pipeline_layout_ = vk::UniquePipelineLayout(device, pipeline_layout);
-
-  VkShaderModuleCreateInfo smci{};
-  smci.sType = VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO;
-  smci.codeSize = shaders::baseline_skin.size_bytes();
-  smci.pCode = shaders::baseline_skin.data();
-  VkShaderModule module = VK_NULL_HANDLE;
-  vk_check(vkCreateShaderModule(device, &smci, nullptr, &module), "vkCreateShaderModule");
-  const vk::UniqueShaderModule owned_module(device, module);
-  VkComputePipelineCreateInfo ci{};
-  ci.sType = VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO;
-  ci.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
-  ci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
-  ci.stage.module = module;
-  ci.stage.pName = "main";
-  ci.layout = pipeline_layout;
-  VkPipeline pipeline = VK_NULL_HANDLE;
-  vk_check(vkCreateComputePipelines(device, VK_NULL_HANDLE, 1, &ci, nullptr, &pipeline), "vkCreateComputePipelines");
-  pipeline_ = vk::UniquePipeline(device, pipeline);
+  layout_ = vk::make_compute_layout(device, bindings, sizeof(Push));
+  pipeline_ = vk::make_compute_pipeline(device, layout_.pipeline_layout.get(), shaders::baseline_skin);
 
   VkCommandPoolCreateInfo cpci{};
   cpci.sType = VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO;
@@ -189,7 +155,7 @@ void BaselineSkinner::write_descriptors() {
   VkDescriptorPool pool = VK_NULL_HANDLE;
   vk_check(vkCreateDescriptorPool(ctx_.device(), &dpci, nullptr, &pool), "vkCreateDescriptorPool");
   descriptor_pool_ = vk::UniqueDescriptorPool(ctx_.device(), pool);
-  const std::vector<VkDescriptorSetLayout> layouts(sets, set_layout_.get());
+  const std::vector<VkDescriptorSetLayout> layouts(sets, layout_.set_layout.get());
   sets_.assign(sets, VK_NULL_HANDLE);
   VkDescriptorSetAllocateInfo dsai{};
   dsai.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO;
@@ -232,8 +198,8 @@ void BaselineSkinner::record() {
     const Push push{vertex_count_, skin_joint_count_, influence_groups_, has_normals_ ? 1u : 0u,
                     ranges_[s].first_instance, uint32_t(instance_stride_bytes_ / sizeof(glm::vec4))};
     VkDescriptorSet set = sets_[s];
-    vkCmdBindDescriptorSets(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_layout_.get(), 0, 1, &set, 0, nullptr);
-    vkCmdPushConstants(cmd_, pipeline_layout_.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(Push), &push);
+    vkCmdBindDescriptorSets(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, layout_.pipeline_layout.get(), 0, 1, &set, 0, nullptr);
+    vkCmdPushConstants(cmd_, layout_.pipeline_layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(Push), &push);
     vkCmdDispatch(cmd_, vertex_groups, ranges_[s].instance_count, 1);
   }
   // The outputs become visible to the host readback (and the timestamp closes after the work).

@@ -11,6 +11,7 @@
 #include "vk/buffer.hpp"
 #include "vk/context.hpp"
 #include "vk/handles.hpp"
+#include "vk/pipeline.hpp"
 
 #include <glm/glm.hpp>
 
@@ -69,8 +70,7 @@ class BaselineSkinner {
   uint32_t capacity_ = 0, instances_ = 0;
   std::vector<Range> ranges_;
 
-  vk::UniqueDescriptorSetLayout set_layout_;
-  vk::UniquePipelineLayout pipeline_layout_;
+  vk::ComputeLayout layout_;
   vk::UniquePipeline pipeline_;
   vk::UniqueDescriptorPool descriptor_pool_;
   std::vector<VkDescriptorSet> sets_;

@@ -3,6 +3,7 @@
 #include "cpu/reference.hpp"
 #include "shaders/embedded.hpp"
 #include "vk/handles.hpp"
+#include "vk/pipeline.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -184,8 +185,7 @@ struct Evaluator::Impl {
   uint32_t cap_instances = 0;
   uint64_t cap_bytes[kFrameBufferCount] = {};
 
-  vk::UniqueDescriptorSetLayout set_layout;
-  vk::UniquePipelineLayout pipeline_layout;
+  vk::ComputeLayout layout;
   vk::UniqueDescriptorPool descriptor_pool;
   VkDescriptorSet sets[kMaxPasses] = {};
   vk::UniquePipeline p_pose, p_sample, p_compose, p_compose_levels, p_skinmat[2];
@@ -330,30 +330,9 @@ struct Evaluator::Impl {
   }
 
   vk::UniquePipeline make_pipeline(std::span<const uint32_t> code, uint32_t method, uint32_t variant = 0) {
-    VkShaderModuleCreateInfo smci{};
-  smci.sType = VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO;
-    smci.codeSize = code.size_bytes();
-    smci.pCode = code.data();
-    VkShaderModule module = VK_NULL_HANDLE;
-    vk_check(vkCreateShaderModule(ctx.device(), &smci, nullptr, &module), "vkCreateShaderModule");
-    vk::UniqueShaderModule owned(ctx.device(), module);
     // constant_id 0 workgroup size, 1 skinning method, 2-4 skin.comp's mesh layout.
     const uint32_t constants[5] = {opt.workgroup_size, method, variant / 4, variant & 1u, (variant >> 1) & 1u};
-    const VkSpecializationMapEntry entries[5] = {{0, 0, 4}, {1, 4, 4}, {2, 8, 4}, {3, 12, 4}, {4, 16, 4}};
-    VkSpecializationInfo spec{5, entries, sizeof(constants), constants};
-    VkComputePipelineCreateInfo ci{};
-  ci.sType = VK_STRUCTURE_TYPE_COMPUTE_PIPELINE_CREATE_INFO;
-    ci.stage = {};
-  ci.stage.sType = VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO;
-    ci.stage.stage = VK_SHADER_STAGE_COMPUTE_BIT;
-    ci.stage.module = module;
-    ci.stage.pName = "main";
-    ci.stage.pSpecializationInfo = &spec;
-    ci.layout = pipeline_layout.get();
-    VkPipeline pipeline = VK_NULL_HANDLE;
-    vk_check(vkCreateComputePipelines(ctx.device(), VK_NULL_HANDLE, 1, &ci, nullptr, &pipeline),
-             "vkCreateComputePipelines");
-    return vk::UniquePipeline(ctx.device(), pipeline);
+    return vk::make_compute_pipeline(ctx.device(), layout.pipeline_layout.get(), code, constants);
   }
 
   void create_device_objects() {
@@ -364,24 +343,8 @@ struct Evaluator::Impl {
       bindings[b] = {b, storage ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER : VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 1,
                      VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
     }
-    VkDescriptorSetLayoutCreateInfo lci{};
-  lci.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO;
-    lci.bindingCount = kBindingCount;
-    lci.pBindings = bindings;
-    VkDescriptorSetLayout layout = VK_NULL_HANDLE;
-    vk_check(vkCreateDescriptorSetLayout(ctx.device(), &lci, nullptr, &layout), "vkCreateDescriptorSetLayout");
-    set_layout = vk::UniqueDescriptorSetLayout(ctx.device(), layout);
-
-    VkPushConstantRange push{VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(Push)};
-    VkPipelineLayoutCreateInfo plci{};
-  plci.sType = VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO;
-    plci.setLayoutCount = 1;
-    plci.pSetLayouts = &layout;
-    plci.pushConstantRangeCount = 1;
-    plci.pPushConstantRanges = &push;
-    VkPipelineLayout pl = VK_NULL_HANDLE;
-    vk_check(vkCreatePipelineLayout(ctx.device(), &plci, nullptr, &pl), "vkCreatePipelineLayout");
-    pipeline_layout = vk::UniquePipelineLayout(ctx.device(), pl);
+    layout = vk::make_compute_layout(ctx.device(), bindings, sizeof(Push));
+    const VkDescriptorSetLayout set_layout = layout.set_layout.get();
 
     const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 5 * kMaxPasses},
                                            {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 15 * kMaxPasses}};
@@ -394,7 +357,7 @@ struct Evaluator::Impl {
     vk_check(vkCreateDescriptorPool(ctx.device(), &dpci, nullptr, &pool), "vkCreateDescriptorPool");
     descriptor_pool = vk::UniqueDescriptorPool(ctx.device(), pool);
     VkDescriptorSetLayout layouts[kMaxPasses];
-    std::fill(std::begin(layouts), std::end(layouts), layout);
+    std::fill(std::begin(layouts), std::end(layouts), set_layout);
     VkDescriptorSetAllocateInfo dsai{};
   dsai.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO;
     dsai.descriptorPool = pool;
@@ -481,12 +444,12 @@ struct Evaluator::Impl {
 
   void push(uint32_t first, uint32_t count, uint32_t group_base, uint32_t group_count) const {
     const Push p{first, count, group_base, group_count};
-    vkCmdPushConstants(cmd, pipeline_layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(p), &p);
+    vkCmdPushConstants(cmd, layout.pipeline_layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(p), &p);
   }
 
   void bind(VkPipeline pipeline, uint32_t set) const {
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
-    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_layout.get(), 0, 1, &sets[set], 0, nullptr);
+    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout.pipeline_layout.get(), 0, 1, &sets[set], 0, nullptr);
   }
 
   // Runs pipelines once on empty work so that lavapipe's JIT happens now, not in a frame.

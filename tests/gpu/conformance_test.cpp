@@ -6,18 +6,6 @@ namespace {
 
 using gpu::Instance;
 
-std::vector<Instance> w1_crowd(uint32_t skeleton, uint32_t clip, uint32_t mesh, size_t count, size_t frame, double duration) {
-  std::vector<Instance> out(count);
-  for (size_t i = 0; i < count; ++i) {
-    out[i].skeleton = skeleton;
-    out[i].clip = clip;
-    out[i].mesh = mesh;
-    out[i].time = float(w1_instance_time(i, frame, duration));
-    out[i].world = w1_instance_world(i, count);
-  }
-  return out;
-}
-
 class Conformance : public GpuTest {};
 
 TEST_F(Conformance, W1ManyTimesLinearBlend) {

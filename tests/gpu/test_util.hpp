@@ -72,6 +72,17 @@ class Random {
 
 // A forest of `joints` joints with `roots` roots whose deepest chain has `depth` joints.
 // shuffle: store joints in a random order (children before parents) to exercise the reorder.
+// The W1 crowd of SPEC 5: `count` instances on the grid at frame `frame` of the time rule.
+inline std::vector<gpu::Instance> w1_crowd(uint32_t skeleton, uint32_t clip, uint32_t mesh, size_t count, size_t frame,
+                                           double duration) {
+  std::vector<gpu::Instance> out(count);
+  for (size_t i = 0; i < count; ++i) {
+    out[i] = {skeleton, clip, mesh, float(w1_instance_time(i, frame, duration)), 1.0f, WrapMode::Loop,
+              w1_instance_world(i, count)};
+  }
+  return out;
+}
+
 inline Skeleton random_skeleton(Random& rng, uint32_t joints, uint32_t depth, uint32_t roots, bool shuffle = false) {
   roots = std::max(1u, std::min(roots, joints));
   depth = std::max(1u, std::min(depth, joints - roots + 1));

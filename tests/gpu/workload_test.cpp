@@ -6,14 +6,6 @@
 namespace vkskin::test {
 namespace {
 
-std::vector<gpu::Instance> crowd(uint32_t s, uint32_t c, uint32_t m, size_t n, size_t frame, double duration) {
-  std::vector<gpu::Instance> out(n);
-  for (size_t i = 0; i < n; ++i) {
-    out[i] = {s, c, m, float(w1_instance_time(i, frame, duration)), 1.0f, WrapMode::Loop, w1_instance_world(i, n)};
-  }
-  return out;
-}
-
 class Workloads : public GpuTest {};
 
 TEST_F(Workloads, W1FullCrowdBothSkinningMethods) {
@@ -26,7 +18,7 @@ TEST_F(Workloads, W1FullCrowdBothSkinningMethods) {
     gpu::ConformanceOptions o;
     o.frame.skinning = method;
     o.instance_stride = 61;  // includes instances in the second pass
-    const auto report = gpu::run_conformance(ev, crowd(s, c, m, 1024, 9, w1.clip.duration), o);
+    const auto report = gpu::run_conformance(ev, w1_crowd(s, c, m, 1024, 9, w1.clip.duration), o);
     expect_pass(report);
     // 5.12 M vertices x 32 bytes = 164 MB: more than one 128 MiB storage binding.
     EXPECT_GE(ev.timings().passes, 2u);
@@ -46,7 +38,7 @@ TEST_F(Workloads, W2PoseOnlyEveryComposeScheme) {
     gpu::ConformanceOptions o;
     o.frame.skin_vertices = false;
     o.instance_stride = 499;
-    expect_pass(gpu::run_conformance(ev, crowd(s, c, gpu::kNoMesh, 10000, 3, w1.clip.duration), o));
+    expect_pass(gpu::run_conformance(ev, w1_crowd(s, c, gpu::kNoMesh, 10000, 3, w1.clip.duration), o));
     EXPECT_EQ(ev.timings().joints, 10000u * 64u);
     EXPECT_EQ(ev.timings().vertices, 0u);
   }
