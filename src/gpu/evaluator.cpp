@@ -307,7 +307,7 @@ struct Evaluator::Impl {
       for (uint32_t b = 0; b < kBindingCount; ++b) {
         VkWriteDescriptorSet& w = writes[b];
         w = {};
-  w.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
+        w.sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
         w.dstSet = set;
         w.dstBinding = b;
         w.descriptorCount = 1;
@@ -349,7 +349,7 @@ struct Evaluator::Impl {
     const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 5 * kMaxPasses},
                                            {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 15 * kMaxPasses}};
     VkDescriptorPoolCreateInfo dpci{};
-  dpci.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
+    dpci.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
     dpci.maxSets = kMaxPasses;
     dpci.poolSizeCount = 2;
     dpci.pPoolSizes = sizes;
@@ -359,7 +359,7 @@ struct Evaluator::Impl {
     VkDescriptorSetLayout layouts[kMaxPasses];
     std::fill(std::begin(layouts), std::end(layouts), set_layout);
     VkDescriptorSetAllocateInfo dsai{};
-  dsai.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO;
+    dsai.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO;
     dsai.descriptorPool = pool;
     dsai.descriptorSetCount = kMaxPasses;
     dsai.pSetLayouts = layouts;
@@ -380,26 +380,26 @@ struct Evaluator::Impl {
     for (uint32_t m = 0; m < 2; ++m) p_skinmat[m] = make_pipeline(shaders::skin_matrices, m);
 
     VkCommandPoolCreateInfo cpci{};
-  cpci.sType = VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO;
+    cpci.sType = VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO;
     cpci.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
     cpci.queueFamilyIndex = ctx.queue_family();
     VkCommandPool cp = VK_NULL_HANDLE;
     vk_check(vkCreateCommandPool(ctx.device(), &cpci, nullptr, &cp), "vkCreateCommandPool");
     command_pool = vk::UniqueCommandPool(ctx.device(), cp);
     VkCommandBufferAllocateInfo cbai{};
-  cbai.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO;
+    cbai.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO;
     cbai.commandPool = cp;
     cbai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
     cbai.commandBufferCount = 1;
     vk_check(vkAllocateCommandBuffers(ctx.device(), &cbai, &cmd), "vkAllocateCommandBuffers");
     VkFenceCreateInfo fci{};
-  fci.sType = VK_STRUCTURE_TYPE_FENCE_CREATE_INFO;
+    fci.sType = VK_STRUCTURE_TYPE_FENCE_CREATE_INFO;
     VkFence f = VK_NULL_HANDLE;
     vk_check(vkCreateFence(ctx.device(), &fci, nullptr, &f), "vkCreateFence");
     fence = vk::UniqueFence(ctx.device(), f);
     if (ctx.timestamp_valid_bits() > 0) {
       VkQueryPoolCreateInfo qpci{};
-  qpci.sType = VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO;
+      qpci.sType = VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO;
       qpci.queryType = VK_QUERY_TYPE_TIMESTAMP;
       qpci.queryCount = kQueries;
       VkQueryPool q = VK_NULL_HANDLE;
@@ -411,7 +411,7 @@ struct Evaluator::Impl {
   // Submits the recorded command buffer and waits; marks the device lost on loss or timeout.
   Status submit_and_wait() {
     VkSubmitInfo si{};
-  si.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
+    si.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
     si.commandBufferCount = 1;
     si.pCommandBuffers = &cmd;
     VkResult r = vkQueueSubmit(ctx.queue(), 1, &si, fence.get());
@@ -435,7 +435,7 @@ struct Evaluator::Impl {
 
   void compute_barrier() const {
     VkMemoryBarrier mb{};
-  mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
+    mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
     mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
     mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
     vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb,
@@ -756,7 +756,7 @@ struct Evaluator::Impl {
     VkResult r = vkResetCommandBuffer(cmd, 0);
     if (r != VK_SUCCESS) return r;
     VkCommandBufferBeginInfo bi{};
-  bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
+    bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
     bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
     r = vkBeginCommandBuffer(cmd, &bi);
     if (r != VK_SUCCESS) return r;
@@ -812,7 +812,7 @@ struct Evaluator::Impl {
     }
     // Outputs become visible to host readback and to later transfers / shader reads.
     VkMemoryBarrier mb{};
-  mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
+    mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
     mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
     mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_SHADER_READ_BIT;
     vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,

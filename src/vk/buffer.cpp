@@ -122,7 +122,7 @@ void upload(Context& ctx, const Buffer& dst, VkDeviceSize offset, const void* da
     VkBufferCopy copy{0, offset, bytes};
     vkCmdCopyBuffer(cmd, staging.get(), dst.get(), 1, &copy);
     VkMemoryBarrier mb{};
-  mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
+    mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
     mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
     mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
     vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0,
@@ -142,7 +142,7 @@ void download(Context& ctx, const Buffer& src, VkDeviceSize offset, void* data, 
     VkBufferCopy copy{offset, 0, bytes};
     vkCmdCopyBuffer(cmd, src.get(), staging.get(), 1, &copy);
     VkMemoryBarrier mb{};
-  mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
+    mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
     mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
     mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
     vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0,
