@@ -368,8 +368,12 @@ void print_table(const std::string& device, const BenchArgs& args, const ColdSta
     else shape += ", pose only";
     std::printf("%-4s %s (model %s)\n", w, shape.c_str(), r.model.c_str());
     row(w, "frame (host wall, evaluate() call)", frame, 1.0, "ms");
-    row(w, "  sample (GPU timestamps)", summarize(r.gpu.sample), 1.0, "ms");
-    row(w, "  compose (GPU timestamps)", summarize(r.gpu.compose), 1.0, "ms");
+    // gpu::FrameTimings: with the fused scheme "sample" is the sample + compose kernel and
+    // "compose" the skinning matrices; otherwise composition and skinning matrices.
+    const bool fused = args.compose == gpu::ComposeScheme::InstancePerLane;
+    row(w, fused ? "  sample + compose, one kernel (GPU)" : "  sample (GPU timestamps)", summarize(r.gpu.sample), 1.0, "ms");
+    row(w, fused ? "  skinning matrices (GPU)" : "  compose + skinning matrices (GPU)", summarize(r.gpu.compose), 1.0,
+        "ms");
     if (r.skinned) row(w, "  skin (GPU timestamps)", skin, 1.0, "ms");
     row(w, "  host: upload (checks, tables)", summarize(r.gpu.upload), 1.0, "ms");
     row(w, "  host: record", summarize(r.gpu.record), 1.0, "ms");

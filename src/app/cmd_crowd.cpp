@@ -200,15 +200,17 @@ int run_crowd(const CrowdArgs& args) {
       std::printf("vkskin crowd: %s, %u instances x %zu joints x %zu vertices, %u frames, backend %s (%s), %s\n",
                   asset.file_name.c_str(), crowd.characters, crowd.joints, crowd.vertices_per_character, args.frames,
                   backend, device_name.c_str(), args.dual_quaternion ? "dual quaternion" : "linear blend");
-      std::printf("%-26s %12s %12s %12s\n", "per frame", "median", "min", "max");
+      std::printf("%-40s %12s %12s %12s\n", "per frame", "median", "min", "max");
       auto row = [](const char* name, const Summary& s, const char* unit, double scale) {
-        std::printf("%-26s %12.3f %12.3f %12.3f %s\n", name, s.median * scale, s.min * scale, s.max * scale, unit);
+        std::printf("%-40s %12.3f %12.3f %12.3f %s\n", name, s.median * scale, s.min * scale, s.max * scale, unit);
       };
       row("frame (wall)", frame, "ms", 1.0);
-      const char* timing = args.backend == Backend::Gpu ? " (GPU timestamps)" : " (host clock)";
-      row((std::string("  sample") + timing).c_str(), sample, "ms", 1.0);
-      row((std::string("  compose") + timing).c_str(), compose, "ms", 1.0);
-      row((std::string("  skin") + timing).c_str(), skin, "ms", 1.0);
+      // The GPU samples and composes in one kernel (gpu::FrameTimings), then prepares the
+      // skinning matrices.
+      const bool gpu = args.backend == Backend::Gpu;
+      row(gpu ? "  sample + compose (GPU timestamps)" : "  sample (host clock)", sample, "ms", 1.0);
+      row(gpu ? "  skinning matrices (GPU timestamps)" : "  compose (host clock)", compose, "ms", 1.0);
+      row(gpu ? "  skin (GPU timestamps)" : "  skin (host clock)", skin, "ms", 1.0);
       row("joints/s", joints_per_s, "M/s", 1e-6);
       row("skinned vertices/s", vertices_per_s, "M/s", 1e-6);
       row("  skin stage alone", skin_vertices_per_s, "M/s", 1e-6);
