@@ -46,6 +46,7 @@ void main() {
     uint base = places.x + k * places.y;
     vec3 p = vec3(0.0), n = vec3(0.0), t = vec3(0.0);
     vec4 real = vec4(0.0), dual = vec4(0.0), pivot = vec4(0.0);
+    vec4 b0 = vec4(0.0), b1 = vec4(0.0), b2 = vec4(0.0);
     mat3 s3 = mat3(0.0);
     bool have_pivot = false;
     for (uint g = 0u; g < MAX_GROUPS; ++g) {
@@ -58,7 +59,9 @@ void main() {
         uint m = base + joints[s] * SKINMAT_TEXELS;
         if (DUAL_QUATERNION == 0u) {
           vec4 r0 = skinmat(m), r1 = skinmat(m + 1u), r2 = skinmat(m + 2u);
-          p += w * vec3(dot(r0, position), dot(r1, position), dot(r2, position));
+          b0 += w * r0;
+          b1 += w * r1;
+          b2 += w * r2;
           if (HAS_NORMALS) {
             // SPEC 3 normal matrix inverse(J3)^T = cofactor(J3) / det(J3), from the rows of J3.
             vec3 c0 = cross(r1.xyz, r2.xyz), c1 = cross(r2.xyz, r0.xyz), c2 = cross(r0.xyz, r1.xyz);
@@ -79,6 +82,7 @@ void main() {
         }
       }
     }
+    if (DUAL_QUATERNION == 0u) p = vec3(dot(b0, position), dot(b1, position), dot(b2, position));
     if (DUAL_QUATERNION != 0u) {
       float norm = length(real);
       real /= norm;
