@@ -35,7 +35,7 @@ struct InstanceRec {
 //      instances), vertex_w (vec4 index of instance 0's vertex 0 in vertices_out, pass-relative),
 //      vertex_step
 //   2: count (instances in this chunk)
-#define INSTANCE_DENSE_CLIP 1u  // sample.comp's shared-key-times layout of the instance's clip
+#define INSTANCE_DENSE_CLIP 1u  // the instance's clip has sampling.glsl's dense layout
 
 #define CHUNK_INSTANCES 16
 #define CHUNK_TEXELS 3

@@ -998,7 +998,7 @@ uint32_t Evaluator::add_clip(uint32_t skeleton, const Clip& input) {
     pack_track(jt.rotation, tracks, times, values, known_times);
     pack_track(jt.scale, tracks, times, values, known_times);
   }
-  // Dense (sample.comp): every track present with the first track's times and interpolation.
+  // Dense (shaders/sampling.glsl): every track present with the first track's times and interpolation.
   const Track<glm::vec3>& first = c.joints.front().translation;
   bool dense = !first.empty();
   for (const JointTracks& jt : c.joints) {

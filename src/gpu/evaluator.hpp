@@ -7,8 +7,9 @@
 // which invalidates VkBuffer handles obtained earlier.
 //
 // Stages of a frame, each timed with GPU timestamps:
-//   sample  - every joint's T, R, S from its clip (one instance per lane);
-//   compose - local -> world (root = Instance::world), then the mesh's skinning matrices
+//   sample  - every joint's T, R, S from its clip, and with the default ComposeScheme also
+//             local -> world (root = Instance::world), one instance per lane;
+//   compose - local -> world when a separate kernel does it, then the mesh's skinning matrices
 //             world * inverse_bind prepared for the skinning method;
 //   skin    - world-space positions, normals, tangents (one thread per vertex, up to 16 instances).
 // Batches whose per-instance outputs exceed maxStorageBufferRange are split into passes
