@@ -95,35 +95,8 @@ void BaselineSkinner::create_pipeline() {
   layout_ = vk::make_compute_layout(device, bindings, sizeof(Push));
   pipeline_ = vk::make_compute_pipeline(device, layout_.pipeline_layout.get(), shaders::baseline_skin);
 
-  VkCommandPoolCreateInfo cpci{};
-  cpci.sType = VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO;
-  cpci.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
-  cpci.queueFamilyIndex = ctx_.queue_family();
-  VkCommandPool pool = VK_NULL_HANDLE;
-  vk_check(vkCreateCommandPool(device, &cpci, nullptr, &pool), "vkCreateCommandPool");
-  command_pool_ = vk::UniqueCommandPool(device, pool);
-  VkCommandBufferAllocateInfo cbai{};
-  cbai.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO;
-  cbai.commandPool = pool;
-  cbai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
-  cbai.commandBufferCount = 1;
-  vk_check(vkAllocateCommandBuffers(device, &cbai, &cmd_), "vkAllocateCommandBuffers");
-
-  VkFenceCreateInfo fci{};
-  fci.sType = VK_STRUCTURE_TYPE_FENCE_CREATE_INFO;
-  VkFence fence = VK_NULL_HANDLE;
-  vk_check(vkCreateFence(device, &fci, nullptr, &fence), "vkCreateFence");
-  fence_ = vk::UniqueFence(device, fence);
-
-  if (ctx_.timestamp_valid_bits() > 0) {
-    VkQueryPoolCreateInfo qpci{};
-    qpci.sType = VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO;
-    qpci.queryType = VK_QUERY_TYPE_TIMESTAMP;
-    qpci.queryCount = 2;
-    VkQueryPool queries = VK_NULL_HANDLE;
-    vk_check(vkCreateQueryPool(device, &qpci, nullptr, &queries), "vkCreateQueryPool");
-    queries_ = vk::UniqueQueryPool(device, queries);
-  }
+  commands_ = vk::make_command_slot(ctx_, VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT);
+  queries_ = vk::make_timestamp_pool(ctx_, 2);
 }
 
 void BaselineSkinner::grow(uint32_t instances) {
@@ -184,34 +157,34 @@ void BaselineSkinner::write_descriptors() {
 }
 
 void BaselineSkinner::record() {
-  vk_check(vkResetCommandBuffer(cmd_, 0), "vkResetCommandBuffer");
+  vk_check(vkResetCommandBuffer(commands_.cmd, 0), "vkResetCommandBuffer");
   VkCommandBufferBeginInfo bi{};
   bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
-  vk_check(vkBeginCommandBuffer(cmd_, &bi), "vkBeginCommandBuffer");
+  vk_check(vkBeginCommandBuffer(commands_.cmd, &bi), "vkBeginCommandBuffer");
   if (queries_) {
-    vkCmdResetQueryPool(cmd_, queries_.get(), 0, 2);
-    vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_.get(), 0);
+    vkCmdResetQueryPool(commands_.cmd, queries_.get(), 0, 2);
+    vkCmdWriteTimestamp(commands_.cmd, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_.get(), 0);
   }
-  vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_.get());
+  vkCmdBindPipeline(commands_.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline_.get());
   const uint32_t vertex_groups = (vertex_count_ + kWorkgroupSize - 1) / kWorkgroupSize;
   for (size_t s = 0; s < ranges_.size(); ++s) {
     const Push push{vertex_count_, skin_joint_count_, influence_groups_, has_normals_ ? 1u : 0u,
                     ranges_[s].first_instance, uint32_t(instance_stride_bytes_ / sizeof(glm::vec4))};
     VkDescriptorSet set = sets_[s];
-    vkCmdBindDescriptorSets(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, layout_.pipeline_layout.get(), 0, 1, &set, 0, nullptr);
-    vkCmdPushConstants(cmd_, layout_.pipeline_layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(Push), &push);
-    vkCmdDispatch(cmd_, vertex_groups, ranges_[s].instance_count, 1);
+    vkCmdBindDescriptorSets(commands_.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout_.pipeline_layout.get(), 0, 1, &set, 0, nullptr);
+    vkCmdPushConstants(commands_.cmd, layout_.pipeline_layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(Push), &push);
+    vkCmdDispatch(commands_.cmd, vertex_groups, ranges_[s].instance_count, 1);
   }
   // The outputs become visible to the host readback (and the timestamp closes after the work).
   VkMemoryBarrier mb{};
   mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
   mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
   mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT;
-  vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+  vkCmdPipelineBarrier(commands_.cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
                        VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &mb, 0, nullptr, 0,
                        nullptr);
-  if (queries_) vkCmdWriteTimestamp(cmd_, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_.get(), 1);
-  vk_check(vkEndCommandBuffer(cmd_), "vkEndCommandBuffer");
+  if (queries_) vkCmdWriteTimestamp(commands_.cmd, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT, queries_.get(), 1);
+  vk_check(vkEndCommandBuffer(commands_.cmd), "vkEndCommandBuffer");
 }
 
 void BaselineSkinner::set_palettes(std::span<const glm::mat4> skin_matrices, uint32_t instances) {
@@ -243,12 +216,12 @@ void BaselineSkinner::set_palettes(std::span<const glm::mat4> skin_matrices, uin
 double BaselineSkinner::run() {
   if (instances_ == 0) throw Error("baseline skinner", "run() before set_palettes()");
   if (ctx_.device_lost()) throw VulkanError("baseline skinner", VK_ERROR_DEVICE_LOST);
-  VkFence fence = fence_.get();
+  VkFence fence = commands_.fence.get();
   vk_check(vkResetFences(ctx_.device(), 1, &fence), "vkResetFences");
   VkSubmitInfo si{};
   si.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
   si.commandBufferCount = 1;
-  si.pCommandBuffers = &cmd_;
+  si.pCommandBuffers = &commands_.cmd;
   const auto start = std::chrono::steady_clock::now();
   VkResult r = vkQueueSubmit(ctx_.queue(), 1, &si, fence);
   if (r == VK_SUCCESS) r = vkWaitForFences(ctx_.device(), 1, &fence, VK_TRUE, kFenceTimeoutNs);
@@ -261,9 +234,7 @@ double BaselineSkinner::run() {
   vk_check(vkGetQueryPoolResults(ctx_.device(), queries_.get(), 0, 2, sizeof(ts), ts, sizeof(uint64_t),
                                  VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
            "vkGetQueryPoolResults");
-  const uint32_t bits = ctx_.timestamp_valid_bits();
-  const uint64_t mask = bits >= 64 ? ~0ull : ((1ull << bits) - 1);
-  return double((ts[1] & mask) - (ts[0] & mask)) * double(ctx_.properties().limits.timestampPeriod) * 1e-6;
+  return vk::timestamp_ms(ctx_, ts[0], ts[1]);
 }
 
 BaselineVertices BaselineSkinner::readback(uint32_t instance) const {

@@ -9,6 +9,7 @@
 
 #include "model/mesh.hpp"
 #include "vk/buffer.hpp"
+#include "vk/commands.hpp"
 #include "vk/context.hpp"
 #include "vk/handles.hpp"
 #include "vk/pipeline.hpp"
@@ -74,9 +75,7 @@ class BaselineSkinner {
   vk::UniquePipeline pipeline_;
   vk::UniqueDescriptorPool descriptor_pool_;
   std::vector<VkDescriptorSet> sets_;
-  vk::UniqueCommandPool command_pool_;
-  VkCommandBuffer cmd_ = VK_NULL_HANDLE;
-  vk::UniqueFence fence_;
+  vk::CommandSlot commands_;
   vk::UniqueQueryPool queries_;
 };
 

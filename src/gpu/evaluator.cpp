@@ -3,6 +3,7 @@
 #include "cpu/reference.hpp"
 #include "shaders/embedded.hpp"
 #include "vk/handles.hpp"
+#include "vk/commands.hpp"
 #include "vk/pipeline.hpp"
 
 #include <algorithm>
@@ -192,9 +193,7 @@ struct Evaluator::Impl {
   // Skinning pipelines per method and mesh layout, created when a mesh first needs one.
   static constexpr uint32_t kSkinVariants = (kStaticGroupVariants + 1) * 4;
   vk::UniquePipeline p_skin[2][kSkinVariants];
-  vk::UniqueCommandPool command_pool;
-  VkCommandBuffer cmd = VK_NULL_HANDLE;
-  vk::UniqueFence fence;
+  vk::CommandSlot commands;
   vk::UniqueQueryPool queries;
 
   // Per-frame scratch, sized at growth.
@@ -241,6 +240,22 @@ struct Evaluator::Impl {
     a_vertices = make_array(vertices, VK_FORMAT_R32G32B32A32_SFLOAT, "vertices");
     a_influence_joints = make_array(influence_joints, VK_FORMAT_R32G32B32A32_UINT, "influence joints");
     a_influence_weights = make_array(influence_weights, VK_FORMAT_R32G32B32A32_SFLOAT, "influence weights");
+  }
+
+  // Installs grown host arrays (swap exchanges them with the current ones) and uploads them; if
+  // the upload throws, the old arrays are swapped back and uploaded again before rethrowing, so
+  // that a failed add_* leaves the evaluator as it was.
+  template <class Swap, class Upload>
+  void replace_arrays(Swap swap, Upload upload) {
+    swap();
+    try {
+      upload();
+    } catch (...) {
+      swap();
+      upload();
+      write_all_sets();
+      throw;
+    }
   }
 
   void create_frame_buffer(uint32_t b, uint64_t bytes) {
@@ -379,33 +394,8 @@ struct Evaluator::Impl {
     }
     for (uint32_t m = 0; m < 2; ++m) p_skinmat[m] = make_pipeline(shaders::skin_matrices, m);
 
-    VkCommandPoolCreateInfo cpci{};
-    cpci.sType = VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO;
-    cpci.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
-    cpci.queueFamilyIndex = ctx.queue_family();
-    VkCommandPool cp = VK_NULL_HANDLE;
-    vk_check(vkCreateCommandPool(ctx.device(), &cpci, nullptr, &cp), "vkCreateCommandPool");
-    command_pool = vk::UniqueCommandPool(ctx.device(), cp);
-    VkCommandBufferAllocateInfo cbai{};
-    cbai.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO;
-    cbai.commandPool = cp;
-    cbai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
-    cbai.commandBufferCount = 1;
-    vk_check(vkAllocateCommandBuffers(ctx.device(), &cbai, &cmd), "vkAllocateCommandBuffers");
-    VkFenceCreateInfo fci{};
-    fci.sType = VK_STRUCTURE_TYPE_FENCE_CREATE_INFO;
-    VkFence f = VK_NULL_HANDLE;
-    vk_check(vkCreateFence(ctx.device(), &fci, nullptr, &f), "vkCreateFence");
-    fence = vk::UniqueFence(ctx.device(), f);
-    if (ctx.timestamp_valid_bits() > 0) {
-      VkQueryPoolCreateInfo qpci{};
-      qpci.sType = VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO;
-      qpci.queryType = VK_QUERY_TYPE_TIMESTAMP;
-      qpci.queryCount = kQueries;
-      VkQueryPool q = VK_NULL_HANDLE;
-      vk_check(vkCreateQueryPool(ctx.device(), &qpci, nullptr, &q), "vkCreateQueryPool");
-      queries = vk::UniqueQueryPool(ctx.device(), q);
-    }
+    commands = vk::make_command_slot(ctx, VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT);
+    queries = vk::make_timestamp_pool(ctx, kQueries);
   }
 
   // Submits the recorded command buffer and waits; marks the device lost on loss or timeout.
@@ -413,13 +403,13 @@ struct Evaluator::Impl {
     VkSubmitInfo si{};
     si.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
     si.commandBufferCount = 1;
-    si.pCommandBuffers = &cmd;
-    VkResult r = vkQueueSubmit(ctx.queue(), 1, &si, fence.get());
+    si.pCommandBuffers = &commands.cmd;
+    VkFence f = commands.fence.get();
+    VkResult r = vkQueueSubmit(ctx.queue(), 1, &si, f);
     if (r != VK_SUCCESS) {
       if (r == VK_ERROR_DEVICE_LOST) ctx.mark_device_lost();
       return from_vk(r);
     }
-    VkFence f = fence.get();
     r = vkWaitForFences(ctx.device(), 1, &f, VK_TRUE, opt.fence_timeout_ns);
     if (r == VK_TIMEOUT) {
       ctx.mark_device_lost();
@@ -438,33 +428,33 @@ struct Evaluator::Impl {
     mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
     mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
     mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
-    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb,
+    vkCmdPipelineBarrier(commands.cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb,
                          0, nullptr, 0, nullptr);
   }
 
   void push(uint32_t first, uint32_t count, uint32_t group_base, uint32_t group_count) const {
     const Push p{first, count, group_base, group_count};
-    vkCmdPushConstants(cmd, layout.pipeline_layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(p), &p);
+    vkCmdPushConstants(commands.cmd, layout.pipeline_layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(p), &p);
   }
 
   void bind(VkPipeline pipeline, uint32_t set) const {
-    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
-    vkCmdBindDescriptorSets(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout.pipeline_layout.get(), 0, 1, &sets[set], 0, nullptr);
+    vkCmdBindPipeline(commands.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
+    vkCmdBindDescriptorSets(commands.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, layout.pipeline_layout.get(), 0, 1, &sets[set], 0, nullptr);
   }
 
   // Runs pipelines once on empty work so that lavapipe's JIT happens now, not in a frame.
   void warm_up(std::span<const VkPipeline> pipelines) {
-    vk_check(vkResetCommandBuffer(cmd, 0), "vkResetCommandBuffer");
+    vk_check(vkResetCommandBuffer(commands.cmd, 0), "vkResetCommandBuffer");
     VkCommandBufferBeginInfo bi{};
     bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
     bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-    vk_check(vkBeginCommandBuffer(cmd, &bi), "vkBeginCommandBuffer");
+    vk_check(vkBeginCommandBuffer(commands.cmd, &bi), "vkBeginCommandBuffer");
     for (VkPipeline p : pipelines) {
       bind(p, 0);
       push(0, 0, 0, 0);
-      vkCmdDispatch(cmd, 1, 1, 1);
+      vkCmdDispatch(commands.cmd, 1, 1, 1);
     }
-    vk_check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
+    vk_check(vkEndCommandBuffer(commands.cmd), "vkEndCommandBuffer");
     const Status s = submit_and_wait();
     if (!s.ok()) throw VulkanError("pipeline warm-up", s.result == VK_SUCCESS ? VK_ERROR_UNKNOWN : s.result);
   }
@@ -749,25 +739,25 @@ struct Evaluator::Impl {
   }
 
   void timestamp(uint32_t query, VkPipelineStageFlagBits stage) const {
-    if (queries) vkCmdWriteTimestamp(cmd, stage, queries.get(), query);
+    if (queries) vkCmdWriteTimestamp(commands.cmd, stage, queries.get(), query);
   }
 
   VkResult record(const FrameOptions& fo) {
-    VkResult r = vkResetCommandBuffer(cmd, 0);
+    VkResult r = vkResetCommandBuffer(commands.cmd, 0);
     if (r != VK_SUCCESS) return r;
     VkCommandBufferBeginInfo bi{};
     bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
     bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-    r = vkBeginCommandBuffer(cmd, &bi);
+    r = vkBeginCommandBuffer(commands.cmd, &bi);
     if (r != VK_SUCCESS) return r;
-    if (queries) vkCmdResetQueryPool(cmd, queries.get(), 0, kQueries);
+    if (queries) vkCmdResetQueryPool(commands.cmd, queries.get(), 0, kQueries);
     const uint32_t wg = opt.workgroup_size;
     timestamp(0, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT);
     const bool fused = opt.compose == ComposeScheme::InstancePerLane;
     for (uint32_t p = 0; p < passes.size(); ++p) {
       bind(fused ? p_pose.get() : p_sample.get(), p);
       push(passes[p].first, passes[p].count, 0, 0);
-      vkCmdDispatch(cmd, (passes[p].count + wg - 1) / wg, 1, 1);
+      vkCmdDispatch(commands.cmd, (passes[p].count + wg - 1) / wg, 1, 1);
     }
     compute_barrier();
     timestamp(1, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT);
@@ -776,13 +766,13 @@ struct Evaluator::Impl {
       if (opt.compose == ComposeScheme::InstancePerLaneTwoPass) {
         bind(p_compose.get(), p);
         push(pass.first, pass.count, 0, 0);
-        vkCmdDispatch(cmd, (pass.count + wg - 1) / wg, 1, 1);
+        vkCmdDispatch(commands.cmd, (pass.count + wg - 1) / wg, 1, 1);
       } else {
         bind(p_compose_levels.get(), p);
         for (uint32_t g = 0; g < pass.count; g += kMaxGroups) {
           const uint32_t n = std::min(kMaxGroups, pass.count - g);
           push(pass.first, pass.count, g, n);
-          vkCmdDispatch(cmd, n, 1, 1);
+          vkCmdDispatch(commands.cmd, n, 1, 1);
         }
       }
     }
@@ -793,7 +783,7 @@ struct Evaluator::Impl {
         if (passes[p].run_count == 0) continue;
         bind(p_skinmat[method].get(), p);
         push(passes[p].first, passes[p].count, 0, 0);
-        vkCmdDispatch(cmd, (passes[p].count + wg - 1) / wg, 1, 1);
+        vkCmdDispatch(commands.cmd, (passes[p].count + wg - 1) / wg, 1, 1);
       }
     }
     compute_barrier();
@@ -806,7 +796,7 @@ struct Evaluator::Impl {
           if (run.max_vertices == 0) continue;
           bind(p_skin[method][run.variant].get(), p);
           push(pass.first, pass.count, run.chunk_first, run.chunk_count);
-          vkCmdDispatch(cmd, (run.max_vertices + wg - 1) / wg, run.chunk_count, 1);
+          vkCmdDispatch(commands.cmd, (run.max_vertices + wg - 1) / wg, run.chunk_count, 1);
         }
       }
     }
@@ -815,11 +805,11 @@ struct Evaluator::Impl {
     mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
     mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
     mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_SHADER_READ_BIT;
-    vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+    vkCmdPipelineBarrier(commands.cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
                          VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
                          0, 1, &mb, 0, nullptr, 0, nullptr);
     timestamp(3, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT);
-    return vkEndCommandBuffer(cmd);
+    return vkEndCommandBuffer(commands.cmd);
   }
 
   void read_timings(FrameTimings& t) const {
@@ -830,10 +820,7 @@ struct Evaluator::Impl {
                               VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT) != VK_SUCCESS) {
       return;
     }
-    const uint32_t bits = ctx.timestamp_valid_bits();
-    const uint64_t mask = bits >= 64 ? ~0ull : ((1ull << bits) - 1);
-    const double period_ms = double(ctx.properties().limits.timestampPeriod) * 1e-6;
-    auto ms = [&](int a, int b) { return double((ts[b] & mask) - (ts[a] & mask)) * period_ms; };
+    auto ms = [&](int a, int b) { return vk::timestamp_ms(ctx, ts[a], ts[b]); };
     t.sample_ms = ms(0, 1);
     t.compose_ms = ms(1, 2);
     t.skin_ms = ms(2, 3);
@@ -919,23 +906,17 @@ uint32_t Evaluator::add_skeleton(const Skeleton& input) {
   levels_all.insert(levels_all.end(), level_list.begin(), level_list.end());
   tracks.resize(tracks.size() + 6ull * n, glm::uvec4(0));  // the rest clip: 3 empty tracks per joint
   // Commit only once everything that can throw has been done.
-  std::swap(m.parents, parents);
-  std::swap(m.rest, rest);
-  std::swap(m.levels, levels_all);
-  std::swap(m.tracks, tracks);
-  try {
-    m.upload_skeleton_arrays();
-    m.a_tracks = m.make_array(m.tracks, VK_FORMAT_R32G32B32A32_UINT, "tracks");
-  } catch (...) {
-    std::swap(m.parents, parents);
-    std::swap(m.rest, rest);
-    std::swap(m.levels, levels_all);
-    std::swap(m.tracks, tracks);
-    m.upload_skeleton_arrays();
-    m.a_tracks = m.make_array(m.tracks, VK_FORMAT_R32G32B32A32_UINT, "tracks");
-    m.write_all_sets();
-    throw;
-  }
+  m.replace_arrays(
+      [&] {
+        std::swap(m.parents, parents);
+        std::swap(m.rest, rest);
+        std::swap(m.levels, levels_all);
+        std::swap(m.tracks, tracks);
+      },
+      [&] {
+        m.upload_skeleton_arrays();
+        m.a_tracks = m.make_array(m.tracks, VK_FORMAT_R32G32B32A32_UINT, "tracks");
+      });
   m.skeletons.push_back(std::move(s));
   m.skeleton_recs.push_back(std::move(rec));
   m.write_all_sets();
@@ -1005,19 +986,13 @@ uint32_t Evaluator::add_clip(uint32_t skeleton, const Clip& input) {
     auto same = [&](const auto& tr) { return tr.interpolation == first.interpolation && tr.times == first.times; };
     dense = dense && same(jt.translation) && same(jt.rotation) && same(jt.scale);
   }
-  std::swap(m.tracks, tracks);
-  std::swap(m.times, times);
-  std::swap(m.values, values);
-  try {
-    m.upload_clip_arrays();
-  } catch (...) {
-    std::swap(m.tracks, tracks);
-    std::swap(m.times, times);
-    std::swap(m.values, values);
-    m.upload_clip_arrays();
-    m.write_all_sets();
-    throw;
-  }
+  m.replace_arrays(
+      [&] {
+        std::swap(m.tracks, tracks);
+        std::swap(m.times, times);
+        std::swap(m.values, values);
+      },
+      [&] { m.upload_clip_arrays(); });
   m.clip_recs.push_back({skeleton, track_base, c.duration, dense ? kInstanceDenseClip : 0u});
   m.clips.push_back(std::move(c));
   m.write_all_sets();
@@ -1079,23 +1054,15 @@ uint32_t Evaluator::add_mesh(uint32_t skeleton, const SkinnedMesh& input) {
       influence_weights.push_back(w);
     }
   }
-  std::swap(m.skin_joints, skin_joints);
-  std::swap(m.inverse_binds, inverse_binds);
-  std::swap(m.vertices, vertices);
-  std::swap(m.influence_joints, influence_joints);
-  std::swap(m.influence_weights, influence_weights);
-  try {
-    m.upload_mesh_arrays();
-  } catch (...) {
-    std::swap(m.skin_joints, skin_joints);
-    std::swap(m.inverse_binds, inverse_binds);
-    std::swap(m.vertices, vertices);
-    std::swap(m.influence_joints, influence_joints);
-    std::swap(m.influence_weights, influence_weights);
-    m.upload_mesh_arrays();
-    m.write_all_sets();
-    throw;
-  }
+  m.replace_arrays(
+      [&] {
+        std::swap(m.skin_joints, skin_joints);
+        std::swap(m.inverse_binds, inverse_binds);
+        std::swap(m.vertices, vertices);
+        std::swap(m.influence_joints, influence_joints);
+        std::swap(m.influence_weights, influence_weights);
+      },
+      [&] { m.upload_mesh_arrays(); });
   m.mesh_recs.push_back(rec);
   m.meshes.push_back(std::move(mesh));
   m.mesh_cursor.resize(m.meshes.size());

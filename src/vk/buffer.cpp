@@ -1,5 +1,7 @@
 #include "vk/buffer.hpp"
 
+#include "vk/commands.hpp"
+
 #if defined(__linux__)
 #include <sys/mman.h>
 #endif
@@ -13,36 +15,20 @@ namespace {
 template <class Record>
 void submit_once(Context& ctx, Record record) {
   if (ctx.device_lost()) throw VulkanError("Vulkan device", VK_ERROR_DEVICE_LOST);
-  VkCommandPoolCreateInfo pci{};
-  pci.sType = VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO;
-  pci.flags = VK_COMMAND_POOL_CREATE_TRANSIENT_BIT;
-  pci.queueFamilyIndex = ctx.queue_family();
-  VkCommandPool pool_handle = VK_NULL_HANDLE;
-  vk_check(vkCreateCommandPool(ctx.device(), &pci, nullptr, &pool_handle), "vkCreateCommandPool");
-  UniqueCommandPool pool(ctx.device(), pool_handle);
-  VkCommandBufferAllocateInfo ai{};
-  ai.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO;
-  ai.commandPool = pool.get();
-  ai.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
-  ai.commandBufferCount = 1;
-  VkCommandBuffer cmd = VK_NULL_HANDLE;
-  vk_check(vkAllocateCommandBuffers(ctx.device(), &ai, &cmd), "vkAllocateCommandBuffers");
+  const CommandSlot slot = make_command_slot(ctx, VK_COMMAND_POOL_CREATE_TRANSIENT_BIT);
+  VkCommandBuffer cmd = slot.cmd;
   VkCommandBufferBeginInfo bi{};
   bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
   bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
   vk_check(vkBeginCommandBuffer(cmd, &bi), "vkBeginCommandBuffer");
   record(cmd);
   vk_check(vkEndCommandBuffer(cmd), "vkEndCommandBuffer");
-  VkFenceCreateInfo fci{};
-  fci.sType = VK_STRUCTURE_TYPE_FENCE_CREATE_INFO;
-  VkFence fence_handle = VK_NULL_HANDLE;
-  vk_check(vkCreateFence(ctx.device(), &fci, nullptr, &fence_handle), "vkCreateFence");
-  UniqueFence fence(ctx.device(), fence_handle);
+  VkFence fence_handle = slot.fence.get();
   VkSubmitInfo si{};
   si.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
   si.commandBufferCount = 1;
   si.pCommandBuffers = &cmd;
-  VkResult r = vkQueueSubmit(ctx.queue(), 1, &si, fence.get());
+  VkResult r = vkQueueSubmit(ctx.queue(), 1, &si, fence_handle);
   if (r == VK_SUCCESS) r = vkWaitForFences(ctx.device(), 1, &fence_handle, VK_TRUE, 60'000'000'000ull);
   if (r == VK_ERROR_DEVICE_LOST || r == VK_TIMEOUT) ctx.mark_device_lost();
   if (r != VK_SUCCESS) throw VulkanError("buffer transfer", r);
