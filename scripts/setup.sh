@@ -7,6 +7,7 @@ packages=(
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-tools glslang-tools spirv-tools
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev
+  libdraco-dev libmeshoptimizer-dev draco gltfpack
 )
 missing=()
 for p in "${packages[@]}"; do
