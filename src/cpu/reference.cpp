@@ -2,36 +2,94 @@
 
 #include "math/quat.hpp"
 #include "math/rotation.hpp"
+#include "model/error.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <string>
 
 namespace vkskin::cpu {
 namespace {
+
+constexpr double kFloatMax = std::numeric_limits<float>::max();
 
 glm::dvec3 to_double(const glm::vec3& v) { return glm::dvec3(v); }
 glm::dquat to_double(const glm::quat& q) { return glm::dquat(double(q.w), double(q.x), double(q.y), double(q.z)); }
 
 glm::dvec4 as_vec4(const glm::dquat& q) { return {q.x, q.y, q.z, q.w}; }
 
-// Index of the key at or before t (t inside the track's range).
-size_t segment_start(const std::vector<float>& times, double t) {
+std::string num(double x) { return std::to_string(x); }
+
+bool finite(double x) { return std::isfinite(x); }
+bool finite(const glm::dvec3& v) { return finite(v.x) && finite(v.y) && finite(v.z); }
+bool finite(const glm::dquat& q) { return finite(q.x) && finite(q.y) && finite(q.z) && finite(q.w); }
+bool finite(const glm::dmat4& m) {
+  for (int c = 0; c < 4; ++c) {
+    for (int r = 0; r < 4; ++r) {
+      if (!finite(m[c][r])) return false;
+    }
+  }
+  return true;
+}
+
+// Representable as float32 (outputs are stored and compared as float32; SPEC section 3).
+bool fits_float(double x) { return std::abs(x) <= kFloatMax; }
+bool fits_float(const glm::dvec3& v) { return fits_float(v.x) && fits_float(v.y) && fits_float(v.z); }
+bool fits_float(const glm::dmat4& m) {
+  for (int c = 0; c < 4; ++c) {
+    for (int r = 0; r < 4; ++r) {
+      if (!fits_float(m[c][r])) return false;
+    }
+  }
+  return true;
+}
+
+// Index of the key at or before t, clamped to a segment start so that a bad track cannot read
+// outside its arrays.
+size_t segment_start(const KeyArray<float>& times, double t) {
   const auto after = std::upper_bound(times.begin(), times.end(), t, [](double x, float key) { return x < key; });
-  return size_t(after - times.begin()) - 1;
+  const size_t k = after == times.begin() ? 0 : size_t(after - times.begin()) - 1;
+  return std::min(k, times.size() - 2);
+}
+
+glm::dquat unit(const glm::dquat& q) { return q / std::sqrt(quat_dot(q, q)); }
+
+template <class T>
+void check_track(const Track<T>& track, double t) {
+  if (!std::isfinite(t)) throw Error("track", "sample time " + num(t) + " is not finite");
+  if (track.times.empty()) throw Error("track", "has no keys");
+  const size_t per_key = track.interpolation == Interpolation::CubicSpline ? 3 : 1;
+  if (track.values.size() != track.times.size() * per_key) {
+    throw Error("track", std::to_string(track.values.size()) + " values for " + std::to_string(track.times.size()) +
+                             " keys (" + interpolation_name(track.interpolation) + " needs " +
+                             std::to_string(per_key) + " per key)");
+  }
+  if (track.interpolation != Interpolation::Step && track.interpolation != Interpolation::Linear &&
+      track.interpolation != Interpolation::CubicSpline) {
+    throw Error("track", "unknown interpolation " + std::to_string(int(track.interpolation)));
+  }
 }
 
 // glTF sampling of one track; Lerp is lerp for vectors and shortest-arc slerp for rotations.
 template <class Stored, class Value, class Lerp, class Finish>
 Value sample(const Track<Stored>& track, double t, Lerp lerp, Finish finish) {
+  check_track(track, t);
   const bool cubic = track.interpolation == Interpolation::CubicSpline;
   auto value = [&](size_t key) { return to_double(track.values[cubic ? 3 * key + 1 : key]); };
   const size_t last = track.key_count() - 1;
+  if (!std::isfinite(track.times.front()) || !std::isfinite(track.times[last])) {
+    throw Error("track", "key time is not finite");
+  }
   if (t <= track.times.front()) return value(0);
   if (t >= track.times[last]) return value(last);
   const size_t k = segment_start(track.times, t);
   const double t0 = track.times[k];
   const double dt = double(track.times[k + 1]) - t0;
-  const double u = (t - t0) / dt;
+  if (!(dt > 0.0) || !std::isfinite(dt)) {
+    throw Error("track: key " + std::to_string(k + 1), "time is not after the previous key's");
+  }
+  const double u = std::clamp((t - t0) / dt, 0.0, 1.0);
   switch (track.interpolation) {
     case Interpolation::Step: return value(k);
     case Interpolation::Linear: return lerp(value(k), value(k + 1), u);
@@ -45,10 +103,36 @@ Value sample(const Track<Stored>& track, double t, Lerp lerp, Finish finish) {
   return value(k);
 }
 
+double max_abs(const glm::dmat3& m) {
+  double a = 0.0;
+  for (int c = 0; c < 3; ++c) {
+    for (int r = 0; r < 3; ++r) a = std::max(a, std::abs(m[c][r]));
+  }
+  return a;
+}
+
+// cofactor(M) = det(M) * inverse(M)^T, defined for singular M too: column c is the cross product
+// of the other two columns.
+glm::dmat3 cofactor(const glm::dmat3& m) {
+  return glm::dmat3(glm::cross(m[1], m[2]), glm::cross(m[2], m[0]), glm::cross(m[0], m[1]));
+}
+
 }  // namespace
 
+bool is_singular_joint(const glm::dmat3& j3) {
+  // SPEC section 3, with |J3| the largest absolute element.
+  const double a = max_abs(j3);
+  return !(std::abs(glm::determinant(j3)) > 1e-12 * std::max(1.0, a * a * a));
+}
+
 double wrap_time(double t, double duration, WrapMode wrap) {
-  if (wrap == WrapMode::Loop && duration > 0.0) return t - duration * std::floor(t / duration);
+  if (!std::isfinite(t)) throw Error("sample time", num(t) + " is not finite");
+  if (!std::isfinite(duration) || duration < 0.0) throw Error("clip duration", num(duration) + " is not finite and >= 0");
+  if (wrap == WrapMode::Loop && duration > 0.0) {
+    const double local = t - duration * std::floor(t / duration);
+    // Rounding can land exactly on duration for t just below a multiple of it.
+    return local >= duration ? 0.0 : local;
+  }
   return t;
 }
 
@@ -60,17 +144,26 @@ glm::dvec3 sample_track(const Track<glm::vec3>& track, double t) {
 }
 
 glm::dquat sample_track(const Track<glm::quat>& track, double t) {
-  return sample<glm::quat, glm::dquat>(
-      track, t, [](const glm::dquat& a, const glm::dquat& b, double u) { return slerp_shortest(a, b, u); },
+  const glm::dquat q = sample<glm::quat, glm::dquat>(
+      track, t, [](const glm::dquat& a, const glm::dquat& b, double u) { return slerp_shortest(unit(a), unit(b), u); },
       [](const glm::dquat& p0, const glm::dquat& m0, const glm::dquat& p1, const glm::dquat& m1, double dt,
          double u) {
         // Cubic rotations interpolate the four components, then normalize (glTF 2.0 Appendix C).
         const glm::dvec4 q = hermite(as_vec4(p0), as_vec4(m0) * dt, as_vec4(p1), as_vec4(m1) * dt, u);
-        return glm::normalize(quat_from_vec4(q));
+        // Tangents can cancel the keys; the key at or before t is the documented answer then.
+        return glm::dot(q, q) > 0.0 && finite(glm::dot(q, q)) ? quat_from_vec4(q) : p0;
       });
+  // Keys are float-rounded unit quaternions: renormalizing in double removes their length error.
+  const double len = std::sqrt(quat_dot(q, q));
+  if (!(len > 0.0) || !std::isfinite(len)) throw Error("track", "rotation key is a zero or non-finite quaternion");
+  return q / len;
 }
 
 LocalPose rest_pose(const Skeleton& skeleton) {
+  if (skeleton.rest.size() != skeleton.joint_count()) {
+    throw Error("skeleton", std::to_string(skeleton.rest.size()) + " rest transforms for " +
+                                std::to_string(skeleton.joint_count()) + " joints");
+  }
   LocalPose pose;
   for (const Transform& rest : skeleton.rest) {
     pose.translation.push_back(to_double(rest.translation));
@@ -81,42 +174,152 @@ LocalPose rest_pose(const Skeleton& skeleton) {
 }
 
 LocalPose sample_clip(const Skeleton& skeleton, const Clip* clip, double t, WrapMode wrap) {
+  if (!std::isfinite(t)) throw Error("sample time", num(t) + " is not finite");
   LocalPose pose = rest_pose(skeleton);
   if (clip == nullptr) return pose;
+  const std::string item = "clip '" + clip->name + "'";
+  if (clip->joints.size() != skeleton.joint_count()) {
+    throw Error(item, "has tracks for " + std::to_string(clip->joints.size()) + " joints, skeleton has " +
+                          std::to_string(skeleton.joint_count()));
+  }
   const double local_t = wrap_time(t, clip->duration, wrap);
-  for (size_t j = 0; j < clip->joints.size() && j < skeleton.joint_count(); ++j) {
+  for (size_t j = 0; j < clip->joints.size(); ++j) {
     const JointTracks& tracks = clip->joints[j];
-    if (!tracks.translation.empty()) pose.translation[j] = sample_track(tracks.translation, local_t);
-    if (!tracks.rotation.empty()) pose.rotation[j] = sample_track(tracks.rotation, local_t);
-    if (!tracks.scale.empty()) pose.scale[j] = sample_track(tracks.scale, local_t);
+    try {
+      if (!tracks.translation.empty()) pose.translation[j] = sample_track(tracks.translation, local_t);
+      if (!tracks.rotation.empty()) pose.rotation[j] = sample_track(tracks.rotation, local_t);
+      if (!tracks.scale.empty()) pose.scale[j] = sample_track(tracks.scale, local_t);
+    } catch (const Error& e) {
+      throw Error(item + ": joint " + std::to_string(j) + ": " + e.item(), e.problem());
+    }
   }
   return pose;
 }
 
 std::vector<glm::dmat4> compose(const Skeleton& skeleton, const LocalPose& pose, const glm::dmat4& root) {
-  std::vector<glm::dmat4> world(skeleton.joint_count());
-  for (size_t j = 0; j < skeleton.joint_count(); ++j) {
-    const glm::dmat4 local = trs_matrix(pose.translation[j], pose.rotation[j], pose.scale[j]);
+  const size_t n = skeleton.joint_count();
+  if (pose.translation.size() != n || pose.rotation.size() != n || pose.scale.size() != n) {
+    throw Error("pose", std::to_string(pose.translation.size()) + " translations, " +
+                            std::to_string(pose.rotation.size()) + " rotations, " + std::to_string(pose.scale.size()) +
+                            " scales for " + std::to_string(n) + " joints");
+  }
+  if (!finite(root) || !fits_float(root)) throw Error("root matrix", "is not finite or overflows float32");
+  std::vector<glm::dmat4> world(n);
+  for (size_t j = 0; j < n; ++j) {
+    const std::string joint = "joint " + std::to_string(j);
     const int32_t parent = skeleton.parents[j];
+    if (parent < -1 || parent >= int32_t(j)) {
+      throw Error(joint, "parent index " + std::to_string(parent) + " is not -1 or an earlier joint [0, " +
+                             std::to_string(j) + ")");
+    }
+    const glm::dquat& q = pose.rotation[j];
+    if (!finite(pose.translation[j]) || !finite(q) || !finite(pose.scale[j])) {
+      throw Error(joint, "local pose is not finite");
+    }
+    const double q_len = std::sqrt(quat_dot(q, q));
+    if (!(q_len > 0.0) || !std::isfinite(q_len)) throw Error(joint, "rotation is a zero quaternion");
+    const glm::dmat4 local = trs_matrix(pose.translation[j], q / q_len, pose.scale[j]);
     world[j] = (parent < 0 ? root : world[parent]) * local;
+    if (!fits_float(world[j])) throw Error(joint, "world matrix overflows float32");
   }
   return world;
 }
 
 std::vector<glm::dmat4> skinning_matrices(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& world) {
+  const std::string item = "mesh '" + mesh.name + "'";
+  if (!mesh.inverse_bind.empty() && mesh.inverse_bind.size() != mesh.skin_joints.size()) {
+    throw Error(item, std::to_string(mesh.inverse_bind.size()) + " inverse bind matrices for " +
+                          std::to_string(mesh.skin_joints.size()) + " skin joints");
+  }
   std::vector<glm::dmat4> joint_matrices(mesh.skin_joints.size());
   for (size_t k = 0; k < mesh.skin_joints.size(); ++k) {
-    const glm::dmat4 inverse_bind = k < mesh.inverse_bind.size() ? glm::dmat4(mesh.inverse_bind[k]) : glm::dmat4(1.0);
-    joint_matrices[k] = world[mesh.skin_joints[k]] * inverse_bind;
+    const std::string joint = item + ": skin joint " + std::to_string(k);
+    const int32_t j = mesh.skin_joints[k];
+    if (j < 0 || size_t(j) >= world.size()) {
+      throw Error(joint, "skeleton joint " + std::to_string(j) + " out of range [0, " + std::to_string(world.size()) +
+                             ")");
+    }
+    const glm::dmat4 inverse_bind = mesh.inverse_bind.empty() ? glm::dmat4(1.0) : glm::dmat4(mesh.inverse_bind[k]);
+    if (!finite(inverse_bind)) throw Error(joint, "inverse bind matrix is not finite");
+    if (!finite(world[j])) throw Error(joint, "world matrix of skeleton joint " + std::to_string(j) + " is not finite");
+    joint_matrices[k] = world[j] * inverse_bind;
+    if (!fits_float(joint_matrices[k])) throw Error(joint, "skinning matrix overflows float32");
   }
   return joint_matrices;
 }
 
-SkinnedVertices skin_linear_blend(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices) {
-  // SPEC section 3: each joint's normal matrix is inverse(J)^T of its 3x3; the blend is of those.
-  std::vector<glm::dmat3> normal_matrices(joint_matrices.size());
+namespace {
+
+void check_mesh(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices) {
+  const std::string item = "mesh '" + mesh.name + "'";
+  const size_t n = mesh.vertex_count();
+  const size_t slots = mesh.influences_per_vertex;
+  if (mesh.joint_indices.size() != n * slots || mesh.weights.size() != n * slots) {
+    throw Error(item, "influence arrays hold " + std::to_string(mesh.joint_indices.size()) + " joints and " +
+                          std::to_string(mesh.weights.size()) + " weights, expected " + std::to_string(n * slots));
+  }
+  if (!mesh.normals.empty() && mesh.normals.size() != n) {
+    throw Error(item, std::to_string(mesh.normals.size()) + " normals for " + std::to_string(n) + " vertices");
+  }
+  if (!mesh.tangents.empty() && mesh.tangents.size() != n) {
+    throw Error(item, std::to_string(mesh.tangents.size()) + " tangents for " + std::to_string(n) + " vertices");
+  }
   for (size_t k = 0; k < joint_matrices.size(); ++k) {
-    normal_matrices[k] = glm::transpose(glm::inverse(glm::dmat3(joint_matrices[k])));
+    if (!finite(joint_matrices[k]) || !fits_float(joint_matrices[k])) {
+      throw Error(item + ": skin joint " + std::to_string(k), "skinning matrix is not finite or overflows float32");
+    }
+  }
+  for (size_t v = 0; v < n; ++v) {
+    double sum = 0.0;
+    for (size_t i = v * slots; i < (v + 1) * slots; ++i) {
+      const std::string vertex = item + ": vertex " + std::to_string(v);
+      if (mesh.joint_indices[i] >= joint_matrices.size()) {
+        throw Error(vertex, "joint index " + std::to_string(mesh.joint_indices[i]) + " out of range [0, " +
+                                std::to_string(joint_matrices.size()) + ")");
+      }
+      const float w = mesh.weights[i];
+      if (!std::isfinite(w) || w < 0.0f) throw Error(vertex, "weight " + num(w) + " is not finite and >= 0");
+      sum += w;
+    }
+    if (slots > 0 && !(sum > 0.0)) throw Error(item + ": vertex " + std::to_string(v), "all joint weights are zero");
+    const auto bad = [&](const auto& x) { return !finite(glm::dvec3(x)); };
+    if (bad(mesh.positions[v]) || (!mesh.normals.empty() && bad(mesh.normals[v])) ||
+        (!mesh.tangents.empty() && bad(glm::dvec3(mesh.tangents[v])))) {
+      throw Error(item + ": vertex " + std::to_string(v), "attribute is not finite");
+    }
+  }
+}
+
+void check_position(const SkinnedMesh& mesh, size_t v, const glm::dvec3& p) {
+  if (!fits_float(p)) throw Error("mesh '" + mesh.name + "': vertex " + std::to_string(v), "position overflows float32");
+}
+
+// A blended direction (normal or tangent) of SPEC section 3. `regular` sums the regular joints'
+// terms (`scale`: the sum of their lengths, so that a cancelled blend counts as zero); `all` is
+// the matrix for the singular fallback, applied to `bind`; the bind direction is the last resort.
+glm::dvec3 finish_direction(const glm::dvec3& regular, double scale, const glm::dmat3& fallback,
+                            const glm::dvec3& bind) {
+  const double len = glm::length(regular);
+  if (len > 1e-12 * scale && len > 0.0) return regular / len;
+  const glm::dvec3 f = fallback * bind;
+  const double f_len = glm::length(f);
+  if (f_len > 1e-12 * max_abs(fallback) * glm::length(bind) && f_len > 0.0) return f / f_len;
+  const double b_len = glm::length(bind);
+  return b_len > 0.0 ? bind / b_len : glm::dvec3(0.0);
+}
+
+}  // namespace
+
+SkinnedVertices skin_linear_blend(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices) {
+  check_mesh(mesh, joint_matrices);
+  // SPEC section 3: each regular joint's normal matrix is inverse(J3)^T = cofactor(J3) / det(J3);
+  // singular joints (zero or flat scale) move positions but add nothing to normals or tangents.
+  std::vector<glm::dmat3> normal_matrices(joint_matrices.size());
+  std::vector<char> regular(joint_matrices.size());
+  for (size_t k = 0; k < joint_matrices.size(); ++k) {
+    const glm::dmat3 j3(joint_matrices[k]);
+    regular[k] = !is_singular_joint(j3);
+    if (regular[k]) normal_matrices[k] = cofactor(j3) / glm::determinant(j3);
   }
   const size_t n = mesh.vertex_count();
   const size_t slots = mesh.influences_per_vertex;
@@ -126,18 +329,30 @@ SkinnedVertices skin_linear_blend(const SkinnedMesh& mesh, const std::vector<glm
   if (!mesh.tangents.empty()) out.tangents.resize(n);
   for (size_t v = 0; v < n; ++v) {
     const glm::dvec4 p(glm::dvec3(mesh.positions[v]), 1.0);
+    const glm::dvec3 bind_n = mesh.normals.empty() ? glm::dvec3(0.0) : glm::dvec3(mesh.normals[v]);
+    const glm::dvec3 bind_t = mesh.tangents.empty() ? glm::dvec3(0.0) : glm::dvec3(mesh.tangents[v]);
     glm::dvec3 position(0.0), normal(0.0), tangent(0.0);
+    double normal_scale = 0.0, tangent_scale = 0.0;
+    glm::dmat3 blend3(0.0);  // sum_i w_i J3_i
     for (size_t i = v * slots; i < (v + 1) * slots; ++i) {
       const double w = mesh.weights[i];
       if (w == 0.0) continue;
       const uint32_t joint = mesh.joint_indices[i];
+      const glm::dmat3 j3(joint_matrices[joint]);
       position += w * glm::dvec3(joint_matrices[joint] * p);
-      if (!mesh.normals.empty()) normal += w * (normal_matrices[joint] * glm::dvec3(mesh.normals[v]));
-      if (!mesh.tangents.empty()) tangent += w * (glm::dmat3(joint_matrices[joint]) * glm::dvec3(mesh.tangents[v]));
+      blend3 += w * j3;
+      if (!regular[joint]) continue;
+      const glm::dvec3 nt = normal_matrices[joint] * bind_n;
+      const glm::dvec3 tt = j3 * bind_t;
+      normal += w * nt;
+      normal_scale += w * glm::length(nt);
+      tangent += w * tt;
+      tangent_scale += w * glm::length(tt);
     }
+    check_position(mesh, v, position);
     out.positions[v] = position;
-    if (!mesh.normals.empty()) out.normals[v] = glm::normalize(normal);
-    if (!mesh.tangents.empty()) out.tangents[v] = glm::normalize(tangent);
+    if (!mesh.normals.empty()) out.normals[v] = finish_direction(normal, normal_scale, cofactor(blend3), bind_n);
+    if (!mesh.tangents.empty()) out.tangents[v] = finish_direction(tangent, tangent_scale, blend3, bind_t);
   }
   return out;
 }
@@ -157,16 +372,21 @@ DualQuat dual_quat_from_rigid(const glm::dquat& r, const glm::dvec3& t) {
 }  // namespace
 
 SkinnedVertices skin_dual_quaternion(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices) {
+  check_mesh(mesh, joint_matrices);
   // Split each joint matrix M = [R * S | t] by polar decomposition: the rigid part is blended as
   // dual quaternions, the stretch S linearly (Kavan, Collins, Zara, O'Sullivan 2007, section 4).
+  // polar_decompose makes R proper for mirrored joints ((-Q)(-S), SPEC section 3) and falls back to
+  // its SVD path where Newton fails or M is singular, so R * S = M holds for every joint.
   const size_t joints = joint_matrices.size();
   std::vector<DualQuat> rigid(joints);
   std::vector<glm::dmat3> stretch(joints);
+  std::vector<char> regular(joints);
   for (size_t k = 0; k < joints; ++k) {
     const glm::dmat3 m3(joint_matrices[k]);
     const PolarDecomposition<double> polar = polar_decompose(m3);
     rigid[k] = dual_quat_from_rigid(matrix_to_quat(polar.rotation), glm::dvec3(joint_matrices[k][3]));
     stretch[k] = polar.stretch;
+    regular[k] = !is_singular_joint(m3);
   }
   const size_t n = mesh.vertex_count();
   const size_t slots = mesh.influences_per_vertex;
@@ -175,20 +395,32 @@ SkinnedVertices skin_dual_quaternion(const SkinnedMesh& mesh, const std::vector<
   if (!mesh.normals.empty()) out.normals.resize(n);
   if (!mesh.tangents.empty()) out.tangents.resize(n);
   for (size_t v = 0; v < n; ++v) {
+    // Positions blend every influence; normals and tangents only the regular ones (SPEC section 3),
+    // each in the hemisphere of its first influence with non-zero weight.
     DualQuat blend{glm::dquat(0, 0, 0, 0), glm::dquat(0, 0, 0, 0)};
-    glm::dmat3 s(0.0);
+    glm::dquat regular_real(0, 0, 0, 0);
+    glm::dmat3 s(0.0), regular_s(0.0), blend3(0.0);
     const glm::dquat* pivot = nullptr;
+    const glm::dquat* regular_pivot = nullptr;
     for (size_t i = v * slots; i < (v + 1) * slots; ++i) {
       const double w = mesh.weights[i];
       if (w == 0.0) continue;
-      const DualQuat& dq = rigid[mesh.joint_indices[i]];
+      const uint32_t joint = mesh.joint_indices[i];
+      const DualQuat& dq = rigid[joint];
       if (pivot == nullptr) pivot = &dq.real;
       // Blend in the pivot's hemisphere so that q and -q do not cancel.
       const double sign = glm::dot(*pivot, dq.real) < 0.0 ? -1.0 : 1.0;
       blend.real = blend.real + dq.real * (w * sign);
       blend.dual = blend.dual + dq.dual * (w * sign);
-      s += w * stretch[mesh.joint_indices[i]];
+      s += w * stretch[joint];
+      blend3 += w * glm::dmat3(joint_matrices[joint]);
+      if (!regular[joint]) continue;
+      if (regular_pivot == nullptr) regular_pivot = &dq.real;
+      const double regular_sign = glm::dot(*regular_pivot, dq.real) < 0.0 ? -1.0 : 1.0;
+      regular_real = regular_real + dq.real * (w * regular_sign);
+      regular_s += w * stretch[joint];
     }
+    // The pivot rule keeps every term within 90 degrees of the pivot, so the norm is >= its weight.
     const double norm = glm::length(blend.real);
     const glm::dquat real = blend.real / norm;
     const glm::dquat dual = blend.dual / norm;
@@ -196,12 +428,34 @@ SkinnedVertices skin_dual_quaternion(const SkinnedMesh& mesh, const std::vector<
     const glm::dquat tq = dual * glm::conjugate(real) * 2.0;
     const glm::dvec3 translation(tq.x, tq.y, tq.z);
     const glm::dmat3 rotation = glm::mat3_cast(real);
-    out.positions[v] = rotation * (s * glm::dvec3(mesh.positions[v])) + translation;
+    const glm::dvec3 position = rotation * (s * glm::dvec3(mesh.positions[v])) + translation;
+    check_position(mesh, v, position);
+    out.positions[v] = position;
+    if (mesh.normals.empty() && mesh.tangents.empty()) continue;
+
+    // The regular joints' blended 3x3 part R_n * S_n: its normal matrix if regular, else nothing.
+    glm::dmat3 regular_m(0.0);
+    if (regular_pivot != nullptr) regular_m = glm::mat3_cast(regular_real / glm::length(regular_real)) * regular_s;
+    const bool has_regular = regular_pivot != nullptr && !is_singular_joint(regular_m);
     if (!mesh.normals.empty()) {
-      out.normals[v] = glm::normalize(rotation * (glm::transpose(glm::inverse(s)) * glm::dvec3(mesh.normals[v])));
+      const glm::dvec3 bind_n(mesh.normals[v]);
+      glm::dvec3 normal(0.0);
+      double scale = 0.0;
+      if (has_regular) {
+        normal = cofactor(regular_m) / glm::determinant(regular_m) * bind_n;
+        scale = glm::length(normal);
+      }
+      out.normals[v] = finish_direction(normal, scale, cofactor(blend3), bind_n);
     }
     if (!mesh.tangents.empty()) {
-      out.tangents[v] = glm::normalize(rotation * (s * glm::dvec3(mesh.tangents[v])));
+      const glm::dvec3 bind_t(mesh.tangents[v]);
+      glm::dvec3 tangent(0.0);
+      double scale = 0.0;
+      if (has_regular) {
+        tangent = regular_m * bind_t;
+        scale = glm::length(tangent);
+      }
+      out.tangents[v] = finish_direction(tangent, scale, blend3, bind_t);
     }
   }
   return out;

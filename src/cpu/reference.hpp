@@ -1,5 +1,9 @@
 // The CPU reference evaluator: plain loops in double precision, written to be read and trusted.
 // The GPU path (src/gpu) is held to it by the conformance tests (SPEC section 6).
+//
+// Every function checks its inputs' sizes and indices and throws vkskin::Error (item + problem)
+// instead of reading out of bounds; non-finite times and outputs that float32 cannot hold (world
+// matrices, skinning matrices, positions beyond ~3.4e38) are errors too, never results.
 #pragma once
 
 #include "model/clip.hpp"
@@ -18,6 +22,11 @@ struct LocalPose {
   std::vector<glm::dquat> rotation;
   std::vector<glm::dvec3> scale;
 };
+
+// SPEC section 3: J3 (the 3x3 part of a joint matrix) is singular when
+// |det(J3)| <= 1e-12 * max(1, |J3|^3), with |J3| the largest absolute element of J3. A singular
+// joint moves positions but adds nothing to normals or tangents.
+bool is_singular_joint(const glm::dmat3& j3);
 
 // The clip's local time for a global time t: clamped per track (SPEC section 2) unless wrap is
 // Loop, where t wraps into [0, duration).
@@ -46,13 +55,21 @@ struct SkinnedVertices {
 };
 
 // Linear blend skinning exactly as SPEC section 3: positions blend joint matrices; normals blend
-// per-joint normal matrices inverse(J)^T and are normalized; tangents blend J's 3x3 and normalize.
+// the regular joints' normal matrices inverse(J3)^T and are normalized; tangents blend the regular
+// joints' J3 and normalize. A vertex whose regular terms are absent or cancel (length <= 1e-12 x
+// the sum of the terms' lengths) takes normalize(cofactor(B) n), B = sum_i w_i J3_i over all its
+// influences (for tangents normalize(B t)); where that is zero too, its normalized bind direction.
 SkinnedVertices skin_linear_blend(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices);
 
 // Dual quaternion skinning (Kavan et al. 2007). Each joint matrix is split into a rigid part
 // (rotation + translation, as a unit dual quaternion) and a remaining scale/shear 3x3
 // S = R^T * M3 that is applied first, blended linearly (Kavan's two-phase scheme); for rigid
-// joints S = I and this is plain DQS.
+// joints S = I and this is plain DQS. Mirrored joints use (-Q)(-S) (SPEC section 3); singular
+// joints take polar_decompose's SVD rotation with S = R^T J3, so positions follow R S = J3.
+// Normals and tangents use the regular influences only: M_n = R_n S_n with R_n the dual quaternion
+// blend of the regular joints' rotations (pivot: their first) and S_n their stretch blend; normal
+// = normalize(inverse(M_n)^T n), tangent = normalize(M_n t); a vertex with no regular influence
+// or a singular M_n takes the fallback of skin_linear_blend.
 SkinnedVertices skin_dual_quaternion(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices);
 
 }  // namespace vkskin::cpu

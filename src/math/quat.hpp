@@ -96,6 +96,16 @@ glm::qua<T> quat_normalize(const glm::qua<T>& q) {
   return glm::qua<T>(q.w / n, q.x / n, q.y / n, q.z / n);
 }
 
+// A float quaternion normalized in double and rounded once per component (SPEC section 3). A float
+// q * (1 / len) rounds twice and leaves a length error that deep scaled rigs amplify. A zero or
+// non-finite length gives the zero quaternion back; callers reject it.
+inline glm::quat quat_normalize_rounded(const glm::quat& q) {
+  const double x = q.x, y = q.y, z = q.z, w = q.w;
+  const double len = std::sqrt(x * x + y * y + z * z + w * w);
+  if (!(len > 0.0) || !std::isfinite(len)) return glm::quat(0.0f, 0.0f, 0.0f, 0.0f);
+  return glm::quat(float(w / len), float(x / len), float(y / len), float(z / len));
+}
+
 // Rotates v by the unit quaternion q, i.e. the vector part of q (0, v) q*, expanded to
 // v + 2 w (u x v) + 2 u x (u x v) with u the vector part (two cross products instead of two products).
 template <class T>

@@ -352,17 +352,96 @@ glm::mat<3, 3, T> orthonormalize_gram_schmidt(const glm::mat<3, 3, T>& m) {
   return out;
 }
 
+namespace {
+
+// Polar factors from a one-sided Jacobi SVD (Hestenes 1958; Demmel and Veselic 1992 for its
+// relative accuracy on graded matrices): rotate pairs of columns of A = M V until they are
+// orthogonal, then A = U Sigma. Robust for any condition number and for singular M.
+template <class T>
+PolarDecomposition<T> polar_from_svd(const glm::mat<3, 3, T>& m) {
+  glm::mat<3, 3, T> a = m;
+  glm::mat<3, 3, T> v(T(1));
+  const T eps = std::numeric_limits<T>::epsilon();
+  for (int sweep = 0; sweep < 64; ++sweep) {
+    bool rotated = false;
+    for (int p = 0; p < 2; ++p) {
+      for (int q = p + 1; q < 3; ++q) {
+        const T alpha = glm::dot(a[p], a[p]);
+        const T beta = glm::dot(a[q], a[q]);
+        const T gamma = glm::dot(a[p], a[q]);
+        if (!(std::abs(gamma) > eps * std::sqrt(alpha * beta))) continue;
+        rotated = true;
+        // Rutishauser's stable Jacobi rotation: t = tan of the angle zeroing a_p . a_q.
+        const T zeta = (beta - alpha) / (T(2) * gamma);
+        const T t = (zeta >= T(0) ? T(1) : T(-1)) / (std::abs(zeta) + std::sqrt(T(1) + zeta * zeta));
+        const T c = T(1) / std::sqrt(T(1) + t * t);
+        const T sn = c * t;
+        const glm::vec<3, T> ap = a[p], aq = a[q], vp = v[p], vq = v[q];
+        a[p] = ap * c - aq * sn;
+        a[q] = ap * sn + aq * c;
+        v[p] = vp * c - vq * sn;
+        v[q] = vp * sn + vq * c;
+      }
+    }
+    if (!rotated) break;
+  }
+  // Singular values in decreasing order.
+  T sigma[3] = {glm::length(a[0]), glm::length(a[1]), glm::length(a[2])};
+  for (int i = 0; i < 2; ++i) {
+    for (int j = 0; j < 2 - i; ++j) {
+      if (sigma[j] < sigma[j + 1]) {
+        std::swap(sigma[j], sigma[j + 1]);
+        std::swap(a[j], a[j + 1]);
+        std::swap(v[j], v[j + 1]);
+      }
+    }
+  }
+  // U = [u0, u1, u0 x u1] (proper); directions with no singular value to give them are completed
+  // orthogonally, and a zero matrix gets U = V = I.
+  const T tiny = eps * T(16) * sigma[0];
+  glm::mat<3, 3, T> u(T(1));
+  if (sigma[0] > T(0)) {
+    u[0] = a[0] / sigma[0];
+    u[1] = sigma[1] > tiny ? a[1] / sigma[1] : any_perpendicular(u[0]);
+    u[1] = glm::normalize(u[1] - u[0] * glm::dot(u[0], u[1]));
+    u[2] = glm::cross(u[0], u[1]);
+  }
+  // M = U diag(s0, s1, s2) V^T with s2 = u2 . (M v2) signed.
+  const T s2 = glm::dot(u[2], a[2]);
+  const T det_v = glm::determinant(v);
+  // Mirrored: det m < 0 with a numerically non-zero smallest singular value.
+  const bool mirrored = s2 * det_v < T(0) && std::abs(s2) > tiny;
+  glm::mat<3, 3, T> d(T(1));
+  PolarDecomposition<T> out;
+  if (mirrored) {
+    // Q = U diag(1, 1, sign s2) V^T has det -1; rotation = -Q (SPEC section 3).
+    d[2][2] = s2 < T(0) ? T(-1) : T(1);
+    out.rotation = -(u * d * glm::transpose(v));
+    out.reflection = true;
+  } else {
+    // The nearest proper rotation: det(U diag(1, 1, det V) V^T) = +1.
+    d[2][2] = det_v < T(0) ? T(-1) : T(1);
+    out.rotation = u * d * glm::transpose(v);
+  }
+  glm::mat<3, 3, T> st = glm::transpose(out.rotation) * m;
+  out.stretch = (st + glm::transpose(st)) * T(0.5);
+  out.svd = true;
+  return out;
+}
+
+}  // namespace
+
 template <class T>
 PolarDecomposition<T> polar_decompose(const glm::mat<3, 3, T>& m, T tol, int max_iterations) {
   PolarDecomposition<T> out;
   const T norm = frobenius(m);
   const T det = glm::determinant(m);
-  if (!(norm > T(0)) || !std::isfinite(norm) ||
-      std::abs(det) <= std::numeric_limits<T>::epsilon() * norm * norm * norm) {
-    out.rotation = orthonormalize_gram_schmidt(m);
-    out.stretch = glm::transpose(out.rotation) * m;
-    out.reflection = det < T(0);
+  if (!std::isfinite(norm)) {
+    out.stretch = m;
     return out;
+  }
+  if (!(norm > T(0)) || std::abs(det) <= std::numeric_limits<T>::epsilon() * norm * norm * norm) {
+    return polar_from_svd(m);
   }
   glm::mat<3, 3, T> x = m;
   bool scaled = true;
@@ -392,6 +471,12 @@ PolarDecomposition<T> polar_decompose(const glm::mat<3, 3, T>& m, T tol, int max
     if (diff <= sqrt_tol * nn) {
       finishing = true;
     }
+  }
+  if (!out.converged) {
+    const int iterations = out.iterations;
+    out = polar_from_svd(m);
+    out.iterations = iterations;
+    return out;
   }
   glm::mat<3, 3, T> s = glm::transpose(x) * m;
   s = (s + glm::transpose(s)) * T(0.5);

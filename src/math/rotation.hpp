@@ -119,15 +119,21 @@ struct PolarDecomposition {
   glm::mat<3, 3, T> rotation{T(1)};  // proper rotation, det +1
   glm::mat<3, 3, T> stretch{T(1)};   // symmetric; m = rotation * stretch
   bool reflection = false;           // det(m) < 0: stretch is then negative definite
-  bool converged = false;            // false also for a singular input
+  bool converged = false;            // Newton converged; false for a singular input or the SVD fallback
+  bool svd = false;                  // the result came from the SVD fallback
   int iterations = 0;
 };
 
 // Polar decomposition m = R * S by Higham's scaled Newton iteration X <- (g X + X^-T / g) / 2.
 // For det(m) > 0, S is symmetric positive definite (the stretch). For det(m) < 0 the orthogonal polar
 // factor Q has det -1; the documented choice is rotation = -Q, stretch = -S (so m = rotation * stretch
-// still holds and rotation is proper) with reflection = true. A singular m gives converged = false
-// and rotation = orthonormalize_gram_schmidt(m) (identity if that is also degenerate).
+// still holds and rotation is proper) with reflection = true.
+// Fallback (svd = true, converged = false): where Newton does not converge within max_iterations
+// (condition numbers from ~1e9 on) or m is singular (|det m| <= eps |m|_F^3, or not finite norm),
+// the factors come from a one-sided Jacobi SVD m = U diag(s) V^T, U = [u0, u1, u0 x u1]:
+// a regular m takes the polar factor with the sign rule above; a singular m takes the nearest
+// proper rotation U diag(1, 1, det V) V^T (a zero direction is completed orthogonally, a zero m
+// gives the identity). stretch = sym(rotation^T m) in every case, so rotation * stretch = m.
 template <class T>
 PolarDecomposition<T> polar_decompose(const glm::mat<3, 3, T>& m, T tol = std::numeric_limits<T>::epsilon() * T(16),
                                       int max_iterations = 100);

@@ -2,8 +2,13 @@
 
 #include "model/error.hpp"
 
+#include "math/quat.hpp"
+
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <unordered_set>
+#include <utility>
 
 namespace vkskin {
 namespace {
@@ -13,8 +18,15 @@ bool finite(const glm::quat& q) {
   return std::isfinite(q.x) && std::isfinite(q.y) && std::isfinite(q.z) && std::isfinite(q.w);
 }
 
+// Arrays already checked or normalized in this clip, by storage identity: tracks that alias one
+// glTF sampler are checked once and stay shared after normalization.
+struct SharedKeys {
+  std::unordered_set<const void*> checked_times;
+  std::map<std::pair<const void*, size_t>, KeyArray<glm::quat>> normalized;  // (original, per_key) -> result
+};
+
 template <class T>
-void validate_track(Track<T>& track, const std::string& item) {
+void validate_track(Track<T>& track, const std::string& item, SharedKeys& shared) {
   if (track.empty()) {
     if (!track.values.empty()) throw Error(item, "has values but no key times");
     return;
@@ -25,28 +37,43 @@ void validate_track(Track<T>& track, const std::string& item) {
                           " keys (" + interpolation_name(track.interpolation) + " needs " +
                           std::to_string(per_key) + " per key)");
   }
-  for (size_t k = 0; k < track.times.size(); ++k) {
-    if (!std::isfinite(track.times[k])) throw Error(item + ": key " + std::to_string(k), "time is not finite");
-    if (k > 0 && !(track.times[k] > track.times[k - 1])) {
-      throw Error(item + ": key " + std::to_string(k), "time " + std::to_string(track.times[k]) +
-                                                           " is not after the previous key's " +
-                                                           std::to_string(track.times[k - 1]));
+  if (!shared.checked_times.count(track.times.identity())) {
+    for (size_t k = 0; k < track.times.size(); ++k) {
+      if (!std::isfinite(track.times[k])) throw Error(item + ": key " + std::to_string(k), "time is not finite");
+      if (k > 0 && !(track.times[k] > track.times[k - 1])) {
+        throw Error(item + ": key " + std::to_string(k), "time " + std::to_string(track.times[k]) +
+                                                             " is not after the previous key's " +
+                                                             std::to_string(track.times[k - 1]));
+      }
     }
-  }
-  for (size_t v = 0; v < track.values.size(); ++v) {
-    if (!finite(track.values[v])) {
-      throw Error(item + ": key " + std::to_string(v / per_key), "value is not finite");
-    }
+    shared.checked_times.insert(track.times.identity());
   }
   if constexpr (std::is_same_v<T, glm::quat>) {
-    // glTF requires unit rotation keys; some files are off by ~1e-4, so normalize (SPEC section 2).
-    // Cubic tangents are not rotations and stay as they are.
-    for (size_t v = per_key / 3; v < track.values.size(); v += per_key) {
-      glm::quat& q = track.values[v];
-      const double len = std::sqrt(double(q.x) * q.x + double(q.y) * q.y + double(q.z) * q.z + double(q.w) * q.w);
-      if (len < 1e-6) throw Error(item + ": key " + std::to_string(v / per_key), "rotation is a zero quaternion");
-      q = q * float(1.0 / len);
+    const auto key = std::make_pair(track.values.identity(), per_key);
+    if (const auto done = shared.normalized.find(key); done != shared.normalized.end()) {
+      track.values = done->second;
+      return;
     }
+  }
+  const KeyArray<T>& values = std::as_const(track).values;
+  for (size_t v = 0; v < values.size(); ++v) {
+    if (!finite(values[v])) throw Error(item + ": key " + std::to_string(v / per_key), "value is not finite");
+  }
+  if constexpr (std::is_same_v<T, glm::quat>) {
+    // glTF requires unit rotation keys; some files are off by ~2e-4, so normalize (SPEC section 3).
+    // Cubic tangents are not rotations and stay as they are. Only a change detaches shared keys.
+    const auto key = std::make_pair(values.identity(), per_key);
+    for (size_t v = per_key / 3; v < values.size(); v += per_key) {
+      const glm::quat& stored = values[v];
+      const double len = std::sqrt(double(stored.x) * stored.x + double(stored.y) * stored.y +
+                                   double(stored.z) * stored.z + double(stored.w) * stored.w);
+      if (len < 1e-6) {
+        throw Error(item + ": key " + std::to_string(v / per_key), "rotation is a zero quaternion");
+      }
+      const glm::quat q = quat_normalize_rounded(stored);
+      if (q != stored) track.values[v] = q;
+    }
+    shared.normalized[key] = track.values;
   }
 }
 
@@ -85,14 +112,15 @@ void validate_clip(Clip& clip, const Skeleton& skeleton) {
                                std::to_string(skeleton.joint_count()));
   }
   float duration = 0.0f;
+  SharedKeys shared;
   for (size_t j = 0; j < clip.joints.size(); ++j) {
     std::string joint = clip_item + ": joint " + std::to_string(j);
     if (!skeleton.names[j].empty()) joint += " '" + skeleton.names[j] + "'";
     JointTracks& tracks = clip.joints[j];
-    validate_track(tracks.translation, joint + ": translation track");
-    validate_track(tracks.rotation, joint + ": rotation track");
-    validate_track(tracks.scale, joint + ": scale track");
-    for (const std::vector<float>* times : {&tracks.translation.times, &tracks.rotation.times, &tracks.scale.times}) {
+    validate_track(tracks.translation, joint + ": translation track", shared);
+    validate_track(tracks.rotation, joint + ": rotation track", shared);
+    validate_track(tracks.scale, joint + ": scale track", shared);
+    for (const KeyArray<float>* times : {&tracks.translation.times, &tracks.rotation.times, &tracks.scale.times}) {
       if (!times->empty()) duration = std::max(duration, times->back());
     }
   }

@@ -1,6 +1,7 @@
 // Keyframe clips: per-joint translation / rotation / scale tracks with their own key times.
 #pragma once
 
+#include "model/key_array.hpp"
 #include "model/skeleton.hpp"
 
 #include <glm/glm.hpp>
@@ -19,11 +20,13 @@ const char* interpolation_name(Interpolation interpolation);
 
 // One animated property. For CubicSpline, values holds 3 entries per key in glTF order:
 // in-tangent, value, out-tangent; otherwise one value per key. An empty track means
-// "no channel": the joint keeps its rest value for that property.
+// "no channel": the joint keeps its rest value for that property. The key arrays are shared
+// copy-on-write (KeyArray), so copying a Track is O(1) and tracks that alias one glTF sampler
+// hold its keys once.
 template <class T>
 struct Track {
-  std::vector<float> times;  // seconds, strictly increasing
-  std::vector<T> values;
+  KeyArray<float> times;  // seconds, strictly increasing
+  KeyArray<T> values;
   Interpolation interpolation = Interpolation::Linear;
 
   bool empty() const { return times.empty(); }

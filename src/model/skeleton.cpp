@@ -2,6 +2,8 @@
 
 #include "model/error.hpp"
 
+#include "math/quat.hpp"
+
 #include <cmath>
 #include <string>
 
@@ -37,12 +39,12 @@ std::vector<int32_t> validate_skeleton(Skeleton& s) {
     }
     Transform& rest = s.rest[j];
     const glm::quat& q = rest.rotation;
-    const float q_len = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
+    const double q_len = std::sqrt(double(q.x) * q.x + double(q.y) * q.y + double(q.z) * q.z + double(q.w) * q.w);
     if (!finite(rest.translation) || !finite(rest.scale) || !std::isfinite(q_len)) {
       throw Error(joint_item(s, j), "rest transform is not finite");
     }
-    if (q_len < 1e-6f) throw Error(joint_item(s, j), "rest rotation is a zero quaternion");
-    rest.rotation = q * (1.0f / q_len);
+    if (q_len < 1e-6) throw Error(joint_item(s, j), "rest rotation is a zero quaternion");
+    rest.rotation = quat_normalize_rounded(q);
   }
 
   // Emit each joint after its parent; an already ordered skeleton comes out unchanged.
