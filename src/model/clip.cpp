@@ -37,16 +37,18 @@ void validate_track(Track<T>& track, const std::string& item, SharedKeys& shared
                           " keys (" + interpolation_name(track.interpolation) + " needs " +
                           std::to_string(per_key) + " per key)");
   }
-  if (!shared.checked_times.count(track.times.identity())) {
-    for (size_t k = 0; k < track.times.size(); ++k) {
-      if (!std::isfinite(track.times[k])) throw Error(item + ": key " + std::to_string(k), "time is not finite");
-      if (k > 0 && !(track.times[k] > track.times[k - 1])) {
-        throw Error(item + ": key " + std::to_string(k), "time " + std::to_string(track.times[k]) +
+  // Read through const references: a non-const operator[] would un-share the keys.
+  const KeyArray<float>& times = std::as_const(track).times;
+  if (!shared.checked_times.count(times.identity())) {
+    for (size_t k = 0; k < times.size(); ++k) {
+      if (!std::isfinite(times[k])) throw Error(item + ": key " + std::to_string(k), "time is not finite");
+      if (k > 0 && !(times[k] > times[k - 1])) {
+        throw Error(item + ": key " + std::to_string(k), "time " + std::to_string(times[k]) +
                                                              " is not after the previous key's " +
-                                                             std::to_string(track.times[k - 1]));
+                                                             std::to_string(times[k - 1]));
       }
     }
-    shared.checked_times.insert(track.times.identity());
+    shared.checked_times.insert(times.identity());
   }
   if constexpr (std::is_same_v<T, glm::quat>) {
     const auto key = std::make_pair(track.values.identity(), per_key);
