@@ -114,11 +114,15 @@ TEST(KeyframeSampling, Rotations) {
   const glm::dquat m =
       sample_rotation_keyframes(Interpolation::Linear, std::span<const double>(times), std::span<const glm::dquat>(keys), 0.5);
   EXPECT_LT(quat_diff_up_to_sign(m, axis_angle_to_quat(glm::dvec3(0, 0, 1), 0.25)), 1e-15);
+  // Asymmetric tangents (out of key 0: 0.3 z, in of key 1: 0.1 z), dt = 2. At t = 1, u = 0.5:
+  // q = 0.5 a + 0.125 * 2 * 0.3 z + 0.5 b - 0.125 * 2 * 0.1 z, normalized (glTF Appendix C).
   const std::vector<glm::dquat> cubic = {glm::dquat(0, 0, 0, 0), a, glm::dquat(0, 0, 0, 0.3),
-                                         glm::dquat(0, 0, 0, 0.3), b, glm::dquat(0, 0, 0, 0)};
+                                         glm::dquat(0, 0, 0, 0.1), b, glm::dquat(0, 0, 0, 0)};
   const glm::dquat c = sample_rotation_keyframes(Interpolation::CubicSpline, std::span<const double>(times),
                                                  std::span<const glm::dquat>(cubic), 1.0);
-  EXPECT_NEAR(quat_length(c), 1.0, 1e-15);
+  const double cw = 0.5 * a.w + 0.5 * b.w, cz = 0.5 * b.z + 0.25 * 0.3 - 0.25 * 0.1;
+  const double cl = std::hypot(cw, cz);
+  EXPECT_LT(quat_diff_up_to_sign(c, glm::dquat(cw / cl, 0, 0, cz / cl)), 1e-15);
   EXPECT_LT(quat_diff_up_to_sign(
                 sample_rotation_keyframes(Interpolation::CubicSpline, std::span<const double>(times),
                                           std::span<const glm::dquat>(cubic), 2.0),
@@ -267,16 +271,17 @@ double speed_error(const std::function<glm::dvec3(double)>& curve, const std::fu
 TEST(ArcLength, HelixExactLength) {
   const ArcLengthTable table(helix, helix_d, 0.0, 12.0, 32);
   const double speed = std::sqrt(4.0 + 0.25);
-  EXPECT_NEAR(table.total_length(), speed * 12.0, 1e-9);
+  // Constant speed: Simpson is exact, 7e-15 achieved.
+  EXPECT_NEAR(table.total_length(), speed * 12.0, 1e-13);
   for (double t = 0.0; t <= 12.0; t += 0.37) {
-    EXPECT_NEAR(table.length_at(t), speed * t, 1e-9);
-    EXPECT_NEAR(table.parameter_at(speed * t), t, 1e-9);
+    EXPECT_NEAR(table.length_at(t), speed * t, 1e-13);
+    EXPECT_NEAR(table.parameter_at(speed * t), t, 1e-13);
   }
   EXPECT_EQ(table.parameter_at(-1.0), 0.0);
   EXPECT_EQ(table.parameter_at(1e9), 12.0);
   // Without an analytic derivative (finite differences).
   const ArcLengthTable numeric(helix, nullptr, 0.0, 12.0, 32);
-  EXPECT_NEAR(numeric.total_length(), speed * 12.0, 1e-7);
+  EXPECT_NEAR(numeric.total_length(), speed * 12.0, 2e-7);  // 1.6e-8 achieved (difference error)
 }
 
 TEST(ArcLength, ConstantSpeedAlongNonUniformHelix) {
@@ -287,7 +292,7 @@ TEST(ArcLength, ConstantSpeedAlongNonUniformHelix) {
   const int steps = 2000;
   const double total = table.total_length();
   const double err = speed_error(c, [&](double s) { return table.parameter_at(s); }, total, steps);
-  EXPECT_LT(err, 1e-3);
+  EXPECT_LT(err, 2e-6);  // 2e-7 achieved (the 64 sub-chords' own error); 2e-2 at tolerance 1e-5
   // Guard: stepping the raw parameter uniformly is far from constant speed.
   const double naive = speed_error(c, [&](double s) { return 3.5 * s / total; }, total, steps);
   EXPECT_GT(naive, 0.5);
@@ -301,7 +306,7 @@ TEST(ArcLength, ConstantSpeedAlongCatmullRomSpline) {
   const double total = table.total_length();
   const auto curve = [&](double s) { return sp.position(s); };
   const double err = speed_error(curve, [&](double s) { return table.parameter_at(s); }, total, steps);
-  EXPECT_LT(err, 1e-3);
+  EXPECT_LT(err, 5e-4);  // 5.2e-5 achieved (sub-chords at the sharp turn); 3e-2 at tolerance 1e-5
   const double end = sp.parameter_end();
   const double naive = speed_error(curve, [&](double s) { return end * s / total; }, total, steps);
   EXPECT_GT(naive, 0.1);
@@ -310,10 +315,54 @@ TEST(ArcLength, ConstantSpeedAlongCatmullRomSpline) {
   for (int i = 0; i < 200000; ++i) {
     chord_sum += glm::length(sp.position(end * (i + 1) / 200000.0) - sp.position(end * i / 200000.0));
   }
-  EXPECT_NEAR(table.total_length(), chord_sum, 1e-6 * chord_sum);
+  EXPECT_NEAR(table.total_length(), chord_sum, 1e-9 * chord_sum);  // 8e-11 achieved
   // Ends.
   EXPECT_LT(glm::length(table.position_at_distance(0.0) - sp.points().front()), 1e-15);
-  EXPECT_LT(glm::length(table.position_at_distance(table.total_length()) - sp.points().back()), 1e-12);
+  EXPECT_LT(glm::length(table.position_at_distance(table.total_length()) - sp.points().back()), 1e-14);
+}
+
+// Exact arc length of the parabola (t, t^2, 0) from 0 to t.
+double parabola_length(double t) { return 0.5 * t * std::sqrt(1.0 + 4.0 * t * t) + 0.25 * std::asinh(2.0 * t); }
+
+// Non-polynomial speeds (Simpson is not exact on them) with closed-form lengths; one span and 16,
+// so that the integrator's own tolerance decides the error. Bounds are ~10x what the default
+// tolerance 1e-10 achieves; tolerance 1e-5 misses them by orders of magnitude (in brackets).
+TEST(ArcLength, ParabolaMatchesItsClosedForm) {
+  const auto c = [](double t) { return glm::dvec3(t, t * t, 0.0); };
+  const auto dc = [](double t) { return glm::dvec3(1.0, 2.0 * t, 0.0); };
+  const ArcLengthTable one(c, dc, 0.0, 3.0, 1);
+  const ArcLengthTable sixteen(c, dc, 0.0, 3.0, 16);
+  EXPECT_NEAR(one.total_length(), parabola_length(3.0), 1e-13 * parabola_length(3.0));  // 1.1e-14 [6e-7]
+  double length_err = 0.0, length_err16 = 0.0, param_err = 0.0;
+  for (double t = 0.0; t <= 3.0; t += 0.0731) {
+    length_err = std::max(length_err, std::abs(one.length_at(t) - parabola_length(t)));
+    length_err16 = std::max(length_err16, std::abs(sixteen.length_at(t) - parabola_length(t)));
+    param_err = std::max(param_err, std::abs(sixteen.parameter_at(parabola_length(t)) - t));
+  }
+  EXPECT_LT(length_err, 6e-11);    // 5.7e-12 [2.3e-5]
+  EXPECT_LT(length_err16, 3e-12);  // 3.0e-13 [5.8e-9]
+  EXPECT_LT(param_err, 4e-10);     // 3.6e-11 [8.6e-6]
+  // Finite-difference derivative.
+  const ArcLengthTable numeric(c, nullptr, 0.0, 3.0, 16);
+  EXPECT_NEAR(numeric.total_length(), parabola_length(3.0), 3e-12);  // 3.4e-13 [2.3e-11]
+}
+
+TEST(ArcLength, CircleAtExponentialSpeedMatchesItsClosedForm) {
+  // (cos e^t, sin e^t): speed e^t, length from 0 to t is e^t - 1.
+  const auto c = [](double t) { return glm::dvec3(std::cos(std::exp(t)), std::sin(std::exp(t)), 0.0); };
+  const auto dc = [](double t) {
+    return glm::dvec3(-std::sin(std::exp(t)), std::cos(std::exp(t)), 0.0) * std::exp(t);
+  };
+  const ArcLengthTable one(c, dc, 0.0, 2.0, 1);
+  const ArcLengthTable many(c, dc, 0.0, 2.0, 64);
+  EXPECT_NEAR(one.total_length(), std::exp(2.0) - 1.0, 3e-14);  // 2.7e-15 [5e-8]
+  double length_err = 0.0, param_err = 0.0;
+  for (double t = 0.0; t <= 2.0; t += 0.0513) {
+    length_err = std::max(length_err, std::abs(one.length_at(t) - (std::exp(t) - 1.0)));
+    param_err = std::max(param_err, std::abs(many.parameter_at(std::exp(t) - 1.0) - t));
+  }
+  EXPECT_LT(length_err, 1e-13);  // 7.1e-15 [6e-7]
+  EXPECT_LT(param_err, 4e-9);    // 3.5e-10 [3.4e-5]
 }
 
 }  // namespace

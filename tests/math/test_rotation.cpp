@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
 #include <string>
 
@@ -369,6 +370,72 @@ TEST(PolarDecomposition, NegativeDeterminantAndSingular) {
   const PolarDecomposition<float> pf = polar_decompose(glm::mat3(rows(2, 0.1, 0, 0, 1, 0, 0, 0.2, 3)));
   EXPECT_TRUE(pf.converged);
   EXPECT_TRUE(is_rotation(pf.rotation, 1e-5f));
+}
+
+// Where Newton cannot converge (condition number from ~1e9 with two small singular values, or
+// det below eps |M|^3), the SVD fallback must still give the polar rotation, as well as the data
+// determine it: an element error of eps |M| moves the rotation by about eps * cond in the
+// subspace of the small singular values.
+TEST(PolarDecomposition, FallbackAtHighConditionNumbers) {
+  std::mt19937_64 rng(35);
+  for (double c : {1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15}) {
+    for (int n = 0; n < 50; ++n) {
+      const glm::dmat3 r = test::ref_quat_matrix(test::random_quat(rng));
+      const glm::dmat3 v = test::ref_quat_matrix(test::random_quat(rng));
+      // Graded singular values 1, 1/sqrt(c), 1/c: the rotation is determined to ~eps sqrt(c).
+      const glm::dmat3 graded = r * v * rows(1, 0, 0, 0, 1 / std::sqrt(c), 0, 0, 0, 1 / c) * glm::transpose(v);
+      const PolarDecomposition<double> p = polar_decompose(graded);
+      EXPECT_TRUE(is_rotation(p.rotation, 1e-14));
+      EXPECT_LT(max_abs_diff(p.rotation, r), 1e-15 * std::sqrt(c)) << c;  // 2.9e-9 at 1e15
+      EXPECT_LT(max_abs_diff(p.rotation * p.stretch, graded), 1e-15 * std::sqrt(c)) << c;  // 3e-13 at 1e10
+      // One small singular value: determined to rounding.
+      const glm::dmat3 one = r * v * rows(1, 0, 0, 0, 0.5, 0, 0, 0, 1 / c) * glm::transpose(v);
+      EXPECT_LT(max_abs_diff(polar_decompose(one).rotation, r), 1e-14) << c;
+      // Two equal small ones: determined to ~eps c (4.5e-8 at 1e9, 5e-5 at 1e12).
+      if (c <= 1e12) {
+        const glm::dmat3 two = r * v * rows(1, 0, 0, 0, 1 / c, 0, 0, 0, 1 / c) * glm::transpose(v);
+        const PolarDecomposition<double> q = polar_decompose(two);
+        EXPECT_FALSE(q.converged);
+        EXPECT_TRUE(q.svd);
+        EXPECT_LT(max_abs_diff(q.rotation, r), 1e-15 * c) << c;
+        EXPECT_TRUE(is_rotation(q.rotation, 1e-14));
+      }
+      // Mirrored: (-Q)(-S), rotation still proper, R S = M.
+      const glm::dmat3 mirror = graded * rows(-1, 0, 0, 0, 1, 0, 0, 0, 1);
+      const PolarDecomposition<double> m = polar_decompose(mirror);
+      EXPECT_TRUE(is_rotation(m.rotation, 1e-14));
+      // Below 16 eps sigma_max the smallest singular value counts as zero and its sign as unknown:
+      // then the nearest proper rotation, no reflection.
+      EXPECT_EQ(m.reflection, 1 / c > 16 * std::numeric_limits<double>::epsilon()) << c;
+      EXPECT_LT(max_abs_diff(m.rotation * m.stretch, mirror), 1e-15 * std::sqrt(c));
+    }
+  }
+}
+
+TEST(PolarDecomposition, ExactlySingularTakesTheNearestRotation) {
+  std::mt19937_64 rng(36);
+  for (int n = 0; n < 100; ++n) {
+    const glm::dmat3 r = test::ref_quat_matrix(test::random_quat(rng));
+    // Flat in any one axis (the usual glTF way to hide a part): the rotation is r exactly.
+    for (const glm::dmat3& s : {rows(0, 0, 0, 0, 1, 0, 0, 0, 2), rows(3, 0, 0, 0, 0, 0, 0, 0, 1),
+                                rows(1, 0, 0, 0, 1, 0, 0, 0, 0)}) {
+      const PolarDecomposition<double> p = polar_decompose(r * s);
+      EXPECT_FALSE(p.converged);
+      EXPECT_TRUE(p.svd);
+      EXPECT_FALSE(p.reflection);
+      EXPECT_LT(max_abs_diff(p.rotation, r), 1e-15);
+      EXPECT_LT(max_abs_diff(p.stretch, s), 1e-14);  // elements up to 2: 2.2e-15 achieved
+      EXPECT_LT(max_abs_diff(p.rotation * p.stretch, r * s), 1e-15);
+    }
+    // Rank 1: a proper rotation with R S = M.
+    const glm::dmat3 line = r * rows(2, 0, 0, 0, 0, 0, 0, 0, 0);
+    const PolarDecomposition<double> p = polar_decompose(line);
+    EXPECT_TRUE(is_rotation(p.rotation, 1e-15));
+    EXPECT_LT(max_abs_diff(p.rotation * p.stretch, line), 1e-15);
+  }
+  const PolarDecomposition<double> zero = polar_decompose(glm::dmat3(0.0));
+  EXPECT_EQ(zero.rotation, glm::dmat3(1.0));
+  EXPECT_EQ(zero.stretch, glm::dmat3(0.0));
 }
 
 // --- TRS decomposition ---------------------------------------------------------------------------
