@@ -119,8 +119,8 @@ void Importer::build_nodes() {
   for (size_t i = 0; i < n; ++i) {
     const NodeDoc& node = d_.nodes[i];
     const std::string item = "node " + std::to_string(i);
-    for (uint64_t k = 0; k < node.child_count; ++k) {
-      const int64_t child = d_.children[size_t(node.child_begin + k)];
+    for (uint32_t k = 0; k < node.child_count; ++k) {
+      const int64_t child = d_.children[size_t(node.child_begin) + size_t(k)];
       if (size_t(child) >= n) {
         fail(item, "child " + std::to_string(child) + " does not exist (the file has " + std::to_string(n) + " nodes)");
       }

@@ -29,11 +29,12 @@ const char* component_name(int component_type);
 int type_components(Type type);
 const char* type_name(Type type);
 
+// 16 bytes: a file of 10^6 empty nodes (3 MB) must fit SPEC 8's 16 x 3 MB + 64 MiB.
 struct NodeDoc {
-  int64_t mesh = -1;
-  int64_t skin = -1;
-  uint64_t child_begin = 0;  // into Document::children
-  uint64_t child_count = 0;
+  int32_t mesh = -1;
+  int32_t skin = -1;
+  uint32_t child_begin = 0;  // into Document::children (files are far below 2^32 bytes)
+  uint32_t child_count = 0;
 };
 
 struct MeshoptDoc {
@@ -127,7 +128,7 @@ struct Document {
   std::vector<std::string> node_names;
   std::vector<Transform> node_rest;
   std::vector<NodeDoc> nodes;
-  std::vector<int64_t> children;
+  std::vector<int32_t> children;
   std::vector<MeshDoc> meshes;
   std::vector<SkinDoc> skins;
   std::vector<AccessorDoc> accessors;

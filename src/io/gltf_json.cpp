@@ -14,7 +14,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <map>
 #include <sstream>
@@ -280,12 +282,12 @@ void Converter::node(size_t i, const json& v) {
   bool trs = false;
   for (const auto& [k, e] : v.items()) {
     if (k == "name") name = r.string(e, "name");
-    else if (k == "mesh") n.mesh = r.index(e, "mesh");
-    else if (k == "skin") n.skin = r.index(e, "skin");
+    else if (k == "mesh") n.mesh = int32_t(r.index(e, "mesh"));
+    else if (k == "skin") n.skin = int32_t(r.index(e, "skin"));
     else if (k == "children") {
-      n.child_begin = doc_.children.size();
-      for (const json& c : r.array(e, "children")) doc_.children.push_back(r.index(c, "child"));
-      n.child_count = doc_.children.size() - n.child_begin;
+      n.child_begin = uint32_t(doc_.children.size());
+      for (const json& c : r.array(e, "children")) doc_.children.push_back(int32_t(r.index(c, "child")));
+      n.child_count = uint32_t(doc_.children.size() - n.child_begin);
     } else if (k == "translation" || k == "scale") {
       const std::vector<double> d = r.numbers(e, k, 3);
       (k == "translation" ? t.translation : t.scale) = glm::vec3(glm::dvec3(d[0], d[1], d[2]));
@@ -708,10 +710,44 @@ std::string first_line(const std::string& s) {
   return out;
 }
 
+// Number of elements of the top-level "nodes" array, counted on the raw text (strings skipped),
+// so that the node arrays are allocated once at their final size: growing them by doubling
+// would touch up to 3x their memory.
+size_t count_nodes(const uint8_t* p, size_t n) {
+  int depth = 0;
+  bool in_nodes = false;
+  size_t count = 0;
+  size_t key_begin = 0, key_end = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const char c = char(p[i]);
+    if (c == '"') {
+      const size_t begin = i + 1;
+      for (++i; i < n && p[i] != '"'; ++i) {
+        if (p[i] == '\\') ++i;
+      }
+      if (depth == 1) {
+        key_begin = begin;
+        key_end = std::min(i, n);
+      }
+    } else if (c == '{' || c == '[') {
+      if (depth == 1) in_nodes = c == '[' && key_end - key_begin == 5 && std::memcmp(p + key_begin, "nodes", 5) == 0;
+      if (depth == 2 && in_nodes && c == '{') ++count;
+      ++depth;
+    } else if (c == '}' || c == ']') {
+      --depth;
+    }
+  }
+  return count;
+}
+
 }  // namespace
 
 Document parse_document(const uint8_t* text, size_t size, const std::string& file) {
   Document doc;
+  const size_t nodes = count_nodes(text, size);
+  doc.node_names.reserve(nodes);
+  doc.node_rest.reserve(nodes);
+  doc.nodes.reserve(nodes);
   Handler handler(doc, file);
   try {
     const json root = json::parse(text, text + size, [&](int depth, json::parse_event_t event, json& parsed) {
