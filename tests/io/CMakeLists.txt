@@ -3,6 +3,9 @@ add_executable(vkskin_io_tests
   bvh_test.cpp
   malformed_test.cpp
   oracle_test.cpp
+  strict_test.cpp
+  quantization_test.cpp
+  interpolation_test.cpp
 )
 target_link_libraries(vkskin_io_tests PRIVATE vkskin_io vkskin_cpu GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(vkskin_io_tests PRIVATE

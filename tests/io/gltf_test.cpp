@@ -43,7 +43,8 @@ TEST(Gltf, AllSampleModelsLoad) {
     try {
       const Asset a = load_model(entry.path());
       EXPECT_EQ(a.file_name, entry.path().filename().string());
-      EXPECT_EQ(a.meshes.size(), a.primitives.size());
+      EXPECT_LE(a.meshes.size(), a.primitives.size());
+      for (const auto& p : a.primitives) EXPECT_LT(p.mesh_index, a.meshes.size());
       EXPECT_EQ(a.joint_of_node.size(), a.skeleton.joint_count());
       // Parent-first order.
       for (size_t j = 0; j < a.skeleton.joint_count(); ++j) EXPECT_LT(a.skeleton.parents[j], int32_t(j));
@@ -196,20 +197,17 @@ TEST(Gltf, BindPoseReproducesTheMesh) {
     SCOPED_TRACE(file);
     const Asset a = load_model(model_path(file));
     const auto world = world_at(a, nullptr, 0.0);
-    for (size_t m = 0; m < a.meshes.size(); ++m) {
-      const auto v = cpu::skin_linear_blend(a.meshes[m], cpu::skinning_matrices(a.meshes[m], world));
-      const glm::dmat4 node_world = world[size_t(a.joint_of_node[size_t(a.primitives[m].node)])];
-      const double tol = 1e-4 * bbox_diagonal(a.meshes[m]);
+    for (size_t p = 0; p < a.primitives.size(); ++p) {
+      const SkinnedMesh& mesh = a.meshes[a.primitives[p].mesh_index];
+      const auto v = cpu::skin_linear_blend(mesh, cpu::skinning_matrices(mesh, world));
+      const glm::dmat4 node_world = world[size_t(a.joint_of_node[size_t(a.primitives[p].node)])];
+      const double tol = 1e-4 * bbox_diagonal(mesh);
       double worst_node = 0.0;
-      double worst_plain = 0.0;
-      for (size_t i = 0; i < a.meshes[m].vertex_count(); ++i) {
-        const glm::dvec3 p(a.meshes[m].positions[i]);
-        const glm::dvec3 placed = glm::dvec3(node_world * glm::dvec4(p, 1.0));
+      for (size_t i = 0; i < mesh.vertex_count(); ++i) {
+        const glm::dvec3 placed = glm::dvec3(node_world * glm::dvec4(glm::dvec3(mesh.positions[i]), 1.0));
         worst_node = std::max(worst_node, glm::length(placed - v.positions[i]));
-        worst_plain = std::max(worst_plain, glm::length(p - v.positions[i]));
       }
-      (void)worst_plain;
-      EXPECT_LT(worst_node, tol) << "mesh " << m;
+      EXPECT_LT(worst_node, tol) << "primitive " << p;
     }
   }
 }

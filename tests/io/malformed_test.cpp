@@ -146,13 +146,20 @@ TEST(Malformed, AmplificationIsBounded) {
   }
 }
 
-TEST(Malformed, CompressedGeometryIsRefused) {
-  const std::string doc = R"({"asset":{"version":"2.0"},"extensionsUsed":["KHR_draco_mesh_compression"],
+// glTF 2.0: an extensionsRequired entry the loader does not implement refuses the file by name;
+// the compressed-geometry extensions are implemented (through io/gltf_compression.hpp), so
+// requiring one is fine on a file that compresses nothing.
+TEST(Malformed, UnknownRequiredExtensionIsRefused) {
+  const std::string draco = R"({"asset":{"version":"2.0"},"extensionsUsed":["KHR_draco_mesh_compression"],
     "extensionsRequired":["KHR_draco_mesh_compression"],"nodes":[{}]})";
+  EXPECT_NO_THROW((void)load_gltf_memory(reinterpret_cast<const uint8_t*>(draco.data()), draco.size(), "draco.gltf", {}, false));
+  const std::string doc = R"({"asset":{"version":"2.0"},"extensionsUsed":["EXT_mesh_gpu_instancing"],
+    "extensionsRequired":["EXT_mesh_gpu_instancing"],"nodes":[{}]})";
   try {
-    (void)load_gltf_memory(reinterpret_cast<const uint8_t*>(doc.data()), doc.size(), "draco.gltf", {}, false);
+    (void)load_gltf_memory(reinterpret_cast<const uint8_t*>(doc.data()), doc.size(), "inst.gltf", {}, false);
     FAIL() << "no error";
   } catch (const vkskin::Error& e) {
-    EXPECT_EQ(std::string(e.what()).rfind("draco.gltf: extensionsRequired: ", 0), 0u) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind("inst.gltf: extensionsRequired: extension \"EXT_mesh_gpu_instancing\" is required", 0), 0u)
+        << e.what();
   }
 }

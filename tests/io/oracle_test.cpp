@@ -44,7 +44,7 @@ void check_gltf_model(const std::string& name) {
   const Asset a = load_model(model_path(manifest.at("model").get<std::string>()));
   const size_t nodes = manifest.at("node_count").get<size_t>();
   ASSERT_EQ(a.node_count(), nodes);
-  ASSERT_EQ(a.meshes.size(), manifest.at("skinned_primitives").size());
+  ASSERT_EQ(a.primitives.size(), manifest.at("skinned_primitives").size());
   const double diag = manifest.at("model_size_bbox_diag").get<double>();
   for (const auto& c : manifest.at("cases")) {
     const size_t anim = c.at("animation").get<size_t>();
@@ -61,21 +61,23 @@ void check_gltf_model(const std::string& name) {
       const glm::dmat4& m = world[size_t(a.joint_of_node[n])];
       for (int k = 0; k < 16; ++k) worst_node = std::max(worst_node, std::abs(m[k / 4][k % 4] - double(nw[n * 16 + size_t(k)])));
     }
+    // Limits are ~10x the errors achieved (float32 oracle): nodes 9.6e-7 x (1 + |translation|),
+    // positions 4.2e-7 x bbox diagonal, normals 1.2e-6, BVH joints 3.1e-7 x bbox diagonal.
     EXPECT_LT(worst_node, 1e-5 * (1.0 + largest_t));
-    for (size_t p = 0; p < a.meshes.size(); ++p) {
-      const SkinnedMesh& mesh = a.meshes[p];
+    for (size_t p = 0; p < a.primitives.size(); ++p) {
+      const SkinnedMesh& mesh = a.meshes[a.primitives[p].mesh_index];
       const auto v = cpu::skin_linear_blend(mesh, cpu::skinning_matrices(mesh, world));
       const float* pos = record(data, c.at("positions")[p], mesh.vertex_count() * 3);
       double worst = 0.0;
       for (size_t i = 0; i < mesh.vertex_count(); ++i)
         for (int k = 0; k < 3; ++k) worst = std::max(worst, std::abs(v.positions[i][k] - double(pos[i * 3 + size_t(k)])));
-      EXPECT_LT(worst, 1e-4 * diag) << "primitive " << p;
+      EXPECT_LT(worst, 5e-6 * diag) << "primitive " << p;
       if (!mesh.normals.empty()) {
         const float* nrm = record(data, c.at("normals")[p], mesh.vertex_count() * 3);
         double worst_n = 0.0;
         for (size_t i = 0; i < mesh.vertex_count(); ++i)
           for (int k = 0; k < 3; ++k) worst_n = std::max(worst_n, std::abs(v.normals[i][k] - double(nrm[i * 3 + size_t(k)])));
-        EXPECT_LT(worst_n, 1e-4) << "primitive " << p;
+        EXPECT_LT(worst_n, 1.5e-5) << "primitive " << p;
       }
     }
   }
@@ -105,7 +107,7 @@ TEST(Oracle, BvhMocapbank) {
   const size_t nframes = manifest.at("frames").get<size_t>();
   ASSERT_EQ(frames.size(), nframes * nj * 3);
   const double frame_time = manifest.at("frame_time").get<double>();
-  const double tol = 1e-4 * manifest.at("check_vs_spec_reference").at("first_frame_bbox_diag").get<double>();
+  const double tol = 3e-6 * manifest.at("check_vs_spec_reference").at("first_frame_bbox_diag").get<double>();
   auto check = [&](double t, const float* expected, const std::string& what) {
     const auto world = cpu::compose(a.skeleton, cpu::sample_clip(a.skeleton, &a.clips[0], t, WrapMode::Clamp));
     double worst = 0.0;

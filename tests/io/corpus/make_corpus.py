@@ -155,3 +155,139 @@ w('bvh_not_bvh.bvh', "hello world\n")
 w('bvh_huge_frames.bvh', good.replace("Frames: 3", "Frames: 99999999999"))
 w('bvh_deep.bvh', "HIERARCHY\nROOT r\n{\nOFFSET 0 0 0\n" + "JOINT j\n{\nOFFSET 0 0 0\n" * 1000 + "}\n" * 1001 +
   "MOTION\nFrames: 1\nFrame Time: 1\n\n")
+
+# --- strict importer (strict_test.cpp): offsets near 2^32 / 2^64, zero lengths, aliasing, huge
+# counts, non-integer / negative / huge indices, conflicting properties, extensions -------------
+S = "strict_"
+def emb(**kw):
+    return embedded(**kw)
+def case(name, mutate):
+    d = emb(); mutate(d); write_gltf(S + name + ".gltf", d)
+def setk(path, value):
+    def f(d):
+        o = d
+        for p in path[:-1]:
+            o = o[p]
+        o[path[-1]] = value
+    return f
+P64, P32 = 2 ** 64, 2 ** 32
+case("acc_offset_2p64", setk(["accessors", 0, "byteOffset"], P64 - 8))
+case("acc_offset_2p32", setk(["accessors", 0, "byteOffset"], P32))
+case("acc_offset_past_view", setk(["accessors", 0, "byteOffset"], 40))
+case("acc_count_2p62", setk(["accessors", 0, "count"], 2 ** 62))
+case("acc_count_2p64m1", setk(["accessors", 0, "count"], P64 - 1))
+case("ibm_offset_2p64", setk(["accessors", 3, "byteOffset"], P64 - 64))
+case("ibm_offset_2p32", setk(["accessors", 3, "byteOffset"], P32 - 64))
+case("input_offset_2p64", setk(["accessors", 4, "byteOffset"], P64 - 4))
+case("output_offset_2p32", setk(["accessors", 5, "byteOffset"], P32 - 16))
+case("view_offset_2p64", setk(["bufferViews", 3, "byteOffset"], P64 - 16))
+case("view_offset_2p32", setk(["bufferViews", 4, "byteOffset"], P32))
+case("view_length_2p64", setk(["bufferViews", 3, "byteLength"], P64 - 1))
+case("view_length_0", setk(["bufferViews", 0, "byteLength"], 0))
+case("buffer_length_0", setk(["buffers", 0, "byteLength"], 0))
+case("buffer_length_over_data", setk(["buffers", 0, "byteLength"], 1000))
+case("offset_too_big", setk(["accessors", 0, "byteOffset"], P64))           # not a uint64
+case("offset_negative", setk(["accessors", 0, "byteOffset"], -4))
+case("count_float", setk(["accessors", 0, "count"], 3.0))
+def huge_ibm(d):
+    del d["accessors"][3]["bufferView"]; d["accessors"][3]["count"] = 16 << 20
+case("ibm_count_huge", huge_ibm)
+def ibm_count(d):
+    d["accessors"][3]["count"] = 16 << 20
+case("ibm_count_huge_view", ibm_count)
+case("input_count_huge", setk(["accessors", 4, "count"], 1 << 40))
+case("mesh_float", setk(["nodes", 0, "mesh"], 0.5))
+case("mesh_one_point_zero", setk(["nodes", 0, "mesh"], 0.0))
+case("skin_negative", setk(["nodes", 0, "skin"], -7))
+case("child_2p32", setk(["nodes", 1, "children"], [P32 + 2]))
+case("child_float", setk(["nodes", 1, "children"], [2.0]))
+case("child_string", setk(["nodes", 1, "children"], ["2"]))
+case("joint_2p32", setk(["skins", 0, "joints"], [1, P32 + 2]))
+case("attribute_2p32", setk(["meshes", 0, "primitives", 0, "attributes", "POSITION"], P32))
+case("sampler_float", setk(["animations", 0, "channels", 0, "sampler"], 0.0))
+case("target_node_negative", setk(["animations", 0, "channels", 0, "target", "node"], -1))
+case("input_2p32", setk(["animations", 0, "samplers", 0, "input"], P32 + 4))
+case("ibm_float", setk(["skins", 0, "inverseBindMatrices"], 3.5))
+case("view_buffer_negative", setk(["bufferViews", 2, "buffer"], -1))
+case("matrix_and_trs", setk(["nodes", 2, "matrix"], [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 1, 0, 1]))
+case("nodes_not_array", setk(["nodes"], {"a": 1}))
+case("node_not_object", setk(["nodes", 2], 5))
+case("name_object", setk(["nodes", 2, "name"], {"x": 1}))
+case("children_nested", setk(["nodes", 1, "children"], [[2]]))
+case("normalized_float", setk(["accessors", 0, "normalized"], True))
+case("unknown_required_ext", lambda d: d.update({"extensionsUsed": ["EXT_fancy_skinning"],
+                                                 "extensionsRequired": ["EXT_fancy_skinning"]}))
+case("animation_pointer_required", lambda d: d.update({"extensionsUsed": ["KHR_animation_pointer"],
+                                                       "extensionsRequired": ["KHR_animation_pointer"]}))
+case("bad_base64_buffer", setk(["buffers", 0, "uri"], "data:application/octet-stream;base64,AAAA@AAA"))
+case("not_base64_buffer", setk(["buffers", 0, "uri"], "data:application/octet-stream,AAAA"))
+def meshopt_bad_size(d):
+    d["extensionsUsed"] = ["EXT_meshopt_compression"]
+    d["bufferViews"][0]["extensions"] = {"EXT_meshopt_compression": {
+        "buffer": 0, "byteOffset": 0, "byteLength": 36, "byteStride": 12, "count": 4, "mode": "ATTRIBUTES"}}
+case("meshopt_count_mismatch", meshopt_bad_size)
+def meshopt_huge(d):
+    d["extensionsUsed"] = ["EXT_meshopt_compression"]
+    d["bufferViews"][0]["byteLength"] = 12 * (1 << 30)
+    d["bufferViews"][0]["buffer"] = 1
+    d["buffers"].append({"byteLength": 12 * (1 << 30), "extensions": {"EXT_meshopt_compression": {"fallback": True}}})
+    d["bufferViews"][0]["extensions"] = {"EXT_meshopt_compression": {
+        "buffer": 0, "byteOffset": 0, "byteLength": 36, "byteStride": 12, "count": 1 << 30, "mode": "ATTRIBUTES"}}
+case("meshopt_huge_count", meshopt_huge)
+def meshopt_offset(d):
+    meshopt_bad_size(d)
+    d["bufferViews"][0]["extensions"]["EXT_meshopt_compression"].update({"count": 3, "byteOffset": P64 - 8})
+case("meshopt_offset_2p64", meshopt_offset)
+def meshopt_ok(d):
+    # a valid compressed view on a fallback buffer: the stub decoder refuses it by name
+    meshopt_bad_size(d)
+    d["bufferViews"][0]["extensions"]["EXT_meshopt_compression"]["count"] = 3
+    d["buffers"].append({"byteLength": 36, "extensions": {"EXT_meshopt_compression": {"fallback": True}}})
+    d["bufferViews"][0]["buffer"] = 1
+case("meshopt_view", meshopt_ok)
+def meshopt_fallback_used(d):
+    d["buffers"].append({"byteLength": 36, "extensions": {"EXT_meshopt_compression": {"fallback": True}}})
+    d["bufferViews"][0]["buffer"] = 1
+case("meshopt_fallback_read", meshopt_fallback_used)
+def draco(d, count=3):
+    d["extensionsUsed"] = ["KHR_draco_mesh_compression"]
+    d["extensionsRequired"] = ["KHR_draco_mesh_compression"]
+    p = d["meshes"][0]["primitives"][0]
+    p["extensions"] = {"KHR_draco_mesh_compression": {"bufferView": 4, "attributes": {"POSITION": 0, "JOINTS_0": 1,
+                                                                                    "WEIGHTS_0": 2}}}
+    for a in (0, 1, 2):
+        del d["accessors"][a]["bufferView"]
+        d["accessors"][a]["count"] = count
+case("draco_primitive", draco)
+case("draco_huge_count", lambda d: draco(d, 1 << 21))
+def dup_key():
+    d = emb(); t = json.dumps(d)
+    return t.replace('{"mesh": 0, "skin": 0}', '{"mesh": 0, "skin": 0, "mesh": 0}')
+write(S + "duplicate_key.gltf", dup_key().encode())
+write(S + "duplicate_top_key.gltf", json.dumps(emb()).replace('"nodes": [{"mesh"', '"nodes": [], "nodes": [{"mesh"', 1).encode())
+d = base_doc(None); d["buffers"].append({"byteLength": 284})
+write(S + "glb_second_buffer_no_uri.glb", glb_bytes(d, BIN))
+g = bytearray(glb_bytes(base_doc(None), BIN)); struct.pack_into('<I', g, 12, 0xFFFFFFFC)
+write(S + "glb_chunk_2p32.glb", bytes(g))
+g = bytearray(glb_bytes(base_doc(None), BIN)); js_len = struct.unpack_from('<I', g, 12)[0]
+struct.pack_into('<I', g, 20 + js_len, 0xFFFFFFF0); write(S + "glb_bin_chunk_2p32.glb", bytes(g))
+d = base_doc(None); d["buffers"][0]["byteLength"] = 300
+write(S + "glb_buffer_over_bin.glb", glb_bytes(d, BIN))
+write(S + "glb_buffer_0_uri.glb", glb_bytes(base_doc("missing.bin"), BIN))
+
+# valid files the strict importer must accept
+write("a+b.bin", BIN)
+write_gltf(S + "ok_plus_uri.gltf", base_doc("a+b.bin"))
+write_gltf(S + "ok_percent_uri.gltf", base_doc("a%2Bb.bin"))
+d = emb(); d["images"] = [{"uri": "data:image/png;base64,@@not base64@@"}]; write_gltf(S + "ok_bad_image.gltf", d)
+d = emb(); d["extensionsUsed"] = d["extensionsRequired"] = ["KHR_materials_variants", "KHR_mesh_quantization"]
+write_gltf(S + "ok_material_ext.gltf", d)
+d = emb(); d["nodes"][2]["extras"] = {"big": list(range(1000))}; d["nodes"][2]["futureProperty"] = {"x": [[1]]}
+d["extensions"] = {"EXT_unknown": {"a": [1, 2]}}; d["accessors"][0]["extras"] = "x"
+write_gltf(S + "ok_unknown_properties.gltf", d)
+d = emb(); d["buffers"] = [dict(d["buffers"][0]) for _ in range(50)]
+d["bufferViews"] = [dict(v, buffer=i % 50) for i, v in enumerate(d["bufferViews"])]
+write_gltf(S + "ok_aliased_data_buffers.gltf", d)
+d = base_doc("good.bin"); d["buffers"] = [{"byteLength": 284, "uri": u} for u in ("good.bin", "./good.bin", "sub/../good.bin")]
+d["bufferViews"] = [dict(v, buffer=i % 3) for i, v in enumerate(d["bufferViews"])]
+write_gltf(S + "ok_aliased_files.gltf", d)

@@ -9,10 +9,10 @@ Each file is small or valid but once cost far more memory or time than its size:
   extras.gltf         valid, 20 MB of extras
   shared_mesh.glb     valid, one 200k-vertex skinned mesh used by 21 skinned nodes
   nodes_1e6.gltf      valid, 10^6 nodes
-  whitespace.gltf     1 GiB of whitespace (sparse file where the file system allows)
+  whitespace.gltf     a valid file padded with whitespace to just under 1 GiB
 usage: make_cost_inputs.py OUT_DIR [--no-whitespace]
 """
-import json, math, os, struct, sys
+import base64, json, math, os, struct, sys
 
 OUT = sys.argv[1]
 os.makedirs(OUT, exist_ok=True)
@@ -49,7 +49,7 @@ write("ext_alias.gltf", json.dumps(doc))
 doc = {"asset": ASSET, "nodes": [{"mesh": 0, "skin": 0}, {}],
        "skins": [{"joints": [1], "inverseBindMatrices": 0}],
        "meshes": [{"primitives": [{"attributes": {"POSITION": 1, "JOINTS_0": 2, "WEIGHTS_0": 3}}]}],
-       "buffers": [{"byteLength": 128, "uri": "data:application/octet-stream;base64," + "A" * 172}],
+       "buffers": [{"byteLength": 128, "uri": "data:application/octet-stream;base64," + base64.b64encode(bytes(128)).decode()}],
        "bufferViews": [{"buffer": 0, "byteLength": 128}],
        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 16 << 20, "type": "MAT4"},
                      {"componentType": 5126, "count": 1, "type": "VEC3"},
@@ -102,5 +102,8 @@ write("nodes_1e6.gltf", '{"asset":{"version":"2.0"},"nodes":[' + ','.join(['{}']
 
 if '--no-whitespace' not in sys.argv:
     with open(path("whitespace.gltf"), 'wb') as f:
-        f.write(b'{"asset":{"version":"2.0"}}')
-        f.write(b' ' * (1 << 30))
+        head = b'{"asset":{"version":"2.0"},"nodes":[{}]}'
+        f.write(head)
+        for _ in range(1024):
+            f.write(b' ' * (1 << 20))
+        f.truncate((1 << 30) - 64)  # just under the old 1 GiB limit
