@@ -55,7 +55,7 @@ void decode_meshopt_view(std::span<const uint8_t> compressed, size_t count, size
     throw Error(item, ext + ": unknown mode " + quoted(mode));
   }
   Filter f;
-  if (filter == "NONE" || filter.empty()) {
+  if (filter == "NONE") {
     f = Filter::kNone;
   } else if (filter == "OCTAHEDRAL") {
     f = Filter::kOctahedral;
@@ -289,8 +289,12 @@ DracoPrimitive extract(const draco::Mesh& mesh, const std::vector<int>& unique_i
   for (int id : unique_ids) {
     const draco::PointAttribute* att = id < 0 ? nullptr : mesh.GetAttributeByUniqueId(uint32_t(id));
     if (att == nullptr) throw Error(item, ext + ": the bitstream has no attribute with unique id " + std::to_string(id));
+    // glTF attributes have 1 to 4 components (16 for a matrix); Draco allows 255, which would
+    // also overflow ConvertValue's int8_t component count.
     const int components = att->num_components();
-    if (components <= 0) throw Error(item, "corrupt " + ext + " data (attribute " + std::to_string(id) + " has no components)");
+    if (components < 1 || components > 16)
+      throw Error(item, ext + ": attribute " + std::to_string(id) + " has " + std::to_string(components) +
+                            " components (1 to 16 are accepted)");
     DracoAttribute a;
     a.unique_id = id;
     a.components = components;

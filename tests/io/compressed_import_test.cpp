@@ -67,10 +67,21 @@ double max_joint_scale(const io::Asset& a, size_t m, const Clip* clip, double t)
   return s;
 }
 
-const Clip* clip_named(const io::Asset& a, const std::string& name) {
-  for (const Clip& c : a.clips)
-    if (c.name == name) return &c;
-  return nullptr;
+// The compressed file's counterpart of the original's clip k: by name when the name is unique
+// in both files, else by position (unnamed clips).
+const Clip* counterpart(const io::Asset& comp, const io::Asset& orig, size_t k) {
+  auto named = [](const io::Asset& a, const std::string& n) {
+    const Clip* found = nullptr;
+    for (const Clip& c : a.clips) {
+      if (c.name != n) continue;
+      if (found) return static_cast<const Clip*>(nullptr);
+      found = &c;
+    }
+    return found;
+  };
+  const std::string& n = orig.clips[k].name;
+  if (!n.empty() && named(orig, n)) return named(comp, n);
+  return k < comp.clips.size() ? &comp.clips[k] : nullptr;
 }
 
 class CompressedImport : public ::testing::TestWithParam<Case> {};
@@ -97,7 +108,7 @@ TEST_P(CompressedImport, MatchesOriginal) {
   }
   ASSERT_EQ(comp.clips.size(), orig.clips.size());
   for (size_t k = 0; k < orig.clips.size(); ++k) {
-    const Clip* cc = clip_named(comp, orig.clips[k].name);
+    const Clip* cc = counterpart(comp, orig, k);
     ASSERT_NE(cc, nullptr) << "clip \"" << orig.clips[k].name << "\"";
     EXPECT_NEAR(cc->duration, orig.clips[k].duration, c.tool == Tool::Draco ? 0.0 : 1.0 / 30 + 1e-6);
     if (c.tool == Tool::Draco) {
@@ -119,7 +130,7 @@ TEST_P(CompressedImport, MatchesOriginal) {
     // (not the rest pose: gltfpack may move a constant track's value into the node).
     ASSERT_FALSE(orig.clips.empty());
     const Clip* first_o = &orig.clips[0];
-    const Clip* first_c = clip_named(comp, first_o->name);
+    const Clip* first_c = counterpart(comp, orig, 0);
     ASSERT_NE(first_c, nullptr);
     const std::vector<glm::dvec3> start_o = skinned(orig, m, first_o, 0);
     const std::vector<glm::dvec3> start_c = skinned(comp, m, first_c, 0);
@@ -138,12 +149,13 @@ TEST_P(CompressedImport, MatchesOriginal) {
       ASSERT_LE(best, start_tol) << "compressed vertex " << i << " has no original vertex nearby at t=0";
     }
 
-    for (const Clip& oc : orig.clips) {
-      const Clip* cc = clip_named(comp, oc.name);
+    for (size_t k = 0; k < orig.clips.size(); ++k) {
+      const Clip& oc = orig.clips[k];
+      const Clip* cc = counterpart(comp, orig, k);
       ASSERT_NE(cc, nullptr);
       double worst = 0;
-      for (int k = 0; k / 30.0 <= oc.duration; k += 7) {
-        const double t = k / 30.0;
+      for (int f = 0; f / 30.0 <= oc.duration; f += 7) {
+        const double t = f / 30.0;
         const std::vector<glm::dvec3> po = skinned(orig, m, &oc, t);
         const std::vector<glm::dvec3> pc = skinned(comp, m, cc, t);
         const double tol = std::sqrt(3.0) * 0.5 * step * max_joint_scale(orig, m, &oc, t) + anim + fp;

@@ -472,6 +472,43 @@ TEST(CompressedFile, CcFileUsesOctahedralAndQuaternionFilters) {
   }
 }
 
+// What the importer must know about gltfpack's quantized skinned meshes: glTF ignores a skinned
+// mesh node's transform, so gltfpack folds the dequantization Q (the mesh node's TRS) into every
+// inverse bind matrix: IBM_compressed = IBM_original * Q. Plain glTF skinning of the raw integer
+// positions is then right, and the importer must not apply the node transform itself.
+TEST(CompressedFile, QuantizedSkinsFoldDequantizationIntoInverseBind) {
+  for (const auto& [file, original] : {std::pair{"RiggedFigure_meshopt.glb", "RiggedFigure.glb"},
+                                       std::pair{"CesiumMan_meshopt_cc.glb", "CesiumMan.glb"},
+                                       std::pair{"Fox_meshopt.glb", "Fox.glb"}}) {
+    SCOPED_TRACE(file);
+    Glb orig = read_glb(kModelsDir / original);
+    Glb comp = read_glb(kCompressedDir / file);
+    const MeshNode mo = mesh_node(orig), mc = mesh_node(comp);
+    const glm::dmat4 q = node_matrix(mc.node);
+    EXPECT_NE(q, glm::dmat4(1.0));
+    auto ibms = [](Glb& g, const MeshNode& mn) {
+      const std::vector<double> v = read_accessor(g, g.doc["skins"][mn.node["skin"].get<int>()]["inverseBindMatrices"]);
+      std::map<std::string, glm::dmat4> out;
+      for (size_t k = 0; k < mn.joint_names.size(); ++k) {
+        glm::dmat4 m;
+        for (int c = 0; c < 4; ++c)
+          for (int r = 0; r < 4; ++r) m[c][r] = v[16 * k + 4 * c + r];
+        out[mn.joint_names[k]] = m;
+      }
+      return out;
+    };
+    const auto io = ibms(orig, mo), ic = ibms(comp, mc);
+    ASSERT_EQ(io.size(), ic.size());
+    for (const auto& [name, m] : io) {
+      ASSERT_TRUE(ic.count(name)) << name;
+      const glm::dmat4 expect = m * q;
+      for (int c = 0; c < 4; ++c)
+        for (int r = 0; r < 4; ++r)
+          EXPECT_NEAR(ic.at(name)[c][r], expect[c][r], 1e-5 * (1 + std::abs(expect[c][r]))) << name << " [" << c << "][" << r << "]";
+    }
+  }
+}
+
 // ---- synthetic round trips through the libraries' encoders ----
 
 std::vector<uint8_t> encode_vertices(const void* data, size_t count, size_t stride) {
@@ -486,9 +523,6 @@ TEST(Meshopt, AttributesRoundTripExactly) {
   const auto enc = encode_vertices(v.data(), 100, 12);
   std::vector<uint8_t> out(100 * 12);
   decode_meshopt_view(enc, 100, 12, "ATTRIBUTES", "NONE", out, "bv");
-  EXPECT_EQ(std::memcmp(out.data(), v.data(), out.size()), 0);
-  std::fill(out.begin(), out.end(), 0);
-  decode_meshopt_view(enc, 100, 12, "ATTRIBUTES", "", out, "bv");  // filter omitted = NONE
   EXPECT_EQ(std::memcmp(out.data(), v.data(), out.size()), 0);
 }
 
@@ -627,6 +661,7 @@ TEST(MeshoptErrors, SpecRulesOnModeFilterStride) {
   };
   expect_error(call(4, 4, "VERTICES", "NONE"), "unknown mode \"VERTICES\"");
   expect_error(call(4, 4, "ATTRIBUTES", "ZIP"), "unknown filter \"ZIP\"");
+  expect_error(call(4, 4, "ATTRIBUTES", ""), "unknown filter \"\"");  // the importer passes "NONE" when omitted
   expect_error(call(4, 4, "ATTRIBUTES\n", "NONE"), "unknown mode \"ATTRIBUTES\\x0a\"");  // printable()
   expect_error(call(4, 0, "ATTRIBUTES", "NONE"), "byteStride must not be 0");
   expect_error(call(4, 6, "ATTRIBUTES", "NONE"), "byteStride 6 for mode ATTRIBUTES must be a multiple of 4 and at most 256");
@@ -770,6 +805,25 @@ TEST(DracoErrors, UnknownUniqueId) {
   const std::vector<uint8_t> bits = small_draco_mesh(draco::MESH_EDGEBREAKER_ENCODING);
   expect_error([&] { decode_draco_primitive(bits, {0, 9}, "item"); }, "no attribute with unique id 9");
   expect_error([&] { decode_draco_primitive(bits, {-1}, "item"); }, "no attribute with unique id -1");
+}
+
+TEST(DracoErrors, AttributeWithTooManyComponents) {
+  draco::TriangleSoupMeshBuilder b;
+  b.Start(1);
+  const int pos = b.AddAttribute(draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32);
+  const int wide = b.AddAttribute(draco::GeometryAttribute::GENERIC, 20, draco::DT_FLOAT32);
+  const float p[3][3] = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  float w[3][20] = {};
+  w[1][19] = 1;
+  b.SetAttributeValuesForFace(pos, draco::FaceIndex(0), p[0], p[1], p[2]);
+  b.SetAttributeValuesForFace(wide, draco::FaceIndex(0), w[0], w[1], w[2]);
+  std::unique_ptr<draco::Mesh> mesh = b.Finalize();
+  draco::Encoder enc;
+  draco::EncoderBuffer buf;
+  ASSERT_TRUE(enc.EncodeMeshToBuffer(*mesh, &buf).ok());
+  const std::vector<uint8_t> bits(buf.data(), buf.data() + buf.size());
+  EXPECT_EQ(decode_draco_primitive(bits, {0}, "item").attributes[0].components, 3);
+  expect_error([&] { decode_draco_primitive(bits, {0, 1}, "item"); }, "attribute 1 has 20 components (1 to 16 are accepted)");
 }
 
 TEST(DracoErrors, PointCloudIsRefused) {
