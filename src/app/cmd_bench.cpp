@@ -19,6 +19,7 @@
 #include "app/common.hpp"
 #include "app/evaluate.hpp"
 #include "app/gpu_session.hpp"
+#include "app/output.hpp"
 #include "app/stats.hpp"
 
 #include "cpu/reference.hpp"
@@ -310,7 +311,7 @@ nlohmann::ordered_json workload_json(const WorkloadResult& r) {
   const double joints = double(r.joints_per_instance) * r.characters;
   const double vertices = double(r.vertices_per_instance) * r.characters;
   nlohmann::ordered_json j;
-  j["model"] = r.model;
+  j["model"] = json_text(r.model);
   j["instances"] = r.characters;
   j["joints_per_instance"] = r.joints_per_instance;
   j["vertices_per_instance"] = r.vertices_per_instance;
@@ -424,7 +425,7 @@ int run_bench(const BenchArgs& args) {
 
     if (args.json) {
       nlohmann::ordered_json j;
-      j["device"] = ctx.device_name();
+      j["device"] = json_text(ctx.device_name());
       j["compose_scheme"] = args.compose == gpu::ComposeScheme::InstancePerLane          ? "lane"
                             : args.compose == gpu::ComposeScheme::InstancePerLaneTwoPass ? "lane-two-pass"
                                                                                          : "workgroup";
@@ -435,13 +436,13 @@ int run_bench(const BenchArgs& args) {
       j["warmup_frames"] = args.warmup;
       j["workloads"] = nlohmann::ordered_json::object();
       for (const WorkloadResult& r : results) j["workloads"][name_of(r.workload)] = workload_json(r);
-      std::printf("%s\n", j.dump(2).c_str());
+      write_stdout(dump_json(j, "bench", 2));
     } else {
       print_table(ctx.device_name(), args, cold, results);
     }
     return 0;
-  } catch (const std::exception& e) {
-    return report_error(e.what());
+  } catch (...) {
+    return report_exception("bench");
   }
 }
 

@@ -4,6 +4,8 @@
 #include "app/compare.hpp"
 #include "app/gpu_session.hpp"
 
+#include "model/text.hpp"
+
 #include <cstdio>
 #include <set>
 
@@ -30,6 +32,7 @@ std::vector<double> conformance_times(const Clip& clip) {
 }  // namespace
 
 int run_conform(const ConformArgs& args) {
+  const std::string file = args.file.empty() ? "W1" : file_label(args.file);
   try {
     const io::Asset asset = load_asset_or_w1(args.file);
     print_warnings(asset);
@@ -57,17 +60,20 @@ int run_conform(const ConformArgs& args) {
       }
     }
     session.check_validation(asset.file_name);
-    std::printf("vkskin conform: %s on %s, %s\n", asset.file_name.c_str(), session.context().device_name().c_str(),
+    std::printf("vkskin conform: %s on %s, %s\n", file.c_str(), printable(session.context().device_name()).c_str(),
                 args.dual_quaternion ? "dual quaternion" : "linear blend");
     report.print(stdout);
+    if (!report.finite()) {
+      report_error(file + ": conformance: " + report.non_finite_problem());
+      return kExitOutOfTolerance;
+    }
     if (!report.pass()) {
-      std::fprintf(stderr, "error: %s: conformance: GPU outside the SPEC section 6 tolerances\n",
-                   asset.file_name.c_str());
+      report_error(file + ": conformance: GPU outside the SPEC section 6 tolerances");
       return kExitOutOfTolerance;
     }
     return 0;
-  } catch (const std::exception& e) {
-    return report_error(e.what());
+  } catch (...) {
+    return report_exception(file);
   }
 }
 

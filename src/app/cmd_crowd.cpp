@@ -4,10 +4,12 @@
 #include "app/common.hpp"
 #include "app/crowd_check.hpp"
 #include "app/gpu_session.hpp"
+#include "app/output.hpp"
 #include "app/stats.hpp"
 
 #include "cpu/reference.hpp"
 #include "model/error.hpp"
+#include "model/text.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -56,7 +58,7 @@ struct Crowd {
   double duration = 0.0;
 };
 
-void write_vertices(const std::string& path, const std::vector<CharacterVertices>& frame) {
+std::string vertex_bytes(const std::vector<CharacterVertices>& frame) {
   // Layout (little-endian): "VKSKVTX1", u32 characters, u32 vertices per character, u32 has_normals,
   // u32 reserved, then float32 [character][vertex] position xyz (+ normal xyz when has_normals).
   std::string bytes = "VKSKVTX1";
@@ -71,7 +73,7 @@ void write_vertices(const std::string& path, const std::vector<CharacterVertices
       if (has_normals) put(&c.normals[v], 12);
     }
   }
-  write_file_atomic(path, bytes);
+  return bytes;
 }
 
 nlohmann::ordered_json summary_json(const Summary& s) { return {{"median", s.median}, {"min", s.min}, {"max", s.max}}; }
@@ -79,7 +81,12 @@ nlohmann::ordered_json summary_json(const Summary& s) { return {{"median", s.med
 }  // namespace
 
 int run_crowd(const CrowdArgs& args) {
+  const std::string file = args.file.empty() ? "W1" : file_label(args.file);
   try {
+    // Created first: a bad --out fails before the frames run, and a failure (or SIGTERM) removes
+    // the temporary file.
+    std::optional<OutputFile> out;
+    if (args.out) out.emplace(*args.out, std::vector<std::string>{args.file});
     io::Asset asset = load_asset_or_w1(args.file);
     print_warnings(asset);
     const std::optional<size_t> clip = resolve_clip(asset, args.clip);
@@ -123,7 +130,7 @@ int run_crowd(const CrowdArgs& args) {
           for (size_t m = 0; m < per_character; ++m) instances[c * per_character + m].time = float(time_of(c, frame));
         }
         const gpu::Status status = evaluator.evaluate(instances, options);
-        if (!status) throw Error(asset.file_name + ": gpu frame " + std::to_string(frame), gpu::describe(status));
+        if (!status) throw Error(file + ": gpu frame " + std::to_string(frame), gpu::describe(status));
         const gpu::FrameTimings& t = evaluator.timings();
         rec.frame_ms.push_back(t.wall_ms);
         rec.sample_ms.push_back(t.sample_ms);
@@ -135,14 +142,14 @@ int run_crowd(const CrowdArgs& args) {
         check = check_crowd(evaluator, asset, clip, instances, per_character, args.check_instances,
                             args.dual_quaternion);
       }
-      if (!args.out.empty()) last_frame = read_crowd_vertices(evaluator, crowd.characters, per_character);
+      if (args.out.has_value()) last_frame = read_crowd_vertices(evaluator, crowd.characters, per_character);
       session.check_validation(asset.file_name);
     } else {
       const Clip* c = clip ? &asset.clips[*clip] : nullptr;
       for (uint32_t frame = 0; frame < args.frames; ++frame) {
         double sample = 0, compose = 0, skin = 0;
         const auto frame_start = Clock::now();
-        const bool keep = frame + 1 == args.frames && !args.out.empty();
+        const bool keep = frame + 1 == args.frames && args.out.has_value();
         for (uint32_t ch = 0; ch < crowd.characters; ++ch) {
           auto t0 = Clock::now();
           const cpu::LocalPose pose = cpu::sample_clip(asset.skeleton, c, time_of(ch, frame), WrapMode::Clamp);
@@ -179,11 +186,15 @@ int run_crowd(const CrowdArgs& args) {
     const Summary skin_vertices_per_s = rate_per_s(vertices, skin);
     const char* backend = args.backend == Backend::Gpu ? "gpu" : "cpu";
 
+    // A NaN or Inf in the check is reported as the error naming its item: neither the JSON nor
+    // the table may show it as a number.
+    const std::string non_finite = check ? check->non_finite_problem() : std::string();
     if (args.json) {
+      if (!non_finite.empty()) throw Error(file + ": GPU-vs-CPU check", non_finite);
       nlohmann::ordered_json j;
-      j["model"] = asset.file_name;
+      j["model"] = json_text(asset.file_name);
       j["backend"] = backend;
-      j["device"] = device_name;
+      j["device"] = json_text(device_name);
       j["skinning"] = args.dual_quaternion ? "dual_quaternion" : "linear_blend";
       j["instances"] = crowd.characters;
       j["frames"] = args.frames;
@@ -195,11 +206,11 @@ int run_crowd(const CrowdArgs& args) {
       j["skinned_vertices_per_s"] = summary_json(vertices_per_s);
       j["skin_stage_vertices_per_s"] = summary_json(skin_vertices_per_s);
       if (check) j["check"] = check->to_json();
-      std::printf("%s\n", j.dump(2).c_str());
+      write_stdout(dump_json(j, file, 2));
     } else {
       std::printf("vkskin crowd: %s, %u instances x %zu joints x %zu vertices, %u frames, backend %s (%s), %s\n",
-                  asset.file_name.c_str(), crowd.characters, crowd.joints, crowd.vertices_per_character, args.frames,
-                  backend, device_name.c_str(), args.dual_quaternion ? "dual quaternion" : "linear blend");
+                  file.c_str(), crowd.characters, crowd.joints, crowd.vertices_per_character, args.frames,
+                  backend, printable(device_name).c_str(), args.dual_quaternion ? "dual quaternion" : "linear blend");
       std::printf("%-40s %12s %12s %12s\n", "per frame", "median", "min", "max");
       auto row = [](const char* name, const Summary& s, const char* unit, double scale) {
         std::printf("%-40s %12.3f %12.3f %12.3f %s\n", name, s.median * scale, s.min * scale, s.max * scale, unit);
@@ -216,13 +227,18 @@ int run_crowd(const CrowdArgs& args) {
       row("  skin stage alone", skin_vertices_per_s, "M/s", 1e-6);
       if (check) check->print(stdout);
     }
-    if (!args.out.empty()) write_vertices(args.out, last_frame);
-    if (check && !check->pass()) {
-      return report_error(asset.file_name + ": GPU-vs-CPU check: outside the SPEC section 6 tolerances");
+    if (!non_finite.empty()) throw Error(file + ": GPU-vs-CPU check", non_finite);
+    // A failed check fails the command, which then leaves no output file.
+    if (check && !check->pass()) throw Error(file + ": GPU-vs-CPU check", "outside the SPEC section 6 tolerances");
+    if (out) {
+      // The report reached stdout before the file is put in place: a failed command has no file.
+      flush_stdout();
+      out->write(vertex_bytes(last_frame));
+      out->commit();
     }
     return 0;
-  } catch (const std::exception& e) {
-    return report_error(e.what());
+  } catch (...) {
+    return report_exception(file);
   }
 }
 

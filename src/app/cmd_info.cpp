@@ -2,6 +2,8 @@
 #include "app/commands.hpp"
 #include "app/common.hpp"
 
+#include "model/text.hpp"
+
 #include <cstdio>
 #include <set>
 
@@ -39,13 +41,14 @@ int run_info(const InfoArgs& args) {
     const Skeleton& s = asset.skeleton;
     size_t roots = 0;
     for (int32_t p : s.parents) roots += p < 0;
-    std::printf("%s: %s\n", asset.file_name.c_str(), asset.format == io::SourceFormat::Gltf ? "glTF 2.0" : "BVH");
+    // Names come from the file: printable() keeps each on its line.
+    std::printf("%s: %s\n", printable(asset.file_name).c_str(), asset.format == io::SourceFormat::Gltf ? "glTF 2.0" : "BVH");
     std::printf("hierarchy: %zu %s, %zu roots, depth %d\n", s.joint_count(),
                 asset.format == io::SourceFormat::Gltf ? "nodes" : "joints", roots, skeleton_depth(s));
     std::printf("clips: %zu\n", asset.clips.size());
     for (size_t c = 0; c < asset.clips.size(); ++c) {
       const Clip& clip = asset.clips[c];
-      std::printf("  [%zu] \"%s\": %.4f s, %zu tracks, %zu keys, %s\n", c, clip.name.c_str(), double(clip.duration),
+      std::printf("  [%zu] \"%s\": %.4f s, %zu tracks, %zu keys, %s\n", c, printable(clip.name).c_str(), double(clip.duration),
                   clip.track_count(), clip.key_count(), interpolation_modes(clip).c_str());
     }
     std::printf("skinned primitives: %zu\n", asset.meshes.size());
@@ -60,8 +63,8 @@ int run_info(const InfoArgs& args) {
     }
     std::printf("warnings: %zu\n", asset.warnings.size());
     return 0;
-  } catch (const std::exception& e) {
-    return report_error(e.what());
+  } catch (...) {
+    return report_exception(file_label(args.file));
   }
 }
 

@@ -1,5 +1,6 @@
 // The vkskin subcommands. Each returns the process exit status; errors are printed by
-// report_error (one line, SPEC section 8).
+// report_error (one line, SPEC section 8). main() has parsed every number strictly (app/parse.hpp)
+// and closes stdout, checking it, after a command succeeded.
 #pragma once
 
 #include "gpu/evaluator.hpp"
@@ -27,7 +28,7 @@ struct EvalArgs {
   std::optional<std::string> clip;
   double time = 0.0;
   Backend backend = Backend::Gpu;
-  std::string out;  // empty: stdout
+  std::optional<std::string> out;  // none: stdout
   bool dual_quaternion = false;
   DeviceArgs device;
 };
@@ -41,7 +42,7 @@ struct CrowdArgs {
   std::optional<std::string> clip;
   bool dual_quaternion = false;
   bool json = false;
-  std::string out;  // last frame's skinned vertices (binary, README "crowd --out")
+  std::optional<std::string> out;  // last frame's skinned vertices (binary, README "crowd --out")
   uint32_t check_instances = 8;  // GPU-vs-CPU check on this many instances of the last frame
   DeviceArgs device;
 };

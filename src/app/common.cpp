@@ -1,49 +1,52 @@
 #include "app/common.hpp"
 
 #include "model/error.hpp"
+#include "model/text.hpp"
+#include "vk/error.hpp"
 
+#include <charconv>
+#include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <random>
+#include <filesystem>
+#include <new>
 
 namespace vkskin::app {
 
+void print_diagnostic(const char* kind, std::string_view text) {
+  const std::string line = std::string(kind) + ": " + message_line(text) + "\n";
+  std::fwrite(line.data(), 1, line.size(), stderr);
+  std::fflush(stderr);
+}
+
 int report_error(const std::string& message) {
-  std::string line = message;
-  for (char& c : line) {
-    if (c == '\n' || c == '\r') c = ' ';
-  }
-  std::fprintf(stderr, "error: %s\n", line.c_str());
+  print_diagnostic("error", message);
   return kExitError;
 }
 
 void print_warnings(const io::Asset& asset) {
-  for (const std::string& w : asset.warnings) std::fprintf(stderr, "warning: %s\n", w.c_str());
+  for (const std::string& w : asset.warnings) print_diagnostic("warning", w);
 }
 
-void write_file_atomic(const std::filesystem::path& path, const std::string& contents) {
-  const std::string name = path.filename().string();
-  std::filesystem::path dir = path.parent_path();
-  if (dir.empty()) dir = ".";
-  std::random_device seed;
-  const std::filesystem::path temp = dir / ("." + name + ".tmp" + std::to_string(seed()));
-  {
-    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
-    if (!out) throw Error(path.string(), "cannot create the output file");
-    out.write(contents.data(), std::streamsize(contents.size()));
-    out.close();
-    if (!out) {
-      std::error_code ignored;
-      std::filesystem::remove(temp, ignored);
-      throw Error(path.string(), "cannot write the output file");
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(temp, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(temp, ignored);
-    throw Error(path.string(), "cannot move the output into place: " + ec.message());
+std::string file_label(const std::string& path) {
+  if (path.empty()) return "\"\"";
+  const std::string name = std::filesystem::path(path).filename().string();
+  return printable(name.empty() ? path : name);
+}
+
+int report_exception(const std::string& file) {
+  try {
+    throw;
+  } catch (const std::bad_alloc&) {
+    return report_error(file + ": out of memory");
+  } catch (const VulkanError& e) {
+    // Raised inside the evaluator, which does not know the file.
+    return report_error(file + ": vulkan: " + e.what());
+  } catch (const Error& e) {
+    return report_error(e.what());
+  } catch (const std::exception& e) {
+    return report_error(file + ": internal error: " + e.what());
+  } catch (...) {
+    return report_error(file + ": internal error: unknown exception");
   }
 }
 
@@ -61,25 +64,96 @@ io::Asset load_asset_or_w1(const std::string& file) {
 }
 
 std::optional<size_t> resolve_clip(const io::Asset& asset, const std::optional<std::string>& clip) {
+  const std::string file = printable(asset.file_name);
   if (asset.clips.empty()) {
-    if (clip) throw Error(asset.file_name + ": --clip " + *clip, "the file has no animation");
+    if (clip) throw Error(file + ": --clip " + printable(*clip), "the file has no animation");
     return std::nullopt;
   }
   if (!clip) return 0;
   const std::string& wanted = *clip;
+  const std::string item = file + ": --clip " + printable(wanted);
   const bool numeric = !wanted.empty() && wanted.find_first_not_of("0123456789") == std::string::npos;
   if (numeric) {
-    const unsigned long index = std::stoul(wanted);
-    if (index >= asset.clips.size()) {
-      throw Error(asset.file_name + ": --clip " + wanted,
-                  "no such animation (the file has " + std::to_string(asset.clips.size()) + ")");
+    // "00" and "1" both meaning clip 1 would let two spellings of one index pass; one is kept.
+    if (wanted.size() > 1 && wanted[0] == '0') throw Error(item, "leading zeros are not accepted in an index");
+    uint64_t index = 0;
+    const auto [end, ec] = std::from_chars(wanted.data(), wanted.data() + wanted.size(), index);
+    if (ec != std::errc() || end != wanted.data() + wanted.size() || index >= asset.clips.size()) {
+      throw Error(item, "no such animation (the file has " + std::to_string(asset.clips.size()) + ")");
     }
     return size_t(index);
   }
   for (size_t c = 0; c < asset.clips.size(); ++c) {
     if (asset.clips[c].name == wanted) return c;
   }
-  throw Error(asset.file_name + ": --clip " + wanted, "no animation has that name");
+  throw Error(item, "no animation has that name");
+}
+
+namespace {
+
+// Length of the valid UTF-8 sequence at text[i] (RFC 3629: no overlongs, no surrogates, at most
+// U+10FFFF), 0 when there is none.
+size_t utf8_length(std::string_view text, size_t i) {
+  const auto byte = [&](size_t k) { return static_cast<unsigned char>(text[k]); };
+  const unsigned char b0 = byte(i);
+  if (b0 < 0x80) return 1;
+  size_t length = 0;
+  unsigned char lo = 0x80, hi = 0xbf;
+  if (b0 >= 0xc2 && b0 <= 0xdf) {
+    length = 2;
+  } else if (b0 >= 0xe0 && b0 <= 0xef) {
+    length = 3;
+    if (b0 == 0xe0) lo = 0xa0;
+    if (b0 == 0xed) hi = 0x9f;
+  } else if (b0 >= 0xf0 && b0 <= 0xf4) {
+    length = 4;
+    if (b0 == 0xf0) lo = 0x90;
+    if (b0 == 0xf4) hi = 0x8f;
+  } else {
+    return 0;
+  }
+  if (i + length > text.size() || byte(i + 1) < lo || byte(i + 1) > hi) return 0;
+  for (size_t k = 2; k < length; ++k) {
+    if (byte(i + k) < 0x80 || byte(i + k) > 0xbf) return 0;
+  }
+  return length;
+}
+
+void check_finite(const nlohmann::ordered_json& j, const std::string& file, const std::string& where) {
+  if (j.is_number_float()) {
+    if (!std::isfinite(j.get<double>())) throw Error(file + ": " + (where.empty() ? "/" : where), "is not finite");
+  } else if (j.is_array()) {
+    for (size_t k = 0; k < j.size(); ++k) check_finite(j[k], file, where + "/" + std::to_string(k));
+  } else if (j.is_object()) {
+    for (const auto& [key, value] : j.items()) check_finite(value, file, where + "/" + printable(key));
+  }
+}
+
+}  // namespace
+
+std::string json_text(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (size_t i = 0; i < text.size();) {
+    const size_t n = utf8_length(text, i);
+    if (n > 0) {
+      out.append(text.substr(i, n));
+      i += n;
+    } else {
+      const unsigned char b = static_cast<unsigned char>(text[i++]);
+      out += char(0xc0 | (b >> 6));
+      out += char(0x80 | (b & 0x3f));
+    }
+  }
+  return out;
+}
+
+void require_finite(const nlohmann::ordered_json& j, const std::string& file) { check_finite(j, file, ""); }
+
+std::string dump_json(const nlohmann::ordered_json& j, const std::string& file, int indent) {
+  require_finite(j, file);
+  // Strings went through json_text; `replace` is the net for any that did not.
+  return j.dump(indent, ' ', false, nlohmann::ordered_json::error_handler_t::replace) + "\n";
 }
 
 }  // namespace vkskin::app

@@ -1,12 +1,14 @@
-// Shared pieces of the vkskin commands: the error line, atomic output files, loading.
+// Shared pieces of the vkskin commands: diagnostics, loading, JSON output rules.
 #pragma once
 
 #include "io/asset.hpp"
 #include "model/w1.hpp"
 
-#include <filesystem>
+#include <nlohmann/json.hpp>
+
 #include <optional>
 #include <string>
+#include <string_view>
 
 namespace vkskin::app {
 
@@ -15,18 +17,39 @@ constexpr int kExitError = 1;
 // conform: evaluation worked but the GPU is outside the SPEC section 6 tolerances.
 constexpr int kExitOutOfTolerance = 2;
 
-int report_error(const std::string& message);
+// THE way a diagnostic reaches stderr: "<kind>: " + message_line(text), so no text from a file
+// (names, extension strings, paths, however long) can break the line, forge an `error:` line or
+// send control characters to the terminal, whether or not the importer escaped it.
+void print_diagnostic(const char* kind, std::string_view text);
+int report_error(const std::string& message);  // print_diagnostic("error", ...); returns kExitError
 void print_warnings(const io::Asset& asset);
 
-// Writes to a temporary file beside `path` and renames it into place, so a failed command
-// leaves no partial file. Throws vkskin::Error naming the file.
-void write_file_atomic(const std::filesystem::path& path, const std::string& contents);
+// Inside a catch block: prints the exception in flight as one error line and returns kExitError.
+// vkskin::Error messages already name their file; anything else is prefixed with `file`
+// (std::bad_alloc becomes "<file>: out of memory").
+int report_exception(const std::string& file);
+
+// The file as the first part of a message: its base name, printable; `""` when empty.
+std::string file_label(const std::string& path);
 
 // Loads FILE, or the built-in W1 character (as an Asset with one clip and one mesh) when empty.
 io::Asset load_asset_or_w1(const std::string& file);
 
-// --clip INDEX|NAME resolved against the asset; nullopt = the file has no animation.
-// Throws vkskin::Error when the clip does not exist or the file has no animation at all.
+// --clip INDEX|NAME resolved against the asset; nullopt = the file has no animation. Digits are an
+// index (no leading zeros); anything else a name. Throws vkskin::Error when the clip does not
+// exist or the file has no animation at all.
 std::optional<size_t> resolve_clip(const io::Asset& asset, const std::optional<std::string>& clip);
+
+// File text as a JSON string: valid UTF-8 is kept; each byte that is not part of a valid UTF-8
+// sequence (BVH names are bytes, often Latin-1) becomes the code point U+00XX of the same value,
+// i.e. it is read as Latin-1. nlohmann's dump() then never meets invalid UTF-8.
+std::string json_text(std::string_view text);
+
+// Throws vkskin::Error("<file>: <JSON path>", "is not finite") for the first non-finite number in
+// `j` (nlohmann would print it as null). Every JSON writer calls it before printing.
+void require_finite(const nlohmann::ordered_json& j, const std::string& file);
+
+// require_finite, then the compact (indent < 0) or indented text with a final newline.
+std::string dump_json(const nlohmann::ordered_json& j, const std::string& file, int indent = -1);
 
 }  // namespace vkskin::app

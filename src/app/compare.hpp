@@ -1,39 +1,34 @@
-// GPU-vs-CPU error report per quantity (SPEC section 6), shared by `conform` and `crowd`.
+// GPU-vs-CPU error report per quantity (SPEC section 6), shared by `conform` and `crowd`. The
+// comparison itself is the library's (gpu/conformance.hpp), so the commands and
+// gpu::run_conformance fail the same results: a NaN or Inf on either side fails.
 #pragma once
 
 #include "app/evaluate.hpp"
+#include "gpu/conformance.hpp"
 
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
 #include <string>
+#include <vector>
 
 namespace vkskin::app {
 
-// Errors of one quantity over many items; each item has its own limit (SPEC 6 scales some
-// limits per pose or per mesh), and the quantity passes when no item exceeds its limit.
-struct QuantityError {
-  explicit QuantityError(const char* quantity) : name(quantity) {}
-  const char* name;
-  double max = 0.0, sum = 0.0;
-  size_t count = 0;
-  double worst_ratio = 0.0;  // largest error / limit
-  double worst_limit = 0.0;
-  std::string worst_item;    // where the largest error / limit is
-
-  void add(double error, double limit, const std::string& item);
-  double mean() const { return count ? sum / double(count) : 0.0; }
-  bool pass() const { return worst_ratio <= 1.0; }
-};
-
 struct ConformanceReport {
-  QuantityError joints{"joint world matrices (max element)"};
-  QuantityError positions{"skinned positions (max distance)"};
-  QuantityError normals{"skinned normals (max component)"};
+  gpu::QuantityError joints, positions, normals;
+  // QuantityError::worst_instance indexes these: "<case>" for joints, "<case> primitive P" for
+  // vertices.
+  std::vector<std::string> labels;
   size_t cases = 0;
 
   bool pass() const { return joints.pass() && positions.pass() && normals.pass(); }
+  bool finite() const { return joints.finite() && positions.finite() && normals.finite(); }
+  // Where the worst (or first non-finite) item of `q` is, e.g. "instance 3 node 5".
+  std::string worst_item(const gpu::QuantityError& q) const;
+  // The first quantity that holds a non-finite value, as "<item>: <quantity> not finite ..."; empty when none.
+  std::string non_finite_problem() const;
   void print(std::FILE* out) const;
+  // Only for a finite report (the JSON writers refuse non-finite numbers; see non_finite_problem).
   nlohmann::ordered_json to_json() const;
 };
 

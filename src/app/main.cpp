@@ -1,6 +1,11 @@
 // vkskin: command-line front end (CLI11). See README "Command line".
 #include "app/commands.hpp"
 #include "app/common.hpp"
+#include "app/output.hpp"
+#include "app/parse.hpp"
+
+#include "model/error.hpp"
+#include "model/text.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -9,22 +14,36 @@
 #include <set>
 
 using namespace vkskin::app;
+using vkskin::Error;
 
 namespace {
+
+// Numbers arrive as text and are read by app/parse.hpp: CLI11's conversions are lenient.
+struct NumberTexts {
+  std::optional<std::string> time, instances, frames, check, bench_frames, warmup;
+};
 
 void add_device_options(CLI::App* cmd, DeviceArgs& device) {
   cmd->add_option("--device", device.device, "Vulkan device: index or name substring (default: $VKSKIN_DEVICE, else a GPU, else lavapipe)");
   cmd->add_flag("--validate", device.validation, "Enable the Khronos validation layer; any message is an error");
 }
 
+// An index is read strictly (no leading zeros, in range); a name is passed on as it is.
+void check_device(const DeviceArgs& device) {
+  if (looks_like_index(device.device)) parse_count(device.device, "--device", 0, UINT32_MAX);
+}
+
+void check_file_given(CLI::App* cmd, const std::string& file) {
+  if (cmd->count("FILE") > 0 && file.empty()) throw Error("\"\"", "FILE: the file name is empty");
+}
+
 const std::map<std::string, Backend> kBackends = {{"cpu", Backend::Cpu}, {"gpu", Backend::Gpu}};
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int run(int argc, char** argv) {
   CLI::App app{"vkskin: skeletal animation and skinning on Vulkan compute, with a CPU reference"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "vkskin 0.1.0");
+  NumberTexts numbers;
 
   InfoArgs info;
   CLI::App* info_cmd = app.add_subcommand("info", "Skeletons, clips and meshes of a glTF/BVH file");
@@ -34,25 +53,25 @@ int main(int argc, char** argv) {
   CLI::App* eval_cmd = app.add_subcommand("eval", "One pose of a file as JSON (SPEC section 4)");
   eval_cmd->add_option("FILE", eval.file, "glTF (.gltf/.glb) or BVH file")->required();
   eval_cmd->add_option("--clip", eval.clip, "Animation index or name (default 0)");
-  eval_cmd->add_option("--time", eval.time, "Time in seconds (clamped to the clip)")->required()->allow_extra_args(false);
+  eval_cmd->add_option("--time", numbers.time, "Time in seconds (clamped to the clip)")->required()->allow_extra_args(false);
   eval_cmd->add_option("--backend", eval.backend, "cpu or gpu (default gpu)")
       ->transform(CLI::CheckedTransformer(kBackends, CLI::ignore_case));
-  eval_cmd->add_option("--out", eval.out, "Write the JSON here instead of stdout");
+  eval_cmd->add_option("--out", eval.out, "Write the JSON here instead of stdout (a regular file; see README)");
   eval_cmd->add_flag("--dqs", eval.dual_quaternion, "Dual quaternion skinning instead of linear blend");
   add_device_options(eval_cmd, eval.device);
 
   CrowdArgs crowd;
   CLI::App* crowd_cmd = app.add_subcommand("crowd", "Evaluate a crowd for several frames and report throughput");
   crowd_cmd->add_option("FILE", crowd.file, "glTF/BVH file (default: the built-in W1 character)");
-  crowd_cmd->add_option("--instances", crowd.instances, "Number of characters (default 1024)")->check(CLI::Range(1u, 1u << 22));
-  crowd_cmd->add_option("--frames", crowd.frames, "Frames to evaluate (default 60)")->check(CLI::Range(1u, 1u << 20));
+  crowd_cmd->add_option("--instances", numbers.instances, "Number of characters, 1 to 4194304 (default 1024)");
+  crowd_cmd->add_option("--frames", numbers.frames, "Frames to evaluate, 1 to 1048576 (default 60)");
   crowd_cmd->add_option("--backend", crowd.backend, "gpu or cpu (default gpu)")
       ->transform(CLI::CheckedTransformer(kBackends, CLI::ignore_case));
   crowd_cmd->add_option("--clip", crowd.clip, "Animation index or name (default 0)");
   crowd_cmd->add_flag("--dqs", crowd.dual_quaternion, "Dual quaternion skinning instead of linear blend");
   crowd_cmd->add_flag("--json", crowd.json, "Print the summary as one JSON object");
   crowd_cmd->add_option("--out", crowd.out, "Write the last frame's skinned vertices (binary, see README)");
-  crowd_cmd->add_option("--check", crowd.check_instances, "Instances of the last frame checked against the CPU reference (default 8, 0 = none)");
+  crowd_cmd->add_option("--check", numbers.check, "Instances of the last frame checked against the CPU reference (default 8, 0 = none)");
   add_device_options(crowd_cmd, crowd.device);
 
   ConformArgs conform;
@@ -65,8 +84,8 @@ int main(int argc, char** argv) {
   BenchArgs bench;
   CLI::App* bench_cmd = app.add_subcommand("bench", "Benchmark workloads W1, W2, W3 (SPEC sections 5 and 7)");
   bench_cmd->add_flag("--json", bench.json, "Print one JSON object (SPEC section 7) instead of the table");
-  bench_cmd->add_option("--frames", bench.frames, "Measured frames per workload (default 7)")->check(CLI::Range(1u, 10000u));
-  bench_cmd->add_option("--warmup", bench.warmup, "Warm-up frames per workload, discarded (default 2)")->check(CLI::Range(0u, 10000u));
+  bench_cmd->add_option("--frames", numbers.bench_frames, "Measured frames per workload, 1 to 10000 (default 7)");
+  bench_cmd->add_option("--warmup", numbers.warmup, "Warm-up frames per workload, discarded, 0 to 10000 (default 2)");
   bench_cmd->add_option("--workloads", bench.workloads, "Comma-separated subset of W1,W2,W3 (default all)");
   bench_cmd->add_option("--w3-model", bench.w3_model, "Model of W3 (default: data/models/CesiumMan.glb)");
   const std::map<std::string, vkskin::gpu::ComposeScheme> schemes = {{"lane", vkskin::gpu::ComposeScheme::InstancePerLane},
@@ -81,29 +100,59 @@ int main(int argc, char** argv) {
 
   const std::set<std::string> commands = {"info", "eval", "crowd", "conform", "bench"};
   if (argc > 1 && argv[1][0] != '-' && commands.count(argv[1]) == 0) {
-    return report_error(std::string("command line: '") + argv[1] +
+    return report_error(std::string("command line: '") + vkskin::printable(argv[1]) +
                         "': unknown command (info, eval, crowd, conform, bench; see --help)");
   }
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
-    return app.exit(e);
+    app.exit(e);
+    close_stdout();
+    return 0;
   } catch (const CLI::CallForAllHelp& e) {
-    return app.exit(e);
+    app.exit(e);
+    close_stdout();
+    return 0;
   } catch (const CLI::CallForVersion& e) {
-    return app.exit(e);
+    app.exit(e);
+    close_stdout();
+    return 0;
   } catch (const CLI::ParseError& e) {
-    std::string what = e.what();
-    for (char& c : what) {
-      if (c == '\n') c = ' ';
-    }
-    return report_error("command line: " + what);
+    return report_error(std::string("command line: ") + e.what());
   }
 
-  if (info_cmd->parsed()) return run_info(info);
-  if (eval_cmd->parsed()) return run_eval(eval);
-  if (crowd_cmd->parsed()) return run_crowd(crowd);
-  if (conform_cmd->parsed()) return run_conform(conform);
-  if (bench_cmd->parsed()) return run_bench(bench);
-  return kExitError;
+  // Strict numbers (SPEC section 8), in the ranges the commands support.
+  if (numbers.time) eval.time = parse_time(*numbers.time, "--time");
+  if (numbers.instances) crowd.instances = uint32_t(parse_count(*numbers.instances, "--instances", 1, 1u << 22));
+  if (numbers.frames) crowd.frames = uint32_t(parse_count(*numbers.frames, "--frames", 1, 1u << 20));
+  if (numbers.check) crowd.check_instances = uint32_t(parse_count(*numbers.check, "--check", 0, 1u << 22));
+  if (numbers.bench_frames) bench.frames = uint32_t(parse_count(*numbers.bench_frames, "--frames", 1, 10000));
+  if (numbers.warmup) bench.warmup = uint32_t(parse_count(*numbers.warmup, "--warmup", 0, 10000));
+  for (const DeviceArgs* d : {&eval.device, &crowd.device, &conform.device, &bench.device}) check_device(*d);
+  check_file_given(info_cmd, info.file);
+  check_file_given(eval_cmd, eval.file);
+  check_file_given(crowd_cmd, crowd.file);
+  check_file_given(conform_cmd, conform.file);
+
+  int status = kExitError;
+  if (info_cmd->parsed()) status = run_info(info);
+  if (eval_cmd->parsed()) status = run_eval(eval);
+  if (crowd_cmd->parsed()) status = run_crowd(crowd);
+  if (conform_cmd->parsed()) status = run_conform(conform);
+  if (bench_cmd->parsed()) status = run_bench(bench);
+  // A command that printed its result but could not deliver it failed (full disk, closed pipe).
+  if (status == 0) close_stdout();
+  return status;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  reserve_standard_streams();
+  install_signal_handlers();
+  try {
+    return run(argc, argv);
+  } catch (...) {
+    return report_exception("command line");
+  }
 }

@@ -5,46 +5,114 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <vector>
 
 namespace vkskin::gpu {
-namespace {
 
-struct Accumulator {
-  QuantityError& q;
-  double sum = 0.0;
-  void add(double error, double tolerance, uint32_t instance, uint32_t item) {
-    if (!std::isfinite(error)) error = INFINITY;
-    ++q.count;
-    sum += error;
-    q.max = std::max(q.max, error);
-    const double ratio = error / tolerance;
-    if (ratio > q.worst_ratio || q.worst_instance == UINT32_MAX) {
-      q.worst_ratio = ratio;
-      q.worst_error = error;
-      q.worst_tolerance = tolerance;
-      q.worst_instance = instance;
-      q.worst_item = item;
-    }
+void QuantityError::add(double error, double tolerance, uint32_t instance, uint32_t item) {
+  ++count;
+  double ratio;
+  if (!std::isfinite(error) || !std::isfinite(tolerance)) {
+    ++non_finite;
+    error = INFINITY;
+    ratio = INFINITY;
+  } else if (tolerance > 0.0) {
+    ratio = error / tolerance;
+  } else {
+    ratio = error > 0.0 ? INFINITY : 0.0;
   }
-  void finish() { q.mean = q.count ? sum / double(q.count) : 0.0; }
-};
-
-void compare_vectors(Accumulator& acc, const std::vector<glm::dvec3>& ref, const float* gpu, size_t stride,
-                     double tolerance, uint32_t instance) {
-  for (size_t v = 0; v < ref.size(); ++v) {
-    for (int c = 0; c < 3; ++c) acc.add(std::abs(ref[v][c] - double(gpu[v * stride + c])), tolerance, instance, uint32_t(v));
+  sum += error;
+  mean = sum / double(count);
+  if (error > max) max = error;
+  if (ratio > worst_ratio || worst_instance == UINT32_MAX) {
+    worst_ratio = ratio;
+    worst_error = error;
+    worst_tolerance = tolerance;
+    worst_instance = instance;
+    worst_item = item;
   }
 }
+
+double component_error(double reference, double result) {
+  if (!std::isfinite(reference) || !std::isfinite(result)) return INFINITY;
+  return std::abs(reference - result);
+}
+
+double matrix_error(const glm::dmat4& reference, const glm::dmat4& result) {
+  double e = 0.0;
+  for (int c = 0; c < 4; ++c) {
+    for (int r = 0; r < 4; ++r) e = std::max(e, component_error(reference[c][r], result[c][r]));
+  }
+  return e;
+}
+
+double vector_error(const glm::dvec3& reference, const glm::dvec3& result) {
+  double e = 0.0;
+  for (int c = 0; c < 3; ++c) e = std::max(e, component_error(reference[c], result[c]));
+  return e;
+}
+
+double joint_tolerance(std::span<const glm::dmat4> reference_world) {
+  double largest = 0.0;
+  for (const glm::dmat4& m : reference_world) {
+    for (int c = 0; c < 3; ++c) {
+      if (!std::isfinite(m[3][c])) return NAN;
+      largest = std::max(largest, std::abs(m[3][c]));
+    }
+  }
+  return 1e-5 * (1.0 + largest);
+}
+
+double position_tolerance(const SkinnedMesh& mesh) { return 2e-5 * std::max(bbox_diagonal(mesh), 1e-30); }
+
+void compare_joints(QuantityError& q, std::span<const glm::dmat4> reference, std::span<const glm::dmat4> result,
+                    uint32_t instance) {
+  const double tolerance = joint_tolerance(reference);
+  const size_t n = std::max(reference.size(), result.size());
+  for (size_t k = 0; k < n; ++k) {
+    const double e = k < reference.size() && k < result.size() ? matrix_error(reference[k], result[k]) : INFINITY;
+    q.add(e, tolerance, instance, uint32_t(k));
+  }
+}
+
+void compare_vectors(QuantityError& q, std::span<const glm::dvec3> reference, std::span<const glm::dvec3> result,
+                     double tolerance, uint32_t instance) {
+  const size_t n = std::max(reference.size(), result.size());
+  for (size_t k = 0; k < n; ++k) {
+    const double e = k < reference.size() && k < result.size() ? vector_error(reference[k], result[k]) : INFINITY;
+    q.add(e, tolerance, instance, uint32_t(k));
+  }
+}
+
+std::string describe_max_mean(const QuantityError& q) {
+  char buf[160];
+  if (!q.finite()) {
+    std::snprintf(buf, sizeof buf, "not finite (%llu of %llu items with NaN or Inf)",
+                  static_cast<unsigned long long>(q.non_finite), static_cast<unsigned long long>(q.count));
+  } else {
+    std::snprintf(buf, sizeof buf, "max %.3g mean %.3g", q.max, q.mean);
+  }
+  return buf;
+}
+
+namespace {
 
 std::string line(const char* name, const QuantityError& q, const char* item) {
   if (q.count == 0) return std::string(name) + ": not compared\n";
   char buf[320];
-  std::snprintf(buf, sizeof(buf),
-                "%s: max %.3g mean %.3g over %llu; worst instance %u %s %u: error %.3g, tolerance %.3g (%.2f of it) %s\n",
-                name, q.max, q.mean, static_cast<unsigned long long>(q.count), q.worst_instance, item, q.worst_item,
-                q.worst_error, q.worst_tolerance, q.worst_ratio, q.pass() ? "PASS" : "FAIL");
+  if (!q.finite()) {
+    std::snprintf(buf, sizeof(buf), "%s: %s; first at instance %u %s %u FAIL\n", name, describe_max_mean(q).c_str(),
+                  q.worst_instance, item, q.worst_item);
+  } else {
+    std::snprintf(buf, sizeof(buf),
+                  "%s: %s over %llu; worst instance %u %s %u: error %.3g, tolerance %.3g (%.2f of it) %s\n", name,
+                  describe_max_mean(q).c_str(), static_cast<unsigned long long>(q.count), q.worst_instance, item,
+                  q.worst_item, q.worst_error, q.worst_tolerance, q.worst_ratio, q.pass() ? "PASS" : "FAIL");
+  }
   return buf;
 }
+
+std::vector<glm::dvec3> widen(const std::vector<glm::vec3>& v) { return {v.begin(), v.end()}; }
 
 }  // namespace
 
@@ -59,7 +127,6 @@ ConformanceReport run_conformance(Evaluator& evaluator, std::span<const Instance
   ConformanceReport report;
   report.status = evaluator.evaluate(instances, options.frame);
   if (!report.status.ok()) return report;
-  Accumulator joints{report.joints}, positions{report.positions}, normals{report.normals}, tangents{report.tangents};
   const uint32_t stride = std::max<uint32_t>(1, options.instance_stride);
   for (uint32_t i = 0; i < instances.size(); i += stride) {
     const Instance& inst = instances[i];
@@ -69,20 +136,16 @@ ConformanceReport run_conformance(Evaluator& evaluator, std::span<const Instance
     const cpu::LocalPose pose = cpu::sample_clip(skeleton, clip, t, inst.wrap);
     const std::vector<glm::dmat4> world = cpu::compose(skeleton, pose, glm::dmat4(inst.world));
 
-    double largest = 0.0;
-    for (const glm::dmat4& m : world) {
-      for (int c = 0; c < 3; ++c) largest = std::max(largest, std::abs(m[3][c]));
-    }
-    const double joint_tol = 1e-5 * (1.0 + largest);
-    const std::vector<glm::mat4> gpu_world = evaluator.joint_world(i);  // caller order
+    // The GPU reports joints in caller order, the reference in its validated order.
+    const std::vector<glm::mat4> gpu_world = evaluator.joint_world(i);
     const std::vector<int32_t>& old_to_new = evaluator.joint_order(inst.skeleton);
+    std::vector<glm::dmat4> reference(gpu_world.size()), result(gpu_world.size());
     for (size_t old = 0; old < gpu_world.size(); ++old) {
-      const glm::dmat4& ref = world[old_to_new[old]];
-      double e = 0.0;
-      for (int c = 0; c < 4; ++c)
-        for (int r = 0; r < 4; ++r) e = std::max(e, std::abs(ref[c][r] - double(gpu_world[old][c][r])));
-      joints.add(e, joint_tol, i, uint32_t(old));
+      reference[old] = world[old_to_new[old]];
+      result[old] = glm::dmat4(gpu_world[old]);
     }
+    // The tolerance scales with the whole reference pose, whatever order it is in.
+    compare_joints(report.joints, reference, result, i);
 
     if (options.frame.skin_vertices && inst.mesh != kNoMesh) {
       const SkinnedMesh& mesh = evaluator.mesh(inst.mesh);
@@ -91,17 +154,16 @@ ConformanceReport run_conformance(Evaluator& evaluator, std::span<const Instance
                                            ? cpu::skin_dual_quaternion(mesh, jm)
                                            : cpu::skin_linear_blend(mesh, jm);
       const SkinnedOutput gpu = evaluator.skinned_vertices(i);
-      const double pos_tol = 2e-5 * std::max(bbox_diagonal(mesh), 1e-30);
-      compare_vectors(positions, ref.positions, &gpu.positions.data()->x, 3, pos_tol, i);
-      if (!ref.normals.empty()) compare_vectors(normals, ref.normals, &gpu.normals.data()->x, 3, 1e-4, i);
-      if (!ref.tangents.empty()) compare_vectors(tangents, ref.tangents, &gpu.tangents.data()->x, 4, 1e-4, i);
+      compare_vectors(report.positions, ref.positions, widen(gpu.positions), position_tolerance(mesh), i);
+      if (!ref.normals.empty()) compare_vectors(report.normals, ref.normals, widen(gpu.normals), kNormalTolerance, i);
+      if (!ref.tangents.empty()) {
+        std::vector<glm::dvec3> tangents;
+        for (const glm::vec4& t4 : gpu.tangents) tangents.emplace_back(t4.x, t4.y, t4.z);
+        compare_vectors(report.tangents, ref.tangents, tangents, kNormalTolerance, i);
+      }
     }
     ++report.instances_checked;
   }
-  joints.finish();
-  positions.finish();
-  normals.finish();
-  tangents.finish();
   return report;
 }
 

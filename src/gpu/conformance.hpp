@@ -1,9 +1,17 @@
 // GPU-vs-CPU conformance: evaluates a batch on the GPU, recomputes it with the double-precision
 // CPU reference from the evaluator's own validated assets, and reports the error per quantity
 // against SPEC section 6.
+//
+// The checker below (QuantityError::add, the *_error functions, compare_joints/compare_vectors)
+// is the one rule used by run_conformance and by the vkskin commands (conform, crowd --check):
+// a value that is not finite on either side (GPU result or CPU reference) is an error of +inf and
+// fails. A comparison with NaN is false, so a NaN that reached a plain `error > limit` or
+// `std::max` would be skipped and a NaN output would pass.
 #pragma once
 
 #include "gpu/evaluator.hpp"
+
+#include <glm/glm.hpp>
 
 #include <cstdint>
 #include <span>
@@ -11,17 +19,47 @@
 
 namespace vkskin::gpu {
 
+// Errors of one quantity over many items (a joint's matrix, a vertex's position or normal); each
+// item's error is its largest component error.
 struct QuantityError {
-  uint64_t count = 0;           // elements / components compared
-  double max = 0.0;             // largest absolute error
-  double mean = 0.0;            // mean absolute error
+  uint64_t count = 0;           // items compared
+  uint64_t non_finite = 0;      // items with a NaN or Inf on either side (each fails)
+  double max = 0.0;             // largest error (+inf when non_finite > 0)
+  double mean = 0.0;            // mean error (+inf when non_finite > 0)
+  double sum = 0.0;
   double worst_ratio = 0.0;     // largest error / tolerance (pass: <= 1)
   double worst_error = 0.0;     // the error and tolerance of that item
   double worst_tolerance = 0.0;
-  uint32_t worst_instance = UINT32_MAX;
-  uint32_t worst_item = UINT32_MAX;  // joint (caller order) or vertex index
-  bool pass() const { return worst_ratio <= 1.0; }
+  uint32_t worst_instance = UINT32_MAX;  // instance (run_conformance) or case index (the CLI)
+  uint32_t worst_item = UINT32_MAX;      // joint (caller order) or vertex index
+
+  // One item. A non-finite error or tolerance makes the ratio +inf; a zero tolerance passes only
+  // an exact match.
+  void add(double error, double tolerance, uint32_t instance, uint32_t item);
+  bool finite() const { return non_finite == 0; }
+  bool pass() const { return non_finite == 0 && worst_ratio <= 1.0; }
 };
+
+// |reference - result|, +inf when either is not finite.
+double component_error(double reference, double result);
+double matrix_error(const glm::dmat4& reference, const glm::dmat4& result);  // largest element error
+double vector_error(const glm::dvec3& reference, const glm::dvec3& result);  // largest component error
+
+// SPEC section 6 tolerances. joint_tolerance is NaN (fails every item) when the reference pose
+// itself is not finite.
+double joint_tolerance(std::span<const glm::dmat4> reference_world);  // 1e-5 * (1 + largest |translation|)
+double position_tolerance(const SkinnedMesh& mesh);                   // 2e-5 * bind-pose bbox diagonal
+inline constexpr double kNormalTolerance = 1e-4;                      // normals and tangents
+
+// One case: item k of `reference` against item k of `result`. Items missing on one side (size
+// mismatch) count as non-finite errors.
+void compare_joints(QuantityError& q, std::span<const glm::dmat4> reference, std::span<const glm::dmat4> result,
+                    uint32_t instance);
+void compare_vectors(QuantityError& q, std::span<const glm::dvec3> reference, std::span<const glm::dvec3> result,
+                     double tolerance, uint32_t instance);
+
+// "max 1.2e-06 mean 3e-07" or "not finite (3 items with NaN or Inf)": never prints a non-finite number.
+std::string describe_max_mean(const QuantityError& q);
 
 struct ConformanceOptions {
   FrameOptions frame;
@@ -30,10 +68,10 @@ struct ConformanceOptions {
 
 struct ConformanceReport {
   Status status;  // of the GPU frame; nothing is compared when it failed
-  QuantityError joints;     // joint world matrix elements: tol 1e-5 * (1 + largest |translation| of the pose)
-  QuantityError positions;  // skinned position components: tol 2e-5 * bind-pose bbox diagonal
-  QuantityError normals;    // skinned normal components: tol 1e-4
-  QuantityError tangents;   // skinned tangent components: tol 1e-4 (as normals)
+  QuantityError joints;     // joint world matrices: tol 1e-5 * (1 + largest |translation| of the pose)
+  QuantityError positions;  // skinned positions (largest component): tol 2e-5 * bind-pose bbox diagonal
+  QuantityError normals;    // skinned normals (largest component): tol 1e-4
+  QuantityError tangents;   // skinned tangents xyz (largest component): tol 1e-4 (as normals)
   uint32_t instances_checked = 0;
   bool pass() const { return status.ok() && joints.pass() && positions.pass() && normals.pass() && tangents.pass(); }
   std::string format() const;  // one line per quantity: max, mean, worst item, verdict

@@ -1,0 +1,54 @@
+// Output safety (SPEC section 8, README "Output files"): --out writes only regular files, never
+// the input, through a temporary file in the same folder that a signal or a failure removes; a
+// failed write to stdout or --out is an error.
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace vkskin::app {
+
+// Once at start-up, before anything opens a file: closed descriptors 0-2 get /dev/null opened
+// read-only, so no output file can land on descriptor 1 and writes to a closed stdout still fail.
+void reserve_standard_streams();
+// SIGPIPE and SIGXFSZ ignored (a closed pipe or the file size limit become write errors);
+// SIGTERM, SIGINT and SIGHUP remove the current temporary file and then end the process as the
+// signal would.
+void install_signal_handlers();
+
+// An output file being written. The constructor checks the path and creates the temporary file
+// (so a bad --out fails before any work); commit() renames it into place. Until then, and when the
+// object is destroyed uncommitted (a failed command), no file exists at `path`. Throws
+// vkskin::Error naming the path.
+class OutputFile {
+ public:
+  // `inputs`: files the command reads; the output may not be one of them (same device and inode).
+  OutputFile(const std::string& path, const std::vector<std::string>& inputs);
+  ~OutputFile();
+  OutputFile(const OutputFile&) = delete;
+  OutputFile& operator=(const OutputFile&) = delete;
+
+  void write(std::string_view bytes);
+  void commit();
+
+ private:
+  void discard();
+  std::string path_;     // as given, for messages
+  std::string target_;   // the path renamed onto (resolve_target)
+  std::string temp_;
+  std::vector<std::string> inputs_;
+  int fd_ = -1;
+};
+
+// Checks an output path without creating anything (what the constructor checks first).
+void check_output_path(const std::string& path, const std::vector<std::string>& inputs);
+
+// Writes to stdout; a failed write throws vkskin::Error("stdout", ...).
+void write_stdout(std::string_view bytes);
+// Flushes stdout and throws when any write to it failed (ferror) or the flush does.
+void flush_stdout();
+// flush_stdout() then fclose(stdout); the last thing a successful command does.
+void close_stdout();
+
+}  // namespace vkskin::app
