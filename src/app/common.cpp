@@ -12,8 +12,25 @@
 
 namespace vkskin::app {
 
+namespace {
+
+// message_line() counts an escape like \x1b as one character; the line is also kept within
+// kMaxMessageChars bytes, cut before an escape or a UTF-8 sequence, never inside one.
+std::string within_line_limit(std::string message) {
+  if (message.size() <= kMaxMessageChars) return message;
+  size_t cut = kMaxMessageChars - 3;
+  while (cut > 0 && (static_cast<unsigned char>(message[cut]) & 0xc0) == 0x80) --cut;
+  for (size_t k = cut >= 3 ? cut - 3 : 0; k < cut; ++k) {
+    if (message[k] == '\\' && message[k + 1] == 'x') cut = k;  // "\xN" would be left half-cut
+  }
+  message.resize(cut);
+  return message + "...";
+}
+
+}  // namespace
+
 void print_diagnostic(const char* kind, std::string_view text) {
-  const std::string line = std::string(kind) + ": " + message_line(text) + "\n";
+  const std::string line = std::string(kind) + ": " + within_line_limit(message_line(text)) + "\n";
   std::fwrite(line.data(), 1, line.size(), stderr);
   std::fflush(stderr);
 }

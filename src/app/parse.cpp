@@ -12,7 +12,9 @@ namespace vkskin::app {
 namespace {
 
 Error bad(std::string_view text, const std::string& option, const std::string& problem) {
-  return Error("command line: " + option, "'" + printable(text) + "': " + problem);
+  std::string quoted = "'";  // not "'" + string: g++ 12 warns falsely (-Wrestrict) on that form
+  quoted += printable(text);
+  return Error("command line: " + option, quoted + "': " + problem);
 }
 
 bool has_hex_prefix(std::string_view t) {
