@@ -366,3 +366,17 @@ TEST(Safety, BvhLatin1NamesAreValidUtf8Json) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(Safety, OutOfMemoryIsOneErrorLineNamingTheFile) {
+  const fs::path dir = scratch_dir();
+  // The CPU crowd keeps the last frame for --out: ~120 KB per character, far over 200 MB.
+  const CliRun run = run_shell("ulimit -v 200000; exec " + exe() +
+                               " crowd --backend cpu --instances 100000 --frames 1 --out " + quote(dir / "c.bin"));
+  EXPECT_EQ(run.status, 1);
+  expect_one_error(run, "error: W1: out of memory");
+  EXPECT_EQ(entries(dir), 0u);
+}
+
+}  // namespace
