@@ -60,13 +60,37 @@ layout(set = 0, binding = 16) uniform samplerBuffer influence_weights;
 layout(std430, set = 0, binding = 17) writeonly buffer VerticesOut { vec4 vertices_out[]; };
 layout(set = 0, binding = 18) uniform usamplerBuffer chunk_table;
 layout(set = 0, binding = 19) uniform isamplerBuffer levels;
+// Per-frame outcome the host reads after the fence (host-mapped, zeroed before each submit):
+// kernels that produce a non-finite value set a STATUS_* bit, and the lowest instance to blame.
+layout(std430, set = 0, binding = 20) buffer FrameStatus {
+  uint status_flags;
+  uint status_instance;
+};
 
 layout(push_constant) uniform Push {
   uint first_instance;  // this pass's instances: [first_instance, first_instance + instance_count)
   uint instance_count;
   uint group_base;      // first chunk (skin) or first instance (level composition) of this dispatch
   uint group_count;
+  // The block of loop work of this dispatch (joints, skin joints or hierarchy levels): kernels
+  // are split into dispatches so that no lane's loops reach a driver's iteration bound
+  // (lavapipe: 65,535 in total per lane, shared/LAVAPIPE.md). The host sizes the blocks.
+  uint block_first;
+  uint block_count;
 } pc;
+
+#define STATUS_WORLD 1u     // a joint world matrix is not finite
+#define STATUS_SKINMAT 2u   // a skinning matrix (world * inverse_bind) is not finite
+#define STATUS_VERTEX 4u    // a skinned position, normal or tangent is not finite
+
+// Non-finite detection without float compares (which fast-math may fold away): the exponent
+// bits of Inf and NaN are all ones. Kernels keep a running max of exponents and test it once.
+uvec4 exponent_bits(vec4 v) { return floatBitsToUint(v) & 0x7f800000u; }
+bool has_non_finite(uvec4 exponent_max) { return any(equal(exponent_max, uvec4(0x7f800000u))); }
+void report_non_finite(uint flag, uint instance) {
+  atomicOr(status_flags, flag);
+  atomicMin(status_instance, instance);
+}
 
 // Texels per skin joint in skinmat: linear blend, the 3 rows of J = world * inverse_bind; dual
 // quaternion, real, dual and the 3 columns of the polar stretch.

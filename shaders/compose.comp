@@ -1,7 +1,8 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Stage 2a: local -> world. One instance per lane walking joints in parent-before-child order;
-// the parent's world matrix is read back from this lane's own output.
+// the parent's world matrix is read back from this lane's own output. Joints [block_first,
+// block_first + block_count) per dispatch.
 #include "common.glsl"
 #include "quat.glsl"
 
@@ -11,10 +12,14 @@ void main() {
   uint i = pc.first_instance + lane;
   uint joint_base = instances[i].joint_base;
   uint joint_count = instances[i].joint_count;
+  uint first = pc.block_first;
+  if (first >= joint_count) return;
+  uint end = min(joint_count, first + pc.block_count);
+  uvec4 exponents = uvec4(0u);
   uint lr = instances[i].local_r;
   uint ww = instances[i].world_w;
   mat4 root = instances[i].world;
-  for (uint j = 0u; j < joint_count; ++j) {
+  for (uint j = first; j < end; ++j) {
     int parent = texelFetch(parents, int(joint_base + j)).x;
     uint l = lr + j * 3u;
     mat4 local = trs_matrix(texelFetch(locals_in, int(l)).xyz, texelFetch(locals_in, int(l + 1u)),
@@ -30,5 +35,8 @@ void main() {
     world_out[o + 1u] = w[1];
     world_out[o + 2u] = w[2];
     world_out[o + 3u] = w[3];
+    exponents = max(max(exponent_bits(w[0]), exponent_bits(w[1])), max(exponent_bits(w[2]), exponents));
+    exponents = max(exponents, exponent_bits(w[3]));
   }
+  if (has_non_finite(exponents)) report_non_finite(STATUS_WORLD, i);
 }

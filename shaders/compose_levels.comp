@@ -1,7 +1,8 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Stage 2a, alternative scheme kept for measurement (EvaluatorOptions::compose): one workgroup per
-// instance, one thread per joint of a hierarchy level, a barrier between levels.
+// instance, one thread per joint of a hierarchy level, a barrier between levels. Levels
+// [block_first, block_first + block_count) per dispatch (the host bounds the loop work).
 #include "common.glsl"
 #include "quat.glsl"
 
@@ -15,7 +16,9 @@ void main() {
   // levels[lb] = L; levels[lb + 1 + l] = first entry of level l (l = 0..L); joints from lb + 2 + L.
   int level_count = texelFetch(levels, lb).x;
   int joints_at = lb + 2 + level_count;
-  for (int level = 0; level < level_count; ++level) {
+  uvec4 exponents = uvec4(0u);
+  int level_end = min(level_count, int(pc.block_first + pc.block_count));
+  for (int level = int(pc.block_first); level < level_end; ++level) {
     int begin = texelFetch(levels, lb + 1 + level).x;
     int end = texelFetch(levels, lb + 2 + level).x;
     for (int e = begin + int(gl_LocalInvocationID.x); e < end; e += int(WORKGROUP_SIZE)) {
@@ -35,8 +38,11 @@ void main() {
       world_out[o + 1u] = w[1];
       world_out[o + 2u] = w[2];
       world_out[o + 3u] = w[3];
+      exponents = max(max(exponent_bits(w[0]), exponent_bits(w[1])), max(exponent_bits(w[2]), exponents));
+      exponents = max(exponents, exponent_bits(w[3]));
     }
     memoryBarrierBuffer();
     barrier();
   }
+  if (has_non_finite(exponents)) report_non_finite(STATUS_WORLD, i);
 }

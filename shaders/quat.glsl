@@ -98,9 +98,48 @@ vec4 quat_from_rotation_matrix(mat3 m) {
   return normalize(q);
 }
 
-// Polar decomposition m = rotation * stretch (stretch symmetric positive definite), by the scaled
-// Newton iteration Q <- (g Q + Q^-T / g) / 2 (Higham); converges quadratically from m.
+// SPEC 3's singular joint: |det(J3)| <= 1e-12 * max(1, |J3|^3), |J3| the largest absolute element
+// (the CPU reference applies the same rule). Such a joint adds nothing to normals.
+bool is_singular(mat3 m, float det) {
+  vec3 a = max(max(abs(m[0]), abs(m[1])), abs(m[2]));
+  float largest = max(max(a.x, a.y), a.z);
+  return abs(det) <= 1e-12 * max(1.0, largest * largest * largest);
+}
+
+vec3 any_perpendicular(vec3 n) {
+  // Cross with the coordinate axis least aligned with n (math/rotation.cpp).
+  vec3 a = abs(n);
+  vec3 e = (a.x <= a.y && a.x <= a.z) ? vec3(1.0, 0.0, 0.0) : (a.y <= a.z ? vec3(0.0, 1.0, 0.0) : vec3(0.0, 0.0, 1.0));
+  return normalize(cross(n, e));
+}
+
+// A proper rotation from m's columns (orthonormalize_gram_schmidt of math/rotation.cpp): identity
+// when the first column vanishes, any perpendicular when the second is parallel to it.
+mat3 orthonormalize_gram_schmidt(mat3 m) {
+  float l0 = length(m[0]);
+  if (!(l0 > 0.0)) return mat3(1.0);
+  vec3 c0 = m[0] / l0;
+  vec3 c1 = m[1];
+  c1 -= c0 * dot(c0, c1);
+  c1 -= c0 * dot(c0, c1);
+  float l1 = length(c1);
+  c1 = l1 > 1.9073486e-6 * length(m[1]) ? c1 / l1 : any_perpendicular(c0);  // 16 float epsilons
+  return mat3(c0, c1, cross(c0, c1));
+}
+
+// Polar decomposition m = rotation * stretch with rotation proper (det +1), by the scaled Newton
+// iteration Q <- (g Q + Q^-T / g) / 2 (Higham); converges quadratically from m. As
+// math::polar_decompose and SPEC 3: a mirrored m (det < 0) has an orthogonal factor Q with
+// det Q = -1, used as (-Q)(-S); a singular m (no inverse to iterate with) takes the Gram-Schmidt
+// rotation of its columns and stretch = rotation^T m, so that m = rotation * stretch still holds.
+// The loop runs at most 20 times (its share of the kernel's loop budget, see common.glsl).
 void polar_decompose(mat3 m, out mat3 rotation, out mat3 stretch) {
+  float det = determinant(m);
+  if (is_singular(m, det)) {
+    rotation = orthonormalize_gram_schmidt(m);
+    stretch = transpose(rotation) * m;
+    return;
+  }
   mat3 q = m;
   for (int i = 0; i < 20; ++i) {
     mat3 qit = transpose(inverse(q));
@@ -111,10 +150,14 @@ void polar_decompose(mat3 m, out mat3 rotation, out mat3 stretch) {
     q = next;
     if (dot(d[0], d[0]) + dot(d[1], d[1]) + dot(d[2], d[2]) < 1e-14) break;
   }
-  rotation = q;
-  stretch = transpose(q) * m;
   // The exact stretch is symmetric; symmetrize away the iteration's last rounding.
+  stretch = transpose(q) * m;
   stretch = 0.5 * (stretch + transpose(stretch));
+  if (det < 0.0) {
+    q = -q;
+    stretch = -stretch;
+  }
+  rotation = q;
 }
 
 // Unit dual quaternion real + eps * dual of rotation r then translation t: dual = 0.5 * (t, 0) * r.

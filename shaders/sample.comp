@@ -1,7 +1,8 @@
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Stage 1 (the two-pass schemes): sample every joint's T, R, S into locals. One instance per lane
-// walking its joints in order. The default scheme fuses this with the composition (pose.comp).
+// walking its joints in order, joints [block_first, block_first + block_count) per dispatch. The
+// default scheme fuses this with the composition (pose.comp).
 #include "common.glsl"
 #include "quat.glsl"
 #include "sampling.glsl"
@@ -18,6 +19,9 @@ void main() {
   uint i = pc.first_instance + lane;
   uint joint_base = instances[i].joint_base;
   uint joint_count = instances[i].joint_count;
+  uint first = pc.block_first;
+  if (first >= joint_count) return;
+  uint end = min(joint_count, first + pc.block_count);
   uint track_base = instances[i].track_base;
   uint out_base = instances[i].local_w;
   float t = instances[i].time;
@@ -27,7 +31,7 @@ void main() {
     uvec4 d0 = texelFetch(tracks, int(track_base * 2u));
     uint values_per_track = dense_values_per_track(d0);
     KeySpan span = locate(d0, track_base, t);
-    for (uint j = 0u; j < joint_count; ++j) {
+    for (uint j = first; j < end; ++j) {
       sample_dense_joint(d0, values_per_track, j, span, translation, rotation, scale);
       store_local(out_base + j * 3u, translation, rotation, scale);
     }
@@ -35,7 +39,7 @@ void main() {
   }
   KeySpan span = KeySpan(0u, 0.0, 0.0, true);
   uint span_times = 0xffffffffu;
-  for (uint j = 0u; j < joint_count; ++j) {
+  for (uint j = first; j < end; ++j) {
     uint tr = track_base + j * 3u;
     uint rest_texel = (joint_base + j) * 3u;
     translation = sample_generic(tr, t, rest_texel, false, span, span_times);

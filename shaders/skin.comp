@@ -22,6 +22,16 @@ const uint MAX_GROUPS = INFLUENCE_GROUPS == 0u ? 64u : INFLUENCE_GROUPS;
 
 vec4 skinmat(uint i) { return texelFetch(skinmat_in, int(i)); }
 
+// normalize(v), or `fallback` where v is zero (SPEC 3: the bind-pose normal); scaled first so that
+// a large v (a nearly singular joint's 1/det) does not overflow the squared length.
+vec3 normalize_or(vec3 v, vec3 fallback) {
+  vec3 a = abs(v);
+  float largest = max(max(a.x, a.y), a.z);
+  if (!(largest > 0.0)) return fallback;
+  vec3 u = v / largest;
+  return u * inversesqrt(dot(u, u));
+}
+
 void main() {
   uint c = (pc.group_base + gl_WorkGroupID.y) * CHUNK_TEXELS;
   uint v = gl_GlobalInvocationID.x;
@@ -47,14 +57,20 @@ void main() {
     vec3 p = vec3(0.0), n = vec3(0.0), t = vec3(0.0);
     vec4 real = vec4(0.0), dual = vec4(0.0), pivot = vec4(0.0);
     vec4 b0 = vec4(0.0), b1 = vec4(0.0), b2 = vec4(0.0);
-    mat3 s3 = mat3(0.0);
+    mat3 s3 = mat3(0.0), s3_regular = mat3(0.0);
     bool have_pivot = false;
+    // SPEC 3: singular joints add nothing to normals; a vertex with no regular influence of
+    // non-zero weight falls back to the cofactor of its blended matrix.
+    bool have_regular = false;
     for (uint g = 0u; g < MAX_GROUPS; ++g) {
       if (g >= groups) break;
       uvec4 joints = g == 0u ? joints0 : texelFetch(influence_joints, int(ibase + g));
       vec4 weights = g == 0u ? weights0 : texelFetch(influence_weights, int(ibase + g));
       for (int s = 0; s < 4; ++s) {
-        // Empty slots have weight 0 and joint 0: they add nothing, and skipping them would branch.
+        // Empty slots have weight 0 and joint 0: they add 0 * (finite J) to positions, and
+        // skipping them would branch. Normal terms divide by det(J3), so there the weight-0 and
+        // singular slots are selected away, never multiplied (0 * Inf = NaN). A non-finite J
+        // cannot reach here unnoticed: skin_matrices.comp flags the frame.
         float w = weights[s];
         uint m = base + joints[s] * SKINMAT_TEXELS;
         if (DUAL_QUATERNION == 0u) {
@@ -65,7 +81,13 @@ void main() {
           if (HAS_NORMALS) {
             // SPEC 3 normal matrix inverse(J3)^T = cofactor(J3) / det(J3), from the rows of J3.
             vec3 c0 = cross(r1.xyz, r2.xyz), c1 = cross(r2.xyz, r0.xyz), c2 = cross(r0.xyz, r1.xyz);
-            n += (w / dot(r0.xyz, c0)) * vec3(dot(c0, normal), dot(c1, normal), dot(c2, normal));
+            float det = dot(r0.xyz, c0);
+            vec3 a = max(max(abs(r0.xyz), abs(r1.xyz)), abs(r2.xyz));
+            float largest = max(max(a.x, a.y), a.z);
+            bool regular = w != 0.0 && abs(det) > 1e-12 * max(1.0, largest * largest * largest);
+            have_regular = have_regular || regular;
+            float f = regular ? w / det : 0.0;
+            n += f * vec3(dot(c0, normal), dot(c1, normal), dot(c2, normal));
           }
           if (HAS_TANGENTS) t += w * vec3(dot(r0.xyz, tangent.xyz), dot(r1.xyz, tangent.xyz), dot(r2.xyz, tangent.xyz));
         } else {
@@ -78,11 +100,25 @@ void main() {
           float ws = dot(pivot, r) < 0.0 ? -w : w;
           real += ws * r;
           dual += ws * skinmat(m + 1u);
-          s3 += w * mat3(skinmat(m + 2u).xyz, skinmat(m + 3u).xyz, skinmat(m + 4u).xyz);
+          vec4 st0 = skinmat(m + 2u);
+          mat3 stretch = mat3(st0.xyz, skinmat(m + 3u).xyz, skinmat(m + 4u).xyz);
+          s3 += w * stretch;
+          if (HAS_NORMALS) {
+            // skin_matrices.comp marks singular joints in the first stretch column's w.
+            bool regular = w != 0.0 && st0.w == 0.0;
+            have_regular = have_regular || regular;
+            s3_regular += (regular ? w : 0.0) * stretch;
+          }
         }
       }
     }
-    if (DUAL_QUATERNION == 0u) p = vec3(dot(b0, position), dot(b1, position), dot(b2, position));
+    if (DUAL_QUATERNION == 0u) {
+      p = vec3(dot(b0, position), dot(b1, position), dot(b2, position));
+      if (HAS_NORMALS && !have_regular) {
+        vec3 c0 = cross(b1.xyz, b2.xyz), c1 = cross(b2.xyz, b0.xyz), c2 = cross(b0.xyz, b1.xyz);
+        n = vec3(dot(c0, normal), dot(c1, normal), dot(c2, normal));
+      }
+    }
     if (DUAL_QUATERNION != 0u) {
       float norm = length(real);
       real /= norm;
@@ -90,12 +126,30 @@ void main() {
       vec3 translation = 2.0 * quat_mul(dual, quat_conjugate(real)).xyz;
       mat3 rotation = mat3_cast(real);
       p = rotation * (s3 * position.xyz) + translation;
-      if (HAS_NORMALS) n = rotation * (transpose(inverse(s3)) * normal);
+      if (HAS_NORMALS) {
+        // inverse(S)^T n in the direction of cofactor(S) n * sign(det S): finite where S is
+        // singular (the no-regular-influence fallback, or stretches that cancel).
+        mat3 sn = have_regular ? s3_regular : s3;
+        mat3 cof = mat3(cross(sn[1], sn[2]), cross(sn[2], sn[0]), cross(sn[0], sn[1]));
+        float det = dot(sn[0], cof[0]);
+        n = rotation * (cof * normal) * (det < 0.0 ? -1.0 : 1.0);
+      }
       if (HAS_TANGENTS) t = rotation * (s3 * tangent.xyz);
     }
     uint o = places.z + k * places.w + v * VERTEX_TEXELS;
-    vertices_out[o] = vec4(p, 1.0);
-    if (HAS_NORMALS) vertices_out[o + 1u] = vec4(normalize(n), 0.0);
-    if (HAS_TANGENTS) vertices_out[o + (HAS_NORMALS ? 2u : 1u)] = vec4(normalize(t), tangent.w);
+    vec4 out_p = vec4(p, 1.0);
+    vertices_out[o] = out_p;
+    uvec4 exponents = exponent_bits(out_p);
+    if (HAS_NORMALS) {
+      vec4 out_n = vec4(normalize_or(n, normal), 0.0);
+      vertices_out[o + 1u] = out_n;
+      exponents = max(exponents, exponent_bits(out_n));
+    }
+    if (HAS_TANGENTS) {
+      vec4 out_t = vec4(normalize_or(t, tangent.xyz), tangent.w);
+      vertices_out[o + (HAS_NORMALS ? 2u : 1u)] = out_t;
+      exponents = max(exponents, exponent_bits(out_t));
+    }
+    if (has_non_finite(exponents)) report_non_finite(STATUS_VERTEX, 0xffffffffu);
   }
 }

@@ -4,6 +4,8 @@
 // skinning method: linear blend stores J's 3 rows (skin.comp derives the SPEC 3 normal matrix
 // from them: arithmetic is cheaper than 3 more gathers there); dual quaternion stores the rigid
 // part as a unit dual quaternion and the polar stretch (the CPU reference's two-phase scheme).
+// Skin joints [block_first, block_first + block_count) per dispatch: with dual quaternions each
+// costs up to 21 loop iterations (polar_decompose), so the host sizes blocks by that.
 #include "common.glsl"
 #include "quat.glsl"
 
@@ -18,7 +20,11 @@ void main() {
   uint skin_base = instances[i].skin_base;
   uint wr = instances[i].world_r;
   uint out_base = instances[i].skinmat_w;
-  for (uint k = 0u; k < skin_count; ++k) {
+  uint first = pc.block_first;
+  if (first >= skin_count) return;
+  uint end = min(skin_count, first + pc.block_count);
+  uvec4 exponents = uvec4(0u);
+  for (uint k = first; k < end; ++k) {
     uint joint = texelFetch(skin_joints, int(skin_base + k)).x;
     uint w = wr + joint * 4u;
     mat4 world = mat4(texelFetch(world_in, int(w)), texelFetch(world_in, int(w + 1u)), texelFetch(world_in, int(w + 2u)),
@@ -27,6 +33,8 @@ void main() {
     mat4 ib = mat4(texelFetch(inverse_binds, int(b)), texelFetch(inverse_binds, int(b + 1u)),
                    texelFetch(inverse_binds, int(b + 2u)), texelFetch(inverse_binds, int(b + 3u)));
     mat4 m = world * ib;
+    exponents = max(max(exponent_bits(m[0]), exponent_bits(m[1])), max(exponent_bits(m[2]), exponents));
+    exponents = max(exponents, exponent_bits(m[3]));
     uint o = out_base + k * SKINMAT_TEXELS;
     if (DUAL_QUATERNION == 0u) {
       mat4 mt = transpose(m);
@@ -40,9 +48,12 @@ void main() {
       dual_quat_from_rigid(quat_from_rotation_matrix(rotation), m[3].xyz, real, dual);
       skinmat_out[o] = real;
       skinmat_out[o + 1u] = dual;
-      skinmat_out[o + 2u] = vec4(stretch[0], 0.0);
+      // w = 1 marks a singular joint (SPEC 3), which skin.comp leaves out of normals.
+      mat3 m3 = mat3(m);
+      skinmat_out[o + 2u] = vec4(stretch[0], is_singular(m3, determinant(m3)) ? 1.0 : 0.0);
       skinmat_out[o + 3u] = vec4(stretch[1], 0.0);
       skinmat_out[o + 4u] = vec4(stretch[2], 0.0);
     }
   }
+  if (has_non_finite(exponents)) report_non_finite(STATUS_SKINMAT, i);
 }

@@ -30,7 +30,7 @@ constexpr uint32_t kInstanceDenseClip = 1;  // INSTANCE_DENSE_CLIP of shaders/co
 enum Binding : uint32_t {
   kInstances, kParents, kRest, kTracks, kTimes, kValues, kLocalsOut, kLocalsIn, kWorldOut, kWorldIn,
   kSkinJoints, kInverseBinds, kSkinmatOut, kSkinmatIn, kVertices, kInfluenceJoints, kInfluenceWeights,
-  kVerticesOut, kChunks, kLevels, kBindingCount
+  kVerticesOut, kChunks, kLevels, kFrameStatus, kBindingCount
 };
 
 // Mirror InstanceRec (std430) and the chunk table layout of shaders/common.glsl.
@@ -54,19 +54,44 @@ static_assert(sizeof(GpuChunk) == 48);
 
 struct Push {
   uint32_t first_instance, instance_count, group_base, group_count;
+  uint32_t block_first, block_count;  // loop work of one dispatch (common.glsl)
 };
+
+// The FrameStatus block of shaders/common.glsl.
+struct GpuFrameStatus {
+  uint32_t flags, instance, pad[2];
+};
+
+// Loop iterations per unit of work, counted generously against kLoopBudget (every loop the
+// kernel runs for the unit, plus kLoopOverhead for loops the compiler may add): a key search
+// over n keys runs ceil(log2 n) + 1 times, slerp's 8-term series (if not unrolled) 8 times,
+// polar_decompose's Newton iteration at most 20 times.
+constexpr uint32_t kLoopOverhead = 8;
+constexpr uint32_t kSlerpIterations = 9;
+constexpr uint32_t kPolarIterations = 21;
+
+uint32_t ceil_log2(uint64_t n) {
+  uint32_t b = 0;
+  while ((uint64_t(1) << b) < n) ++b;
+  return b;
+}
+
+// Work units of one dispatch for a kernel costing `unit_cost` iterations per unit.
+uint32_t block_units(uint32_t unit_cost) { return std::max<uint32_t>(1, kLoopBudget / std::max<uint32_t>(1, unit_cost)); }
 
 // The four per-instance frame buffers written through storage bindings.
 enum FrameBuffer : uint32_t { kLocals, kWorld, kSkinmat, kVertexOut, kFrameBufferCount };
 
 struct SkeletonRec {
   uint32_t joint_base, joint_count, rest_track_base, level_base;
+  uint32_t level_count, widest_level;  // hierarchy levels and the most joints on one
   std::vector<int32_t> old_to_new;
 };
 struct ClipRec {
   uint32_t skeleton, track_base;
   float duration;
   uint32_t flags;  // GpuInstance::flags for instances of this clip
+  uint32_t joint_cost;  // loop iterations the sampler may spend on one joint (key searches, slerp)
 };
 struct MeshRec {
   uint32_t skeleton, vertex_base, vertex_count, vertex_stride, attributes;
@@ -86,6 +111,8 @@ struct TexelArray {
 
 struct Pass {
   uint32_t first = 0, count = 0;
+  // The largest per-instance loop work of the pass, which sizes its dispatch blocks.
+  uint32_t max_joints = 0, max_skin = 0, max_levels = 0, joint_cost = 0, level_cost = 0;
   uint64_t base[kFrameBufferCount] = {};
   uint64_t end[kFrameBufferCount] = {};
   uint32_t run_first = 0, run_count = 0;
@@ -139,6 +166,11 @@ const char* Status::message() const {
     case StatusCode::DeviceLost: return "Vulkan device lost; recreate the context";
     case StatusCode::Timeout: return "GPU frame timed out; the device is treated as lost";
     case StatusCode::VulkanFailure: return "Vulkan call failed";
+    case StatusCode::LoopLimit:
+      return "batch needs more shader loop iterations per GPU thread than the 49152 the evaluator allows "
+             "(lavapipe silently ends loops after 65535): a hierarchy level too wide for the workgroup scheme";
+    case StatusCode::NonFiniteResult:
+      return "a joint matrix or skinned vertex is not finite (float32 overflow); no result";
   }
   return "unknown status";
 }
@@ -180,6 +212,7 @@ struct Evaluator::Impl {
       a_influence_joints, a_influence_weights, a_levels;
 
   vk::Buffer instance_buffer, chunk_buffer;
+  vk::Buffer status_buffer;  // GpuFrameStatus, host-mapped: zeroed before a submit, read after the fence
   vk::UniqueBufferView chunk_view;  // the chunk table is read per lane, so through texels
   vk::Buffer frame[kFrameBufferCount];
   vk::UniqueBufferView frame_view[3];  // locals, world, skinmat read back as texels
@@ -313,6 +346,7 @@ struct Evaluator::Impl {
     texel_views[kChunks] = chunk_view.get();
     VkDescriptorBufferInfo infos[kBindingCount] = {};
     infos[kInstances] = {instance_buffer.get(), 0, VK_WHOLE_SIZE};
+    infos[kFrameStatus] = {status_buffer.get(), 0, VK_WHOLE_SIZE};
     infos[kLocalsOut] = storage_info(frame[kLocals], 0, max_range);
     infos[kWorldOut] = storage_info(frame[kWorld], 0, max_range);
     infos[kSkinmatOut] = storage_info(frame[kSkinmat], 0, max_range);
@@ -354,14 +388,14 @@ struct Evaluator::Impl {
     VkDescriptorSetLayoutBinding bindings[kBindingCount];
     for (uint32_t b = 0; b < kBindingCount; ++b) {
       const bool storage = b == kInstances || b == kLocalsOut || b == kWorldOut || b == kSkinmatOut ||
-                           b == kVerticesOut;
+                           b == kVerticesOut || b == kFrameStatus;
       bindings[b] = {b, storage ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER : VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 1,
                      VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
     }
     layout = vk::make_compute_layout(ctx.device(), bindings, sizeof(Push));
     const VkDescriptorSetLayout set_layout = layout.set_layout.get();
 
-    const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 5 * kMaxPasses},
+    const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 6 * kMaxPasses},
                                            {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 15 * kMaxPasses}};
     VkDescriptorPoolCreateInfo dpci{};
     dpci.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
@@ -398,6 +432,20 @@ struct Evaluator::Impl {
     queries = vk::make_timestamp_pool(ctx, kQueries);
   }
 
+  void reset_frame_status() {
+    auto* st = static_cast<GpuFrameStatus*>(status_buffer.mapped());
+    st->flags = 0;
+    st->instance = UINT32_MAX;
+  }
+
+  // The kernels' verdict on the frame's values (coherent memory, made visible by the frame's last
+  // barrier and the fence).
+  Status frame_status() const {
+    const auto* st = static_cast<const volatile GpuFrameStatus*>(status_buffer.mapped());
+    if (st->flags == 0) return {};
+    return fail(StatusCode::NonFiniteResult, st->instance);
+  }
+
   // Submits the recorded command buffer and waits; marks the device lost on loss or timeout.
   Status submit_and_wait() {
     VkSubmitInfo si{};
@@ -405,6 +453,7 @@ struct Evaluator::Impl {
     si.commandBufferCount = 1;
     si.pCommandBuffers = &commands.cmd;
     VkFence f = commands.fence.get();
+    reset_frame_status();
     VkResult r = vkQueueSubmit(ctx.queue(), 1, &si, f);
     if (r != VK_SUCCESS) {
       if (r == VK_ERROR_DEVICE_LOST) ctx.mark_device_lost();
@@ -432,8 +481,9 @@ struct Evaluator::Impl {
                          0, nullptr, 0, nullptr);
   }
 
-  void push(uint32_t first, uint32_t count, uint32_t group_base, uint32_t group_count) const {
-    const Push p{first, count, group_base, group_count};
+  void push(uint32_t first, uint32_t count, uint32_t group_base, uint32_t group_count, uint32_t block_first = 0,
+            uint32_t block_count = UINT32_MAX) const {
+    const Push p{first, count, group_base, group_count, block_first, block_count};
     vkCmdPushConstants(commands.cmd, layout.pipeline_layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(p), &p);
   }
 
@@ -531,6 +581,11 @@ struct Evaluator::Impl {
 
       const SkeletonRec& sk = skeleton_recs[inst.skeleton];
       const bool skinned = fo.skin_vertices && inst.mesh != kNoMesh;
+      // A hierarchy level's joints are one loop of the workgroup scheme, which cannot be split.
+      const uint64_t level_cost = kLoopOverhead + (uint64_t(sk.widest_level) + opt.workgroup_size - 1) / opt.workgroup_size;
+      if (opt.compose == ComposeScheme::WorkgroupPerInstance && level_cost > kLoopBudget) {
+        return fail(StatusCode::LoopLimit, i);
+      }
       // The fused pose kernel keeps local poses in registers.
       const uint64_t locals = opt.compose == ComposeScheme::InstancePerLane ? 0 : align_up(48ull * sk.joint_count, align);
       uint64_t size[kFrameBufferCount] = {locals, align_up(64ull * sk.joint_count, align), 0, 0};
@@ -568,6 +623,11 @@ struct Evaluator::Impl {
         p.offset[b] = cursor[b];
         cursor[b] += size[b];
       }
+      pass.max_joints = std::max(pass.max_joints, sk.joint_count);
+      if (skinned) pass.max_skin = std::max(pass.max_skin, mesh_recs[inst.mesh].skin_count);
+      pass.max_levels = std::max(pass.max_levels, sk.level_count);
+      pass.joint_cost = std::max(pass.joint_cost, inst.clip == kNoClip ? kLoopOverhead : clip_recs[inst.clip].joint_cost);
+      pass.level_cost = std::max(pass.level_cost, uint32_t(level_cost));
     }
     pass.count = uint32_t(in.size()) - pass.first;
     std::copy(cursor, cursor + kFrameBufferCount, pass.end);
@@ -754,25 +814,41 @@ struct Evaluator::Impl {
     const uint32_t wg = opt.workgroup_size;
     timestamp(0, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT);
     const bool fused = opt.compose == ComposeScheme::InstancePerLane;
+    // Joint loops run in blocks, one dispatch each, so that no lane's loops reach the driver's
+    // bound (kLoopBudget); a block after the first reads its parents' world matrices from the
+    // previous one, hence the barrier between them. W1 and W2 need one block.
     for (uint32_t p = 0; p < passes.size(); ++p) {
+      const Pass& pass = passes[p];
+      const uint32_t block = block_units(fused ? kLoopOverhead + pass.joint_cost : pass.joint_cost);
       bind(fused ? p_pose.get() : p_sample.get(), p);
-      push(passes[p].first, passes[p].count, 0, 0);
-      vkCmdDispatch(commands.cmd, (passes[p].count + wg - 1) / wg, 1, 1);
+      for (uint32_t j = 0; j < pass.max_joints; j += block) {
+        if (j > 0 && fused) compute_barrier();
+        push(pass.first, pass.count, 0, 0, j, block);
+        vkCmdDispatch(commands.cmd, (pass.count + wg - 1) / wg, 1, 1);
+      }
     }
     compute_barrier();
     timestamp(1, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT);
     for (uint32_t p = 0; p < passes.size() && !fused; ++p) {
       const Pass& pass = passes[p];
       if (opt.compose == ComposeScheme::InstancePerLaneTwoPass) {
+        const uint32_t block = block_units(kLoopOverhead);
         bind(p_compose.get(), p);
-        push(pass.first, pass.count, 0, 0);
-        vkCmdDispatch(commands.cmd, (pass.count + wg - 1) / wg, 1, 1);
+        for (uint32_t j = 0; j < pass.max_joints; j += block) {
+          if (j > 0) compute_barrier();
+          push(pass.first, pass.count, 0, 0, j, block);
+          vkCmdDispatch(commands.cmd, (pass.count + wg - 1) / wg, 1, 1);
+        }
       } else {
+        const uint32_t block = block_units(pass.level_cost);
         bind(p_compose_levels.get(), p);
-        for (uint32_t g = 0; g < pass.count; g += kMaxGroups) {
-          const uint32_t n = std::min(kMaxGroups, pass.count - g);
-          push(pass.first, pass.count, g, n);
-          vkCmdDispatch(commands.cmd, n, 1, 1);
+        for (uint32_t l = 0; l < pass.max_levels; l += block) {
+          if (l > 0) compute_barrier();
+          for (uint32_t g = 0; g < pass.count; g += kMaxGroups) {
+            const uint32_t n = std::min(kMaxGroups, pass.count - g);
+            push(pass.first, pass.count, g, n, l, block);
+            vkCmdDispatch(commands.cmd, n, 1, 1);
+          }
         }
       }
     }
@@ -781,9 +857,13 @@ struct Evaluator::Impl {
       compute_barrier();
       for (uint32_t p = 0; p < passes.size(); ++p) {
         if (passes[p].run_count == 0) continue;
+        // Skin joints are independent: blocks need no barrier between them.
+        const uint32_t block = block_units(kLoopOverhead + (method == 1 ? kPolarIterations : 0));
         bind(p_skinmat[method].get(), p);
-        push(passes[p].first, passes[p].count, 0, 0);
-        vkCmdDispatch(commands.cmd, (passes[p].count + wg - 1) / wg, 1, 1);
+        for (uint32_t k = 0; k < passes[p].max_skin; k += block) {
+          push(passes[p].first, passes[p].count, 0, 0, k, block);
+          vkCmdDispatch(commands.cmd, (passes[p].count + wg - 1) / wg, 1, 1);
+        }
       }
     }
     compute_barrier();
@@ -857,6 +937,9 @@ Evaluator::Evaluator(vk::Context& ctx, EvaluatorOptions options) : ctx_(ctx), im
   m.upload_clip_arrays();
   m.upload_mesh_arrays();
   m.create_table_buffers(1);
+  m.status_buffer = vk::Buffer(ctx, sizeof(GpuFrameStatus), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::HostMapped);
+  if (!m.status_buffer.mapped()) throw VulkanError("Evaluator", VK_ERROR_FEATURE_NOT_PRESENT, "no host-visible coherent memory");
+  m.reset_frame_status();
   for (uint32_t b = 0; b < kFrameBufferCount; ++b) m.create_frame_buffer(b, 16);
   m.write_all_sets();
   if (options.warm_pipelines) m.warm_up_frame_pipelines();
@@ -873,7 +956,7 @@ uint32_t Evaluator::add_skeleton(const Skeleton& input) {
   Skeleton s = input;
   std::vector<int32_t> old_to_new = validate_skeleton(s);
   const uint32_t n = uint32_t(s.joint_count());
-  SkeletonRec rec{uint32_t(m.parents.size()), n, uint32_t(m.tracks.size() / 2), uint32_t(m.levels.size()),
+  SkeletonRec rec{uint32_t(m.parents.size()), n, uint32_t(m.tracks.size() / 2), uint32_t(m.levels.size()), 0, 0,
                   std::move(old_to_new)};
   // Level lists for the level-barrier composition: joints grouped by depth.
   std::vector<int32_t> depth(n);
@@ -886,7 +969,11 @@ uint32_t Evaluator::add_skeleton(const Skeleton& input) {
   level_list.push_back(levels);
   std::vector<int32_t> starts(levels + 1, 0);
   for (uint32_t j = 0; j < n; ++j) ++starts[depth[j] + 1];
-  for (int32_t l = 0; l < levels; ++l) starts[l + 1] += starts[l];
+  for (int32_t l = 0; l < levels; ++l) {
+    rec.widest_level = std::max(rec.widest_level, uint32_t(starts[l + 1]));
+    starts[l + 1] += starts[l];
+  }
+  rec.level_count = uint32_t(levels);
   level_list.insert(level_list.end(), starts.begin(), starts.end());
   std::vector<int32_t> joints(n);
   std::vector<int32_t> fill(starts.begin(), starts.end() - 1);
@@ -993,7 +1080,16 @@ uint32_t Evaluator::add_clip(uint32_t skeleton, const Clip& input) {
         std::swap(m.values, values);
       },
       [&] { m.upload_clip_arrays(); });
-  m.clip_recs.push_back({skeleton, track_base, c.duration, dense ? kInstanceDenseClip : 0u});
+  // Loop work per joint for kLoopBudget: the worst joint's key searches and slerps.
+  auto track_cost = [](const auto& tr, bool rotation) {
+    const size_t n = tr.times.size();
+    return (n <= 1 ? 0u : ceil_log2(n) + 2u) + (rotation ? kSlerpIterations : 0u);
+  };
+  uint32_t worst = 0;
+  for (const JointTracks& jt : c.joints) {
+    worst = std::max(worst, track_cost(jt.translation, false) + track_cost(jt.rotation, true) + track_cost(jt.scale, false));
+  }
+  m.clip_recs.push_back({skeleton, track_base, c.duration, dense ? kInstanceDenseClip : 0u, kLoopOverhead + worst});
   m.clips.push_back(std::move(c));
   m.write_all_sets();
   return uint32_t(m.clips.size() - 1);
@@ -1099,6 +1195,8 @@ Status Evaluator::evaluate(std::span<const Instance> instances, const FrameOptio
   if (r != VK_SUCCESS) return from_vk(r);
   const auto submitting = std::chrono::steady_clock::now();
   s = m.submit_and_wait();
+  if (!s.ok()) return s;
+  s = m.frame_status();
   if (!s.ok()) return s;
   const auto done = std::chrono::steady_clock::now();
   m.read_timings(timings_);

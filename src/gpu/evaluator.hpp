@@ -89,7 +89,17 @@ enum class StatusCode : uint8_t {
   DeviceLost,          // the device was lost (now or in an earlier frame); recreate the Context
   Timeout,             // the frame did not finish within fence_timeout_ns; the device counts as lost
   VulkanFailure,       // another Vulkan error; Status::result has it
+  LoopLimit,           // the batch needs more loop iterations per GPU thread than kLoopBudget allows
+  NonFiniteResult,     // a joint matrix or skinned vertex came out NaN or infinite (float32 overflow);
+                       // Status::instance names the lowest instance to blame when known
 };
+
+// Loop iterations one GPU thread may run in one dispatch, all loops of the kernel together.
+// lavapipe (gallivm) ends every loop of a kernel silently once 65,535 iterations have run in total
+// per lane group (tests/gpu/loop_budget_test.cpp measures it); the evaluator splits its kernels'
+// loops into dispatches that each stay below this budget, with a margin for the loops the
+// compiler adds, and rejects a batch with StatusCode::LoopLimit where no split can.
+constexpr uint32_t kLoopBudget = 49152;
 
 struct Status {
   StatusCode code = StatusCode::Ok;

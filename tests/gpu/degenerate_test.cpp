@@ -1,0 +1,236 @@
+// Degenerate, mirrored and overflowing joints (SPEC 3): mirrored joints in dual quaternion
+// skinning against the CPU reference; zero- and flat-scale joints never give NaN and follow
+// SPEC 3's normal rule (checked against that rule written out here in double, since it is what
+// the CPU reference is being brought to); non-finite results are an error, never a result.
+#include "test_util.hpp"
+
+#include "cpu/reference.hpp"
+
+#include <glm/gtc/matrix_inverse.hpp>
+
+#include <cmath>
+
+namespace vkskin::test {
+namespace {
+
+using gpu::Instance;
+
+Transform trs(glm::vec3 t, glm::quat r, glm::vec3 s) {
+  Transform x;
+  x.translation = t;
+  x.rotation = r;
+  x.scale = s;
+  return x;
+}
+
+Skeleton skeleton_of(std::vector<int32_t> parents, std::vector<Transform> rest) {
+  Skeleton s;
+  for (size_t j = 0; j < parents.size(); ++j) s.names.push_back("j" + std::to_string(j));
+  s.parents = std::move(parents);
+  s.rest = std::move(rest);
+  return s;
+}
+
+// A 2-unit cube-ish cloud with `slots` influences per vertex over all joints of the skeleton.
+SkinnedMesh cloud(Random& rng, uint32_t joints, uint32_t vertices, uint32_t slots, bool tangents) {
+  SkinnedMesh m;
+  m.name = "cloud";
+  for (uint32_t j = 0; j < joints; ++j) m.skin_joints.push_back(int32_t(j));
+  m.influences_per_vertex = slots;
+  for (uint32_t v = 0; v < vertices; ++v) {
+    m.positions.push_back(rng.vec3(-1, 1));
+    m.normals.push_back(rng.unit());
+    if (tangents) m.tangents.push_back(glm::vec4(rng.unit(), 1.0f));
+    float sum = 0.0f;
+    std::vector<float> w(slots);
+    for (float& x : w) sum += (x = float(rng.uniform(0.1, 1.0)));
+    for (uint32_t s = 0; s < slots; ++s) {
+      m.joint_indices.push_back(rng.index(joints));
+      m.weights.push_back(w[s] / sum);
+    }
+  }
+  return m;
+}
+
+class Degenerate : public GpuTest {};
+
+// (Joint rotations avoid exact 180-degree rigid parts: there q and -q tie in the hemisphere test
+// and float and double may pick differently, as for any DQS input.)
+TEST_F(Degenerate, MirroredJointsDualQuaternionMatchTheCpu) {
+  Random rng(2);
+  gpu::Evaluator& ev = make_evaluator();
+  const glm::quat q = glm::angleAxis(0.7f, glm::normalize(glm::vec3(1, 2, 3)));
+  const Skeleton s = skeleton_of({-1, 0, 1, 0, 3},
+                                 {trs({0, 0, 0}, glm::quat(1, 0, 0, 0), {1, 1, 1}), trs({0.5f, 0, 0}, q, {-1, 1, 1}),
+                                  trs({0, 0.5f, 0}, glm::angleAxis(0.3f, glm::normalize(glm::vec3(0, 1, 1))), {1, 1.5f, 1}),
+                                  trs({0, 0, 0.5f}, q, {1, -2, 1}), trs({0.2f, 0, 0}, q, {-1, -1, -1})});
+  const uint32_t sid = ev.add_skeleton(s);
+  for (bool tangents : {false, true}) {
+    const uint32_t mid = ev.add_mesh(sid, cloud(rng, 5, 400, 3, tangents));
+    std::vector<Instance> batch(2);
+    for (Instance& i : batch) i.skeleton = sid, i.mesh = mid;
+    batch[1].world = glm::rotate(glm::mat4(1.0f), 1.0f, glm::vec3(0, 1, 0));
+    gpu::ConformanceOptions o;
+    o.frame.skinning = gpu::SkinningMethod::DualQuaternion;
+    expect_pass(gpu::run_conformance(ev, batch, o));
+    o.frame.skinning = gpu::SkinningMethod::LinearBlend;
+    expect_pass(gpu::run_conformance(ev, batch, o));
+  }
+}
+
+// SPEC 3 for one vertex, in double: singular joints add nothing to the normal; with no regular
+// influence, cofactor(sum w J3) n; the bind-pose normal where that is zero.
+bool singular(const glm::dmat3& j) {
+  double largest = 0.0;
+  for (int c = 0; c < 3; ++c)
+    for (int r = 0; r < 3; ++r) largest = std::max(largest, std::abs(j[c][r]));
+  return std::abs(glm::determinant(j)) <= 1e-12 * std::max(1.0, largest * largest * largest);
+}
+glm::dmat3 cofactor(const glm::dmat3& m) { return glm::dmat3(glm::cross(m[1], m[2]), glm::cross(m[2], m[0]), glm::cross(m[0], m[1])); }
+glm::dvec3 normalize_or(const glm::dvec3& v, const glm::dvec3& fallback) {
+  const double l = glm::length(v);
+  return l > 0.0 ? v / l : fallback;
+}
+
+glm::dvec3 spec3_normal(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joints, size_t v) {
+  glm::dvec3 n(0.0);
+  glm::dmat3 blend(0.0);
+  bool regular = false;
+  const glm::dvec3 bind(mesh.normals[v]);
+  for (size_t i = v * mesh.influences_per_vertex; i < (v + 1) * mesh.influences_per_vertex; ++i) {
+    const double w = mesh.weights[i];
+    if (w == 0.0) continue;
+    const glm::dmat3 j(joints[mesh.joint_indices[i]]);
+    blend += w * j;
+    if (singular(j)) continue;
+    regular = true;
+    n += w * (glm::inverseTranspose(j) * bind);
+  }
+  if (!regular) n = cofactor(blend) * bind;
+  return normalize_or(n, bind);
+}
+
+bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+TEST_F(Degenerate, ZeroAndFlatScaleJointsFollowSpec3) {
+  gpu::Evaluator& ev = make_evaluator();
+  const glm::quat q = glm::angleAxis(0.9f, glm::normalize(glm::vec3(3, 1, 2)));
+  // 0 root, 1 zero scale, 2 flat scale (y = 0), 3 regular with non-uniform scale, 4 child of the
+  // zero-scale joint (so also singular).
+  const Skeleton s = skeleton_of({-1, 0, 0, 0, 1},
+                                 {trs({0, 0, 0}, q, {1, 1, 1}), trs({0.5f, 0, 0}, q, {0, 0, 0}),
+                                  trs({0, 0.5f, 0}, glm::angleAxis(0.4f, glm::normalize(glm::vec3(0, 1, 1))), {1, 0, 1}),
+                                  trs({0, 0, 0.5f}, q, {1, 2, 0.5f}),
+                                  trs({0.1f, 0, 0}, q, {1, 1, 1})});
+  const uint32_t sid = ev.add_skeleton(s);
+  SkinnedMesh m;
+  m.name = "hidden parts";
+  m.skin_joints = {0, 1, 2, 3, 4};
+  m.influences_per_vertex = 2;
+  // (joint, weight) pairs per vertex: half on a hidden joint, a weight-0 slot naming one, only
+  // hidden joints, only the flat one, two hidden ones, and ordinary vertices.
+  const std::vector<std::array<std::pair<uint32_t, float>, 2>> slots = {
+      {{{3, 0.5f}, {1, 0.5f}}}, {{{3, 1.0f}, {1, 0.0f}}}, {{{1, 1.0f}, {4, 0.0f}}}, {{{2, 1.0f}, {0, 0.0f}}},
+      {{{1, 0.5f}, {2, 0.5f}}}, {{{4, 0.7f}, {1, 0.3f}}}, {{{0, 0.6f}, {3, 0.4f}}}, {{{2, 0.2f}, {3, 0.8f}}}};
+  Random rng(9);
+  for (size_t v = 0; v < slots.size(); ++v) {
+    m.positions.push_back(rng.vec3(-1, 1));
+    m.normals.push_back(rng.unit());
+    m.tangents.push_back(glm::vec4(rng.unit(), -1.0f));
+    for (auto [joint, weight] : slots[v]) {
+      m.joint_indices.push_back(joint);
+      m.weights.push_back(weight);
+    }
+  }
+  const uint32_t mid = ev.add_mesh(sid, m);
+  Instance inst;
+  inst.skeleton = sid;
+  inst.mesh = mid;
+  inst.world = glm::translate(glm::mat4(1.0f), glm::vec3(1, 2, 3));
+  const cpu::LocalPose pose = cpu::rest_pose(ev.skeleton(sid));
+  const auto world = cpu::compose(ev.skeleton(sid), pose, glm::dmat4(inst.world));
+  const SkinnedMesh& gm = ev.mesh(mid);
+  const auto joints = cpu::skinning_matrices(gm, world);
+  for (auto method : {gpu::SkinningMethod::LinearBlend, gpu::SkinningMethod::DualQuaternion}) {
+    SCOPED_TRACE(method == gpu::SkinningMethod::LinearBlend ? "linear blend" : "dual quaternion");
+    gpu::FrameOptions fo;
+    fo.skinning = method;
+    const gpu::Status st = ev.evaluate(std::span(&inst, 1), fo);
+    ASSERT_TRUE(st.ok()) << gpu::describe(st);
+    const gpu::SkinnedOutput out = ev.skinned_vertices(0);
+    const cpu::SkinnedVertices ref =
+        method == gpu::SkinningMethod::LinearBlend ? cpu::skin_linear_blend(gm, joints) : cpu::skin_dual_quaternion(gm, joints);
+    for (size_t v = 0; v < slots.size(); ++v) {
+      SCOPED_TRACE("vertex " + std::to_string(v));
+      ASSERT_TRUE(finite(out.positions[v]) && finite(out.normals[v]) && finite(glm::vec3(out.tangents[v])));
+      // Positions move as the formula says, on both backends.
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(out.positions[v][c], ref.positions[v][c], 1e-4);
+      EXPECT_NEAR(glm::length(out.normals[v]), 1.0f, 1e-5);
+      EXPECT_NEAR(glm::length(glm::vec3(out.tangents[v])), 1.0f, 1e-5);
+      EXPECT_EQ(out.tangents[v].w, -1.0f);
+      if (method == gpu::SkinningMethod::LinearBlend) {
+        const glm::dvec3 n = spec3_normal(gm, joints, v);
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(out.normals[v][c], n[c], 1e-4);
+        glm::dvec3 t(0.0);
+        for (size_t i = v * 2; i < v * 2 + 2; ++i) t += double(gm.weights[i]) * (glm::dmat3(joints[gm.joint_indices[i]]) * glm::dvec3(gm.tangents[v]));
+        const glm::dvec3 tn = normalize_or(t, glm::dvec3(gm.tangents[v]));
+        for (int c = 0; c < 3; ++c) EXPECT_NEAR(out.tangents[v][c], tn[c], 1e-4);
+      }
+    }
+    // A weight-0 slot on a hidden joint changes nothing: vertex 1 is joint 3 alone.
+    const glm::dvec3 alone = glm::normalize(glm::inverseTranspose(glm::dmat3(joints[3])) * glm::dvec3(gm.normals[1]));
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(out.normals[1][c], alone[c], 1e-4);
+  }
+}
+
+// Overflow is an error, not a result: an inverse bind of 3e38 under a scaled root, a root of
+// 3e38, joint translations that overflow; the next good frame is fine again.
+TEST_F(Degenerate, NonFiniteResultsAreAnError) {
+  Random rng(4);
+  gpu::Evaluator& ev = make_evaluator();
+  const Skeleton s = skeleton_of({-1, 0}, {trs({0, 0, 0}, glm::quat(1, 0, 0, 0), {1, 1, 1}), trs({2, 0, 0}, glm::quat(1, 0, 0, 0), {1, 1, 1})});
+  const uint32_t sid = ev.add_skeleton(s);
+  SkinnedMesh ok_mesh = cloud(rng, 2, 50, 2, true);
+  SkinnedMesh big_ib = ok_mesh;
+  big_ib.inverse_bind = {glm::mat4(1.0f), glm::scale(glm::mat4(1.0f), glm::vec3(3e38f))};
+  const uint32_t ok = ev.add_mesh(sid, ok_mesh);
+  const uint32_t big = ev.add_mesh(sid, big_ib);
+  std::vector<Instance> batch(3);
+  for (Instance& i : batch) i.skeleton = sid, i.mesh = ok;
+  for (auto method : {gpu::SkinningMethod::LinearBlend, gpu::SkinningMethod::DualQuaternion}) {
+    gpu::FrameOptions fo;
+    fo.skinning = method;
+    ASSERT_TRUE(ev.evaluate(batch, fo).ok());
+    // Skinning matrix 3e38 * 2 overflows.
+    batch[2].mesh = big;
+    batch[2].world = glm::scale(glm::mat4(1.0f), glm::vec3(2.0f));
+    gpu::Status st = ev.evaluate(batch, fo);
+    EXPECT_EQ(st.code, gpu::StatusCode::NonFiniteResult) << gpu::describe(st);
+    EXPECT_EQ(st.instance, 2u);
+    EXPECT_NE(std::string(st.message()).find("not finite"), std::string::npos);
+    // A root of 3e38: the joint at x = 2 lands at 6e38.
+    batch[2].mesh = ok;
+    batch[1].world = glm::scale(glm::mat4(1.0f), glm::vec3(3e38f));
+    st = ev.evaluate(batch, fo);
+    EXPECT_EQ(st.code, gpu::StatusCode::NonFiniteResult) << gpu::describe(st);
+    EXPECT_EQ(st.instance, 1u);
+    fo.skin_vertices = false;
+    st = ev.evaluate(batch, fo);
+    EXPECT_EQ(st.code, gpu::StatusCode::NonFiniteResult) << gpu::describe(st);
+    EXPECT_EQ(st.instance, 1u);
+    // Finite joints, overflowing vertices (3e38 * a position beyond 1.2 in x).
+    fo.skin_vertices = true;
+    batch[1].world = glm::mat4(1.0f);
+    batch[1].world[0][0] = 3e38f;
+    batch[1].world[3] = glm::vec4(-3e38f, 0, 0, 1);
+    st = ev.evaluate(batch, fo);
+    EXPECT_EQ(st.code, gpu::StatusCode::NonFiniteResult) << gpu::describe(st);
+    batch[1].world = glm::mat4(1.0f);
+    batch[2].world = glm::mat4(1.0f);
+    st = ev.evaluate(batch, fo);
+    EXPECT_TRUE(st.ok()) << gpu::describe(st);
+  }
+}
+
+}  // namespace
+}  // namespace vkskin::test
