@@ -206,44 +206,44 @@ std::vector<glm::dmat4> compose(const Skeleton& skeleton, const LocalPose& pose,
   if (!finite(root) || !fits_float(root)) throw Error("root matrix", "is not finite or overflows float32");
   std::vector<glm::dmat4> world(n);
   for (size_t j = 0; j < n; ++j) {
-    const std::string joint = "joint " + std::to_string(j);
+    const auto joint = [j] { return "joint " + std::to_string(j); };  // built only for an error
     const int32_t parent = skeleton.parents[j];
     if (parent < -1 || parent >= int32_t(j)) {
-      throw Error(joint, "parent index " + std::to_string(parent) + " is not -1 or an earlier joint [0, " +
+      throw Error(joint(), "parent index " + std::to_string(parent) + " is not -1 or an earlier joint [0, " +
                              std::to_string(j) + ")");
     }
     const glm::dquat& q = pose.rotation[j];
     if (!finite(pose.translation[j]) || !finite(q) || !finite(pose.scale[j])) {
-      throw Error(joint, "local pose is not finite");
+      throw Error(joint(), "local pose is not finite");
     }
     const double q_len = std::sqrt(quat_dot(q, q));
-    if (!(q_len > 0.0) || !std::isfinite(q_len)) throw Error(joint, "rotation is a zero quaternion");
+    if (!(q_len > 0.0) || !std::isfinite(q_len)) throw Error(joint(), "rotation is a zero quaternion");
     const glm::dmat4 local = trs_matrix(pose.translation[j], q / q_len, pose.scale[j]);
     world[j] = (parent < 0 ? root : world[parent]) * local;
-    if (!fits_float(world[j])) throw Error(joint, "world matrix overflows float32");
+    if (!fits_float(world[j])) throw Error(joint(), "world matrix overflows float32");
   }
   return world;
 }
 
 std::vector<glm::dmat4> skinning_matrices(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& world) {
-  const std::string item = "mesh '" + mesh.name + "'";
+  const auto item = [&mesh] { return "mesh '" + mesh.name + "'"; };
   if (!mesh.inverse_bind.empty() && mesh.inverse_bind.size() != mesh.skin_joints.size()) {
-    throw Error(item, std::to_string(mesh.inverse_bind.size()) + " inverse bind matrices for " +
+    throw Error(item(), std::to_string(mesh.inverse_bind.size()) + " inverse bind matrices for " +
                           std::to_string(mesh.skin_joints.size()) + " skin joints");
   }
   std::vector<glm::dmat4> joint_matrices(mesh.skin_joints.size());
   for (size_t k = 0; k < mesh.skin_joints.size(); ++k) {
-    const std::string joint = item + ": skin joint " + std::to_string(k);
+    const auto joint = [&] { return item() + ": skin joint " + std::to_string(k); };
     const int32_t j = mesh.skin_joints[k];
     if (j < 0 || size_t(j) >= world.size()) {
-      throw Error(joint, "skeleton joint " + std::to_string(j) + " out of range [0, " + std::to_string(world.size()) +
+      throw Error(joint(), "skeleton joint " + std::to_string(j) + " out of range [0, " + std::to_string(world.size()) +
                              ")");
     }
     const glm::dmat4 inverse_bind = mesh.inverse_bind.empty() ? glm::dmat4(1.0) : glm::dmat4(mesh.inverse_bind[k]);
-    if (!finite(inverse_bind)) throw Error(joint, "inverse bind matrix is not finite");
-    if (!finite(world[j])) throw Error(joint, "world matrix of skeleton joint " + std::to_string(j) + " is not finite");
+    if (!finite(inverse_bind)) throw Error(joint(), "inverse bind matrix is not finite");
+    if (!finite(world[j])) throw Error(joint(), "world matrix of skeleton joint " + std::to_string(j) + " is not finite");
     joint_matrices[k] = world[j] * inverse_bind;
-    if (!fits_float(joint_matrices[k])) throw Error(joint, "skinning matrix overflows float32");
+    if (!fits_float(joint_matrices[k])) throw Error(joint(), "skinning matrix overflows float32");
   }
   return joint_matrices;
 }
@@ -271,21 +271,21 @@ void check_mesh(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_ma
   }
   for (size_t v = 0; v < n; ++v) {
     double sum = 0.0;
+    const auto vertex = [&] { return item + ": vertex " + std::to_string(v); };
     for (size_t i = v * slots; i < (v + 1) * slots; ++i) {
-      const std::string vertex = item + ": vertex " + std::to_string(v);
       if (mesh.joint_indices[i] >= joint_matrices.size()) {
-        throw Error(vertex, "joint index " + std::to_string(mesh.joint_indices[i]) + " out of range [0, " +
+        throw Error(vertex(), "joint index " + std::to_string(mesh.joint_indices[i]) + " out of range [0, " +
                                 std::to_string(joint_matrices.size()) + ")");
       }
       const float w = mesh.weights[i];
-      if (!std::isfinite(w) || w < 0.0f) throw Error(vertex, "weight " + num(w) + " is not finite and >= 0");
+      if (!std::isfinite(w) || w < 0.0f) throw Error(vertex(), "weight " + num(w) + " is not finite and >= 0");
       sum += w;
     }
-    if (slots > 0 && !(sum > 0.0)) throw Error(item + ": vertex " + std::to_string(v), "all joint weights are zero");
+    if (!(sum > 0.0)) throw Error(vertex(), "all joint weights are zero");
     const auto bad = [&](const auto& x) { return !finite(glm::dvec3(x)); };
     if (bad(mesh.positions[v]) || (!mesh.normals.empty() && bad(mesh.normals[v])) ||
         (!mesh.tangents.empty() && bad(glm::dvec3(mesh.tangents[v])))) {
-      throw Error(item + ": vertex " + std::to_string(v), "attribute is not finite");
+      throw Error(vertex(), "attribute is not finite");
     }
   }
 }

@@ -186,6 +186,11 @@ TEST(Robustness, SkinningChecksMeshAgainstJointMatrices) {
     m.weights = {-0.5f, 1.5f};
     EXPECT_ERROR(skin(m, joints), "weight");
     m = one_vertex_mesh();
+    m.influences_per_vertex = 0;  // a vertex with no influences has no defined position
+    m.joint_indices.clear();
+    m.weights.clear();
+    EXPECT_ERROR(skin(m, joints), "all joint weights are zero");
+    m = one_vertex_mesh();
     std::vector<glm::dmat4> bad = joints;
     bad[1][3][0] = NAN;
     EXPECT_ERROR(skin(m, bad), "skin joint 1");
