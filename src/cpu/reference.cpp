@@ -295,17 +295,28 @@ void check_position(const SkinnedMesh& mesh, size_t v, const glm::dvec3& p) {
 }
 
 // A blended direction (normal or tangent) of SPEC section 3. `regular` sums the regular joints'
-// terms (`scale`: the sum of their lengths, so that a cancelled blend counts as zero); `all` is
-// the matrix for the singular fallback, applied to `bind`; the bind direction is the last resort.
-glm::dvec3 finish_direction(const glm::dvec3& regular, double scale, const glm::dmat3& fallback,
+// terms and `scale` their lengths: a blend shorter than 1e-12 * scale has cancelled and counts as
+// zero. Then `fallback` * bind (cofactor(B) n for normals, B t for tangents, B = sum_i w_i J3_i),
+// zero when shorter than 1e-12 * fallback_scale * |bind| (|B|^2 resp. |B|, max-abs norm); then
+// the normalized bind direction; a zero bind direction stays zero.
+glm::dvec3 finish_direction(const glm::dvec3& regular, double scale, const glm::dmat3& fallback, double fallback_scale,
                             const glm::dvec3& bind) {
   const double len = glm::length(regular);
   if (len > 1e-12 * scale && len > 0.0) return regular / len;
   const glm::dvec3 f = fallback * bind;
   const double f_len = glm::length(f);
-  if (f_len > 1e-12 * max_abs(fallback) * glm::length(bind) && f_len > 0.0) return f / f_len;
   const double b_len = glm::length(bind);
+  if (f_len > 1e-12 * fallback_scale * b_len && f_len > 0.0) return f / f_len;
   return b_len > 0.0 ? bind / b_len : glm::dvec3(0.0);
+}
+
+glm::dvec3 finish_normal(const glm::dvec3& regular, double scale, const glm::dmat3& blend3, const glm::dvec3& bind) {
+  const double b = max_abs(blend3);
+  return finish_direction(regular, scale, cofactor(blend3), b * b, bind);
+}
+
+glm::dvec3 finish_tangent(const glm::dvec3& regular, double scale, const glm::dmat3& blend3, const glm::dvec3& bind) {
+  return finish_direction(regular, scale, blend3, max_abs(blend3), bind);
 }
 
 }  // namespace
@@ -351,8 +362,8 @@ SkinnedVertices skin_linear_blend(const SkinnedMesh& mesh, const std::vector<glm
     }
     check_position(mesh, v, position);
     out.positions[v] = position;
-    if (!mesh.normals.empty()) out.normals[v] = finish_direction(normal, normal_scale, cofactor(blend3), bind_n);
-    if (!mesh.tangents.empty()) out.tangents[v] = finish_direction(tangent, tangent_scale, blend3, bind_t);
+    if (!mesh.normals.empty()) out.normals[v] = finish_normal(normal, normal_scale, blend3, bind_n);
+    if (!mesh.tangents.empty()) out.tangents[v] = finish_tangent(tangent, tangent_scale, blend3, bind_t);
   }
   return out;
 }
@@ -445,7 +456,7 @@ SkinnedVertices skin_dual_quaternion(const SkinnedMesh& mesh, const std::vector<
         normal = cofactor(regular_m) / glm::determinant(regular_m) * bind_n;
         scale = glm::length(normal);
       }
-      out.normals[v] = finish_direction(normal, scale, cofactor(blend3), bind_n);
+      out.normals[v] = finish_normal(normal, scale, blend3, bind_n);
     }
     if (!mesh.tangents.empty()) {
       const glm::dvec3 bind_t(mesh.tangents[v]);
@@ -455,7 +466,7 @@ SkinnedVertices skin_dual_quaternion(const SkinnedMesh& mesh, const std::vector<
         tangent = regular_m * bind_t;
         scale = glm::length(tangent);
       }
-      out.tangents[v] = finish_direction(tangent, scale, blend3, bind_t);
+      out.tangents[v] = finish_tangent(tangent, scale, blend3, bind_t);
     }
   }
   return out;

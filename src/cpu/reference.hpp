@@ -58,7 +58,8 @@ struct SkinnedVertices {
 // the regular joints' normal matrices inverse(J3)^T and are normalized; tangents blend the regular
 // joints' J3 and normalize. A vertex whose regular terms are absent or cancel (length <= 1e-12 x
 // the sum of the terms' lengths) takes normalize(cofactor(B) n), B = sum_i w_i J3_i over all its
-// influences (for tangents normalize(B t)); where that is zero too, its normalized bind direction.
+// influences (for tangents normalize(B t)); where that is zero too (length <= 1e-12 |B|^2 |n|,
+// resp. 1e-12 |B| |t|, max-abs norm), its normalized bind direction (zero if that is zero).
 SkinnedVertices skin_linear_blend(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices);
 
 // Dual quaternion skinning (Kavan et al. 2007). Each joint matrix is split into a rigid part

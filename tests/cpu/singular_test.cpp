@@ -104,7 +104,8 @@ TEST(SingularJoints, AllSingularVertexTakesTheCofactorOfTheBlend) {
 
 TEST(SingularJoints, ZeroCofactorFallsBackToTheBindNormal) {
   // Zero scale everywhere, or rank 1 (cofactor of a rank-1 matrix is zero): the bind normal.
-  for (const glm::dmat3& j3 : {diag(0, 0, 0), diag(3, 0, 0)}) {
+  // diag(1, 1e-14, 0): cofactor diag(0, 0, 1e-14) is below 1e-12 |B|^2, zero as well.
+  for (const glm::dmat3& j3 : {diag(0, 0, 0), diag(3, 0, 0), diag(1, 1e-14, 0)}) {
     const std::vector<glm::dmat4> joints = {affine(j3, {0, 2, 0}), affine(j3, {0, 2, 0})};
     const SkinnedMesh m = vertex({1, 1, 1}, {0, 0, 2}, {0.25f, 0.75f});
     for (auto skin : {skin_linear_blend, skin_dual_quaternion}) {
