@@ -59,11 +59,11 @@ TEST(Sampling, RotationSlerpsOnTheShorterArc) {
   const glm::dquat mid = sample_track(t, 0.5);
   // Shorter arc: a 45 degree rotation about z, not 135 degrees the long way.
   const glm::dvec3 x = mid * glm::dvec3(1, 0, 0);
-  EXPECT_NEAR(x.x, std::cos(kPi / 4), 1e-6);
-  EXPECT_NEAR(x.y, std::sin(kPi / 4), 1e-6);
+  EXPECT_NEAR(x.x, std::cos(kPi / 4), 1e-14);
+  EXPECT_NEAR(x.y, std::sin(kPi / 4), 1e-14);
   // Constant angular velocity: a quarter of the way is 22.5 degrees.
   const glm::dvec3 q = sample_track(t, 0.25) * glm::dvec3(1, 0, 0);
-  EXPECT_NEAR(std::atan2(q.y, q.x), kPi / 8, 1e-6);
+  EXPECT_NEAR(std::atan2(q.y, q.x), kPi / 8, 1e-14);
 }
 
 TEST(Sampling, CubicRotationIsNormalized) {
@@ -122,12 +122,12 @@ TEST(Compose, TwoJointArmByHand) {
   const std::vector<glm::dmat4> world = compose(s, rest_pose(s), glm::translate(glm::dmat4(1.0), glm::dvec3(5, 0, 0)));
   // Elbow: (5,0,0) + (0,1,0) + Rz(90) (2,0,0) = (5, 3, 0). A point 1 along the elbow's x: Rz(180) (1,0,0) = (-1,0,0).
   const glm::dvec4 elbow = world[1] * glm::dvec4(0, 0, 0, 1);
-  EXPECT_NEAR(elbow.x, 5.0, 1e-6);
-  EXPECT_NEAR(elbow.y, 3.0, 1e-6);
+  EXPECT_NEAR(elbow.x, 5.0, 1e-14);
+  EXPECT_NEAR(elbow.y, 3.0, 1e-14);
   const glm::dvec4 hand = world[1] * glm::dvec4(1, 0, 0, 1);
-  EXPECT_NEAR(hand.x, 4.0, 1e-6);
-  EXPECT_NEAR(hand.y, 3.0, 1e-6);
-  EXPECT_NEAR(hand.z, 0.0, 1e-6);
+  EXPECT_NEAR(hand.x, 4.0, 1e-14);
+  EXPECT_NEAR(hand.y, 3.0, 1e-14);
+  EXPECT_NEAR(hand.z, 0.0, 1e-14);
 }
 
 }  // namespace

@@ -61,10 +61,10 @@ TEST(Skinning, SingleInfluenceIsTheRigidTransform) {
     const glm::dmat4& j = joints[c.mesh.joint_indices[4 * v]];
     const glm::dvec3 expected = glm::dvec3(j * glm::dvec4(glm::dvec3(c.mesh.positions[v]), 1.0));
     expect_near(lbs.positions[v], expected, 1e-12);
-    expect_near(dqs.positions[v], expected, 1e-9);  // W1 joints carry uniform scale: DQS's stretch path
+    expect_near(dqs.positions[v], expected, 1e-13);  // W1 joints carry uniform scale: DQS's stretch path
     const glm::dvec3 n = glm::normalize(glm::transpose(glm::inverse(glm::dmat3(j))) * glm::dvec3(c.mesh.normals[v]));
     expect_near(lbs.normals[v], n, 1e-12);
-    expect_near(dqs.normals[v], n, 1e-9);
+    expect_near(dqs.normals[v], n, 1e-13);
   }
 }
 
@@ -107,7 +107,7 @@ TEST(Skinning, NormalsUseTheInverseTransposeUnderNonUniformScale) {
   const SkinnedVertices out = skin_linear_blend(m, skinning_matrices(m, compose(s, rest_pose(s))));
   expect_near(out.positions[0], glm::dvec3(2, 1, 0), 1e-12);
   // The stretched plane x/2 + y = const has normal (1/2, 1, 0).
-  expect_near(out.normals[0], glm::normalize(glm::dvec3(0.5, 1, 0)), 1e-7);
+  expect_near(out.normals[0], glm::normalize(glm::dvec3(0.5, 1, 0)), 1e-14);
 }
 
 TEST(Skinning, DualQuaternionKeepsVolumeWhereLinearBlendCollapses) {
@@ -127,7 +127,7 @@ TEST(Skinning, DualQuaternionKeepsVolumeWhereLinearBlendCollapses) {
     const double expected_lbs = std::hypot((1 - w1) + w1 * std::cos(phi), w1 * std::sin(phi));
     EXPECT_NEAR(lbs_radius, expected_lbs, 1e-6);
     EXPECT_NEAR(dqs_radius, 1.0, 1e-6) << "vertex " << v;  // float-stored ring: radius 1 +- 3e-8
-    EXPECT_NEAR(dqs.positions[v].x, c.mesh.positions[v].x, 1e-6);
+    EXPECT_NEAR(dqs.positions[v].x, c.mesh.positions[v].x, 1e-13);
     if (std::abs(w1 - 0.5) < 1e-6) {
       EXPECT_LT(lbs_radius, 0.1);  // the candy wrapper
     }
