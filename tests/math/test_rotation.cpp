@@ -113,7 +113,7 @@ TEST(RotationConversion, AxisAngleRoundTrip) {
     const glm::dmat3 r = test::ref_rodrigues(k, t);
     const AxisAngle<double> aa = matrix_to_axis_angle(r);
     EXPECT_NEAR(aa.angle, t, 1e-12);
-    EXPECT_LT(glm::length(aa.axis - k), 1e-9);
+    EXPECT_LT(glm::length(aa.axis - k), 1e-14);  // 3.6e-16 achieved
     EXPECT_LT(max_abs_diff(axis_angle_to_matrix(aa.axis, aa.angle), r), 1e-14);
     const AxisAngle<double> qa = quat_to_axis_angle(axis_angle_to_quat(k, t));
     EXPECT_NEAR(qa.angle, t, 1e-14);
@@ -346,7 +346,7 @@ TEST(PolarDecomposition, RecoversRotationAndStretch) {
   const glm::dmat3 s = q * rows(1e-4, 0, 0, 0, 1.0, 0, 0, 0, 1e3) * glm::transpose(q);
   const PolarDecomposition<double> p = polar_decompose(r * s);
   EXPECT_TRUE(p.converged);
-  EXPECT_LT(max_abs_diff(p.rotation, r), 1e-9);
+  EXPECT_LT(max_abs_diff(p.rotation, r), 1e-13);  // 3.5e-15 achieved
   EXPECT_TRUE(is_rotation(p.rotation, 1e-13));
 }
 
