@@ -32,7 +32,10 @@ bool is_singular_joint(const glm::dmat3& j3);
 // Loop, where t wraps into [0, duration).
 double wrap_time(double t, double duration, WrapMode wrap);
 
-// Samples one track at time t (already wrapped). Clamps to the first/last key.
+// Samples one track at time t (already wrapped). Clamps to the first/last key. Rotations come back
+// normalized in double; a CUBICSPLINE rotation whose components cancel to zero takes the key at or
+// before t. Throws Error for a non-finite t, an empty track, a value count that does not match the
+// key count, or a segment whose times do not increase.
 glm::dvec3 sample_track(const Track<glm::vec3>& track, double t);
 glm::dquat sample_track(const Track<glm::quat>& track, double t);
 
