@@ -29,7 +29,6 @@ glm::dmat3 rot_z(double a) { return glm::dmat3(glm::rotate(glm::dmat4(1.0), a, g
 // One vertex with influences on joints 0..k-1 with the given weights.
 SkinnedMesh vertex(const glm::vec3& p, const glm::vec3& n, std::vector<float> weights) {
   SkinnedMesh m;
-  m.name = "v";
   m.positions = {p};
   m.normals = {n};
   m.tangents = {glm::vec4(n.y, -n.x, 0.0f, 1.0f)};
