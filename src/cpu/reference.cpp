@@ -34,7 +34,7 @@ bool finite(const glm::dmat4& m) {
 }
 
 // Representable as float32 (outputs are stored and compared as float32; SPEC section 3).
-bool fits_float(double x) { return std::abs(x) <= kFloatMax; }
+inline bool fits_float(double x) { return std::abs(x) <= kFloatMax; }
 bool fits_float(const glm::dvec3& v) { return fits_float(v.x) && fits_float(v.y) && fits_float(v.z); }
 bool fits_float(const glm::dmat4& m) {
   for (int c = 0; c < 4; ++c) {
@@ -103,7 +103,7 @@ Value sample(const Track<Stored>& track, double t, Lerp lerp, Finish finish) {
   return value(k);
 }
 
-double max_abs(const glm::dmat3& m) {
+inline double max_abs(const glm::dmat3& m) {
   double a = 0.0;
   for (int c = 0; c < 3; ++c) {
     for (int r = 0; r < 3; ++r) a = std::max(a, std::abs(m[c][r]));
@@ -117,13 +117,15 @@ glm::dmat3 cofactor(const glm::dmat3& m) {
   return glm::dmat3(glm::cross(m[1], m[2]), glm::cross(m[2], m[0]), glm::cross(m[0], m[1]));
 }
 
-}  // namespace
-
-bool is_singular_joint(const glm::dmat3& j3) {
-  // SPEC section 3, with |J3| the largest absolute element.
+// SPEC section 3, with |J3| the largest absolute element.
+inline bool singular(const glm::dmat3& j3) {
   const double a = max_abs(j3);
   return !(std::abs(glm::determinant(j3)) > 1e-12 * std::max(1.0, a * a * a));
 }
+
+}  // namespace
+
+bool is_singular_joint(const glm::dmat3& j3) { return singular(j3); }
 
 double wrap_time(double t, double duration, WrapMode wrap) {
   if (!std::isfinite(t)) throw Error("sample time", num(t) + " is not finite");
@@ -290,80 +292,104 @@ void check_mesh(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_ma
   }
 }
 
-void check_position(const SkinnedMesh& mesh, size_t v, const glm::dvec3& p) {
-  if (!fits_float(p)) throw Error("mesh '" + mesh.name + "': vertex " + std::to_string(v), "position overflows float32");
+[[noreturn, gnu::noinline, gnu::cold]] void position_overflows(const SkinnedMesh& mesh, size_t v) {
+  throw Error("mesh '" + mesh.name + "': vertex " + std::to_string(v), "position overflows float32");
+}
+
+inline void check_position(const SkinnedMesh& mesh, size_t v, const glm::dvec3& p) {
+  if (!fits_float(p)) position_overflows(mesh, v);
 }
 
 // A blended direction (normal or tangent) of SPEC section 3. `regular` sums the regular joints'
-// terms and `scale` their lengths: a blend shorter than 1e-12 * scale has cancelled and counts as
-// zero. Then `fallback` * bind (cofactor(B) n for normals, B t for tangents, B = sum_i w_i J3_i),
-// zero when shorter than 1e-12 * fallback_scale * |bind| (|B|^2 resp. |B|, max-abs norm); then
-// the normalized bind direction; a zero bind direction stays zero.
-glm::dvec3 finish_direction(const glm::dvec3& regular, double scale, const glm::dmat3& fallback, double fallback_scale,
+// terms; it counts as zero (absent or cancelled) when its length is <= 1e-12 * scale, scale being
+// sum_i w_i |M_i| |d| over those terms (M_i the matrix applied to the bind direction d, max-abs
+// norm). Then `fallback(B)` * d with B = sum_i w_i J3_i over all influences (cofactor(B) n for
+// normals, B t for tangents), zero when shorter than 1e-12 * |B|^2 |n| (resp. |B| |t|); then the
+// normalized bind direction; a zero bind direction stays zero.
+template <class Blend>
+glm::dvec3 finish_direction(const glm::dvec3& regular, double scale, const Blend& blend3, bool cofactor_rule,
                             const glm::dvec3& bind) {
   const double len = glm::length(regular);
   if (len > 1e-12 * scale && len > 0.0) return regular / len;
-  const glm::dvec3 f = fallback * bind;
+  const glm::dmat3 b = blend3();
+  const double b_max = max_abs(b);
+  const glm::dvec3 f = (cofactor_rule ? cofactor(b) : b) * bind;
   const double f_len = glm::length(f);
   const double b_len = glm::length(bind);
-  if (f_len > 1e-12 * fallback_scale * b_len && f_len > 0.0) return f / f_len;
+  if (f_len > 1e-12 * (cofactor_rule ? b_max * b_max : b_max) * b_len && f_len > 0.0) return f / f_len;
   return b_len > 0.0 ? bind / b_len : glm::dvec3(0.0);
 }
 
-glm::dvec3 finish_normal(const glm::dvec3& regular, double scale, const glm::dmat3& blend3, const glm::dvec3& bind) {
-  const double b = max_abs(blend3);
-  return finish_direction(regular, scale, cofactor(blend3), b * b, bind);
-}
+// The 3x3 parts of the joint matrices with what the blends need of them.
+struct JointParts {
+  std::vector<glm::dmat3> j3;
+  std::vector<glm::dmat3> normal;  // inverse(J3)^T = cofactor(J3) / det(J3); regular joints only
+  std::vector<double> j3_max, normal_max;
+  std::vector<char> regular;
 
-glm::dvec3 finish_tangent(const glm::dvec3& regular, double scale, const glm::dmat3& blend3, const glm::dvec3& bind) {
-  return finish_direction(regular, scale, blend3, max_abs(blend3), bind);
+  explicit JointParts(const std::vector<glm::dmat4>& joint_matrices) {
+    const size_t n = joint_matrices.size();
+    j3.resize(n), normal.resize(n), j3_max.resize(n), normal_max.resize(n), regular.resize(n);
+    for (size_t k = 0; k < n; ++k) {
+      j3[k] = glm::dmat3(joint_matrices[k]);
+      j3_max[k] = max_abs(j3[k]);
+      regular[k] = !singular(j3[k]);
+      if (regular[k]) normal[k] = cofactor(j3[k]) / glm::determinant(j3[k]);
+      normal_max[k] = max_abs(normal[k]);
+    }
+  }
+};
+
+// sum_i w_i J3_i over the vertex's influences, for the singular fallback.
+glm::dmat3 blend_j3(const SkinnedMesh& mesh, const JointParts& parts, size_t v) {
+  glm::dmat3 b(0.0);
+  const size_t slots = mesh.influences_per_vertex;
+  for (size_t i = v * slots; i < (v + 1) * slots; ++i) b += double(mesh.weights[i]) * parts.j3[mesh.joint_indices[i]];
+  return b;
 }
 
 }  // namespace
 
 SkinnedVertices skin_linear_blend(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices) {
   check_mesh(mesh, joint_matrices);
-  // SPEC section 3: each regular joint's normal matrix is inverse(J3)^T = cofactor(J3) / det(J3);
-  // singular joints (zero or flat scale) move positions but add nothing to normals or tangents.
-  std::vector<glm::dmat3> normal_matrices(joint_matrices.size());
-  std::vector<char> regular(joint_matrices.size());
-  for (size_t k = 0; k < joint_matrices.size(); ++k) {
-    const glm::dmat3 j3(joint_matrices[k]);
-    regular[k] = !is_singular_joint(j3);
-    if (regular[k]) normal_matrices[k] = cofactor(j3) / glm::determinant(j3);
-  }
+  // SPEC section 3: each regular joint's normal matrix is inverse(J3)^T; singular joints (zero or
+  // flat scale) move positions but add nothing to normals or tangents.
+  const JointParts parts(joint_matrices);
   const size_t n = mesh.vertex_count();
   const size_t slots = mesh.influences_per_vertex;
+  const bool normals = !mesh.normals.empty(), tangents = !mesh.tangents.empty();
   SkinnedVertices out;
   out.positions.resize(n);
-  if (!mesh.normals.empty()) out.normals.resize(n);
-  if (!mesh.tangents.empty()) out.tangents.resize(n);
+  if (normals) out.normals.resize(n);
+  if (tangents) out.tangents.resize(n);
   for (size_t v = 0; v < n; ++v) {
     const glm::dvec4 p(glm::dvec3(mesh.positions[v]), 1.0);
-    const glm::dvec3 bind_n = mesh.normals.empty() ? glm::dvec3(0.0) : glm::dvec3(mesh.normals[v]);
-    const glm::dvec3 bind_t = mesh.tangents.empty() ? glm::dvec3(0.0) : glm::dvec3(mesh.tangents[v]);
+    const glm::dvec3 bind_n = normals ? glm::dvec3(mesh.normals[v]) : glm::dvec3(0.0);
+    const glm::dvec3 bind_t = tangents ? glm::dvec3(mesh.tangents[v]) : glm::dvec3(0.0);
     glm::dvec3 position(0.0), normal(0.0), tangent(0.0);
     double normal_scale = 0.0, tangent_scale = 0.0;
-    glm::dmat3 blend3(0.0);  // sum_i w_i J3_i
     for (size_t i = v * slots; i < (v + 1) * slots; ++i) {
       const double w = mesh.weights[i];
       if (w == 0.0) continue;
       const uint32_t joint = mesh.joint_indices[i];
-      const glm::dmat3 j3(joint_matrices[joint]);
       position += w * glm::dvec3(joint_matrices[joint] * p);
-      blend3 += w * j3;
-      if (!regular[joint]) continue;
-      const glm::dvec3 nt = normal_matrices[joint] * bind_n;
-      const glm::dvec3 tt = j3 * bind_t;
-      normal += w * nt;
-      normal_scale += w * glm::length(nt);
-      tangent += w * tt;
-      tangent_scale += w * glm::length(tt);
+      if (!parts.regular[joint]) continue;
+      if (normals) {
+        normal += w * (parts.normal[joint] * bind_n);
+        normal_scale += w * parts.normal_max[joint];
+      }
+      if (tangents) {
+        tangent += w * (parts.j3[joint] * bind_t);
+        tangent_scale += w * parts.j3_max[joint];
+      }
     }
     check_position(mesh, v, position);
     out.positions[v] = position;
-    if (!mesh.normals.empty()) out.normals[v] = finish_normal(normal, normal_scale, blend3, bind_n);
-    if (!mesh.tangents.empty()) out.tangents[v] = finish_tangent(tangent, tangent_scale, blend3, bind_t);
+    const auto blend3 = [&] { return blend_j3(mesh, parts, v); };
+    if (normals) out.normals[v] = finish_direction(normal, normal_scale * glm::length(bind_n), blend3, true, bind_n);
+    if (tangents) {
+      out.tangents[v] = finish_direction(tangent, tangent_scale * glm::length(bind_t), blend3, false, bind_t);
+    }
   }
   return out;
 }
@@ -389,84 +415,82 @@ SkinnedVertices skin_dual_quaternion(const SkinnedMesh& mesh, const std::vector<
   // polar_decompose makes R proper for mirrored joints ((-Q)(-S), SPEC section 3) and falls back to
   // its SVD path where Newton fails or M is singular, so R * S = M holds for every joint.
   const size_t joints = joint_matrices.size();
+  const JointParts parts(joint_matrices);
   std::vector<DualQuat> rigid(joints);
   std::vector<glm::dmat3> stretch(joints);
-  std::vector<char> regular(joints);
   for (size_t k = 0; k < joints; ++k) {
-    const glm::dmat3 m3(joint_matrices[k]);
-    const PolarDecomposition<double> polar = polar_decompose(m3);
+    const PolarDecomposition<double> polar = polar_decompose(parts.j3[k]);
     rigid[k] = dual_quat_from_rigid(matrix_to_quat(polar.rotation), glm::dvec3(joint_matrices[k][3]));
     stretch[k] = polar.stretch;
-    regular[k] = !is_singular_joint(m3);
   }
   const size_t n = mesh.vertex_count();
   const size_t slots = mesh.influences_per_vertex;
+  const bool normals = !mesh.normals.empty(), tangents = !mesh.tangents.empty();
   SkinnedVertices out;
   out.positions.resize(n);
-  if (!mesh.normals.empty()) out.normals.resize(n);
-  if (!mesh.tangents.empty()) out.tangents.resize(n);
+  if (normals) out.normals.resize(n);
+  if (tangents) out.tangents.resize(n);
   for (size_t v = 0; v < n; ++v) {
-    // Positions blend every influence; normals and tangents only the regular ones (SPEC section 3),
-    // each in the hemisphere of its first influence with non-zero weight.
-    DualQuat blend{glm::dquat(0, 0, 0, 0), glm::dquat(0, 0, 0, 0)};
-    glm::dquat regular_real(0, 0, 0, 0);
-    glm::dmat3 s(0.0), regular_s(0.0), blend3(0.0);
-    const glm::dquat* pivot = nullptr;
-    const glm::dquat* regular_pivot = nullptr;
-    for (size_t i = v * slots; i < (v + 1) * slots; ++i) {
-      const double w = mesh.weights[i];
-      if (w == 0.0) continue;
-      const uint32_t joint = mesh.joint_indices[i];
-      const DualQuat& dq = rigid[joint];
-      if (pivot == nullptr) pivot = &dq.real;
-      // Blend in the pivot's hemisphere so that q and -q do not cancel.
-      const double sign = glm::dot(*pivot, dq.real) < 0.0 ? -1.0 : 1.0;
-      blend.real = blend.real + dq.real * (w * sign);
-      blend.dual = blend.dual + dq.dual * (w * sign);
-      s += w * stretch[joint];
-      blend3 += w * glm::dmat3(joint_matrices[joint]);
-      if (!regular[joint]) continue;
-      if (regular_pivot == nullptr) regular_pivot = &dq.real;
-      const double regular_sign = glm::dot(*regular_pivot, dq.real) < 0.0 ? -1.0 : 1.0;
-      regular_real = regular_real + dq.real * (w * regular_sign);
-      regular_s += w * stretch[joint];
-    }
+    // Blend in the hemisphere of the first influence with non-zero weight. `regular_only` skips the
+    // singular joints: the blend for normals and tangents (SPEC section 3).
+    const auto blend = [&](bool regular_only, glm::dquat& real, glm::dquat& dual, glm::dmat3& s) {
+      real = dual = glm::dquat(0, 0, 0, 0);
+      s = glm::dmat3(0.0);
+      const glm::dquat* pivot = nullptr;
+      bool skipped = false;
+      for (size_t i = v * slots; i < (v + 1) * slots; ++i) {
+        const double w = mesh.weights[i];
+        if (w == 0.0) continue;
+        const uint32_t joint = mesh.joint_indices[i];
+        if (!parts.regular[joint]) {
+          skipped = true;
+          if (regular_only) continue;
+        }
+        const DualQuat& dq = rigid[joint];
+        if (pivot == nullptr) pivot = &dq.real;
+        // So that q and -q do not cancel.
+        const double sign = glm::dot(*pivot, dq.real) < 0.0 ? -1.0 : 1.0;
+        real = real + dq.real * (w * sign);
+        dual = dual + dq.dual * (w * sign);
+        s += w * stretch[joint];
+      }
+      return std::make_pair(pivot != nullptr, skipped);
+    };
+    glm::dquat real, dual;
+    glm::dmat3 s;
+    const bool any_singular = blend(false, real, dual, s).second;
     // The pivot rule keeps every term within 90 degrees of the pivot, so the norm is >= its weight.
-    const double norm = glm::length(blend.real);
-    const glm::dquat real = blend.real / norm;
-    const glm::dquat dual = blend.dual / norm;
+    const double norm = glm::length(real);
+    real = real / norm;
+    dual = dual / norm;
     // Translation of a unit dual quaternion: t = 2 * dual * conj(real).
     const glm::dquat tq = dual * glm::conjugate(real) * 2.0;
-    const glm::dvec3 translation(tq.x, tq.y, tq.z);
     const glm::dmat3 rotation = glm::mat3_cast(real);
-    const glm::dvec3 position = rotation * (s * glm::dvec3(mesh.positions[v])) + translation;
+    const glm::dvec3 position = rotation * (s * glm::dvec3(mesh.positions[v])) + glm::dvec3(tq.x, tq.y, tq.z);
     check_position(mesh, v, position);
     out.positions[v] = position;
-    if (mesh.normals.empty() && mesh.tangents.empty()) continue;
+    if (!normals && !tangents) continue;
 
-    // The regular joints' blended 3x3 part R_n * S_n: its normal matrix if regular, else nothing.
-    glm::dmat3 regular_m(0.0);
-    if (regular_pivot != nullptr) regular_m = glm::mat3_cast(regular_real / glm::length(regular_real)) * regular_s;
-    const bool has_regular = regular_pivot != nullptr && !is_singular_joint(regular_m);
-    if (!mesh.normals.empty()) {
-      const glm::dvec3 bind_n(mesh.normals[v]);
-      glm::dvec3 normal(0.0);
-      double scale = 0.0;
-      if (has_regular) {
-        normal = cofactor(regular_m) / glm::determinant(regular_m) * bind_n;
-        scale = glm::length(normal);
-      }
-      out.normals[v] = finish_normal(normal, scale, blend3, bind_n);
+    // The regular influences' blended 3x3 part M_n = R_n S_n; its normal matrix if it is regular.
+    glm::dmat3 m_n = rotation * s;
+    bool has_regular = true;
+    if (any_singular) {
+      glm::dquat regular_real, regular_dual;
+      glm::dmat3 regular_s;
+      has_regular = blend(true, regular_real, regular_dual, regular_s).first;
+      if (has_regular) m_n = glm::mat3_cast(regular_real / glm::length(regular_real)) * regular_s;
     }
-    if (!mesh.tangents.empty()) {
+    has_regular = has_regular && !singular(m_n);
+    const auto blend3 = [&] { return blend_j3(mesh, parts, v); };
+    if (normals) {
+      const glm::dvec3 bind_n(mesh.normals[v]);
+      const glm::dvec3 normal = has_regular ? cofactor(m_n) / glm::determinant(m_n) * bind_n : glm::dvec3(0.0);
+      out.normals[v] = finish_direction(normal, 0.0, blend3, true, bind_n);
+    }
+    if (tangents) {
       const glm::dvec3 bind_t(mesh.tangents[v]);
-      glm::dvec3 tangent(0.0);
-      double scale = 0.0;
-      if (has_regular) {
-        tangent = regular_m * bind_t;
-        scale = glm::length(tangent);
-      }
-      out.tangents[v] = finish_tangent(tangent, scale, blend3, bind_t);
+      const glm::dvec3 tangent = has_regular ? m_n * bind_t : glm::dvec3(0.0);
+      out.tangents[v] = finish_direction(tangent, 0.0, blend3, false, bind_t);
     }
   }
   return out;
