@@ -149,6 +149,25 @@ TEST(SingularJoints, DualQuaternionTakesTheRotationOfAFlatJoint) {
   expect_near(skin_dual_quaternion(alone, joints).positions[0], {-1, 0, 0}, 1e-15);
 }
 
+TEST(SingularJoints, DualQuaternionUsesThePolarRotationOfIllConditionedJoints) {
+  // J3_a = R V diag(1, s, s) V^T with s = 1e-9 .. 1e-6 (condition 1e6 .. 1e9, det below the
+  // SPEC threshold from 1e-6 down), J3_b = R: both polar rotations are R, so half-and-half the
+  // blend is R (0.5 S_a + 0.5 I) p. A rotation from orthonormalizing the columns (what the polar
+  // fallback did) is off by O(1) here.
+  const glm::dmat3 r = glm::dmat3(glm::rotate(glm::dmat4(1.0), 1.1, glm::normalize(glm::dvec3(1, -2, 0.5))));
+  const glm::dmat3 v = glm::dmat3(glm::rotate(glm::dmat4(1.0), 0.6, glm::normalize(glm::dvec3(2, 1, 3))));
+  for (double small : {1e-6, 1e-7, 1e-8, 1e-9}) {
+    const glm::dmat3 stretch_a = v * diag(1, small, small) * glm::transpose(v);
+    const std::vector<glm::dmat4> joints = {affine(r * stretch_a, {1, 0, 0}), affine(r, {1, 0, 0})};
+    const SkinnedMesh m = vertex({0.5f, 2.0f, -1.0f}, {0, 0, 1}, {0.5f, 0.5f});
+    const glm::dvec3 p(0.5, 2.0, -1.0);
+    const glm::dvec3 expected = r * ((0.5 * stretch_a + 0.5 * glm::dmat3(1.0)) * p) + glm::dvec3(1, 0, 0);
+    SCOPED_TRACE(small);
+    // The data fix the rotation in the small singular directions to ~eps / small only.
+    expect_near(skin_dual_quaternion(m, joints).positions[0], expected, 1e-15 / small);
+  }
+}
+
 TEST(MirroredJoints, DualQuaternionEqualsTheMatrixForOneInfluence) {
   // Scale (-1, 1, 1) under a rotation and a translation: DQS must reproduce J p, and the normal
   // inverse(J3)^T n, exactly as linear blending does.
