@@ -60,7 +60,7 @@ struct SkinnedVertices {
 // Linear blend skinning exactly as SPEC section 3: positions blend joint matrices; normals blend
 // the regular joints' normal matrices inverse(J3)^T and are normalized; tangents blend the regular
 // joints' J3 and normalize. A vertex whose regular terms are absent or cancel (length <= 1e-12 x
-// the sum of the terms' lengths) takes normalize(cofactor(B) n), B = sum_i w_i J3_i over all its
+// sum_i w_i |N_i| |n|, N_i the term's matrix, max-abs norm) takes normalize(cofactor(B) n), B = sum_i w_i J3_i over all its
 // influences (for tangents normalize(B t)); where that is zero too (length <= 1e-12 |B|^2 |n|,
 // resp. 1e-12 |B| |t|, max-abs norm), its normalized bind direction (zero if that is zero).
 SkinnedVertices skin_linear_blend(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices);
