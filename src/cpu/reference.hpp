@@ -32,7 +32,10 @@ bool is_singular_joint(const glm::dmat3& j3);
 // Loop, where t wraps into [0, duration).
 double wrap_time(double t, double duration, WrapMode wrap);
 
-// Samples one track at time t (already wrapped). Clamps to the first/last key.
+// Samples one track at time t (already wrapped). Clamps to the first/last key. Rotations come back
+// normalized in double; a CUBICSPLINE rotation whose components cancel to zero takes the key at or
+// before t. Throws Error for a non-finite t, an empty track, a value count that does not match the
+// key count, or a segment whose times do not increase.
 glm::dvec3 sample_track(const Track<glm::vec3>& track, double t);
 glm::dquat sample_track(const Track<glm::quat>& track, double t);
 
@@ -57,8 +60,9 @@ struct SkinnedVertices {
 // Linear blend skinning exactly as SPEC section 3: positions blend joint matrices; normals blend
 // the regular joints' normal matrices inverse(J3)^T and are normalized; tangents blend the regular
 // joints' J3 and normalize. A vertex whose regular terms are absent or cancel (length <= 1e-12 x
-// the sum of the terms' lengths) takes normalize(cofactor(B) n), B = sum_i w_i J3_i over all its
-// influences (for tangents normalize(B t)); where that is zero too, its normalized bind direction.
+// sum_i w_i |N_i| |n|, N_i the term's matrix, max-abs norm) takes normalize(cofactor(B) n), B = sum_i w_i J3_i over all its
+// influences (for tangents normalize(B t)); where that is zero too (length <= 1e-12 |B|^2 |n|,
+// resp. 1e-12 |B| |t|, max-abs norm), its normalized bind direction (zero if that is zero).
 SkinnedVertices skin_linear_blend(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices);
 
 // Dual quaternion skinning (Kavan et al. 2007). Each joint matrix is split into a rigid part
