@@ -1,4 +1,5 @@
-// Importers: glTF 2.0 (.gltf / .glb, via tinygltf for the containers) and BVH motion capture.
+// Importers: glTF 2.0 (.gltf / .glb; own strict JSON and GLB layer on nlohmann-json) and BVH
+// motion capture.
 //
 // An Asset is everything the evaluators need from one file:
 //  - skeleton: glTF: EVERY node of the file (joints and non-joint nodes alike, nodes outside the
@@ -8,17 +9,52 @@
 //    node index (glTF) or joint index in file order (BVH) to the skeleton joint index.
 //  - clips: validated against the skeleton (validate_clip), joint order = skeleton order.
 //    glTF: one per animation, in file order. BVH: exactly one (LINEAR, key k at k * Frame Time).
-//  - meshes: one SkinnedMesh per skinned primitive in SPEC section 4 order (nodes with both mesh
-//    and skin by node index, then that mesh's primitives in order). skin_joints are skeleton joint
-//    indices (already remapped). Influences: 4 slots per JOINTS_n/WEIGHTS_n set, weights
-//    dequantized and renormalized by validate_mesh (with one warning per primitive).
-//  - primitives: parallel to meshes, says where each came from in the file.
+//  - primitives: one entry per skinned primitive in SPEC section 4 order (nodes with both mesh
+//    and skin by node index, then that mesh's primitives in order); mesh_index says which entry
+//    of `meshes` holds its data.
+//  - meshes: one SkinnedMesh per distinct (mesh, primitive, skin). Nodes that use the same mesh
+//    with the same skin give identical results (SPEC 3 ignores the skinned node's transform), so
+//    their primitives entries share one mesh_index: meshes.size() <= primitives.size(), and each
+//    mesh is decoded and validated once. skin_joints are skeleton joint indices (already
+//    remapped). Influences: 4 slots per JOINTS_n/WEIGHTS_n set, weights dequantized (unorm8 /255,
+//    unorm16 /65535) and renormalized by validate_mesh (with one warning per primitives entry).
 //  - warnings: text without the "warning: " prefix, each naming the file and the item.
 //
 // Errors: every function throws vkskin::Error whose item starts with the file's base name, so
-// what() reads "<file>: <item>: <problem>" (SPEC section 8). Malformed input never crashes:
-// containers, accessors, indices, node graphs and keys are all checked before use, allocations
-// are bounded by the real size of the file (and of the external buffers it references).
+// what() reads "<file>: <item>: <problem>" (SPEC section 8), with file text escaped by
+// printable(). Malformed input never crashes: containers, accessors, indices, node graphs and
+// keys are all checked before use, allocations are bounded by the real size of the file (and of
+// the external buffers it references).
+//
+// glTF strictness and cost (SPEC section 8):
+//  - Every index is a JSON integer in 0..2^31-1 and every byteOffset/byteLength/count an integer
+//    in 0..2^64-1; 1.0, 0.5, -7, 2^32+1, strings are errors (never truncated or dropped). Wrong
+//    types, out-of-range indices, duplicate keys, `matrix` together with TRS, zero byteLength
+//    buffers/views are errors. Unknown properties, extras and unused extensions are allowed and
+//    skipped while parsing (never stored); nesting deeper than 64 levels is an error.
+//  - Byte ranges (accessor byteOffset + (count-1) * stride + element size, bufferView
+//    byteOffset + byteLength, GLB chunks, data sizes) are overflow-checked and checked before
+//    anything is allocated. A buffer without data, a GLB's second uri-less buffer, a data: URI
+//    that is not base64 are errors; images are never read (a broken image URI is harmless).
+//  - Each distinct external file and the GLB BIN chunk are held once however many buffers name
+//    them ('+' in a URI is a literal plus; only %XX is decoded). Each sampler's keys are decoded
+//    once and assigned to every channel (and animation) that uses them.
+//  - Limits: any single file (the .gltf/.glb/.bvh or a .bin) at most 256 MiB
+//    (detail::kMaxFileBytes); all distinct bytes read for one glTF, decoded compressed data
+//    included, at most 1 GiB (detail::kMaxTotalBytes); a compressed view or primitive may decode
+//    to at most 64 x its compressed size + 64 MiB.
+//
+// glTF extensionsRequired (an entry not listed here refuses the file by name, glTF 2.0 rule):
+//  - implemented: KHR_mesh_quantization (POSITION byte/ubyte/short/ushort normalized or not,
+//    NORMAL byte/short normalized, TANGENT byte/short normalized), EXT_meshopt_compression and
+//    KHR_meshopt_compression (bufferViews decoded through io/gltf_compression.hpp; a fallback
+//    buffer may have no uri), KHR_draco_mesh_compression (the primitive's attributes come from
+//    the bitstream; the accessors give count, type and normalization, counts must agree).
+//  - accepted with a warning, since vkskin never renders: extensions that only change
+//    appearance: KHR_materials_*, KHR_texture_*, EXT_texture_*, MSFT_texture_*, KHR_lights_*,
+//    EXT_lights_*.
+//  - refused: everything else (KHR_animation_pointer, EXT_mesh_gpu_instancing, ...), since it may
+//    change geometry or animation in ways vkskin would silently get wrong.
 //
 // Conventions decided here (documented once):
 //  - glTF rest transforms: TRS nodes as stored (rotation normalized); `matrix` nodes decomposed

@@ -575,19 +575,23 @@ Asset Importer::run(Document&& doc) {
     }
   }
   std::vector<bool> done(asset_.meshes.size(), false);
+  std::vector<size_t> renormalized(asset_.meshes.size(), 0);
   for (const SkinnedPrimitive& sp : asset_.primitives) {
-    if (done[sp.mesh_index]) continue;
-    done[sp.mesh_index] = true;
     const std::string item = "mesh " + std::to_string(sp.mesh) + " primitive " + std::to_string(sp.primitive);
-    try {
-      remap_mesh(asset_.meshes[sp.mesh_index], asset_.joint_of_node);
-      const MeshValidation v = validate_mesh(asset_.meshes[sp.mesh_index], asset_.skeleton.joint_count());
-      if (v.renormalized_vertices > 0) {
-        warn(item + " (node " + std::to_string(sp.node) + ")",
-             std::to_string(v.renormalized_vertices) + " vertices have weights that do not sum to 1; renormalized");
+    if (!done[sp.mesh_index]) {
+      done[sp.mesh_index] = true;
+      try {
+        remap_mesh(asset_.meshes[sp.mesh_index], asset_.joint_of_node);
+        renormalized[sp.mesh_index] =
+            validate_mesh(asset_.meshes[sp.mesh_index], asset_.skeleton.joint_count()).renormalized_vertices;
+      } catch (const Error& e) {
+        detail::rethrow_with_file(e, file_, item);
       }
-    } catch (const Error& e) {
-      detail::rethrow_with_file(e, file_, item);
+    }
+    // SPEC 3: one warning per skinned primitive, shared mesh or not.
+    if (renormalized[sp.mesh_index] > 0) {
+      warn(item + " (node " + std::to_string(sp.node) + ")",
+           std::to_string(renormalized[sp.mesh_index]) + " vertices have weights that do not sum to 1; renormalized");
     }
   }
   return std::move(asset_);
