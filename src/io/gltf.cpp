@@ -72,6 +72,7 @@ class Importer {
   }
 
   void check_extensions();
+  void check_references() const;
   void build_nodes();
   void build_skins();
   void build_meshes();
@@ -108,6 +109,29 @@ void Importer::check_extensions() {
     }
     fail("extensionsRequired", "extension \"" + printable(ext) +
                                    "\" is required but not supported (it may change geometry or animation)");
+  }
+}
+
+// Indices the importer does not otherwise follow (scenes, unskinned primitives) must still point
+// at something: a file with a dangling index is not valid glTF.
+void Importer::check_references() const {
+  auto check = [&](int64_t index, size_t size, const std::string& item, const std::string& what) {
+    if (index >= 0 && size_t(index) >= size) {
+      fail(item, what + " " + std::to_string(index) + " does not exist (the file has " + std::to_string(size) + ")");
+    }
+  };
+  check(d_.scene, d_.scenes.size(), "scene", "scene");
+  for (size_t s = 0; s < d_.scenes.size(); ++s) {
+    for (int32_t n : d_.scenes[s]) check(n, d_.nodes.size(), "scene " + std::to_string(s), "node");
+  }
+  for (size_t m = 0; m < d_.meshes.size(); ++m) {
+    for (size_t p = 0; p < d_.meshes[m].primitives.size(); ++p) {
+      const PrimitiveDoc& prim = d_.meshes[m].primitives[p];
+      const std::string item = "mesh " + std::to_string(m) + " primitive " + std::to_string(p);
+      for (const auto& [name, index] : prim.attributes) check(index, d_.accessors.size(), item, printable(name) + " accessor");
+      check(prim.indices, d_.accessors.size(), item, "indices accessor");
+      if (prim.has_draco) check(prim.draco_view, d_.views.size(), item, "KHR_draco_mesh_compression bufferView");
+    }
   }
 }
 
@@ -553,6 +577,7 @@ Asset Importer::run(Document&& doc) {
   asset_.warnings = std::move(doc.warnings);
   check_extensions();
   acc_.check_all();
+  check_references();
   build_nodes();
   asset_.skeleton.names = std::move(doc.node_names);
   asset_.skeleton.rest = std::move(doc.node_rest);

@@ -148,6 +148,14 @@ void Converter::element(const std::string& array, size_t i, const json& v) {
   else if (array == "bufferViews") view(i, v);
   else if (array == "buffers") buffer(i, v);
   else if (array == "animations") animation(i, v);
+  else if (array == "scenes") {
+    Reader r(file_, "scene " + std::to_string(i));
+    std::vector<int32_t> roots;
+    if (auto n = v.find("nodes"); n != v.end()) {
+      for (const json& e : r.array(*n, "nodes")) roots.push_back(int32_t(r.index(e, "node")));
+    }
+    doc_.scenes.push_back(std::move(roots));
+  }
 }
 
 void Converter::node(size_t i, const json& v) {
@@ -216,7 +224,7 @@ void Converter::mesh(size_t i, const json& v) {
     if (attrs == pv.end()) pr.fail("has no attributes");
     p.attributes = pr.attributes(*attrs, "attributes");
     if (auto t = pv.find("targets"); t != pv.end()) p.has_targets = !pr.array(*t, "targets").empty();
-    if (auto ind = pv.find("indices"); ind != pv.end()) (void)pr.index(*ind, "indices");
+    if (auto ind = pv.find("indices"); ind != pv.end()) p.indices = pr.index(*ind, "indices");
     if (auto mode = pv.find("mode"); mode != pv.end()) {
       if (pr.size(*mode, "mode") > 6) pr.fail("mode " + Reader::show(*mode) + " is not 0..6");
     }
@@ -430,6 +438,8 @@ void Converter::top_level(const std::string& key, const json& v) {
       if (!seen.insert(name).second) r.fail("lists \"" + printable(name) + "\" twice");
       if (key == "extensionsRequired") doc_.extensions_required.push_back(name);
     }
+  } else if (key == "scene") {
+    doc_.scene = r.index(v, "value");
   } else if (key == "asset") {
     r.object(v, "asset");
     auto ver = v.find("version");

@@ -88,6 +88,7 @@ using AttributeMap = std::vector<std::pair<std::string, int64_t>>;  // in file o
 
 struct PrimitiveDoc {
   AttributeMap attributes;
+  int64_t indices = -1;
   bool has_targets = false;
   bool has_draco = false;
   int64_t draco_view = -1;
@@ -135,6 +136,8 @@ struct Document {
   std::vector<ViewDoc> views;
   std::vector<BufferDoc> buffers;
   std::vector<AnimationDoc> animations;
+  int64_t scene = -1;
+  std::vector<std::vector<int32_t>> scenes;  // root node indices per scene
   std::vector<std::string> extensions_required;
   std::vector<std::string> warnings;  // complete "<file>: <item>: <problem>" lines
 };

@@ -58,6 +58,8 @@ class SchemaTable {
         {"asset", obj({{"version", kLeaf}, {"minVersion", kLeaf}})},
         {"extensionsUsed", kLeaf},
         {"extensionsRequired", kLeaf},
+        {"scene", kLeaf},
+        {"scenes", arr(obj({{"nodes", kLeaf}}))},
         {"nodes", arr(obj({{"name", kLeaf}, {"children", kLeaf}, {"mesh", kLeaf}, {"skin", kLeaf}, {"matrix", kLeaf},
                            {"translation", kLeaf}, {"rotation", kLeaf}, {"scale", kLeaf}}))},
         {"meshes", arr(obj({{"name", kLeaf}, {"primitives", arr(primitive)}}))},
@@ -301,7 +303,7 @@ class Handler {
  private:
   static bool convertible(const std::string& k) {
     return k == "nodes" || k == "meshes" || k == "skins" || k == "accessors" || k == "bufferViews" ||
-           k == "buffers" || k == "animations";
+           k == "buffers" || k == "animations" || k == "scenes";
   }
   static std::string element_name(const std::string& k) {
     if (k == "nodes") return "node";
@@ -309,6 +311,7 @@ class Handler {
     if (k == "skins") return "skin";
     if (k == "accessors") return "accessor";
     if (k == "bufferViews") return "bufferView";
+    if (k == "scenes") return "scene";
     if (k == "buffers") return "buffer";
     return "animation";
   }

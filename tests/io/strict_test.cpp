@@ -70,6 +70,9 @@ const Expect kCases[] = {
     {"meshopt_offset_2p64.gltf", "bufferView 0", "EXT_meshopt_compression byte range 18446744073709551608..(18446744073709551608 + 36) exceeds buffer 0"},
     {"meshopt_fallback_read.gltf", "bufferView 0", "buffer 1 is a meshopt fallback without data"},
     {"draco_huge_count.gltf", "mesh 0 primitive 0", "KHR_draco_mesh_compression: 2097152 vertices from 12 compressed bytes is more than 64x + 64 MiB"},
+    {"scene_oob.gltf", "scene", "scene 3 does not exist (the file has 1)"},
+    {"scene_node_oob.gltf", "scene 0", "node 7 does not exist (the file has 3)"},
+    {"unused_mesh_indices_oob.gltf", "mesh 1 primitive 0", "indices accessor 99 does not exist"},
     {"glb_second_buffer_no_uri.glb", "buffer 1", "has no uri"},
     {"glb_chunk_2p32.glb", "GLB chunk 0", "truncated: chunk of 4294967292 bytes"},
     {"glb_bin_chunk_2p32.glb", "GLB chunk 1", "truncated: chunk of 4294967280 bytes"},
@@ -111,7 +114,7 @@ TEST(Strict, InMemoryVariantsFailCleanly) {
 // The compressed-geometry paths reach the decoders (a stub in builds without them: refused by
 // name, never an accessor message).
 TEST(Strict, CompressedDataReachesTheDecoders) {
-  for (const char* name : {"meshopt_view.gltf", "draco_primitive.gltf"}) {
+  for (const char* name : {"meshopt_view.gltf", "draco_primitive.gltf", "meshopt_view.glb", "draco_primitive.glb"}) {
     SCOPED_TRACE(name);
     const std::string msg = error_of(name);
     if (msg == "NO ERROR") continue;  // a build with the decoders: the file is a valid model

@@ -291,3 +291,12 @@ write_gltf(S + "ok_aliased_data_buffers.gltf", d)
 d = base_doc("good.bin"); d["buffers"] = [{"byteLength": 284, "uri": u} for u in ("good.bin", "./good.bin", "sub/../good.bin")]
 d["bufferViews"] = [dict(v, buffer=i % 3) for i, v in enumerate(d["bufferViews"])]
 write_gltf(S + "ok_aliased_files.gltf", d)
+case("scene_oob", setk(["scene"], 3))
+case("scene_node_oob", setk(["scenes", 0, "nodes"], [0, 7]))
+def unskinned_bad_indices(d):
+    d["meshes"].append({"primitives": [{"attributes": {"POSITION": 0}, "indices": 99}]})
+case("unused_mesh_indices_oob", unskinned_bad_indices)
+# GLB variants of the compressed-geometry cases (fuzz seeds for the binary container too)
+for name, mutate in (("meshopt_view", meshopt_ok), ("draco_primitive", draco)):
+    d = base_doc(None); mutate(d)
+    write(S + name + ".glb", glb_bytes(d, BIN))
