@@ -34,6 +34,10 @@ namespace fs = std::filesystem;
 constexpr uint64_t kMaxClipJoints = uint64_t(1) << 21;
 constexpr uint64_t kMaxSkinnedSlots = uint64_t(1) << 26;  // vertices x influence slots, all primitives
 
+// What a file may make the importer hold beyond its own bytes (SPEC 8: 16 x bytes read + 64 MiB
+// in all): decoded meshes and per-node clip slots each get 8 x the bytes + 24 MiB.
+uint64_t derived_budget(uint64_t total_bytes) { return 8 * total_bytes + (uint64_t(24) << 20); }
+
 std::string num(double v) {
   std::ostringstream os;
   os.precision(9);
@@ -359,6 +363,12 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
     }
     if (draco.attributes.size() != ids.size()) fail(item, "KHR_draco_mesh_compression returned the wrong attributes");
   }
+  // (After Draco decoding, whose output counts as bytes read.) Each slot unit is 4 bytes of SkinnedMesh (joint index or weight; 8 units of position, normal,
+  // tangent per vertex). Several skins over one big mesh each get their own copy, so bound it.
+  if (skinned_slots_ * 4 > derived_budget(acc_.total_bytes())) {
+    fail(where, "skinned primitives would take " + std::to_string(skinned_slots_ * 4) +
+                    " bytes, more than this file's size allows (" + std::to_string(derived_budget(acc_.total_bytes())) + ")");
+  }
   auto get = [&](const std::string& name) -> AccessorData {
     const int64_t index = attr(name);
     const std::string use = item + " " + name;
@@ -567,6 +577,12 @@ void Importer::build_clips() {
   if (uint64_t(d_.animations.size()) * uint64_t(d_.nodes.size()) > kMaxClipJoints) {
     fail("animations", std::to_string(d_.animations.size()) + " animations x " + std::to_string(d_.nodes.size()) +
                            " nodes exceed the limit of " + std::to_string(kMaxClipJoints) + " animated node slots");
+  }
+  const uint64_t slot_bytes = uint64_t(d_.animations.size()) * uint64_t(d_.nodes.size()) * sizeof(JointTracks);
+  if (slot_bytes > derived_budget(acc_.total_bytes())) {
+    fail("animations", std::to_string(d_.animations.size()) + " animations x " + std::to_string(d_.nodes.size()) +
+                           " nodes need " + std::to_string(slot_bytes) + " bytes of clip slots, more than this file's size allows (" +
+                           std::to_string(derived_budget(acc_.total_bytes())) + ")");
   }
   for (size_t a = 0; a < d_.animations.size(); ++a) asset_.clips.push_back(build_clip(a));
 }

@@ -372,6 +372,15 @@ size_t count_nodes(const uint8_t* p, size_t n) {
 Document parse_document(const uint8_t* text, size_t size, const std::string& file) {
   Document doc;
   const size_t nodes = count_nodes(text, size);
+  // A node costs ~100 bytes in the Asset (name, rest transform, parent, remap, record) however
+  // short its JSON ("{}," is 3 bytes): bound the count so that SPEC 8's 16 x size + 64 MiB holds.
+  constexpr uint64_t kNodeBytes = sizeof(std::string) + sizeof(Transform) + sizeof(NodeDoc) + 12;
+  const uint64_t node_budget = 16 * uint64_t(size) + (uint64_t(56) << 20);
+  if (uint64_t(nodes) * kNodeBytes > node_budget) {
+    throw Error(at(file, "nodes"), std::to_string(nodes) + " nodes would take " + std::to_string(nodes * kNodeBytes) +
+                                       " bytes, more than a file of " + std::to_string(size) + " bytes may use (" +
+                                       std::to_string(node_budget) + ")");
+  }
   doc.node_names.reserve(nodes);
   doc.node_rest.reserve(nodes);
   doc.nodes.reserve(nodes);

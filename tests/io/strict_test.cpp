@@ -6,6 +6,8 @@
 
 #include "cpu/reference.hpp"
 
+#include <cstring>
+
 using namespace vkskin;
 using namespace vkskin::io;
 using namespace vkskin::io::test;
@@ -190,4 +192,79 @@ TEST(Strict, SharedMeshIsDecodedOnce) {
   EXPECT_EQ(a.primitives[1].node, 3);
   EXPECT_EQ(a.primitives[0].mesh_index, 0u);
   EXPECT_EQ(a.primitives[1].mesh_index, 0u);
+}
+
+namespace {
+
+std::string error_of_doc(const std::string& doc, const std::string& name, const std::vector<uint8_t>& bin = {}) {
+  std::vector<uint8_t> bytes(doc.begin(), doc.end());
+  const bool glb = !bin.empty();
+  if (glb) {
+    std::string js = doc;
+    while (js.size() % 4) js += ' ';
+    std::vector<uint8_t> b = bin;
+    while (b.size() % 4) b.push_back(0);
+    auto u32 = [](std::vector<uint8_t>& out, uint32_t v) {
+      for (int k = 0; k < 4; ++k) out.push_back(uint8_t(v >> (8 * k)));
+    };
+    bytes.clear();
+    bytes.insert(bytes.end(), {'g', 'l', 'T', 'F'});
+    u32(bytes, 2);
+    u32(bytes, uint32_t(12 + 8 + js.size() + 8 + b.size()));
+    u32(bytes, uint32_t(js.size()));
+    u32(bytes, 0x4E4F534Au);
+    bytes.insert(bytes.end(), js.begin(), js.end());
+    u32(bytes, uint32_t(b.size()));
+    u32(bytes, 0x004E4942u);
+    bytes.insert(bytes.end(), b.begin(), b.end());
+  }
+  try {
+    (void)load_gltf_memory(bytes.data(), bytes.size(), name, {}, glb);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "NO ERROR";
+}
+
+}  // namespace
+
+// SPEC 8: a small file cannot make the importer hold far more than 16 x its size + 64 MiB.
+TEST(Strict, SmallFilesCannotAskForHugeArrays) {
+  // 2,000 nodes x 1,000 empty animations (30 KB): 2 million clip slots of ~170 bytes.
+  std::string doc = R"({"asset":{"version":"2.0"},"nodes":[)";
+  for (int i = 0; i < 2000; ++i) doc += i ? ",{}" : "{}";
+  doc += R"(],"animations":[)";
+  for (int i = 0; i < 1000; ++i) doc += std::string(i ? "," : "") + R"({"channels":[],"samplers":[]})";
+  doc += "]}";
+  std::string e = error_of_doc(doc, "anim.gltf");
+  EXPECT_EQ(e.rfind("anim.gltf: animations: 1000 animations x 2000 nodes need", 0), 0u) << e;
+
+  // 1.2 million empty nodes (3.6 MB): ~120 MB of skeleton.
+  doc = R"({"asset":{"version":"2.0"},"nodes":[)";
+  for (int i = 0; i < 1200000; ++i) doc += i ? ",{}" : "{}";
+  doc += "]}";
+  e = error_of_doc(doc, "nodes.gltf");
+  EXPECT_EQ(e.rfind("nodes.gltf: nodes: 1200000 nodes would take", 0), 0u) << e;
+
+  // One 10,000-vertex mesh skinned by 400 different skins: 400 decoded copies.
+  const size_t v = 10000, skins = 400;
+  std::vector<uint8_t> bin(v * 12 + v * 4 + v * 16, 0);
+  for (size_t i = 0; i < v; ++i) {
+    const float one = 1.0f;
+    std::memcpy(&bin[v * 16 + i * 16], &one, 4);
+  }
+  doc = R"({"asset":{"version":"2.0"},"nodes":[{})";
+  for (size_t s = 0; s < skins; ++s) doc += R"(,{"mesh":0,"skin":)" + std::to_string(s) + "}";
+  doc += R"(],"skins":[)";
+  for (size_t s = 0; s < skins; ++s) doc += std::string(s ? "," : "") + R"({"joints":[0]})";
+  doc += R"(],"meshes":[{"primitives":[{"attributes":{"POSITION":0,"JOINTS_0":1,"WEIGHTS_0":2}}]}],)"
+         R"("buffers":[{"byteLength":)" + std::to_string(bin.size()) + R"(}],"bufferViews":[)"
+         R"({"buffer":0,"byteLength":120000},{"buffer":0,"byteOffset":120000,"byteLength":40000},)"
+         R"({"buffer":0,"byteOffset":160000,"byteLength":160000}],"accessors":[)"
+         R"({"bufferView":0,"componentType":5126,"count":10000,"type":"VEC3"},)"
+         R"({"bufferView":1,"componentType":5121,"count":10000,"type":"VEC4"},)"
+         R"({"bufferView":2,"componentType":5126,"count":10000,"type":"VEC4"}]})";
+  e = error_of_doc(doc, "skins.glb", bin);
+  EXPECT_NE(e.find("skins.glb: mesh 0 primitive 0 (node "), std::string::npos) << e;
+  EXPECT_NE(e.find("skinned primitives would take"), std::string::npos) << e;
 }
