@@ -4,7 +4,7 @@
 Each file is small or valid but once cost far more memory or time than its size:
   glb_alias.glb       1.1 MB GLB, 2,500 buffers without uri (the BIN chunk aliased)
   ext_alias.gltf      2,500 buffers naming the same 1 MB external file (ext_alias.bin)
-  ibm_huge.gltf       skin whose IBM accessor claims count 16M on a 128-byte view
+  ibm_huge.gltf       skin whose IBM accessor claims count 16M on a 128-byte view (17 MB .bin)
   shared_sampler.glb  valid, 1,200 channels sharing one 100k-key rotation sampler
   extras.gltf         valid, 20 MB of extras
   shared_mesh.glb     valid, one 200k-vertex skinned mesh used by 21 skinned nodes
@@ -49,13 +49,14 @@ write("ext_alias.gltf", json.dumps(doc))
 doc = {"asset": ASSET, "nodes": [{"mesh": 0, "skin": 0}, {}],
        "skins": [{"joints": [1], "inverseBindMatrices": 0}],
        "meshes": [{"primitives": [{"attributes": {"POSITION": 1, "JOINTS_0": 2, "WEIGHTS_0": 3}}]}],
-       "buffers": [{"byteLength": 128, "uri": "data:application/octet-stream;base64," + base64.b64encode(bytes(128)).decode()}],
+       "buffers": [{"byteLength": 17 << 20, "uri": "ibm_huge.bin"}],
        "bufferViews": [{"buffer": 0, "byteLength": 128}],
        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 16 << 20, "type": "MAT4"},
                      {"componentType": 5126, "count": 1, "type": "VEC3"},
                      {"componentType": 5121, "count": 1, "type": "VEC4"},
                      {"componentType": 5126, "count": 1, "type": "VEC4"}]}
 write("ibm_huge.gltf", json.dumps(doc))
+write("ibm_huge.bin", bytes(17 << 20))
 
 # 1,200 channels sharing one sampler of 100k rotation keys
 K, N = 100000, 1200
