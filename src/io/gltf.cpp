@@ -1,13 +1,11 @@
 // glTF 2.0 importer: builds the Asset from the lean document (gltf_json.cpp), the loaded buffers
-// (gltf_container.cpp) and the checked accessors (gltf_accessors.cpp). Each skinned (mesh,
-// primitive, skin) is decoded and validated once however many nodes use it, and each sampler's
-// keys once however many channels or animations use them (SPEC 8's bounded cost).
-#include "io/asset.hpp"
+// (gltf_container.cpp) and the checked accessors (gltf_accessors.cpp); animations are in
+// gltf_clips.cpp. Each skinned (mesh, primitive, skin) is decoded and validated once however many
+// nodes use it (SPEC 8's bounded cost).
+#include "io/gltf_importer.hpp"
 
 #include "io/detail.hpp"
-#include "io/gltf_accessors.hpp"
 #include "io/gltf_compression.hpp"
-#include "io/gltf_doc.hpp"
 #include "math/quat.hpp"
 #include "model/text.hpp"
 
@@ -15,35 +13,11 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <map>
 #include <set>
-#include <sstream>
-#include <tuple>
 
-namespace vkskin::io {
+namespace vkskin::io::gltf {
 
 namespace {
-
-using detail::at;
-using namespace gltf;
-namespace fs = std::filesystem;
-
-// Limits against amplification (every clip has a slot per node; skinned vertices are validated
-// and evaluated per distinct primitive). Far above the sample models (RecursiveSkeletons: 3360
-// vertices, 924 nodes).
-constexpr uint64_t kMaxClipJoints = uint64_t(1) << 21;
-constexpr uint64_t kMaxSkinnedSlots = uint64_t(1) << 26;  // vertices x influence slots, all primitives
-
-// What a file may make the importer hold beyond its own bytes (SPEC 8: 16 x bytes read + 64 MiB
-// in all): decoded meshes and per-node clip slots each get 8 x the bytes + 24 MiB.
-uint64_t derived_budget(uint64_t total_bytes) { return 8 * total_bytes + (uint64_t(24) << 20); }
-
-std::string num(double v) {
-  std::ostringstream os;
-  os.precision(9);
-  os << v;
-  return os.str();
-}
 
 // extensionsRequired policy (see asset.hpp).
 bool implemented_extension(const std::string& e) {
@@ -58,51 +32,9 @@ bool appearance_only_extension(const std::string& e) {
   return false;
 }
 
-const std::vector<int> kAllInts{kByte, kUByte, kShort, kUShort};
-const std::vector<int> kSignedInts{kByte, kShort};
+}  // namespace
 
-class Importer {
- public:
-  Importer(const Document& doc, Accessors& acc, std::string file) : d_(doc), acc_(acc), file_(std::move(file)) {}
-
-  Asset run(Document&& names_source);
-
- private:
-  [[noreturn]] void fail(const std::string& item, const std::string& problem) const {
-    throw Error(at(file_, item), problem);
-  }
-  void warn(const std::string& item, const std::string& problem) {
-    asset_.warnings.push_back(at(file_, item) + ": " + problem);
-  }
-
-  void check_extensions();
-  void check_references() const;
-  void build_nodes();
-  void build_skins();
-  void build_meshes();
-  void build_primitive(int node_index, int mesh_index, int prim_index, int skin_index);
-  void build_clips();
-  Clip build_clip(size_t index);
-
-  struct CachedSampler {
-    Track<glm::vec3> vec3;
-    Track<glm::quat> quat;
-  };
-  const std::vector<float>& sampler_times(int64_t input, const std::string& sitem);
-  const CachedSampler& sampler_values(const SamplerDoc& smp, bool rotation, const std::string& sitem,
-                                      const std::string& path);
-
-  const Document& d_;
-  Accessors& acc_;
-  std::string file_;
-  uint64_t skinned_slots_ = 0;
-  Asset asset_;
-  std::vector<std::vector<int32_t>> skin_nodes_;      // per skin: joint node indices
-  std::vector<std::vector<glm::mat4>> skin_inverse_;  // per skin
-  std::map<std::tuple<int, int, int>, size_t> mesh_of_;  // (mesh, primitive, skin) -> Asset::meshes
-  std::map<int64_t, std::vector<float>> times_;
-  std::map<std::tuple<int64_t, int64_t, int, bool>, CachedSampler> samplers_;
-};
+using detail::at;
 
 void Importer::check_extensions() {
   for (const std::string& ext : d_.extensions_required) {
@@ -443,150 +375,6 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
   asset_.primitives.push_back(sp);
 }
 
-// ---------------------------------------------------------------------------------------------
-// Animations
-
-const std::vector<float>& Importer::sampler_times(int64_t input, const std::string& sitem) {
-  if (auto it = times_.find(input); it != times_.end()) return it->second;
-  const AccessorData in = acc_.read(input, sitem + " input", {{Type::Scalar}, true, {}, {}});
-  std::vector<float> times(in.count);
-  for (size_t k = 0; k < in.count; ++k) {
-    const double t = in.values[k];
-    if (!std::isfinite(t)) {
-      fail(sitem, "input accessor " + std::to_string(input) + " key " + std::to_string(k) + " time is " + num(t));
-    }
-    if (k > 0 && !(t > in.values[k - 1])) {
-      fail(sitem, "input accessor " + std::to_string(input) + " key " + std::to_string(k) + " time " + num(t) +
-                      (t == in.values[k - 1] ? " repeats" : " decreases from") + " the previous key time " +
-                      num(in.values[k - 1]) + " (times must strictly increase)");
-    }
-    times[k] = float(t);
-    if (k > 0 && !(times[k] > times[k - 1])) {
-      fail(sitem, "input accessor " + std::to_string(input) + " key " + std::to_string(k) +
-                      " time is not distinct from the previous one in single precision");
-    }
-  }
-  return times_.emplace(input, std::move(times)).first->second;
-}
-
-const Importer::CachedSampler& Importer::sampler_values(const SamplerDoc& smp, bool rotation, const std::string& sitem,
-                                                        const std::string& path) {
-  const auto key = std::make_tuple(smp.input, smp.output, int(smp.interpolation), rotation);
-  if (auto it = samplers_.find(key); it != samplers_.end()) return it->second;
-  const std::vector<float>& times = sampler_times(smp.input, sitem);
-  const size_t per_key = smp.interpolation == Interpolation::CubicSpline ? 3 : 1;
-  const AccessorRule vec3_rule{{Type::Vec3}, true, kAllInts, kAllInts};
-  const AccessorRule rot_rule{{Type::Vec4}, true, kAllInts, {}};
-  const AccessorRule& rule = rotation ? rot_rule : vec3_rule;
-  const std::string use = sitem + " output (" + path + ")";
-  const AccessorDoc& a = acc_.checked(smp.output, use, rule);
-  if (a.count != uint64_t(times.size()) * per_key) {  // before reading anything
-    fail(sitem, "output accessor " + std::to_string(smp.output) + " has " + std::to_string(a.count) +
-                    " elements for " + std::to_string(times.size()) + " keys" +
-                    (per_key == 3 ? " (CUBICSPLINE needs 3 per key)" : ""));
-  }
-  const AccessorData out = acc_.read(smp.output, use, rule);
-  for (size_t k = 0; k < out.values.size(); ++k) {
-    if (!std::isfinite(out.values[k])) {
-      fail(sitem, "output accessor " + std::to_string(smp.output) + " element " +
-                      std::to_string(k / size_t(out.components)) + " is " + num(out.values[k]));
-    }
-  }
-  CachedSampler c;
-  if (rotation) {
-    c.quat.times = times;
-    c.quat.interpolation = smp.interpolation;
-    c.quat.values.resize(out.count);
-    for (size_t e = 0; e < out.count; ++e) {
-      glm::dquat q = quat_from_xyzw(out.at(e, 0), out.at(e, 1), out.at(e, 2), out.at(e, 3));
-      if (per_key == 1 || e % 3 == 1) {
-        const double len = glm::length(q);
-        if (!(len > 1e-6)) {
-          fail(sitem, "output accessor " + std::to_string(smp.output) + " key " + std::to_string(e / per_key) +
-                          " is a zero quaternion");
-        }
-        q /= len;
-      }
-      c.quat.values[e] = glm::quat(q);
-    }
-  } else {
-    c.vec3.times = times;
-    c.vec3.interpolation = smp.interpolation;
-    c.vec3.values.resize(out.count);
-    for (size_t e = 0; e < out.count; ++e) c.vec3.values[e] = glm::vec3(out.at(e, 0), out.at(e, 1), out.at(e, 2));
-  }
-  return samplers_.emplace(key, std::move(c)).first->second;
-}
-
-Clip Importer::build_clip(size_t index) {
-  const AnimationDoc& anim = d_.animations[index];
-  const std::string aitem = "animation " + std::to_string(index);
-  Clip clip;
-  clip.name = anim.name;
-  clip.joints.resize(d_.nodes.size());
-  std::set<std::pair<int64_t, std::string>> targeted;
-  for (size_t c = 0; c < anim.channels.size(); ++c) {
-    const ChannelDoc& ch = anim.channels[c];
-    const std::string item = aitem + " channel " + std::to_string(c);
-    if (ch.node < 0) {
-      warn(item, "has no target node; ignored");
-      continue;
-    }
-    if (size_t(ch.node) >= d_.nodes.size()) {
-      fail(item, "target node " + std::to_string(ch.node) + " does not exist (the file has " +
-                     std::to_string(d_.nodes.size()) + " nodes)");
-    }
-    if (size_t(ch.sampler) >= anim.samplers.size()) {
-      fail(item, "sampler " + std::to_string(ch.sampler) + " does not exist (the animation has " +
-                     std::to_string(anim.samplers.size()) + ")");
-    }
-    const std::string& path = ch.path;
-    if (path == "weights") {
-      warn(item, "morph-target weights channel (node " + std::to_string(ch.node) + ") is unsupported; ignored");
-      continue;
-    }
-    if (path != "translation" && path != "rotation" && path != "scale") {
-      warn(item, "unknown target path \"" + printable(path) + "\"; ignored");
-      continue;
-    }
-    if (!targeted.insert({ch.node, path}).second) {
-      warn(item, "node " + std::to_string(ch.node) + " " + path + " is animated twice; the later channel wins");
-    }
-    const SamplerDoc& smp = anim.samplers[size_t(ch.sampler)];
-    const std::string sitem = aitem + " sampler " + std::to_string(ch.sampler);
-    const CachedSampler& cached = sampler_values(smp, path == "rotation", sitem, path);
-    JointTracks& jt = clip.joints[size_t(ch.node)];
-    // Plain assignments of the cached arrays: with model::Track's shared key arrays these are O(1).
-    if (path == "rotation") {
-      jt.rotation.times = cached.quat.times;
-      jt.rotation.values = cached.quat.values;
-      jt.rotation.interpolation = cached.quat.interpolation;
-    } else {
-      Track<glm::vec3>& t = path == "translation" ? jt.translation : jt.scale;
-      t.times = cached.vec3.times;
-      t.values = cached.vec3.values;
-      t.interpolation = cached.vec3.interpolation;
-    }
-  }
-  return clip;
-}
-
-void Importer::build_clips() {
-  // Each clip holds one JointTracks per node: bound animations x nodes (a small file could ask for
-  // millions of empty animations over thousands of nodes).
-  if (uint64_t(d_.animations.size()) * uint64_t(d_.nodes.size()) > kMaxClipJoints) {
-    fail("animations", std::to_string(d_.animations.size()) + " animations x " + std::to_string(d_.nodes.size()) +
-                           " nodes exceed the limit of " + std::to_string(kMaxClipJoints) + " animated node slots");
-  }
-  const uint64_t slot_bytes = uint64_t(d_.animations.size()) * uint64_t(d_.nodes.size()) * sizeof(JointTracks);
-  if (slot_bytes > derived_budget(acc_.total_bytes())) {
-    fail("animations", std::to_string(d_.animations.size()) + " animations x " + std::to_string(d_.nodes.size()) +
-                           " nodes need " + std::to_string(slot_bytes) + " bytes of clip slots, more than this file's size allows (" +
-                           std::to_string(derived_budget(acc_.total_bytes())) + ")");
-  }
-  for (size_t a = 0; a < d_.animations.size(); ++a) asset_.clips.push_back(build_clip(a));
-}
-
 Asset Importer::run(Document&& doc) {
   asset_.file_name = file_;
   asset_.format = SourceFormat::Gltf;
@@ -637,6 +425,16 @@ Asset Importer::run(Document&& doc) {
   }
   return std::move(asset_);
 }
+
+}  // namespace vkskin::io::gltf
+
+namespace vkskin::io {
+
+namespace {
+
+using detail::at;
+using namespace gltf;
+namespace fs = std::filesystem;
 
 Asset parse(const uint8_t* data, size_t size, const std::string& file, const fs::path& base_dir, bool binary) {
   if (size > detail::kMaxFileBytes) {
