@@ -1,8 +1,10 @@
 #!/bin/sh
 # Builds the libFuzzer importer target with clang (ASan + UBSan) and runs it for N seconds.
 #   scripts/fuzz.sh [SECONDS=60] [JOBS=1]
-# Seeds: tests/io/corpus (hand-made valid and malformed files) and the small sample models; the
-# growing corpus is kept in build-fuzz/corpus. Crashes land in build-fuzz/artifacts/; copy each
+# Seeds: tests/io/corpus (hand-made valid and malformed files, strict_* among them: offsets near
+# 2^32/2^64, zero lengths, aliased buffers, huge counts, meshopt/Draco extension JSON) and the
+# small sample models; fuzz/gltf.dict holds the glTF property names. The growing corpus is kept in
+# build-fuzz/corpus. Crashes land in build-fuzz/artifacts/; copy each
 # one into tests/io/corpus/crashers/ (the tests load every file there) and fix it.
 # SRC may point at another source tree (default: the repository this script is in).
 set -eu
@@ -28,5 +30,5 @@ PARALLEL=""
 cd "$BUILD"  # libFuzzer writes fuzz-N.log files into the working directory with -jobs
 # shellcheck disable=SC2086
 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 ASAN_OPTIONS=detect_leaks=1 \
-  "$BUILD/fuzz/vkskin_fuzz_import" "$BUILD/corpus" "$BUILD/seeds" -max_len=65536 -rss_limit_mb=2048 -timeout=10 \
+  "$BUILD/fuzz/vkskin_fuzz_import" "$BUILD/corpus" "$BUILD/seeds" -max_len=65536 -dict="$ROOT/fuzz/gltf.dict" -rss_limit_mb=2048 -timeout=10 \
   -max_total_time="$SECONDS_TO_RUN" $PARALLEL -artifact_prefix="$BUILD/artifacts/" -print_final_stats=1
