@@ -14,6 +14,7 @@
 #include <cstring>
 #include <limits>
 #include <set>
+#include <string_view>
 
 namespace vkskin::io::gltf {
 
@@ -190,12 +191,14 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
   const PrimitiveDoc& prim = d_.meshes[size_t(mesh_index)].primitives[size_t(prim_index)];
   const std::string item = "mesh " + std::to_string(mesh_index) + " primitive " + std::to_string(prim_index);
   const std::string where = item + " (node " + std::to_string(node_index) + ")";
-  auto find_in = [](const AttributeMap& m, const std::string& name) -> int64_t {
-    for (const auto& [k, v] : m)
-      if (k == name) return v;
-    return -1;
+  // Maps, so that a primitive with 10^5 attributes costs no 10^10 name comparisons.
+  const std::map<std::string_view, int64_t> attributes(prim.attributes.begin(), prim.attributes.end());
+  const std::map<std::string_view, int64_t> draco_attributes(prim.draco_attributes.begin(), prim.draco_attributes.end());
+  auto find_in = [](const std::map<std::string_view, int64_t>& m, const std::string& name) -> int64_t {
+    auto it = m.find(name);
+    return it == m.end() ? -1 : it->second;
   };
-  auto attr = [&](const std::string& name) { return find_in(prim.attributes, name); };
+  auto attr = [&](const std::string& name) { return find_in(attributes, name); };
   const int pos = int(attr("POSITION"));
   if (pos < 0) fail(item, "has no POSITION attribute");
 
@@ -207,14 +210,15 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
     if (attr(js) < 0 || attr(ws) < 0) {
       fail(item, "has " + (attr(js) < 0 ? ws : js) + " without " + (attr(js) < 0 ? js : ws));
     }
-    ++sets;
+    if (++sets > 1024) fail(item, "has more than 1024 JOINTS_n/WEIGHTS_n sets");
   }
   for (const auto& [name, index] : prim.attributes) {
     for (const char* prefix : {"JOINTS_", "WEIGHTS_"}) {
       if (name.rfind(prefix, 0) == 0) {
         const std::string rest = name.substr(std::strlen(prefix));
-        const bool digits = !rest.empty() && rest.size() < 6 && std::all_of(rest.begin(), rest.end(), ::isdigit);
-        if (!digits || std::stoul(rest) >= sets) {
+        const bool digits = !rest.empty() && rest.size() < 6 &&
+                            std::all_of(rest.begin(), rest.end(), [](char c) { return c >= '0' && c <= '9'; });
+        if (!digits || std::to_string(std::stoul(rest)) != rest || std::stoul(rest) >= sets) {
           fail(item, "attribute " + printable(name) + " does not follow JOINTS_0.." +
                          std::to_string(sets == 0 ? 0 : sets - 1) + " without gaps");
         }
@@ -223,7 +227,6 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
   }
   if (sets == 0) fail(item, "is skinned by skin " + std::to_string(skin_index) + " but has no JOINTS_0/WEIGHTS_0");
   const size_t slots = 4 * sets;
-  if (slots > 4096) fail(item, "too many influence sets");
 
   std::vector<std::string> used{"POSITION"};
   if (attr("NORMAL") >= 0) used.push_back("NORMAL");
@@ -266,7 +269,7 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
     std::vector<int> ids;
     uint64_t decoded = 0;
     for (const std::string& name : used) {
-      const int64_t id = find_in(prim.draco_attributes, name);
+      const int64_t id = find_in(draco_attributes, name);
       if (id < 0) continue;
       draco_slot[name] = ids.size();
       ids.push_back(int(id));

@@ -75,6 +75,8 @@ const Expect kCases[] = {
     {"scene_oob.gltf", "scene", "scene 3 does not exist (the file has 1)"},
     {"scene_node_oob.gltf", "scene 0", "node 7 does not exist (the file has 3)"},
     {"unused_mesh_indices_oob.gltf", "mesh 1 primitive 0", "indices accessor 99 does not exist"},
+    {"many_influence_sets.gltf", "mesh 0 primitive 0", "has more than 1024 JOINTS_n/WEIGHTS_n sets"},
+    {"joints_leading_zero.gltf", "mesh 0 primitive 0", "attribute JOINTS_00 does not follow JOINTS_0..0 without gaps"},
     {"glb_second_buffer_no_uri.glb", "buffer 1", "has no uri"},
     {"glb_chunk_2p32.glb", "GLB chunk 0", "truncated: chunk of 4294967292 bytes"},
     {"glb_bin_chunk_2p32.glb", "GLB chunk 1", "truncated: chunk of 4294967280 bytes"},

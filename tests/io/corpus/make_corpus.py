@@ -300,3 +300,10 @@ case("unused_mesh_indices_oob", unskinned_bad_indices)
 for name, mutate in (("meshopt_view", meshopt_ok), ("draco_primitive", draco)):
     d = base_doc(None); mutate(d)
     write(S + name + ".glb", glb_bytes(d, BIN))
+def many_sets(d):
+    a = d["meshes"][0]["primitives"][0]["attributes"]
+    for i in range(1, 1100):
+        a["JOINTS_%d" % i] = 1
+        a["WEIGHTS_%d" % i] = 2
+case("many_influence_sets", many_sets)
+case("joints_leading_zero", lambda d: d["meshes"][0]["primitives"][0]["attributes"].update({"JOINTS_00": 1}))
