@@ -1,6 +1,7 @@
 #include "io/asset.hpp"
 
 #include "io/detail.hpp"
+#include "model/text.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -16,14 +17,14 @@ std::vector<uint8_t> read_file(const std::filesystem::path& path, const std::str
   std::error_code ec;
   const auto status = std::filesystem::status(path, ec);
   if (ec || !std::filesystem::exists(status)) {
-    throw Error(at(file_name, item), "cannot open '" + path.string() + "': no such file");
+    throw Error(at(file_name, item), "cannot open '" + printable(path.string()) + "': no such file");
   }
   if (!std::filesystem::is_regular_file(status)) {
-    throw Error(at(file_name, item), "'" + path.string() + "' is not a regular file");
+    throw Error(at(file_name, item), "'" + printable(path.string()) + "' is not a regular file");
   }
   const uintmax_t size = std::filesystem::file_size(path, ec);
   if (ec) {
-    throw Error(at(file_name, item), "cannot read the size of '" + path.string() + "': " + ec.message());
+    throw Error(at(file_name, item), "cannot read the size of '" + printable(path.string()) + "': " + ec.message());
   }
   if (size > kMaxFileBytes) {
     throw Error(at(file_name, item), "file is " + std::to_string(size) + " bytes, more than the limit of " +
@@ -31,11 +32,11 @@ std::vector<uint8_t> read_file(const std::filesystem::path& path, const std::str
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) {
-    throw Error(at(file_name, item), "cannot open '" + path.string() + "'");
+    throw Error(at(file_name, item), "cannot open '" + printable(path.string()) + "'");
   }
   std::vector<uint8_t> bytes(static_cast<size_t>(size));
   if (size > 0 && !in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size))) {
-    throw Error(at(file_name, item), "cannot read '" + path.string() + "'");
+    throw Error(at(file_name, item), "cannot read '" + printable(path.string()) + "'");
   }
   return bytes;
 }
@@ -59,7 +60,7 @@ Asset load_model(const std::filesystem::path& path) {
   if (ext == ".bvh") {
     return load_bvh(path);
   }
-  throw Error(path.filename().string(), "unknown model format '" + ext + "' (expected .gltf, .glb or .bvh)");
+  throw Error(path.filename().string(), "unknown model format '" + printable(ext) + "' (expected .gltf, .glb or .bvh)");
 }
 
 }  // namespace vkskin::io
