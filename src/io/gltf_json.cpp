@@ -235,7 +235,6 @@ class Handler {
         if (!keys_[d - 1].insert(k).second) {
           throw Error(at(file_, d == 1 ? k : element_item(d)), "duplicate property \"" + printable(k) + "\"");
         }
-        sch_[d] = s;
         return true;
       }
       case E::object_start:
