@@ -1,13 +1,11 @@
 // glTF 2.0 importer: builds the Asset from the lean document (gltf_json.cpp), the loaded buffers
-// (gltf_container.cpp) and the checked accessors (gltf_accessors.cpp). Each skinned (mesh,
-// primitive, skin) is decoded and validated once however many nodes use it, and each sampler's
-// keys once however many channels or animations use them (SPEC 8's bounded cost).
-#include "io/asset.hpp"
+// (gltf_container.cpp) and the checked accessors (gltf_accessors.cpp); animations are in
+// gltf_clips.cpp. Each skinned (mesh, primitive, skin) is decoded and validated once however many
+// nodes use it (SPEC 8's bounded cost).
+#include "io/gltf_importer.hpp"
 
 #include "io/detail.hpp"
-#include "io/gltf_accessors.hpp"
 #include "io/gltf_compression.hpp"
-#include "io/gltf_doc.hpp"
 #include "math/quat.hpp"
 #include "model/text.hpp"
 
@@ -15,31 +13,12 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <map>
 #include <set>
-#include <sstream>
-#include <tuple>
+#include <string_view>
 
-namespace vkskin::io {
+namespace vkskin::io::gltf {
 
 namespace {
-
-using detail::at;
-using namespace gltf;
-namespace fs = std::filesystem;
-
-// Limits against amplification (every clip has a slot per node; skinned vertices are validated
-// and evaluated per distinct primitive). Far above the sample models (RecursiveSkeletons: 3360
-// vertices, 924 nodes).
-constexpr uint64_t kMaxClipJoints = uint64_t(1) << 21;
-constexpr uint64_t kMaxSkinnedSlots = uint64_t(1) << 26;  // vertices x influence slots, all primitives
-
-std::string num(double v) {
-  std::ostringstream os;
-  os.precision(9);
-  os << v;
-  return os.str();
-}
 
 // extensionsRequired policy (see asset.hpp).
 bool implemented_extension(const std::string& e) {
@@ -54,50 +33,9 @@ bool appearance_only_extension(const std::string& e) {
   return false;
 }
 
-const std::vector<int> kAllInts{kByte, kUByte, kShort, kUShort};
-const std::vector<int> kSignedInts{kByte, kShort};
+}  // namespace
 
-class Importer {
- public:
-  Importer(const Document& doc, Accessors& acc, std::string file) : d_(doc), acc_(acc), file_(std::move(file)) {}
-
-  Asset run(Document&& names_source);
-
- private:
-  [[noreturn]] void fail(const std::string& item, const std::string& problem) const {
-    throw Error(at(file_, item), problem);
-  }
-  void warn(const std::string& item, const std::string& problem) {
-    asset_.warnings.push_back(at(file_, item) + ": " + problem);
-  }
-
-  void check_extensions();
-  void build_nodes();
-  void build_skins();
-  void build_meshes();
-  void build_primitive(int node_index, int mesh_index, int prim_index, int skin_index);
-  void build_clips();
-  Clip build_clip(size_t index);
-
-  struct CachedSampler {
-    Track<glm::vec3> vec3;
-    Track<glm::quat> quat;
-  };
-  const std::vector<float>& sampler_times(int64_t input, const std::string& sitem);
-  const CachedSampler& sampler_values(const SamplerDoc& smp, bool rotation, const std::string& sitem,
-                                      const std::string& path);
-
-  const Document& d_;
-  Accessors& acc_;
-  std::string file_;
-  uint64_t skinned_slots_ = 0;
-  Asset asset_;
-  std::vector<std::vector<int32_t>> skin_nodes_;      // per skin: joint node indices
-  std::vector<std::vector<glm::mat4>> skin_inverse_;  // per skin
-  std::map<std::tuple<int, int, int>, size_t> mesh_of_;  // (mesh, primitive, skin) -> Asset::meshes
-  std::map<int64_t, std::vector<float>> times_;
-  std::map<std::tuple<int64_t, int64_t, int, bool>, CachedSampler> samplers_;
-};
+using detail::at;
 
 void Importer::check_extensions() {
   for (const std::string& ext : d_.extensions_required) {
@@ -108,6 +46,29 @@ void Importer::check_extensions() {
     }
     fail("extensionsRequired", "extension \"" + printable(ext) +
                                    "\" is required but not supported (it may change geometry or animation)");
+  }
+}
+
+// Indices the importer does not otherwise follow (scenes, unskinned primitives) must still point
+// at something: a file with a dangling index is not valid glTF.
+void Importer::check_references() const {
+  auto check = [&](int64_t index, size_t size, const std::string& item, const std::string& what) {
+    if (index >= 0 && size_t(index) >= size) {
+      fail(item, what + " " + std::to_string(index) + " does not exist (the file has " + std::to_string(size) + ")");
+    }
+  };
+  check(d_.scene, d_.scenes.size(), "scene", "scene");
+  for (size_t s = 0; s < d_.scenes.size(); ++s) {
+    for (int32_t n : d_.scenes[s]) check(n, d_.nodes.size(), "scene " + std::to_string(s), "node");
+  }
+  for (size_t m = 0; m < d_.meshes.size(); ++m) {
+    for (size_t p = 0; p < d_.meshes[m].primitives.size(); ++p) {
+      const PrimitiveDoc& prim = d_.meshes[m].primitives[p];
+      const std::string item = "mesh " + std::to_string(m) + " primitive " + std::to_string(p);
+      for (const auto& [name, index] : prim.attributes) check(index, d_.accessors.size(), item, printable(name) + " accessor");
+      check(prim.indices, d_.accessors.size(), item, "indices accessor");
+      if (prim.has_draco) check(prim.draco_view, d_.views.size(), item, "KHR_draco_mesh_compression bufferView");
+    }
   }
 }
 
@@ -230,12 +191,14 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
   const PrimitiveDoc& prim = d_.meshes[size_t(mesh_index)].primitives[size_t(prim_index)];
   const std::string item = "mesh " + std::to_string(mesh_index) + " primitive " + std::to_string(prim_index);
   const std::string where = item + " (node " + std::to_string(node_index) + ")";
-  auto find_in = [](const AttributeMap& m, const std::string& name) -> int64_t {
-    for (const auto& [k, v] : m)
-      if (k == name) return v;
-    return -1;
+  // Maps, so that a primitive with 10^5 attributes costs no 10^10 name comparisons.
+  const std::map<std::string_view, int64_t> attributes(prim.attributes.begin(), prim.attributes.end());
+  const std::map<std::string_view, int64_t> draco_attributes(prim.draco_attributes.begin(), prim.draco_attributes.end());
+  auto find_in = [](const std::map<std::string_view, int64_t>& m, const std::string& name) -> int64_t {
+    auto it = m.find(name);
+    return it == m.end() ? -1 : it->second;
   };
-  auto attr = [&](const std::string& name) { return find_in(prim.attributes, name); };
+  auto attr = [&](const std::string& name) { return find_in(attributes, name); };
   const int pos = int(attr("POSITION"));
   if (pos < 0) fail(item, "has no POSITION attribute");
 
@@ -247,14 +210,15 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
     if (attr(js) < 0 || attr(ws) < 0) {
       fail(item, "has " + (attr(js) < 0 ? ws : js) + " without " + (attr(js) < 0 ? js : ws));
     }
-    ++sets;
+    if (++sets > 1024) fail(item, "has more than 1024 JOINTS_n/WEIGHTS_n sets");
   }
   for (const auto& [name, index] : prim.attributes) {
     for (const char* prefix : {"JOINTS_", "WEIGHTS_"}) {
       if (name.rfind(prefix, 0) == 0) {
         const std::string rest = name.substr(std::strlen(prefix));
-        const bool digits = !rest.empty() && rest.size() < 6 && std::all_of(rest.begin(), rest.end(), ::isdigit);
-        if (!digits || std::stoul(rest) >= sets) {
+        const bool digits = !rest.empty() && rest.size() < 6 &&
+                            std::all_of(rest.begin(), rest.end(), [](char c) { return c >= '0' && c <= '9'; });
+        if (!digits || std::to_string(std::stoul(rest)) != rest || std::stoul(rest) >= sets) {
           fail(item, "attribute " + printable(name) + " does not follow JOINTS_0.." +
                          std::to_string(sets == 0 ? 0 : sets - 1) + " without gaps");
         }
@@ -263,7 +227,6 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
   }
   if (sets == 0) fail(item, "is skinned by skin " + std::to_string(skin_index) + " but has no JOINTS_0/WEIGHTS_0");
   const size_t slots = 4 * sets;
-  if (slots > 4096) fail(item, "too many influence sets");
 
   std::vector<std::string> used{"POSITION"};
   if (attr("NORMAL") >= 0) used.push_back("NORMAL");
@@ -306,7 +269,7 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
     std::vector<int> ids;
     uint64_t decoded = 0;
     for (const std::string& name : used) {
-      const int64_t id = find_in(prim.draco_attributes, name);
+      const int64_t id = find_in(draco_attributes, name);
       if (id < 0) continue;
       draco_slot[name] = ids.size();
       ids.push_back(int(id));
@@ -334,6 +297,12 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
                      " points, the accessors say " + std::to_string(count));
     }
     if (draco.attributes.size() != ids.size()) fail(item, "KHR_draco_mesh_compression returned the wrong attributes");
+  }
+  // (After Draco decoding, whose output counts as bytes read.) Each slot unit is 4 bytes of SkinnedMesh (joint index or weight; 8 units of position, normal,
+  // tangent per vertex). Several skins over one big mesh each get their own copy, so bound it.
+  if (skinned_slots_ * 4 > derived_budget(acc_.total_bytes())) {
+    fail(where, "skinned primitives would take " + std::to_string(skinned_slots_ * 4) +
+                    " bytes, more than this file's size allows (" + std::to_string(derived_budget(acc_.total_bytes())) + ")");
   }
   auto get = [&](const std::string& name) -> AccessorData {
     const int64_t index = attr(name);
@@ -409,150 +378,13 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
   asset_.primitives.push_back(sp);
 }
 
-// ---------------------------------------------------------------------------------------------
-// Animations
-
-const std::vector<float>& Importer::sampler_times(int64_t input, const std::string& sitem) {
-  if (auto it = times_.find(input); it != times_.end()) return it->second;
-  const AccessorData in = acc_.read(input, sitem + " input", {{Type::Scalar}, true, {}, {}});
-  std::vector<float> times(in.count);
-  for (size_t k = 0; k < in.count; ++k) {
-    const double t = in.values[k];
-    if (!std::isfinite(t)) {
-      fail(sitem, "input accessor " + std::to_string(input) + " key " + std::to_string(k) + " time is " + num(t));
-    }
-    if (k > 0 && !(t > in.values[k - 1])) {
-      fail(sitem, "input accessor " + std::to_string(input) + " key " + std::to_string(k) + " time " + num(t) +
-                      (t == in.values[k - 1] ? " repeats" : " decreases from") + " the previous key time " +
-                      num(in.values[k - 1]) + " (times must strictly increase)");
-    }
-    times[k] = float(t);
-    if (k > 0 && !(times[k] > times[k - 1])) {
-      fail(sitem, "input accessor " + std::to_string(input) + " key " + std::to_string(k) +
-                      " time is not distinct from the previous one in single precision");
-    }
-  }
-  return times_.emplace(input, std::move(times)).first->second;
-}
-
-const Importer::CachedSampler& Importer::sampler_values(const SamplerDoc& smp, bool rotation, const std::string& sitem,
-                                                        const std::string& path) {
-  const auto key = std::make_tuple(smp.input, smp.output, int(smp.interpolation), rotation);
-  if (auto it = samplers_.find(key); it != samplers_.end()) return it->second;
-  const std::vector<float>& times = sampler_times(smp.input, sitem);
-  const size_t per_key = smp.interpolation == Interpolation::CubicSpline ? 3 : 1;
-  const AccessorRule vec3_rule{{Type::Vec3}, true, kAllInts, kAllInts};
-  const AccessorRule rot_rule{{Type::Vec4}, true, kAllInts, {}};
-  const AccessorRule& rule = rotation ? rot_rule : vec3_rule;
-  const std::string use = sitem + " output (" + path + ")";
-  const AccessorDoc& a = acc_.checked(smp.output, use, rule);
-  if (a.count != uint64_t(times.size()) * per_key) {  // before reading anything
-    fail(sitem, "output accessor " + std::to_string(smp.output) + " has " + std::to_string(a.count) +
-                    " elements for " + std::to_string(times.size()) + " keys" +
-                    (per_key == 3 ? " (CUBICSPLINE needs 3 per key)" : ""));
-  }
-  const AccessorData out = acc_.read(smp.output, use, rule);
-  for (size_t k = 0; k < out.values.size(); ++k) {
-    if (!std::isfinite(out.values[k])) {
-      fail(sitem, "output accessor " + std::to_string(smp.output) + " element " +
-                      std::to_string(k / size_t(out.components)) + " is " + num(out.values[k]));
-    }
-  }
-  CachedSampler c;
-  if (rotation) {
-    c.quat.times = times;
-    c.quat.interpolation = smp.interpolation;
-    c.quat.values.resize(out.count);
-    for (size_t e = 0; e < out.count; ++e) {
-      glm::dquat q = quat_from_xyzw(out.at(e, 0), out.at(e, 1), out.at(e, 2), out.at(e, 3));
-      if (per_key == 1 || e % 3 == 1) {
-        const double len = glm::length(q);
-        if (!(len > 1e-6)) {
-          fail(sitem, "output accessor " + std::to_string(smp.output) + " key " + std::to_string(e / per_key) +
-                          " is a zero quaternion");
-        }
-        q /= len;
-      }
-      c.quat.values[e] = glm::quat(q);
-    }
-  } else {
-    c.vec3.times = times;
-    c.vec3.interpolation = smp.interpolation;
-    c.vec3.values.resize(out.count);
-    for (size_t e = 0; e < out.count; ++e) c.vec3.values[e] = glm::vec3(out.at(e, 0), out.at(e, 1), out.at(e, 2));
-  }
-  return samplers_.emplace(key, std::move(c)).first->second;
-}
-
-Clip Importer::build_clip(size_t index) {
-  const AnimationDoc& anim = d_.animations[index];
-  const std::string aitem = "animation " + std::to_string(index);
-  Clip clip;
-  clip.name = anim.name;
-  clip.joints.resize(d_.nodes.size());
-  std::set<std::pair<int64_t, std::string>> targeted;
-  for (size_t c = 0; c < anim.channels.size(); ++c) {
-    const ChannelDoc& ch = anim.channels[c];
-    const std::string item = aitem + " channel " + std::to_string(c);
-    if (ch.node < 0) {
-      warn(item, "has no target node; ignored");
-      continue;
-    }
-    if (size_t(ch.node) >= d_.nodes.size()) {
-      fail(item, "target node " + std::to_string(ch.node) + " does not exist (the file has " +
-                     std::to_string(d_.nodes.size()) + " nodes)");
-    }
-    if (size_t(ch.sampler) >= anim.samplers.size()) {
-      fail(item, "sampler " + std::to_string(ch.sampler) + " does not exist (the animation has " +
-                     std::to_string(anim.samplers.size()) + ")");
-    }
-    const std::string& path = ch.path;
-    if (path == "weights") {
-      warn(item, "morph-target weights channel (node " + std::to_string(ch.node) + ") is unsupported; ignored");
-      continue;
-    }
-    if (path != "translation" && path != "rotation" && path != "scale") {
-      warn(item, "unknown target path \"" + printable(path) + "\"; ignored");
-      continue;
-    }
-    if (!targeted.insert({ch.node, path}).second) {
-      warn(item, "node " + std::to_string(ch.node) + " " + path + " is animated twice; the later channel wins");
-    }
-    const SamplerDoc& smp = anim.samplers[size_t(ch.sampler)];
-    const std::string sitem = aitem + " sampler " + std::to_string(ch.sampler);
-    const CachedSampler& cached = sampler_values(smp, path == "rotation", sitem, path);
-    JointTracks& jt = clip.joints[size_t(ch.node)];
-    // Plain assignments of the cached arrays: with model::Track's shared key arrays these are O(1).
-    if (path == "rotation") {
-      jt.rotation.times = cached.quat.times;
-      jt.rotation.values = cached.quat.values;
-      jt.rotation.interpolation = cached.quat.interpolation;
-    } else {
-      Track<glm::vec3>& t = path == "translation" ? jt.translation : jt.scale;
-      t.times = cached.vec3.times;
-      t.values = cached.vec3.values;
-      t.interpolation = cached.vec3.interpolation;
-    }
-  }
-  return clip;
-}
-
-void Importer::build_clips() {
-  // Each clip holds one JointTracks per node: bound animations x nodes (a small file could ask for
-  // millions of empty animations over thousands of nodes).
-  if (uint64_t(d_.animations.size()) * uint64_t(d_.nodes.size()) > kMaxClipJoints) {
-    fail("animations", std::to_string(d_.animations.size()) + " animations x " + std::to_string(d_.nodes.size()) +
-                           " nodes exceed the limit of " + std::to_string(kMaxClipJoints) + " animated node slots");
-  }
-  for (size_t a = 0; a < d_.animations.size(); ++a) asset_.clips.push_back(build_clip(a));
-}
-
 Asset Importer::run(Document&& doc) {
   asset_.file_name = file_;
   asset_.format = SourceFormat::Gltf;
   asset_.warnings = std::move(doc.warnings);
   check_extensions();
   acc_.check_all();
+  check_references();
   build_nodes();
   asset_.skeleton.names = std::move(doc.node_names);
   asset_.skeleton.rest = std::move(doc.node_rest);
@@ -575,23 +407,37 @@ Asset Importer::run(Document&& doc) {
     }
   }
   std::vector<bool> done(asset_.meshes.size(), false);
+  std::vector<size_t> renormalized(asset_.meshes.size(), 0);
   for (const SkinnedPrimitive& sp : asset_.primitives) {
-    if (done[sp.mesh_index]) continue;
-    done[sp.mesh_index] = true;
     const std::string item = "mesh " + std::to_string(sp.mesh) + " primitive " + std::to_string(sp.primitive);
-    try {
-      remap_mesh(asset_.meshes[sp.mesh_index], asset_.joint_of_node);
-      const MeshValidation v = validate_mesh(asset_.meshes[sp.mesh_index], asset_.skeleton.joint_count());
-      if (v.renormalized_vertices > 0) {
-        warn(item + " (node " + std::to_string(sp.node) + ")",
-             std::to_string(v.renormalized_vertices) + " vertices have weights that do not sum to 1; renormalized");
+    if (!done[sp.mesh_index]) {
+      done[sp.mesh_index] = true;
+      try {
+        remap_mesh(asset_.meshes[sp.mesh_index], asset_.joint_of_node);
+        renormalized[sp.mesh_index] =
+            validate_mesh(asset_.meshes[sp.mesh_index], asset_.skeleton.joint_count()).renormalized_vertices;
+      } catch (const Error& e) {
+        detail::rethrow_with_file(e, file_, item);
       }
-    } catch (const Error& e) {
-      detail::rethrow_with_file(e, file_, item);
+    }
+    // SPEC 3: one warning per skinned primitive, shared mesh or not.
+    if (renormalized[sp.mesh_index] > 0) {
+      warn(item + " (node " + std::to_string(sp.node) + ")",
+           std::to_string(renormalized[sp.mesh_index]) + " vertices have weights that do not sum to 1; renormalized");
     }
   }
   return std::move(asset_);
 }
+
+}  // namespace vkskin::io::gltf
+
+namespace vkskin::io {
+
+namespace {
+
+using detail::at;
+using namespace gltf;
+namespace fs = std::filesystem;
 
 Asset parse(const uint8_t* data, size_t size, const std::string& file, const fs::path& base_dir, bool binary) {
   if (size > detail::kMaxFileBytes) {
