@@ -184,7 +184,8 @@ MeshNode mesh_node(const Glb& g) {
       const json& skin = g.doc["skins"][n["skin"].get<int>()];
       for (size_t k = 0; k < skin["joints"].size(); ++k) {
         std::string name = g.doc["nodes"][skin["joints"][k].get<int>()].value("name", std::string());
-        out.joint_names.push_back(name.empty() ? "#" + std::to_string(k) : name);
+        if (name.empty()) name = std::string(1, '#').append(std::to_string(k));  // GCC 12 -Wrestrict on "#" + s
+        out.joint_names.push_back(name);
       }
     }
     return out;
@@ -261,8 +262,9 @@ Primitive read_primitive(Glb& g, size_t p) {
     const DracoPrimitive d = decode_draco_primitive(bin_range(g, g.doc["bufferViews"][ext["bufferView"].get<int>()]),
                                                     ids, "meshes[0].primitives[" + std::to_string(p) + "]");
     EXPECT_EQ(d.point_count, count) << "the accessor count names the decoded point count";
-    if (prim.contains("indices"))
+    if (prim.contains("indices")) {
       EXPECT_EQ(d.indices.size(), g.doc["accessors"][prim["indices"].get<int>()]["count"].get<size_t>());
+    }
     std::map<std::string, std::vector<double>> v;
     for (size_t k = 0; k < names.size(); ++k) {
       EXPECT_EQ(d.attributes[k].unique_id, ids[k]);
@@ -739,9 +741,18 @@ TEST(MeshoptErrors, TruncatedAndCorruptStreams) {
 // A Draco bitstream built with the library's encoder: 2 triangles, 4 points, with a float
 // position, a normalized int8 attribute (the most negative value must clamp to -1), an uint16
 // integer attribute and a normalized uint8 one. No quantization, so every value comes back.
-std::vector<uint8_t> small_draco_mesh(int method) {
+std::vector<uint8_t> small_draco_mesh(int method, bool with_metadata = false) {
   draco::TriangleSoupMeshBuilder b;
   b.Start(2);
+  if (with_metadata) {  // a key/value tree in front of the connectivity, which the size check skips
+    auto md = std::make_unique<draco::GeometryMetadata>();
+    md->AddEntryString("name", std::string(300, 'x'));
+    md->AddEntryInt("answer", 42);
+    auto sub = std::make_unique<draco::Metadata>();
+    sub->AddEntryInt("depth", 1);
+    md->AddSubMetadata("child", std::move(sub));
+    b.AddMetadata(std::move(md));
+  }
   const int pos = b.AddAttribute(draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32);
   const int nrm = b.AddAttribute(draco::GeometryAttribute::NORMAL, 3, draco::DT_INT8, true);
   const int joints = b.AddAttribute(draco::GeometryAttribute::GENERIC, 4, draco::DT_UINT16, false);
@@ -798,6 +809,16 @@ TEST(Draco, AttributeKindsDecodeToTheirValues) {
       }
     }
     for (uint32_t i : d.indices) EXPECT_LT(i, d.point_count);
+  }
+}
+
+TEST(Draco, MetadataInFrontOfTheConnectivity) {
+  for (int method : {draco::MESH_SEQUENTIAL_ENCODING, draco::MESH_EDGEBREAKER_ENCODING}) {
+    SCOPED_TRACE(method);
+    const std::vector<uint8_t> bits = small_draco_mesh(method, true);
+    ASSERT_TRUE(((bits[9] | (bits[10] << 8)) & 0x8000) != 0) << "metadata flag";
+    const DracoPrimitive d = decode_draco_primitive(bits, {0}, "item");
+    EXPECT_EQ(d.indices.size(), 6u);
   }
 }
 
