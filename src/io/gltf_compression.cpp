@@ -149,11 +149,16 @@ namespace {
 // attributes by num_points), so a 30-byte stream can claim 700 million faces and make the
 // library allocate tens of gigabytes. We read those counts ourselves and refuse any that exceed
 // kMaxElementsPerByte per byte of the whole bitstream. The densest real connectivity we could
-// produce - a perfectly regular flat grid, draco_encoder -cl 10 -qp 11 - packs 13.6 faces per
-// byte at 180k faces and 26.8 at 980k faces (and half as many vertices), so 256 leaves an order
-// of magnitude of headroom for real meshes while bounding Draco's tables (about 50 bytes per
-// face) to roughly 13 KB per input byte.
-constexpr uint64_t kMaxElementsPerByte = 256;
+// produce, a perfectly regular flat grid (draco_encoder -cl 10 -qp 11), packs 13.6 faces per byte
+// at 180k faces, 26.8 at 980k, and 6.7 at 3.9M faces (where 11 bits no longer hold the grid
+// exactly), with half as many vertices; 128 leaves about 5x headroom over that. Draco's peak
+// memory is about 80 bytes per face (draco_decoder: 72 MB at 980k faces, 308 MB at 3.9M), so the
+// bound keeps it near 10 KB per input byte: 640 MB for the fuzzer's 64 KiB inputs.
+// Not covered (found by fuzzing the decoder): counts read later, inside attribute decoding, that
+// libdraco 1.5.5 does not bound either - e.g. the portable texture-coordinate predictor reads an
+// int32 orientation count and decodes that many bits into a vector<bool>, up to 256 MB and a few
+// seconds of CPU per such attribute. Reaching them would mean re-implementing Draco's decoder.
+constexpr uint64_t kMaxElementsPerByte = 128;
 
 class HeaderReader {
  public:

@@ -822,6 +822,35 @@ TEST(Draco, MetadataInFrontOfTheConnectivity) {
   }
 }
 
+// The most compressible real connectivity (a flat regular grid, exact at 11 bits) must stay
+// under the decoder's faces-per-byte bound with room to spare.
+TEST(Draco, DenseFlatGridIsNotRefused) {
+  const int n = 200;
+  draco::TriangleSoupMeshBuilder b;
+  b.Start(2 * n * n);
+  const int pos = b.AddAttribute(draco::GeometryAttribute::POSITION, 3, draco::DT_FLOAT32);
+  int f = 0;
+  for (int y = 0; y < n; ++y) {
+    for (int x = 0; x < n; ++x) {
+      const float a[3] = {float(x), float(y), 0}, bb[3] = {float(x + 1), float(y), 0};
+      const float c[3] = {float(x), float(y + 1), 0}, d[3] = {float(x + 1), float(y + 1), 0};
+      b.SetAttributeValuesForFace(pos, draco::FaceIndex(f++), a, bb, d);
+      b.SetAttributeValuesForFace(pos, draco::FaceIndex(f++), a, d, c);
+    }
+  }
+  std::unique_ptr<draco::Mesh> mesh = b.Finalize();
+  draco::Encoder enc;
+  enc.SetSpeedOptions(0, 0);
+  enc.SetAttributeQuantization(draco::GeometryAttribute::POSITION, 11);
+  draco::EncoderBuffer buf;
+  ASSERT_TRUE(enc.EncodeMeshToBuffer(*mesh, &buf).ok());
+  const std::vector<uint8_t> bits(buf.data(), buf.data() + buf.size());
+  const DracoPrimitive d = decode_draco_primitive(bits, {0}, "item");
+  EXPECT_EQ(d.indices.size(), size_t(6 * n * n));
+  std::printf("flat grid: %d faces in %zu bytes = %.1f faces per byte\n", 2 * n * n, bits.size(),
+              2.0 * n * n / bits.size());
+}
+
 TEST(DracoErrors, UnknownUniqueId) {
   const std::vector<uint8_t> bits = small_draco_mesh(draco::MESH_EDGEBREAKER_ENCODING);
   expect_error([&] { decode_draco_primitive(bits, {0, 9}, "item"); }, "no attribute with unique id 9");
