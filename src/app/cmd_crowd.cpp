@@ -58,7 +58,15 @@ struct Crowd {
   double duration = 0.0;
 };
 
-std::string vertex_bytes(const std::vector<CharacterVertices>& frame) {
+// A non-finite float in the file would be a wrong result passed on silently: it is an error
+// naming the item, as in the JSON writers.
+void require_finite_vertex(const glm::vec3& v, const std::string& file, size_t character, size_t vertex, const char* what) {
+  if (std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z)) return;
+  throw Error(file + ": --out: instance " + std::to_string(character) + " vertex " + std::to_string(vertex),
+              std::string(what) + " is not finite");
+}
+
+std::string vertex_bytes(const std::vector<CharacterVertices>& frame, const std::string& file) {
   // Layout (little-endian): "VKSKVTX1", u32 characters, u32 vertices per character, u32 has_normals,
   // u32 reserved, then float32 [character][vertex] position xyz (+ normal xyz when has_normals).
   std::string bytes = "VKSKVTX1";
@@ -67,10 +75,14 @@ std::string vertex_bytes(const std::vector<CharacterVertices>& frame) {
   auto put = [&bytes](const void* p, size_t n) { bytes.append(static_cast<const char*>(p), n); };
   const uint32_t header[4] = {uint32_t(frame.size()), vertices, has_normals, 0};
   put(header, sizeof header);
-  for (const CharacterVertices& c : frame) {
+  for (size_t k = 0; k < frame.size(); ++k) {
+    const CharacterVertices& c = frame[k];
     for (size_t v = 0; v < c.positions.size(); ++v) {
+      require_finite_vertex(c.positions[v], file, k, v, "position");
       put(&c.positions[v], 12);
-      if (has_normals) put(&c.normals[v], 12);
+      if (!has_normals) continue;
+      require_finite_vertex(c.normals[v], file, k, v, "normal");
+      put(&c.normals[v], 12);
     }
   }
   return bytes;
@@ -233,7 +245,7 @@ int run_crowd(const CrowdArgs& args) {
     if (out) {
       // The report reached stdout before the file is put in place: a failed command has no file.
       flush_stdout();
-      out->write(vertex_bytes(last_frame));
+      out->write(vertex_bytes(last_frame, file));
       out->commit();
     }
     return 0;

@@ -34,7 +34,8 @@ extern "C" void remove_temp_and_reraise(int sig) {
 
 std::string quoted(const std::string& path) { return printable(path); }
 
-Error output_error(const std::string& path, const std::string& problem) { return Error(quoted(path), problem); }
+// "<path>: --out: <problem>": the output path is the file the message is about.
+Error output_error(const std::string& path, const std::string& problem) { return Error(quoted(path) + ": --out", problem); }
 
 std::string errno_text(int e) { return std::strerror(e); }
 
@@ -44,7 +45,7 @@ const char* kind_of(mode_t mode) {
   if (S_ISCHR(mode)) return "a character device";
   if (S_ISBLK(mode)) return "a block device";
   if (S_ISSOCK(mode)) return "a socket";
-  return "not a regular file";
+  return "a special file";
 }
 
 bool same_file(const struct stat& a, const struct stat& b) { return a.st_dev == b.st_dev && a.st_ino == b.st_ino; }
@@ -56,8 +57,8 @@ bool same_file(const struct stat& a, const struct stat& b) { return a.st_dev == 
 // the same file (device and inode, symlinks followed) as an input or as this process's standard
 // streams: `--out` through /proc/self/fd/1 is refused whatever stdout is.
 std::string resolve_target(const std::string& path, const std::vector<std::string>& inputs) {
-  if (path.empty()) throw Error("--out", "the file name is empty");
-  if (path.back() == '/') throw output_error(path, "names a folder; --out writes only regular files");
+  if (path.empty()) throw Error("command line: --out", "the file name is empty");
+  if (path.back() == '/') throw output_error(path, "names a folder, not a regular file");
   struct stat l {};
   if (lstat(path.c_str(), &l) != 0) {
     if (errno != ENOENT) throw output_error(path, "cannot inspect the output path: " + errno_text(errno));
@@ -67,23 +68,22 @@ std::string resolve_target(const std::string& path, const std::vector<std::strin
   if (S_ISLNK(l.st_mode)) {
     if (stat(path.c_str(), &t) != 0) return path;  // a dangling link: replaced, nothing is followed
     if (!S_ISREG(t.st_mode)) {
-      throw output_error(path, std::string("is a symlink to ") + kind_of(t.st_mode) +
-                                   "; --out writes only regular files");
+      throw output_error(path, std::string("is a symlink to ") + kind_of(t.st_mode) + ", not to a regular file");
     }
   } else if (!S_ISREG(l.st_mode)) {
-    throw output_error(path, std::string("is ") + kind_of(l.st_mode) + "; --out writes only regular files");
+    throw output_error(path, std::string("is ") + kind_of(l.st_mode) + ", not a regular file");
   }
   for (const std::string& input : inputs) {
     struct stat in {};
     if (!input.empty() && stat(input.c_str(), &in) == 0 && same_file(in, t)) {
-      throw output_error(path, "is the input file " + quoted(input) + "; refused (it would be overwritten)");
+      throw output_error(path, "is the input file " + quoted(input) + " (it would be overwritten)");
     }
   }
   static const char* const kStreams[] = {"stdin", "stdout", "stderr"};
   for (int fd = 0; fd <= 2; ++fd) {
     struct stat s {};
     if (fstat(fd, &s) == 0 && same_file(s, t)) {
-      throw output_error(path, std::string("is this process's ") + kStreams[fd] + "; refused");
+      throw output_error(path, std::string("is this process's ") + kStreams[fd]);
     }
   }
   return path;
@@ -187,7 +187,7 @@ void OutputFile::commit() {
   }
   if (target != target_) {
     discard();
-    throw output_error(path_, "changed while the command ran; refused");
+    throw output_error(path_, "changed while the command ran");
   }
   if (rename(temp_.c_str(), target_.c_str()) != 0) {
     const int e = errno;
@@ -201,18 +201,18 @@ void OutputFile::commit() {
 void write_stdout(std::string_view bytes) {
   if (bytes.empty()) return;
   if (std::fwrite(bytes.data(), 1, bytes.size(), stdout) != bytes.size()) {
-    throw Error("stdout", "cannot write: " + errno_text(errno));
+    throw Error("stdout", "write: " + errno_text(errno));
   }
 }
 
 void flush_stdout() {
-  if (std::fflush(stdout) != 0) throw Error("stdout", "cannot write: " + errno_text(errno));
-  if (std::ferror(stdout)) throw Error("stdout", "cannot write: an earlier write failed");
+  if (std::fflush(stdout) != 0) throw Error("stdout", "write: " + errno_text(errno));
+  if (std::ferror(stdout)) throw Error("stdout", "write: an earlier write failed");
 }
 
 void close_stdout() {
   flush_stdout();
-  if (std::fclose(stdout) != 0) throw Error("stdout", "cannot write: " + errno_text(errno));
+  if (std::fclose(stdout) != 0) throw Error("stdout", "write: " + errno_text(errno));
 }
 
 }  // namespace vkskin::app

@@ -89,6 +89,10 @@ TEST(Safety, NonFiniteNormalsNeverPass) {
   EXPECT_EQ(crowd_json.out.find("null"), std::string::npos) << crowd_json.out;
   expect_one_error(crowd_json, "not finite");
 
+  // The CPU crowd has no check: its --out file refuses the NaN normals itself.
+  expect_one_error(run_vkskin("crowd " + quote(model) + " --backend cpu --instances 2 --frames 1 --out " +
+                              quote(dir / "c.bin")),
+                   "normal is not finite");
   for (const char* backend : {"cpu", "gpu"}) {
     const CliRun eval = run_vkskin("eval " + quote(model) + " --time 0.5 --backend " + backend + " --out " +
                                    quote(dir / "pose.json"));
