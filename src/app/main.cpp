@@ -10,6 +10,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <set>
 
@@ -31,6 +32,8 @@ void add_device_options(CLI::App* cmd, DeviceArgs& device) {
 // An index is read strictly (no leading zeros, in range); a name is passed on as it is.
 void check_device(const DeviceArgs& device) {
   if (looks_like_index(device.device)) parse_count(device.device, "--device", 0, UINT32_MAX);
+  const char* env = std::getenv("VKSKIN_DEVICE");
+  if (device.device.empty() && env != nullptr && looks_like_index(env)) parse_count(env, "VKSKIN_DEVICE", 0, UINT32_MAX);
 }
 
 void check_file_given(CLI::App* cmd, const std::string& file) {

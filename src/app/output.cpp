@@ -121,7 +121,12 @@ void install_signal_handlers() {
   action.sa_handler = remove_temp_and_reraise;
   sigemptyset(&action.sa_mask);
   for (int sig : {SIGTERM, SIGINT, SIGHUP}) sigaddset(&action.sa_mask, sig);
-  for (int sig : {SIGTERM, SIGINT, SIGHUP}) sigaction(sig, &action, nullptr);
+  for (int sig : {SIGTERM, SIGINT, SIGHUP}) {
+    // A signal ignored by the parent stays ignored (nohup, `cmd &` in a script).
+    struct sigaction old {};
+    if (sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
+    sigaction(sig, &action, nullptr);
+  }
 }
 
 void check_output_path(const std::string& path, const std::vector<std::string>& inputs) {

@@ -255,6 +255,15 @@ TEST(Safety, SignalsLeaveNoTemporaryFile) {
   }
 }
 
+TEST(Safety, SignalsIgnoredByTheParentStayIgnored) {
+  // nohup: SIGHUP ignored; the command runs to its end and writes its file.
+  const fs::path dir = scratch_dir();
+  const CliRun run = run_shell("trap '' HUP; " + exe() + " crowd --backend cpu --instances 4 --frames 1000 --out " +
+                               quote(dir / "c.bin") + " > /dev/null & pid=$!; sleep 0.3; kill -HUP $pid; wait $pid");
+  EXPECT_EQ(run.status, 0) << run.err;
+  EXPECT_TRUE(fs::is_regular_file(dir / "c.bin"));
+}
+
 // A .gltf whose extension names and channel path carry a newline with a forged error line, ESC
 // sequences and 10 MB of text.
 fs::path write_injected_model(const fs::path& dir) {
@@ -334,6 +343,7 @@ TEST(Safety, NumbersAreParsedStrictly) {
     EXPECT_TRUE(run.out.empty());
     EXPECT_EQ(run.err.find("stoul"), std::string::npos);
   }
+  expect_one_error(run_vkskin(eval + " --time 0", "VKSKIN_DEVICE=007"), "VKSKIN_DEVICE");
   for (const char* time : {"-0.2", "1e-3", "0.5", "-0", "3"}) {
     const CliRun run = run_vkskin(eval + " --time " + time + " --clip 0");
     ASSERT_EQ(run.status, 0) << time << run.err;
