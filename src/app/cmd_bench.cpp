@@ -25,6 +25,7 @@
 #include "cpu/reference.hpp"
 #include "gpu/baseline_skinner.hpp"
 #include "model/error.hpp"
+#include "model/text.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -346,7 +347,7 @@ nlohmann::ordered_json workload_json(const WorkloadResult& r) {
 void print_table(const std::string& device, const BenchArgs& args, const ColdStart& cs,
                  const std::vector<WorkloadResult>& results) {
   std::printf("vkskin bench on %s: %u measured frames after %u warm-up frames; medians, min, max over the frames\n",
-              device.c_str(), args.frames, args.warmup);
+              printable(device).c_str(), args.frames, args.warmup);
   std::printf("%-4s %-46s %12s %12s %12s  %s\n", "", "per frame", "median", "min", "max", "unit");
   auto row = [](const char* w, const std::string& what, const Summary& s, double scale, const std::string& unit) {
     std::printf("%-4s %-46s %12.3f %12.3f %12.3f  %s\n", w, what.c_str(), s.median * scale, s.min * scale,
