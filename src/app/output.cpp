@@ -136,16 +136,22 @@ void check_output_path(const std::string& path, const std::vector<std::string>& 
 OutputFile::OutputFile(const std::string& path, const std::vector<std::string>& inputs)
     : path_(path), target_(resolve_target(path, inputs)), inputs_(inputs) {
   for (unsigned attempt = 0; fd_ < 0; ++attempt) {
-    temp_ = temp_name(target_, attempt);
-    if (temp_.size() >= sizeof g_temp_path) throw output_error(path_, "the path is too long");
-    fd_ = open(temp_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC | O_NOFOLLOW, 0666);
-    if (fd_ < 0 && (errno != EEXIST || attempt >= 100)) {
-      throw output_error(path_, "cannot create a temporary file in its folder: " + errno_text(errno));
+    const std::string name = temp_name(target_, attempt);
+    if (name.size() >= sizeof g_temp_path) throw output_error(path_, "the path is too long");
+    // Armed before the file exists, so no signal between open() and arming can leave it behind;
+    // the name carries this process's id, so a signal in between removes nobody else's file.
+    std::memcpy(g_temp_path, name.c_str(), name.size() + 1);
+    g_temp_armed.store(true);
+    fd_ = open(name.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC | O_NOFOLLOW, 0666);
+    if (fd_ < 0) {
+      const int e = errno;
+      g_temp_armed.store(false);
+      if (e != EEXIST || attempt >= 100) {
+        throw output_error(path_, "cannot create a temporary file in its folder: " + errno_text(e));
+      }
     }
+    if (fd_ >= 0) temp_ = name;
   }
-  g_temp_armed.store(false);
-  std::memcpy(g_temp_path, temp_.c_str(), temp_.size() + 1);
-  g_temp_armed.store(true);
 }
 
 OutputFile::~OutputFile() { discard(); }
