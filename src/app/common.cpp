@@ -89,7 +89,9 @@ std::optional<size_t> resolve_clip(const io::Asset& asset, const std::optional<s
   if (!clip) return 0;
   const std::string& wanted = *clip;
   const std::string item = file + ": --clip " + printable(wanted);
-  const bool numeric = !wanted.empty() && wanted.find_first_not_of("0123456789") == std::string::npos;
+  // An empty name would select an unnamed animation by accident.
+  if (wanted.empty()) throw Error(item, "empty; expected an animation index or name");
+  const bool numeric = wanted.find_first_not_of("0123456789") == std::string::npos;
   if (numeric) {
     // "00" and "1" both meaning clip 1 would let two spellings of one index pass; one is kept.
     if (wanted.size() > 1 && wanted[0] == '0') throw Error(item, "leading zeros are not accepted in an index");

@@ -315,6 +315,7 @@ TEST(Safety, NumbersAreParsedStrictly) {
       {eval + " --time 1s", "--time"},
       {eval + " --time 0,5", "--time"},
       {eval + " --time 0 --clip 00", "--clip"},
+      {eval + " --time 0 --clip ''", "--clip"},
       {eval + " --time 0 --clip 01", "--clip"},
       {eval + " --time 0 --clip 99999999999999999999999", "--clip"},
       {eval + " --time 0 --clip 4294967296", "--clip"},
