@@ -23,7 +23,6 @@ if(VKSKIN_SANITIZE)
 endif()
 
 find_package(glm REQUIRED)
-find_package(TinyGLTF REQUIRED)
 find_package(nlohmann_json REQUIRED)
 if(VKSKIN_GPU)
   find_package(Vulkan REQUIRED)

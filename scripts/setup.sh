@@ -3,7 +3,7 @@
 set -euo pipefail
 packages=(
   cmake g++ make pkg-config
-  libglm-dev libtinygltf-dev nlohmann-json3-dev libstb-dev libcli11-dev
+  libglm-dev nlohmann-json3-dev libstb-dev libcli11-dev
   libvulkan-dev mesa-vulkan-drivers vulkan-validationlayers vulkan-tools glslang-tools spirv-tools
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev

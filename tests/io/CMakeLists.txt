@@ -6,13 +6,15 @@ add_executable(vkskin_io_tests
   strict_test.cpp
   quantization_test.cpp
   interpolation_test.cpp
+  compressed_import_test.cpp
 )
 target_link_libraries(vkskin_io_tests PRIVATE vkskin_io vkskin_cpu GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(vkskin_io_tests PRIVATE
   VKSKIN_MODELS_DIR="${VKSKIN_MODELS_DIR}"
   VKSKIN_SHARED_DIR="${VKSKIN_SHARED_DIR}"
   VKSKIN_ORACLE_DIR="${PROJECT_SOURCE_DIR}/data/oracle"
-  VKSKIN_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/corpus")
+  VKSKIN_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/corpus"
+  VKSKIN_COMPRESSED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/compressed")
 gtest_discover_tests(vkskin_io_tests PROPERTIES LABELS cpu)
 
 # The compressed-geometry decoders against tests/io/compressed; the libraries' encoders make the
