@@ -1,5 +1,6 @@
 #include "gpu/baseline_skinner.hpp"
 
+#include "gpu/evaluator.hpp"
 #include "model/error.hpp"
 #include "shaders/embedded.hpp"
 
@@ -40,6 +41,13 @@ BaselineSkinner::BaselineSkinner(vk::Context& ctx, const SkinnedMesh& mesh) : ct
   vertex_count_ = uint32_t(vertices);
   skin_joint_count_ = uint32_t(mesh.skin_joints.size());
   influence_groups_ = (slots + 3) / 4;
+  // The kernel's one loop runs once per group of 4 influences: keep it under the loop bound that
+  // lavapipe enforces silently (gpu::kLoopBudget, counted at 8 iterations per group).
+  if (influence_groups_ > gpu::kLoopBudget / 8) {
+    throw Error("baseline skinner: mesh '" + mesh.name + "'",
+                std::to_string(slots) + " influences per vertex exceed the kernel's loop bound (" +
+                    std::to_string(4 * (gpu::kLoopBudget / 8)) + ")");
+  }
   has_normals_ = !mesh.normals.empty();
 
   // Influences padded to whole groups of 4; padding slots point at joint 0 with weight 0.

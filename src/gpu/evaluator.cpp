@@ -12,6 +12,7 @@
 #include <cstring>
 #include <map>
 #include <new>
+#include <unordered_map>
 
 namespace vkskin::gpu {
 namespace {
@@ -104,10 +105,21 @@ struct SkinRun {
   uint32_t chunk_first, chunk_count, max_vertices, variant;
 };
 
+// An append-only asset array on the device: capacity grows geometrically, so that adding K
+// assets uploads O(total size), not O(K^2) (SPEC 8).
 struct TexelArray {
-  vk::Buffer buffer;
+  vk::Buffer buffer;  // capacity = buffer.size()
   vk::UniqueBufferView view;
+  uint64_t uploaded = 0;  // bytes of the host array the buffer holds
 };
+
+// FNV-1a over bytes: the content key of key-time and key-value arrays stored once.
+uint64_t content_hash(const void* data, size_t bytes) {
+  uint64_t h = 1469598103934665603ull ^ bytes;
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (size_t i = 0; i < bytes; ++i) h = (h ^ p[i]) * 1099511628211ull;
+  return h;
+}
 
 struct Pass {
   uint32_t first = 0, count = 0;
@@ -195,7 +207,8 @@ struct Evaluator::Impl {
   EvaluatorOptions opt;
   uint64_t max_range = 0, align = 256, max_texel_elements = 0, max_alloc = 0;
 
-  // Validated assets and their packed GPU arrays (host copies, re-uploaded when assets are added).
+  // Validated assets and their packed GPU arrays: host copies, appended to in place, whose new
+  // tails are uploaded by sync_arrays (a failed add_* truncates them back).
   std::vector<Skeleton> skeletons;
   std::vector<SkeletonRec> skeleton_recs;
   std::vector<Clip> clips;
@@ -210,6 +223,11 @@ struct Evaluator::Impl {
 
   TexelArray a_parents, a_rest, a_tracks, a_times, a_values, a_skin_joints, a_inverse_binds, a_vertices,
       a_influence_joints, a_influence_weights, a_levels;
+  // Key-time and key-value arrays stored once whatever the number of tracks, clips or files that
+  // use them (a sampler shared by many glTF channels, clips repeating a track): content hash ->
+  // (first element, element count) of candidates, compared in full before reuse.
+  std::unordered_multimap<uint64_t, std::pair<uint32_t, uint32_t>> known_times, known_values;
+  uint64_t uploaded_bytes = 0;  // asset bytes sent to the device so far
 
   vk::Buffer instance_buffer, chunk_buffer;
   vk::Buffer status_buffer;  // GpuFrameStatus, host-mapped: zeroed before a submit, read after the fence
@@ -240,55 +258,133 @@ struct Evaluator::Impl {
 
   Impl(vk::Context& c, const EvaluatorOptions& o) : ctx(c), opt(o) {}
 
-  TexelArray make_array(const void* data, size_t bytes, VkFormat format, const char* what) {
-    const VkDeviceSize texel = (format == VK_FORMAT_R32G32B32A32_SFLOAT || format == VK_FORMAT_R32G32B32A32_UINT) ? 16 : 4;
+  // Brings a device array up to its host array: uploads the new tail in place while the capacity
+  // lasts, else reallocates with doubled capacity and uploads it all (amortized O(1) per element).
+  template <class T>
+  void sync_array(TexelArray& a, const std::vector<T>& host, VkFormat format, const char* what) {
+    const uint64_t texel = (format == VK_FORMAT_R32G32B32A32_SFLOAT || format == VK_FORMAT_R32G32B32A32_UINT) ? 16 : 4;
+    const uint64_t bytes = host.size() * sizeof(T);
+    if (a.buffer && bytes <= a.buffer.size()) {
+      if (bytes > a.uploaded) {
+        vk::upload(ctx, a.buffer, a.uploaded, reinterpret_cast<const char*>(host.data()) + a.uploaded, bytes - a.uploaded);
+        uploaded_bytes += bytes - a.uploaded;
+      }
+      a.uploaded = bytes;
+      return;
+    }
     if ((bytes + 15) / texel > max_texel_elements) {
       throw Error(what, "too large for a texel buffer (maxTexelBufferElements " + std::to_string(max_texel_elements) + ")");
     }
-    TexelArray a;
-    a.buffer = vk::Buffer(ctx, bytes, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, vk::MemoryUse::DeviceLocal);
-    vk::upload(ctx, a.buffer, 0, data, bytes);
-    a.view = vk::make_texel_view(ctx, a.buffer, format, a.buffer.size());
-    return a;
+    const uint64_t limit = max_texel_elements * texel / 16 * 16;
+    const uint64_t capacity = std::max<uint64_t>(align_up(bytes, 16), std::min<uint64_t>(limit, 2 * (a.buffer ? a.buffer.size() : 0)));
+    TexelArray grown;
+    grown.buffer = vk::Buffer(ctx, capacity, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, vk::MemoryUse::DeviceLocal);
+    vk::upload(ctx, grown.buffer, 0, host.data(), bytes);
+    uploaded_bytes += bytes;
+    grown.view = vk::make_texel_view(ctx, grown.buffer, format, grown.buffer.size());
+    grown.uploaded = bytes;
+    a = std::move(grown);
   }
 
-  template <class T>
-  TexelArray make_array(const std::vector<T>& v, VkFormat format, const char* what) {
-    return make_array(v.data(), v.size() * sizeof(T), format, what);
+  void sync_arrays() {
+    sync_array(a_parents, parents, VK_FORMAT_R32_SINT, "skeleton parents");
+    sync_array(a_rest, rest, VK_FORMAT_R32G32B32A32_SFLOAT, "skeleton rest pose");
+    sync_array(a_levels, levels, VK_FORMAT_R32_SINT, "skeleton levels");
+    sync_array(a_tracks, tracks, VK_FORMAT_R32G32B32A32_UINT, "tracks");
+    sync_array(a_times, times, VK_FORMAT_R32_SFLOAT, "key times");
+    sync_array(a_values, values, VK_FORMAT_R32G32B32A32_SFLOAT, "key values");
+    sync_array(a_skin_joints, skin_joints, VK_FORMAT_R32_UINT, "skin joints");
+    sync_array(a_inverse_binds, inverse_binds, VK_FORMAT_R32G32B32A32_SFLOAT, "inverse binds");
+    sync_array(a_vertices, vertices, VK_FORMAT_R32G32B32A32_SFLOAT, "vertices");
+    sync_array(a_influence_joints, influence_joints, VK_FORMAT_R32G32B32A32_UINT, "influence joints");
+    sync_array(a_influence_weights, influence_weights, VK_FORMAT_R32G32B32A32_SFLOAT, "influence weights");
   }
 
-  void upload_skeleton_arrays() {
-    a_parents = make_array(parents, VK_FORMAT_R32_SINT, "skeleton parents");
-    a_rest = make_array(rest, VK_FORMAT_R32G32B32A32_SFLOAT, "skeleton rest pose");
-    a_levels = make_array(levels, VK_FORMAT_R32_SINT, "skeleton levels");
-  }
-  void upload_clip_arrays() {
-    a_tracks = make_array(tracks, VK_FORMAT_R32G32B32A32_UINT, "tracks");
-    a_times = make_array(times, VK_FORMAT_R32_SFLOAT, "key times");
-    a_values = make_array(values, VK_FORMAT_R32G32B32A32_SFLOAT, "key values");
-  }
-  void upload_mesh_arrays() {
-    a_skin_joints = make_array(skin_joints, VK_FORMAT_R32_UINT, "skin joints");
-    a_inverse_binds = make_array(inverse_binds, VK_FORMAT_R32G32B32A32_SFLOAT, "inverse binds");
-    a_vertices = make_array(vertices, VK_FORMAT_R32G32B32A32_SFLOAT, "vertices");
-    a_influence_joints = make_array(influence_joints, VK_FORMAT_R32G32B32A32_UINT, "influence joints");
-    a_influence_weights = make_array(influence_weights, VK_FORMAT_R32G32B32A32_SFLOAT, "influence weights");
-  }
-
-  // Installs grown host arrays (swap exchanges them with the current ones) and uploads them; if
-  // the upload throws, the old arrays are swapped back and uploaded again before rethrowing, so
-  // that a failed add_* leaves the evaluator as it was.
-  template <class Swap, class Upload>
-  void replace_arrays(Swap swap, Upload upload) {
-    swap();
+  // Runs an add_*'s appends and uploads; if anything throws, the host arrays are truncated back
+  // (the device arrays may keep grown capacity, which is harmless), so that a failed add_* leaves
+  // the evaluator as it was.
+  template <class Append>
+  void append_assets(Append append) {
+    const size_t sizes[11] = {parents.size(), rest.size(), levels.size(), tracks.size(), times.size(), values.size(),
+                              skin_joints.size(), inverse_binds.size(), vertices.size(), influence_joints.size(),
+                              influence_weights.size()};
     try {
-      upload();
+      append();
+      sync_arrays();
     } catch (...) {
-      swap();
-      upload();
+      parents.resize(sizes[0]);
+      rest.resize(sizes[1]);
+      levels.resize(sizes[2]);
+      tracks.resize(sizes[3]);
+      times.resize(sizes[4]);
+      values.resize(sizes[5]);
+      skin_joints.resize(sizes[6]);
+      inverse_binds.resize(sizes[7]);
+      vertices.resize(sizes[8]);
+      influence_joints.resize(sizes[9]);
+      influence_weights.resize(sizes[10]);
+      for (TexelArray* a : {&a_parents, &a_rest, &a_levels, &a_tracks, &a_times, &a_values, &a_skin_joints, &a_inverse_binds,
+                            &a_vertices, &a_influence_joints, &a_influence_weights}) {
+        a->uploaded = 0;  // re-upload from the truncated host copy next time (rare: failures only)
+      }
       write_all_sets();
       throw;
     }
+  }
+
+  // Where `data` (n elements) already is in `arr`, or appends it; the table remembers it either way.
+  template <class T>
+  uint32_t store_once(std::vector<T>& arr, std::unordered_multimap<uint64_t, std::pair<uint32_t, uint32_t>>& known,
+                      const T* data, size_t n) {
+    const uint64_t h = content_hash(data, n * sizeof(T));
+    const auto range = known.equal_range(h);
+    for (auto it = range.first; it != range.second; ++it) {
+      const auto [at, count] = it->second;
+      if (count == n && at + n <= arr.size() && std::memcmp(arr.data() + at, data, n * sizeof(T)) == 0) return at;
+    }
+    const uint32_t at = uint32_t(arr.size());
+    arr.insert(arr.end(), data, data + n);
+    known.emplace(h, std::make_pair(at, uint32_t(n)));
+    return at;
+  }
+
+  // Appends one track's descriptor; its key times are stored once evaluator-wide (so that the
+  // sampler reuses one key search across tracks sharing them), its values too unless the clip is
+  // dense (values track after track, places computed in the shader). Near-uniform key times get
+  // the rate-based lookup (exactness is kept by the shader's one-step correction, valid while
+  // every key is within a quarter interval of the uniform grid).
+  template <class T>
+  void pack_track(const Track<T>& track, bool dense) {
+    Impl& m = *this;
+    const uint32_t n = uint32_t(track.times.size());
+    const uint32_t times_at = m.store_once(m.times, m.known_times, track.times.data(), n);
+    std::vector<glm::vec4>& values = m.values;
+    uint32_t values_at = uint32_t(values.size());
+    if (dense) {
+      for (const T& v : track.values) values.push_back(to_vec4(v));
+    } else if (!track.values.empty()) {
+      thread_local std::vector<glm::vec4> packed;
+      packed.clear();
+      for (const T& v : track.values) packed.push_back(to_vec4(v));
+      values_at = m.store_once(values, m.known_values, packed.data(), packed.size());
+    }
+    glm::uvec4 d(times_at, values_at, n, uint32_t(track.interpolation));
+    glm::uvec4 p(0);
+    if (n >= 3) {
+      const double t0 = track.times.front();
+      const double dt = (double(track.times.back()) - t0) / double(n - 1);
+      bool uniform = dt > 0.0;
+      for (uint32_t k = 0; uniform && k < n; ++k) uniform = std::abs(double(track.times[k]) - (t0 + k * dt)) <= 0.25 * dt;
+      if (uniform) {
+        d.w |= 0x100u;
+        const float t0f = track.times.front();
+        const float inv = float(1.0 / dt);
+        std::memcpy(&p.x, &t0f, 4);
+        std::memcpy(&p.y, &inv, 4);
+      }
+    }
+    m.tracks.push_back(d);
+    m.tracks.push_back(p);
   }
 
   void create_frame_buffer(uint32_t b, uint64_t bytes) {
@@ -933,9 +1029,7 @@ Evaluator::Evaluator(vk::Context& ctx, EvaluatorOptions options) : ctx_(ctx), im
   if (ctx.device_lost()) throw VulkanError("Evaluator", VK_ERROR_DEVICE_LOST);
 
   m.create_device_objects();
-  m.upload_skeleton_arrays();
-  m.upload_clip_arrays();
-  m.upload_mesh_arrays();
+  m.sync_arrays();
   m.create_table_buffers(1);
   m.status_buffer = vk::Buffer(ctx, sizeof(GpuFrameStatus), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::HostMapped);
   if (!m.status_buffer.mapped()) throw VulkanError("Evaluator", VK_ERROR_FEATURE_NOT_PRESENT, "no host-visible coherent memory");
@@ -980,30 +1074,17 @@ uint32_t Evaluator::add_skeleton(const Skeleton& input) {
   for (uint32_t j = 0; j < n; ++j) joints[fill[depth[j]]++] = int32_t(j);
   level_list.insert(level_list.end(), joints.begin(), joints.end());
 
-  auto parents = m.parents;
-  auto rest = m.rest;
-  auto levels_all = m.levels;
-  auto tracks = m.tracks;
-  for (uint32_t j = 0; j < n; ++j) {
-    parents.push_back(s.parents[j]);
-    rest.push_back(to_vec4(s.rest[j].translation));
-    rest.push_back(to_vec4(s.rest[j].rotation));
-    rest.push_back(to_vec4(s.rest[j].scale));
-  }
-  levels_all.insert(levels_all.end(), level_list.begin(), level_list.end());
-  tracks.resize(tracks.size() + 6ull * n, glm::uvec4(0));  // the rest clip: 3 empty tracks per joint
   // Commit only once everything that can throw has been done.
-  m.replace_arrays(
-      [&] {
-        std::swap(m.parents, parents);
-        std::swap(m.rest, rest);
-        std::swap(m.levels, levels_all);
-        std::swap(m.tracks, tracks);
-      },
-      [&] {
-        m.upload_skeleton_arrays();
-        m.a_tracks = m.make_array(m.tracks, VK_FORMAT_R32G32B32A32_UINT, "tracks");
-      });
+  m.append_assets([&] {
+    for (uint32_t j = 0; j < n; ++j) {
+      m.parents.push_back(s.parents[j]);
+      m.rest.push_back(to_vec4(s.rest[j].translation));
+      m.rest.push_back(to_vec4(s.rest[j].rotation));
+      m.rest.push_back(to_vec4(s.rest[j].scale));
+    }
+    m.levels.insert(m.levels.end(), level_list.begin(), level_list.end());
+    m.tracks.resize(m.tracks.size() + 6ull * n, glm::uvec4(0));  // the rest clip: 3 empty tracks per joint
+  });
   m.skeletons.push_back(std::move(s));
   m.skeleton_recs.push_back(std::move(rec));
   m.write_all_sets();
@@ -1012,34 +1093,22 @@ uint32_t Evaluator::add_skeleton(const Skeleton& input) {
 
 namespace {
 
-// Appends one track's keys; near-uniform key times get the rate-based lookup (exactness is kept
-// by the shader's one-step correction, valid while every key is within a quarter interval of
-// the uniform grid).
+// True when some track's values equal an earlier track's: such clips are better stored with
+// shared values (generic layout) than dense, which repeats them.
 template <class T>
-void pack_track(const Track<T>& track, std::vector<glm::uvec4>& tracks, std::vector<float>& times,
-                std::vector<glm::vec4>& values, std::map<std::vector<float>, uint32_t>& known_times) {
-  const uint32_t n = uint32_t(track.times.size());
-  // Tracks with equal key times share one copy, so that the sampler reuses one key search.
-  const auto [at, added] = known_times.try_emplace(track.times, uint32_t(times.size()));
-  if (added) times.insert(times.end(), track.times.begin(), track.times.end());
-  glm::uvec4 d(at->second, uint32_t(values.size()), n, uint32_t(track.interpolation));
-  glm::uvec4 p(0);
-  if (n >= 3) {
-    const double t0 = track.times.front();
-    const double dt = (double(track.times.back()) - t0) / double(n - 1);
-    bool uniform = dt > 0.0;
-    for (uint32_t k = 0; uniform && k < n; ++k) uniform = std::abs(double(track.times[k]) - (t0 + k * dt)) <= 0.25 * dt;
-    if (uniform) {
-      d.w |= 0x100u;
-      const float t0f = track.times.front();
-      const float inv = float(1.0 / dt);
-      std::memcpy(&p.x, &t0f, 4);
-      std::memcpy(&p.y, &inv, 4);
+void note_values(const Track<T>& track, std::unordered_multimap<uint64_t, const void*>& seen, bool& repeated) {
+  if (track.values.empty() || repeated) return;
+  const size_t bytes = track.values.size() * sizeof(T);
+  const uint64_t h = content_hash(track.values.data(), bytes);
+  const auto range = seen.equal_range(h);
+  for (auto it = range.first; it != range.second; ++it) {
+    const auto* other = static_cast<const Track<T>*>(it->second);
+    if (other->values.size() == track.values.size() && std::memcmp(other->values.data(), track.values.data(), bytes) == 0) {
+      repeated = true;
+      return;
     }
   }
-  tracks.push_back(d);
-  tracks.push_back(p);
-  for (const T& v : track.values) values.push_back(to_vec4(v));
+  seen.emplace(h, &track);
 }
 
 }  // namespace
@@ -1056,30 +1125,32 @@ uint32_t Evaluator::add_clip(uint32_t skeleton, const Clip& input) {
   }
   remap_clip(c, m.skeleton_recs[skeleton].old_to_new);
   validate_clip(c, s);
-  auto tracks = m.tracks;
-  auto times = m.times;
-  auto values = m.values;
-  const uint32_t track_base = uint32_t(tracks.size() / 2);
-  std::map<std::vector<float>, uint32_t> known_times;
-  for (const JointTracks& jt : c.joints) {
-    pack_track(jt.translation, tracks, times, values, known_times);
-    pack_track(jt.rotation, tracks, times, values, known_times);
-    pack_track(jt.scale, tracks, times, values, known_times);
-  }
-  // Dense (shaders/sampling.glsl): every track present with the first track's times and interpolation.
+  // Dense (shaders/sampling.glsl): every track present with the first track's times and
+  // interpolation, and no values repeated (a shared sampler is stored once instead).
   const Track<glm::vec3>& first = c.joints.front().translation;
   bool dense = !first.empty();
   for (const JointTracks& jt : c.joints) {
     auto same = [&](const auto& tr) { return tr.interpolation == first.interpolation && tr.times == first.times; };
     dense = dense && same(jt.translation) && same(jt.rotation) && same(jt.scale);
   }
-  m.replace_arrays(
-      [&] {
-        std::swap(m.tracks, tracks);
-        std::swap(m.times, times);
-        std::swap(m.values, values);
-      },
-      [&] { m.upload_clip_arrays(); });
+  if (dense) {
+    std::unordered_multimap<uint64_t, const void*> seen_vec3, seen_quat;
+    bool repeated = false;
+    for (const JointTracks& jt : c.joints) {
+      note_values(jt.translation, seen_vec3, repeated);
+      note_values(jt.rotation, seen_quat, repeated);
+      note_values(jt.scale, seen_vec3, repeated);
+    }
+    dense = !repeated;
+  }
+  const uint32_t track_base = uint32_t(m.tracks.size() / 2);
+  m.append_assets([&] {
+    for (const JointTracks& jt : c.joints) {
+      m.pack_track(jt.translation, dense);
+      m.pack_track(jt.rotation, dense);
+      m.pack_track(jt.scale, dense);
+    }
+  });
   // Loop work per joint for kLoopBudget: the worst joint's key searches and slerps.
   auto track_cost = [](const auto& tr, bool rotation) {
     const size_t n = tr.times.size();
@@ -1119,46 +1190,39 @@ uint32_t Evaluator::add_mesh(uint32_t skeleton, const SkinnedMesh& input) {
   rec.variant = Impl::skin_variant(rec.influence_groups, rec.attributes);
   m.ensure_skin_pipelines(rec.variant);
 
-  auto skin_joints = m.skin_joints;
-  auto inverse_binds = m.inverse_binds;
-  auto vertices = m.vertices;
-  auto influence_joints = m.influence_joints;
-  auto influence_weights = m.influence_weights;
+  auto& skin_joints = m.skin_joints;
+  auto& inverse_binds = m.inverse_binds;
+  auto& vertices = m.vertices;
+  auto& influence_joints = m.influence_joints;
+  auto& influence_weights = m.influence_weights;
   rec.skin_base = uint32_t(skin_joints.size());
   rec.vertex_base = uint32_t(vertices.size());
   rec.influence_base = uint32_t(influence_joints.size());
-  for (size_t k = 0; k < mesh.skin_joints.size(); ++k) {
-    skin_joints.push_back(uint32_t(mesh.skin_joints[k]));
-    const glm::mat4 ib = k < mesh.inverse_bind.size() ? mesh.inverse_bind[k] : glm::mat4(1.0f);
-    for (int c = 0; c < 4; ++c) inverse_binds.push_back(ib[c]);
-  }
-  const uint32_t slots = mesh.influences_per_vertex;
-  for (size_t v = 0; v < mesh.vertex_count(); ++v) {
-    vertices.push_back(glm::vec4(mesh.positions[v], 1.0f));
-    if (normals) vertices.push_back(glm::vec4(mesh.normals[v], 0.0f));
-    if (tangents) vertices.push_back(mesh.tangents[v]);
-    for (uint32_t g = 0; g < rec.influence_groups; ++g) {
-      glm::uvec4 j(0);
-      glm::vec4 w(0.0f);
-      for (uint32_t s4 = 0; s4 < 4; ++s4) {
-        const uint32_t slot = g * 4 + s4;
-        if (slot >= slots) break;
-        j[s4] = mesh.joint_indices[v * slots + slot];
-        w[s4] = mesh.weights[v * slots + slot];
-      }
-      influence_joints.push_back(j);
-      influence_weights.push_back(w);
+  m.append_assets([&] {
+    for (size_t k = 0; k < mesh.skin_joints.size(); ++k) {
+      skin_joints.push_back(uint32_t(mesh.skin_joints[k]));
+      const glm::mat4 ib = k < mesh.inverse_bind.size() ? mesh.inverse_bind[k] : glm::mat4(1.0f);
+      for (int c = 0; c < 4; ++c) inverse_binds.push_back(ib[c]);
     }
-  }
-  m.replace_arrays(
-      [&] {
-        std::swap(m.skin_joints, skin_joints);
-        std::swap(m.inverse_binds, inverse_binds);
-        std::swap(m.vertices, vertices);
-        std::swap(m.influence_joints, influence_joints);
-        std::swap(m.influence_weights, influence_weights);
-      },
-      [&] { m.upload_mesh_arrays(); });
+    const uint32_t slots = mesh.influences_per_vertex;
+    for (size_t v = 0; v < mesh.vertex_count(); ++v) {
+      vertices.push_back(glm::vec4(mesh.positions[v], 1.0f));
+      if (normals) vertices.push_back(glm::vec4(mesh.normals[v], 0.0f));
+      if (tangents) vertices.push_back(mesh.tangents[v]);
+      for (uint32_t g = 0; g < rec.influence_groups; ++g) {
+        glm::uvec4 j(0);
+        glm::vec4 w(0.0f);
+        for (uint32_t s4 = 0; s4 < 4; ++s4) {
+          const uint32_t slot = g * 4 + s4;
+          if (slot >= slots) break;
+          j[s4] = mesh.joint_indices[v * slots + slot];
+          w[s4] = mesh.weights[v * slots + slot];
+        }
+        influence_joints.push_back(j);
+        influence_weights.push_back(w);
+      }
+    }
+  });
   m.mesh_recs.push_back(rec);
   m.meshes.push_back(std::move(mesh));
   m.mesh_cursor.resize(m.meshes.size());
@@ -1295,5 +1359,6 @@ const std::vector<int32_t>& Evaluator::joint_order(uint32_t id) const {
 }
 
 uint64_t Evaluator::device_memory_bytes() const { return impl_->asset_bytes() + impl_->frame_bytes(); }
+uint64_t Evaluator::asset_upload_bytes() const { return impl_->uploaded_bytes; }
 
 }  // namespace vkskin::gpu

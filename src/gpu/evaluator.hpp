@@ -192,6 +192,9 @@ class Evaluator {
 
   vk::Context& context() const { return ctx_; }
   uint64_t device_memory_bytes() const;  // asset + frame buffers
+  // Asset bytes uploaded since construction: arrays grow append-only with doubling capacity and
+  // equal key arrays are stored once, so this stays within a small factor of the assets' size.
+  uint64_t asset_upload_bytes() const;
 
  private:
   struct Impl;

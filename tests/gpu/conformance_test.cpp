@@ -180,7 +180,11 @@ TEST_F(RandomizedConformance, SmallBindingsSplitIntoPasses) {
 }
 
 TEST_F(RandomizedConformance, PoseOnlyBeyond128MiB) {
-  gpu::Evaluator& ev = make_evaluator();
+  // Bindings held to lavapipe's 128 MiB so that the split is exercised on every device (a GPU
+  // may allow 4 GiB bindings).
+  gpu::EvaluatorOptions opt;
+  opt.max_binding_bytes = kBinding128MiB;
+  gpu::Evaluator& ev = make_evaluator(opt);
   Random rng(77);
   const Skeleton s = random_skeleton(rng, 1024, 64, 3);
   const Clip c = random_clip(rng, s);
@@ -201,7 +205,7 @@ TEST_F(RandomizedConformance, PoseOnlyBeyond128MiB) {
   const auto report = gpu::run_conformance(ev, batch, o);
   expect_pass(report);
   EXPECT_GE(ev.timings().passes, 2u);
-  EXPECT_GT(ev.timings().joints * 64, uint64_t(ctx->properties().limits.maxStorageBufferRange));
+  EXPECT_GT(ev.timings().joints * 64, kBinding128MiB);
   // Instances 2134 and 2231 - 97 lie beyond the first binding's 128 MiB and are among those checked.
   EXPECT_EQ(report.instances_checked, (batch.size() + 96) / 97);
 }

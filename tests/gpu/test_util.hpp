@@ -17,6 +17,10 @@
 
 namespace vkskin::test {
 
+// lavapipe's maxStorageBufferRange; tests that split batches across bindings force it through
+// EvaluatorOptions::max_binding_bytes, since other devices allow far larger bindings.
+constexpr uint64_t kBinding128MiB = uint64_t(128) << 20;
+
 inline vk::ContextOptions validated_options() {
   vk::ContextOptions o;
   o.validation = vk::Validation::Required;

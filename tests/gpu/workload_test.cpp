@@ -9,7 +9,10 @@ namespace {
 class Workloads : public GpuTest {};
 
 TEST_F(Workloads, W1FullCrowdBothSkinningMethods) {
-  gpu::Evaluator& ev = make_evaluator();
+  // Bindings held to lavapipe's 128 MiB so that the split happens on every device.
+  gpu::EvaluatorOptions opt;
+  opt.max_binding_bytes = kBinding128MiB;
+  gpu::Evaluator& ev = make_evaluator(opt);
   const Character w1 = make_w1_character();
   const uint32_t s = ev.add_skeleton(w1.skeleton);
   const uint32_t c = ev.add_clip(s, w1.clip);
