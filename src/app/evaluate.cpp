@@ -21,10 +21,19 @@ AssetPose evaluate_cpu(const io::Asset& asset, std::optional<size_t> clip, doubl
   return out;
 }
 
+GpuClips::GpuClips(gpu::Evaluator& evaluator, const io::Asset& asset, uint32_t skeleton)
+    : evaluator_(&evaluator), asset_(&asset), skeleton_(skeleton), ids_(asset.clips.size(), gpu::kNoClip) {}
+
+uint32_t GpuClips::operator[](size_t clip) const {
+  if (clip >= ids_.size()) throw Error("clip " + std::to_string(clip), "no such clip");
+  if (ids_[clip] == gpu::kNoClip) ids_[clip] = evaluator_->add_clip(skeleton_, asset_->clips[clip]);
+  return ids_[clip];
+}
+
 GpuAsset upload_asset(gpu::Evaluator& evaluator, const io::Asset& asset) {
   GpuAsset uploaded;
   uploaded.skeleton = evaluator.add_skeleton(asset.skeleton);
-  for (const Clip& clip : asset.clips) uploaded.clips.push_back(evaluator.add_clip(uploaded.skeleton, clip));
+  uploaded.clips = GpuClips(evaluator, asset, uploaded.skeleton);
   for (const SkinnedMesh& mesh : asset.meshes) uploaded.meshes.push_back(evaluator.add_mesh(uploaded.skeleton, mesh));
   return uploaded;
 }

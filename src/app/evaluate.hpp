@@ -25,10 +25,27 @@ struct AssetPose {
 AssetPose evaluate_cpu(const io::Asset& asset, std::optional<size_t> clip, double time, bool dual_quaternion = false,
                        const glm::dmat4& root = glm::dmat4(1.0));
 
-// The asset's skeleton, clips and meshes uploaded once to an evaluator.
+// Evaluator clip ids of an asset, parallel to Asset::clips. A clip is uploaded the first time its
+// id is asked for, so that a command using one clip of a file with K clips uploads one (SPEC 8:
+// loading costs O(keys used)). The evaluator and the asset must outlive this.
+class GpuClips {
+ public:
+  GpuClips() = default;
+  GpuClips(gpu::Evaluator& evaluator, const io::Asset& asset, uint32_t skeleton);
+  uint32_t operator[](size_t clip) const;  // uploads on first use; throws as Evaluator::add_clip
+  size_t size() const { return ids_.size(); }
+
+ private:
+  gpu::Evaluator* evaluator_ = nullptr;
+  const io::Asset* asset_ = nullptr;
+  uint32_t skeleton_ = 0;
+  mutable std::vector<uint32_t> ids_;  // gpu::kNoClip until uploaded
+};
+
+// The asset's skeleton and meshes uploaded once to an evaluator; clips on first use.
 struct GpuAsset {
   uint32_t skeleton = 0;
-  std::vector<uint32_t> clips;   // parallel to Asset::clips
+  GpuClips clips;                // parallel to Asset::clips
   std::vector<uint32_t> meshes;  // parallel to Asset::meshes
 };
 GpuAsset upload_asset(gpu::Evaluator& evaluator, const io::Asset& asset);
