@@ -51,6 +51,9 @@ void main() {
   uvec4 joints0 = texelFetch(influence_joints, int(ibase));
   vec4 weights0 = texelFetch(influence_weights, int(ibase));
 
+  // Exponent bits of everything written, tested once per thread after the loop: a report inside
+  // it would be a per-lane atomic loop per instance on lavapipe.
+  uvec4 exponents = uvec4(0u);
   for (uint k = 0u; k < count; ++k) {
     // The chunk's instances lie at a constant stride in skinmat and in the output (placed so).
     uint base = places.x + k * places.y;
@@ -82,9 +85,10 @@ void main() {
             // SPEC 3 normal matrix inverse(J3)^T = cofactor(J3) / det(J3), from the rows of J3.
             vec3 c0 = cross(r1.xyz, r2.xyz), c1 = cross(r2.xyz, r0.xyz), c2 = cross(r0.xyz, r1.xyz);
             float det = dot(r0.xyz, c0);
-            vec3 a = max(max(abs(r0.xyz), abs(r1.xyz)), abs(r2.xyz));
-            float largest = max(max(a.x, a.y), a.z);
-            bool regular = w != 0.0 && abs(det) > 1e-12 * max(1.0, largest * largest * largest);
+            // skin_matrices.comp marks singular joints in the lowest mantissa bit of J3[0][0]
+            // (-0 where that element is zero): one test per influence instead of SPEC 3's.
+            uint mark = floatBitsToUint(r0.x);
+            bool regular = w != 0.0 && (mark & 1u) == 0u && mark != 0x80000000u;
             have_regular = have_regular || regular;
             float f = regular ? w / det : 0.0;
             n += f * vec3(dot(c0, normal), dot(c1, normal), dot(c2, normal));
@@ -139,7 +143,7 @@ void main() {
     uint o = places.z + k * places.w + v * VERTEX_TEXELS;
     vec4 out_p = vec4(p, 1.0);
     vertices_out[o] = out_p;
-    uvec4 exponents = exponent_bits(out_p);
+    exponents = max(exponents, exponent_bits(out_p));
     if (HAS_NORMALS) {
       vec4 out_n = vec4(normalize_or(n, normal), 0.0);
       vertices_out[o + 1u] = out_n;
@@ -150,6 +154,6 @@ void main() {
       vertices_out[o + (HAS_NORMALS ? 2u : 1u)] = out_t;
       exponents = max(exponents, exponent_bits(out_t));
     }
-    if (has_non_finite(exponents)) report_non_finite(STATUS_VERTEX, 0xffffffffu);
   }
+  if (has_non_finite(exponents)) report_non_finite(STATUS_VERTEX, 0xffffffffu);
 }

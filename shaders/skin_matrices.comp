@@ -38,6 +38,20 @@ void main() {
     uint o = out_base + k * SKINMAT_TEXELS;
     if (DUAL_QUATERNION == 0u) {
       mat4 mt = transpose(m);
+      // SPEC 3's singularity test is made here, once per joint, not per vertex and influence: its
+      // verdict travels in the lowest mantissa bit of J3[0][0] (1 = singular), a change of at most
+      // one ulp of that element (a relative 6e-8 of a position's share). A zero or denormal value
+      // carries it as -0 (singular) or +0 instead: no texel fetch flushes those, and a zero stays
+      // zero (a zero-scale joint must add nothing to tangents either).
+      mat3 m3 = mat3(m);
+      uint bits = floatBitsToUint(mt[0].x);
+      bool tiny = (bits & 0x7f800000u) == 0u;
+      if (is_singular(m3, determinant(m3))) {
+        bits = tiny ? 0x80000000u : bits | 1u;
+      } else {
+        bits = tiny ? 0u : bits & ~1u;
+      }
+      mt[0].x = uintBitsToFloat(bits);
       skinmat_out[o] = mt[0];
       skinmat_out[o + 1u] = mt[1];
       skinmat_out[o + 2u] = mt[2];
