@@ -28,7 +28,7 @@ vec3 normalize_or(vec3 v, vec3 fallback) {
   vec3 a = abs(v);
   float largest = max(max(a.x, a.y), a.z);
   if (!(largest > 0.0)) return fallback;
-  vec3 u = v / largest;
+  vec3 u = v * (1.0 / largest);
   return u * inversesqrt(dot(u, u));
 }
 
