@@ -27,7 +27,7 @@ VkDescriptorBufferInfo whole(const vk::Buffer& b) { return {b.get(), 0, VK_WHOLE
 
 }  // namespace
 
-BaselineSkinner::BaselineSkinner(vk::Context& ctx, const SkinnedMesh& mesh) : ctx_(ctx) {
+BaselineSkinner::BaselineSkinner(vk::Context& ctx, const SkinnedMesh& mesh, uint64_t max_binding_bytes) : ctx_(ctx) {
   const size_t vertices = mesh.vertex_count();
   const uint32_t slots = mesh.influences_per_vertex;
   if (vertices == 0) throw Error("baseline skinner: mesh '" + mesh.name + "'", "no vertices");
@@ -83,7 +83,8 @@ BaselineSkinner::BaselineSkinner(vk::Context& ctx, const SkinnedMesh& mesh) : ct
 
   const uint64_t align = std::max<uint64_t>(16, ctx.properties().limits.minStorageBufferOffsetAlignment);
   instance_stride_bytes_ = align_up(uint64_t(vertex_count_) * 2 * sizeof(glm::vec4), align);
-  const uint64_t per_binding = std::min<uint64_t>(max_range / instance_stride_bytes_, kMaxGroups);
+  const uint64_t output_range = max_binding_bytes ? std::min(max_range, max_binding_bytes) : max_range;
+  const uint64_t per_binding = std::min<uint64_t>(output_range / instance_stride_bytes_, kMaxGroups);
   if (per_binding == 0) throw Error("baseline skinner: mesh '" + mesh.name + "'", "one instance's output exceeds maxStorageBufferRange");
   instances_per_binding_ = uint32_t(per_binding);
   create_pipeline();

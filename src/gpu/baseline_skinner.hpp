@@ -30,7 +30,9 @@ struct BaselineVertices {
 class BaselineSkinner {
  public:
   // The mesh must be valid (validate_mesh); a joint index outside skin_joints is an Error.
-  BaselineSkinner(vk::Context& ctx, const SkinnedMesh& mesh);
+  // max_binding_bytes: the output bytes one storage binding may cover; 0 = the device's
+  // maxStorageBufferRange. Lower values force the output split (tests, on any device).
+  BaselineSkinner(vk::Context& ctx, const SkinnedMesh& mesh, uint64_t max_binding_bytes = 0);
   ~BaselineSkinner();
   BaselineSkinner(const BaselineSkinner&) = delete;
   BaselineSkinner& operator=(const BaselineSkinner&) = delete;

@@ -58,13 +58,12 @@ TEST_F(Baseline, W1CrowdMatchesTheCpuReferenceAcrossBindings) {
   const Character w1 = make_w1_character();
   const uint32_t instances = 1024;
   const auto palettes = reference_palettes(w1.skeleton, &w1.clip, w1.mesh, instances);
-  gpu::BaselineSkinner skinner(*ctx, w1.mesh);
+  // Bindings held to lavapipe's 128 MiB, so that the output is split on every device.
+  gpu::BaselineSkinner skinner(*ctx, w1.mesh, kBinding128MiB);
   skinner.set_palettes(flatten(palettes), instances);
   EXPECT_GT(skinner.run(), 0.0);
-  // 1024 x 5000 x 32 B = 164 MB: more than one 128 MiB binding on lavapipe.
-  if (ctx->properties().limits.maxStorageBufferRange < 1024ull * 5000 * 32) {
-    EXPECT_GE(skinner.bindings(), 2u);
-  }
+  // 1024 x 5000 x 32 B = 164 MB: more than one 128 MiB binding.
+  EXPECT_GE(skinner.bindings(), 2u);
   for (uint32_t i : {0u, 1u, 511u, 838u, 839u, 1023u}) expect_matches_reference(skinner, w1.mesh, palettes, i);
 }
 
