@@ -102,8 +102,10 @@ vec4 quat_from_rotation_matrix(mat3 m) {
 // (the CPU reference applies the same rule). Such a joint adds nothing to normals.
 bool is_singular(mat3 m, float det) {
   vec3 a = max(max(abs(m[0]), abs(m[1])), abs(m[2]));
-  float largest = max(max(a.x, a.y), a.z);
-  return abs(det) <= 1e-12 * max(1.0, largest * largest * largest);
+  // max(1, L^3) = max(1, L)^3, divided out one factor at a time: L^3 would overflow float from
+  // L = 7e12 and make every large joint look singular.
+  float scale = max(1.0, max(max(a.x, a.y), a.z));
+  return abs(det) / scale / scale / scale <= 1e-12;
 }
 
 vec3 any_perpendicular(vec3 n) {

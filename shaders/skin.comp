@@ -23,11 +23,12 @@ const uint MAX_GROUPS = INFLUENCE_GROUPS == 0u ? 64u : INFLUENCE_GROUPS;
 vec4 skinmat(uint i) { return texelFetch(skinmat_in, int(i)); }
 
 // normalize(v), or `fallback` where v is zero (SPEC 3: the bind-pose normal); scaled first so that
-// a large v (a nearly singular joint's 1/det) does not overflow the squared length.
+// a large v (a nearly singular joint's 1/det) does not overflow the squared length. A NaN or Inf
+// in v stays non-finite (never replaced by the fallback), so that the frame reports it.
 vec3 normalize_or(vec3 v, vec3 fallback) {
   vec3 a = abs(v);
   float largest = max(max(a.x, a.y), a.z);
-  if (!(largest > 0.0)) return fallback;
+  if (largest == 0.0) return fallback;
   vec3 u = v * (1.0 / largest);
   return u * inversesqrt(dot(u, u));
 }

@@ -232,5 +232,37 @@ TEST_F(Degenerate, NonFiniteResultsAreAnError) {
   }
 }
 
+// Joints so large that float32 cofactors overflow (1e20 * a rotation) while positions stay
+// finite: the frame is either right (normals R n, as the CPU) or an error, never the bind-pose
+// normal passed off as a result.
+TEST_F(Degenerate, HugeJointsAreRightOrAnError) {
+  Random rng(21);
+  gpu::Evaluator& ev = make_evaluator();
+  const Skeleton s = skeleton_of({-1}, {trs({0, 0, 0}, glm::quat(1, 0, 0, 0), {1, 1, 1})});
+  const uint32_t sid = ev.add_skeleton(s);
+  SkinnedMesh m = cloud(rng, 1, 20, 1, false);
+  for (glm::vec3& p : m.positions) p *= 1e-20f;
+  const glm::mat4 r = glm::mat4_cast(glm::angleAxis(1.1f, glm::normalize(glm::vec3(1, -2, 2))));
+  m.inverse_bind = {glm::scale(glm::mat4(1.0f), glm::vec3(1e20f)) * r};
+  const uint32_t mid = ev.add_mesh(sid, m);
+  Instance inst;
+  inst.skeleton = sid;
+  inst.mesh = mid;
+  for (auto method : {gpu::SkinningMethod::LinearBlend, gpu::SkinningMethod::DualQuaternion}) {
+    gpu::FrameOptions fo;
+    fo.skinning = method;
+    const gpu::Status st = ev.evaluate(std::span(&inst, 1), fo);
+    if (!st.ok()) {
+      EXPECT_EQ(st.code, gpu::StatusCode::NonFiniteResult) << gpu::describe(st);
+      continue;
+    }
+    const gpu::SkinnedOutput out = ev.skinned_vertices(0);
+    for (size_t v = 0; v < m.vertex_count(); ++v) {
+      const glm::vec3 expected = glm::mat3(r) * m.normals[v];
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(out.normals[v][c], expected[c], 1e-4) << "vertex " << v;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace vkskin::test
