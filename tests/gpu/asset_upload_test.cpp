@@ -21,7 +21,7 @@ TEST_F(AssetUpload, ManyClipsUploadEachKeyABoundedNumberOfTimes) {
   std::vector<uint32_t> ids;
   for (int k = 0; k < 300; ++k) {
     for (JointTracks& jt : c.joints)
-      for (glm::vec3& v : jt.translation.values) v.x += 1e-4f;
+      for (size_t i = 0; i < jt.translation.values.size(); ++i) jt.translation.values[i].x += 1e-4f;
     ids.push_back(ev.add_clip(s, c));
   }
   uint64_t values = 0;
@@ -54,7 +54,7 @@ TEST_F(AssetUpload, SharedKeysAreStoredOnce) {
     jt.translation.times = rot.times;  // one sampler: one input accessor
     jt.scale = tr;
     jt.scale.times = rot.times;
-    for (glm::vec3& v : jt.scale.values) v = glm::vec3(1.0f) + v * 0.1f;
+    for (size_t i = 0; i < jt.scale.values.size(); ++i) jt.scale.values[i] = glm::vec3(1.0f) + jt.scale.values[i] * 0.1f;
   }
   const uint64_t before = ev.asset_upload_bytes();
   const uint32_t cid = ev.add_clip(s, c);
