@@ -23,7 +23,7 @@ int main(int argc, char** argv) {
     const auto start = std::chrono::steady_clock::now();
     for (int k = 0; k < k_count; ++k) {
       for (JointTracks& jt : c.joints)
-        for (glm::vec3& v : jt.translation.values) v.x += 1e-6f;
+        for (size_t i = 0; i < jt.translation.values.size(); ++i) jt.translation.values[i].x += 1e-6f;
       ev.add_clip(s, c);
     }
     const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
