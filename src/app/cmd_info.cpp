@@ -51,7 +51,8 @@ int run_info(const InfoArgs& args) {
       std::printf("  [%zu] \"%s\": %.4f s, %zu tracks, %zu keys, %s\n", c, printable(clip.name).c_str(), double(clip.duration),
                   clip.track_count(), clip.key_count(), interpolation_modes(clip).c_str());
     }
-    std::printf("skinned primitives: %zu\n", asset.meshes.size());
+    // Primitives with the same mesh and skin share one decoded mesh (SPEC 3 ignores the node).
+    std::printf("skinned primitives: %zu (%zu distinct meshes)\n", asset.primitives.size(), asset.meshes.size());
     for (size_t m = 0; m < asset.primitives.size(); ++m) {
       const io::SkinnedPrimitive& p = asset.primitives[m];
       const SkinnedMesh& mesh = asset.meshes[p.mesh_index];

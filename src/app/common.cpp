@@ -50,7 +50,7 @@ std::string file_label(const std::string& path) {
   return printable(name.empty() ? path : name);
 }
 
-int report_exception(const std::string& file) {
+int report_exception(const std::string& file, bool prefix_errors) {
   try {
     throw;
   } catch (const std::bad_alloc&) {
@@ -59,7 +59,10 @@ int report_exception(const std::string& file) {
     // Raised inside the evaluator, which does not know the file.
     return report_error(file + ": vulkan: " + e.what());
   } catch (const Error& e) {
-    return report_error(e.what());
+    // Importer errors already start with the file; the model layer and the CPU reference do not.
+    const std::string message = e.what();
+    if (!prefix_errors || message.rfind(file + ": ", 0) == 0) return report_error(message);
+    return report_error(file + ": " + message);
   } catch (const std::exception& e) {
     return report_error(file + ": internal error: " + e.what());
   } catch (...) {

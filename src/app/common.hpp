@@ -25,9 +25,10 @@ int report_error(const std::string& message);  // print_diagnostic("error", ...)
 void print_warnings(const io::Asset& asset);
 
 // Inside a catch block: prints the exception in flight as one error line and returns kExitError.
-// vkskin::Error messages already name their file; anything else is prefixed with `file`
-// (std::bad_alloc becomes "<file>: out of memory").
-int report_exception(const std::string& file);
+// Every line starts with `file` (std::bad_alloc becomes "<file>: out of memory"): importer errors
+// already do, model-layer and CPU-reference errors get it prefixed, unless prefix_errors is false
+// (errors that name their own item, such as command-line options).
+int report_exception(const std::string& file, bool prefix_errors = true);
 
 // The file as the first part of a message: its base name, printable; `""` when empty.
 std::string file_label(const std::string& path);

@@ -156,6 +156,7 @@ int main(int argc, char** argv) {
   try {
     return run(argc, argv);
   } catch (...) {
-    return report_exception("command line");
+    // Errors raised here name their own item (an option, or the file).
+    return report_exception("command line", false);
   }
 }

@@ -32,6 +32,13 @@ inline std::filesystem::path scratch_root() {
 }
 
 // A fresh, empty scratch folder for the current test.
+// A path as one shell word.
+inline std::string quote(const std::filesystem::path& p) {
+  std::string q = "'";  // not "'" + string: g++ 12 warns falsely (-Wrestrict) on that form
+  q += p.string();
+  return q + "'";
+}
+
 inline std::filesystem::path scratch_dir() {
   const testing::TestInfo* info = testing::UnitTest::GetInstance()->current_test_info();
   std::string name = std::string(info->test_suite_name()) + "_" + info->name();

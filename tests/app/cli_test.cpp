@@ -144,3 +144,26 @@ TEST(Cli, CrowdOnAFileAndOnTheCpu) {
 }
 
 }  // namespace
+
+// Two nodes with the same mesh and skin: two primitives in SPEC 4 order, one decoded mesh, and
+// identical skinned results (SPEC 3 ignores the node's own transform).
+TEST(Cli, NodesSharingAMeshAndSkinAreTwoPrimitives) {
+  const fs::path dir = scratch_dir();
+  nlohmann::json d = nlohmann::json::parse(read_text(fs::path(VKSKIN_MODELS_DIR) / "SimpleSkin.gltf"));
+  d["nodes"].push_back({{"mesh", 0}, {"skin", 0}, {"translation", {5.0, 0.0, 0.0}}});
+  d["scenes"][0]["nodes"].push_back(3);
+  const fs::path path = dir / "shared.gltf";
+  std::ofstream(path) << d.dump();
+  const CliRun info = run_vkskin("info " + quote(path));
+  ASSERT_EQ(info.status, 0) << info.err;
+  EXPECT_NE(info.out.find("skinned primitives: 2 (1 distinct meshes)"), std::string::npos) << info.out;
+  for (const char* backend : {"cpu", "gpu"}) {
+    const CliRun eval = run_vkskin("eval " + quote(path) + " --time 0.5 --backend " + backend);
+    ASSERT_EQ(eval.status, 0) << eval.err;
+    const nlohmann::json prims = nlohmann::json::parse(eval.out)["primitives"];
+    ASSERT_EQ(prims.size(), 2u);
+    EXPECT_EQ(prims[0]["node"], 0);
+    EXPECT_EQ(prims[1]["node"], 3);
+    EXPECT_EQ(prims[0]["positions"], prims[1]["positions"]) << backend;
+  }
+}
