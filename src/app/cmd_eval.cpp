@@ -3,8 +3,10 @@
 #include "app/common.hpp"
 #include "app/evaluate.hpp"
 #include "app/gpu_session.hpp"
+#include "app/layers_cli.hpp"
 #include "app/output.hpp"
 
+#include "cpu/layers.hpp"
 #include "model/error.hpp"
 
 #include <nlohmann/json.hpp>
@@ -30,14 +32,20 @@ nlohmann::ordered_json numbers(const std::vector<glm::dvec3>& v, const std::stri
   return a;
 }
 
+// layers: the "layers" echo of a stack (SPEC 9), which replaces "clip" and "clip_name".
 std::string eval_json(const io::Asset& asset, const std::string& file, std::optional<size_t> clip, double time,
-                      Backend backend, const AssetPose& pose) {
+                      Backend backend, const AssetPose& pose, const ResolvedLayers* layers = nullptr) {
   nlohmann::ordered_json j;
   j["model"] = json_text(asset.file_name);
-  j["clip"] = clip ? nlohmann::ordered_json(*clip) : nlohmann::ordered_json(nullptr);
-  // An unnamed animation has a null name, as in the glTF JSON.
-  j["clip_name"] = clip && !asset.clips[*clip].name.empty() ? nlohmann::ordered_json(json_text(asset.clips[*clip].name))
-                                                             : nlohmann::ordered_json(nullptr);
+  if (layers != nullptr) {
+    j["layers"] = layers_json(asset, *layers);
+  } else {
+    j["clip"] = clip ? nlohmann::ordered_json(*clip) : nlohmann::ordered_json(nullptr);
+    // An unnamed animation has a null name, as in the glTF JSON.
+    j["clip_name"] = clip && !asset.clips[*clip].name.empty()
+                         ? nlohmann::ordered_json(json_text(asset.clips[*clip].name))
+                         : nlohmann::ordered_json(nullptr);
+  }
   j["time"] = time;
   j["backend"] = backend == Backend::Gpu ? "gpu" : "cpu";
   nlohmann::ordered_json nodes = nlohmann::ordered_json::array();
@@ -76,10 +84,38 @@ std::string eval_json(const io::Asset& asset, const std::string& file, std::opti
   return dump_json(j, file);
 }
 
+// eval --layer: a layer stack (SPEC 9) on the CPU reference, written as eval_json writes a clip.
+int run_eval_layers(const EvalArgs& args, const std::string& file) {
+  try {
+    if (args.backend == Backend::Gpu) {
+      throw Error("--layer",
+                  "layer stacks are evaluated on the CPU backend only in this version; use --backend cpu");
+    }
+    std::optional<OutputFile> out;
+    if (args.out) out.emplace(*args.out, std::vector<std::string>{args.file});
+    io::Asset asset = io::load_model(args.file);
+    print_warnings(asset);
+    const ResolvedLayers layers = resolve_layers(asset, args.layers, args.time);
+    const cpu::LocalPose local = cpu::sample_layer_stack(asset.skeleton, asset.clips, layers.masks, layers.stack);
+    const AssetPose pose = evaluate_cpu_pose(asset, local, args.dual_quaternion);
+    const std::string json = eval_json(asset, file, std::nullopt, args.time, args.backend, pose, &layers);
+    if (out) {
+      out->write(json);
+      out->commit();
+    } else {
+      write_stdout(json);
+    }
+    return 0;
+  } catch (...) {
+    return report_exception(file);
+  }
+}
+
 }  // namespace
 
 int run_eval(const EvalArgs& args) {
   const std::string file = file_label(args.file);
+  if (!args.layers.empty()) return run_eval_layers(args, file);
   try {
     // Created first: a bad --out fails before any work, and the temporary file it holds is
     // removed when anything below fails.

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace vkskin::app {
 
@@ -26,6 +27,7 @@ int run_info(const InfoArgs& args);
 struct EvalArgs {
   std::string file;
   std::optional<std::string> clip;
+  std::vector<std::string> layers;  // --layer SPEC..., a layer stack (SPEC 9) instead of --clip
   double time = 0.0;
   Backend backend = Backend::Gpu;
   std::optional<std::string> out;  // none: stdout

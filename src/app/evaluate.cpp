@@ -8,7 +8,11 @@ namespace vkskin::app {
 AssetPose evaluate_cpu(const io::Asset& asset, std::optional<size_t> clip, double time, bool dual_quaternion,
                        const glm::dmat4& root) {
   const Clip* c = clip ? &asset.clips[*clip] : nullptr;
-  const cpu::LocalPose pose = cpu::sample_clip(asset.skeleton, c, time, WrapMode::Clamp);
+  return evaluate_cpu_pose(asset, cpu::sample_clip(asset.skeleton, c, time, WrapMode::Clamp), dual_quaternion, root);
+}
+
+AssetPose evaluate_cpu_pose(const io::Asset& asset, const cpu::LocalPose& pose, bool dual_quaternion,
+                            const glm::dmat4& root) {
   const std::vector<glm::dmat4> world = cpu::compose(asset.skeleton, pose, root);
   AssetPose out;
   for (int32_t joint : asset.joint_of_node) out.node_world.push_back(world[joint]);

@@ -2,6 +2,7 @@
 // report). Both backends answer from the same validated Asset.
 #pragma once
 
+#include "cpu/reference.hpp"
 #include "gpu/evaluator.hpp"
 #include "io/asset.hpp"
 
@@ -24,6 +25,10 @@ struct AssetPose {
 
 AssetPose evaluate_cpu(const io::Asset& asset, std::optional<size_t> clip, double time, bool dual_quaternion = false,
                        const glm::dmat4& root = glm::dmat4(1.0));
+
+// The same from a local pose already sampled (a single clip's, or a layer stack's: SPEC 9).
+AssetPose evaluate_cpu_pose(const io::Asset& asset, const cpu::LocalPose& pose, bool dual_quaternion = false,
+                            const glm::dmat4& root = glm::dmat4(1.0));
 
 // Evaluator clip ids of an asset, parallel to Asset::clips. A clip is uploaded the first time its
 // id is asked for, so that a command using one clip of a file with K clips uploads one (SPEC 8:

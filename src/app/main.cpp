@@ -55,7 +55,14 @@ int run(int argc, char** argv) {
   EvalArgs eval;
   CLI::App* eval_cmd = app.add_subcommand("eval", "One pose of a file as JSON (SPEC section 4)");
   eval_cmd->add_option("FILE", eval.file, "glTF (.gltf/.glb) or BVH file")->required();
-  eval_cmd->add_option("--clip", eval.clip, "Animation index or name (default 0)");
+  CLI::Option* clip_opt = eval_cmd->add_option("--clip", eval.clip, "Animation index or name (default 0)");
+  eval_cmd
+      ->add_option("--layer", eval.layers,
+                   "A layer of a pose stack (SPEC 9), repeatable, at most 8: CLIP[@TIME][*WEIGHT][+additive][~MASKJOINT] "
+                   "(TIME defaults to --time, WEIGHT to 1; ~MASKJOINT: that joint's subtree only). Evaluated on "
+                   "--backend cpu only in this version; the GPU backend comes later")
+      ->allow_extra_args(false)
+      ->excludes(clip_opt);
   eval_cmd->add_option("--time", numbers.time, "Time in seconds (clamped to the clip)")->required()->allow_extra_args(false);
   eval_cmd->add_option("--backend", eval.backend, "cpu or gpu (default gpu)")
       ->transform(CLI::CheckedTransformer(kBackends, CLI::ignore_case));

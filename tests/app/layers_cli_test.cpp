@@ -1,0 +1,84 @@
+// `vkskin eval --layer SPEC` (SPEC 9): syntax, the echo, and one error line per bad input.
+#include "cli.hpp"
+
+using namespace vkskin::cli_test;
+
+namespace {
+
+CliRun eval_layers(const std::string& layers, const std::string& rest = " --time 0.3 --backend cpu") {
+  return run_vkskin("eval " + model("Fox.glb") + " " + layers + rest);
+}
+
+TEST(LayersCli, EchoesTheParsedStackInsteadOfClip) {
+  const CliRun run = eval_layers("--layer 'Walk@0.25*0.5' --layer '2*0.75+additive~b_Neck_04' --layer Survey");
+  ASSERT_EQ(run.status, 0) << run.err;
+  const nlohmann::ordered_json j = nlohmann::ordered_json::parse(run.out);
+  EXPECT_FALSE(j.contains("clip"));
+  EXPECT_FALSE(j.contains("clip_name"));
+  const nlohmann::ordered_json want = nlohmann::ordered_json::parse(R"([
+    {"clip": 1, "clip_name": "Walk", "time": 0.25, "weight": 0.5, "mode": "normal", "mask": null},
+    {"clip": 2, "clip_name": "Run", "time": 0.3, "weight": 0.75, "mode": "additive", "mask": "b_Neck_04"},
+    {"clip": 0, "clip_name": "Survey", "time": 0.3, "weight": 1.0, "mode": "normal", "mask": null}])");
+  EXPECT_EQ(j.at("layers"), want);
+  // Key order: "layers" where "clip" was (SPEC 4).
+  std::vector<std::string> keys;
+  for (const auto& [key, value] : j.items()) keys.push_back(key);
+  EXPECT_EQ(keys, (std::vector<std::string>{"model", "layers", "time", "backend", "nodes", "primitives"}));
+}
+
+TEST(LayersCli, ExponentSignsAndNegativeTimes) {
+  const CliRun run = eval_layers("--layer 'Walk@-2.5e-1*5e-1' --layer 'Run@1e+0'");
+  ASSERT_EQ(run.status, 0) << run.err;
+  const nlohmann::json j = nlohmann::json::parse(run.out);
+  EXPECT_EQ(j["layers"][0]["time"].get<double>(), -0.25);
+  EXPECT_EQ(j["layers"][0]["weight"].get<double>(), 0.5);
+  EXPECT_EQ(j["layers"][1]["time"].get<double>(), 1.0);
+}
+
+TEST(LayersCli, BadSpecsAreOneErrorLine) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"'Walk*1.5'", "--layer 'Walk*1.5': weight: 1.5 is not a finite number in [0, 1]"},
+      {"'Walk*-0.1'", "--layer 'Walk*-0.1': weight"},
+      {"'Walk*nan'", "--layer 'Walk*nan': WEIGHT 'nan': not a finite number"},
+      {"'Walk*inf'", "--layer 'Walk*inf': WEIGHT"},
+      {"'Walk@0x1'", "--layer 'Walk@0x1': TIME '0x1': hexadecimal"},
+      {"'Walk@'", "--layer 'Walk@': TIME '': empty"},
+      {"'Walk@1s'", "--layer 'Walk@1s': TIME '1s': trailing characters"},
+      {"'@1'", "--layer '@1': empty CLIP"},
+      {"''", "--layer '': empty CLIP"},
+      {"'Walk+add'", "--layer 'Walk+add': unknown mode '+add'"},
+      {"'Walk~'", "--layer 'Walk~': empty MASKJOINT"},
+      {"'Walk~b_Nope'", "--layer 'Walk~b_Nope': MASKJOINT 'b_Nope': no joint has that name"},
+      {"'Walk*0.5@1'", "--layer 'Walk*0.5@1': @TIME repeated or out of order"},
+      {"'Walk@1@2'", "--layer 'Walk@1@2': @TIME repeated or out of order"},
+      {"'Walk+additive*0.5'", "--layer 'Walk+additive*0.5': unknown mode '+additive*0.5'"},
+      {"Jump", "--layer 'Jump': CLIP 'Jump': no animation has that name"},
+      {"3", "--layer '3': CLIP 3: no such animation (the file has 3 animations)"},
+      {"01", "--layer '01': CLIP '01': leading zeros are not accepted"},
+  };
+  for (const auto& [spec, message] : cases) {
+    SCOPED_TRACE(spec);
+    expect_one_error(eval_layers("--layer " + spec), "error: Fox.glb: " + message);
+  }
+  std::string nine;
+  for (int k = 0; k < 9; ++k) nine += " --layer Walk*0.1";
+  expect_one_error(eval_layers(nine), "error: Fox.glb: --layer: 9 layers; at most 8 are supported");
+  std::string eight;
+  for (int k = 0; k < 8; ++k) eight += " --layer Walk*0.1";
+  EXPECT_EQ(eval_layers(eight).status, 0);
+  expect_one_error(eval_layers("--layer Walk --clip Walk"), "--clip excludes --layer");
+}
+
+TEST(LayersCli, GpuBackendIsRefusedForNow) {
+  const std::string message =
+      "error: Fox.glb: --layer: layer stacks are evaluated on the CPU backend only in this version; use --backend cpu";
+  expect_one_error(eval_layers("--layer Walk", " --time 0.3"), message);
+  expect_one_error(eval_layers("--layer Walk", " --time 0.3 --backend gpu"), message);
+}
+
+TEST(LayersCli, AFileWithoutAnimationHasNoClipToLayer) {
+  expect_one_error(run_vkskin("eval " + model("quad_skin.glb") + " --layer 0 --time 0 --backend cpu"),
+                   "--layer '0': CLIP 0: no such animation (the file has 0 animations)");
+}
+
+}  // namespace

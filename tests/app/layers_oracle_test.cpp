@@ -1,0 +1,153 @@
+// `vkskin eval --layer ... --backend cpu` (SPEC 9) against the independent float64 results in
+// data/oracle/layers (see data/oracle/README.md): node world matrices and skinned positions of
+// Fox.glb for 15 layer stacks, and the "layers" echo of each.
+#include "cli.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+
+using namespace vkskin::cli_test;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path oracle(const std::string& rel) { return fs::path(VKSKIN_ORACLE_DIR) / rel; }
+
+std::vector<float> read_floats(const fs::path& path) {
+  const std::string bytes = read_text(path);
+  std::vector<float> f(bytes.size() / 4);
+  std::memcpy(f.data(), bytes.data(), f.size() * 4);
+  return f;
+}
+
+const float* record(const std::vector<float>& data, const nlohmann::json& r, size_t count) {
+  const size_t offset = r.at("offset").get<size_t>() / 4;
+  EXPECT_EQ(r.at("count").get<size_t>(), count);
+  if (offset + count > data.size()) throw std::runtime_error("oracle record out of range");
+  return data.data() + offset;
+}
+
+// Measured with this test's own report (README, "Layered poses"): the worst case over the 15 stacks
+// was 6.3e-8 relative (3x3 parts, single_full_weight), 2.1e-8 x model size (translations,
+// additive_masked_spine) and 2.8e-8 x model size (positions, additive_masked_spine): the float32
+// rounding of the expected data. The limits are about 10x that, far inside the oracle's tolerances
+// (1e-4 for each).
+constexpr double kMatrixLimit = 7e-7;       // 3x3 part, relative to the node's own scale
+constexpr double kTranslationLimit = 2e-7;  // x model size
+constexpr double kPositionLimit = 3e-7;     // x model size
+
+TEST(LayersOracle, FoxStacksMatchTheIndependentReference) {
+  const nlohmann::json manifest = nlohmann::json::parse(read_text(oracle("layers/Fox/manifest.json")));
+  const std::vector<float> data = read_floats(oracle("layers/Fox/data.bin"));
+  const size_t nodes = manifest.at("node_count");
+  const double diag = manifest.at("model_size_bbox_diag");
+  ASSERT_EQ(manifest.at("cases").size(), 15u);
+  double worst_matrix = 0.0, worst_translation = 0.0, worst_position = 0.0;
+  for (const nlohmann::json& c : manifest.at("cases")) {
+    const std::string name = c.at("name");
+    SCOPED_TRACE(name);
+    std::string args = "eval " + model("Fox.glb") + " --backend cpu";
+    for (const nlohmann::json& a : c.at("args")) {
+      args += ' ';  // not " " + string: g++ 12 warns falsely (-Wrestrict) on that form
+      args += quote(a.get<std::string>());
+    }
+    const CliRun run = run_vkskin(args);
+    ASSERT_EQ(run.status, 0) << run.err;
+    const nlohmann::json j = nlohmann::json::parse(run.out);
+    EXPECT_FALSE(j.contains("clip"));
+    EXPECT_FALSE(j.contains("clip_name"));
+    EXPECT_EQ(j.at("time").get<double>(), c.at("time").get<double>());
+    // The echo of the stack.
+    const nlohmann::json& layers = j.at("layers");
+    ASSERT_EQ(layers.size(), c.at("layers").size());
+    for (size_t k = 0; k < layers.size(); ++k) {
+      const nlohmann::json& want = c["layers"][k];
+      EXPECT_EQ(layers[k].at("clip"), want.at("clip"));
+      EXPECT_EQ(layers[k].at("clip_name"), want.at("clip_name"));
+      EXPECT_EQ(layers[k].at("time").get<double>(), want.at("time").get<double>());
+      EXPECT_EQ(layers[k].at("weight").get<double>(), want.at("weight").get<double>());
+      EXPECT_EQ(layers[k].at("mode"), want.at("mode"));
+      EXPECT_EQ(layers[k].at("mask"), want.at("mask_joint"));
+    }
+
+    ASSERT_EQ(j.at("nodes").size(), nodes);
+    const float* world = record(data, c.at("node_world"), nodes * 16);
+    double matrix_error = 0.0, translation_error = 0.0;
+    for (size_t n = 0; n < nodes; ++n) {
+      const nlohmann::json& m = j["nodes"][n]["world"];
+      // The node's own scale: its largest expected column length.
+      double scale = 0.0;
+      for (size_t col = 0; col < 3; ++col) {
+        double len2 = 0.0;
+        for (size_t row = 0; row < 3; ++row) len2 += double(world[n * 16 + 4 * col + row]) * world[n * 16 + 4 * col + row];
+        scale = std::max(scale, std::sqrt(len2));
+      }
+      double d3 = 0.0, dt = 0.0;
+      for (size_t col = 0; col < 4; ++col) {
+        for (size_t row = 0; row < 4; ++row) {
+          const double d = std::abs(m[4 * col + row].get<double>() - world[n * 16 + 4 * col + row]);
+          (col < 3 && row < 3 ? d3 : dt) = std::max(col < 3 && row < 3 ? d3 : dt, d);
+        }
+      }
+      matrix_error = std::max(matrix_error, d3 / std::max(scale, 1e-30));
+      translation_error = std::max(translation_error, dt / diag);
+    }
+    const nlohmann::json& prims = j.at("primitives");
+    ASSERT_EQ(prims.size(), c.at("positions").size());
+    double position_error = 0.0;
+    for (size_t p = 0; p < prims.size(); ++p) {
+      const size_t count = prims[p].at("positions").size();
+      const float* pos = record(data, c.at("positions")[p], count);
+      for (size_t v = 0; v < count / 3; ++v) {
+        double d2 = 0.0;
+        for (size_t k = 0; k < 3; ++k) {
+          const double d = prims[p]["positions"][3 * v + k].get<double>() - pos[3 * v + k];
+          d2 += d * d;
+        }
+        position_error = std::max(position_error, std::sqrt(d2) / diag);
+      }
+      // Fox has no NORMAL: the oracle records null and so does eval.
+      if (c.at("normals")[p].is_null()) {
+        EXPECT_TRUE(prims[p].at("normals").is_null());
+      } else {
+        const float* nrm = record(data, c.at("normals")[p], count);
+        double normal_error = 0.0;
+        for (size_t k = 0; k < count; ++k) {
+          normal_error = std::max(normal_error, std::abs(prims[p]["normals"][k].get<double>() - nrm[k]));
+        }
+        EXPECT_LE(normal_error, 1e-4);
+      }
+    }
+    std::printf("[ layers ] %-28s 3x3 %.2e  translation %.2e  positions %.2e (relative)\n", name.c_str(), matrix_error,
+                translation_error, position_error);
+    EXPECT_LE(matrix_error, kMatrixLimit);
+    EXPECT_LE(translation_error, kTranslationLimit);
+    EXPECT_LE(position_error, kPositionLimit);
+    worst_matrix = std::max(worst_matrix, matrix_error);
+    worst_translation = std::max(worst_translation, translation_error);
+    worst_position = std::max(worst_position, position_error);
+  }
+  std::printf("[ layers ] worst: 3x3 %.2e  translation %.2e  positions %.2e\n", worst_matrix, worst_translation,
+              worst_position);
+}
+
+// A one-layer stack (weight 1, no mask) is --clip, bit for bit (SPEC 9): the same printed numbers.
+TEST(LayersOracle, OneLayerIsTheClipBitForBit) {
+  for (const char* clip : {"0", "Walk", "Run"}) {
+    for (const char* time : {"-0.2", "0.3", "0.77", "9"}) {
+      SCOPED_TRACE(std::string(clip) + " " + time);
+      const std::string tail = std::string(" --time ") + time + " --backend cpu";
+      const CliRun layered = run_vkskin("eval " + model("Fox.glb") + " --layer " + clip + tail);
+      const CliRun single = run_vkskin("eval " + model("Fox.glb") + " --clip " + clip + tail);
+      ASSERT_EQ(layered.status, 0) << layered.err;
+      ASSERT_EQ(single.status, 0) << single.err;
+      nlohmann::ordered_json a = nlohmann::ordered_json::parse(layered.out);
+      nlohmann::ordered_json b = nlohmann::ordered_json::parse(single.out);
+      EXPECT_EQ(a.at("nodes").dump(), b.at("nodes").dump());
+      EXPECT_EQ(a.at("primitives").dump(), b.at("primitives").dump());
+    }
+  }
+}
+
+}  // namespace
