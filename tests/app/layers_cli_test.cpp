@@ -1,6 +1,9 @@
 // `vkskin eval --layer SPEC` (SPEC 9): syntax, the echo, and one error line per bad input.
 #include "cli.hpp"
 
+#include <array>
+#include <sstream>
+
 using namespace vkskin::cli_test;
 
 namespace {
@@ -74,6 +77,59 @@ TEST(LayersCli, GpuBackendIsRefusedForNow) {
       "error: Fox.glb: --layer: layer stacks are evaluated on the CPU backend only in this version; use --backend cpu";
   expect_one_error(eval_layers("--layer Walk", " --time 0.3"), message);
   expect_one_error(eval_layers("--layer Walk", " --time 0.3 --backend gpu"), message);
+}
+
+// SPEC 9: a BVH skeleton's rest pose is T(OFFSET) with identity rotation. A stack of weight 0 is
+// the rest alone: every joint's world matrix is the sum of the OFFSETs down to it, no rotation.
+TEST(LayersCli, BvhRestIsOffsetsWithoutRotation) {
+  // The file's joints (End Sites excluded) in order, with their parents and OFFSETs.
+  std::istringstream bvh(read_text(std::string(VKSKIN_MODELS_DIR) + "/test_mocapbank.bvh"));
+  std::vector<int> parents;
+  std::vector<std::array<double, 3>> offsets;
+  std::vector<int> open;  // the joint of each open brace, -1 for an End Site
+  bool end_site = false;
+  for (std::string word; bvh >> word && word != "MOTION";) {
+    if (word == "ROOT" || word == "JOINT") {
+      end_site = false;
+      bvh >> word;
+    } else if (word == "End") {
+      end_site = true;
+    } else if (word == "{") {
+      open.push_back(end_site ? -1 : int(parents.size()));
+      if (!end_site) {
+        int parent = -1;
+        for (size_t k = open.size() - 1; k-- > 0;) {
+          if (open[k] >= 0) {
+            parent = open[k];
+            break;
+          }
+        }
+        parents.push_back(parent);
+        offsets.push_back({});
+      }
+    } else if (word == "}") {
+      open.pop_back();
+      end_site = false;
+    } else if (word == "OFFSET") {
+      std::array<double, 3> o{};
+      bvh >> o[0] >> o[1] >> o[2];
+      if (!end_site) offsets.back() = o;
+    }
+  }
+  ASSERT_EQ(parents.size(), 19u);
+  const CliRun run = run_vkskin("eval " + model("test_mocapbank.bvh") + " --layer 0@1.5*0 --time 0 --backend cpu");
+  ASSERT_EQ(run.status, 0) << run.err;
+  const nlohmann::json j = nlohmann::json::parse(run.out);
+  ASSERT_EQ(j.at("nodes").size(), parents.size());
+  std::vector<std::array<double, 3>> world(parents.size());
+  for (size_t n = 0; n < parents.size(); ++n) {
+    const nlohmann::json& m = j["nodes"][n]["world"];
+    for (int c = 0; c < 3; ++c) {
+      world[n][c] = (parents[n] >= 0 ? world[parents[n]][c] : 0.0) + double(float(offsets[n][c]));
+      EXPECT_NEAR(m[12 + c].get<double>(), world[n][c], 1e-9) << "node " << n;
+      for (int r = 0; r < 3; ++r) EXPECT_EQ(m[4 * c + r].get<double>(), c == r ? 1.0 : 0.0) << "node " << n;
+    }
+  }
 }
 
 TEST(LayersCli, AFileWithoutAnimationHasNoClipToLayer) {
