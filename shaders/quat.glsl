@@ -98,6 +98,17 @@ vec4 quat_from_rotation_matrix(mat3 m) {
   return normalize(q);
 }
 
+// The CPU reference's canonical sign (cpu::kCanonicalSignComponent, reference.hpp): the first of
+// w, x, y, z with |component| > 1e-4 is made positive. Only hemisphere ties depend on it.
+vec4 canonical_sign(vec4 q) {
+  float c = abs(q.w) > 1e-4 ? q.w : (abs(q.x) > 1e-4 ? q.x : (abs(q.y) > 1e-4 ? q.y : q.z));
+  return c < 0.0 ? -q : q;
+}
+
+// The hemisphere rule of dual quaternion skinning (cpu::kHemisphereTie): a term is flipped when
+// dot(pivot, q) < -1e-5; rotations 180 degrees apart are a tie and keep their canonical sign.
+float hemisphere_sign(vec4 pivot, vec4 q) { return dot(pivot, q) < -1e-5 ? -1.0 : 1.0; }
+
 // SPEC 3's singular joint: |det(J3)| <= 1e-12 * max(1, |J3|^3), |J3| the largest absolute element
 // (the CPU reference applies the same rule). Such a joint adds nothing to normals.
 bool is_singular(mat3 m, float det) {
@@ -115,31 +126,79 @@ vec3 any_perpendicular(vec3 n) {
   return normalize(cross(n, e));
 }
 
-// A proper rotation from m's columns (orthonormalize_gram_schmidt of math/rotation.cpp): identity
-// when the first column vanishes, any perpendicular when the second is parallel to it.
-mat3 orthonormalize_gram_schmidt(mat3 m) {
-  float l0 = length(m[0]);
-  if (!(l0 > 0.0)) return mat3(1.0);
-  vec3 c0 = m[0] / l0;
-  vec3 c1 = m[1];
-  c1 -= c0 * dot(c0, c1);
-  c1 -= c0 * dot(c0, c1);
-  float l1 = length(c1);
-  c1 = l1 > 1.9073486e-6 * length(m[1]) ? c1 / l1 : any_perpendicular(c0);  // 16 float epsilons
-  return mat3(c0, c1, cross(c0, c1));
+// One Jacobi rotation of columns p and q (and of V's): Rutishauser's stable form, as
+// math/rotation.cpp's polar_from_svd; skipped when the columns are already orthogonal.
+void jacobi_pair(inout vec3 ap, inout vec3 aq, inout vec3 vp, inout vec3 vq, inout bool rotated) {
+  float alpha = dot(ap, ap), beta = dot(aq, aq), gamma = dot(ap, aq);
+  if (!(abs(gamma) > 1.1920929e-7 * sqrt(alpha * beta))) return;
+  rotated = true;
+  float zeta = (beta - alpha) / (2.0 * gamma);
+  float t = (zeta >= 0.0 ? 1.0 : -1.0) / (abs(zeta) + sqrt(1.0 + zeta * zeta));
+  float c = inversesqrt(1.0 + t * t);
+  float sn = c * t;
+  vec3 p = ap, q = aq, x = vp, y = vq;
+  ap = p * c - q * sn;
+  aq = p * sn + q * c;
+  vp = x * c - y * sn;
+  vq = x * sn + y * c;
+}
+
+void swap_columns(inout vec3 a, inout vec3 b, inout vec3 va, inout vec3 vb, inout float sa, inout float sb) {
+  if (sa < sb) {
+    vec3 t = a; a = b; b = t;
+    t = va; va = vb; vb = t;
+    float f = sa; sa = sb; sb = f;
+  }
+}
+
+// math::nearest_rotation_decompose in float (one-sided Jacobi SVD m = U diag(s) V^T, U proper):
+// rotation = U diag(1, 1, det V) V^T, the nearest proper rotation, for SPEC 3's singular joints
+// (no mirror rule: their determinant counts as zero). m is first divided by its largest element so
+// that no squared norm overflows. At most 12 sweeps (3 column pairs each, unrolled): cyclic
+// Jacobi converges quadratically, 3x3 float in 4 to 6.
+mat3 nearest_rotation(mat3 m) {
+  vec3 e = max(max(abs(m[0]), abs(m[1])), abs(m[2]));
+  float largest = max(max(e.x, e.y), e.z);
+  if (!(largest > 0.0)) return mat3(1.0);
+  vec3 a0 = m[0] / largest, a1 = m[1] / largest, a2 = m[2] / largest;
+  vec3 v0 = vec3(1.0, 0.0, 0.0), v1 = vec3(0.0, 1.0, 0.0), v2 = vec3(0.0, 0.0, 1.0);
+  for (int sweep = 0; sweep < 12; ++sweep) {
+    bool rotated = false;
+    jacobi_pair(a0, a1, v0, v1, rotated);
+    jacobi_pair(a0, a2, v0, v2, rotated);
+    jacobi_pair(a1, a2, v1, v2, rotated);
+    if (!rotated) break;
+  }
+  float s0 = length(a0), s1 = length(a1), s2 = length(a2);
+  // Decreasing singular values (a sorting network of three compare-swaps).
+  swap_columns(a0, a1, v0, v1, s0, s1);
+  swap_columns(a1, a2, v1, v2, s1, s2);
+  swap_columns(a0, a1, v0, v1, s0, s1);
+  mat3 u = mat3(1.0);
+  if (s0 > 0.0) {
+    u[0] = a0 / s0;
+    vec3 u1 = s1 > 1.9073486e-6 * s0 ? a1 / s1 : any_perpendicular(u[0]);  // 16 float epsilons
+    u[1] = normalize(u1 - u[0] * dot(u[0], u1));
+    u[2] = cross(u[0], u[1]);
+  }
+  mat3 v = mat3(v0, v1, v2);
+  if (determinant(v) < 0.0) u[2] = -u[2];
+  return u * transpose(v);
 }
 
 // Polar decomposition m = rotation * stretch with rotation proper (det +1), by the scaled Newton
 // iteration Q <- (g Q + Q^-T / g) / 2 (Higham); converges quadratically from m. As
 // math::polar_decompose and SPEC 3: a mirrored m (det < 0) has an orthogonal factor Q with
-// det Q = -1, used as (-Q)(-S); a singular m (no inverse to iterate with) takes the Gram-Schmidt
-// rotation of its columns and stretch = rotation^T m, so that m = rotation * stretch still holds.
-// The loop runs at most 20 times (its share of the kernel's loop budget, see common.glsl).
+// det Q = -1, used as (-Q)(-S); a singular m (SPEC 3's test, as cpu::skin_dual_quaternion) takes
+// the nearest proper rotation (nearest_rotation, math::nearest_rotation_decompose) and stretch =
+// sym(rotation^T m), so that m = rotation * stretch still holds. Either branch runs at most 20 loop
+// iterations (its share of the kernel's loop budget, see common.glsl).
 void polar_decompose(mat3 m, out mat3 rotation, out mat3 stretch) {
   float det = determinant(m);
   if (is_singular(m, det)) {
-    rotation = orthonormalize_gram_schmidt(m);
+    rotation = nearest_rotation(m);
     stretch = transpose(rotation) * m;
+    stretch = 0.5 * (stretch + transpose(stretch));
     return;
   }
   mat3 q = m;

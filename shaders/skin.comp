@@ -33,6 +33,38 @@ vec3 normalize_or(vec3 v, vec3 fallback) {
   return u * inversesqrt(dot(u, u));
 }
 
+float max_abs(vec3 v) {
+  vec3 a = abs(v);
+  return max(max(a.x, a.y), a.z);
+}
+float max_abs(mat3 m) { return max_abs(max(max(abs(m[0]), abs(m[1])), abs(m[2]))); }
+mat3 cofactor(mat3 m) { return mat3(cross(m[1], m[2]), cross(m[2], m[0]), cross(m[0], m[1])); }
+
+// The CPU reference's zero tests of a blended direction (cpu::finish_direction, reference.hpp) in
+// float. The reference counts a sum of regular terms as zero at length <= 1e-12 * scale and the
+// fallback cofactor(B) n (B t) at <= 1e-12 * |B|^2 |n| (|B| |t|); 1e-12 is ~4500 double ulps.
+// Float sums carry rounding noise of a few float ulps (2^-23) of those scales, so here the
+// threshold is FLOAT_ZERO = 1e-5 (~84 float ulps) of the same scales, max-abs norms throughout.
+// Between the two thresholds a float result's direction is rounding noise anyway: there CPU and
+// GPU may differ (README, "Singular joints"). Comparisons are written so that NaN and Inf count
+// as non-zero and reach the frame's non-finite report instead of a substituted bind direction.
+const float FLOAT_ZERO = 1e-5;
+bool counts_as_zero(vec3 v, float scale) { return max_abs(v) <= FLOAT_ZERO * scale; }
+// fallback's zero test relative to |B|^power |d|, divided out one factor at a time (|B|^2 can
+// overflow where the fallback itself is finite).
+bool fallback_is_zero(vec3 f, float b_max, bool squared, vec3 bind) {
+  if (b_max == 0.0) return true;
+  float x = max_abs(f) / b_max;
+  if (squared) x /= b_max;
+  return x <= FLOAT_ZERO * max_abs(bind);
+}
+// The direction to normalize: the regular sum, else the fallback, else zero (normalize_or then
+// takes the bind direction).
+vec3 finish_direction(vec3 regular, float scale, vec3 fallback, float b_max, bool squared, vec3 bind) {
+  if (!counts_as_zero(regular, scale)) return regular;
+  return fallback_is_zero(fallback, b_max, squared, bind) ? vec3(0.0) : fallback;
+}
+
 void main() {
   uint c = (pc.group_base + gl_WorkGroupID.y) * CHUNK_TEXELS;
   uint v = gl_GlobalInvocationID.x;
@@ -63,9 +95,13 @@ void main() {
     vec4 b0 = vec4(0.0), b1 = vec4(0.0), b2 = vec4(0.0);
     mat3 s3 = mat3(0.0), s3_regular = mat3(0.0);
     bool have_pivot = false;
-    // SPEC 3: singular joints add nothing to normals; a vertex with no regular influence of
-    // non-zero weight falls back to the cofactor of its blended matrix.
-    bool have_regular = false;
+    // SPEC 3 as the CPU reference: singular joints add nothing to normals or tangents; a vertex
+    // whose regular terms are absent or cancel falls back to the cofactor of its blended matrix
+    // (B t for tangents), then to the bind direction.
+    bool have_regular = false, any_singular = false;
+    float n_scale = 0.0, t_scale = 0.0;
+    // Dual quaternions: the regular influences' own blend (pivot: the first of them), for M_n.
+    vec4 real_regular = vec4(0.0), pivot_regular = vec4(0.0);
     for (uint g = 0u; g < MAX_GROUPS; ++g) {
       if (g >= groups) break;
       uvec4 joints = g == 0u ? joints0 : texelFetch(influence_joints, int(ibase + g));
@@ -82,47 +118,60 @@ void main() {
           b0 += w * r0;
           b1 += w * r1;
           b2 += w * r2;
+          // skin_matrices.comp marks singular joints in the lowest mantissa bit of J3[0][0]
+          // (-0 where that element is zero): one test per influence instead of SPEC 3's.
+          uint mark = floatBitsToUint(r0.x);
+          bool regular = w != 0.0 && (mark & 1u) == 0u && mark != 0x80000000u;
+          have_regular = have_regular || regular;
           if (HAS_NORMALS) {
             // SPEC 3 normal matrix inverse(J3)^T = cofactor(J3) / det(J3), from the rows of J3.
             vec3 c0 = cross(r1.xyz, r2.xyz), c1 = cross(r2.xyz, r0.xyz), c2 = cross(r0.xyz, r1.xyz);
             float det = dot(r0.xyz, c0);
-            // skin_matrices.comp marks singular joints in the lowest mantissa bit of J3[0][0]
-            // (-0 where that element is zero): one test per influence instead of SPEC 3's.
-            uint mark = floatBitsToUint(r0.x);
-            bool regular = w != 0.0 && (mark & 1u) == 0u && mark != 0x80000000u;
-            have_regular = have_regular || regular;
             float f = regular ? w / det : 0.0;
             n += f * vec3(dot(c0, normal), dot(c1, normal), dot(c2, normal));
+            n_scale += abs(f) * max_abs(max(max(abs(c0), abs(c1)), abs(c2)));
           }
-          if (HAS_TANGENTS) t += w * vec3(dot(r0.xyz, tangent.xyz), dot(r1.xyz, tangent.xyz), dot(r2.xyz, tangent.xyz));
+          if (HAS_TANGENTS) {
+            float wt = regular ? w : 0.0;
+            t += wt * vec3(dot(r0.xyz, tangent.xyz), dot(r1.xyz, tangent.xyz), dot(r2.xyz, tangent.xyz));
+            t_scale += wt * max_abs(max(max(abs(r0.xyz), abs(r1.xyz)), abs(r2.xyz)));
+          }
         } else {
           vec4 r = skinmat(m);
           // The pivot is the first influence with weight (as the CPU reference), chosen without branches.
           bool take = !have_pivot && w != 0.0;
           pivot = take ? r : pivot;
           have_pivot = have_pivot || take;
-          // Blend in the pivot's hemisphere so that q and -q do not cancel.
-          float ws = dot(pivot, r) < 0.0 ? -w : w;
+          // Blend in the pivot's hemisphere so that q and -q do not cancel (ties: quat.glsl).
+          float ws = hemisphere_sign(pivot, r) * w;
           real += ws * r;
           dual += ws * skinmat(m + 1u);
           vec4 st0 = skinmat(m + 2u);
           mat3 stretch = mat3(st0.xyz, skinmat(m + 3u).xyz, skinmat(m + 4u).xyz);
           s3 += w * stretch;
-          if (HAS_NORMALS) {
+          if (HAS_NORMALS || HAS_TANGENTS) {
             // skin_matrices.comp marks singular joints in the first stretch column's w.
             bool regular = w != 0.0 && st0.w == 0.0;
+            any_singular = any_singular || (w != 0.0 && st0.w != 0.0);
+            bool take_regular = regular && !have_regular;
+            pivot_regular = take_regular ? r : pivot_regular;
             have_regular = have_regular || regular;
-            s3_regular += (regular ? w : 0.0) * stretch;
+            float wr = regular ? w : 0.0;
+            real_regular += hemisphere_sign(pivot_regular, r) * wr * r;
+            s3_regular += wr * stretch;
           }
         }
       }
     }
     if (DUAL_QUATERNION == 0u) {
       p = vec3(dot(b0, position), dot(b1, position), dot(b2, position));
-      if (HAS_NORMALS && !have_regular) {
-        vec3 c0 = cross(b1.xyz, b2.xyz), c1 = cross(b2.xyz, b0.xyz), c2 = cross(b0.xyz, b1.xyz);
-        n = vec3(dot(c0, normal), dot(c1, normal), dot(c2, normal));
+      mat3 b = transpose(mat3(b0.xyz, b1.xyz, b2.xyz));  // sum_i w_i J3_i (rows b0..b2)
+      float b_max = max_abs(b);
+      if (HAS_NORMALS) {
+        vec3 f = counts_as_zero(n, n_scale * max_abs(normal)) ? cofactor(b) * normal : vec3(0.0);
+        n = finish_direction(n, n_scale * max_abs(normal), f, b_max, true, normal);
       }
+      if (HAS_TANGENTS) t = finish_direction(t, t_scale * max_abs(tangent.xyz), b * tangent.xyz, b_max, false, tangent.xyz);
     }
     if (DUAL_QUATERNION != 0u) {
       float norm = length(real);
@@ -131,15 +180,36 @@ void main() {
       vec3 translation = 2.0 * quat_mul(dual, quat_conjugate(real)).xyz;
       mat3 rotation = mat3_cast(real);
       p = rotation * (s3 * position.xyz) + translation;
-      if (HAS_NORMALS) {
-        // inverse(S)^T n in the direction of cofactor(S) n * sign(det S): finite where S is
-        // singular (the no-regular-influence fallback, or stretches that cancel).
-        mat3 sn = have_regular ? s3_regular : s3;
-        mat3 cof = mat3(cross(sn[1], sn[2]), cross(sn[2], sn[0]), cross(sn[0], sn[1]));
-        float det = dot(sn[0], cof[0]);
-        n = rotation * (cof * normal) * (det < 0.0 ? -1.0 : 1.0);
+      if (HAS_NORMALS || HAS_TANGENTS) {
+        // As cpu::skin_dual_quaternion: M_n = R_n S_n from the regular influences (all of them
+        // when none is singular); normal = inverse(M_n)^T n in the direction of
+        // cofactor(M_n) n * sign(det M_n), tangent = M_n t. Where no influence is regular or M_n
+        // is singular, the linear blend's fallback: cofactor(B) n (B t), B = sum_i w_i J3_i with
+        // J3_i = R_i S_i, then the bind direction.
+        mat3 m_n = any_singular ? mat3_cast(real_regular / length(real_regular)) * s3_regular : rotation * s3;
+        float det_n = determinant(m_n);
+        bool use_mn = have_regular && !is_singular(m_n, det_n);
+        vec3 nd = use_mn ? cofactor(m_n) * normal * (det_n < 0.0 ? -1.0 : 1.0) : vec3(0.0);
+        vec3 td = use_mn ? m_n * tangent.xyz : vec3(0.0);
+        if (!use_mn) {
+          mat3 b = mat3(0.0);
+          for (uint g = 0u; g < MAX_GROUPS; ++g) {
+            if (g >= groups) break;
+            uvec4 joints = g == 0u ? joints0 : texelFetch(influence_joints, int(ibase + g));
+            vec4 weights = g == 0u ? weights0 : texelFetch(influence_weights, int(ibase + g));
+            for (int s = 0; s < 4; ++s) {
+              uint m = base + joints[s] * SKINMAT_TEXELS;
+              mat3 stretch = mat3(skinmat(m + 2u).xyz, skinmat(m + 3u).xyz, skinmat(m + 4u).xyz);
+              b += weights[s] * (mat3_cast(skinmat(m)) * stretch);
+            }
+          }
+          float b_max = max_abs(b);
+          nd = fallback_is_zero(cofactor(b) * normal, b_max, true, normal) ? vec3(0.0) : cofactor(b) * normal;
+          td = fallback_is_zero(b * tangent.xyz, b_max, false, tangent.xyz) ? vec3(0.0) : b * tangent.xyz;
+        }
+        n = nd;
+        t = td;
       }
-      if (HAS_TANGENTS) t = rotation * (s3 * tangent.xyz);
     }
     uint o = places.z + k * places.w + v * VERTEX_TEXELS;
     vec4 out_p = vec4(p, 1.0);

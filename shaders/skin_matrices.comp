@@ -59,7 +59,7 @@ void main() {
       mat3 rotation, stretch;
       polar_decompose(mat3(m), rotation, stretch);
       vec4 real, dual;
-      dual_quat_from_rigid(quat_from_rotation_matrix(rotation), m[3].xyz, real, dual);
+      dual_quat_from_rigid(canonical_sign(quat_from_rotation_matrix(rotation)), m[3].xyz, real, dual);
       skinmat_out[o] = real;
       skinmat_out[o + 1u] = dual;
       // w = 1 marks a singular joint (SPEC 3), which skin.comp leaves out of normals.

@@ -406,6 +406,16 @@ DualQuat dual_quat_from_rigid(const glm::dquat& r, const glm::dvec3& t) {
   return {r, glm::dquat(0.0, t.x, t.y, t.z) * r * 0.5};
 }
 
+// The stored sign of a joint's rotation (q and -q are one rotation): the first of w, x, y, z with
+// |component| > kCanonicalSignComponent is made positive. It decides only hemisphere ties; the
+// threshold keeps exact zeros (axis-aligned mirrors give w = 0) from deciding by rounding noise.
+glm::dquat canonical_sign(const glm::dquat& q) {
+  for (const double c : {q.w, q.x, q.y, q.z}) {
+    if (std::abs(c) > kCanonicalSignComponent) return c < 0.0 ? -q : q;
+  }
+  return q;  // unreachable for a unit quaternion (one component is >= 0.5)
+}
+
 }  // namespace
 
 SkinnedVertices skin_dual_quaternion(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices) {
@@ -413,14 +423,17 @@ SkinnedVertices skin_dual_quaternion(const SkinnedMesh& mesh, const std::vector<
   // Split each joint matrix M = [R * S | t] by polar decomposition: the rigid part is blended as
   // dual quaternions, the stretch S linearly (Kavan, Collins, Zara, O'Sullivan 2007, section 4).
   // polar_decompose makes R proper for mirrored joints ((-Q)(-S), SPEC section 3) and falls back to
-  // its SVD path where Newton fails or M is singular, so R * S = M holds for every joint.
+  // its SVD path where Newton fails. A joint that is singular by SPEC 3's test takes the nearest
+  // proper rotation (nearest_rotation_decompose; its determinant counts as zero, so no mirror
+  // rule), the same test and choice as shaders/quat.glsl. R * S = M holds for every joint.
   const size_t joints = joint_matrices.size();
   const JointParts parts(joint_matrices);
   std::vector<DualQuat> rigid(joints);
   std::vector<glm::dmat3> stretch(joints);
   for (size_t k = 0; k < joints; ++k) {
-    const PolarDecomposition<double> polar = polar_decompose(parts.j3[k]);
-    rigid[k] = dual_quat_from_rigid(matrix_to_quat(polar.rotation), glm::dvec3(joint_matrices[k][3]));
+    const PolarDecomposition<double> polar =
+        parts.regular[k] ? polar_decompose(parts.j3[k]) : nearest_rotation_decompose(parts.j3[k]);
+    rigid[k] = dual_quat_from_rigid(canonical_sign(matrix_to_quat(polar.rotation)), glm::dvec3(joint_matrices[k][3]));
     stretch[k] = polar.stretch;
   }
   const size_t n = mesh.vertex_count();
@@ -448,8 +461,10 @@ SkinnedVertices skin_dual_quaternion(const SkinnedMesh& mesh, const std::vector<
         }
         const DualQuat& dq = rigid[joint];
         if (pivot == nullptr) pivot = &dq.real;
-        // So that q and -q do not cancel.
-        const double sign = glm::dot(*pivot, dq.real) < 0.0 ? -1.0 : 1.0;
+        // So that q and -q do not cancel. A tie (|dot| <= kHemisphereTie: rotations 180 degrees
+        // apart, as (-Q) of joints mirrored along different axes are) keeps the canonical sign,
+        // so that float and double agree (reference.hpp).
+        const double sign = glm::dot(*pivot, dq.real) < -kHemisphereTie ? -1.0 : 1.0;
         real = real + dq.real * (w * sign);
         dual = dual + dq.dual * (w * sign);
         s += w * stretch[joint];
@@ -459,7 +474,8 @@ SkinnedVertices skin_dual_quaternion(const SkinnedMesh& mesh, const std::vector<
     glm::dquat real, dual;
     glm::dmat3 s;
     const bool any_singular = blend(false, real, dual, s).second;
-    // The pivot rule keeps every term within 90 degrees of the pivot, so the norm is >= its weight.
+    // The pivot rule keeps every term within 90 degrees (and kHemisphereTie) of the pivot, so the
+    // norm is >= its weight - kHemisphereTie.
     const double norm = glm::length(real);
     real = real / norm;
     dual = dual / norm;

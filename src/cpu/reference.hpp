@@ -65,11 +65,23 @@ struct SkinnedVertices {
 // resp. 1e-12 |B| |t|, max-abs norm), its normalized bind direction (zero if that is zero).
 SkinnedVertices skin_linear_blend(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices);
 
+// Dual quaternion hemisphere rule (README, "Dual quaternion pivot"): each vertex blends in the
+// hemisphere of its first influence with non-zero weight, flipping a term q when
+// dot(pivot, q) < -kHemisphereTie. Rotations 180 degrees apart (|dot| <= kHemisphereTie) are a
+// tie; SPEC 3's (-Q) makes them exact for joints mirrored along different axes (diag(-1, 1, 1)
+// and diag(1, -1, 1) give Rx(pi) and Ry(pi)), where either choice is a valid DQS and the sign of
+// rounding noise would decide. A tie keeps the joint quaternion's stored sign, canonical: the
+// first of w, x, y, z with |component| > kCanonicalSignComponent is positive. Both thresholds
+// lie well above float32 rounding of a unit quaternion (~1e-7), so the GPU makes the same choice.
+inline constexpr double kHemisphereTie = 1e-5;
+inline constexpr double kCanonicalSignComponent = 1e-4;
+
 // Dual quaternion skinning (Kavan et al. 2007). Each joint matrix is split into a rigid part
 // (rotation + translation, as a unit dual quaternion) and a remaining scale/shear 3x3
 // S = R^T * M3 that is applied first, blended linearly (Kavan's two-phase scheme); for rigid
 // joints S = I and this is plain DQS. Mirrored joints use (-Q)(-S) (SPEC section 3); singular
-// joints take polar_decompose's SVD rotation with S = R^T J3, so positions follow R S = J3.
+// joints (is_singular_joint) take the nearest proper rotation R of nearest_rotation_decompose (an
+// SVD; no mirror rule) with S = sym(R^T J3), so positions follow R S = J3.
 // Normals and tangents use the regular influences only: M_n = R_n S_n with R_n the dual quaternion
 // blend of the regular joints' rotations (pivot: their first) and S_n their stretch blend; normal
 // = normalize(inverse(M_n)^T n), tangent = normalize(M_n t); a vertex with no regular influence

@@ -358,7 +358,7 @@ namespace {
 // relative accuracy on graded matrices): rotate pairs of columns of A = M V until they are
 // orthogonal, then A = U Sigma. Robust for any condition number and for singular M.
 template <class T>
-PolarDecomposition<T> polar_from_svd(const glm::mat<3, 3, T>& m) {
+PolarDecomposition<T> polar_from_svd(const glm::mat<3, 3, T>& m, bool allow_mirror = true) {
   glm::mat<3, 3, T> a = m;
   glm::mat<3, 3, T> v(T(1));
   const T eps = std::numeric_limits<T>::epsilon();
@@ -410,7 +410,7 @@ PolarDecomposition<T> polar_from_svd(const glm::mat<3, 3, T>& m) {
   const T s2 = glm::dot(u[2], a[2]);
   const T det_v = glm::determinant(v);
   // Mirrored: det m < 0 with a numerically non-zero smallest singular value.
-  const bool mirrored = s2 * det_v < T(0) && std::abs(s2) > tiny;
+  const bool mirrored = allow_mirror && s2 * det_v < T(0) && std::abs(s2) > tiny;
   glm::mat<3, 3, T> d(T(1));
   PolarDecomposition<T> out;
   if (mirrored) {
@@ -430,6 +430,16 @@ PolarDecomposition<T> polar_from_svd(const glm::mat<3, 3, T>& m) {
 }
 
 }  // namespace
+
+template <class T>
+PolarDecomposition<T> nearest_rotation_decompose(const glm::mat<3, 3, T>& m) {
+  PolarDecomposition<T> out;
+  if (!std::isfinite(frobenius(m))) {
+    out.stretch = m;
+    return out;
+  }
+  return polar_from_svd(m, false);
+}
 
 template <class T>
 PolarDecomposition<T> polar_decompose(const glm::mat<3, 3, T>& m, T tol, int max_iterations) {
@@ -572,6 +582,7 @@ TrsDecomposition<T> decompose_trs(const glm::mat<4, 4, T>& m, T tol) {
   template bool is_rotation<T>(const glm::mat<3, 3, T>&, T);                                          \
   template glm::mat<3, 3, T> orthonormalize_gram_schmidt<T>(const glm::mat<3, 3, T>&);                \
   template PolarDecomposition<T> polar_decompose<T>(const glm::mat<3, 3, T>&, T, int);                \
+  template PolarDecomposition<T> nearest_rotation_decompose<T>(const glm::mat<3, 3, T>&);             \
   template TrsDecomposition<T> decompose_trs<T>(const glm::mat<4, 4, T>&, T);
 
 VKSKIN_INSTANTIATE_ROTATION(float)

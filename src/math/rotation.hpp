@@ -138,6 +138,14 @@ template <class T>
 PolarDecomposition<T> polar_decompose(const glm::mat<3, 3, T>& m, T tol = std::numeric_limits<T>::epsilon() * T(16),
                                       int max_iterations = 100);
 
+// The SVD path of polar_decompose without its mirror rule: rotation = U diag(1, 1, det V) V^T,
+// the nearest proper rotation to m, for every m (a zero direction completed orthogonally, a zero m
+// gives the identity), stretch = sym(rotation^T m), svd = true. For a regular m with det > 0 this
+// is the polar factor; for det < 0 it is not -Q. The skinning of SPEC 3's singular joints uses it:
+// their determinant counts as zero, so its sign chooses nothing (shaders/quat.glsl ports it).
+template <class T>
+PolarDecomposition<T> nearest_rotation_decompose(const glm::mat<3, 3, T>& m);
+
 template <class T>
 struct TrsDecomposition {
   glm::vec<3, T> translation{T(0)};

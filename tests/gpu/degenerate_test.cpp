@@ -1,7 +1,7 @@
 // Degenerate, mirrored and overflowing joints (SPEC 3): mirrored joints in dual quaternion
-// skinning against the CPU reference; zero- and flat-scale joints never give NaN and follow
-// SPEC 3's normal rule (checked against that rule written out here in double, since it is what
-// the CPU reference is being brought to); non-finite results are an error, never a result.
+// skinning against the CPU reference; zero- and flat-scale joints never give NaN and match the
+// CPU reference, which is the one definition of SPEC 3's rule (its hand-worked checks are in
+// tests/cpu/singular_test.cpp); non-finite results are an error, never a result.
 #include "test_util.hpp"
 
 #include "cpu/reference.hpp"
@@ -54,8 +54,10 @@ SkinnedMesh cloud(Random& rng, uint32_t joints, uint32_t vertices, uint32_t slot
 
 class Degenerate : public GpuTest {};
 
-// (Joint rotations avoid exact 180-degree rigid parts: there q and -q tie in the hemisphere test
-// and float and double may pick differently, as for any DQS input.)
+// Joints 1 and 3 are mirrored along different axes (scale x -1, scale y -2) under the same
+// rotation, so their (-Q) factors are exactly 180 degrees apart: a hemisphere tie (dot ~ 1e-9 in
+// double, noise of either sign in float) that the documented tie rule (cpu::kHemisphereTie and
+// canonical signs, reference.hpp) resolves the same way on both backends.
 TEST_F(Degenerate, MirroredJointsDualQuaternionMatchTheCpu) {
   Random rng(2);
   gpu::Evaluator& ev = make_evaluator();
@@ -78,41 +80,10 @@ TEST_F(Degenerate, MirroredJointsDualQuaternionMatchTheCpu) {
   }
 }
 
-// SPEC 3 for one vertex, in double: singular joints add nothing to the normal; with no regular
-// influence, cofactor(sum w J3) n; the bind-pose normal where that is zero.
-bool singular(const glm::dmat3& j) {
-  double largest = 0.0;
-  for (int c = 0; c < 3; ++c)
-    for (int r = 0; r < 3; ++r) largest = std::max(largest, std::abs(j[c][r]));
-  return std::abs(glm::determinant(j)) <= 1e-12 * std::max(1.0, largest * largest * largest);
-}
-glm::dmat3 cofactor(const glm::dmat3& m) { return glm::dmat3(glm::cross(m[1], m[2]), glm::cross(m[2], m[0]), glm::cross(m[0], m[1])); }
-glm::dvec3 normalize_or(const glm::dvec3& v, const glm::dvec3& fallback) {
-  const double l = glm::length(v);
-  return l > 0.0 ? v / l : fallback;
-}
-
-glm::dvec3 spec3_normal(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joints, size_t v) {
-  glm::dvec3 n(0.0);
-  glm::dmat3 blend(0.0);
-  bool regular = false;
-  const glm::dvec3 bind(mesh.normals[v]);
-  for (size_t i = v * mesh.influences_per_vertex; i < (v + 1) * mesh.influences_per_vertex; ++i) {
-    const double w = mesh.weights[i];
-    if (w == 0.0) continue;
-    const glm::dmat3 j(joints[mesh.joint_indices[i]]);
-    blend += w * j;
-    if (singular(j)) continue;
-    regular = true;
-    n += w * (glm::inverseTranspose(j) * bind);
-  }
-  if (!regular) n = cofactor(blend) * bind;
-  return normalize_or(n, bind);
-}
-
 bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
 TEST_F(Degenerate, ZeroAndFlatScaleJointsFollowSpec3) {
+  using gpu::kNormalTolerance;
   gpu::Evaluator& ev = make_evaluator();
   const glm::quat q = glm::angleAxis(0.9f, glm::normalize(glm::vec3(3, 1, 2)));
   // 0 root, 1 zero scale, 2 flat scale (y = 0), 3 regular with non-uniform scale, 4 child of the
@@ -168,14 +139,10 @@ TEST_F(Degenerate, ZeroAndFlatScaleJointsFollowSpec3) {
       EXPECT_NEAR(glm::length(out.normals[v]), 1.0f, 1e-5);
       EXPECT_NEAR(glm::length(glm::vec3(out.tangents[v])), 1.0f, 1e-5);
       EXPECT_EQ(out.tangents[v].w, -1.0f);
-      if (method == gpu::SkinningMethod::LinearBlend) {
-        const glm::dvec3 n = spec3_normal(gm, joints, v);
-        for (int c = 0; c < 3; ++c) EXPECT_NEAR(out.normals[v][c], n[c], 1e-4);
-        glm::dvec3 t(0.0);
-        for (size_t i = v * 2; i < v * 2 + 2; ++i) t += double(gm.weights[i]) * (glm::dmat3(joints[gm.joint_indices[i]]) * glm::dvec3(gm.tangents[v]));
-        const glm::dvec3 tn = normalize_or(t, glm::dvec3(gm.tangents[v]));
-        for (int c = 0; c < 3; ++c) EXPECT_NEAR(out.tangents[v][c], tn[c], 1e-4);
-      }
+      // Normals and tangents as the CPU reference (the one definition of SPEC 3's rule; worked by
+      // hand in tests/cpu/singular_test.cpp), within SPEC 6's normal tolerance.
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(out.normals[v][c], ref.normals[v][c], kNormalTolerance);
+      for (int c = 0; c < 3; ++c) EXPECT_NEAR(out.tangents[v][c], ref.tangents[v][c], kNormalTolerance);
     }
     // A weight-0 slot on a hidden joint changes nothing: vertex 1 is joint 3 alone.
     const glm::dvec3 alone = glm::normalize(glm::inverseTranspose(glm::dmat3(joints[3])) * glm::dvec3(gm.normals[1]));
