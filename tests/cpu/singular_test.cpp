@@ -212,5 +212,75 @@ TEST(SingularJoints, CancellingNormalsFallBack) {
   expect_near(out.normals[0], {1, 0, 0}, 1e-15);
 }
 
+TEST(MirroredJoints, DualQuaternionHemisphereTieKeepsTheCanonicalSigns) {
+  // Mirrored along x and along y: J3_a = diag(-1, 1, 1) = Q_a, J3_b = diag(1, -1, 1) = Q_b, S = I.
+  // SPEC 3 uses (-Q)(-S): R_a = diag(1, -1, -1) = Rx(pi), quaternion (x, y, z, w) = (1, 0, 0, 0);
+  // R_b = diag(-1, 1, -1) = Ry(pi), (0, 1, 0, 0); both stretches -I. dot(q_a, q_b) = 0: a tie,
+  // which keeps the canonical signs (reference.hpp), so half-and-half the real part is
+  // (0.5, 0.5, 0, 0) / |.|: the half turn about (1, 1, 0) / sqrt 2, R = [[0 1 0] [1 0 0] [0 0 -1]]
+  // (rows). Translation t_a = (1, 0, 0), t_b = 0: t = 2 dual conj(real) =
+  // 0.5 (t_a (1 + q_a conj q_b) + t_b (1 + q_b conj q_a)) with q_a conj q_b = i (-j) = -k, so
+  // t = 0.5 (i + j) = (0.5, 0.5, 0). p = (1, 2, 3): R (-p) + t = (-2, -1, 3) + t = (-1.5, -0.5, 3).
+  // Normal: M_n = R (-I) = [[0 -1 0] [-1 0 0] [0 0 1]], orthogonal and symmetric, so
+  // inverse(M_n)^T (1, 0, 0) = (0, -1, 0). The other hemisphere would give (2.5, 1.5, 3).
+  const std::vector<glm::dmat4> joints = {affine(diag(-1, 1, 1), {1, 0, 0}), affine(diag(1, -1, 1), {})};
+  for (const bool swapped : {false, true}) {
+    SkinnedMesh m = vertex({1, 2, 3}, {1, 0, 0}, {0.5f, 0.5f});
+    if (swapped) m.joint_indices = {1, 0};  // the pivot is the other joint: same answer
+    const SkinnedVertices out = skin_dual_quaternion(m, joints);
+    SCOPED_TRACE(swapped);
+    expect_near(out.positions[0], {-1.5, -0.5, 3}, 1e-14);
+    expect_near(out.normals[0], {0, -1, 0}, 1e-14);
+  }
+  // Rounding noise of either sign around the tie (world rotations of +-1e-7 rad: dot ~ +-5e-8,
+  // what float32 produces) decides nothing: both stay within 1e-6 of the exact answer.
+  for (const double eps : {1e-7, -1e-7}) {
+    const glm::dmat3 tilt = glm::dmat3(glm::rotate(glm::dmat4(1.0), eps, glm::normalize(glm::dvec3(1, 2, 2))));
+    const std::vector<glm::dmat4> noisy = {affine(diag(-1, 1, 1), {1, 0, 0}), affine(tilt * diag(1, -1, 1), {})};
+    const SkinnedVertices out = skin_dual_quaternion(vertex({1, 2, 3}, {1, 0, 0}, {0.5f, 0.5f}), noisy);
+    SCOPED_TRACE(eps);
+    expect_near(out.positions[0], {-1.5, -0.5, 3}, 1e-6);
+    expect_near(out.normals[0], {0, -1, 0}, 1e-6);
+  }
+}
+
+TEST(MirroredJoints, DualQuaternionOneInfluenceOfATiedPairIsTheMatrix) {
+  // Either joint of the tied pair alone reproduces J p (rotation and stretch recombine).
+  const std::vector<glm::dmat4> joints = {affine(diag(-1, 1, 1), {1, 0, 0}), affine(diag(1, -1, 1), {0, 0, 2})};
+  for (const float w0 : {1.0f, 0.0f}) {
+    const SkinnedVertices out = skin_dual_quaternion(vertex({1, 2, 3}, {1, 0, 0}, {w0, 1 - w0}), joints);
+    expect_near(out.positions[0], w0 == 1.0f ? glm::dvec3(0, 2, 3) : glm::dvec3(1, -2, 5), 1e-15);
+    expect_near(out.normals[0], w0 == 1.0f ? glm::dvec3(-1, 0, 0) : glm::dvec3(1, 0, 0), 1e-15);
+  }
+}
+
+TEST(SingularJoints, DualQuaternionSingularMirroredJointTakesTheNearestRotation) {
+  // J3 = Rz(90) diag(1, 1, -1e-14): det -1e-14 is singular by SPEC 3 (<= 1e-12), so its sign
+  // counts for nothing: the rotation is the nearest proper one, Rz(90) (not -Q = Rz(270)), and
+  // S = sym(Rz(90)^T J3) = diag(1, 1, -1e-14). Half-and-half with the identity: Rz(45) and
+  // S = diag(1, 1, 0.5 - 5e-15); p = (1, 1, 1) -> Rz(45) (1, 1, 0.5) = (0, sqrt 2, 0.5).
+  const std::vector<glm::dmat4> joints = {affine(rot_z(kPi / 2) * diag(1, 1, -1e-14), {}), glm::dmat4(1.0)};
+  const SkinnedVertices out = skin_dual_quaternion(vertex({1, 1, 1}, {0, 0, 1}, {0.5f, 0.5f}), joints);
+  expect_near(out.positions[0], {0, std::sqrt(2.0), 0.5}, 1e-14);
+  expect_near(out.normals[0], {0, 0, 1}, 1e-15);  // the identity joint's normal
+}
+
+TEST(SingularJoints, SingularJointAddsNothingToTangents) {
+  // A flat joint Rz(90) diag(1, 0, 1) at 0.2 and the identity at 0.8: the flat joint moves the
+  // position (0.2 Rz(90) (1, 0, 0) + 0.8 (1, 0, 0) = (0.8, 0.2, 0)) but adds nothing to normals or
+  // tangents, which stay the identity's: n = (0, 0, 1) and t = (1, 0, 0), not the blend
+  // normalize(0.2 (0, 1, 0) + 0.8 (1, 0, 0)).
+  const std::vector<glm::dmat4> joints = {affine(rot_z(kPi / 2) * diag(1, 0, 1), {}), glm::dmat4(1.0)};
+  SkinnedMesh m = vertex({1, 0, 0}, {0, 0, 1}, {0.2f, 0.8f});
+  m.tangents = {glm::vec4(1, 0, 0, 1)};
+  const SkinnedVertices lbs = skin_linear_blend(m, joints);
+  expect_near(lbs.positions[0], {0.8, 0.2, 0}, 1e-7);  // weights are float
+  expect_near(lbs.normals[0], {0, 0, 1}, 1e-15);
+  expect_near(lbs.tangents[0], {1, 0, 0}, 1e-15);
+  const SkinnedVertices dqs = skin_dual_quaternion(m, joints);
+  expect_near(dqs.normals[0], {0, 0, 1}, 1e-15);
+  expect_near(dqs.tangents[0], {1, 0, 0}, 1e-15);
+}
+
 }  // namespace
 }  // namespace vkskin::cpu
