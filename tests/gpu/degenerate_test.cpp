@@ -131,8 +131,12 @@ TEST_F(Degenerate, ZeroAndFlatScaleJointsFollowSpec3) {
     const gpu::SkinnedOutput out = ev.skinned_vertices(0);
     const cpu::SkinnedVertices ref =
         method == gpu::SkinningMethod::LinearBlend ? cpu::skin_linear_blend(gm, joints) : cpu::skin_dual_quaternion(gm, joints);
+    double max_p = 0.0, max_n = 0.0, max_t = 0.0;
     for (size_t v = 0; v < slots.size(); ++v) {
       SCOPED_TRACE("vertex " + std::to_string(v));
+      max_p = std::max(max_p, gpu::vector_error(ref.positions[v], glm::dvec3(out.positions[v])));
+      max_n = std::max(max_n, gpu::vector_error(ref.normals[v], glm::dvec3(out.normals[v])));
+      max_t = std::max(max_t, gpu::vector_error(ref.tangents[v], glm::dvec3(glm::vec3(out.tangents[v]))));
       ASSERT_TRUE(finite(out.positions[v]) && finite(out.normals[v]) && finite(glm::vec3(out.tangents[v])));
       // Positions move as the formula says, on both backends.
       for (int c = 0; c < 3; ++c) EXPECT_NEAR(out.positions[v][c], ref.positions[v][c], 1e-4);
@@ -144,6 +148,8 @@ TEST_F(Degenerate, ZeroAndFlatScaleJointsFollowSpec3) {
       for (int c = 0; c < 3; ++c) EXPECT_NEAR(out.normals[v][c], ref.normals[v][c], kNormalTolerance);
       for (int c = 0; c < 3; ++c) EXPECT_NEAR(out.tangents[v][c], ref.tangents[v][c], kNormalTolerance);
     }
+    std::printf("%s: max error vs the CPU reference: positions %.3g, normals %.3g, tangents %.3g\n",
+                method == gpu::SkinningMethod::LinearBlend ? "linear blend" : "dual quaternion", max_p, max_n, max_t);
     // A weight-0 slot on a hidden joint changes nothing: vertex 1 is joint 3 alone.
     const glm::dvec3 alone = glm::normalize(glm::inverseTranspose(glm::dmat3(joints[3])) * glm::dvec3(gm.normals[1]));
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(out.normals[1][c], alone[c], 1e-4);
