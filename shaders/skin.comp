@@ -93,15 +93,13 @@ void main() {
     vec3 p = vec3(0.0), n = vec3(0.0), t = vec3(0.0);
     vec4 real = vec4(0.0), dual = vec4(0.0), pivot = vec4(0.0);
     vec4 b0 = vec4(0.0), b1 = vec4(0.0), b2 = vec4(0.0);
-    mat3 s3 = mat3(0.0), s3_regular = mat3(0.0);
+    mat3 s3 = mat3(0.0);
     bool have_pivot = false;
     // SPEC 3 as the CPU reference: singular joints add nothing to normals or tangents; a vertex
     // whose regular terms are absent or cancel falls back to the cofactor of its blended matrix
     // (B t for tangents), then to the bind direction.
     bool have_regular = false, any_singular = false;
     float n_scale = 0.0, t_scale = 0.0;
-    // Dual quaternions: the regular influences' own blend (pivot: the first of them), for M_n.
-    vec4 real_regular = vec4(0.0), pivot_regular = vec4(0.0);
     for (uint g = 0u; g < MAX_GROUPS; ++g) {
       if (g >= groups) break;
       uvec4 joints = g == 0u ? joints0 : texelFetch(influence_joints, int(ibase + g));
@@ -149,17 +147,8 @@ void main() {
           vec4 st0 = skinmat(m + 2u);
           mat3 stretch = mat3(st0.xyz, skinmat(m + 3u).xyz, skinmat(m + 4u).xyz);
           s3 += w * stretch;
-          if (HAS_NORMALS || HAS_TANGENTS) {
-            // skin_matrices.comp marks singular joints in the first stretch column's w.
-            bool regular = w != 0.0 && st0.w == 0.0;
-            any_singular = any_singular || (w != 0.0 && st0.w != 0.0);
-            bool take_regular = regular && !have_regular;
-            pivot_regular = take_regular ? r : pivot_regular;
-            have_regular = have_regular || regular;
-            float wr = regular ? w : 0.0;
-            real_regular += hemisphere_sign(pivot_regular, r) * wr * r;
-            s3_regular += wr * stretch;
-          }
+          // skin_matrices.comp marks singular joints in the first stretch column's w.
+          if (HAS_NORMALS || HAS_TANGENTS) any_singular = any_singular || (w != 0.0 && st0.w != 0.0);
         }
       }
     }
@@ -181,34 +170,54 @@ void main() {
       mat3 rotation = mat3_cast(real);
       p = rotation * (s3 * position.xyz) + translation;
       if (HAS_NORMALS || HAS_TANGENTS) {
-        // As cpu::skin_dual_quaternion: M_n = R_n S_n from the regular influences (all of them
-        // when none is singular); normal = inverse(M_n)^T n in the direction of
-        // cofactor(M_n) n * sign(det M_n), tangent = M_n t. Where no influence is regular or M_n
-        // is singular, the linear blend's fallback: cofactor(B) n (B t), B = sum_i w_i J3_i with
-        // J3_i = R_i S_i, then the bind direction.
-        mat3 m_n = any_singular ? mat3_cast(real_regular / length(real_regular)) * s3_regular : rotation * s3;
-        float det_n = determinant(m_n);
-        bool use_mn = have_regular && !is_singular(m_n, det_n);
-        vec3 nd = use_mn ? cofactor(m_n) * normal * (det_n < 0.0 ? -1.0 : 1.0) : vec3(0.0);
-        vec3 td = use_mn ? m_n * tangent.xyz : vec3(0.0);
-        if (!use_mn) {
-          mat3 b = mat3(0.0);
-          for (uint g = 0u; g < MAX_GROUPS; ++g) {
-            if (g >= groups) break;
-            uvec4 joints = g == 0u ? joints0 : texelFetch(influence_joints, int(ibase + g));
-            vec4 weights = g == 0u ? weights0 : texelFetch(influence_weights, int(ibase + g));
-            for (int s = 0; s < 4; ++s) {
-              uint m = base + joints[s] * SKINMAT_TEXELS;
-              mat3 stretch = mat3(skinmat(m + 2u).xyz, skinmat(m + 3u).xyz, skinmat(m + 4u).xyz);
-              b += weights[s] * (mat3_cast(skinmat(m)) * stretch);
-            }
+        // As cpu::skin_dual_quaternion: M_n = R_n S_n, the blend of the regular influences; with
+        // none singular that is the blend above, M_n = R S, whose normal inverse(M_n)^T n points
+        // along R cofactor(S) n * sign(det S) (finite where S is large) and tangent R S t.
+        vec3 cof_n = vec3(dot(cross(s3[1], s3[2]), normal), dot(cross(s3[2], s3[0]), normal),
+                          dot(cross(s3[0], s3[1]), normal));
+        float det_s = determinant(s3);
+        n = rotation * cof_n * (det_s < 0.0 ? -1.0 : 1.0);
+        t = rotation * (s3 * tangent.xyz);
+        // Rare: a singular influence (R_n, S_n of the regular ones, pivot the first of them), or
+        // a singular M_n. Where no influence is regular or M_n is singular, the linear blend's
+        // fallback cofactor(B) n (B t), B = sum_i w_i J3_i with J3_i = R_i S_i, then the bind
+        // direction. (Measured: lavapipe runs this block for every lane, taken or not, even
+        // behind a subgroupAny test; it about doubles the dual quaternion skin stage. See README.)
+        bool rare = any_singular || is_singular(s3, det_s);
+        {
+        uint rare_groups = rare ? groups : 0u;
+        vec4 real_regular = vec4(0.0), pivot_regular = vec4(0.0);
+        mat3 s3_regular = mat3(0.0), b = mat3(0.0);
+        bool have_regular_pivot = false;
+        for (uint g = 0u; g < rare_groups; ++g) {
+          uvec4 joints = texelFetch(influence_joints, int(ibase + g));
+          vec4 weights = texelFetch(influence_weights, int(ibase + g));
+          for (int s = 0; s < 4; ++s) {
+            float w = weights[s];
+            uint m = base + joints[s] * SKINMAT_TEXELS;
+            vec4 r = skinmat(m), st0 = skinmat(m + 2u);
+            mat3 stretch = mat3(st0.xyz, skinmat(m + 3u).xyz, skinmat(m + 4u).xyz);
+            b += w * (mat3_cast(r) * stretch);
+            bool regular = w != 0.0 && st0.w == 0.0;
+            bool take = regular && !have_regular_pivot;
+            pivot_regular = take ? r : pivot_regular;
+            have_regular_pivot = have_regular_pivot || take;
+            float wr = regular ? w : 0.0;
+            real_regular += hemisphere_sign(pivot_regular, r) * wr * r;
+            s3_regular += wr * stretch;
           }
-          float b_max = max_abs(b);
-          nd = fallback_is_zero(cofactor(b) * normal, b_max, true, normal) ? vec3(0.0) : cofactor(b) * normal;
-          td = fallback_is_zero(b * tangent.xyz, b_max, false, tangent.xyz) ? vec3(0.0) : b * tangent.xyz;
         }
-        n = nd;
-        t = td;
+        if (rare_groups != 0u) {
+          mat3 m_n = have_regular_pivot ? mat3_cast(real_regular / length(real_regular)) * s3_regular : mat3(0.0);
+          float det_n = determinant(m_n);
+          bool use_mn = have_regular_pivot && !is_singular(m_n, det_n);
+          float b_max = max_abs(b);
+          vec3 fn = cofactor(b) * normal, ft = b * tangent.xyz;
+          n = use_mn ? cofactor(m_n) * normal * (det_n < 0.0 ? -1.0 : 1.0)
+                     : (fallback_is_zero(fn, b_max, true, normal) ? vec3(0.0) : fn);
+          t = use_mn ? m_n * tangent.xyz : (fallback_is_zero(ft, b_max, false, tangent.xyz) ? vec3(0.0) : ft);
+        }
+        }
       }
     }
     uint o = places.z + k * places.w + v * VERTEX_TEXELS;
