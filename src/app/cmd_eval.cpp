@@ -1,4 +1,11 @@
 // vkskin eval: one pose of a file, exactly SPEC section 4.
+//
+// The JSON is streamed: every number of the pose is checked first (SPEC section 8: a non-finite
+// number is an error naming its item, and nothing may have been written by then, stdout included),
+// then the object is written piece by piece through a small buffer. Numbers and strings come out
+// byte for byte as nlohmann's dump() printed them from a DOM before (shortest round-trip doubles
+// via nlohmann's own to_chars, strings through json_text and dump()'s escaping), without building
+// the DOM or the whole text: a pose costs what the evaluator holds, not ~30x its numbers.
 #include "app/commands.hpp"
 #include "app/common.hpp"
 #include "app/evaluate.hpp"
@@ -9,71 +16,190 @@
 
 #include <nlohmann/json.hpp>
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 
 namespace vkskin::app {
 namespace {
 
-// SPEC section 8: a non-finite number is an error naming its item, never a JSON null.
-nlohmann::ordered_json numbers(const std::vector<glm::dvec3>& v, const std::string& item, const char* what) {
-  nlohmann::ordered_json a = nlohmann::ordered_json::array();
-  for (size_t k = 0; k < v.size(); ++k) {
-    const glm::dvec3& p = v[k];
-    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
-      throw Error(item + ": vertex " + std::to_string(k), std::string(what) + " is not finite");
-    }
-    a.push_back(p.x);
-    a.push_back(p.y);
-    a.push_back(p.z);
-  }
-  return a;
-}
-
-std::string eval_json(const io::Asset& asset, const std::string& file, std::optional<size_t> clip, double time,
-                      Backend backend, const AssetPose& pose) {
-  nlohmann::ordered_json j;
-  j["model"] = json_text(asset.file_name);
-  j["clip"] = clip ? nlohmann::ordered_json(*clip) : nlohmann::ordered_json(nullptr);
-  // An unnamed animation has a null name, as in the glTF JSON.
-  j["clip_name"] = clip && !asset.clips[*clip].name.empty() ? nlohmann::ordered_json(json_text(asset.clips[*clip].name))
-                                                             : nlohmann::ordered_json(nullptr);
-  j["time"] = time;
-  j["backend"] = backend == Backend::Gpu ? "gpu" : "cpu";
-  nlohmann::ordered_json nodes = nlohmann::ordered_json::array();
+// SPEC section 8: the first non-finite number in SPEC 4 order (nodes, then primitives: positions,
+// then normals) is an error naming its item, before anything is written. A mesh shared by several
+// primitives is checked once, at its first primitive (the one an error would name).
+void check_pose(const io::Asset& asset, const std::string& file, const AssetPose& pose) {
   for (size_t n = 0; n < pose.node_world.size(); ++n) {
-    nlohmann::ordered_json node;
-    node["index"] = n;
-    node["name"] = json_text(asset.skeleton.names[asset.joint_of_node[n]]);
-    nlohmann::ordered_json m = nlohmann::ordered_json::array();
     for (int c = 0; c < 4; ++c) {
       for (int r = 0; r < 4; ++r) {
-        const double x = pose.node_world[n][c][r];
-        if (!std::isfinite(x)) throw Error(file + ": node " + std::to_string(n), "world matrix is not finite");
-        m.push_back(x);
+        if (!std::isfinite(pose.node_world[n][c][r])) {
+          throw Error(file + ": node " + std::to_string(n), "world matrix is not finite");
+        }
       }
     }
-    node["world"] = std::move(m);
-    nodes.push_back(std::move(node));
   }
-  j["nodes"] = std::move(nodes);
-  nlohmann::ordered_json prims = nlohmann::ordered_json::array();
+  std::vector<bool> checked(pose.primitives.size(), false);
+  for (size_t p = 0; p < asset.primitives.size(); ++p) {
+    const size_t m = asset.primitives[p].mesh_index;
+    if (m >= pose.primitives.size()) throw Error(file + ": primitive " + std::to_string(p), "has no result");
+    if (checked[m]) continue;
+    const PrimitiveResult& r = pose.primitives[m];
+    for (const auto& [v, what] : {std::pair{&r.positions, "position"}, std::pair{&r.normals, "normal"}}) {
+      for (size_t k = 0; k < v->size(); ++k) {
+        const glm::dvec3& x = (*v)[k];
+        if (!std::isfinite(x.x) || !std::isfinite(x.y) || !std::isfinite(x.z)) {
+          throw Error(file + ": primitive " + std::to_string(p) + ": vertex " + std::to_string(k),
+                      std::string(what) + " is not finite");
+        }
+      }
+    }
+    checked[m] = true;
+  }
+}
+
+// Compact JSON text written through a 64 KiB buffer to the --out file or stdout (both throw on a
+// failed write, so ENOSPC and EPIPE stay errors).
+class JsonWriter {
+ public:
+  explicit JsonWriter(OutputFile* out) : out_(out) { buffer_.reserve(kCapacity); }
+
+  void raw(std::string_view text) {
+    if (buffer_.size() + text.size() > kCapacity) flush();
+    buffer_.append(text);
+  }
+  void raw(char c) {
+    if (buffer_.size() + 1 > kCapacity) flush();
+    buffer_.push_back(c);
+  }
+  // As nlohmann's serializer: the number checked finite by check_pose/the caller.
+  void number(double x) {
+    char text[64];
+    const char* end = nlohmann::detail::to_chars(text, text + sizeof text, x);
+    raw(std::string_view(text, size_t(end - text)));
+  }
+  template <class Int>
+  void integer(Int x) {
+    char text[32];
+    const auto [end, ec] = std::to_chars(text, text + sizeof text, x);
+    raw(std::string_view(text, size_t(end - text)));
+  }
+  // File text: json_text (invalid UTF-8 bytes read as Latin-1), then escaped as dump() does with
+  // ensure_ascii = false: \" \\ \b \t \n \f \r, other control characters as \u00xx, the rest as is.
+  void string(std::string_view file_text) {
+    const std::string text = json_text(file_text);
+    raw('"');
+    for (const char ch : text) {
+      const unsigned char c = static_cast<unsigned char>(ch);
+      switch (c) {
+        case '"': raw("\\\""); break;
+        case '\\': raw("\\\\"); break;
+        case 0x08: raw("\\b"); break;
+        case 0x09: raw("\\t"); break;
+        case 0x0a: raw("\\n"); break;
+        case 0x0c: raw("\\f"); break;
+        case 0x0d: raw("\\r"); break;
+        default:
+          if (c <= 0x1f) {
+            static const char kHex[] = "0123456789abcdef";
+            const char escape[6] = {'\\', 'u', '0', '0', kHex[c >> 4], kHex[c & 15]};
+            raw(std::string_view(escape, 6));
+          } else {
+            raw(ch);
+          }
+      }
+    }
+    raw('"');
+  }
+  void flush() {
+    if (buffer_.empty()) return;
+    if (out_ != nullptr) {
+      out_->write(buffer_);
+    } else {
+      write_stdout(buffer_);
+    }
+    buffer_.clear();
+  }
+
+ private:
+  static constexpr size_t kCapacity = size_t(64) << 10;
+  OutputFile* out_;
+  std::string buffer_;
+};
+
+void write_vec3s(JsonWriter& w, const std::vector<glm::dvec3>& v) {
+  w.raw('[');
+  for (size_t k = 0; k < v.size(); ++k) {
+    if (k > 0) w.raw(',');
+    w.number(v[k].x);
+    w.raw(',');
+    w.number(v[k].y);
+    w.raw(',');
+    w.number(v[k].z);
+  }
+  w.raw(']');
+}
+
+// SPEC section 4, compact, keys in this order, a final newline (what dump_json printed).
+void write_eval_json(JsonWriter& w, const io::Asset& asset, std::optional<size_t> clip, double time, Backend backend,
+                     const AssetPose& pose) {
+  w.raw("{\"model\":");
+  w.string(asset.file_name);
+  w.raw(",\"clip\":");
+  if (clip) {
+    w.integer(*clip);
+  } else {
+    w.raw("null");
+  }
+  // An unnamed animation has a null name, as in the glTF JSON.
+  w.raw(",\"clip_name\":");
+  if (clip && !asset.clips[*clip].name.empty()) {
+    w.string(asset.clips[*clip].name);
+  } else {
+    w.raw("null");
+  }
+  w.raw(",\"time\":");
+  w.number(time);
+  w.raw(backend == Backend::Gpu ? ",\"backend\":\"gpu\"" : ",\"backend\":\"cpu\"");
+  w.raw(",\"nodes\":[");
+  for (size_t n = 0; n < pose.node_world.size(); ++n) {
+    w.raw(n > 0 ? ",{\"index\":" : "{\"index\":");
+    w.integer(n);
+    w.raw(",\"name\":");
+    w.string(asset.skeleton.names[asset.joint_of_node[n]]);
+    w.raw(",\"world\":[");
+    for (int c = 0; c < 4; ++c) {
+      for (int r = 0; r < 4; ++r) {
+        if (c + r > 0) w.raw(',');
+        w.number(pose.node_world[n][c][r]);
+      }
+    }
+    w.raw("]}");
+  }
+  w.raw("],\"primitives\":[");
   for (size_t p = 0; p < asset.primitives.size(); ++p) {
     const io::SkinnedPrimitive& sp = asset.primitives[p];
+    // Primitives sharing a mesh print its one result again.
     const PrimitiveResult& r = pose.primitives[sp.mesh_index];
-    const std::string item = file + ": primitive " + std::to_string(p);
-    nlohmann::ordered_json o;
-    o["node"] = sp.node;
-    o["mesh"] = sp.mesh;
-    o["primitive"] = sp.primitive;
-    o["skin"] = sp.skin;
-    o["vertex_count"] = r.positions.size();
-    o["positions"] = numbers(r.positions, item, "position");
-    o["normals"] = r.normals.empty() ? nlohmann::ordered_json(nullptr) : numbers(r.normals, item, "normal");
-    prims.push_back(std::move(o));
+    w.raw(p > 0 ? ",{\"node\":" : "{\"node\":");
+    w.integer(sp.node);
+    w.raw(",\"mesh\":");
+    w.integer(sp.mesh);
+    w.raw(",\"primitive\":");
+    w.integer(sp.primitive);
+    w.raw(",\"skin\":");
+    w.integer(sp.skin);
+    w.raw(",\"vertex_count\":");
+    w.integer(r.positions.size());
+    w.raw(",\"positions\":");
+    write_vec3s(w, r.positions);
+    w.raw(",\"normals\":");
+    if (r.normals.empty()) {
+      w.raw("null");
+    } else {
+      write_vec3s(w, r.normals);
+    }
+    w.raw('}');
   }
-  j["primitives"] = std::move(prims);
-  return dump_json(j, file);
+  w.raw("]}\n");
+  w.flush();
 }
 
 }  // namespace
@@ -97,13 +223,12 @@ int run_eval(const EvalArgs& args) {
     } else {
       pose = evaluate_cpu(asset, clip, args.time, args.dual_quaternion);
     }
-    const std::string json = eval_json(asset, file, clip, args.time, args.backend, pose);
-    if (out) {
-      out->write(json);
-      out->commit();
-    } else {
-      write_stdout(json);
-    }
+    // Everything is checked before the first byte goes out: stdout cannot be taken back.
+    if (!std::isfinite(args.time)) throw Error(file + ": --time", "is not finite");
+    check_pose(asset, file, pose);
+    JsonWriter writer(out ? &*out : nullptr);
+    write_eval_json(writer, asset, clip, args.time, args.backend, pose);
+    if (out) out->commit();
     return 0;
   } catch (...) {
     return report_exception(file);

@@ -3,21 +3,65 @@
 #include "cpu/reference.hpp"
 #include "model/error.hpp"
 
+#include <utility>
+
 namespace vkskin::app {
+namespace {
+
+// result[n] = world[joint_of_node[n]]. joint_of_node is a permutation (every joint is one node):
+// then the matrices are moved in place, cycle by cycle, instead of copied (128 bytes a node; a
+// file of 10^6 nodes would hold both). Anything else is copied as before.
+std::vector<glm::dmat4> to_node_order(std::vector<glm::dmat4> world, const std::vector<int32_t>& joint_of_node) {
+  const size_t n = joint_of_node.size();
+  std::vector<bool> seen(n, false);
+  bool permutation = world.size() == n;
+  for (size_t k = 0; permutation && k < n; ++k) {
+    const int32_t j = joint_of_node[k];
+    permutation = j >= 0 && size_t(j) < n && !seen[size_t(j)];
+    if (permutation) seen[size_t(j)] = true;
+  }
+  if (!permutation) {
+    std::vector<glm::dmat4> out;
+    out.reserve(n);
+    for (int32_t joint : joint_of_node) out.push_back(world.at(size_t(joint)));
+    return out;
+  }
+  // seen[k] now means "slot k still holds joint k's matrix" until its cycle is moved.
+  for (size_t start = 0; start < n; ++start) {
+    if (!seen[start]) continue;
+    const glm::dmat4 first = world[start];
+    size_t k = start;
+    while (size_t(joint_of_node[k]) != start) {
+      const size_t from = size_t(joint_of_node[k]);
+      world[k] = world[from];
+      seen[k] = false;
+      k = from;
+    }
+    world[k] = first;
+    seen[k] = false;
+  }
+  return world;
+}
+
+}  // namespace
 
 AssetPose evaluate_cpu(const io::Asset& asset, std::optional<size_t> clip, double time, bool dual_quaternion,
                        const glm::dmat4& root) {
   const Clip* c = clip ? &asset.clips[*clip] : nullptr;
-  const cpu::LocalPose pose = cpu::sample_clip(asset.skeleton, c, time, WrapMode::Clamp);
-  const std::vector<glm::dmat4> world = cpu::compose(asset.skeleton, pose, root);
+  std::vector<glm::dmat4> world;
+  {
+    // Freed before skinning: 80 bytes a joint.
+    const cpu::LocalPose pose = cpu::sample_clip(asset.skeleton, c, time, WrapMode::Clamp);
+    world = cpu::compose(asset.skeleton, pose, root);
+  }
   AssetPose out;
-  for (int32_t joint : asset.joint_of_node) out.node_world.push_back(world[joint]);
   for (const SkinnedMesh& mesh : asset.meshes) {
     const std::vector<glm::dmat4> joints = cpu::skinning_matrices(mesh, world);
     cpu::SkinnedVertices v =
         dual_quaternion ? cpu::skin_dual_quaternion(mesh, joints) : cpu::skin_linear_blend(mesh, joints);
     out.primitives.push_back({std::move(v.positions), std::move(v.normals)});
   }
+  out.node_world = to_node_order(std::move(world), asset.joint_of_node);
   return out;
 }
 

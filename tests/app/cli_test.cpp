@@ -2,6 +2,7 @@
 // (SPEC section 4), crowd's summary and output file.
 #include "cli.hpp"
 
+#include <algorithm>
 #include <cstring>
 
 using namespace vkskin::cli_test;
@@ -55,6 +56,56 @@ TEST(Cli, EvalAcceptsNegativeTimeAndClampsIt) {
   const nlohmann::json a = nlohmann::json::parse(before.out), b = nlohmann::json::parse(start.out);
   EXPECT_EQ(a["time"], -0.2);
   EXPECT_EQ(a["nodes"], b["nodes"]);  // CesiumMan's keys start at 0.0417 s: both clamp to the first key
+}
+
+// eval streams its JSON piece by piece (no DOM): the text must be exactly what nlohmann's dump()
+// prints for the same document (shortest round-trip numbers, "1.0" for integral doubles, dump()'s
+// string escaping, keys in SPEC 4 order, one final newline), on both backends, to stdout and --out.
+TEST(Cli, EvalStreamsExactlyWhatNlohmannPrints) {
+  const fs::path dir = scratch_dir();
+  // Names that need escaping, an animation name with a NUL, and a mesh shared by two nodes.
+  nlohmann::json d = nlohmann::json::parse(read_text(fs::path(VKSKIN_MODELS_DIR) / "SimpleSkin.gltf"));
+  d["nodes"][2]["name"] = std::string("b\"o\\ne\n\t\b\f\r\x01\x1f\x7f \xc3\xa9 \xe2\x80\xa8 \xf0\x9f\x98\x80", 33);
+  d["animations"][0]["name"] = std::string("an\0im", 6);
+  d["nodes"].push_back({{"mesh", 0}, {"skin", 0}, {"translation", {5.0, -0.0, 1e-7}}});
+  d["scenes"][0]["nodes"].push_back(3);
+  const fs::path names = dir / "names.gltf";
+  std::ofstream(names) << d.dump();
+  const std::vector<std::string> cases = {
+      model("Fox.glb") + " --clip Walk --time 0.25", model("CesiumMan.glb") + " --time 0.5",
+      model("RiggedFigure.glb") + " --time 0.3",     model("SimpleSkin.gltf") + " --time 1.7",
+      model("01_01.bvh") + " --time 0.37",           model("quad_skin.glb") + " --time 0",
+      quote(names) + " --time 0.5"};
+  for (const std::string& c : cases) {
+    for (const char* backend : {"cpu", "gpu"}) {
+      SCOPED_TRACE(c + " " + backend);
+      const CliRun run = run_vkskin("eval " + c + " --backend " + backend);
+      ASSERT_EQ(run.status, 0) << run.err;
+      const nlohmann::ordered_json j = nlohmann::ordered_json::parse(run.out);
+      const std::string reference = j.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::strict) + "\n";
+      EXPECT_EQ(nlohmann::ordered_json::parse(reference), j);
+      EXPECT_TRUE(run.out == reference) << "first difference at byte "
+                                        << std::mismatch(run.out.begin(), run.out.end(), reference.begin(),
+                                                         reference.end()).first - run.out.begin();
+      std::vector<std::string> keys;
+      for (const auto& item : j.items()) keys.push_back(item.key());
+      EXPECT_EQ(keys, (std::vector<std::string>{"model", "clip", "clip_name", "time", "backend", "nodes", "primitives"}));
+      for (const nlohmann::ordered_json& p : j["primitives"]) {
+        EXPECT_EQ(p["positions"].size(), 3 * p["vertex_count"].get<size_t>());
+      }
+      const fs::path out = dir / "pose.json";
+      const CliRun to_file = run_vkskin("eval " + c + " --backend " + backend + " --out " + quote(out));
+      ASSERT_EQ(to_file.status, 0) << to_file.err;
+      EXPECT_TRUE(to_file.out.empty());
+      EXPECT_TRUE(read_text(out) == run.out);
+    }
+  }
+  const CliRun run = run_vkskin("eval " + quote(names) + " --time 0.5 --backend cpu");
+  const nlohmann::json j = nlohmann::json::parse(run.out);
+  EXPECT_EQ(j["nodes"][2]["name"], d["nodes"][2]["name"]);
+  EXPECT_EQ(j["clip_name"], d["animations"][0]["name"]);
+  ASSERT_EQ(j["primitives"].size(), 2u);
+  EXPECT_EQ(j["primitives"][0]["positions"], j["primitives"][1]["positions"]);
 }
 
 TEST(Cli, EvalOutWritesTheFileAndNothingOnStdout) {

@@ -107,6 +107,26 @@ TEST(Safety, OverflowingResultsAreAnErrorNeverAResult) {
   }
 }
 
+// eval streams its JSON, so every number is checked before the first byte: a result that cannot be
+// printed is one error line with nothing on stdout, and --out leaves neither the file nor its
+// temporary file, on both backends.
+TEST(Safety, NonFiniteEvalResultsPrintNothing) {
+  const fs::path dir = scratch_dir();
+  const fs::path model = write_scaled_model(dir, "huge.gltf", 3e38, true);
+  for (const char* backend : {"cpu", "gpu"}) {
+    SCOPED_TRACE(backend);
+    const CliRun to_stdout = run_vkskin("eval " + quote(model) + " --time 0.5 --backend " + backend);
+    expect_one_error(to_stdout, "huge.gltf");
+    EXPECT_TRUE(to_stdout.out.empty()) << to_stdout.out.substr(0, 200);
+    const CliRun to_file =
+        run_vkskin("eval " + quote(model) + " --time 0.5 --backend " + backend + " --out " + quote(dir / "pose.json"));
+    expect_one_error(to_file, "huge.gltf");
+    EXPECT_TRUE(to_file.out.empty());
+    EXPECT_FALSE(fs::exists(dir / "pose.json"));
+    EXPECT_EQ(entries(dir), 1u);  // the model only: no temporary file left
+  }
+}
+
 TEST(Safety, SignalsIgnoredByTheParentStayIgnored) {
   // nohup: SIGHUP ignored; the command runs to its end and writes its file.
   const fs::path dir = scratch_dir();
