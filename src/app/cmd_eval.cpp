@@ -26,22 +26,28 @@ namespace {
 // SPEC section 8: the first non-finite number in SPEC 4 order (nodes, then primitives: positions,
 // then normals) is an error naming its item, before anything is written. A mesh shared by several
 // primitives is checked once, at its first primitive (the one an error would name).
-void check_pose(const io::Asset& asset, const std::string& file, const AssetPose& pose) {
-  for (size_t n = 0; n < pose.node_world.size(); ++n) {
+//
+// `Pose` gives nodes(), world(n) (node n's world matrix) and primitives() (parallel to
+// Asset::meshes): the GPU's AssetPose or the CPU's StreamedPose.
+template <class Pose>
+void check_pose(const io::Asset& asset, const std::string& file, const Pose& pose) {
+  for (size_t n = 0; n < pose.nodes(); ++n) {
+    const glm::dmat4 world = pose.world(n);
     for (int c = 0; c < 4; ++c) {
       for (int r = 0; r < 4; ++r) {
-        if (!std::isfinite(pose.node_world[n][c][r])) {
+        if (!std::isfinite(world[c][r])) {
           throw Error(file + ": node " + std::to_string(n), "world matrix is not finite");
         }
       }
     }
   }
-  std::vector<bool> checked(pose.primitives.size(), false);
+  const std::vector<PrimitiveResult>& results = pose.primitives();
+  std::vector<bool> checked(results.size(), false);
   for (size_t p = 0; p < asset.primitives.size(); ++p) {
     const size_t m = asset.primitives[p].mesh_index;
-    if (m >= pose.primitives.size()) throw Error(file + ": primitive " + std::to_string(p), "has no result");
+    if (m >= results.size()) throw Error(file + ": primitive " + std::to_string(p), "has no result");
     if (checked[m]) continue;
-    const PrimitiveResult& r = pose.primitives[m];
+    const PrimitiveResult& r = results[m];
     for (const auto& [v, what] : {std::pair{&r.positions, "position"}, std::pair{&r.normals, "normal"}}) {
       for (size_t k = 0; k < v->size(); ++k) {
         const glm::dvec3& x = (*v)[k];
@@ -138,8 +144,9 @@ void write_vec3s(JsonWriter& w, const std::vector<glm::dvec3>& v) {
 }
 
 // SPEC section 4, compact, keys in this order, a final newline (what dump_json printed).
+template <class Pose>
 void write_eval_json(JsonWriter& w, const io::Asset& asset, std::optional<size_t> clip, double time, Backend backend,
-                     const AssetPose& pose) {
+                     const Pose& pose) {
   w.raw("{\"model\":");
   w.string(asset.file_name);
   w.raw(",\"clip\":");
@@ -159,16 +166,17 @@ void write_eval_json(JsonWriter& w, const io::Asset& asset, std::optional<size_t
   w.number(time);
   w.raw(backend == Backend::Gpu ? ",\"backend\":\"gpu\"" : ",\"backend\":\"cpu\"");
   w.raw(",\"nodes\":[");
-  for (size_t n = 0; n < pose.node_world.size(); ++n) {
+  for (size_t n = 0; n < pose.nodes(); ++n) {
     w.raw(n > 0 ? ",{\"index\":" : "{\"index\":");
     w.integer(n);
     w.raw(",\"name\":");
     w.string(asset.skeleton.names[asset.joint_of_node[n]]);
     w.raw(",\"world\":[");
+    const glm::dmat4 world = pose.world(n);
     for (int c = 0; c < 4; ++c) {
       for (int r = 0; r < 4; ++r) {
         if (c + r > 0) w.raw(',');
-        w.number(pose.node_world[n][c][r]);
+        w.number(world[c][r]);
       }
     }
     w.raw("]}");
@@ -177,7 +185,7 @@ void write_eval_json(JsonWriter& w, const io::Asset& asset, std::optional<size_t
   for (size_t p = 0; p < asset.primitives.size(); ++p) {
     const io::SkinnedPrimitive& sp = asset.primitives[p];
     // Primitives sharing a mesh print its one result again.
-    const PrimitiveResult& r = pose.primitives[sp.mesh_index];
+    const PrimitiveResult& r = pose.primitives()[sp.mesh_index];
     w.raw(p > 0 ? ",{\"node\":" : "{\"node\":");
     w.integer(sp.node);
     w.raw(",\"mesh\":");
@@ -202,6 +210,33 @@ void write_eval_json(JsonWriter& w, const io::Asset& asset, std::optional<size_t
   w.flush();
 }
 
+// The GPU's pose, read back whole (float results as doubles).
+struct GpuPoseView {
+  const AssetPose& pose;
+  size_t nodes() const { return pose.node_world.size(); }
+  glm::dmat4 world(size_t n) const { return pose.node_world[n]; }
+  const std::vector<PrimitiveResult>& primitives() const { return pose.primitives; }
+};
+
+// The CPU's pose: a node's world matrix recomputed on demand unless it is a parent or skin joint.
+struct CpuPoseView {
+  const io::Asset& asset;
+  const StreamedPose& pose;
+  size_t nodes() const { return asset.joint_of_node.size(); }
+  glm::dmat4 world(size_t n) const { return pose.joints.world(size_t(asset.joint_of_node[n])); }
+  const std::vector<PrimitiveResult>& primitives() const { return pose.primitives; }
+};
+
+template <class Pose>
+void check_and_write(const io::Asset& asset, const std::string& file, std::optional<size_t> clip, double time,
+                     Backend backend, const Pose& pose, OutputFile* out) {
+  // Everything is checked before the first byte goes out: stdout cannot be taken back.
+  if (!std::isfinite(time)) throw Error(file + ": --time", "is not finite");
+  check_pose(asset, file, pose);
+  JsonWriter writer(out);
+  write_eval_json(writer, asset, clip, time, backend, pose);
+}
+
 }  // namespace
 
 int run_eval(const EvalArgs& args) {
@@ -214,20 +249,20 @@ int run_eval(const EvalArgs& args) {
     io::Asset asset = io::load_model(args.file);
     print_warnings(asset);
     const std::optional<size_t> clip = resolve_clip(asset, args.clip);
-    AssetPose pose;
+    OutputFile* const to = out ? &*out : nullptr;
     if (args.backend == Backend::Gpu) {
-      GpuSession session(args.device, asset.file_name);
-      const GpuAsset uploaded = upload_asset(session.evaluator(), asset);
-      pose = evaluate_gpu(session.evaluator(), uploaded, asset, clip, args.time, args.dual_quaternion);
-      session.check_validation(asset.file_name);
+      AssetPose pose;
+      {
+        GpuSession session(args.device, asset.file_name);
+        const GpuAsset uploaded = upload_asset(session.evaluator(), asset);
+        pose = evaluate_gpu(session.evaluator(), uploaded, asset, clip, args.time, args.dual_quaternion);
+        session.check_validation(asset.file_name);
+      }
+      check_and_write(asset, file, clip, args.time, args.backend, GpuPoseView{pose}, to);
     } else {
-      pose = evaluate_cpu(asset, clip, args.time, args.dual_quaternion);
+      const StreamedPose pose = evaluate_cpu_streamed(asset, clip, args.time, args.dual_quaternion);
+      check_and_write(asset, file, clip, args.time, args.backend, CpuPoseView{asset, pose}, to);
     }
-    // Everything is checked before the first byte goes out: stdout cannot be taken back.
-    if (!std::isfinite(args.time)) throw Error(file + ": --time", "is not finite");
-    check_pose(asset, file, pose);
-    JsonWriter writer(out ? &*out : nullptr);
-    write_eval_json(writer, asset, clip, args.time, args.backend, pose);
     if (out) out->commit();
     return 0;
   } catch (...) {

@@ -65,6 +65,25 @@ AssetPose evaluate_cpu(const io::Asset& asset, std::optional<size_t> clip, doubl
   return out;
 }
 
+StreamedPose evaluate_cpu_streamed(const io::Asset& asset, std::optional<size_t> clip, double time,
+                                   bool dual_quaternion) {
+  const Clip* c = clip ? &asset.clips[*clip] : nullptr;
+  std::vector<bool> skin_joints(asset.skeleton.joint_count(), false);
+  for (const SkinnedMesh& mesh : asset.meshes) {
+    for (int32_t j : mesh.skin_joints) {
+      if (j >= 0 && size_t(j) < skin_joints.size()) skin_joints[size_t(j)] = true;
+    }
+  }
+  StreamedPose out{cpu::JointWorlds(asset.skeleton, c, time, WrapMode::Clamp, skin_joints), {}};
+  for (const SkinnedMesh& mesh : asset.meshes) {
+    const std::vector<glm::dmat4> joints = cpu::skinning_matrices(mesh, out.joints);
+    cpu::SkinnedVertices v =
+        dual_quaternion ? cpu::skin_dual_quaternion(mesh, joints) : cpu::skin_linear_blend(mesh, joints);
+    out.primitives.push_back({std::move(v.positions), std::move(v.normals)});
+  }
+  return out;
+}
+
 GpuClips::GpuClips(gpu::Evaluator& evaluator, const io::Asset& asset, uint32_t skeleton)
     : evaluator_(&evaluator), asset_(&asset), skeleton_(skeleton), ids_(asset.clips.size(), gpu::kNoClip) {}
 

@@ -2,6 +2,7 @@
 // report). Both backends answer from the same validated Asset.
 #pragma once
 
+#include "cpu/joint_worlds.hpp"
 #include "gpu/evaluator.hpp"
 #include "io/asset.hpp"
 
@@ -24,6 +25,15 @@ struct AssetPose {
 
 AssetPose evaluate_cpu(const io::Asset& asset, std::optional<size_t> clip, double time, bool dual_quaternion = false,
                        const glm::dmat4& root = glm::dmat4(1.0));
+
+// evaluate_cpu for a consumer that reads one node at a time (eval): the same numbers, but only the
+// world matrices of parents and skin joints are held (cpu::JointWorlds), not one per node.
+struct StreamedPose {
+  cpu::JointWorlds joints;                  // skeleton joint order; node n is joint_of_node[n]
+  std::vector<PrimitiveResult> primitives;  // parallel to Asset::meshes
+};
+StreamedPose evaluate_cpu_streamed(const io::Asset& asset, std::optional<size_t> clip, double time,
+                                   bool dual_quaternion = false);
 
 // Evaluator clip ids of an asset, parallel to Asset::clips. A clip is uploaded the first time its
 // id is asked for, so that a command using one clip of a file with K clips uploads one (SPEC 8:

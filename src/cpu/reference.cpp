@@ -1,4 +1,5 @@
 #include "cpu/reference.hpp"
+#include "cpu/joint_worlds.hpp"
 
 #include "math/quat.hpp"
 #include "math/rotation.hpp"
@@ -161,11 +162,75 @@ glm::dquat sample_track(const Track<glm::quat>& track, double t) {
   return q / len;
 }
 
-LocalPose rest_pose(const Skeleton& skeleton) {
+namespace {
+
+void check_rest(const Skeleton& skeleton) {
   if (skeleton.rest.size() != skeleton.joint_count()) {
     throw Error("skeleton", std::to_string(skeleton.rest.size()) + " rest transforms for " +
                                 std::to_string(skeleton.joint_count()) + " joints");
   }
+}
+
+// sample_clip's checks of the clip as a whole; returns the local time.
+double check_clip(const Skeleton& skeleton, const Clip& clip, double t, WrapMode wrap) {
+  if (clip.joints.size() != skeleton.joint_count()) {
+    throw Error("clip '" + clip.name + "'", "has tracks for " + std::to_string(clip.joints.size()) +
+                                                " joints, skeleton has " + std::to_string(skeleton.joint_count()));
+  }
+  return wrap_time(t, clip.duration, wrap);
+}
+
+struct JointLocal {
+  glm::dvec3 translation;
+  glm::dquat rotation;
+  glm::dvec3 scale;
+};
+
+// Joint j's local pose: its rest values, then its tracks sampled at local_t (clip may be null).
+JointLocal sample_joint(const Skeleton& skeleton, const Clip* clip, size_t j, double local_t) {
+  const Transform& rest = skeleton.rest[j];
+  JointLocal local{to_double(rest.translation), to_double(rest.rotation), to_double(rest.scale)};
+  if (clip == nullptr) return local;
+  const JointTracks& tracks = clip->joints[j];
+  try {
+    if (!tracks.translation.empty()) local.translation = sample_track(tracks.translation, local_t);
+    if (!tracks.rotation.empty()) local.rotation = sample_track(tracks.rotation, local_t);
+    if (!tracks.scale.empty()) local.scale = sample_track(tracks.scale, local_t);
+  } catch (const Error& e) {
+    throw Error("clip '" + clip->name + "': joint " + std::to_string(j) + ": " + e.item(), e.problem());
+  }
+  return local;
+}
+
+void check_root(const glm::dmat4& root) {
+  if (!finite(root) || !fits_float(root)) throw Error("root matrix", "is not finite or overflows float32");
+}
+
+void check_parent(const Skeleton& skeleton, size_t j) {
+  const int32_t parent = skeleton.parents[j];
+  if (parent < -1 || parent >= int32_t(j)) {
+    throw Error("joint " + std::to_string(j), "parent index " + std::to_string(parent) +
+                                                  " is not -1 or an earlier joint [0, " + std::to_string(j) + ")");
+  }
+}
+
+// world[j] = parent_world * local[j], with compose()'s checks of joint j.
+glm::dmat4 compose_joint(const glm::dmat4& parent_world, size_t j, const glm::dvec3& translation, const glm::dquat& q,
+                         const glm::dvec3& scale) {
+  const auto joint = [j] { return "joint " + std::to_string(j); };  // built only for an error
+  if (!finite(translation) || !finite(q) || !finite(scale)) throw Error(joint(), "local pose is not finite");
+  const double q_len = std::sqrt(quat_dot(q, q));
+  if (!(q_len > 0.0) || !std::isfinite(q_len)) throw Error(joint(), "rotation is a zero quaternion");
+  const glm::dmat4 local = trs_matrix(translation, q / q_len, scale);
+  const glm::dmat4 world = parent_world * local;
+  if (!fits_float(world)) throw Error(joint(), "world matrix overflows float32");
+  return world;
+}
+
+}  // namespace
+
+LocalPose rest_pose(const Skeleton& skeleton) {
+  check_rest(skeleton);
   LocalPose pose;
   for (const Transform& rest : skeleton.rest) {
     pose.translation.push_back(to_double(rest.translation));
@@ -179,21 +244,12 @@ LocalPose sample_clip(const Skeleton& skeleton, const Clip* clip, double t, Wrap
   if (!std::isfinite(t)) throw Error("sample time", num(t) + " is not finite");
   LocalPose pose = rest_pose(skeleton);
   if (clip == nullptr) return pose;
-  const std::string item = "clip '" + clip->name + "'";
-  if (clip->joints.size() != skeleton.joint_count()) {
-    throw Error(item, "has tracks for " + std::to_string(clip->joints.size()) + " joints, skeleton has " +
-                          std::to_string(skeleton.joint_count()));
-  }
-  const double local_t = wrap_time(t, clip->duration, wrap);
+  const double local_t = check_clip(skeleton, *clip, t, wrap);
   for (size_t j = 0; j < clip->joints.size(); ++j) {
-    const JointTracks& tracks = clip->joints[j];
-    try {
-      if (!tracks.translation.empty()) pose.translation[j] = sample_track(tracks.translation, local_t);
-      if (!tracks.rotation.empty()) pose.rotation[j] = sample_track(tracks.rotation, local_t);
-      if (!tracks.scale.empty()) pose.scale[j] = sample_track(tracks.scale, local_t);
-    } catch (const Error& e) {
-      throw Error(item + ": joint " + std::to_string(j) + ": " + e.item(), e.problem());
-    }
+    const JointLocal local = sample_joint(skeleton, clip, j, local_t);
+    pose.translation[j] = local.translation;
+    pose.rotation[j] = local.rotation;
+    pose.scale[j] = local.scale;
   }
   return pose;
 }
@@ -205,29 +261,64 @@ std::vector<glm::dmat4> compose(const Skeleton& skeleton, const LocalPose& pose,
                             std::to_string(pose.rotation.size()) + " rotations, " + std::to_string(pose.scale.size()) +
                             " scales for " + std::to_string(n) + " joints");
   }
-  if (!finite(root) || !fits_float(root)) throw Error("root matrix", "is not finite or overflows float32");
+  check_root(root);
   std::vector<glm::dmat4> world(n);
   for (size_t j = 0; j < n; ++j) {
-    const auto joint = [j] { return "joint " + std::to_string(j); };  // built only for an error
+    check_parent(skeleton, j);
     const int32_t parent = skeleton.parents[j];
-    if (parent < -1 || parent >= int32_t(j)) {
-      throw Error(joint(), "parent index " + std::to_string(parent) + " is not -1 or an earlier joint [0, " +
-                             std::to_string(j) + ")");
-    }
-    const glm::dquat& q = pose.rotation[j];
-    if (!finite(pose.translation[j]) || !finite(q) || !finite(pose.scale[j])) {
-      throw Error(joint(), "local pose is not finite");
-    }
-    const double q_len = std::sqrt(quat_dot(q, q));
-    if (!(q_len > 0.0) || !std::isfinite(q_len)) throw Error(joint(), "rotation is a zero quaternion");
-    const glm::dmat4 local = trs_matrix(pose.translation[j], q / q_len, pose.scale[j]);
-    world[j] = (parent < 0 ? root : world[parent]) * local;
-    if (!fits_float(world[j])) throw Error(joint(), "world matrix overflows float32");
+    world[j] = compose_joint(parent < 0 ? root : world[parent], j, pose.translation[j], pose.rotation[j], pose.scale[j]);
   }
   return world;
 }
 
-std::vector<glm::dmat4> skinning_matrices(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& world) {
+JointWorlds::JointWorlds(const Skeleton& skeleton, const Clip* clip, double t, WrapMode wrap,
+                         const std::vector<bool>& keep, const glm::dmat4& root)
+    : skeleton_(&skeleton), clip_(clip), root_(root) {
+  // sample_clip's checks, in its order: the time, the rest transforms, the clip, every track.
+  if (!std::isfinite(t)) throw Error("sample time", num(t) + " is not finite");
+  check_rest(skeleton);
+  const size_t n = skeleton.joint_count();
+  if (clip != nullptr) {
+    local_t_ = check_clip(skeleton, *clip, t, wrap);
+    for (size_t j = 0; j < n; ++j) sample_joint(skeleton, clip, j, local_t_);
+  }
+  // compose's checks, in its order (its pose-size check cannot fail here).
+  check_root(root);
+  slot_.assign(n, kNotKept);
+  size_t kept = 0;
+  for (size_t j = 0; j < n; ++j) {
+    check_parent(skeleton, j);
+    const int32_t parent = skeleton.parents[j];
+    if (parent >= 0 && slot_[size_t(parent)] == kNotKept) slot_[size_t(parent)] = uint32_t(kept++);
+    if (j < keep.size() && keep[j] && slot_[j] == kNotKept) slot_[j] = uint32_t(kept++);
+  }
+  if (kept >= kNotKept) throw Error("skeleton", "too many joints");
+  kept_.resize(kept);
+  for (size_t j = 0; j < n; ++j) {
+    const int32_t parent = skeleton.parents[j];
+    const JointLocal local = sample_joint(skeleton, clip, j, local_t_);
+    const glm::dmat4 world = compose_joint(parent < 0 ? root : kept_[slot_[size_t(parent)]], j, local.translation,
+                                           local.rotation, local.scale);
+    if (slot_[j] != kNotKept) kept_[slot_[j]] = world;
+  }
+}
+
+glm::dmat4 JointWorlds::world(size_t joint) const {
+  if (joint >= slot_.size()) {
+    throw Error("joint " + std::to_string(joint), "out of range [0, " + std::to_string(slot_.size()) + ")");
+  }
+  if (slot_[joint] != kNotKept) return kept_[slot_[joint]];
+  const int32_t parent = skeleton_->parents[joint];
+  const JointLocal local = sample_joint(*skeleton_, clip_, joint, local_t_);
+  return compose_joint(parent < 0 ? root_ : kept_[slot_[size_t(parent)]], joint, local.translation, local.rotation,
+                       local.scale);
+}
+
+namespace {
+
+// world(j) for j in [0, joint_count).
+template <class World>
+std::vector<glm::dmat4> skinning_matrices_of(const SkinnedMesh& mesh, size_t joint_count, const World& world_of) {
   const auto item = [&mesh] { return "mesh '" + mesh.name + "'"; };
   if (!mesh.inverse_bind.empty() && mesh.inverse_bind.size() != mesh.skin_joints.size()) {
     throw Error(item(), std::to_string(mesh.inverse_bind.size()) + " inverse bind matrices for " +
@@ -237,17 +328,28 @@ std::vector<glm::dmat4> skinning_matrices(const SkinnedMesh& mesh, const std::ve
   for (size_t k = 0; k < mesh.skin_joints.size(); ++k) {
     const auto joint = [&] { return item() + ": skin joint " + std::to_string(k); };
     const int32_t j = mesh.skin_joints[k];
-    if (j < 0 || size_t(j) >= world.size()) {
-      throw Error(joint(), "skeleton joint " + std::to_string(j) + " out of range [0, " + std::to_string(world.size()) +
+    if (j < 0 || size_t(j) >= joint_count) {
+      throw Error(joint(), "skeleton joint " + std::to_string(j) + " out of range [0, " + std::to_string(joint_count) +
                              ")");
     }
     const glm::dmat4 inverse_bind = mesh.inverse_bind.empty() ? glm::dmat4(1.0) : glm::dmat4(mesh.inverse_bind[k]);
     if (!finite(inverse_bind)) throw Error(joint(), "inverse bind matrix is not finite");
-    if (!finite(world[j])) throw Error(joint(), "world matrix of skeleton joint " + std::to_string(j) + " is not finite");
-    joint_matrices[k] = world[j] * inverse_bind;
+    const glm::dmat4 world = world_of(size_t(j));
+    if (!finite(world)) throw Error(joint(), "world matrix of skeleton joint " + std::to_string(j) + " is not finite");
+    joint_matrices[k] = world * inverse_bind;
     if (!fits_float(joint_matrices[k])) throw Error(joint(), "skinning matrix overflows float32");
   }
   return joint_matrices;
+}
+
+}  // namespace
+
+std::vector<glm::dmat4> skinning_matrices(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& world) {
+  return skinning_matrices_of(mesh, world.size(), [&world](size_t j) { return world[j]; });
+}
+
+std::vector<glm::dmat4> skinning_matrices(const SkinnedMesh& mesh, const JointWorlds& world) {
+  return skinning_matrices_of(mesh, world.size(), [&world](size_t j) { return world.world(j); });
 }
 
 namespace {

@@ -1,7 +1,9 @@
 // The reference checks what it is given (sizes, indices, finiteness) and refuses outputs that
 // float32 cannot hold (SPEC section 3): a vkskin::Error naming the item, never a wild read or a NaN.
+#include "cpu/joint_worlds.hpp"
 #include "cpu/reference.hpp"
 #include "model/error.hpp"
+#include "model/w1.hpp"
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
@@ -195,6 +197,49 @@ TEST(Robustness, SkinningChecksMeshAgainstJointMatrices) {
     bad[1][3][0] = NAN;
     EXPECT_ERROR(skin(m, bad), "skin joint 1");
   }
+}
+
+// JointWorlds (what eval reads node by node) holds only parents' and kept joints' world matrices
+// and recomputes the rest: every matrix is compose()'s bit for bit, and every error is the one
+// sample_clip() + compose() give, in their order.
+TEST(Robustness, JointWorldsAreComposeBitForBit) {
+  const Character w1 = make_w1_character();
+  for (const double t : {-0.3, 0.0, 0.37, 0.9, 5.0}) {
+    for (const WrapMode wrap : {WrapMode::Clamp, WrapMode::Loop}) {
+      for (const Clip* clip : {&w1.clip, static_cast<const Clip*>(nullptr)}) {
+        const std::vector<glm::dmat4> world = compose(w1.skeleton, sample_clip(w1.skeleton, clip, t, wrap));
+        std::vector<bool> keep(w1.skeleton.joint_count(), false);
+        keep[w1.skeleton.joint_count() - 1] = true;
+        const JointWorlds worlds(w1.skeleton, clip, t, wrap, keep);
+        ASSERT_EQ(worlds.size(), world.size());
+        for (size_t j = 0; j < world.size(); ++j) EXPECT_TRUE(worlds.world(j) == world[j]) << "joint " << j;
+        EXPECT_TRUE(skinning_matrices(w1.mesh, worlds) == skinning_matrices(w1.mesh, world));
+      }
+    }
+  }
+  const auto same_error = [](const Skeleton& s, const Clip* c, double t) {
+    const std::string composed = error_of([&] { compose(s, sample_clip(s, c, t, WrapMode::Clamp)); });
+    EXPECT_FALSE(composed.empty());
+    EXPECT_EQ(error_of([&] { JointWorlds(s, c, t, WrapMode::Clamp); }), composed);
+  };
+  Skeleton s;
+  s.parents = {-1, 0, 1, 2};
+  s.rest.resize(4);
+  s.rest[1].scale = glm::vec3(1e20f);
+  s.rest[3].scale = glm::vec3(1e20f);
+  same_error(s, nullptr, 0.0);  // joint 3 overflows
+  Clip c;
+  c.name = "walk";
+  c.joints.resize(4);
+  c.joints[3].translation.times = {0.0f, 1.0f, 2.0f};
+  c.joints[3].translation.values = {glm::vec3(0), glm::vec3(1)};
+  c.duration = 2.0f;
+  same_error(s, &c, 1.5);  // a bad track of joint 3 comes before joint 3's overflow
+  same_error(s, &c, double(NAN));
+  s.rest[3].scale = glm::vec3(1.0f);
+  s.parents[2] = 3;
+  same_error(s, nullptr, 0.0);  // parent order
+  EXPECT_ERROR(JointWorlds(two_joints(), nullptr, 0.0, WrapMode::Clamp).world(2), "joint 2: out of range");
 }
 
 constexpr float kBig = 3e38f;
