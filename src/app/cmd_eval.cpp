@@ -210,11 +210,12 @@ void write_eval_json(JsonWriter& w, const io::Asset& asset, std::optional<size_t
   w.flush();
 }
 
-// The GPU's pose, read back whole (float results as doubles).
+// The GPU's pose as read back: float32 world matrices, printed as the doubles they convert to.
 struct GpuPoseView {
-  const AssetPose& pose;
-  size_t nodes() const { return pose.node_world.size(); }
-  glm::dmat4 world(size_t n) const { return pose.node_world[n]; }
+  const io::Asset& asset;
+  const GpuStreamedPose& pose;
+  size_t nodes() const { return asset.joint_of_node.size(); }
+  glm::dmat4 world(size_t n) const { return glm::dmat4(pose.joint_world.at(size_t(asset.joint_of_node[n]))); }
   const std::vector<PrimitiveResult>& primitives() const { return pose.primitives; }
 };
 
@@ -251,14 +252,14 @@ int run_eval(const EvalArgs& args) {
     const std::optional<size_t> clip = resolve_clip(asset, args.clip);
     OutputFile* const to = out ? &*out : nullptr;
     if (args.backend == Backend::Gpu) {
-      AssetPose pose;
+      GpuStreamedPose pose;
       {
         GpuSession session(args.device, asset.file_name);
         const GpuAsset uploaded = upload_asset(session.evaluator(), asset);
-        pose = evaluate_gpu(session.evaluator(), uploaded, asset, clip, args.time, args.dual_quaternion);
+        pose = evaluate_gpu_streamed(session.evaluator(), uploaded, asset, clip, args.time, args.dual_quaternion);
         session.check_validation(asset.file_name);
       }
-      check_and_write(asset, file, clip, args.time, args.backend, GpuPoseView{pose}, to);
+      check_and_write(asset, file, clip, args.time, args.backend, GpuPoseView{asset, pose}, to);
     } else {
       const StreamedPose pose = evaluate_cpu_streamed(asset, clip, args.time, args.dual_quaternion);
       check_and_write(asset, file, clip, args.time, args.backend, CpuPoseView{asset, pose}, to);

@@ -101,8 +101,10 @@ GpuAsset upload_asset(gpu::Evaluator& evaluator, const io::Asset& asset) {
   return uploaded;
 }
 
-AssetPose evaluate_gpu(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
-                       std::optional<size_t> clip, double time, bool dual_quaternion) {
+namespace {
+
+void run_gpu_frame(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                   std::optional<size_t> clip, double time, bool dual_quaternion) {
   gpu::Instance instance;
   instance.skeleton = uploaded.skeleton;
   instance.clip = clip ? uploaded.clips[*clip] : gpu::kNoClip;
@@ -118,20 +120,43 @@ AssetPose evaluate_gpu(gpu::Evaluator& evaluator, const GpuAsset& uploaded, cons
   options.skin_vertices = !uploaded.meshes.empty();
   const gpu::Status status = evaluator.evaluate(instances, options);
   if (!status) throw Error(asset.file_name + ": gpu", gpu::describe(status));
+}
+
+std::vector<PrimitiveResult> read_gpu_primitives(const gpu::Evaluator& evaluator, const io::Asset& asset,
+                                                 uint32_t first) {
+  std::vector<PrimitiveResult> out;
+  for (size_t m = 0; m < asset.meshes.size(); ++m) {
+    const gpu::SkinnedOutput skinned = evaluator.skinned_vertices(first + uint32_t(m));
+    PrimitiveResult result;
+    for (const glm::vec3& p : skinned.positions) result.positions.emplace_back(p);
+    for (const glm::vec3& n : skinned.normals) result.normals.emplace_back(n);
+    out.push_back(std::move(result));
+  }
+  return out;
+}
+
+}  // namespace
+
+AssetPose evaluate_gpu(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                       std::optional<size_t> clip, double time, bool dual_quaternion) {
+  run_gpu_frame(evaluator, uploaded, asset, clip, time, dual_quaternion);
   return read_gpu_pose(evaluator, asset, 0);
+}
+
+GpuStreamedPose evaluate_gpu_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                                      std::optional<size_t> clip, double time, bool dual_quaternion) {
+  run_gpu_frame(evaluator, uploaded, asset, clip, time, dual_quaternion);
+  GpuStreamedPose out;
+  out.joint_world = evaluator.joint_world(0);
+  out.primitives = read_gpu_primitives(evaluator, asset, 0);
+  return out;
 }
 
 AssetPose read_gpu_pose(const gpu::Evaluator& evaluator, const io::Asset& asset, uint32_t first) {
   AssetPose out;
   const std::vector<glm::mat4> world = evaluator.joint_world(first);
   for (int32_t joint : asset.joint_of_node) out.node_world.push_back(glm::dmat4(world[joint]));
-  for (size_t m = 0; m < asset.meshes.size(); ++m) {
-    const gpu::SkinnedOutput skinned = evaluator.skinned_vertices(first + uint32_t(m));
-    PrimitiveResult result;
-    for (const glm::vec3& p : skinned.positions) result.positions.emplace_back(p);
-    for (const glm::vec3& n : skinned.normals) result.normals.emplace_back(n);
-    out.primitives.push_back(std::move(result));
-  }
+  out.primitives = read_gpu_primitives(evaluator, asset, first);
   return out;
 }
 

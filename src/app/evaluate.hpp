@@ -64,6 +64,15 @@ GpuAsset upload_asset(gpu::Evaluator& evaluator, const io::Asset& asset);
 AssetPose evaluate_gpu(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
                        std::optional<size_t> clip, double time, bool dual_quaternion = false);
 
+// evaluate_gpu for eval: the world matrices stay float32 (64 bytes a node, not a dmat4 copy of
+// 128); node n's is joint_world[joint_of_node[n]].
+struct GpuStreamedPose {
+  std::vector<glm::mat4> joint_world;       // skeleton joint order
+  std::vector<PrimitiveResult> primitives;  // parallel to Asset::meshes
+};
+GpuStreamedPose evaluate_gpu_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                                      std::optional<size_t> clip, double time, bool dual_quaternion = false);
+
 // Reads back one character of the last GPU frame: instances first .. first + meshes - 1 hold its
 // skinned primitives in Asset::meshes order (instance `first` alone when it has no mesh).
 AssetPose read_gpu_pose(const gpu::Evaluator& evaluator, const io::Asset& asset, uint32_t first);
