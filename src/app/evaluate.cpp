@@ -3,7 +3,47 @@
 #include "cpu/reference.hpp"
 #include "model/error.hpp"
 
+#include <utility>
+
 namespace vkskin::app {
+namespace {
+
+// result[n] = world[joint_of_node[n]]. joint_of_node is a permutation (every joint is one node):
+// then the matrices are moved in place, cycle by cycle, instead of copied (128 bytes a node; a
+// file of 10^6 nodes would hold both). Anything else is copied as before.
+std::vector<glm::dmat4> to_node_order(std::vector<glm::dmat4> world, const std::vector<int32_t>& joint_of_node) {
+  const size_t n = joint_of_node.size();
+  std::vector<bool> seen(n, false);
+  bool permutation = world.size() == n;
+  for (size_t k = 0; permutation && k < n; ++k) {
+    const int32_t j = joint_of_node[k];
+    permutation = j >= 0 && size_t(j) < n && !seen[size_t(j)];
+    if (permutation) seen[size_t(j)] = true;
+  }
+  if (!permutation) {
+    std::vector<glm::dmat4> out;
+    out.reserve(n);
+    for (int32_t joint : joint_of_node) out.push_back(world.at(size_t(joint)));
+    return out;
+  }
+  // seen[k] now means "slot k still holds joint k's matrix" until its cycle is moved.
+  for (size_t start = 0; start < n; ++start) {
+    if (!seen[start]) continue;
+    const glm::dmat4 first = world[start];
+    size_t k = start;
+    while (size_t(joint_of_node[k]) != start) {
+      const size_t from = size_t(joint_of_node[k]);
+      world[k] = world[from];
+      seen[k] = false;
+      k = from;
+    }
+    world[k] = first;
+    seen[k] = false;
+  }
+  return world;
+}
+
+}  // namespace
 
 AssetPose evaluate_cpu(const io::Asset& asset, std::optional<size_t> clip, double time, bool dual_quaternion,
                        const glm::dmat4& root) {
@@ -15,9 +55,28 @@ AssetPose evaluate_cpu_pose(const io::Asset& asset, const cpu::LocalPose& pose, 
                             const glm::dmat4& root) {
   const std::vector<glm::dmat4> world = cpu::compose(asset.skeleton, pose, root);
   AssetPose out;
-  for (int32_t joint : asset.joint_of_node) out.node_world.push_back(world[joint]);
   for (const SkinnedMesh& mesh : asset.meshes) {
     const std::vector<glm::dmat4> joints = cpu::skinning_matrices(mesh, world);
+    cpu::SkinnedVertices v =
+        dual_quaternion ? cpu::skin_dual_quaternion(mesh, joints) : cpu::skin_linear_blend(mesh, joints);
+    out.primitives.push_back({std::move(v.positions), std::move(v.normals)});
+  }
+  out.node_world = to_node_order(std::move(world), asset.joint_of_node);
+  return out;
+}
+
+StreamedPose evaluate_cpu_streamed(const io::Asset& asset, std::optional<size_t> clip, double time,
+                                   bool dual_quaternion) {
+  const Clip* c = clip ? &asset.clips[*clip] : nullptr;
+  std::vector<bool> skin_joints(asset.skeleton.joint_count(), false);
+  for (const SkinnedMesh& mesh : asset.meshes) {
+    for (int32_t j : mesh.skin_joints) {
+      if (j >= 0 && size_t(j) < skin_joints.size()) skin_joints[size_t(j)] = true;
+    }
+  }
+  StreamedPose out{cpu::JointWorlds(asset.skeleton, c, time, WrapMode::Clamp, skin_joints), {}};
+  for (const SkinnedMesh& mesh : asset.meshes) {
+    const std::vector<glm::dmat4> joints = cpu::skinning_matrices(mesh, out.joints);
     cpu::SkinnedVertices v =
         dual_quaternion ? cpu::skin_dual_quaternion(mesh, joints) : cpu::skin_linear_blend(mesh, joints);
     out.primitives.push_back({std::move(v.positions), std::move(v.normals)});
@@ -42,8 +101,10 @@ GpuAsset upload_asset(gpu::Evaluator& evaluator, const io::Asset& asset) {
   return uploaded;
 }
 
-AssetPose evaluate_gpu(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
-                       std::optional<size_t> clip, double time, bool dual_quaternion) {
+namespace {
+
+void run_gpu_frame(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                   std::optional<size_t> clip, double time, bool dual_quaternion) {
   gpu::Instance instance;
   instance.skeleton = uploaded.skeleton;
   instance.clip = clip ? uploaded.clips[*clip] : gpu::kNoClip;
@@ -59,20 +120,43 @@ AssetPose evaluate_gpu(gpu::Evaluator& evaluator, const GpuAsset& uploaded, cons
   options.skin_vertices = !uploaded.meshes.empty();
   const gpu::Status status = evaluator.evaluate(instances, options);
   if (!status) throw Error(asset.file_name + ": gpu", gpu::describe(status));
+}
+
+std::vector<PrimitiveResult> read_gpu_primitives(const gpu::Evaluator& evaluator, const io::Asset& asset,
+                                                 uint32_t first) {
+  std::vector<PrimitiveResult> out;
+  for (size_t m = 0; m < asset.meshes.size(); ++m) {
+    const gpu::SkinnedOutput skinned = evaluator.skinned_vertices(first + uint32_t(m));
+    PrimitiveResult result;
+    for (const glm::vec3& p : skinned.positions) result.positions.emplace_back(p);
+    for (const glm::vec3& n : skinned.normals) result.normals.emplace_back(n);
+    out.push_back(std::move(result));
+  }
+  return out;
+}
+
+}  // namespace
+
+AssetPose evaluate_gpu(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                       std::optional<size_t> clip, double time, bool dual_quaternion) {
+  run_gpu_frame(evaluator, uploaded, asset, clip, time, dual_quaternion);
   return read_gpu_pose(evaluator, asset, 0);
+}
+
+GpuStreamedPose evaluate_gpu_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                                      std::optional<size_t> clip, double time, bool dual_quaternion) {
+  run_gpu_frame(evaluator, uploaded, asset, clip, time, dual_quaternion);
+  GpuStreamedPose out;
+  out.joint_world = evaluator.joint_world(0);
+  out.primitives = read_gpu_primitives(evaluator, asset, 0);
+  return out;
 }
 
 AssetPose read_gpu_pose(const gpu::Evaluator& evaluator, const io::Asset& asset, uint32_t first) {
   AssetPose out;
   const std::vector<glm::mat4> world = evaluator.joint_world(first);
   for (int32_t joint : asset.joint_of_node) out.node_world.push_back(glm::dmat4(world[joint]));
-  for (size_t m = 0; m < asset.meshes.size(); ++m) {
-    const gpu::SkinnedOutput skinned = evaluator.skinned_vertices(first + uint32_t(m));
-    PrimitiveResult result;
-    for (const glm::vec3& p : skinned.positions) result.positions.emplace_back(p);
-    for (const glm::vec3& n : skinned.normals) result.normals.emplace_back(n);
-    out.primitives.push_back(std::move(result));
-  }
+  out.primitives = read_gpu_primitives(evaluator, asset, first);
   return out;
 }
 

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "cpu/reference.hpp"
+#include "cpu/joint_worlds.hpp"
 #include "gpu/evaluator.hpp"
 #include "io/asset.hpp"
 
@@ -29,6 +30,14 @@ AssetPose evaluate_cpu(const io::Asset& asset, std::optional<size_t> clip, doubl
 // The same from a local pose already sampled (a single clip's, or a layer stack's: SPEC 9).
 AssetPose evaluate_cpu_pose(const io::Asset& asset, const cpu::LocalPose& pose, bool dual_quaternion = false,
                             const glm::dmat4& root = glm::dmat4(1.0));
+// evaluate_cpu for a consumer that reads one node at a time (eval): the same numbers, but only the
+// world matrices of parents and skin joints are held (cpu::JointWorlds), not one per node.
+struct StreamedPose {
+  cpu::JointWorlds joints;                  // skeleton joint order; node n is joint_of_node[n]
+  std::vector<PrimitiveResult> primitives;  // parallel to Asset::meshes
+};
+StreamedPose evaluate_cpu_streamed(const io::Asset& asset, std::optional<size_t> clip, double time,
+                                   bool dual_quaternion = false);
 
 // Evaluator clip ids of an asset, parallel to Asset::clips. A clip is uploaded the first time its
 // id is asked for, so that a command using one clip of a file with K clips uploads one (SPEC 8:
@@ -58,6 +67,15 @@ GpuAsset upload_asset(gpu::Evaluator& evaluator, const io::Asset& asset);
 // One pose on the GPU: one instance per skinned primitive (an instance skins one mesh).
 AssetPose evaluate_gpu(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
                        std::optional<size_t> clip, double time, bool dual_quaternion = false);
+
+// evaluate_gpu for eval: the world matrices stay float32 (64 bytes a node, not a dmat4 copy of
+// 128); node n's is joint_world[joint_of_node[n]].
+struct GpuStreamedPose {
+  std::vector<glm::mat4> joint_world;       // skeleton joint order
+  std::vector<PrimitiveResult> primitives;  // parallel to Asset::meshes
+};
+GpuStreamedPose evaluate_gpu_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                                      std::optional<size_t> clip, double time, bool dual_quaternion = false);
 
 // Reads back one character of the last GPU frame: instances first .. first + meshes - 1 hold its
 // skinned primitives in Asset::meshes order (instance `first` alone when it has no mesh).
