@@ -9,7 +9,8 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-# VKSKIN_GPU=OFF builds the CPU layers only (math, model, cpu, io); used by the sanitizer run.
+# VKSKIN_GPU=OFF builds the CPU layers only (math, model, cpu, io, and the GPU evaluator's
+# Vulkan-free frame planner); used by the sanitizer run.
 option(VKSKIN_GPU "Build the Vulkan layers (vk, gpu) and everything that needs them" ON)
 option(VKSKIN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(VKSKIN_TESTS "Build the tests" ON)
@@ -48,12 +49,15 @@ add_subdirectory(src/io)
 if(VKSKIN_GPU)
   add_subdirectory(shaders)
   add_subdirectory(src/vk)
-  add_subdirectory(src/gpu)
+endif()
+# src/gpu's host-side planner (vkskin_gpu_plan) builds without Vulkan too; the rest needs it.
+add_subdirectory(src/gpu)
+if(VKSKIN_GPU)
   add_subdirectory(src/app)
 endif()
 
 if(VKSKIN_TESTS)
-  foreach(layer math model cpu io)
+  foreach(layer math model cpu io gpu_plan)
     if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/tests/${layer}/CMakeLists.txt")
       add_subdirectory(tests/${layer})
     endif()

@@ -1,0 +1,77 @@
+// What a GPU frame is asked to do: the instances of a batch, the frame options, the evaluator's
+// compose schemes and status codes. No Vulkan types (the host-side frame planner uses them too);
+// gpu/evaluator.hpp includes this header and is the one to include.
+#pragma once
+
+#include "model/clip.hpp"
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <limits>
+
+namespace vkskin::gpu {
+
+constexpr uint32_t kNoClip = std::numeric_limits<uint32_t>::max();  // rest pose
+constexpr uint32_t kNoMesh = std::numeric_limits<uint32_t>::max();  // pose only
+
+struct Instance {
+  uint32_t skeleton = 0;
+  uint32_t clip = kNoClip;  // a clip added for this skeleton, or kNoClip
+  uint32_t mesh = kNoMesh;  // a mesh added for this skeleton, or kNoMesh
+  float time = 0.0f;        // seconds; the clip is sampled at wrap(time * speed)
+  float speed = 1.0f;
+  WrapMode wrap = WrapMode::Clamp;
+  glm::mat4 world{1.0f};    // root transform applied to every root joint
+};
+
+enum class SkinningMethod : uint8_t { LinearBlend, DualQuaternion };
+
+// How poses are sampled and composed (README, Performance, has the figures of each):
+//   InstancePerLane        - the default, the measured winner on lavapipe: one kernel, one instance
+//                            per lane sampling and composing its joints in order (pose.comp);
+//   InstancePerLaneTwoPass - the same mapping in two kernels, local poses through memory;
+//   WorkgroupPerInstance   - sampling per lane, then a workgroup per instance composing one
+//                            hierarchy level per step, thread per joint, barrier between levels.
+enum class ComposeScheme : uint8_t { InstancePerLane, InstancePerLaneTwoPass, WorkgroupPerInstance };
+
+struct FrameOptions {
+  SkinningMethod skinning = SkinningMethod::LinearBlend;
+  // false: pose only (W2) - joint world matrices, no skinning; instances' meshes are ignored.
+  // Joint world matrices are always produced (skinning needs them anyway).
+  bool skin_vertices = true;
+};
+
+enum class StatusCode : uint8_t {
+  Ok,
+  EmptyBatch,          // no instances
+  UnknownSkeleton,     // Status::instance names the instance
+  UnknownClip,
+  UnknownMesh,
+  AssetMismatch,       // the clip or mesh was added for another skeleton
+  NonFiniteTime,       // time or speed (or their product) is NaN or infinite
+  NonFiniteTransform,  // world has a NaN or infinite element
+  NonAffineTransform,  // world's last row is not 0 0 0 1 (joint matrices are affine)
+  BatchTooLarge,       // one instance exceeds a binding, or more passes than supported
+  OutOfDeviceMemory,   // the batch's buffers do not fit the device
+  DeviceLost,          // the device was lost (now or in an earlier frame); recreate the Context
+  Timeout,             // the frame did not finish within fence_timeout_ns; the device counts as lost
+  VulkanFailure,       // another Vulkan error; Status::result has it
+  LoopLimit,           // the batch needs more loop iterations per GPU thread than kLoopBudget allows
+  NonFiniteResult,     // a joint matrix or skinned vertex came out NaN or infinite (float32 overflow);
+                       // Status::instance names the lowest instance to blame when known
+};
+
+// Loop iterations one GPU thread may run in one dispatch, all loops of the kernel together.
+// lavapipe (gallivm) ends every loop of a kernel silently once 65,535 iterations have run in total
+// per lane group (tests/gpu/loop_budget_test.cpp measures it); the evaluator splits its kernels'
+// loops into dispatches that each stay below this budget, with a margin for the loops the
+// compiler adds, and rejects a batch with StatusCode::LoopLimit where no split can.
+constexpr uint32_t kLoopBudget = 49152;
+
+// The instance's clip-local time as the evaluator samples it: wrap(time * speed) in double
+// (cpu::wrap_time), rounded to float and, when looping, kept below the duration. The conformance
+// runner hands the same value to the CPU reference.
+float clip_local_time(const Instance& instance, float duration) noexcept;
+
+}  // namespace vkskin::gpu

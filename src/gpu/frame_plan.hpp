@@ -1,0 +1,99 @@
+// Host-side planning of a GPU frame from the batch and the device limits: validation of the
+// instances, passes (storage-range splits), output placements, skinning chunks and their
+// dispatch runs, loop-budget dispatch blocks, and the instance and chunk tables the shaders read.
+// No Vulkan types: tests/gpu_plan runs it without a device.
+#pragma once
+
+#include "gpu/asset_packing.hpp"
+#include "gpu/batch.hpp"
+#include "gpu/records.hpp"
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace vkskin::gpu {
+
+constexpr uint32_t kChunkInstances = 16;  // instances per skinning thread (LAVAPIPE.md: peak at 16)
+constexpr uint32_t kMaxPasses = 64;
+constexpr uint32_t kMaxGroups = 65535;  // guaranteed maxComputeWorkGroupCount per dimension
+
+// What the device and the evaluator's options allow a frame.
+struct PlanLimits {
+  uint64_t max_range = 0;           // bytes one storage binding may cover (a multiple of align)
+  uint64_t align = 256;             // storage offset alignment (at least 16)
+  uint64_t max_texel_elements = 0;  // maxTexelBufferElements
+  uint64_t heap_bytes = 0;          // device-local heap size
+  uint32_t workgroup_size = 64;
+  ComposeScheme compose = ComposeScheme::InstancePerLane;
+};
+
+// A planning failure; out_of_host_memory tells OutOfDeviceMemory from a failed host allocation.
+struct PlanStatus {
+  StatusCode code = StatusCode::Ok;
+  uint32_t instance = UINT32_MAX;
+  bool out_of_host_memory = false;
+  bool ok() const { return code == StatusCode::Ok; }
+};
+
+// One skinning dispatch: consecutive chunks of one pass that use the same pipeline variant.
+struct SkinRun {
+  uint32_t chunk_first, chunk_count, max_vertices, variant;
+};
+
+struct Pass {
+  uint32_t first = 0, count = 0;
+  // The largest per-instance loop work of the pass, which sizes its dispatch blocks.
+  uint32_t max_joints = 0, max_skin = 0, max_levels = 0, joint_cost = 0, level_cost = 0;
+  uint64_t base[kFrameBufferCount] = {};
+  uint64_t end[kFrameBufferCount] = {};
+  uint32_t run_first = 0, run_count = 0;
+};
+
+struct Placement {
+  uint64_t offset[kFrameBufferCount];  // bytes
+  uint64_t size[kFrameBufferCount];    // bytes, aligned
+  uint32_t skeleton, joints, vertices, out_stride;
+  uint32_t attributes;  // of the mesh: bit 0 normals, bit 1 tangents
+  bool skinned;
+};
+
+uint64_t align_up(uint64_t v, uint64_t a);
+
+// Work units of one dispatch for a kernel costing `unit_cost` loop iterations per unit.
+uint32_t block_units(uint32_t unit_cost);
+// The dispatch blocks of each kernel's loop: joints of the pose / sample kernel, joints of the
+// two-pass compose kernel, levels of compose_levels, skin joints of skin_matrices.
+uint32_t sample_block(ComposeScheme compose, const Pass& pass);
+uint32_t compose_block();
+uint32_t level_block(const Pass& pass);
+uint32_t skin_matrix_block(SkinningMethod method);
+
+// A frame's plan; its scratch is sized by reserve (or on demand by plan), so that planning a batch
+// no larger than before allocates nothing.
+class FramePlan {
+ public:
+  std::vector<Placement> placements;  // per instance
+  std::vector<Pass> passes;
+  std::vector<SkinRun> runs;
+  uint64_t totals[kFrameBufferCount] = {};  // bytes of each frame buffer the batch needs
+
+  FramePlan() { passes.reserve(kMaxPasses); }
+  void size_scratch(uint32_t instances);  // scratch for batches of `instances`
+  void set_mesh_count(size_t meshes) { mesh_cursor.resize(meshes); }
+
+  // Sweep 1: validates the batch and places every instance's outputs, splitting into passes so
+  // that no storage binding exceeds limits.max_range. `asset_bytes`: device bytes the assets hold.
+  PlanStatus plan(const PlanLimits& limits, const PackedAssets& assets, std::span<const Instance> in,
+                  const FrameOptions& fo, uint64_t asset_bytes);
+  // Sweep 2: skinning chunks and runs, then the instance records (after a successful plan);
+  // `records` and `chunks` hold at least in.size() entries.
+  void write_tables(const PackedAssets& assets, std::span<const Instance> in, const FrameOptions& fo,
+                    GpuInstance* records, GpuChunk* chunks);
+
+ private:
+  std::vector<uint32_t> order;
+  std::vector<uint32_t> mesh_cursor;
+};
+
+}  // namespace vkskin::gpu

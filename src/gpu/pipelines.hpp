@@ -1,0 +1,54 @@
+// The evaluator's descriptor layout and sets (one set per pass, bindings of shaders/common.glsl)
+// and its compute pipelines: the compose scheme's kernels, skin_matrices per skinning method, and
+// skin per method and mesh layout (created when a mesh first needs one).
+#pragma once
+
+#include "gpu/batch.hpp"
+#include "gpu/device_arrays.hpp"
+#include "gpu/frame_plan.hpp"
+#include "gpu/records.hpp"
+#include "vk/handles.hpp"
+#include "vk/pipeline.hpp"
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace vkskin::gpu {
+
+struct Descriptors {
+  vk::ComputeLayout layout;
+  vk::UniqueDescriptorPool descriptor_pool;
+  VkDescriptorSet sets[kMaxPasses] = {};
+  uint64_t max_range = 0;  // bytes a storage binding may cover
+
+  void create(VkDevice device, uint64_t max_binding_range);
+  // Every binding of every set; the pass-dependent storage ranges start at offset 0.
+  void write_all_sets(VkDevice device, const AssetArrays& arrays, const FrameBuffers& frames) const;
+  // The storage ranges of each pass's outputs.
+  void write_pass_sets(VkDevice device, const FrameBuffers& frames, std::span<const Pass> passes) const;
+
+ private:
+  VkDescriptorBufferInfo storage_info(const vk::Buffer& b, uint64_t offset, uint64_t range) const;
+};
+
+struct Pipelines {
+  VkDevice device = VK_NULL_HANDLE;
+  VkPipelineLayout pipeline_layout = VK_NULL_HANDLE;
+  uint32_t workgroup_size = 64;
+  ComposeScheme compose = ComposeScheme::InstancePerLane;
+  vk::UniquePipeline p_pose, p_sample, p_compose, p_compose_levels, p_skinmat[2];
+  // Skinning pipelines per method and mesh layout, created when a mesh first needs one.
+  vk::UniquePipeline p_skin[2][kSkinVariants];
+
+  // Only the chosen scheme's kernels, and skin_matrices for both methods.
+  void create(VkDevice device, VkPipelineLayout layout, uint32_t workgroup_size, ComposeScheme compose);
+  // Creates the skinning pipelines of a mesh layout for both methods; false when they existed.
+  bool create_skin_pipelines(uint32_t variant);
+  std::vector<VkPipeline> frame_pipelines() const;  // all but the skinning ones, for warm-up
+
+ private:
+  vk::UniquePipeline make_pipeline(std::span<const uint32_t> code, uint32_t method, uint32_t variant = 0);
+};
+
+}  // namespace vkskin::gpu

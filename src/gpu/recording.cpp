@@ -1,0 +1,190 @@
+#include "gpu/recording.hpp"
+
+#include "gpu/status.hpp"
+#include "vk/error.hpp"
+
+#include <algorithm>
+
+namespace vkskin::gpu {
+
+void Recorder::create() {
+  commands = vk::make_command_slot(ctx, VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT);
+  queries = vk::make_timestamp_pool(ctx, kQueries);
+}
+
+Status Recorder::submit_and_wait() {
+  VkSubmitInfo si{};
+  si.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
+  si.commandBufferCount = 1;
+  si.pCommandBuffers = &commands.cmd;
+  VkFence f = commands.fence.get();
+  frames.reset_status();
+  VkResult r = vkQueueSubmit(ctx.queue(), 1, &si, f);
+  if (r != VK_SUCCESS) {
+    if (r == VK_ERROR_DEVICE_LOST) ctx.mark_device_lost();
+    return from_vk(r);
+  }
+  r = vkWaitForFences(ctx.device(), 1, &f, VK_TRUE, opt.fence_timeout_ns);
+  if (r == VK_TIMEOUT) {
+    ctx.mark_device_lost();
+    return fail(StatusCode::Timeout, UINT32_MAX, r);
+  }
+  if (r != VK_SUCCESS) {
+    if (r == VK_ERROR_DEVICE_LOST) ctx.mark_device_lost();
+    return from_vk(r);
+  }
+  r = vkResetFences(ctx.device(), 1, &f);
+  return r == VK_SUCCESS ? Status{} : from_vk(r);
+}
+
+void Recorder::compute_barrier() const {
+  VkMemoryBarrier mb{};
+  mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
+  mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+  mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
+  vkCmdPipelineBarrier(commands.cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb,
+                       0, nullptr, 0, nullptr);
+}
+
+void Recorder::push(uint32_t first, uint32_t count, uint32_t group_base, uint32_t group_count, uint32_t block_first,
+                    uint32_t block_count) const {
+  const Push p{first, count, group_base, group_count, block_first, block_count};
+  vkCmdPushConstants(commands.cmd, descriptors.layout.pipeline_layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(p), &p);
+}
+
+void Recorder::bind(VkPipeline pipeline, uint32_t set) const {
+  vkCmdBindPipeline(commands.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
+  vkCmdBindDescriptorSets(commands.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, descriptors.layout.pipeline_layout.get(), 0, 1,
+                          &descriptors.sets[set], 0, nullptr);
+}
+
+void Recorder::warm_up(std::span<const VkPipeline> list) {
+  vk_check(vkResetCommandBuffer(commands.cmd, 0), "vkResetCommandBuffer");
+  VkCommandBufferBeginInfo bi{};
+  bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
+  bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+  vk_check(vkBeginCommandBuffer(commands.cmd, &bi), "vkBeginCommandBuffer");
+  for (VkPipeline p : list) {
+    bind(p, 0);
+    push(0, 0, 0, 0);
+    vkCmdDispatch(commands.cmd, 1, 1, 1);
+  }
+  vk_check(vkEndCommandBuffer(commands.cmd), "vkEndCommandBuffer");
+  const Status s = submit_and_wait();
+  if (!s.ok()) throw VulkanError("pipeline warm-up", s.result == VK_SUCCESS ? VK_ERROR_UNKNOWN : s.result);
+}
+
+void Recorder::timestamp(uint32_t query, VkPipelineStageFlagBits stage) const {
+  if (queries) vkCmdWriteTimestamp(commands.cmd, stage, queries.get(), query);
+}
+
+VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo) {
+  const std::vector<Pass>& passes = plan.passes;
+  const std::vector<SkinRun>& runs = plan.runs;
+  const Pipelines& pl = pipelines;
+  VkResult r = vkResetCommandBuffer(commands.cmd, 0);
+  if (r != VK_SUCCESS) return r;
+  VkCommandBufferBeginInfo bi{};
+  bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
+  bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+  r = vkBeginCommandBuffer(commands.cmd, &bi);
+  if (r != VK_SUCCESS) return r;
+  if (queries) vkCmdResetQueryPool(commands.cmd, queries.get(), 0, kQueries);
+  const uint32_t wg = opt.workgroup_size;
+  timestamp(0, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT);
+  const bool fused = opt.compose == ComposeScheme::InstancePerLane;
+  // Joint loops run in blocks, one dispatch each, so that no lane's loops reach the driver's
+  // bound (kLoopBudget); a block after the first reads its parents' world matrices from the
+  // previous one, hence the barrier between them. W1 and W2 need one block.
+  for (uint32_t p = 0; p < passes.size(); ++p) {
+    const Pass& pass = passes[p];
+    const uint32_t block = sample_block(opt.compose, pass);
+    bind(fused ? pl.p_pose.get() : pl.p_sample.get(), p);
+    for (uint32_t j = 0; j < pass.max_joints; j += block) {
+      if (j > 0 && fused) compute_barrier();
+      push(pass.first, pass.count, 0, 0, j, block);
+      vkCmdDispatch(commands.cmd, (pass.count + wg - 1) / wg, 1, 1);
+    }
+  }
+  compute_barrier();
+  timestamp(1, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT);
+  for (uint32_t p = 0; p < passes.size() && !fused; ++p) {
+    const Pass& pass = passes[p];
+    if (opt.compose == ComposeScheme::InstancePerLaneTwoPass) {
+      const uint32_t block = compose_block();
+      bind(pl.p_compose.get(), p);
+      for (uint32_t j = 0; j < pass.max_joints; j += block) {
+        if (j > 0) compute_barrier();
+        push(pass.first, pass.count, 0, 0, j, block);
+        vkCmdDispatch(commands.cmd, (pass.count + wg - 1) / wg, 1, 1);
+      }
+    } else {
+      const uint32_t block = level_block(pass);
+      bind(pl.p_compose_levels.get(), p);
+      for (uint32_t l = 0; l < pass.max_levels; l += block) {
+        if (l > 0) compute_barrier();
+        for (uint32_t g = 0; g < pass.count; g += kMaxGroups) {
+          const uint32_t n = std::min(kMaxGroups, pass.count - g);
+          push(pass.first, pass.count, g, n, l, block);
+          vkCmdDispatch(commands.cmd, n, 1, 1);
+        }
+      }
+    }
+  }
+  const uint32_t method = fo.skinning == SkinningMethod::DualQuaternion ? 1 : 0;
+  if (fo.skin_vertices) {
+    compute_barrier();
+    for (uint32_t p = 0; p < passes.size(); ++p) {
+      if (passes[p].run_count == 0) continue;
+      // Skin joints are independent: blocks need no barrier between them.
+      const uint32_t block = skin_matrix_block(fo.skinning);
+      bind(pl.p_skinmat[method].get(), p);
+      for (uint32_t k = 0; k < passes[p].max_skin; k += block) {
+        push(passes[p].first, passes[p].count, 0, 0, k, block);
+        vkCmdDispatch(commands.cmd, (passes[p].count + wg - 1) / wg, 1, 1);
+      }
+    }
+  }
+  compute_barrier();
+  timestamp(2, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT);
+  if (fo.skin_vertices) {
+    for (uint32_t p = 0; p < passes.size(); ++p) {
+      const Pass& pass = passes[p];
+      for (uint32_t r = pass.run_first; r < pass.run_first + pass.run_count; ++r) {
+        const SkinRun& run = runs[r];
+        if (run.max_vertices == 0) continue;
+        bind(pl.p_skin[method][run.variant].get(), p);
+        push(pass.first, pass.count, run.chunk_first, run.chunk_count);
+        vkCmdDispatch(commands.cmd, (run.max_vertices + wg - 1) / wg, run.chunk_count, 1);
+      }
+    }
+  }
+  // Outputs become visible to host readback and to later transfers / shader reads.
+  VkMemoryBarrier mb{};
+  mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
+  mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+  mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_SHADER_READ_BIT;
+  vkCmdPipelineBarrier(commands.cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                       VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                       0, 1, &mb, 0, nullptr, 0, nullptr);
+  timestamp(3, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT);
+  return vkEndCommandBuffer(commands.cmd);
+}
+
+void Recorder::read_timings(FrameTimings& t) const {
+  t.gpu_valid = false;
+  if (!queries) return;
+  uint64_t ts[kQueries] = {};
+  if (vkGetQueryPoolResults(ctx.device(), queries.get(), 0, kQueries, sizeof(ts), ts, sizeof(uint64_t),
+                            VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT) != VK_SUCCESS) {
+    return;
+  }
+  auto ms = [&](int a, int b) { return vk::timestamp_ms(ctx, ts[a], ts[b]); };
+  t.sample_ms = ms(0, 1);
+  t.compose_ms = ms(1, 2);
+  t.skin_ms = ms(2, 3);
+  t.gpu_total_ms = ms(0, 3);
+  t.gpu_valid = true;
+}
+
+}  // namespace vkskin::gpu

@@ -1,0 +1,64 @@
+// GPU record layouts and binding numbers that mirror shaders/common.glsl (evaluator-internal).
+// Host-side only: no Vulkan types, so that asset packing and frame planning build without Vulkan.
+#pragma once
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+
+namespace vkskin::gpu {
+
+// Bindings of shaders/common.glsl.
+enum Binding : uint32_t {
+  kInstances, kParents, kRest, kTracks, kTimes, kValues, kLocalsOut, kLocalsIn, kWorldOut, kWorldIn,
+  kSkinJoints, kInverseBinds, kSkinmatOut, kSkinmatIn, kVertices, kInfluenceJoints, kInfluenceWeights,
+  kVerticesOut, kChunks, kLevels, kFrameStatus, kBindingCount
+};
+
+// The four per-instance frame buffers written through storage bindings.
+enum FrameBuffer : uint32_t { kLocals, kWorld, kSkinmat, kVertexOut, kFrameBufferCount };
+
+// Texels per skin joint in skinmat (SKINMAT_TEXELS_LB / _DQ of shaders/common.glsl).
+constexpr uint32_t kSkinmatTexels[2] = {3, 5};
+constexpr uint32_t kMaxInfluenceGroups = 64;  // skin.comp's bound on texels of 4 slots per vertex
+constexpr uint32_t kStaticGroupVariants = 4;  // 1..4 texels (up to 16 slots) get unrolled pipelines
+constexpr uint32_t kSkinVariants = (kStaticGroupVariants + 1) * 4;
+constexpr uint32_t kInstanceDenseClip = 1;  // INSTANCE_DENSE_CLIP of shaders/common.glsl
+
+// Variant index of a mesh layout (skin.comp's specialization constants 2-4): influence texels
+// 1..kStaticGroupVariants unrolled, 0 = dynamic; attributes bit 0 normals, bit 1 tangents.
+constexpr uint32_t skin_variant(uint32_t groups, uint32_t attributes) {
+  return (groups <= kStaticGroupVariants ? groups : 0) * 4 + attributes;
+}
+
+// Mirror InstanceRec (std430) and the chunk table layout of shaders/common.glsl.
+struct alignas(16) GpuInstance {
+  uint32_t joint_base, joint_count, track_base, level_base;
+  uint32_t local_w, world_w, local_r, world_r;
+  uint32_t skin_base, skin_count, skinmat_w, skinmat_r;
+  uint32_t pad0, pad1;
+  float time;
+  uint32_t flags;
+  glm::mat4 world;
+};
+static_assert(sizeof(GpuInstance) == 128);
+
+struct GpuChunk {
+  uint32_t vertex_base, vertex_count, influence_base, influence_groups;
+  uint32_t skinmat_r, skinmat_step, vertex_w, vertex_step;
+  uint32_t count, pad[3];
+};
+static_assert(sizeof(GpuChunk) == 48);
+
+// The push constants of shaders/common.glsl.
+struct Push {
+  uint32_t first_instance, instance_count, group_base, group_count;
+  uint32_t block_first, block_count;  // loop work of one dispatch (common.glsl)
+};
+
+// The FrameStatus block of shaders/common.glsl.
+struct GpuFrameStatus {
+  uint32_t flags, instance, pad[2];
+};
+
+}  // namespace vkskin::gpu
