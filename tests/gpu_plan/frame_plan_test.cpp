@@ -1,0 +1,323 @@
+// The GPU frame planner (src/gpu/frame_plan.hpp) on packed assets, without a device: pass splits,
+// placements, skinning chunks and runs, loop-budget dispatch blocks (README, "Loop bound") and the
+// batch checks evaluate() reports.
+#include "gpu/asset_packing.hpp"
+#include "gpu/frame_plan.hpp"
+#include "model/w1.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+namespace vkskin::gpu {
+namespace {
+
+// Packs without uploading.
+struct NoDevice final : ArraySink {
+  void sync(const HostArrays&) override {}
+  void rollback() override {}
+};
+
+Skeleton chain(uint32_t joints) {
+  Skeleton s;
+  for (uint32_t j = 0; j < joints; ++j) {
+    s.names.push_back("j" + std::to_string(j));
+    s.parents.push_back(int32_t(j) - 1);
+    Transform t;
+    t.translation = glm::vec3(0.0f, 0.125f, 0.0f);
+    s.rest.push_back(t);
+  }
+  return s;
+}
+
+Skeleton fan(uint32_t joints) {
+  Skeleton s = chain(joints);
+  for (uint32_t j = 1; j < joints; ++j) s.parents[j] = 0;
+  return s;
+}
+
+// `keys` non-uniform keys (gaps growing with k) on every track of every joint.
+Clip keyed_clip(const Skeleton& s, uint32_t keys) {
+  std::vector<float> times(keys);
+  for (uint32_t k = 0; k < keys; ++k) times[k] = 0.01f * float(k) + 0.001f * float(k) * float(k);
+  Clip c;
+  c.name = "keyed";
+  c.duration = times.back();
+  c.joints.resize(s.joint_count());
+  for (JointTracks& jt : c.joints) {
+    jt.translation.times = times;
+    jt.translation.values = std::vector<glm::vec3>(keys, glm::vec3(0.0f, 0.125f, 0.0f));
+    jt.rotation.times = times;
+    jt.rotation.values = std::vector<glm::quat>(keys, glm::quat(1.0f, 0.0f, 0.0f, 0.0f));
+    jt.scale.times = times;
+    jt.scale.values = std::vector<glm::vec3>(keys, glm::vec3(1.0f));
+  }
+  return c;
+}
+
+// Every vertex on skin joint 0, `influences` slots per vertex.
+SkinnedMesh mesh(uint32_t vertices, uint32_t skin_joints, uint32_t influences = 4) {
+  SkinnedMesh m;
+  m.name = "mesh";
+  m.positions.assign(vertices, glm::vec3(0.0f));
+  m.influences_per_vertex = influences;
+  for (uint32_t v = 0; v < vertices; ++v) {
+    for (uint32_t i = 0; i < influences; ++i) {
+      m.joint_indices.push_back(0);
+      m.weights.push_back(i == 0 ? 1.0f : 0.0f);
+    }
+  }
+  for (uint32_t k = 0; k < skin_joints; ++k) m.skin_joints.push_back(int32_t(k));
+  m.inverse_bind.assign(skin_joints, glm::mat4(1.0f));
+  return m;
+}
+
+PlanLimits lavapipe_like(ComposeScheme compose = ComposeScheme::InstancePerLane) {
+  PlanLimits l;
+  l.max_range = uint64_t(1) << 27;  // lavapipe's maxStorageBufferRange
+  l.align = 16;
+  l.max_texel_elements = uint64_t(1) << 27;
+  l.heap_bytes = uint64_t(1) << 34;
+  l.workgroup_size = 64;
+  l.compose = compose;
+  return l;
+}
+
+class FramePlanTest : public ::testing::Test {
+ protected:
+  NoDevice sink;
+  PackedAssets assets;
+  FramePlan plan;
+
+  uint32_t add_mesh(uint32_t skeleton, const SkinnedMesh& m) {
+    const uint32_t id = assets.add_mesh(assets.prepare_mesh(skeleton, m), sink);
+    plan.set_mesh_count(assets.meshes.size());
+    return id;
+  }
+  PlanStatus run(const PlanLimits& limits, const std::vector<Instance>& in, FrameOptions fo = {}) {
+    return plan.plan(limits, assets, in, fo, 0);
+  }
+};
+
+TEST_F(FramePlanTest, LoopBudgetBlocksOfTheReadmeTable) {
+  const uint32_t s = assets.add_skeleton(chain(100), sink);
+  const Character w1 = make_w1_character();
+  const uint32_t ws = assets.add_skeleton(w1.skeleton, sink);
+  const uint32_t wc = assets.add_clip(ws, w1.clip, sink);
+  ASSERT_EQ(w1.clip.joints.front().rotation.times.size(), 61u);
+  const uint32_t kc = assets.add_clip(s, keyed_clip(assets.skeletons[s], 512), sink);
+
+  // Rest pose: 3,072 joints per pose dispatch.
+  ASSERT_TRUE(run(lavapipe_like(), {Instance{s}}).ok());
+  ASSERT_EQ(plan.passes.size(), 1u);
+  EXPECT_EQ(sample_block(ComposeScheme::InstancePerLane, plan.passes[0]), 3072u);
+
+  // W1's 61 keys: 1,003.
+  Instance w;
+  w.skeleton = ws;
+  w.clip = wc;
+  ASSERT_TRUE(run(lavapipe_like(), {w}).ok());
+  EXPECT_EQ(sample_block(ComposeScheme::InstancePerLane, plan.passes[0]), 1003u);
+  // W1 needs one block for its joints.
+  EXPECT_LE(plan.passes[0].max_joints, 1003u);
+
+  // 512 non-uniform keys on every track: 847; a pass takes the costliest instance's block.
+  Instance k;
+  k.skeleton = s;
+  k.clip = kc;
+  ASSERT_TRUE(run(lavapipe_like(), {Instance{s}, k, w}).ok());
+  EXPECT_EQ(sample_block(ComposeScheme::InstancePerLane, plan.passes[0]), 847u);
+  // The separate sample kernel does not compose: no overhead for the composition loop.
+  EXPECT_EQ(sample_block(ComposeScheme::InstancePerLaneTwoPass, plan.passes[0]), kLoopBudget / (8 + 42));
+
+  EXPECT_EQ(compose_block(), 6144u);
+  EXPECT_EQ(skin_matrix_block(SkinningMethod::LinearBlend), 6144u);
+  EXPECT_EQ(skin_matrix_block(SkinningMethod::DualQuaternion), 1694u);
+}
+
+TEST_F(FramePlanTest, LevelBlocksOfTheWorkgroupScheme) {
+  const uint32_t c = assets.add_skeleton(chain(300), sink);  // 300 levels of one joint
+  const uint32_t f = assets.add_skeleton(fan(6401), sink);   // 2 levels, 6,400 joints wide
+  ASSERT_TRUE(run(lavapipe_like(ComposeScheme::WorkgroupPerInstance), {Instance{c}}).ok());
+  EXPECT_EQ(plan.passes[0].max_levels, 300u);
+  EXPECT_EQ(level_block(plan.passes[0]), kLoopBudget / (8 + 1));
+  ASSERT_TRUE(run(lavapipe_like(ComposeScheme::WorkgroupPerInstance), {Instance{c}, Instance{f}}).ok());
+  EXPECT_EQ(level_block(plan.passes[0]), kLoopBudget / (8 + 100));  // ceil(6400 / 64) per level
+}
+
+TEST_F(FramePlanTest, PassesSplitAtMaxBindingBytes) {
+  const uint32_t s = assets.add_skeleton(chain(10), sink);  // 640 bytes of world matrices
+  PlanLimits l = lavapipe_like();
+  l.align = 256;                  // each instance's matrices take 768 bytes
+  l.max_range = 3 * 768;          // three instances per binding
+  std::vector<Instance> in(10, Instance{s});
+  ASSERT_TRUE(run(l, in).ok());
+  ASSERT_EQ(plan.passes.size(), 4u);
+  const uint32_t firsts[4] = {0, 3, 6, 9}, counts[4] = {3, 3, 3, 1};
+  for (uint32_t p = 0; p < 4; ++p) {
+    EXPECT_EQ(plan.passes[p].first, firsts[p]);
+    EXPECT_EQ(plan.passes[p].count, counts[p]);
+    EXPECT_EQ(plan.passes[p].base[kWorld], 768ull * firsts[p]);
+    EXPECT_EQ(plan.passes[p].end[kWorld], 768ull * (firsts[p] + counts[p]));
+    EXPECT_LE(plan.passes[p].end[kWorld] - plan.passes[p].base[kWorld], l.max_range);
+  }
+  for (uint32_t i = 0; i < 10; ++i) {
+    EXPECT_EQ(plan.placements[i].offset[kWorld], 768ull * i);
+    EXPECT_EQ(plan.placements[i].size[kWorld], 768u);
+    EXPECT_EQ(plan.placements[i].size[kLocals], 0u);  // the fused kernel keeps locals in registers
+  }
+  EXPECT_EQ(plan.totals[kWorld], 7680u);
+
+  // The two-pass scheme also places local poses (48 bytes a joint, 512 aligned): still 3 a pass.
+  ASSERT_TRUE(run(PlanLimits{l.max_range, l.align, l.max_texel_elements, l.heap_bytes, 64,
+                             ComposeScheme::InstancePerLaneTwoPass},
+                  in).ok());
+  EXPECT_EQ(plan.passes.size(), 4u);
+  EXPECT_EQ(plan.totals[kLocals], 5120u);
+
+  // One binding for all: one pass.
+  l.max_range = 7680;
+  ASSERT_TRUE(run(l, in).ok());
+  EXPECT_EQ(plan.passes.size(), 1u);
+}
+
+TEST_F(FramePlanTest, BatchTooLarge) {
+  const uint32_t s = assets.add_skeleton(chain(10), sink);
+  PlanLimits l = lavapipe_like();
+  l.align = 256;
+  l.max_range = 512;  // below one instance's 768 bytes
+  PlanStatus st = run(l, {Instance{s}, Instance{s}});
+  EXPECT_EQ(st.code, StatusCode::BatchTooLarge);
+  EXPECT_EQ(st.instance, 0u);
+  // One instance a pass: kMaxPasses passes fit (one descriptor set each), one more does not.
+  l.max_range = 768;
+  EXPECT_TRUE(run(l, std::vector<Instance>(kMaxPasses, Instance{s})).ok());
+  EXPECT_EQ(plan.passes.size(), kMaxPasses);
+  st = run(l, std::vector<Instance>(kMaxPasses + 1, Instance{s}));
+  EXPECT_EQ(st.code, StatusCode::BatchTooLarge);
+  EXPECT_EQ(st.instance, kMaxPasses);
+  // Frame buffers read back as texels are bounded by maxTexelBufferElements.
+  l = lavapipe_like();
+  l.max_texel_elements = 100;  // 10 joints x 4 texels x 3 instances = 120
+  EXPECT_EQ(run(l, std::vector<Instance>(3, Instance{s})).code, StatusCode::BatchTooLarge);
+}
+
+TEST_F(FramePlanTest, OutOfDeviceMemoryComesFirst) {
+  const uint32_t s = assets.add_skeleton(chain(10), sink);
+  PlanLimits l = lavapipe_like();
+  l.heap_bytes = 10 * 640 - 1;
+  l.max_texel_elements = 1;  // would be BatchTooLarge too
+  const PlanStatus st = plan.plan(l, assets, std::vector<Instance>(10, Instance{s}), {}, 0);
+  EXPECT_EQ(st.code, StatusCode::OutOfDeviceMemory);
+  EXPECT_FALSE(st.out_of_host_memory);
+  l.heap_bytes = 10 * 640 + 1000;
+  EXPECT_EQ(plan.plan(l, assets, std::vector<Instance>(10, Instance{s}), {}, 1001).code, StatusCode::OutOfDeviceMemory);
+}
+
+TEST_F(FramePlanTest, BatchChecksNameTheInstance) {
+  const uint32_t a = assets.add_skeleton(chain(3), sink);
+  const uint32_t b = assets.add_skeleton(chain(4), sink);
+  const uint32_t clip_b = assets.add_clip(b, keyed_clip(assets.skeletons[b], 3), sink);
+  const uint32_t mesh_b = add_mesh(b, mesh(3, 2));
+  auto check = [&](Instance bad, StatusCode code) {
+    const PlanStatus st = run(lavapipe_like(), {Instance{a}, Instance{a}, bad});
+    EXPECT_EQ(st.code, code);
+    EXPECT_EQ(st.instance, 2u);
+  };
+  check(Instance{7}, StatusCode::UnknownSkeleton);
+  check(Instance{a, 5}, StatusCode::UnknownClip);
+  check(Instance{a, clip_b}, StatusCode::AssetMismatch);
+  check(Instance{b, kNoClip, 9}, StatusCode::UnknownMesh);
+  check(Instance{a, kNoClip, mesh_b}, StatusCode::AssetMismatch);
+  Instance t{a};
+  t.time = NAN;
+  check(t, StatusCode::NonFiniteTime);
+  t.time = 3e38f;
+  t.speed = 10.0f;  // finite, but not their product
+  check(t, StatusCode::NonFiniteTime);
+  Instance w{a};
+  w.world[3][0] = INFINITY;
+  check(w, StatusCode::NonFiniteTransform);
+  w.world = glm::mat4(1.0f);
+  w.world[2][3] = 0.5f;
+  check(w, StatusCode::NonAffineTransform);
+}
+
+TEST_F(FramePlanTest, ChunksGroupAPassesSkinnedInstancesByMesh) {
+  const uint32_t s = assets.add_skeleton(chain(4), sink);
+  const uint32_t m0 = add_mesh(s, mesh(100, 4, 4));   // 1 influence texel
+  const uint32_t m1 = add_mesh(s, mesh(300, 2, 12));  // 3 influence texels: another pipeline
+  // 40 instances of m0 and 5 of m1, interleaved, one pose-only instance between them.
+  std::vector<Instance> in;
+  for (uint32_t i = 0; i < 45; ++i) in.push_back(Instance{s, kNoClip, i % 9 == 4 ? m1 : m0});
+  in.push_back(Instance{s});
+  ASSERT_TRUE(run(lavapipe_like(), in).ok());
+  std::vector<GpuInstance> records(in.size());
+  std::vector<GpuChunk> chunks(in.size());
+  plan.write_tables(assets, in, {}, records.data(), chunks.data());
+  ASSERT_EQ(plan.passes.size(), 1u);
+  // m0: 16 + 16 + 8, then m1: 5 (the counting sort takes meshes in id order).
+  ASSERT_EQ(plan.runs.size(), 2u);
+  EXPECT_EQ(plan.passes[0].run_first, 0u);
+  EXPECT_EQ(plan.passes[0].run_count, 2u);
+  EXPECT_EQ(plan.runs[0].chunk_first, 0u);
+  EXPECT_EQ(plan.runs[0].chunk_count, 3u);
+  EXPECT_EQ(plan.runs[0].max_vertices, 100u);
+  EXPECT_EQ(plan.runs[0].variant, skin_variant(1, 0));
+  EXPECT_EQ(plan.runs[1].chunk_first, 3u);
+  EXPECT_EQ(plan.runs[1].chunk_count, 1u);
+  EXPECT_EQ(plan.runs[1].max_vertices, 300u);
+  EXPECT_EQ(plan.runs[1].variant, skin_variant(3, 0));
+  const uint32_t counts[4] = {16, 16, 8, 5};
+  for (uint32_t c = 0; c < 4; ++c) EXPECT_EQ(chunks[c].count, counts[c]) << c;
+  // A chunk's instances lie at a constant stride: 4 skin joints x 3 texels, 100 vertices x 1 texel.
+  EXPECT_EQ(chunks[0].skinmat_step, 12u);
+  EXPECT_EQ(chunks[0].vertex_step, 100u);
+  EXPECT_EQ(chunks[1].vertex_w, 1600u);
+  EXPECT_EQ(chunks[3].vertex_w, 4000u);
+  EXPECT_EQ(chunks[3].vertex_step, 300u);
+  EXPECT_EQ(chunks[3].influence_groups, 3u);
+  EXPECT_EQ(plan.passes[0].max_skin, 4u);
+  // Instance records point at the re-placed outputs; the pose-only one has no skin.
+  for (uint32_t i = 0; i < 45; ++i) {
+    EXPECT_EQ(records[i].skinmat_r, plan.placements[i].offset[kSkinmat] / 16);
+    EXPECT_EQ(records[i].world_r, 16u * i);  // 4 joints x 4 texels
+  }
+  EXPECT_EQ(records[45].skin_count, 0u);
+  EXPECT_FALSE(plan.placements[45].skinned);
+
+  // Pose only: no chunks, no runs, no skinning outputs.
+  ASSERT_TRUE(run(lavapipe_like(), in, FrameOptions{SkinningMethod::LinearBlend, false}).ok());
+  plan.write_tables(assets, in, FrameOptions{SkinningMethod::LinearBlend, false}, records.data(), chunks.data());
+  EXPECT_TRUE(plan.runs.empty());
+  EXPECT_EQ(plan.totals[kVertexOut], 0u);
+  // Dual quaternions take 5 texels a skin joint.
+  ASSERT_TRUE(run(lavapipe_like(), in, FrameOptions{SkinningMethod::DualQuaternion, true}).ok());
+  EXPECT_EQ(plan.placements[0].size[kSkinmat], 4u * 5 * 16);
+}
+
+TEST_F(FramePlanTest, InstanceRecordsCarryClipTimeAndWorld) {
+  const uint32_t s = assets.add_skeleton(chain(3), sink);
+  const uint32_t c = assets.add_clip(s, keyed_clip(assets.skeletons[s], 4), sink);
+  Instance i{s, c};
+  i.time = 0.5f;
+  i.speed = 2.0f;
+  i.wrap = WrapMode::Loop;
+  i.world[3] = glm::vec4(1.0f, 2.0f, 3.0f, 1.0f);
+  const std::vector<Instance> in = {Instance{s}, i};
+  ASSERT_TRUE(run(lavapipe_like(), in).ok());
+  std::vector<GpuInstance> records(2);
+  std::vector<GpuChunk> chunks(2);
+  plan.write_tables(assets, in, {}, records.data(), chunks.data());
+  EXPECT_EQ(records[0].track_base, assets.skeleton_recs[s].rest_track_base);
+  EXPECT_EQ(records[1].track_base, assets.clip_recs[c].track_base);
+  EXPECT_EQ(records[1].time, clip_local_time(i, assets.clip_recs[c].duration));
+  EXPECT_LT(records[1].time, assets.clip_recs[c].duration);
+  EXPECT_EQ(records[1].world, i.world);
+  EXPECT_EQ(records[1].joint_count, 3u);
+}
+
+}  // namespace
+}  // namespace vkskin::gpu
