@@ -2,13 +2,10 @@
 
 namespace vkskin {
 
-namespace {
-
-// Length of the valid UTF-8 sequence starting at text[i] (RFC 3629: no overlongs, no surrogates,
-// at most U+10FFFF), or 0 when it is not one.
 size_t utf8_sequence_length(std::string_view text, size_t i) {
   const auto byte = [&](size_t k) { return static_cast<unsigned char>(text[k]); };
   const unsigned char b0 = byte(i);
+  if (b0 < 0x80) return 1;
   size_t length = 0;
   unsigned char lo = 0x80, hi = 0xbf;  // range of the second byte
   if (b0 >= 0xc2 && b0 <= 0xdf) {
@@ -31,6 +28,8 @@ size_t utf8_sequence_length(std::string_view text, size_t i) {
   }
   return length;
 }
+
+namespace {
 
 std::string escape(std::string_view text, size_t max_chars, bool escape_backslash) {
   static const char* const kHex = "0123456789abcdef";
