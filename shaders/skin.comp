@@ -43,8 +43,11 @@ mat3 cofactor(mat3 m) { return mat3(cross(m[1], m[2]), cross(m[2], m[0]), cross(
 // The CPU reference's zero tests of a blended direction (cpu::finish_direction, reference.hpp) in
 // float. The reference counts a sum of regular terms as zero at length <= 1e-12 * scale and the
 // fallback cofactor(B) n (B t) at <= 1e-12 * |B|^2 |n| (|B| |t|); 1e-12 is ~4500 double ulps.
-// Float sums carry rounding noise of a few float ulps (2^-23) of those scales, so here the
-// threshold is FLOAT_ZERO = 1e-5 (~84 float ulps) of the same scales, max-abs norms throughout.
+// Float sums carry rounding noise of a few float ulps (2^-23) of the sum of their terms'
+// magnitudes, so here the threshold is FLOAT_ZERO = 1e-5 (~84 float ulps) of that: for normals
+// sum_i |w_i N_i n| (each term's max-abs; the reference's sum w_i |N_i| |n| bounds it from above
+// and costs 17 more operations per influence, +6% on W1), for tangents the reference's scale, and
+// for the fallback the same |B| scales, max-abs norms throughout.
 // Between the two thresholds a float result's direction is rounding noise anyway: there CPU and
 // GPU may differ (README, "Singular joints"). Comparisons are written so that NaN and Inf count
 // as non-zero and reach the frame's non-finite report instead of a substituted bind direction.
@@ -126,8 +129,9 @@ void main() {
             vec3 c0 = cross(r1.xyz, r2.xyz), c1 = cross(r2.xyz, r0.xyz), c2 = cross(r0.xyz, r1.xyz);
             float det = dot(r0.xyz, c0);
             float f = regular ? w / det : 0.0;
-            n += f * vec3(dot(c0, normal), dot(c1, normal), dot(c2, normal));
-            n_scale += abs(f) * max_abs(max(max(abs(c0), abs(c1)), abs(c2)));
+            vec3 term = f * vec3(dot(c0, normal), dot(c1, normal), dot(c2, normal));
+            n += term;
+            n_scale += max_abs(term);
           }
           if (HAS_TANGENTS) {
             float wt = regular ? w : 0.0;
@@ -157,8 +161,8 @@ void main() {
       mat3 b = transpose(mat3(b0.xyz, b1.xyz, b2.xyz));  // sum_i w_i J3_i (rows b0..b2)
       float b_max = max_abs(b);
       if (HAS_NORMALS) {
-        vec3 f = counts_as_zero(n, n_scale * max_abs(normal)) ? cofactor(b) * normal : vec3(0.0);
-        n = finish_direction(n, n_scale * max_abs(normal), f, b_max, true, normal);
+        vec3 f = counts_as_zero(n, n_scale) ? cofactor(b) * normal : vec3(0.0);
+        n = finish_direction(n, n_scale, f, b_max, true, normal);
       }
       if (HAS_TANGENTS) t = finish_direction(t, t_scale * max_abs(tangent.xyz), b * tangent.xyz, b_max, false, tangent.xyz);
     }
