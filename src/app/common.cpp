@@ -1,5 +1,7 @@
 #include "app/common.hpp"
 
+#include "app/output.hpp"
+
 #include "model/error.hpp"
 #include "model/text.hpp"
 #include "vk/error.hpp"
@@ -58,6 +60,8 @@ int report_exception(const std::string& file, bool prefix_errors) {
   } catch (const VulkanError& e) {
     // Raised inside the evaluator, which does not know the file.
     return report_error(file + ": vulkan: " + e.what());
+  } catch (const OutputError& e) {
+    return report_error(e.what());
   } catch (const Error& e) {
     // Importer errors already start with the file; the model layer and the CPU reference do not.
     const std::string message = e.what();

@@ -35,7 +35,9 @@ extern "C" void remove_temp_and_reraise(int sig) {
 std::string quoted(const std::string& path) { return printable(path); }
 
 // "<path>: --out: <problem>": the output path is the file the message is about.
-Error output_error(const std::string& path, const std::string& problem) { return Error(quoted(path) + ": --out", problem); }
+OutputError output_error(const std::string& path, const std::string& problem) {
+  return OutputError(quoted(path) + ": --out", problem);
+}
 
 std::string errno_text(int e) { return std::strerror(e); }
 
@@ -57,7 +59,7 @@ bool same_file(const struct stat& a, const struct stat& b) { return a.st_dev == 
 // the same file (device and inode, symlinks followed) as an input or as this process's standard
 // streams: `--out` through /proc/self/fd/1 is refused whatever stdout is.
 std::string resolve_target(const std::string& path, const std::vector<std::string>& inputs) {
-  if (path.empty()) throw Error("command line: --out", "the file name is empty");
+  if (path.empty()) throw OutputError("command line: --out", "the file name is empty");
   if (path.back() == '/') throw output_error(path, "names a folder, not a regular file");
   struct stat l {};
   if (lstat(path.c_str(), &l) != 0) {
@@ -212,18 +214,18 @@ void OutputFile::commit() {
 void write_stdout(std::string_view bytes) {
   if (bytes.empty()) return;
   if (std::fwrite(bytes.data(), 1, bytes.size(), stdout) != bytes.size()) {
-    throw Error("stdout", "write: " + errno_text(errno));
+    throw OutputError("stdout", "write: " + errno_text(errno));
   }
 }
 
 void flush_stdout() {
-  if (std::fflush(stdout) != 0) throw Error("stdout", "write: " + errno_text(errno));
-  if (std::ferror(stdout)) throw Error("stdout", "write: an earlier write failed");
+  if (std::fflush(stdout) != 0) throw OutputError("stdout", "write: " + errno_text(errno));
+  if (std::ferror(stdout)) throw OutputError("stdout", "write: an earlier write failed");
 }
 
 void close_stdout() {
   flush_stdout();
-  if (std::fclose(stdout) != 0) throw Error("stdout", "write: " + errno_text(errno));
+  if (std::fclose(stdout) != 0) throw OutputError("stdout", "write: " + errno_text(errno));
 }
 
 }  // namespace vkskin::app

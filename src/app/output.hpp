@@ -3,11 +3,20 @@
 // failed write to stdout or --out is an error.
 #pragma once
 
+#include "model/error.hpp"
+
 #include <string>
 #include <string_view>
 #include <vector>
 
 namespace vkskin::app {
+
+// An error of an output (the --out path, stdout): its item names that output, so it is printed as
+// `error: PATH: --out: PROBLEM` / `error: stdout: ...`, without the input file in front.
+class OutputError : public Error {
+ public:
+  using Error::Error;
+};
 
 // Once at start-up, before anything opens a file: closed descriptors 0-2 get /dev/null opened
 // read-only, so no output file can land on descriptor 1 and writes to a closed stdout still fail.

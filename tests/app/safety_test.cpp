@@ -127,6 +127,160 @@ TEST(Safety, NonFiniteEvalResultsPrintNothing) {
   }
 }
 
+TEST(Safety, StdoutWriteFailuresAreErrors) {
+  const std::string cesium = model("CesiumMan.glb");
+  for (const std::string& command : {exe() + " info " + cesium + " > /dev/full",
+                                     exe() + " eval " + cesium + " --time 0 --backend cpu > /dev/full",
+                                     exe() + " info " + cesium + " >&-",
+                                     exe() + " eval " + cesium + " --time 0 --backend cpu >&-",
+                                     exe() + " --help > /dev/full"}) {
+    SCOPED_TRACE(command);
+    const CliRun run = run_shell(command);
+    expect_one_error(run, "stdout");
+    EXPECT_EQ(run.status, 1);
+  }
+  // A reader that goes away: EPIPE, not death by SIGPIPE. The JSON is far larger than a pipe.
+  const fs::path status = scratch_dir() / "status";
+  const CliRun run = run_shell("{ " + exe() + " eval " + cesium + " --time 0 --backend cpu; echo $? > " +
+                               quote(status) + "; } | head -c 1 > /dev/null");
+  EXPECT_EQ(read_text(status), "1\n");
+  EXPECT_EQ(run.err.rfind("error: stdout: ", 0), 0u) << run.err;
+  EXPECT_EQ(std::count(run.err.begin(), run.err.end(), '\n'), 1);
+}
+
+TEST(Safety, OutRefusesTheInputFile) {
+  const fs::path dir = scratch_dir();
+  const fs::path input = dir / "m.glb";
+  fs::copy_file(fs::path(VKSKIN_MODELS_DIR) / "CesiumMan.glb", input);
+  const std::string original = read_text(input);
+  fs::create_hard_link(input, dir / "hard.glb");
+  fs::create_symlink(input, dir / "link.glb");
+  for (const char* out : {"m.glb", "hard.glb", "link.glb", "./m.glb"}) {
+    SCOPED_TRACE(out);
+    expect_one_error(run_vkskin("eval " + quote(input) + " --time 0 --backend cpu --out " + quote(dir / out)),
+                     "is the input file");
+    expect_one_error(run_vkskin("crowd " + quote(input) + " --instances 1 --frames 1 --backend cpu --out " +
+                                quote(dir / out)),
+                     "is the input file");
+  }
+  EXPECT_EQ(read_text(input), original);
+  EXPECT_EQ(entries(dir), 3u);
+}
+
+TEST(Safety, OutWritesOnlyRegularFiles) {
+  const fs::path dir = scratch_dir();
+  ASSERT_EQ(mkfifo((dir / "fifo").c_str(), 0644), 0);
+  fs::create_directory(dir / "folder");
+  fs::create_symlink("/dev/null", dir / "to_null");
+  fs::create_symlink("/proc/self/fd/1", dir / "to_stdout");
+  fs::create_symlink("/proc/self/fd/2", dir / "to_stderr");
+  fs::create_symlink(dir / "folder", dir / "to_folder");
+  fs::create_symlink(dir / "fifo", dir / "to_fifo");
+  // A device node of our own (as root): the null device, never the real /dev/null.
+  const bool have_device = mknod((dir / "device").c_str(), S_IFCHR | 0666, makedev(1, 3)) == 0;
+  std::vector<std::string> outs = {"fifo", "folder", "folder/", "to_null", "to_stdout", "to_stderr", "to_folder",
+                                   "to_fifo"};
+  if (have_device) outs.push_back("device");
+  const size_t before = entries(dir);
+  for (const std::string& out : outs) {
+    SCOPED_TRACE(out);
+    const std::string path = quote(dir / out);
+    // stdout of the command is a regular file here: /proc/self/fd/1 is refused as stdout itself.
+    const CliRun eval = run_vkskin("eval " + model("RiggedSimple.glb") + " --time 0 --backend cpu --out " + path);
+    expect_one_error(eval, out.substr(0, out.find('/')));
+    // The output names itself (README "Output files"): `error: PATH: --out: PROBLEM`.
+    EXPECT_EQ(eval.err.rfind("error: " + (dir / out).string() + ": --out: ", 0), 0u) << eval.err;
+    expect_one_error(run_vkskin("crowd --instances 1 --frames 1 --backend cpu --out " + path),
+                     out.substr(0, out.find('/')));
+    // Through a pipe as well (a FIFO there).
+    const CliRun piped = run_shell(exe() + " eval " + model("RiggedSimple.glb") + " --time 0 --backend cpu --out " +
+                                   path + " | cat > /dev/null");
+    EXPECT_NE(piped.err.find("error: "), std::string::npos) << piped.err;
+  }
+  EXPECT_EQ(entries(dir), before);
+  for (const char* link : {"to_null", "to_stdout", "to_stderr", "to_folder", "to_fifo"}) {
+    EXPECT_TRUE(fs::is_symlink(dir / link)) << link;
+  }
+  EXPECT_TRUE(fs::is_fifo(dir / "fifo"));
+  if (have_device) {
+    EXPECT_TRUE(fs::is_character_file(dir / "device"));
+  }
+}
+
+TEST(Safety, SymlinkToARegularFileIsReplacedNotFollowed) {
+  const fs::path dir = scratch_dir();
+  std::ofstream(dir / "target.json") << "keep";
+  fs::create_symlink(dir / "target.json", dir / "link.json");
+  const CliRun run =
+      run_vkskin("eval " + model("RiggedSimple.glb") + " --time 0 --backend cpu --out " + quote(dir / "link.json"));
+  ASSERT_EQ(run.status, 0) << run.err;
+  EXPECT_EQ(read_text(dir / "target.json"), "keep");
+  EXPECT_FALSE(fs::is_symlink(dir / "link.json"));
+  EXPECT_EQ(nlohmann::json::parse(read_text(dir / "link.json"))["nodes"].size(), 5u);
+  EXPECT_EQ(entries(dir), 2u);
+}
+
+TEST(Safety, LongestLegalOutNameWorks) {
+  const fs::path dir = scratch_dir();
+  const std::string name(255, 'n');
+  for (const std::string& command :
+       {"eval " + model("RiggedSimple.glb") + " --time 0 --backend cpu --out " + quote(dir / name),
+        "crowd --instances 1 --frames 1 --backend cpu --out " + quote(dir / name)}) {
+    const CliRun run = run_vkskin(command);
+    ASSERT_EQ(run.status, 0) << run.err;
+    EXPECT_TRUE(fs::is_regular_file(dir / name));
+    EXPECT_EQ(entries(dir), 1u);  // no temporary file left
+  }
+}
+
+TEST(Safety, FileSizeLimitIsAnErrorAndLeavesNothing) {
+  const fs::path dir = scratch_dir();
+  // ulimit -f counts 512-byte blocks: the pose JSON is far larger.
+  const CliRun run = run_shell("ulimit -f 1; exec " + exe() + " eval " + model("CesiumMan.glb") +
+                               " --time 0 --backend cpu --out " + quote(dir / "pose.json"));
+  EXPECT_EQ(run.status, 1);
+  expect_one_error(run, "pose.json");
+  EXPECT_EQ(entries(dir), 0u);
+}
+
+// Spawns `vkskin crowd ... --out`, waits until its temporary file exists, sends `sig`.
+void signal_during_crowd(int sig) {
+  const fs::path dir = scratch_dir() / ("sig" + std::to_string(sig));
+  fs::create_directories(dir);
+  const std::string out = (dir / "crowd.bin").string();
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int null = open("/dev/null", O_RDWR);
+    dup2(null, 1);
+    dup2(null, 2);
+    // Long enough (CPU backend, many frames) to be running when the signal comes.
+    execl(VKSKIN_EXE, "vkskin", "crowd", "--backend", "cpu", "--instances", "16", "--frames", "100000", "--out",
+          out.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  bool saw_temp = false;
+  for (int k = 0; k < 3000 && !saw_temp; ++k) {
+    saw_temp = entries(dir) > 0;
+    if (!saw_temp) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  kill(pid, sig);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(saw_temp);
+  ASSERT_TRUE(WIFSIGNALED(status)) << status;
+  EXPECT_EQ(WTERMSIG(status), sig);
+  EXPECT_EQ(entries(dir), 0u) << (entries(dir) ? fs::directory_iterator(dir)->path().string() : "");
+}
+
+TEST(Safety, SignalsLeaveNoTemporaryFile) {
+  for (int sig : {SIGTERM, SIGINT, SIGHUP}) {
+    SCOPED_TRACE(sig);
+    signal_during_crowd(sig);
+  }
+}
+
 TEST(Safety, SignalsIgnoredByTheParentStayIgnored) {
   // nohup: SIGHUP ignored; the command runs to its end and writes its file.
   const fs::path dir = scratch_dir();
