@@ -1,7 +1,7 @@
 // `vkskin eval --layer ... --backend cpu` (SPEC 9) against the independent float64 results in
 // data/oracle/layers (see data/oracle/README.md): node world matrices and skinned positions of
 // Fox.glb for 15 layer stacks, and the "layers" echo of each.
-#include "cli.hpp"
+#include "oracle_data.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -11,22 +11,6 @@ using namespace vkskin::cli_test;
 namespace fs = std::filesystem;
 
 namespace {
-
-fs::path oracle(const std::string& rel) { return fs::path(VKSKIN_ORACLE_DIR) / rel; }
-
-std::vector<float> read_floats(const fs::path& path) {
-  const std::string bytes = read_text(path);
-  std::vector<float> f(bytes.size() / 4);
-  std::memcpy(f.data(), bytes.data(), f.size() * 4);
-  return f;
-}
-
-const float* record(const std::vector<float>& data, const nlohmann::json& r, size_t count) {
-  const size_t offset = r.at("offset").get<size_t>() / 4;
-  EXPECT_EQ(r.at("count").get<size_t>(), count);
-  if (offset + count > data.size()) throw std::runtime_error("oracle record out of range");
-  return data.data() + offset;
-}
 
 // Measured with this test's own report (README, "Layered poses"): the worst case over the 15 stacks
 // was 6.3e-8 relative (3x3 parts, single_full_weight), 2.1e-8 x model size (translations,

@@ -1,6 +1,6 @@
 // `vkskin eval` on both backends against the independent three.js results in data/oracle
 // (see its README): node world matrices, skinned positions and normals, BVH joint positions.
-#include "cli.hpp"
+#include "oracle_data.hpp"
 
 #include <cmath>
 #include <cstring>
@@ -9,22 +9,6 @@ using namespace vkskin::cli_test;
 namespace fs = std::filesystem;
 
 namespace {
-
-fs::path oracle(const std::string& rel) { return fs::path(VKSKIN_ORACLE_DIR) / rel; }
-
-std::vector<float> read_floats(const fs::path& path) {
-  const std::string bytes = read_text(path);
-  std::vector<float> f(bytes.size() / 4);
-  std::memcpy(f.data(), bytes.data(), f.size() * 4);
-  return f;
-}
-
-const float* record(const std::vector<float>& data, const nlohmann::json& r, size_t count) {
-  const size_t offset = r.at("offset").get<size_t>() / 4;
-  EXPECT_EQ(r.at("count").get<size_t>(), count);
-  if (offset + count > data.size()) throw std::runtime_error("oracle record out of range");
-  return data.data() + offset;
-}
 
 nlohmann::json eval(const std::string& file, int clip, double time, const std::string& backend) {
   char args[512];
