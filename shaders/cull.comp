@@ -1,0 +1,119 @@
+#version 450
+// Frustum culling of skinned instances (README, "Culling and LOD"; the CPU reference is
+// cpu::linear_blend_bounds + cpu::bounds_in_frustum). One lane per instance maps its mesh's joint
+// spheres (joint space) by the joint world matrices the pose stage wrote, keeps their box, and in
+// the dispatch that reaches its last joint grows the box (weight slack, float padding), tests it
+// against the frustum planes and appends the instance to the visible list. Skin joints
+// [block_first, block_first + block_count) per dispatch keep the per-lane loop under kLoopBudget;
+// a lane carries its partial box from one dispatch to the next in `boxes`. The FINISH pass (one
+// lane) turns the count into a VkDispatchIndirectCommand.
+layout(local_size_x = 64) in;
+
+// Per instance: x = vec4 index of joint 0's world matrix in `world`, y = mesh record.
+layout(std430, set = 0, binding = 0) readonly buffer Instances { uvec4 instances[]; };
+// Per mesh: x = first joint sphere, y = skin joint count, z = float bits of the weight slack.
+layout(std430, set = 0, binding = 1) readonly buffer Meshes { uvec4 meshes[]; };
+layout(set = 0, binding = 2) uniform samplerBuffer world;     // column-major mat4 per joint
+layout(set = 0, binding = 3) uniform samplerBuffer spheres;   // joint-space centre, radius (< 0: unused)
+layout(set = 0, binding = 4) uniform usamplerBuffer sphere_joints;  // skeleton joint of each sphere
+// Per instance 2 texels: box min (w = 1 if a matrix was not finite), box max; the final box
+// after the last dispatch (padding included).
+layout(std430, set = 0, binding = 5) buffer Boxes { vec4 boxes[]; };
+layout(std430, set = 0, binding = 6) buffer Visible {
+  uint visible_count;
+  uint dispatch_x, dispatch_y, dispatch_z;  // VkDispatchIndirectCommand at byte offset 4
+  uint unbounded_count;                     // visible only because their bounds do not exist
+  uint pad0, pad1, pad2;
+  uint visible[];                           // instance indices, in no particular order
+};
+
+layout(push_constant) uniform Push {
+  vec4 planes[6];  // xyz unit normal, w = d: inside where dot(n, p) + d >= 0
+  uint instance_count;
+  uint block_first;
+  uint block_count;
+  uint finish;         // 1: the FINISH pass
+  uint group_divisor;  // visible instances per indirect workgroup
+} pc;
+
+// cpu::kBoundsPadding.
+const float BOUNDS_PADDING = 1e-4;
+
+// cpu::spectral_norm_bound: sqrt(min(trace(G), max row sum |G|)), G = A^T A.
+float spectral_norm_bound(mat3 a) {
+  vec3 d = vec3(dot(a[0], a[0]), dot(a[1], a[1]), dot(a[2], a[2]));
+  vec3 o = abs(vec3(dot(a[0], a[1]), dot(a[0], a[2]), dot(a[1], a[2])));
+  float rows = max(d.x + o.x + o.y, max(d.y + o.x + o.z, d.z + o.y + o.z));
+  return sqrt(min(d.x + d.y + d.z, rows));
+}
+
+void main() {
+  uint i = gl_GlobalInvocationID.x;
+  if (pc.finish != 0u) {
+    if (i == 0u) {
+      dispatch_x = (visible_count + pc.group_divisor - 1u) / pc.group_divisor;
+      dispatch_y = 1u;
+      dispatch_z = 1u;
+    }
+    return;
+  }
+  if (i >= pc.instance_count) return;
+  uvec4 inst = instances[i];
+  uvec4 mesh = meshes[inst.y];
+  uint count = mesh.y;
+  uint first = pc.block_first;
+  if (first >= count) return;
+  uint end = min(count, first + pc.block_count);
+  vec3 lo = vec3(3.0e38), hi = vec3(-3.0e38);
+  uint exponents = 0u;
+  if (first > 0u) {
+    vec4 a = boxes[2u * i], b = boxes[2u * i + 1u];
+    lo = a.xyz;
+    hi = b.xyz;
+    exponents = a.w != 0.0 ? 0x7f800000u : 0u;
+  }
+  for (uint k = first; k < end; ++k) {
+    vec4 s = texelFetch(spheres, int(mesh.x + k));
+    uint w = inst.x + texelFetch(sphere_joints, int(mesh.x + k)).x * 4u;
+    mat4 m = mat4(texelFetch(world, int(w)), texelFetch(world, int(w + 1u)), texelFetch(world, int(w + 2u)),
+                  texelFetch(world, int(w + 3u)));
+    // Integer exponent tests survive fast-math (common.glsl's rule): all bits set is Inf or NaN.
+    uvec4 e = max(max(floatBitsToUint(m[0]) & 0x7f800000u, floatBitsToUint(m[1]) & 0x7f800000u),
+            max(floatBitsToUint(m[2]) & 0x7f800000u, floatBitsToUint(m[3]) & 0x7f800000u));
+    vec3 c = (m * vec4(s.xyz, 1.0)).xyz;
+    float r = spectral_norm_bound(mat3(m)) * s.w;
+    if (s.w >= 0.0) {
+      exponents = max(exponents, max(max(e.x, e.y), max(e.z, e.w)));
+      lo = min(lo, c - vec3(r));
+      hi = max(hi, c + vec3(r));
+    }
+  }
+  bool bad = exponents == 0x7f800000u;
+  if (end < count) {
+    boxes[2u * i] = vec4(lo, bad ? 1.0 : 0.0);
+    boxes[2u * i + 1u] = vec4(hi, 0.0);
+    return;
+  }
+  // cpu::finish: the box's circumsphere, grown by (slack + padding) * (|centre| + radius).
+  vec3 centre = (lo + hi) * 0.5;
+  float radius = length(hi - lo) * 0.5;
+  float grow = (uintBitsToFloat(mesh.z) + BOUNDS_PADDING) * (length(centre) + radius);
+  lo -= vec3(grow);
+  hi += vec3(grow);
+  radius += grow;
+  bad = bad || !(lo.x <= hi.x && lo.y <= hi.y && lo.z <= hi.z) || (floatBitsToUint(radius) & 0x7f800000u) == 0x7f800000u;
+  bool inside = true;
+  for (int p = 0; p < 6; ++p) {
+    vec4 plane = pc.planes[p];
+    // The box corner farthest along the normal (cpu::aabb_in_frustum), and the sphere test.
+    vec3 corner = mix(lo, hi, greaterThanEqual(plane.xyz, vec3(0.0)));
+    // Float rounding of the distances themselves: a few ulps of their terms.
+    float slop = 1e-6 * (abs(dot(plane.xyz, corner)) + abs(plane.w));
+    if (dot(plane.xyz, corner) + plane.w < -slop) inside = false;
+    if (dot(plane.xyz, centre) + plane.w < -radius - slop) inside = false;
+  }
+  boxes[2u * i] = vec4(lo, bad ? 1.0 : 0.0);
+  boxes[2u * i + 1u] = vec4(hi, radius);
+  if (bad) atomicAdd(unbounded_count, 1u);
+  if (inside || bad) visible[atomicAdd(visible_count, 1u)] = i;
+}

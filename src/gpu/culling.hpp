@@ -1,0 +1,121 @@
+// GPU frustum culling of skinned instances (shaders/cull.comp; README, "Culling and LOD"): from the
+// joint world matrices the evaluator's pose stage leaves on the device and per-mesh joint spheres
+// (model/bounds.hpp), each instance's conservative linear blend box is tested against a frustum
+// and the visible instances are compacted into a list with a VkDispatchIndirectCommand, so a
+// later stage can dispatch over them without the host reading the count.
+//
+// A separable piece for now: it reads the evaluator's world buffer (Evaluator::joint_world_range)
+// and records into any command buffer, or runs standalone. The visible list is in no particular
+// order (atomic compaction); cpu::visible_instances is the reference set.
+//
+// Errors: construction, add_mesh, prepare and run throw vkskin::Error / vkskin::VulkanError.
+// record() neither throws nor allocates.
+#pragma once
+
+#include "cpu/bounds.hpp"
+#include "model/mesh.hpp"
+#include "vk/buffer.hpp"
+#include "vk/commands.hpp"
+#include "vk/context.hpp"
+#include "vk/handles.hpp"
+#include "vk/pipeline.hpp"
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace vkskin::gpu {
+
+struct CullerOptions {
+  // Skin joints one lane maps per dispatch: each is one loop iteration, so this stays well under
+  // kLoopBudget (batch.hpp); meshes with more joints take more dispatches. Tests lower it.
+  uint32_t joint_block = 16384;
+};
+
+// One instance to cull: its culler mesh and where its joint world matrices lie in the world
+// buffer, as Evaluator::joint_world_range(i) gives them (offset in bytes, joint count).
+struct CullInstance {
+  uint32_t mesh = 0;
+  VkDeviceSize world_offset = 0;
+  uint32_t joint_count = 0;
+};
+
+// The visible buffer's layout (cull.comp's Visible): a 32-byte header, then one uint per instance.
+struct CullHeader {
+  uint32_t visible_count;
+  uint32_t dispatch[3];  // VkDispatchIndirectCommand: ceil(visible_count / group_divisor), 1, 1
+  uint32_t unbounded_count;
+  uint32_t pad[3];
+};
+static_assert(sizeof(CullHeader) == 32);
+
+struct CullReadback {
+  CullHeader header{};
+  std::vector<uint32_t> visible;  // sorted ascending here (the device order is arbitrary)
+  std::vector<cpu::Aabb> boxes;   // per instance, as the kernel computed them (float)
+};
+
+class Culler {
+ public:
+  explicit Culler(vk::Context& ctx, CullerOptions options = {});
+  ~Culler();
+  Culler(const Culler&) = delete;
+  Culler& operator=(const Culler&) = delete;
+
+  // The mesh as the evaluator holds it (Evaluator::mesh(id)): its skin_joints index the joints of
+  // the world buffer's per-instance matrices. Re-uploads the sphere table (not a per-frame path).
+  uint32_t add_mesh(const SkinnedMesh& mesh);
+
+  // Writes the instance table and binds `world` (bytes [0, world_bytes), storage + uniform texel
+  // usage, such as the evaluator's world buffer). Grows the buffers when the batch is larger
+  // (allocating only then). Throws for an unknown mesh, a mesh whose joints exceed the instance's
+  // joint_count, an offset not at a vec4, or a world range beyond maxTexelBufferElements.
+  void prepare(std::span<const CullInstance> instances, VkBuffer world, VkDeviceSize world_bytes);
+
+  // Records the cull of the prepared batch: clears the header, one dispatch per joint block, the
+  // indirect record, then a barrier making list and record visible to compute shaders, indirect
+  // dispatch, transfer and host. The world buffer's writes must be made visible to compute
+  // shader reads before it (the caller's barrier). group_divisor > 0.
+  void record(VkCommandBuffer cmd, const cpu::Frustum& frustum, uint32_t group_divisor = 64) const;
+
+  // Standalone: records, submits and waits; returns the GPU time of the cull in ms (host wall
+  // time where the queue has no timestamps).
+  double run(const cpu::Frustum& frustum, uint32_t group_divisor = 64);
+
+  CullReadback readback() const;  // slow: downloads the header, list and boxes
+
+  VkBuffer visible_buffer() const { return visible_.get(); }
+  static constexpr VkDeviceSize kDispatchOffset = 4;               // of the indirect record
+  static constexpr VkDeviceSize kListOffset = sizeof(CullHeader);  // of the index list
+  uint32_t dispatches() const;  // joint blocks of the prepared batch (plus one for the record)
+  uint32_t instance_count() const { return instance_count_; }
+
+ private:
+  void grow(uint32_t instances);
+  void write_descriptors();
+
+  vk::Context& ctx_;
+  CullerOptions options_;
+  std::vector<glm::vec4> spheres_;
+  std::vector<uint32_t> sphere_joints_;
+  struct MeshRecord {
+    uint32_t first = 0, count = 0, slack_bits = 0, max_joint = 0;
+  };
+  std::vector<MeshRecord> meshes_;
+  vk::Buffer sphere_buffer_, joint_buffer_, mesh_buffer_;
+  vk::UniqueBufferView sphere_view_, joint_view_, world_view_;
+  vk::Buffer instance_buffer_, box_buffer_, visible_;
+  uint32_t capacity_ = 0, instance_count_ = 0, max_skin_joints_ = 0;
+  VkBuffer world_ = VK_NULL_HANDLE;
+  VkDeviceSize world_bytes_ = 0;
+  bool descriptors_dirty_ = true;
+
+  vk::ComputeLayout layout_;
+  vk::UniquePipeline pipeline_;
+  vk::UniqueDescriptorPool pool_;
+  VkDescriptorSet set_ = VK_NULL_HANDLE;
+  vk::CommandSlot commands_;
+  vk::UniqueQueryPool queries_;
+};
+
+}  // namespace vkskin::gpu
