@@ -100,12 +100,13 @@ class Culling : public test::GpuTest {
 };
 
 // 10,000 W1 characters (a 100 x 100 grid 2 m apart, x and z in [0, 198]) seen by SPEC 12's W5
-// camera shifted onto the grid, a close camera with near and far planes, and one that sees none.
+// camera moved with the grid's centre (eye 120 m before it, 40 m up), a close camera with near
+// and far planes, and one that sees none.
 TEST_F(Culling, MatchesTheCpuReferenceOn10000W1Instances) {
   setup(10000, false);
-  const cpu::Frustum w5 = cpu::make_frustum({{99, 40, -120}, {99, 0, 99}, 40.0, 16.0 / 9.0, 0.1, 1000.0});
+  const cpu::Frustum w5 = cpu::make_frustum({{99, 40, -21}, {99, 0, 99}, 40.0, 16.0 / 9.0, 0.1, 1000.0});
   const size_t seen = check(w5);
-  EXPECT_GT(seen, 1000u);
+  EXPECT_GT(seen, 5000u);
   EXPECT_LT(seen, 9000u);
   const size_t close = check(cpu::make_frustum({{50, 3, 50}, {60, 0, 70}, 50.0, 1.5, 2.0, 25.0}));
   EXPECT_GT(close, 10u);
