@@ -155,6 +155,63 @@ TEST(Bounds, DualQuaternionVertexLeavesTheLinearBlendBound) {
   EXPECT_LE(outside(dual_quaternion_bounds(mb, j), lbs), 0.0);
 }
 
+// A pivot of weight 0.02 at rest and two joints twisted +-170 degrees about x (translated apart):
+// their quaternions are 85 degrees from the pivot's and 170 from each other, so the rotation
+// blend's norm drops to about 0.1 and DQS flings the vertex ~4x farther than any joint's own
+// transform takes it. The bound's 1 / N factor (from the pivot weight and alignment) covers it.
+TEST(Bounds, DualQuaternionNormalizationAmplifiesAndIsBounded) {
+  SkinnedMesh m;
+  m.positions = {glm::vec3(0.0f, 0.0f, 0.0f)};
+  m.influences_per_vertex = 3;
+  m.joint_indices = {0, 1, 2};
+  m.weights = {0.02f, 0.49f, 0.49f};
+  m.skin_joints = {0, 1, 2};
+  m.inverse_bind = {glm::mat4(1.0f), glm::mat4(1.0f), glm::mat4(1.0f)};
+  const MeshBounds mb = compute_mesh_bounds(m);
+  ASSERT_EQ(mb.pivot_weight[0], 0.02f);
+  EXPECT_EQ(mb.pivot_weight[1], -1.0f);
+  const double angle = 170.0 * glm::pi<double>() / 180.0;
+  std::vector<glm::dmat4> j = {glm::dmat4(1.0), glm::rotate(glm::dmat4(1.0), angle, glm::dvec3(1, 0, 0)),
+                               glm::rotate(glm::dmat4(1.0), -angle, glm::dvec3(1, 0, 0))};
+  j[1][3] = glm::dvec4(0, 1, 0, 1);
+  j[2][3] = glm::dvec4(0, -1, 0, 1);
+  const glm::dvec3 v = skin_dual_quaternion(m, j).positions[0];
+  // Every J_k p lies within 1 of the origin; the DQS vertex lies near 4.
+  EXPECT_GT(glm::length(v), 3.5);
+  const InstanceBounds b = dual_quaternion_bounds(mb, j);
+  ASSERT_FALSE(b.unbounded);
+  EXPECT_LE(outside(b, v), 0.0);
+  EXPECT_LT(b.sphere.radius, 15.0);  // 1 / N ~ 10, not unbounded
+  // With the pivot's weight at 0.005 and the twist at 179.9 degrees the lower bound on N is
+  // 0.005 + 0.0009, under kMinBlendNorm: the bound gives up (always visible) instead.
+  m.weights = {0.005f, 0.4975f, 0.4975f};
+  const MeshBounds light = compute_mesh_bounds(m);
+  j[1] = glm::rotate(glm::dmat4(1.0), 179.9 * glm::pi<double>() / 180.0, glm::dvec3(1, 0, 0));
+  j[2] = glm::rotate(glm::dmat4(1.0), -179.9 * glm::pi<double>() / 180.0, glm::dvec3(1, 0, 0));
+  EXPECT_FALSE(dual_quaternion_bounds(mb, j).unbounded);
+  EXPECT_TRUE(dual_quaternion_bounds(light, j).unbounded);
+}
+
+// Joint spheres: centre at the middle of the joint-space points' box, radius to the farthest.
+TEST(Bounds, JointSpheresAreInJointSpace) {
+  SkinnedMesh m;
+  m.positions = {glm::vec3(1, 0, 0), glm::vec3(3, 0, 0), glm::vec3(2, 1, 0), glm::vec3(9, 9, 9)};
+  m.influences_per_vertex = 1;
+  m.joint_indices = {0, 0, 0, 1};
+  m.weights = {1.0f, 1.0f, 1.0f, 1.0f};
+  m.skin_joints = {4, 2};
+  m.inverse_bind = {glm::translate(glm::mat4(1.0f), glm::vec3(-2, 0, 0)), glm::scale(glm::mat4(1.0f), glm::vec3(2.0f))};
+  const MeshBounds mb = compute_mesh_bounds(m);
+  EXPECT_EQ(mb.joints[0].joint, 4);
+  EXPECT_EQ(mb.joints[0].centre, glm::vec3(0.0f, 0.5f, 0.0f));
+  EXPECT_FLOAT_EQ(mb.joints[0].radius, float(std::sqrt(1.25)));
+  EXPECT_GE(double(mb.joints[0].radius), std::sqrt(1.25));
+  EXPECT_EQ(mb.joints[1].centre, glm::vec3(18.0f));
+  EXPECT_EQ(mb.joints[1].radius, 0.0f);
+  EXPECT_FLOAT_EQ(mb.bind_radius, float(std::sqrt(243.0)));
+  EXPECT_EQ(mb.weight_slack, 0.0f);
+}
+
 // Every skinned vertex of random poses lies inside the bounds: W1, Fox, CesiumMan; joint worlds
 // fully random (shear, mirrors) for LBS, and random rotations within 70 degrees of a common one
 // (plus the same shears, scales and spreads) for DQS, whose bound needs co-influencing joints
