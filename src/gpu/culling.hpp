@@ -8,6 +8,9 @@
 // and records into any command buffer, or runs standalone. The visible list is in no particular
 // order (atomic compaction); cpu::visible_instances is the reference set.
 //
+// Linear blend bounds only: a dual quaternion frame must not be culled with them (DQS vertices
+// leave the LBS hull; cpu::dual_quaternion_bounds has the DQS bound, not yet on the GPU).
+//
 // Errors: construction, add_mesh, prepare and run throw vkskin::Error / vkskin::VulkanError.
 // record() neither throws nor allocates.
 #pragma once
