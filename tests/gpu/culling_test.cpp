@@ -172,6 +172,45 @@ TEST_F(Culling, GpuSkinnedVerticesOfCulledInstancesAreOutside) {
   EXPECT_GT(culled, 256u);
 }
 
+// Two meshes in one batch: W1 and a random rig whose joints are stored children-first (the
+// evaluator reorders them) and whose skin lists a shuffled subset of its joints, alternating
+// instance by instance on a grid. The culler's mesh ids are added in the other order.
+TEST_F(Culling, MixedMeshesWithReorderedJoints) {
+  w1 = make_w1_character();
+  test::Random rng(77);
+  const Skeleton rig = test::random_skeleton(rng, 40, 9, 2, true);
+  const Clip rig_clip = test::random_clip(rng, rig);
+  const SkinnedMesh rig_mesh = test::random_mesh(rng, rig, 500, 4);
+  gpu::Evaluator& ev = make_evaluator();
+  const uint32_t s0 = ev.add_skeleton(w1.skeleton), s1 = ev.add_skeleton(rig);
+  const uint32_t c0 = ev.add_clip(s0, w1.clip), c1 = ev.add_clip(s1, rig_clip);
+  const uint32_t m0 = ev.add_mesh(s0, w1.mesh), m1 = ev.add_mesh(s1, rig_mesh);
+  constexpr uint32_t kCount = 400;
+  for (uint32_t i = 0; i < kCount; ++i) {
+    const bool w = i % 2 == 0;
+    instances.push_back({w ? s0 : s1, w ? c0 : c1, w ? m0 : m1, float(0.1 * i), 1.0f, WrapMode::Loop, w1_instance_world(i, kCount)});
+  }
+  ASSERT_TRUE(ev.evaluate(instances, gpu::FrameOptions{gpu::SkinningMethod::LinearBlend, false}).ok());
+  culler = std::make_unique<gpu::Culler>(*ctx);
+  const uint32_t cm1 = culler->add_mesh(ev.mesh(m1)), cm0 = culler->add_mesh(ev.mesh(m0));
+  const MeshBounds b0 = compute_mesh_bounds(w1.mesh), b1 = compute_mesh_bounds(rig_mesh);
+  std::vector<gpu::CullInstance> cull;
+  VkDeviceSize world_bytes = 0;
+  for (uint32_t i = 0; i < kCount; ++i) {
+    const gpu::OutputRange r = ev.joint_world_range(i);
+    cull.push_back({i % 2 == 0 ? cm0 : cm1, r.offset, r.count});
+    world_bytes = std::max(world_bytes, r.offset + r.size);
+    const std::vector<glm::mat4> world = ev.joint_world(i);
+    cpu_bounds.push_back(cpu::linear_blend_bounds(i % 2 == 0 ? b0 : b1, std::vector<glm::dmat4>(world.begin(), world.end())));
+  }
+  culler->prepare(cull, ev.joint_world_range(0).buffer, world_bytes);
+  for (const glm::dvec3& eye : {glm::dvec3(-5, 4, -5), glm::dvec3(40, 6, 10), glm::dvec3(24, 30, 17)}) {
+    const size_t seen = check(cpu::make_frustum({eye, {20, 0, 20}, 35.0, 1.5, 0.5, 30.0}));
+    EXPECT_GT(seen, 10u);
+    EXPECT_LT(seen, size_t(kCount));
+  }
+}
+
 // A hand-made world buffer: two instances of a two-joint mesh, the second with a NaN matrix,
 // which makes it unbounded and visible; a camera looking away culls the first.
 TEST_F(Culling, NonFiniteMatricesAreVisibleAndCounted) {
