@@ -219,7 +219,7 @@ TEST_F(Culling, NonFiniteMatricesAreVisibleAndCounted) {
   m.positions = {glm::vec3(0, 0, 0), glm::vec3(1, 0, 0)};
   m.influences_per_vertex = 1;
   m.joint_indices = {0, 1};
-  m.weights = {1.0f, 1.0f};
+  m.weights = {1.0009f, 1.0f};  // kept as stored (SPEC 3): a weight slack of 9e-4
   m.skin_joints = {1, 0};
   m.inverse_bind = {glm::mat4(1.0f), glm::mat4(1.0f)};
   culler = std::make_unique<gpu::Culler>(*ctx);
@@ -236,14 +236,15 @@ TEST_F(Culling, NonFiniteMatricesAreVisibleAndCounted) {
   gpu::CullReadback got = culler->readback();
   EXPECT_EQ(got.header.unbounded_count, 1u);
   EXPECT_EQ(got.visible, std::vector<uint32_t>{1u});
-  // Seen from the front, the finite one is visible, its box is [0, 1] x 0 x 0 padded.
+  // Seen from the front, the finite one is visible, its box is [0, 1] x 0 x 0 grown by
+  // (slack 9e-4 + padding 1e-4) * (|centre| 0.5 + radius 0.5) = 1e-3.
   culler->run(cpu::make_frustum({{0, 0, 10}, {0, 0, 0}, 40.0, 1.0, 0.1, 100.0}));
   got = culler->readback();
   EXPECT_EQ(got.visible, (std::vector<uint32_t>{0u, 1u}));
-  EXPECT_NEAR(got.boxes[0].min.x, 0.0, 1e-3);
-  EXPECT_NEAR(got.boxes[0].max.x, 1.0, 1e-3);
-  EXPECT_GT(got.boxes[0].max.x, 1.0);
-  EXPECT_LT(got.boxes[0].min.y, 0.0);
+  EXPECT_NEAR(got.boxes[0].min.x, -1e-3, 2e-6);
+  EXPECT_NEAR(got.boxes[0].max.x, 1.001, 2e-6);
+  EXPECT_NEAR(got.boxes[0].min.y, -1e-3, 2e-6);
+  EXPECT_NEAR(got.boxes[0].max.z, 1e-3, 2e-6);
   // Misuse is an error: an unknown mesh, joints beyond the instance's, a misaligned offset.
   EXPECT_THROW(culler->prepare(std::vector<gpu::CullInstance>{{cm + 1, 0, 2}}, buffer.get(), 256), Error);
   EXPECT_THROW(culler->prepare(std::vector<gpu::CullInstance>{{cm, 0, 1}}, buffer.get(), 256), Error);
