@@ -119,6 +119,75 @@ InstanceBounds dual_quaternion_bounds(const MeshBounds& mesh, const std::vector<
   return finish({c - glm::dvec3(s.radius), c + glm::dvec3(s.radius)}, s, 0.0);
 }
 
+namespace {
+
+double vec_norm(const glm::dvec3& v, bool largest_component) {
+  return largest_component ? std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)}) : glm::length(v);
+}
+
+// The bound of clip_pose_limits for one vec3 track: Euclidean length (translation) or largest
+// |component| (scale); both are norms, so the Hermite bound holds for either.
+double track_limit(const Track<glm::vec3>& track, double rest, bool largest_component) {
+  if (track.empty()) return rest;
+  const auto norm = [&](const glm::vec3& v) { return vec_norm(glm::dvec3(v), largest_component); };
+  double limit = 0.0;
+  if (track.interpolation != Interpolation::CubicSpline) {
+    for (const glm::vec3& v : track.values) limit = std::max(limit, norm(v));
+    return limit;
+  }
+  const size_t keys = track.key_count();
+  if (track.values.size() != 3 * keys) throw Error("pose limits", "cubic spline track without 3 values per key");
+  for (size_t k = 0; k < keys; ++k) limit = std::max(limit, norm(track.values[3 * k + 1]));
+  for (size_t k = 0; k + 1 < keys; ++k) {
+    const double dt = double(track.times[k + 1]) - double(track.times[k]);
+    const double ends = std::max(norm(track.values[3 * k + 1]), norm(track.values[3 * (k + 1) + 1]));
+    limit = std::max(limit, ends + 4.0 / 27.0 * (norm(track.values[3 * k + 2]) + norm(track.values[3 * (k + 1)])) * dt);
+  }
+  return limit;
+}
+
+}  // namespace
+
+PoseLimits clip_pose_limits(const Skeleton& skeleton, const Clip* clip) {
+  const size_t joints = skeleton.joint_count();
+  if (clip != nullptr && clip->joints.size() != joints) throw Error("pose limits", "clip joint count differs from the skeleton's");
+  PoseLimits out;
+  out.translation.resize(joints);
+  out.scale.resize(joints);
+  for (size_t j = 0; j < joints; ++j) {
+    const double rest_t = vec_norm(glm::dvec3(skeleton.rest[j].translation), false);
+    const double rest_s = vec_norm(glm::dvec3(skeleton.rest[j].scale), true);
+    out.translation[j] = clip ? track_limit(clip->joints[j].translation, rest_t, false) : rest_t;
+    out.scale[j] = clip ? track_limit(clip->joints[j].scale, rest_s, true) : rest_s;
+  }
+  return out;
+}
+
+InstanceBounds pose_free_bounds(const Skeleton& skeleton, const MeshBounds& mesh, const PoseLimits& limits,
+                                const glm::dmat4& instance_world) {
+  const size_t joints = skeleton.joint_count();
+  if (limits.translation.size() != joints || limits.scale.size() != joints) throw Error("pose limits", "joint count differs from the skeleton's");
+  if (!finite(instance_world)) return unbounded();
+  // Parents come before children (validate_skeleton), so one pass accumulates the chains.
+  std::vector<double> reach(joints), stretch(joints);
+  for (size_t j = 0; j < joints; ++j) {
+    const int32_t p = skeleton.parents[j];
+    if (p >= int32_t(j)) throw Error("pose limits", "joints not in parent-before-child order");
+    reach[j] = p < 0 ? limits.translation[j] : reach[p] + stretch[p] * limits.translation[j];
+    stretch[j] = (p < 0 ? 1.0 : stretch[p]) * limits.scale[j];
+  }
+  double radius = -1.0;
+  for (const JointSphere& js : mesh.joints) {
+    if (js.radius < 0.0f) continue;
+    if (js.joint < 0 || size_t(js.joint) >= joints) throw Error("skin joint " + std::to_string(js.joint), "not in the skeleton");
+    const size_t j = size_t(js.joint);
+    radius = std::max(radius, reach[j] + stretch[j] * (glm::length(glm::dvec3(js.centre)) + double(js.radius)));
+  }
+  if (radius < 0.0) throw Error("mesh bounds", "no joint influences a vertex");
+  const Sphere s{glm::dvec3(instance_world[3]), spectral_norm_bound(glm::dmat3(instance_world)) * radius};
+  return finish({s.centre - glm::dvec3(s.radius), s.centre + glm::dvec3(s.radius)}, s, mesh.weight_slack);
+}
+
 Frustum make_frustum(const Camera& camera) {
   const auto fail = [](const char* problem) { return Error("camera", problem); };
   if (!finite(camera.eye) || !finite(camera.target) || !std::isfinite(camera.fov_y_deg) || !std::isfinite(camera.aspect) ||

@@ -9,6 +9,8 @@
 #pragma once
 
 #include "model/bounds.hpp"
+#include "model/clip.hpp"
+#include "model/skeleton.hpp"
 
 #include <glm/glm.hpp>
 
@@ -65,6 +67,28 @@ InstanceBounds linear_blend_bounds(const MeshBounds& mesh, const std::vector<glm
 // pivot weights and the alignments |dot(r_p, r_k)| of the mesh's pivot pairs (unbounded below
 // kMinBlendNorm). The box is the sphere's.
 InstanceBounds dual_quaternion_bounds(const MeshBounds& mesh, const std::vector<glm::dmat4>& joint_matrices);
+
+// Pose-skip mode's bound (README, "Culling and LOD"), before any pose is computed: per joint an
+// upper bound on its local translation length and on its largest |scale component| over every
+// time of a clip. Rotations never lengthen a chain, so joint j's origin lies within
+// reach_j = reach_parent + A_parent |t_j| of the model origin, A_j = A_parent s_j bounding the
+// stretch of its world 3x3.
+struct PoseLimits {
+  std::vector<double> translation;  // per joint
+  std::vector<double> scale;        // per joint
+};
+
+// Key maxima for STEP and LINEAR tracks (both stay in the keys' convex hull); for CUBICSPLINE
+// per segment max(|p0|, |p1|) + 4/27 (|b0| + |a1|) dt, b0 / a1 the out / in tangents (the
+// Hermite weights of the tangents never exceed 4/27). Rest values where a joint has no track;
+// clip may be null (rest pose). Throws for a clip of another joint count.
+PoseLimits clip_pose_limits(const Skeleton& skeleton, const Clip* clip);
+
+// The linear blend bound of every pose within `limits`: a sphere about instance_world's origin
+// of radius spectral_norm_bound(instance_world) * max_k (reach_j + A_j (|c_k| + r_k)) over the
+// skin joints k (j = their joint), and its box; grown as linear_blend_bounds grows them.
+InstanceBounds pose_free_bounds(const Skeleton& skeleton, const MeshBounds& mesh, const PoseLimits& limits,
+                                const glm::dmat4& instance_world);
 
 // Inside: dot(normal, p) + d >= 0, |normal| = 1 (signed distance).
 struct Plane {

@@ -289,6 +289,84 @@ TEST(Bounds, NonFiniteWorldIsUnbounded) {
   EXPECT_TRUE(bounds_in_frustum(f, linear_blend_bounds(mb, world)));
 }
 
+// Pose-skip mode's bound holds for every time of each model's clips (also before and after
+// them) under random instance transforms with shear and mirrors.
+TEST(Bounds, PoseFreeBoundsHoldForEveryTimeOfTheClip) {
+  std::mt19937 rng(99);
+  for (const Model& model : test_models()) {
+    SCOPED_TRACE(model.name);
+    const MeshBounds mb = compute_mesh_bounds(model.mesh);
+    double worst = -1.0, ratio = 0.0;
+    int poses = 0;
+    for (const Clip& clip : model.clips) {
+      const PoseLimits limits = clip_pose_limits(model.skeleton, &clip);
+      for (int i = 0; i < 8; ++i) {
+        const glm::dmat4 root = random_affine(rng, 0.3, 50.0);
+        const double t = uniform(rng, -0.5, clip.duration + 0.5);
+        const std::vector<glm::dmat4> world = compose(model.skeleton, sample_clip(model.skeleton, &clip, t, WrapMode::Clamp), root);
+        const InstanceBounds b = pose_free_bounds(model.skeleton, mb, limits, root);
+        ASSERT_FALSE(b.unbounded);
+        for (const glm::dvec3& p : skin_linear_blend(model.mesh, skinning_matrices(model.mesh, world)).positions)
+          worst = std::max(worst, outside(b, p));
+        ratio += b.sphere.radius / linear_blend_bounds(mb, world).sphere.radius;
+        ++poses;
+      }
+    }
+    EXPECT_LE(worst, 0.0);
+    std::printf("%s: pose-free sphere %.2fx the posed LBS sphere (mean of %d poses)\n", model.name.c_str(), ratio / poses, poses);
+  }
+}
+
+// A two-joint chain under a root scale of 3: the child's origin reaches 3 and its stretch is 3,
+// so a vertex 1.414 from the child (joint space) reaches 3 + 3 * 1.414; any rotations of the two
+// joints keep it inside, and the straight rest pose reaches 6.7 of that 7.24.
+TEST(Bounds, PoseFreeBoundsFollowTheChainsScales) {
+  Skeleton s;
+  s.parents = {-1, 0};
+  s.rest.resize(2);
+  s.rest[0].scale = glm::vec3(3.0f);
+  s.rest[1].translation = glm::vec3(1, 0, 0);
+  SkinnedMesh m;
+  m.positions = {glm::vec3(1, 1, 0)};
+  m.influences_per_vertex = 1;
+  m.joint_indices = {0};
+  m.weights = {1.0f};
+  m.skin_joints = {1};
+  m.inverse_bind = {glm::mat4(1.0f)};
+  const MeshBounds mb = compute_mesh_bounds(m);
+  const PoseLimits limits = clip_pose_limits(s, nullptr);
+  const InstanceBounds b = pose_free_bounds(s, mb, limits, glm::dmat4(1.0));
+  EXPECT_NEAR(b.sphere.radius, (3.0 + 3.0 * std::sqrt(2.0)) * (1 + 1e-4), 1e-9);
+  LocalPose pose = rest_pose(s);
+  std::mt19937 rng(4);
+  for (int i = 0; i < 200; ++i) {
+    const glm::dvec3 p = skin_linear_blend(m, skinning_matrices(m, compose(s, pose))).positions[0];
+    EXPECT_LE(outside(b, p), 0.0);
+    if (i == 0) EXPECT_NEAR(glm::length(p), std::sqrt(45.0), 1e-12);
+    pose.rotation = {random_rotation(rng), random_rotation(rng)};
+  }
+}
+
+// A CUBICSPLINE translation with equal end values and opposite tangents overshoots between the
+// keys (a dt / 4 at u = 1/2 for tangents +-a); the limit allows 8/27 a dt and holds.
+TEST(Bounds, CubicSplineOvershootIsInThePoseLimits) {
+  Skeleton s;
+  s.parents = {-1};
+  s.rest.resize(1);
+  Clip c;
+  c.joints.resize(1);
+  Track<glm::vec3>& t = c.joints[0].translation;
+  t.interpolation = Interpolation::CubicSpline;
+  t.times = KeyArray<float>(std::vector<float>{0.0f, 2.0f});
+  t.values = KeyArray<glm::vec3>(std::vector<glm::vec3>{{0, 0, 0}, {1, 0, 0}, {3, 0, 0}, {-3, 0, 0}, {1, 0, 0}, {0, 0, 0}});
+  const PoseLimits limits = clip_pose_limits(s, &c);
+  EXPECT_NEAR(limits.translation[0], 1.0 + 4.0 / 27.0 * 6.0 * 2.0, 1e-12);
+  double most = 0.0;
+  for (int i = 0; i <= 200; ++i) most = std::max(most, glm::length(sample_track(t, 0.01 * i)));
+  EXPECT_NEAR(most, 1.0 + 3.0 * 2.0 / 4.0, 1e-9);
+  EXPECT_LE(most, limits.translation[0]);
+}
+
 // Camera at the origin looking down -Z, fov_y 90, aspect 2: the side planes are x = +-2|z|,
 // y = +-|z|; near 1, far 10.
 TEST(Frustum, ClosedForm) {
