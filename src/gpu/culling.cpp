@@ -78,6 +78,8 @@ Culler::~Culler() {
 }
 
 uint32_t Culler::add_mesh(const SkinnedMesh& mesh) {
+  // A mesh without skin joints would leave its instances' lanes without a dispatch to test them.
+  if (mesh.skin_joints.empty()) throw Error("culler: mesh '" + mesh.name + "'", "the skin has no joints");
   const MeshBounds bounds = compute_mesh_bounds(mesh);
   MeshRecord rec;
   rec.first = uint32_t(spheres_.size());

@@ -250,6 +250,10 @@ TEST_F(Culling, NonFiniteMatricesAreVisibleAndCounted) {
   EXPECT_THROW(culler->prepare(std::vector<gpu::CullInstance>{{cm, 0, 1}}, buffer.get(), 256), Error);
   EXPECT_THROW(culler->prepare(std::vector<gpu::CullInstance>{{cm, 8, 2}}, buffer.get(), 256), Error);
   EXPECT_THROW(culler->prepare(std::vector<gpu::CullInstance>{{cm, 192, 2}}, buffer.get(), 256), Error);
+  SkinnedMesh no_skin = m;
+  no_skin.skin_joints.clear();
+  no_skin.inverse_bind.clear();
+  EXPECT_THROW(culler->add_mesh(no_skin), Error);
   culler.reset();
 }
 
