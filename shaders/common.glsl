@@ -20,8 +20,8 @@ struct InstanceRec {
   uint skin_count;
   uint skinmat_w;    // vec4 index in skinmat_out (pass-relative)
   uint skinmat_r;    // absolute texel index in skinmat_in
-  uint pad0;
-  uint pad1;
+  uint layer_base;   // first LayerRec of the instance's layer stack in `layers`
+  uint layer_count;  // 0: the single clip of track_base / time / flags; 1..8: a layer stack (SPEC 9)
   float time;        // clip-local seconds, wrapped on the host exactly as the CPU reference does
   uint flags;        // INSTANCE_* bits
   mat4 world;        // instance root transform
@@ -36,6 +36,24 @@ struct InstanceRec {
 //      vertex_step
 //   2: count (instances in this chunk)
 #define INSTANCE_DENSE_CLIP 1u  // the instance's clip has sampling.glsl's dense layout
+
+// One layer of a stack (GpuLayer in src/gpu/records.hpp), 32 bytes. A later device stage may
+// write these records as the host does: plain values, times already wrapped.
+struct LayerRec {
+  uint track_base;  // first track of the layer's clip (3 per joint: T, R, S)
+  uint flags;       // LAYER_* bits
+  float time;       // clip-local seconds: wrap(time * speed), as InstanceRec::time
+  float weight;     // in [0, 1]
+  uint mask_base;   // first weight of the mask in `masks` (one per joint), or LAYER_NO_MASK
+  uint ref_base;    // additive: texel of joint 0's reference translation in `reference_poses`
+                    // (3 texels per joint: T, R xyzw, S)
+  uint pad0;
+  uint pad1;
+};
+#define LAYER_DENSE_CLIP 1u  // the layer's clip has sampling.glsl's dense layout
+#define LAYER_ADDITIVE 2u    // additive layer (else normal)
+#define LAYER_NO_MASK 0xffffffffu
+#define MAX_LAYERS 8u
 
 #define CHUNK_INSTANCES 16
 #define CHUNK_TEXELS 3
@@ -66,6 +84,10 @@ layout(std430, set = 0, binding = 20) buffer FrameStatus {
   uint status_flags;
   uint status_instance;
 };
+
+layout(std430, set = 0, binding = 21) readonly buffer Layers { LayerRec layers[]; };
+layout(set = 0, binding = 22) uniform samplerBuffer masks;
+layout(set = 0, binding = 23) uniform samplerBuffer reference_poses;
 
 layout(push_constant) uniform Push {
   uint first_instance;  // this pass's instances: [first_instance, first_instance + instance_count)

@@ -9,6 +9,7 @@
 #include "common.glsl"
 #include "quat.glsl"
 #include "sampling.glsl"
+#include "layers.glsl"
 
 mat4 load_world(uint o) { return mat4(world_out[o], world_out[o + 1u], world_out[o + 2u], world_out[o + 3u]); }
 
@@ -51,8 +52,15 @@ void main() {
   mat4 previous = first == 0u ? root : load_world(ww + (first - 1u) * 4u);
   uvec4 exponents = uvec4(0u);
   vec4 translation, rotation, scale;
-  // Separate loops for the two clip layouts (see sample.comp).
-  if ((instances[i].flags & INSTANCE_DENSE_CLIP) != 0u) {
+  // Separate loops for the two clip layouts (see sample.comp), and for layer stacks (only in the
+  // LAYERED pipeline: the branch is compiled away elsewhere).
+  if (LAYERED && instances[i].layer_count > 0u) {
+    load_layers(i);
+    for (uint j = first; j < end; ++j) {
+      blend_joint(joint_base, j, translation, rotation, scale);
+      compose_joint(joint_base, j, ww, root, translation, rotation, scale, previous, exponents);
+    }
+  } else if ((instances[i].flags & INSTANCE_DENSE_CLIP) != 0u) {
     uvec4 d0 = texelFetch(tracks, int(track_base * 2u));
     uint values_per_track = dense_values_per_track(d0);
     KeySpan span = locate(d0, track_base, t);

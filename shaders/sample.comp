@@ -6,6 +6,7 @@
 #include "common.glsl"
 #include "quat.glsl"
 #include "sampling.glsl"
+#include "layers.glsl"
 
 void store_local(uint o, vec4 translation, vec4 rotation, vec4 scale) {
   locals_out[o] = vec4(translation.xyz, 0.0);
@@ -26,6 +27,14 @@ void main() {
   uint out_base = instances[i].local_w;
   float t = instances[i].time;
   vec4 translation, rotation, scale;
+  if (LAYERED && instances[i].layer_count > 0u) {
+    load_layers(i);
+    for (uint j = first; j < end; ++j) {
+      blend_joint(joint_base, j, translation, rotation, scale);
+      store_local(out_base + j * 3u, translation, rotation, scale);
+    }
+    return;
+  }
   // Separate loops for the two clip layouts: a layout test inside one loop ran 3x slower on lavapipe.
   if ((instances[i].flags & INSTANCE_DENSE_CLIP) != 0u) {
     uvec4 d0 = texelFetch(tracks, int(track_base * 2u));

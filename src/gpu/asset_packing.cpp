@@ -1,5 +1,6 @@
 #include "gpu/asset_packing.hpp"
 
+#include "cpu/reference.hpp"
 #include "gpu/records.hpp"
 #include "model/error.hpp"
 
@@ -127,7 +128,7 @@ uint32_t PackedAssets::add_skeleton(const Skeleton& input, ArraySink& sink) {
   std::vector<int32_t> old_to_new = validate_skeleton(s);
   const uint32_t n = uint32_t(s.joint_count());
   SkeletonRec rec{uint32_t(m.parents.size()), n, uint32_t(m.tracks.size() / 2), uint32_t(m.levels.size()), 0, 0,
-                  std::move(old_to_new)};
+                  std::move(old_to_new), skeleton_fingerprint(input)};
   // Level lists for the level-barrier composition: joints grouped by depth.
   std::vector<int32_t> depth(n);
   int32_t levels = 0;
@@ -195,12 +196,15 @@ uint32_t PackedAssets::add_clip(uint32_t skeleton, const Clip& input, ArraySink&
     dense = !repeated;
   }
   const uint32_t track_base = uint32_t(arrays.tracks.size() / 2);
+  const uint32_t ref_base = uint32_t(arrays.reference_poses.size());
   append_assets([&] {
     for (const JointTracks& jt : c.joints) {
       pack_track(jt.translation, dense);
       pack_track(jt.rotation, dense);
       pack_track(jt.scale, dense);
     }
+    // The default reference of an additive layer (SPEC 9: the clip at its first key time).
+    append_reference_pose(s, c, first_key_time(c));
   }, sink);
   // Loop work per joint for kLoopBudget: the worst joint's key searches and slerps.
   auto track_cost = [](const auto& tr, bool rotation) {
@@ -211,9 +215,50 @@ uint32_t PackedAssets::add_clip(uint32_t skeleton, const Clip& input, ArraySink&
   for (const JointTracks& jt : c.joints) {
     worst = std::max(worst, track_cost(jt.translation, false) + track_cost(jt.rotation, true) + track_cost(jt.scale, false));
   }
-  clip_recs.push_back({skeleton, track_base, c.duration, dense ? kInstanceDenseClip : 0u, kLoopOverhead + worst});
+  clip_recs.push_back({skeleton, track_base, c.duration, dense ? kInstanceDenseClip : 0u, kLoopOverhead + worst, ref_base});
   clips.push_back(std::move(c));
   return uint32_t(clips.size() - 1);
+}
+
+void PackedAssets::append_reference_pose(const Skeleton& skeleton, const Clip& clip, double time) {
+  const cpu::LocalPose pose = cpu::sample_clip(skeleton, &clip, time, WrapMode::Clamp);
+  for (size_t j = 0; j < skeleton.joint_count(); ++j) {
+    const glm::dquat& r = pose.rotation[j];
+    arrays.reference_poses.push_back(glm::vec4(glm::vec3(pose.translation[j]), 0.0f));
+    arrays.reference_poses.push_back(glm::vec4(float(r.x), float(r.y), float(r.z), float(r.w)));
+    arrays.reference_poses.push_back(glm::vec4(glm::vec3(pose.scale[j]), 0.0f));
+  }
+}
+
+uint32_t PackedAssets::add_mask(uint32_t skeleton, const JointMask& mask, ArraySink& sink) {
+  if (skeleton >= skeletons.size()) throw Error("mask", "unknown skeleton id " + std::to_string(skeleton));
+  const SkeletonRec& rec = skeleton_recs[skeleton];
+  if (mask.skeleton != rec.fingerprint) throw Error("mask", "built for another skeleton");
+  if (mask.weights.size() != rec.joint_count) {
+    throw Error("mask", std::to_string(mask.weights.size()) + " weights for a skeleton of " +
+                            std::to_string(rec.joint_count) + " joints");
+  }
+  JointMask stored{std::vector<float>(rec.joint_count), skeleton_fingerprint(skeletons[skeleton])};
+  for (size_t j = 0; j < mask.weights.size(); ++j) {
+    const float w = mask.weights[j];
+    if (!std::isfinite(w) || w < 0.0f || w > 1.0f) throw Error("mask joint " + std::to_string(j), "weight outside [0, 1]");
+    stored.weights[rec.old_to_new[j]] = w;
+  }
+  const uint32_t base = uint32_t(arrays.masks.size());
+  append_assets([&] { arrays.masks.insert(arrays.masks.end(), stored.weights.begin(), stored.weights.end()); }, sink);
+  masks.push_back(std::move(stored));
+  mask_recs.push_back({skeleton, base});
+  return uint32_t(masks.size() - 1);
+}
+
+uint32_t PackedAssets::add_reference_pose(uint32_t clip, double time, ArraySink& sink) {
+  if (clip >= clips.size()) throw Error("reference pose", "unknown clip id " + std::to_string(clip));
+  if (!std::isfinite(time)) throw Error("reference pose", "time is not finite");
+  const uint32_t skeleton = clip_recs[clip].skeleton;
+  const uint32_t base = uint32_t(arrays.reference_poses.size());
+  append_assets([&] { append_reference_pose(skeletons[skeleton], clips[clip], time); }, sink);
+  reference_recs.push_back({clip, base, time});
+  return uint32_t(reference_recs.size() - 1);
 }
 
 PreparedMesh PackedAssets::prepare_mesh(uint32_t skeleton, const SkinnedMesh& input) const {

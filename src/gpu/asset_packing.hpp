@@ -4,6 +4,7 @@
 #pragma once
 
 #include "model/clip.hpp"
+#include "model/layers.hpp"
 #include "model/mesh.hpp"
 #include "model/skeleton.hpp"
 
@@ -27,12 +28,23 @@ struct SkeletonRec {
   uint32_t joint_base, joint_count, rest_track_base, level_base;
   uint32_t level_count, widest_level;  // hierarchy levels and the most joints on one
   std::vector<int32_t> old_to_new;
+  uint64_t fingerprint = 0;  // skeleton_fingerprint of the caller's skeleton (masks are checked against it)
 };
 struct ClipRec {
   uint32_t skeleton, track_base;
   float duration;
   uint32_t flags;  // GpuInstance::flags for instances of this clip
   uint32_t joint_cost;  // loop iterations the sampler may spend on one joint (key searches, slerp)
+  uint32_t ref_base = 0;  // texel of the default additive reference (first key time) in reference_poses
+};
+// A joint mask (one float per joint, evaluator joint order) and an additive reference pose (3
+// texels per joint: T, R, S), both uploaded once.
+struct MaskRec {
+  uint32_t skeleton, base;
+};
+struct ReferenceRec {
+  uint32_t clip, base;
+  double time;
 };
 struct MeshRec {
   uint32_t skeleton, vertex_base, vertex_count, vertex_stride, attributes;
@@ -42,18 +54,18 @@ struct MeshRec {
 
 // The packed arrays, one per texel-buffer binding of shaders/common.glsl, appended to in place.
 struct HostArrays {
-  static constexpr size_t kCount = 11;
+  static constexpr size_t kCount = 13;
   std::vector<int32_t> parents, levels;
-  std::vector<glm::vec4> rest, values, inverse_binds, vertices, influence_weights;
+  std::vector<glm::vec4> rest, values, inverse_binds, vertices, influence_weights, reference_poses;
   std::vector<glm::uvec4> tracks, influence_joints;
-  std::vector<float> times;
+  std::vector<float> times, masks;
   std::vector<uint32_t> skin_joints;
 
   // Calls f on every array.
   template <class F>
   void for_each(F&& f) {
     f(parents), f(rest), f(levels), f(tracks), f(times), f(values), f(skin_joints), f(inverse_binds), f(vertices),
-        f(influence_joints), f(influence_weights);
+        f(influence_joints), f(influence_weights), f(masks), f(reference_poses);
   }
 };
 
@@ -83,6 +95,9 @@ struct PackedAssets {
   std::vector<ClipRec> clip_recs;
   std::vector<SkinnedMesh> meshes;
   std::vector<MeshRec> mesh_recs;
+  std::vector<JointMask> masks;  // evaluator joint order, fingerprint of the validated skeleton
+  std::vector<MaskRec> mask_recs;
+  std::vector<ReferenceRec> reference_recs;
   HostArrays arrays;
   // Key-time and key-value arrays stored once whatever the number of tracks, clips or files that
   // use them (a sampler shared by many glTF channels, clips repeating a track): content hash ->
@@ -97,12 +112,18 @@ struct PackedAssets {
   // created in between: prepare validates and throws on bad input, add appends.
   PreparedMesh prepare_mesh(uint32_t skeleton, const SkinnedMesh& mesh) const;
   uint32_t add_mesh(PreparedMesh prepared, ArraySink& sink);
+  // A mask given in the caller's joint order for the caller's skeleton (its fingerprint); stored
+  // remapped. Throws for a size, fingerprint or weight (finite, [0, 1]) that does not fit.
+  uint32_t add_mask(uint32_t skeleton, const JointMask& mask, ArraySink& sink);
+  // The clip sampled once in double (cpu::sample_clip, clamped) at `time`, stored as float.
+  uint32_t add_reference_pose(uint32_t clip, double time, ArraySink& sink);
 
  private:
   template <class Append>
   void append_assets(Append append, ArraySink& sink);
   template <class T>
   void pack_track(const Track<T>& track, bool dense);
+  void append_reference_pose(const Skeleton& skeleton, const Clip& clip, double time);
 };
 
 // FNV-1a over bytes: the content key of key-time and key-value arrays stored once.

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "model/clip.hpp"
+#include "model/layers.hpp"
 
 #include <glm/glm.hpp>
 
@@ -14,6 +15,10 @@ namespace vkskin::gpu {
 
 constexpr uint32_t kNoClip = std::numeric_limits<uint32_t>::max();  // rest pose
 constexpr uint32_t kNoMesh = std::numeric_limits<uint32_t>::max();  // pose only
+constexpr uint32_t kNoMask = std::numeric_limits<uint32_t>::max();  // a layer without mask: weight 1 everywhere
+// An additive layer without an explicit reference: its own clip at its first key time (SPEC 9).
+constexpr uint32_t kNoReference = std::numeric_limits<uint32_t>::max();
+constexpr uint32_t kMaxInstanceLayers = uint32_t(kMaxLayers);  // 8
 
 struct Instance {
   uint32_t skeleton = 0;
@@ -23,6 +28,24 @@ struct Instance {
   float speed = 1.0f;
   WrapMode wrap = WrapMode::Clamp;
   glm::mat4 world{1.0f};    // root transform applied to every root joint
+  // A layer stack (SPEC 9): layers [layer_first, layer_first + layer_count) of the span given to
+  // Evaluator::evaluate. 0 = the single clip above; otherwise clip, time, speed and wrap above are
+  // not used. At most kMaxInstanceLayers. Instances may share layer records.
+  uint32_t layer_first = 0;
+  uint32_t layer_count = 0;
+};
+
+// One layer of an instance's stack (SPEC 9), the GPU's counterpart of vkskin::Layer: ids are the
+// evaluator's (add_clip, add_mask, add_reference_pose), all of the instance's skeleton.
+struct Layer {
+  uint32_t clip = 0;
+  uint32_t mask = kNoMask;            // add_mask id, or kNoMask
+  uint32_t reference = kNoReference;  // additive only: add_reference_pose id, or the clip's first key
+  LayerMode mode = LayerMode::Normal;
+  WrapMode wrap = WrapMode::Clamp;
+  float time = 0.0f;                  // the clip is sampled at wrap(time * speed), as an instance
+  float speed = 1.0f;
+  float weight = 1.0f;                // in [0, 1]
 };
 
 enum class SkinningMethod : uint8_t { LinearBlend, DualQuaternion };
@@ -60,6 +83,11 @@ enum class StatusCode : uint8_t {
   LoopLimit,           // the batch needs more loop iterations per GPU thread than kLoopBudget allows
   NonFiniteResult,     // a joint matrix or skinned vertex came out NaN or infinite (float32 overflow);
                        // Status::instance names the lowest instance to blame when known
+  BadLayer,            // a layer stack: more than 8 layers or a range outside the layer span, a weight
+                       // outside [0, 1] or not finite, a non-finite time or speed, an unknown mode or
+                       // wrap, a reference on a normal layer; Status::layer names the layer
+  UnknownMask,         // a layer's mask id (Status::layer)
+  UnknownReference,    // a layer's reference id (Status::layer)
 };
 
 // Loop iterations one GPU thread may run in one dispatch, all loops of the kernel together.
@@ -73,5 +101,6 @@ constexpr uint32_t kLoopBudget = 49152;
 // (cpu::wrap_time), rounded to float and, when looping, kept below the duration. The conformance
 // runner hands the same value to the CPU reference.
 float clip_local_time(const Instance& instance, float duration) noexcept;
+float clip_local_time(float time, float speed, WrapMode wrap, float duration) noexcept;  // a layer's
 
 }  // namespace vkskin::gpu

@@ -1,6 +1,8 @@
 #include "gpu/conformance.hpp"
 
+#include "cpu/layers.hpp"
 #include "cpu/reference.hpp"
+#include "model/error.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -122,18 +124,66 @@ std::string ConformanceReport::format() const {
          line("normals", normals, "vertex") + line("tangents", tangents, "vertex");
 }
 
+cpu::LocalPose reference_local_pose(const Evaluator& evaluator, const Instance& inst, std::span<const Layer> layers) {
+  const Skeleton& skeleton = evaluator.skeleton(inst.skeleton);
+  if (inst.layer_count == 0) {
+    const Clip* clip = inst.clip == kNoClip ? nullptr : &evaluator.clip(inst.clip);
+    const double t = clip ? double(clip_local_time(inst, clip->duration)) : 0.0;
+    return cpu::sample_clip(skeleton, clip, t, inst.wrap);
+  }
+  if (inst.layer_first > layers.size() || inst.layer_count > layers.size() - inst.layer_first) {
+    throw Error("instance layers", "outside the layer span");
+  }
+  // The stack over local lists of the clips and masks it uses.
+  std::vector<Clip> clips;
+  std::vector<uint32_t> clip_ids;
+  std::vector<JointMask> masks;
+  auto local_clip = [&](uint32_t id) {
+    for (uint32_t k = 0; k < clip_ids.size(); ++k) {
+      if (clip_ids[k] == id) return k;
+    }
+    clips.push_back(evaluator.clip(id));
+    clip_ids.push_back(id);
+    return uint32_t(clips.size() - 1);
+  };
+  LayerStack stack;
+  for (uint32_t k = inst.layer_first; k < inst.layer_first + inst.layer_count; ++k) {
+    const Layer& g = layers[k];
+    vkskin::Layer c;
+    c.clip = local_clip(g.clip);
+    c.time = double(clip_local_time(g.time, g.speed, g.wrap, evaluator.clip(g.clip).duration));
+    c.speed = 1.0;
+    c.wrap = g.wrap;
+    c.weight = double(g.weight);
+    c.mode = g.mode;
+    if (g.mask != kNoMask) {
+      masks.push_back(evaluator.mask(g.mask));
+      c.mask = uint32_t(masks.size() - 1);
+    }
+    if (g.reference != kNoReference) {
+      const LayerReference r = evaluator.reference(g.reference);
+      c.reference = LayerReference{local_clip(r.clip), r.time};
+    }
+    stack.layers.push_back(c);
+  }
+  return cpu::sample_layer_stack(skeleton, clips, masks, stack);
+}
+
 ConformanceReport run_conformance(Evaluator& evaluator, std::span<const Instance> instances,
                                   const ConformanceOptions& options) {
+  return run_conformance(evaluator, instances, {}, options);
+}
+
+ConformanceReport run_conformance(Evaluator& evaluator, std::span<const Instance> instances,
+                                  std::span<const Layer> layers, const ConformanceOptions& options) {
   ConformanceReport report;
-  report.status = evaluator.evaluate(instances, options.frame);
+  report.status = evaluator.evaluate(instances, layers, options.frame);
   if (!report.status.ok()) return report;
   const uint32_t stride = std::max<uint32_t>(1, options.instance_stride);
   for (uint32_t i = 0; i < instances.size(); i += stride) {
     const Instance& inst = instances[i];
     const Skeleton& skeleton = evaluator.skeleton(inst.skeleton);
-    const Clip* clip = inst.clip == kNoClip ? nullptr : &evaluator.clip(inst.clip);
-    const double t = clip ? double(clip_local_time(inst, clip->duration)) : 0.0;
-    const cpu::LocalPose pose = cpu::sample_clip(skeleton, clip, t, inst.wrap);
+    const cpu::LocalPose pose = reference_local_pose(evaluator, inst, layers);
     const std::vector<glm::dmat4> world = cpu::compose(skeleton, pose, glm::dmat4(inst.world));
 
     // The GPU reports joints in caller order, the reference in its validated order.

@@ -9,6 +9,7 @@
 // `std::max` would be skipped and a NaN output would pass.
 #pragma once
 
+#include "cpu/reference.hpp"
 #include "gpu/evaluator.hpp"
 
 #include <glm/glm.hpp>
@@ -79,5 +80,15 @@ struct ConformanceReport {
 
 ConformanceReport run_conformance(Evaluator& evaluator, std::span<const Instance> instances,
                                   const ConformanceOptions& options = {});
+// The same for instances with layer stacks (Instance::layer_first / layer_count into `layers`),
+// held to cpu::sample_layer_stack.
+ConformanceReport run_conformance(Evaluator& evaluator, std::span<const Instance> instances,
+                                  std::span<const Layer> layers, const ConformanceOptions& options);
+
+// The CPU reference's local pose of an instance as the evaluator was asked for it, from the
+// evaluator's validated assets (evaluator joint order): its clip at clip_local_time, or its layer
+// stack through cpu::sample_layer_stack with each layer's time wrapped as the GPU wraps it.
+// Throws vkskin::Error where the reference does (a bad stack, a non-finite blend).
+cpu::LocalPose reference_local_pose(const Evaluator& evaluator, const Instance& instance, std::span<const Layer> layers);
 
 }  // namespace vkskin::gpu

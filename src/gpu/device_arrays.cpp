@@ -55,6 +55,8 @@ void AssetArrays::sync(vk::Context& ctx, const HostArrays& h, uint64_t max_texel
   sync_array(ctx, vertices, h.vertices, VK_FORMAT_R32G32B32A32_SFLOAT, "vertices", max_texel, up);
   sync_array(ctx, influence_joints, h.influence_joints, VK_FORMAT_R32G32B32A32_UINT, "influence joints", max_texel, up);
   sync_array(ctx, influence_weights, h.influence_weights, VK_FORMAT_R32G32B32A32_SFLOAT, "influence weights", max_texel, up);
+  sync_array(ctx, masks, h.masks, VK_FORMAT_R32_SFLOAT, "joint masks", max_texel, up);
+  sync_array(ctx, reference_poses, h.reference_poses, VK_FORMAT_R32G32B32A32_SFLOAT, "reference poses", max_texel, up);
 }
 
 void AssetArrays::forget_uploaded() {
@@ -99,8 +101,16 @@ void FrameBuffers::create_table_buffers(vk::Context& ctx, uint32_t instances) {
   cap_instances = instances;
 }
 
+void FrameBuffers::create_layer_buffer(vk::Context& ctx, uint32_t layers) {
+  // Built aside first: a failed allocation leaves the current buffer (and the descriptor sets) valid.
+  vk::Buffer grown(ctx, uint64_t(layers) * sizeof(GpuLayer), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::HostMapped);
+  std::memset(grown.mapped(), 0, grown.size());
+  layer_buffer = std::move(grown);
+  cap_layers = layers;
+}
+
 uint64_t FrameBuffers::bytes() const {
-  uint64_t total = instance_buffer.size() + chunk_buffer.size();
+  uint64_t total = instance_buffer.size() + chunk_buffer.size() + layer_buffer.size();
   for (const vk::Buffer& b : frame) total += b.size();
   return total;
 }

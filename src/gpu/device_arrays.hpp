@@ -24,14 +24,14 @@ struct TexelArray {
 
 struct AssetArrays {
   TexelArray parents, rest, tracks, times, values, skin_joints, inverse_binds, vertices, influence_joints,
-      influence_weights, levels;
+      influence_weights, levels, masks, reference_poses;
   uint64_t uploaded_bytes = 0;  // asset bytes sent to the device so far
 
  private:
   template <class Self>
   static auto all_of(Self& s) {
     return std::array{&s.parents, &s.rest, &s.tracks, &s.times, &s.values, &s.skin_joints, &s.inverse_binds,
-                      &s.vertices, &s.influence_joints, &s.influence_weights, &s.levels};
+                      &s.vertices, &s.influence_joints, &s.influence_weights, &s.levels, &s.masks, &s.reference_poses};
   }
 
  public:
@@ -48,6 +48,8 @@ struct AssetArrays {
 
 struct FrameBuffers {
   vk::Buffer instance_buffer, chunk_buffer;
+  vk::Buffer layer_buffer;  // GpuLayer records (host-mapped, storage), cap_layers of them
+  uint32_t cap_layers = 0;
   vk::Buffer status_buffer;  // GpuFrameStatus, host-mapped: zeroed before a submit, read after the fence
   vk::UniqueBufferView chunk_view;  // the chunk table is read per lane, so through texels
   vk::Buffer frame[kFrameBufferCount];
@@ -58,10 +60,12 @@ struct FrameBuffers {
   void create_status(vk::Context& ctx);  // throws when there is no host-visible coherent memory
   void create_frame_buffer(vk::Context& ctx, uint32_t b, uint64_t bytes);
   void create_table_buffers(vk::Context& ctx, uint32_t instances);
+  void create_layer_buffer(vk::Context& ctx, uint32_t layers);
   uint64_t bytes() const;  // tables and frame buffers
 
   GpuInstance* records() const { return static_cast<GpuInstance*>(instance_buffer.mapped()); }
   GpuChunk* chunks() const { return static_cast<GpuChunk*>(chunk_buffer.mapped()); }
+  GpuLayer* layers() const { return static_cast<GpuLayer*>(layer_buffer.mapped()); }
   void reset_status() const;
   // The kernels' verdict (coherent memory, made visible by the frame's last barrier and the
   // fence): true when every value was finite; else `instance` is the one to blame.

@@ -59,14 +59,40 @@ struct Evaluator::Impl final : ArraySink {
     }
   }
 
-  Status plan_frame(std::span<const Instance> in, const FrameOptions& fo) {
-    const PlanStatus s = plan.plan(limits, assets, in, fo, arrays.bytes());
+  Status plan_frame(std::span<const Instance> in, std::span<const Layer> layers, const FrameOptions& fo) {
+    const PlanStatus s = plan.plan(limits, assets, in, layers, fo, arrays.bytes());
     if (s.ok()) return {};
     VkResult r = VK_SUCCESS;
     if (s.code == StatusCode::OutOfDeviceMemory) {
       r = s.out_of_host_memory ? VK_ERROR_OUT_OF_HOST_MEMORY : VK_ERROR_OUT_OF_DEVICE_MEMORY;
     }
-    return fail(s.code, s.instance, r);
+    Status out = fail(s.code, s.instance, r);
+    out.layer = s.layer;
+    return out;
+  }
+
+  // The first layered batch: the layered pose pipeline and room for the layer records.
+  Status ensure_layers(uint32_t layer_count) {
+    bool layered = false;
+    for (const Pass& p : plan.passes) layered = layered || p.layered;
+    try {
+      if (layered) {
+        const VkPipeline created = pipelines.create_layered_pipeline();
+        if (created != VK_NULL_HANDLE && opt.warm_pipelines) {
+          const VkPipeline one[1] = {created};
+          recorder.warm_up(one);
+        }
+      }
+      if (layer_count > frames.cap_layers) {
+        frames.create_layer_buffer(ctx, std::max(layer_count, 2 * frames.cap_layers));
+        write_all_sets();
+      }
+    } catch (const VulkanError& e) {
+      return from_vk(e.result());
+    } catch (const std::bad_alloc&) {
+      return fail(StatusCode::OutOfDeviceMemory, UINT32_MAX, VK_ERROR_OUT_OF_HOST_MEMORY);
+    }
+    return {};
   }
 
   // Grows the frame buffers (allocation happens only here).
@@ -143,6 +169,7 @@ Evaluator::Evaluator(vk::Context& ctx, EvaluatorOptions options) : ctx_(ctx), im
   m.recorder.create();
   m.sync(m.assets.arrays);
   m.create_table_buffers(1);
+  m.frames.create_layer_buffer(ctx, 1);
   m.frames.create_status(ctx);
   for (uint32_t b = 0; b < kFrameBufferCount; ++b) m.frames.create_frame_buffer(ctx, b, 16);
   m.write_all_sets();
@@ -181,6 +208,22 @@ uint32_t Evaluator::add_mesh(uint32_t skeleton, const SkinnedMesh& input) {
   return id;
 }
 
+uint32_t Evaluator::add_mask(uint32_t skeleton, const JointMask& mask) {
+  Impl& m = *impl_;
+  if (ctx_.device_lost()) throw VulkanError("Evaluator", VK_ERROR_DEVICE_LOST, "device lost");
+  const uint32_t id = m.assets.add_mask(skeleton, mask, m);
+  m.write_all_sets();
+  return id;
+}
+
+uint32_t Evaluator::add_reference_pose(uint32_t clip, double time) {
+  Impl& m = *impl_;
+  if (ctx_.device_lost()) throw VulkanError("Evaluator", VK_ERROR_DEVICE_LOST, "device lost");
+  const uint32_t id = m.assets.add_reference_pose(clip, time, m);
+  m.write_all_sets();
+  return id;
+}
+
 void Evaluator::reserve(uint32_t instances, uint64_t joints, uint64_t skin_joints, uint64_t vertices, bool tangents) {
   Impl& m = *impl_;
   const uint64_t slack = uint64_t(instances) * m.limits.align;  // per-instance alignment padding
@@ -192,17 +235,24 @@ void Evaluator::reserve(uint32_t instances, uint64_t joints, uint64_t skin_joint
 }
 
 Status Evaluator::evaluate(std::span<const Instance> instances, const FrameOptions& options) {
+  return evaluate(instances, {}, options);
+}
+
+Status Evaluator::evaluate(std::span<const Instance> instances, std::span<const Layer> layers, const FrameOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   Impl& m = *impl_;
   m.frame_ok = false;
   if (ctx_.device_lost()) return fail(StatusCode::DeviceLost, UINT32_MAX, VK_ERROR_DEVICE_LOST);
   if (instances.empty()) return fail(StatusCode::EmptyBatch);
   if (instances.size() > UINT32_MAX / 2) return fail(StatusCode::BatchTooLarge);
-  Status s = m.plan_frame(instances, options);
+  if (layers.size() > UINT32_MAX / 2) return fail(StatusCode::BatchTooLarge);
+  Status s = m.plan_frame(instances, layers, options);
   if (!s.ok()) return s;
   s = m.ensure_capacity(uint32_t(instances.size()), m.plan.totals);
   if (!s.ok()) return s;
-  m.plan.write_tables(m.assets, instances, options, m.frames.records(), m.frames.chunks());
+  s = m.ensure_layers(uint32_t(layers.size()));
+  if (!s.ok()) return s;
+  m.plan.write_tables(m.assets, instances, layers, options, m.frames.records(), m.frames.chunks(), m.frames.layers());
   m.descriptors.write_pass_sets(ctx_.device(), m.frames, m.plan.passes);
   const auto recording = std::chrono::steady_clock::now();
   const VkResult r = m.recorder.record(m.plan, options);
@@ -303,6 +353,22 @@ uint32_t Evaluator::mesh_skeleton(uint32_t id) const {
   mesh(id);
   return impl_->assets.mesh_recs[id].skeleton;
 }
+size_t Evaluator::mask_count() const { return impl_->assets.masks.size(); }
+const JointMask& Evaluator::mask(uint32_t id) const {
+  if (id >= impl_->assets.masks.size()) throw Error("mask " + std::to_string(id), "unknown id");
+  return impl_->assets.masks[id];
+}
+uint32_t Evaluator::mask_skeleton(uint32_t id) const {
+  mask(id);
+  return impl_->assets.mask_recs[id].skeleton;
+}
+size_t Evaluator::reference_count() const { return impl_->assets.reference_recs.size(); }
+LayerReference Evaluator::reference(uint32_t id) const {
+  if (id >= impl_->assets.reference_recs.size()) throw Error("reference " + std::to_string(id), "unknown id");
+  const ReferenceRec& r = impl_->assets.reference_recs[id];
+  return {r.clip, r.time};
+}
+
 const std::vector<int32_t>& Evaluator::joint_order(uint32_t id) const {
   skeleton(id);
   return impl_->assets.skeleton_recs[id].old_to_new;

@@ -49,6 +49,7 @@ struct Status {
   StatusCode code = StatusCode::Ok;
   uint32_t instance = std::numeric_limits<uint32_t>::max();  // offending instance, when one is to blame
   VkResult result = VK_SUCCESS;
+  uint32_t layer = std::numeric_limits<uint32_t>::max();  // offending layer (index into the layer span)
 
   bool ok() const { return code == StatusCode::Ok; }
   explicit operator bool() const { return ok(); }
@@ -102,12 +103,25 @@ class Evaluator {
   uint32_t add_skeleton(const Skeleton& skeleton);
   uint32_t add_clip(uint32_t skeleton, const Clip& clip);
   uint32_t add_mesh(uint32_t skeleton, const SkinnedMesh& mesh);
+  // Layer stacks (SPEC 9; README, "Layered poses"). A mask is given in the caller's joint order,
+  // built for the skeleton as the caller gave it (build_joint_mask: its fingerprint must match);
+  // it is stored once in the evaluator's joint order. A reference pose is `clip` sampled once by
+  // the CPU reference in double at `time` (clamped) and stored as float T, R, S per joint; every
+  // clip also gets one at its first key time, the default of an additive layer. Both throw
+  // vkskin::Error on bad input.
+  uint32_t add_mask(uint32_t skeleton, const JointMask& mask);
+  uint32_t add_reference_pose(uint32_t clip, double time);
 
   // Grows the frame buffers for batches up to these totals (optional: evaluate grows on demand).
   void reserve(uint32_t instances, uint64_t joints, uint64_t skin_joints, uint64_t vertices, bool tangents = false);
 
   // Evaluates one frame and waits for it. No exceptions; no allocation in steady state.
   Status evaluate(std::span<const Instance> instances, const FrameOptions& options = {});
+  // The same with layer stacks: an instance with layer_count > 0 blends layers
+  // [layer_first, layer_first + layer_count) of `layers` (SPEC 9). Layer errors name the instance
+  // and the layer (Status::layer). The first batch with a stack creates the layered pose pipeline.
+  // (No default for options: evaluate(instances, {}) stays the single-clip call.)
+  Status evaluate(std::span<const Instance> instances, std::span<const Layer> layers, const FrameOptions& options);
   const FrameTimings& timings() const { return timings_; }
 
   // Readback of the last frame (slow helpers for tests and the CLI; they throw on misuse).
@@ -126,6 +140,11 @@ class Evaluator {
   const SkinnedMesh& mesh(uint32_t id) const;
   uint32_t clip_skeleton(uint32_t clip) const;
   uint32_t mesh_skeleton(uint32_t mesh) const;
+  size_t mask_count() const;
+  const JointMask& mask(uint32_t id) const;  // in the evaluator's joint order (validated skeleton's fingerprint)
+  uint32_t mask_skeleton(uint32_t mask) const;
+  size_t reference_count() const;
+  LayerReference reference(uint32_t id) const;  // {clip id, time}
   // old_to_new of validate_skeleton: the caller's joint j is the evaluator's joint_order(s)[j].
   const std::vector<int32_t>& joint_order(uint32_t skeleton) const;
 

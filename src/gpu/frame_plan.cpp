@@ -17,15 +17,77 @@ bool finite(const glm::mat4& m) {
 }
 
 PlanStatus fail(StatusCode code, uint32_t instance = UINT32_MAX) { return {code, instance, false}; }
+PlanStatus fail_layer(StatusCode code, uint32_t instance, uint32_t layer) { return {code, instance, false, layer}; }
+
+// One layer of instance i's stack against the assets (SPEC 9's errors).
+PlanStatus check_layer(const PackedAssets& assets, const Layer& l, uint32_t skeleton, uint32_t i, uint32_t index) {
+  if (l.clip >= assets.clips.size()) return fail_layer(StatusCode::UnknownClip, i, index);
+  if (assets.clip_recs[l.clip].skeleton != skeleton) return fail_layer(StatusCode::AssetMismatch, i, index);
+  if (l.mode != LayerMode::Normal && l.mode != LayerMode::Additive) return fail_layer(StatusCode::BadLayer, i, index);
+  if (l.wrap != WrapMode::Clamp && l.wrap != WrapMode::Loop) return fail_layer(StatusCode::BadLayer, i, index);
+  if (!std::isfinite(l.weight) || l.weight < 0.0f || l.weight > 1.0f) return fail_layer(StatusCode::BadLayer, i, index);
+  if (!std::isfinite(l.time) || !std::isfinite(l.speed) || !std::isfinite(double(l.time) * double(l.speed))) {
+    return fail_layer(StatusCode::NonFiniteTime, i, index);
+  }
+  if (l.mask != kNoMask) {
+    if (l.mask >= assets.mask_recs.size()) return fail_layer(StatusCode::UnknownMask, i, index);
+    if (assets.mask_recs[l.mask].skeleton != skeleton) return fail_layer(StatusCode::AssetMismatch, i, index);
+  }
+  if (l.reference != kNoReference) {
+    if (l.mode != LayerMode::Additive) return fail_layer(StatusCode::BadLayer, i, index);
+    if (l.reference >= assets.reference_recs.size()) return fail_layer(StatusCode::UnknownReference, i, index);
+    if (assets.clip_recs[assets.reference_recs[l.reference].clip].skeleton != skeleton) {
+      return fail_layer(StatusCode::AssetMismatch, i, index);
+    }
+  }
+  return {};
+}
+
+GpuLayer layer_record(const PackedAssets& assets, const Layer& l) {
+  const ClipRec& c = assets.clip_recs[l.clip];
+  GpuLayer r{};
+  r.track_base = c.track_base;
+  r.flags = (c.flags & kInstanceDenseClip ? kLayerDenseClip : 0u) | (l.mode == LayerMode::Additive ? kLayerAdditive : 0u);
+  r.time = clip_local_time(l.time, l.speed, l.wrap, c.duration);
+  r.weight = l.weight;
+  r.mask_base = l.mask == kNoMask ? kLayerNoMask : assets.mask_recs[l.mask].base;
+  r.ref_base = l.reference == kNoReference ? c.ref_base : assets.reference_recs[l.reference].base;
+  return r;
+}
 
 }  // namespace
 
-float clip_local_time(const Instance& instance, float duration) noexcept {
-  const double t = cpu::wrap_time(double(instance.time) * double(instance.speed), double(duration), instance.wrap);
+float clip_local_time(float time, float speed, WrapMode wrap, float duration) noexcept {
+  const double t = cpu::wrap_time(double(time) * double(speed), double(duration), wrap);
   float f = float(t);
   // Rounding to float may land on the duration itself, which the CPU reference would wrap to 0.
-  if (instance.wrap == WrapMode::Loop && duration > 0.0f && f >= duration) f = std::nextafter(duration, 0.0f);
+  if (wrap == WrapMode::Loop && duration > 0.0f && f >= duration) f = std::nextafter(duration, 0.0f);
   return f;
+}
+
+float clip_local_time(const Instance& instance, float duration) noexcept {
+  return clip_local_time(instance.time, instance.speed, instance.wrap, duration);
+}
+
+bool is_single_clip(const Layer& layer) {
+  return layer.mode == LayerMode::Normal && layer.weight == 1.0f && layer.mask == kNoMask;
+}
+
+// Per joint: the two layer loops (normal, additive), each sampled layer's clip cost (key searches
+// of a generic clip, slerps) and an additive layer's slerp from identity.
+uint32_t layered_joint_cost(const PackedAssets& assets, std::span<const Layer> stack) {
+  uint32_t cost = kLoopOverhead + 2 * uint32_t(stack.size());
+  for (const Layer& l : stack) {
+    cost += assets.clip_recs[l.clip].joint_cost + (l.mode == LayerMode::Additive ? kSlerpIterations : 0u);
+  }
+  return cost;
+}
+
+// Before the joint loop: the loop over the layers and one key search per layer.
+uint32_t layered_setup_cost(const PackedAssets& assets, std::span<const Layer> stack) {
+  uint32_t cost = kLoopOverhead + uint32_t(stack.size());
+  for (const Layer& l : stack) cost += assets.clip_recs[l.clip].joint_cost;
+  return cost;
 }
 
 uint64_t align_up(uint64_t v, uint64_t a) { return (v + a - 1) / a * a; }
@@ -34,7 +96,10 @@ uint32_t block_units(uint32_t unit_cost) { return std::max<uint32_t>(1, kLoopBud
 
 uint32_t sample_block(ComposeScheme compose, const Pass& pass) {
   const bool fused = compose == ComposeScheme::InstancePerLane;
-  return block_units(fused ? kLoopOverhead + pass.joint_cost : pass.joint_cost);
+  const uint32_t unit = fused ? kLoopOverhead + pass.joint_cost : pass.joint_cost;
+  // A layered pass spends layer_setup iterations before its joint loop, in every dispatch.
+  const uint32_t budget = kLoopBudget - std::min(pass.layer_setup, kLoopBudget / 2);
+  return std::max<uint32_t>(1, budget / std::max<uint32_t>(1, unit));
 }
 uint32_t compose_block() { return block_units(kLoopOverhead); }
 uint32_t level_block(const Pass& pass) { return block_units(pass.level_cost); }
@@ -49,7 +114,7 @@ void FramePlan::size_scratch(uint32_t instances) {
 }
 
 PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets, std::span<const Instance> in,
-                           const FrameOptions& fo, uint64_t asset_bytes) {
+                           std::span<const Layer> layers, const FrameOptions& fo, uint64_t asset_bytes) {
   const uint32_t method = fo.skinning == SkinningMethod::DualQuaternion ? 1 : 0;
   const uint64_t max_range = limits.max_range, align = limits.align;
   if (in.size() > placements.size()) {
@@ -67,7 +132,20 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
   for (uint32_t i = 0; i < in.size(); ++i) {
     const Instance& inst = in[i];
     if (inst.skeleton >= assets.skeletons.size()) return fail(StatusCode::UnknownSkeleton, i);
-    if (inst.clip != kNoClip) {
+    if (inst.layer_count > kMaxInstanceLayers || inst.layer_first > layers.size() ||
+        inst.layer_count > layers.size() - inst.layer_first) {
+      return fail_layer(StatusCode::BadLayer, i, inst.layer_first);
+    }
+    const std::span<const Layer> stack = layers.subspan(inst.layer_first, inst.layer_count);
+    for (uint32_t k = 0; k < stack.size(); ++k) {
+      const PlanStatus s = check_layer(assets, stack[k], inst.skeleton, i, inst.layer_first + k);
+      if (!s.ok()) return s;
+    }
+    // A stack of one normal, full, unmasked layer runs as that single clip.
+    const bool layered = !stack.empty() && !(stack.size() == 1 && is_single_clip(stack[0]));
+    const bool single_layer = stack.size() == 1 && !layered;
+    const uint32_t clip = single_layer ? stack[0].clip : inst.clip;
+    if (stack.empty() && inst.clip != kNoClip) {
       if (inst.clip >= assets.clips.size()) return fail(StatusCode::UnknownClip, i);
       if (assets.clip_recs[inst.clip].skeleton != inst.skeleton) return fail(StatusCode::AssetMismatch, i);
     }
@@ -75,7 +153,8 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
       if (inst.mesh >= assets.meshes.size()) return fail(StatusCode::UnknownMesh, i);
       if (assets.mesh_recs[inst.mesh].skeleton != inst.skeleton) return fail(StatusCode::AssetMismatch, i);
     }
-    if (!std::isfinite(inst.time) || !std::isfinite(inst.speed) || !std::isfinite(inst.time * inst.speed)) {
+    if (stack.empty() &&
+        (!std::isfinite(inst.time) || !std::isfinite(inst.speed) || !std::isfinite(inst.time * inst.speed))) {
       return fail(StatusCode::NonFiniteTime, i);
     }
     if (!finite(inst.world)) return fail(StatusCode::NonFiniteTransform, i);
@@ -130,7 +209,13 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
     pass.max_joints = std::max(pass.max_joints, sk.joint_count);
     if (skinned) pass.max_skin = std::max(pass.max_skin, assets.mesh_recs[inst.mesh].skin_count);
     pass.max_levels = std::max(pass.max_levels, sk.level_count);
-    pass.joint_cost = std::max(pass.joint_cost, inst.clip == kNoClip ? kLoopOverhead : assets.clip_recs[inst.clip].joint_cost);
+    if (layered) {
+      pass.layered = true;
+      pass.joint_cost = std::max(pass.joint_cost, layered_joint_cost(assets, stack));
+      pass.layer_setup = std::max(pass.layer_setup, layered_setup_cost(assets, stack));
+    } else {
+      pass.joint_cost = std::max(pass.joint_cost, clip == kNoClip ? kLoopOverhead : assets.clip_recs[clip].joint_cost);
+    }
     pass.level_cost = std::max(pass.level_cost, uint32_t(level_cost));
   }
   pass.count = uint32_t(in.size()) - pass.first;
@@ -151,8 +236,8 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
 // runs, then the instance records. Within a pass, skinned instances' skinmat and vertex outputs
 // are re-placed in chunk order, so that a chunk's instances lie at a constant stride: the
 // skinning kernel then computes their places instead of reading them per lane.
-void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instance> in, const FrameOptions& fo,
-                             GpuInstance* records, GpuChunk* chunks) {
+void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instance> in, std::span<const Layer> layers,
+                             const FrameOptions& fo, GpuInstance* records, GpuChunk* chunks, GpuLayer* layer_records) {
   uint32_t chunk_count = 0;
   runs.clear();
   for (Pass& pass : passes) {
@@ -215,7 +300,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
       GpuInstance r{};
       r.joint_base = sk.joint_base;
       r.joint_count = sk.joint_count;
-      r.track_base = inst.clip == kNoClip ? sk.rest_track_base : assets.clip_recs[inst.clip].track_base;
+      r.track_base = sk.rest_track_base;
       r.level_base = sk.level_base;
       r.local_w = uint32_t((p.offset[kLocals] - pass.base[kLocals]) / 16);
       r.world_w = uint32_t((p.offset[kWorld] - pass.base[kWorld]) / 16);
@@ -228,8 +313,24 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
         r.skinmat_w = uint32_t((p.offset[kSkinmat] - pass.base[kSkinmat]) / 16);
         r.skinmat_r = uint32_t(p.offset[kSkinmat] / 16);
       }
-      r.time = inst.clip == kNoClip ? 0.0f : clip_local_time(inst, assets.clip_recs[inst.clip].duration);
-      r.flags = inst.clip == kNoClip ? 0u : assets.clip_recs[inst.clip].flags;
+      if (inst.layer_count == 1 && is_single_clip(layers[inst.layer_first])) {
+        const Layer& l = layers[inst.layer_first];
+        const ClipRec& c = assets.clip_recs[l.clip];
+        r.track_base = c.track_base;
+        r.time = clip_local_time(l.time, l.speed, l.wrap, c.duration);
+        r.flags = c.flags;
+      } else if (inst.layer_count > 0) {
+        r.track_base = sk.rest_track_base;
+        r.layer_base = inst.layer_first;
+        r.layer_count = inst.layer_count;
+        for (uint32_t k = inst.layer_first; k < inst.layer_first + inst.layer_count; ++k) {
+          layer_records[k] = layer_record(assets, layers[k]);
+        }
+      } else {
+        if (inst.clip != kNoClip) r.track_base = assets.clip_recs[inst.clip].track_base;
+        r.time = inst.clip == kNoClip ? 0.0f : clip_local_time(inst, assets.clip_recs[inst.clip].duration);
+        r.flags = inst.clip == kNoClip ? 0u : assets.clip_recs[inst.clip].flags;
+      }
       r.world = inst.world;
       records[i] = r;
     }

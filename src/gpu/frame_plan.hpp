@@ -33,6 +33,7 @@ struct PlanStatus {
   StatusCode code = StatusCode::Ok;
   uint32_t instance = UINT32_MAX;
   bool out_of_host_memory = false;
+  uint32_t layer = UINT32_MAX;  // index into the layer span, for layer errors
   bool ok() const { return code == StatusCode::Ok; }
 };
 
@@ -45,6 +46,10 @@ struct Pass {
   uint32_t first = 0, count = 0;
   // The largest per-instance loop work of the pass, which sizes its dispatch blocks.
   uint32_t max_joints = 0, max_skin = 0, max_levels = 0, joint_cost = 0, level_cost = 0;
+  // Layer stacks: the pass runs the layered pose kernel; layer_setup is the largest per-instance
+  // loop work before the joint loop (one key search per layer).
+  bool layered = false;
+  uint32_t layer_setup = 0;
   uint64_t base[kFrameBufferCount] = {};
   uint64_t end[kFrameBufferCount] = {};
   uint32_t run_first = 0, run_count = 0;
@@ -62,6 +67,12 @@ uint64_t align_up(uint64_t v, uint64_t a);
 
 // Work units of one dispatch for a kernel costing `unit_cost` loop iterations per unit.
 uint32_t block_units(uint32_t unit_cost);
+// A stack the planner runs as the single clip path: one normal layer of weight 1 without mask
+// (SPEC 9: bit for bit today's single clip).
+bool is_single_clip(const Layer& layer);
+// Loop iterations of the layered sampler for one joint of a stack, and before the joint loop.
+uint32_t layered_joint_cost(const PackedAssets& assets, std::span<const Layer> stack);
+uint32_t layered_setup_cost(const PackedAssets& assets, std::span<const Layer> stack);
 // The dispatch blocks of each kernel's loop: joints of the pose / sample kernel, joints of the
 // two-pass compose kernel, levels of compose_levels, skin joints of skin_matrices.
 uint32_t sample_block(ComposeScheme compose, const Pass& pass);
@@ -84,12 +95,22 @@ class FramePlan {
 
   // Sweep 1: validates the batch and places every instance's outputs, splitting into passes so
   // that no storage binding exceeds limits.max_range. `asset_bytes`: device bytes the assets hold.
+  // `layers`: the layer records instances refer to (Instance::layer_first / layer_count).
   PlanStatus plan(const PlanLimits& limits, const PackedAssets& assets, std::span<const Instance> in,
-                  const FrameOptions& fo, uint64_t asset_bytes);
+                  std::span<const Layer> layers, const FrameOptions& fo, uint64_t asset_bytes);
+  PlanStatus plan(const PlanLimits& limits, const PackedAssets& assets, std::span<const Instance> in,
+                  const FrameOptions& fo, uint64_t asset_bytes) {
+    return plan(limits, assets, in, {}, fo, asset_bytes);
+  }
   // Sweep 2: skinning chunks and runs, then the instance records (after a successful plan);
-  // `records` and `chunks` hold at least in.size() entries.
+  // `records` and `chunks` hold at least in.size() entries, `layer_records` layers.size() (the
+  // records of layers some stack uses are written, at the same index).
+  void write_tables(const PackedAssets& assets, std::span<const Instance> in, std::span<const Layer> layers,
+                    const FrameOptions& fo, GpuInstance* records, GpuChunk* chunks, GpuLayer* layer_records);
   void write_tables(const PackedAssets& assets, std::span<const Instance> in, const FrameOptions& fo,
-                    GpuInstance* records, GpuChunk* chunks);
+                    GpuInstance* records, GpuChunk* chunks) {
+    write_tables(assets, in, {}, fo, records, chunks, nullptr);
+  }
 
  private:
   std::vector<uint32_t> order;

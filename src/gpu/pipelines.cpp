@@ -13,15 +13,15 @@ void Descriptors::create(VkDevice device, uint64_t max_binding_range) {
   VkDescriptorSetLayoutBinding bindings[kBindingCount];
   for (uint32_t b = 0; b < kBindingCount; ++b) {
     const bool storage = b == kInstances || b == kLocalsOut || b == kWorldOut || b == kSkinmatOut ||
-                         b == kVerticesOut || b == kFrameStatus;
+                         b == kVerticesOut || b == kFrameStatus || b == kLayers;
     bindings[b] = {b, storage ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER : VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 1,
                    VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
   }
   layout = vk::make_compute_layout(device, bindings, sizeof(Push));
   const VkDescriptorSetLayout set_layout = layout.set_layout.get();
 
-  const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 6 * kMaxPasses},
-                                         {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 15 * kMaxPasses}};
+  const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 7 * kMaxPasses},
+                                         {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 17 * kMaxPasses}};
   VkDescriptorPoolCreateInfo dpci{};
   dpci.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
   dpci.maxSets = kMaxPasses;
@@ -63,9 +63,12 @@ void Descriptors::write_all_sets(VkDevice device, const AssetArrays& a, const Fr
   texel_views[kInfluenceWeights] = a.influence_weights.view.get();
   texel_views[kLevels] = a.levels.view.get();
   texel_views[kChunks] = f.chunk_view.get();
+  texel_views[kMasks] = a.masks.view.get();
+  texel_views[kReferencePoses] = a.reference_poses.view.get();
   VkDescriptorBufferInfo infos[kBindingCount] = {};
   infos[kInstances] = {f.instance_buffer.get(), 0, VK_WHOLE_SIZE};
   infos[kFrameStatus] = {f.status_buffer.get(), 0, VK_WHOLE_SIZE};
+  infos[kLayers] = {f.layer_buffer.get(), 0, VK_WHOLE_SIZE};
   infos[kLocalsOut] = storage_info(f.frame[kLocals], 0, max_range);
   infos[kWorldOut] = storage_info(f.frame[kWorld], 0, max_range);
   infos[kSkinmatOut] = storage_info(f.frame[kSkinmat], 0, max_range);
@@ -111,9 +114,12 @@ void Descriptors::write_pass_sets(VkDevice device, const FrameBuffers& f, std::s
   }
 }
 
-vk::UniquePipeline Pipelines::make_pipeline(std::span<const uint32_t> code, uint32_t method, uint32_t variant) {
-  // constant_id 0 workgroup size, 1 skinning method, 2-4 skin.comp's mesh layout.
-  const uint32_t constants[5] = {workgroup_size, method, variant / 4, variant & 1u, (variant >> 1) & 1u};
+vk::UniquePipeline Pipelines::make_pipeline(std::span<const uint32_t> code, uint32_t method, uint32_t variant,
+                                            bool layered) {
+  // constant_id 0 workgroup size, 1 skinning method, 2-4 skin.comp's mesh layout, 5 LAYERED of
+  // pose.comp / sample.comp (layer stacks; false compiles the single-clip kernel alone).
+  const uint32_t constants[6] = {workgroup_size, method, variant / 4, variant & 1u, (variant >> 1) & 1u,
+                                 layered ? 1u : 0u};
   return vk::make_compute_pipeline(device, pipeline_layout, code, constants);
 }
 
@@ -124,7 +130,9 @@ void Pipelines::create(VkDevice dev, VkPipelineLayout layout, uint32_t wg, Compo
   compose = scheme;
   // Only the chosen scheme's kernels: creating a pipeline costs ~9 ms on lavapipe (cold start).
   switch (compose) {
-    case ComposeScheme::InstancePerLane: p_pose = make_pipeline(shaders::pose, 0); break;
+    case ComposeScheme::InstancePerLane:
+      p_pose = make_pipeline(shaders::pose, 0);
+      break;
     case ComposeScheme::InstancePerLaneTwoPass:
       p_sample = make_pipeline(shaders::sample, 0);
       p_compose = make_pipeline(shaders::compose, 0);
@@ -135,6 +143,17 @@ void Pipelines::create(VkDevice dev, VkPipelineLayout layout, uint32_t wg, Compo
       break;
   }
   for (uint32_t m = 0; m < 2; ++m) p_skinmat[m] = make_pipeline(shaders::skin_matrices, m);
+}
+
+VkPipeline Pipelines::create_layered_pipeline() {
+  vk::UniquePipeline& p = compose == ComposeScheme::InstancePerLane ? p_pose_layered : p_sample_layered;
+  if (p) return VK_NULL_HANDLE;
+  p = make_pipeline(compose == ComposeScheme::InstancePerLane ? shaders::pose : shaders::sample, 0, 0, true);
+  return p.get();
+}
+
+VkPipeline Pipelines::layered_pipeline() const {
+  return compose == ComposeScheme::InstancePerLane ? p_pose_layered.get() : p_sample_layered.get();
 }
 
 bool Pipelines::create_skin_pipelines(uint32_t variant) {

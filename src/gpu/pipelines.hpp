@@ -38,6 +38,8 @@ struct Pipelines {
   uint32_t workgroup_size = 64;
   ComposeScheme compose = ComposeScheme::InstancePerLane;
   vk::UniquePipeline p_pose, p_sample, p_compose, p_compose_levels, p_skinmat[2];
+  // The pose / sample kernel with layer stacks (LAYERED = true), used for passes that have any.
+  vk::UniquePipeline p_pose_layered, p_sample_layered;
   // Skinning pipelines per method and mesh layout, created when a mesh first needs one.
   vk::UniquePipeline p_skin[2][kSkinVariants];
 
@@ -45,10 +47,15 @@ struct Pipelines {
   void create(VkDevice device, VkPipelineLayout layout, uint32_t workgroup_size, ComposeScheme compose);
   // Creates the skinning pipelines of a mesh layout for both methods; false when they existed.
   bool create_skin_pipelines(uint32_t variant);
+  // The scheme's layered pose / sample pipeline, created on the first batch with a layer stack
+  // (~9 ms on lavapipe, not paid by programs without layers); returns it when it was created now.
+  VkPipeline create_layered_pipeline();
+  VkPipeline layered_pipeline() const;
   std::vector<VkPipeline> frame_pipelines() const;  // all but the skinning ones, for warm-up
 
  private:
-  vk::UniquePipeline make_pipeline(std::span<const uint32_t> code, uint32_t method, uint32_t variant = 0);
+  vk::UniquePipeline make_pipeline(std::span<const uint32_t> code, uint32_t method, uint32_t variant = 0,
+                                   bool layered = false);
 };
 
 }  // namespace vkskin::gpu

@@ -99,7 +99,7 @@ VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo) {
   for (uint32_t p = 0; p < passes.size(); ++p) {
     const Pass& pass = passes[p];
     const uint32_t block = sample_block(opt.compose, pass);
-    bind(fused ? pl.p_pose.get() : pl.p_sample.get(), p);
+    bind(pass.layered ? pl.layered_pipeline() : fused ? pl.p_pose.get() : pl.p_sample.get(), p);
     for (uint32_t j = 0; j < pass.max_joints; j += block) {
       if (j > 0 && fused) compute_barrier();
       push(pass.first, pass.count, 0, 0, j, block);

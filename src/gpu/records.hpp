@@ -12,7 +12,7 @@ namespace vkskin::gpu {
 enum Binding : uint32_t {
   kInstances, kParents, kRest, kTracks, kTimes, kValues, kLocalsOut, kLocalsIn, kWorldOut, kWorldIn,
   kSkinJoints, kInverseBinds, kSkinmatOut, kSkinmatIn, kVertices, kInfluenceJoints, kInfluenceWeights,
-  kVerticesOut, kChunks, kLevels, kFrameStatus, kBindingCount
+  kVerticesOut, kChunks, kLevels, kFrameStatus, kLayers, kMasks, kReferencePoses, kBindingCount
 };
 
 // The four per-instance frame buffers written through storage bindings.
@@ -24,6 +24,9 @@ constexpr uint32_t kMaxInfluenceGroups = 64;  // skin.comp's bound on texels of 
 constexpr uint32_t kStaticGroupVariants = 4;  // 1..4 texels (up to 16 slots) get unrolled pipelines
 constexpr uint32_t kSkinVariants = (kStaticGroupVariants + 1) * 4;
 constexpr uint32_t kInstanceDenseClip = 1;  // INSTANCE_DENSE_CLIP of shaders/common.glsl
+constexpr uint32_t kLayerDenseClip = 1;     // LAYER_DENSE_CLIP of shaders/common.glsl (= kInstanceDenseClip)
+constexpr uint32_t kLayerAdditive = 2;      // LAYER_ADDITIVE
+constexpr uint32_t kLayerNoMask = 0xffffffffu;  // GpuLayer::mask_base of a layer without mask
 
 // Variant index of a mesh layout (skin.comp's specialization constants 2-4): influence texels
 // 1..kStaticGroupVariants unrolled, 0 = dynamic; attributes bit 0 normals, bit 1 tangents.
@@ -36,12 +39,29 @@ struct alignas(16) GpuInstance {
   uint32_t joint_base, joint_count, track_base, level_base;
   uint32_t local_w, world_w, local_r, world_r;
   uint32_t skin_base, skin_count, skinmat_w, skinmat_r;
-  uint32_t pad0, pad1;
+  uint32_t layer_base;   // first GpuLayer of the instance's stack in the layer buffer
+  uint32_t layer_count;  // 0: the single clip of track_base / time / flags; 1..8: a layer stack
   float time;
   uint32_t flags;
   glm::mat4 world;
 };
 static_assert(sizeof(GpuInstance) == 128);
+
+// One layer of a stack (LayerRec of shaders/common.glsl, std430, 32 bytes), read from a storage
+// buffer by the pose stage. Plain values only, so that a device stage can write them:
+//   track_base - first track of the layer's clip (3 per joint, T R S, evaluator joint order)
+//   flags      - kLayerDenseClip when the clip has sampling.glsl's dense layout, | kLayerAdditive
+//   time       - clip-local seconds, already wrap(time * speed) (gpu::clip_local_time)
+//   weight     - in [0, 1]
+//   mask_base  - first float of the mask in the masks texel array (one per joint), or kLayerNoMask
+//   ref_base   - additive: texel of joint 0's reference translation in reference_poses (vec4 T,
+//                R (xyzw), S per joint); unused for normal layers
+struct GpuLayer {
+  uint32_t track_base, flags;
+  float time, weight;
+  uint32_t mask_base, ref_base, pad0, pad1;
+};
+static_assert(sizeof(GpuLayer) == 32);
 
 struct GpuChunk {
   uint32_t vertex_base, vertex_count, influence_base, influence_groups;

@@ -19,7 +19,7 @@ const char* Status::message() const {
     case StatusCode::UnknownSkeleton: return "unknown skeleton id";
     case StatusCode::UnknownClip: return "unknown clip id";
     case StatusCode::UnknownMesh: return "unknown mesh id";
-    case StatusCode::AssetMismatch: return "clip or mesh belongs to another skeleton";
+    case StatusCode::AssetMismatch: return "clip, mesh, mask or reference belongs to another skeleton";
     case StatusCode::NonFiniteTime: return "time or speed is not finite";
     case StatusCode::NonFiniteTransform: return "world transform is not finite";
     case StatusCode::NonAffineTransform: return "world transform is not affine (last row must be 0 0 0 1)";
@@ -33,12 +33,18 @@ const char* Status::message() const {
              "(lavapipe silently ends loops after 65535): a hierarchy level too wide for the workgroup scheme";
     case StatusCode::NonFiniteResult:
       return "a joint matrix or skinned vertex is not finite (float32 overflow); no result";
+    case StatusCode::BadLayer:
+      return "bad layer stack: more than 8 layers, a layer range outside the layer records, a weight outside [0, 1] "
+             "or not finite, an unknown mode or wrap, or a reference on a normal layer";
+    case StatusCode::UnknownMask: return "unknown mask id";
+    case StatusCode::UnknownReference: return "unknown reference pose id";
   }
   return "unknown status";
 }
 
 std::string describe(const Status& status) {
   std::string s = status.message();
+  if (status.layer != UINT32_MAX) s = "layer " + std::to_string(status.layer) + ": " + s;
   if (status.instance != UINT32_MAX) s = "instance " + std::to_string(status.instance) + ": " + s;
   if (status.result != VK_SUCCESS) s += std::string(" (") + vk_result_name(status.result) + ")";
   return s;
