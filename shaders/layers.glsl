@@ -127,8 +127,8 @@ void blend_joint(uint joint_base, uint j, out vec4 translation, out vec4 rotatio
     vec3 sr = texelFetch(reference_poses, int(ref_texel + 2u)).xyz;
     if (any(notEqual(ta.xyz, tr))) translation.xyz += w * (ta.xyz - tr);
     if (any(notEqual(ra, rr))) {
+      // slerp_shortest flips d where d.w = dot(identity, d) < 0: the shorter arc.
       vec4 d = quat_mul(quat_conjugate(rr), ra);
-      if (d.w < 0.0) d = -d;
       rotation = quat_mul(rotation, slerp_shortest(vec4(0.0, 0.0, 0.0, 1.0), d, w));
     }
     bvec3 zero = equal(sr, vec3(0.0));

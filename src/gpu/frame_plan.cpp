@@ -26,7 +26,7 @@ PlanStatus check_layer(const PackedAssets& assets, const Layer& l, uint32_t skel
   if (l.mode != LayerMode::Normal && l.mode != LayerMode::Additive) return fail_layer(StatusCode::BadLayer, i, index);
   if (l.wrap != WrapMode::Clamp && l.wrap != WrapMode::Loop) return fail_layer(StatusCode::BadLayer, i, index);
   if (!std::isfinite(l.weight) || l.weight < 0.0f || l.weight > 1.0f) return fail_layer(StatusCode::BadLayer, i, index);
-  if (!std::isfinite(l.time) || !std::isfinite(l.speed) || !std::isfinite(double(l.time) * double(l.speed))) {
+  if (!std::isfinite(l.time) || !std::isfinite(l.speed) || !std::isfinite(l.time * l.speed)) {
     return fail_layer(StatusCode::NonFiniteTime, i, index);
   }
   if (l.mask != kNoMask) {
