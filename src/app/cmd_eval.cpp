@@ -259,18 +259,28 @@ void check_and_write(const io::Asset& asset, const std::string& file, std::optio
   write_eval_json(writer, asset, clip, time, backend, pose, layers);
 }
 
-// eval --layer: a layer stack (SPEC 9) on the CPU reference, written as eval_json writes a clip.
+// eval --layer: a layer stack (SPEC 9) on either backend, written as eval_json writes a clip.
 int run_eval_layers(const EvalArgs& args, const std::string& file) {
   try {
-    if (args.backend == Backend::Gpu) {
-      throw Error("--layer",
-                  "layer stacks are evaluated on the CPU backend only in this version; use --backend cpu");
-    }
     std::optional<OutputFile> out;
     if (args.out) out.emplace(*args.out, std::vector<std::string>{args.file});
     io::Asset asset = io::load_model(args.file);
     print_warnings(asset);
     const ResolvedLayers layers = resolve_layers(asset, args.layers, args.time);
+    if (args.backend == Backend::Gpu) {
+      GpuStreamedPose pose;
+      {
+        GpuSession session(args.device, asset.file_name);
+        const GpuAsset uploaded = upload_asset(session.evaluator(), asset);
+        const std::vector<gpu::Layer> records = upload_layer_stack(session.evaluator(), uploaded, layers.stack, layers.masks);
+        pose = evaluate_gpu_layers_streamed(session.evaluator(), uploaded, asset, records, args.dual_quaternion);
+        session.check_validation(asset.file_name);
+      }
+      check_and_write(asset, file, std::nullopt, args.time, args.backend, GpuPoseView{asset, pose},
+                      out ? &*out : nullptr, &layers);
+      if (out) out->commit();
+      return 0;
+    }
     const cpu::LocalPose local = cpu::sample_layer_stack(asset.skeleton, asset.clips, layers.masks, layers.stack);
     const AssetPose pose = evaluate_cpu_pose(asset, local, args.dual_quaternion);
     check_and_write(asset, file, std::nullopt, args.time, args.backend, AssetPoseView{pose}, out ? &*out : nullptr,

@@ -104,11 +104,13 @@ GpuAsset upload_asset(gpu::Evaluator& evaluator, const io::Asset& asset) {
 namespace {
 
 void run_gpu_frame(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
-                   std::optional<size_t> clip, double time, bool dual_quaternion) {
+                   std::optional<size_t> clip, double time, bool dual_quaternion,
+                   std::span<const gpu::Layer> layers = {}) {
   gpu::Instance instance;
   instance.skeleton = uploaded.skeleton;
   instance.clip = clip ? uploaded.clips[*clip] : gpu::kNoClip;
   instance.time = float(time);
+  instance.layer_count = uint32_t(layers.size());
   std::vector<gpu::Instance> instances;
   for (uint32_t mesh : uploaded.meshes) {
     instance.mesh = mesh;
@@ -118,7 +120,7 @@ void run_gpu_frame(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io
   gpu::FrameOptions options;
   options.skinning = dual_quaternion ? gpu::SkinningMethod::DualQuaternion : gpu::SkinningMethod::LinearBlend;
   options.skin_vertices = !uploaded.meshes.empty();
-  const gpu::Status status = evaluator.evaluate(instances, options);
+  const gpu::Status status = evaluator.evaluate(instances, layers, options);
   if (!status) throw Error(asset.file_name + ": gpu", gpu::describe(status));
 }
 
@@ -146,6 +148,35 @@ AssetPose evaluate_gpu(gpu::Evaluator& evaluator, const GpuAsset& uploaded, cons
 GpuStreamedPose evaluate_gpu_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
                                       std::optional<size_t> clip, double time, bool dual_quaternion) {
   run_gpu_frame(evaluator, uploaded, asset, clip, time, dual_quaternion);
+  GpuStreamedPose out;
+  out.joint_world = evaluator.joint_world(0);
+  out.primitives = read_gpu_primitives(evaluator, asset, 0);
+  return out;
+}
+
+std::vector<gpu::Layer> upload_layer_stack(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const LayerStack& stack,
+                                           const std::vector<JointMask>& masks) {
+  std::vector<uint32_t> mask_ids;
+  for (const JointMask& m : masks) mask_ids.push_back(evaluator.add_mask(uploaded.skeleton, m));
+  std::vector<gpu::Layer> out;
+  for (const Layer& l : stack.layers) {
+    gpu::Layer g;
+    g.clip = uploaded.clips[l.clip];
+    g.time = float(l.time);
+    g.speed = float(l.speed);
+    g.wrap = l.wrap;
+    g.weight = float(l.weight);
+    g.mode = l.mode;
+    if (l.mask) g.mask = mask_ids.at(*l.mask);
+    if (l.reference) g.reference = evaluator.add_reference_pose(uploaded.clips[l.reference->clip], l.reference->time);
+    out.push_back(g);
+  }
+  return out;
+}
+
+GpuStreamedPose evaluate_gpu_layers_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                                             std::span<const gpu::Layer> layers, bool dual_quaternion) {
+  run_gpu_frame(evaluator, uploaded, asset, std::nullopt, 0.0, dual_quaternion, layers);
   GpuStreamedPose out;
   out.joint_world = evaluator.joint_world(0);
   out.primitives = read_gpu_primitives(evaluator, asset, 0);

@@ -10,6 +10,7 @@
 #include <glm/glm.hpp>
 
 #include <optional>
+#include <span>
 #include <vector>
 
 namespace vkskin::app {
@@ -76,6 +77,15 @@ struct GpuStreamedPose {
 };
 GpuStreamedPose evaluate_gpu_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
                                       std::optional<size_t> clip, double time, bool dual_quaternion = false);
+
+// A layer stack over the asset's clips and `masks` (as resolve_layers gives it) as GPU layer
+// records: its clips uploaded on first use, its masks and explicit references uploaded now.
+std::vector<gpu::Layer> upload_layer_stack(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const LayerStack& stack,
+                                           const std::vector<JointMask>& masks);
+// A layered pose on the GPU as evaluate_gpu_streamed gives a clip's: every instance (one per
+// skinned primitive) blends the same records.
+GpuStreamedPose evaluate_gpu_layers_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                                             std::span<const gpu::Layer> layers, bool dual_quaternion = false);
 
 // Reads back one character of the last GPU frame: instances first .. first + meshes - 1 hold its
 // skinned primitives in Asset::meshes order (instance `first` alone when it has no mesh).

@@ -72,11 +72,13 @@ TEST(LayersCli, BadSpecsAreOneErrorLine) {
   expect_one_error(eval_layers("--layer Walk --clip Walk"), "--clip excludes --layer");
 }
 
-TEST(LayersCli, GpuBackendIsRefusedForNow) {
-  const std::string message =
-      "error: Fox.glb: --layer: layer stacks are evaluated on the CPU backend only in this version; use --backend cpu";
-  expect_one_error(eval_layers("--layer Walk", " --time 0.3"), message);
-  expect_one_error(eval_layers("--layer Walk", " --time 0.3 --backend gpu"), message);
+// The stack is resolved and checked before a device is opened: the GPU backend reports the same
+// one line (and needs no device for it).
+TEST(LayersCli, BadStacksFailBeforeTheGpuBackendOpensADevice) {
+  expect_one_error(eval_layers("--layer 'Walk*1.5'", " --time 0.3 --backend gpu"),
+                   "error: Fox.glb: --layer 'Walk*1.5': weight: 1.5 is not a finite number in [0, 1]");
+  expect_one_error(eval_layers("--layer Walk~b_Nope", " --time 0.3"),
+                   "error: Fox.glb: --layer 'Walk~b_Nope': MASKJOINT 'b_Nope': no joint has that name");
 }
 
 // SPEC 9: a BVH skeleton's rest pose is T(OFFSET) with identity rotation. A stack of weight 0 is
