@@ -21,7 +21,8 @@ struct InstanceRec {
   uint skinmat_w;    // vec4 index in skinmat_out (pass-relative)
   uint skinmat_r;    // absolute texel index in skinmat_in
   uint layer_base;   // first LayerRec of the instance's layer stack in `layers`
-  uint layer_count;  // 0: the single clip of track_base / time / flags; 1..8: a layer stack (SPEC 9)
+  uint layer_count;  // 0: the single clip of track_base / time / flags; 1..8: a layer stack (SPEC 9),
+                     // normal layers first, their count in flags >> INSTANCE_NORMAL_SHIFT
   float time;        // clip-local seconds, wrapped on the host exactly as the CPU reference does
   uint flags;        // INSTANCE_* bits
   mat4 world;        // instance root transform
@@ -36,6 +37,8 @@ struct InstanceRec {
 //      vertex_step
 //   2: count (instances in this chunk)
 #define INSTANCE_DENSE_CLIP 1u  // the instance's clip has sampling.glsl's dense layout
+#define INSTANCE_LAYERS_DENSE 2u  // layered: every layer's clip has the dense layout
+#define INSTANCE_NORMAL_SHIFT 8u  // layered: flags >> 8 = the number of normal layers (listed first)
 
 // One layer of a stack (GpuLayer in src/gpu/records.hpp), 32 bytes. A later device stage may
 // write these records as the host does: plain values, times already wrapped.

@@ -14,10 +14,12 @@ uvec2 layer_refs[MAX_LAYERS];  // mask_base, ref_base
 uvec4 layer_d0[MAX_LAYERS];
 KeySpan layer_span[MAX_LAYERS];
 uint layer_n = 0u;
+uint normal_n = 0u;  // normal layers come first (frame plan), then the additive ones
 
 void load_layers(uint i) {
   uint base = instances[i].layer_base;
   layer_n = min(instances[i].layer_count, MAX_LAYERS);
+  normal_n = min(instances[i].flags >> INSTANCE_NORMAL_SHIFT, layer_n);
   for (uint k = 0u; k < layer_n; ++k) {
     LayerRec l = layers[base + k];
     layer_rec[k] = uvec4(l.track_base, l.flags, floatBitsToUint(l.time), floatBitsToUint(l.weight));
@@ -40,8 +42,11 @@ float layer_joint_weight(uint k, uint j) {
 }
 
 // Layer k's clip at joint j, with the single-clip sampler (dense: the layer's one key search).
-void sample_layer(uint k, uint joint_base, uint j, out vec4 translation, out vec4 rotation, out vec4 scale) {
-  if ((layer_rec[k].y & LAYER_DENSE_CLIP) != 0u) {
+// `all_dense` is a literal at each call: lavapipe runs both sides of a branch, so the instance's
+// loops exist twice, one without the generic sampler (INSTANCE_LAYERS_DENSE).
+void sample_layer(uint k, uint joint_base, uint j, bool all_dense, out vec4 translation, out vec4 rotation,
+                  out vec4 scale) {
+  if (all_dense || (layer_rec[k].y & LAYER_DENSE_CLIP) != 0u) {
     uvec4 d0 = layer_d0[k];
     sample_dense_joint(d0, dense_values_per_track(d0), j, layer_span[k], translation, rotation, scale);
     return;
@@ -60,18 +65,17 @@ void sample_layer(uint k, uint joint_base, uint j, out vec4 translation, out vec
 // 1 - W when W < 1, else the sums are divided by W; rotation = normalize(sum s_i w_i q_i) with
 // s_i aligning q_i to the first term of non-zero weight. A joint with a single term takes it as
 // sampled (bit for bit, as the CPU reference). A layer of weight 0 at j is not sampled.
-void blend_joint(uint joint_base, uint j, out vec4 translation, out vec4 rotation, out vec4 scale) {
+void blend_joint(uint joint_base, uint j, bool all_dense, out vec4 translation, out vec4 rotation, out vec4 scale) {
   float total = 0.0;
   uint terms = 0u;
   vec4 t_sum = vec4(0.0), s_sum = vec4(0.0), q_sum = vec4(0.0), q_first = vec4(0.0);
   vec4 t1 = vec4(0.0), r1 = vec4(0.0, 0.0, 0.0, 1.0), s1 = vec4(1.0);
-  for (uint k = 0u; k < layer_n; ++k) {
-    if ((layer_rec[k].y & LAYER_ADDITIVE) != 0u) continue;
+  for (uint k = 0u; k < normal_n; ++k) {
     float w = layer_joint_weight(k, j);
     total += w;
     if (w > 0.0) {
       vec4 t, r, s;
-      sample_layer(k, joint_base, j, t, r, s);
+      sample_layer(k, joint_base, j, all_dense, t, r, s);
       if (terms == 0u) {
         q_first = r;
         t1 = t;
@@ -115,12 +119,11 @@ void blend_joint(uint joint_base, uint j, out vec4 translation, out vec4 rotatio
   // Additive layers in stack order: t += w (t_a - t_r); r = r * slerp(identity, conj(r_r) r_a, w)
   // on the shorter arc; s *= 1 + w (s_a / s_r - 1), factor 1 where s_r is 0. A component whose
   // sample equals its reference is left untouched (as the CPU reference).
-  for (uint k = 0u; k < layer_n; ++k) {
-    if ((layer_rec[k].y & LAYER_ADDITIVE) == 0u) continue;
+  for (uint k = normal_n; k < layer_n; ++k) {
     float w = layer_joint_weight(k, j);
     if (w == 0.0) continue;
     vec4 ta, ra, sa;
-    sample_layer(k, joint_base, j, ta, ra, sa);
+    sample_layer(k, joint_base, j, all_dense, ta, ra, sa);
     uint ref_texel = layer_refs[k].y + j * 3u;
     vec3 tr = texelFetch(reference_poses, int(ref_texel)).xyz;
     vec4 rr = texelFetch(reference_poses, int(ref_texel + 1u));

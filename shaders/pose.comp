@@ -56,9 +56,16 @@ void main() {
   // LAYERED pipeline: the branch is compiled away elsewhere).
   if (LAYERED && instances[i].layer_count > 0u) {
     load_layers(i);
-    for (uint j = first; j < end; ++j) {
-      blend_joint(joint_base, j, translation, rotation, scale);
-      compose_joint(joint_base, j, ww, root, translation, rotation, scale, previous, exponents);
+    if ((instances[i].flags & INSTANCE_LAYERS_DENSE) != 0u) {
+      for (uint j = first; j < end; ++j) {
+        blend_joint(joint_base, j, true, translation, rotation, scale);
+        compose_joint(joint_base, j, ww, root, translation, rotation, scale, previous, exponents);
+      }
+    } else {
+      for (uint j = first; j < end; ++j) {
+        blend_joint(joint_base, j, false, translation, rotation, scale);
+        compose_joint(joint_base, j, ww, root, translation, rotation, scale, previous, exponents);
+      }
     }
   } else if ((instances[i].flags & INSTANCE_DENSE_CLIP) != 0u) {
     uvec4 d0 = texelFetch(tracks, int(track_base * 2u));

@@ -29,9 +29,16 @@ void main() {
   vec4 translation, rotation, scale;
   if (LAYERED && instances[i].layer_count > 0u) {
     load_layers(i);
-    for (uint j = first; j < end; ++j) {
-      blend_joint(joint_base, j, translation, rotation, scale);
-      store_local(out_base + j * 3u, translation, rotation, scale);
+    if ((instances[i].flags & INSTANCE_LAYERS_DENSE) != 0u) {
+      for (uint j = first; j < end; ++j) {
+        blend_joint(joint_base, j, true, translation, rotation, scale);
+        store_local(out_base + j * 3u, translation, rotation, scale);
+      }
+    } else {
+      for (uint j = first; j < end; ++j) {
+        blend_joint(joint_base, j, false, translation, rotation, scale);
+        store_local(out_base + j * 3u, translation, rotation, scale);
+      }
     }
     return;
   }

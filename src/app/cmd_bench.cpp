@@ -21,7 +21,9 @@
 #include "app/gpu_session.hpp"
 #include "app/output.hpp"
 #include "app/stats.hpp"
+#include "app/workload_w4.hpp"
 
+#include "cpu/layers.hpp"
 #include "cpu/reference.hpp"
 #include "gpu/baseline_skinner.hpp"
 #include "model/error.hpp"
@@ -63,8 +65,10 @@ double ms_since(Clock::time_point start) {
 
 nlohmann::ordered_json summary_json(const Summary& s) { return {{"median", s.median}, {"min", s.min}, {"max", s.max}}; }
 
-enum class Workload { W1, W2, W3 };
-const char* name_of(Workload w) { return w == Workload::W1 ? "W1" : w == Workload::W2 ? "W2" : "W3"; }
+enum class Workload { W1, W2, W3, W4 };
+const char* name_of(Workload w) {
+  return w == Workload::W1 ? "W1" : w == Workload::W2 ? "W2" : w == Workload::W3 ? "W3" : "W4";
+}
 
 // "W1,W3" -> {W1, W3} in canonical order; anything else is a command-line error.
 std::vector<Workload> parse_workloads(const std::string& list) {
@@ -81,7 +85,8 @@ std::vector<Workload> parse_workloads(const std::string& list) {
     if (item == "W1") w = Workload::W1;
     if (item == "W2") w = Workload::W2;
     if (item == "W3") w = Workload::W3;
-    if (!w) throw Error("command line: --workloads", "'" + item + "': unknown workload (W1, W2, W3)");
+    if (item == "W4") w = Workload::W4;
+    if (!w) throw Error("command line: --workloads", "'" + item + "': unknown workload (W1, W2, W3, W4)");
     if (std::find(out.begin(), out.end(), *w) == out.end()) out.push_back(*w);
     start = end + 1;
   }
@@ -122,9 +127,11 @@ std::vector<glm::mat4> reference_palettes(const io::Asset& asset, const Clip* cl
   return out;
 }
 
-// The CPU reference's time for one whole frame, scaled from kCpuInstancesTimed characters.
+// The CPU reference's time for one whole frame, scaled from kCpuInstancesTimed characters; with
+// `layers`, W4's stacks (cpu::sample_layer_stack).
 std::vector<double> time_cpu_reference(const io::Asset& asset, const Clip* clip, uint32_t characters, bool skin,
-                                       uint32_t frame) {
+                                       uint32_t frame, bool layers = false) {
+  const std::vector<JointMask> masks = layers ? w4_masks(asset.skeleton) : std::vector<JointMask>{};
   const uint32_t timed = std::min(kCpuInstancesTimed, characters);
   std::vector<double> frames;
   size_t sink = 0;  // keeps the work observable
@@ -133,7 +140,9 @@ std::vector<double> time_cpu_reference(const io::Asset& asset, const Clip* clip,
     for (uint32_t k = 0; k < timed; ++k) {
       const uint32_t c = uint32_t(uint64_t(k) * characters / timed);
       const double t = clip ? w1_instance_time(c, frame, clip->duration) : 0.0;
-      const cpu::LocalPose pose = cpu::sample_clip(asset.skeleton, clip, t, WrapMode::Clamp);
+      const cpu::LocalPose pose = layers ? cpu::sample_layer_stack(asset.skeleton, asset.clips, masks,
+                                                                    w4_stack(c, frame, clip->duration))
+                                         : cpu::sample_clip(asset.skeleton, clip, t, WrapMode::Clamp);
       const auto world = cpu::compose(asset.skeleton, pose, glm::dmat4(w1_instance_world(c, characters)));
       sink += world.size();
       if (!skin) continue;
@@ -154,7 +163,8 @@ WorkloadResult run_workload(vk::Context& ctx, Workload workload, const io::Asset
   r.model = asset.file_name;
   r.characters = characters;
   r.joints_per_instance = asset.skeleton.joint_count();
-  r.skinned = workload != Workload::W2 && !asset.meshes.empty();
+  const bool layered = workload == Workload::W4;
+  r.skinned = workload != Workload::W2 && !layered && !asset.meshes.empty();
   r.dual_quaternion = args.dual_quaternion;
   if (r.skinned) {
     for (const SkinnedMesh& m : asset.meshes) r.vertices_per_instance += m.vertex_count();
@@ -178,6 +188,18 @@ WorkloadResult run_workload(vk::Context& ctx, Workload workload, const io::Asset
       inst.world = w1_instance_world(c, characters);
     }
   }
+  // W4: a stack of 4 layer records per character (instance c: records 4c .. 4c + 3).
+  std::vector<gpu::Layer> layers;
+  uint32_t mask_ids[2] = {};
+  if (layered) {
+    const std::vector<JointMask> masks = w4_masks(asset.skeleton);
+    for (int k = 0; k < 2; ++k) mask_ids[k] = evaluator.add_mask(uploaded.skeleton, masks[k]);
+    layers.resize(size_t(characters) * kW4LayersPerCharacter);
+    for (uint32_t c = 0; c < characters; ++c) {
+      instances[c].layer_first = c * kW4LayersPerCharacter;
+      instances[c].layer_count = kW4LayersPerCharacter;
+    }
+  }
   gpu::FrameOptions options;
   options.skin_vertices = r.skinned;
   if (args.dual_quaternion) options.skinning = gpu::SkinningMethod::DualQuaternion;
@@ -197,7 +219,8 @@ WorkloadResult run_workload(vk::Context& ctx, Workload workload, const io::Asset
       const float t = clip ? float(w1_instance_time(c, frame, clip->duration)) : 0.0f;
       for (size_t m = 0; m < per_character; ++m) instances[c * per_character + m].time = t;
     }
-    const gpu::Status status = evaluator.evaluate(instances, options);
+    if (layered) w4_records(uploaded.clips[*clip_index], mask_ids, characters, frame, clip->duration, layers);
+    const gpu::Status status = evaluator.evaluate(instances, layers, options);
     if (!status) throw Error(std::string(name_of(workload)) + ": gpu frame " + std::to_string(frame), gpu::describe(status));
     const double baseline_ms = baseline ? baseline->run() : 0.0;
     if (frame < args.warmup) continue;
@@ -233,7 +256,7 @@ WorkloadResult run_workload(vk::Context& ctx, Workload workload, const io::Asset
                                              std::to_string(r.baseline_max_position_difference));
     }
   }
-  r.cpu_frame = time_cpu_reference(asset, clip, characters, r.skinned, last_frame);
+  r.cpu_frame = time_cpu_reference(asset, clip, characters, r.skinned, last_frame, layered);
   return r;
 }
 
@@ -344,6 +367,30 @@ nlohmann::ordered_json workload_json(const WorkloadResult& r) {
   return j;
 }
 
+// SPEC 12: W4's time per joint against W2's in the same run (both 10,000 x 64 joints).
+std::optional<double> w4_ratio_to_w2(const std::vector<WorkloadResult>& results) {
+  const WorkloadResult *w2 = nullptr, *w4 = nullptr;
+  for (const WorkloadResult& r : results) {
+    if (r.workload == Workload::W2) w2 = &r;
+    if (r.workload == Workload::W4) w4 = &r;
+  }
+  if (!w2 || !w4) return std::nullopt;
+  const double per_joint_w2 = summarize(w2->gpu.frame).median / (double(w2->joints_per_instance) * w2->characters);
+  const double per_joint_w4 = summarize(w4->gpu.frame).median / (double(w4->joints_per_instance) * w4->characters);
+  return per_joint_w2 > 0.0 ? per_joint_w4 / per_joint_w2 : 0.0;
+}
+
+void add_w4_ratio(nlohmann::ordered_json& workloads, const std::vector<WorkloadResult>& results) {
+  if (!workloads.contains("W4")) return;
+  const std::optional<double> ratio = w4_ratio_to_w2(results);
+  workloads["W4"]["layers_per_instance"] = kW4LayersPerCharacter;
+  if (ratio) {
+    workloads["W4"]["ratio_to_W2"] = *ratio;
+  } else {
+    workloads["W4"]["ratio_to_W2"] = nullptr;  // W2 not run
+  }
+}
+
 void print_table(const std::string& device, const BenchArgs& args, const ColdStart& cs,
                  const std::vector<WorkloadResult>& results) {
   std::printf("vkskin bench on %s: %u measured frames after %u warm-up frames; medians, min, max over the frames\n",
@@ -367,7 +414,7 @@ void print_table(const std::string& device, const BenchArgs& args, const ColdSta
     const Summary frame = summarize(r.gpu.frame), skin = summarize(r.gpu.skin), cpu = summarize(r.cpu_frame);
     std::string shape = std::to_string(r.characters) + " x " + std::to_string(r.joints_per_instance) + " joints";
     if (r.skinned) shape += " x " + std::to_string(r.vertices_per_instance) + " vertices, " + (args.dual_quaternion ? "DQS" : "LBS");
-    else shape += ", pose only";
+    else shape += r.workload == Workload::W4 ? ", pose only, 4 layers each" : ", pose only";
     std::printf("%-4s %s (model %s)\n", w, shape.c_str(), r.model.c_str());
     row(w, "frame (host wall, evaluate() call)", frame, 1.0, "ms");
     // gpu::FrameTimings: with the fused scheme "sample" is the sample + compose kernel and
@@ -393,6 +440,9 @@ void print_table(const std::string& device, const BenchArgs& args, const ColdSta
         cpu, 1.0, "ms (double, 1 thread, " + std::to_string(kCpuRepetitions) + " repetitions)");
     value(w, "GPU speedup vs CPU reference (frame medians)", frame.median > 0 ? cpu.median / frame.median : 0, "x");
     value(w, "device memory", double(r.device_memory_bytes) / 1e6, "MB");
+    if (r.workload == Workload::W4) {
+      if (const std::optional<double> ratio = w4_ratio_to_w2(results)) value(w, "time per joint / W2's, same run", *ratio, "x");
+    }
   }
 }
 
@@ -419,7 +469,7 @@ int run_bench(const BenchArgs& args) {
         results.push_back(run_workload(ctx, w, *w3, kW3Instances, args));
       } else {
         const io::Asset asset = load_asset_or_w1("");
-        results.push_back(run_workload(ctx, w, asset, w == Workload::W1 ? kW1Instances : kW2Instances, args));
+        results.push_back(run_workload(ctx, w, asset, w == Workload::W1 ? kW1Instances : kW2Instances, args));  // W2, W4: 10,000
       }
     }
     session.check_validation("bench");
@@ -437,6 +487,7 @@ int run_bench(const BenchArgs& args) {
       j["warmup_frames"] = args.warmup;
       j["workloads"] = nlohmann::ordered_json::object();
       for (const WorkloadResult& r : results) j["workloads"][name_of(r.workload)] = workload_json(r);
+      add_w4_ratio(j["workloads"], results);
       write_stdout(dump_json(j, "bench", 2));
     } else {
       print_table(ctx.device_name(), args, cold, results);

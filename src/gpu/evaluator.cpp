@@ -250,7 +250,7 @@ Status Evaluator::evaluate(std::span<const Instance> instances, std::span<const 
   if (!s.ok()) return s;
   s = m.ensure_capacity(uint32_t(instances.size()), m.plan.totals);
   if (!s.ok()) return s;
-  s = m.ensure_layers(uint32_t(layers.size()));
+  s = m.ensure_layers(m.plan.layer_records);
   if (!s.ok()) return s;
   m.plan.write_tables(m.assets, instances, layers, options, m.frames.records(), m.frames.chunks(), m.frames.layers());
   m.descriptors.write_pass_sets(ctx_.device(), m.frames, m.plan.passes);

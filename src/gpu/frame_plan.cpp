@@ -127,6 +127,7 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
     }
   }
   passes.clear();
+  layer_records = 0;
   uint64_t cursor[kFrameBufferCount] = {};
   Pass pass;
   for (uint32_t i = 0; i < in.size(); ++i) {
@@ -210,6 +211,7 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
     if (skinned) pass.max_skin = std::max(pass.max_skin, assets.mesh_recs[inst.mesh].skin_count);
     pass.max_levels = std::max(pass.max_levels, sk.level_count);
     if (layered) {
+      layer_records += uint32_t(stack.size());
       pass.layered = true;
       pass.joint_cost = std::max(pass.joint_cost, layered_joint_cost(assets, stack));
       pass.layer_setup = std::max(pass.layer_setup, layered_setup_cost(assets, stack));
@@ -239,6 +241,7 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
 void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instance> in, std::span<const Layer> layers,
                              const FrameOptions& fo, GpuInstance* records, GpuChunk* chunks, GpuLayer* layer_records) {
   uint32_t chunk_count = 0;
+  uint32_t layer_cursor = 0;
   runs.clear();
   for (Pass& pass : passes) {
     pass.run_first = uint32_t(runs.size());
@@ -320,12 +323,24 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
         r.time = clip_local_time(l.time, l.speed, l.wrap, c.duration);
         r.flags = c.flags;
       } else if (inst.layer_count > 0) {
+        // Normal layers first, then the additive ones, each in stack order: the blend is the same
+        // (normal layers all combine before any additive applies) and the kernel loops over each
+        // kind alone, sampling no layer twice.
         r.track_base = sk.rest_track_base;
-        r.layer_base = inst.layer_first;
+        r.layer_base = layer_cursor;
         r.layer_count = inst.layer_count;
-        for (uint32_t k = inst.layer_first; k < inst.layer_first + inst.layer_count; ++k) {
-          layer_records[k] = layer_record(assets, layers[k]);
+        uint32_t normal = 0;
+        bool dense = true;
+        for (int pass_kind = 0; pass_kind < 2; ++pass_kind) {
+          for (uint32_t k = inst.layer_first; k < inst.layer_first + inst.layer_count; ++k) {
+            const Layer& l = layers[k];
+            if ((l.mode == LayerMode::Additive) != (pass_kind == 1)) continue;
+            layer_records[layer_cursor++] = layer_record(assets, l);
+            normal += pass_kind == 0 ? 1 : 0;
+            dense = dense && (assets.clip_recs[l.clip].flags & kInstanceDenseClip) != 0;
+          }
         }
+        r.flags = (dense ? kInstanceLayersDense : 0u) | (normal << kInstanceNormalShift);
       } else {
         if (inst.clip != kNoClip) r.track_base = assets.clip_recs[inst.clip].track_base;
         r.time = inst.clip == kNoClip ? 0.0f : clip_local_time(inst, assets.clip_recs[inst.clip].duration);

@@ -88,6 +88,7 @@ class FramePlan {
   std::vector<Pass> passes;
   std::vector<SkinRun> runs;
   uint64_t totals[kFrameBufferCount] = {};  // bytes of each frame buffer the batch needs
+  uint32_t layer_records = 0;  // GpuLayer records of the batch's layered instances
 
   FramePlan() { passes.reserve(kMaxPasses); }
   void size_scratch(uint32_t instances);  // scratch for batches of `instances`
@@ -103,8 +104,8 @@ class FramePlan {
     return plan(limits, assets, in, {}, fo, asset_bytes);
   }
   // Sweep 2: skinning chunks and runs, then the instance records (after a successful plan);
-  // `records` and `chunks` hold at least in.size() entries, `layer_records` layers.size() (the
-  // records of layers some stack uses are written, at the same index).
+  // `records` and `chunks` hold at least in.size() entries, `layer_records` this->layer_records:
+  // each layered instance gets its own records, normal layers first.
   void write_tables(const PackedAssets& assets, std::span<const Instance> in, std::span<const Layer> layers,
                     const FrameOptions& fo, GpuInstance* records, GpuChunk* chunks, GpuLayer* layer_records);
   void write_tables(const PackedAssets& assets, std::span<const Instance> in, const FrameOptions& fo,

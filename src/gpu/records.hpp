@@ -27,6 +27,10 @@ constexpr uint32_t kInstanceDenseClip = 1;  // INSTANCE_DENSE_CLIP of shaders/co
 constexpr uint32_t kLayerDenseClip = 1;     // LAYER_DENSE_CLIP of shaders/common.glsl (= kInstanceDenseClip)
 constexpr uint32_t kLayerAdditive = 2;      // LAYER_ADDITIVE
 constexpr uint32_t kLayerNoMask = 0xffffffffu;  // GpuLayer::mask_base of a layer without mask
+// GpuInstance::flags of a layered instance: every layer's clip is dense (INSTANCE_LAYERS_DENSE),
+// and the number of normal layers, which come first in its records (INSTANCE_NORMAL_SHIFT).
+constexpr uint32_t kInstanceLayersDense = 2;
+constexpr uint32_t kInstanceNormalShift = 8;
 
 // Variant index of a mesh layout (skin.comp's specialization constants 2-4): influence texels
 // 1..kStaticGroupVariants unrolled, 0 = dynamic; attributes bit 0 normals, bit 1 tangents.
@@ -40,7 +44,9 @@ struct alignas(16) GpuInstance {
   uint32_t local_w, world_w, local_r, world_r;
   uint32_t skin_base, skin_count, skinmat_w, skinmat_r;
   uint32_t layer_base;   // first GpuLayer of the instance's stack in the layer buffer
-  uint32_t layer_count;  // 0: the single clip of track_base / time / flags; 1..8: a layer stack
+  uint32_t layer_count;  // 0: the single clip of track_base / time / flags; 1..8: a layer stack whose
+                         // normal layers come first (stack order kept among the normal and among the
+                         // additive ones), their count in flags >> kInstanceNormalShift
   float time;
   uint32_t flags;
   glm::mat4 world;
