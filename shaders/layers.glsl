@@ -42,11 +42,19 @@ float layer_joint_weight(uint k, uint j) {
 }
 
 // Layer k's clip at joint j, with the single-clip sampler (dense: the layer's one key search).
-// `all_dense` is a literal at each call: lavapipe runs both sides of a branch, so the instance's
-// loops exist twice, one without the generic sampler (INSTANCE_LAYERS_DENSE).
-void sample_layer(uint k, uint joint_base, uint j, bool all_dense, out vec4 translation, out vec4 rotation,
+// `kind` is a literal at each call: lavapipe runs both sides of a branch, so the instance's loops
+// exist three times: any clips, dense clips only (INSTANCE_LAYERS_DENSE), dense LINEAR only.
+#define LAYERS_ANY 0u
+#define LAYERS_DENSE 1u
+#define LAYERS_DENSE_LINEAR 2u
+void sample_layer(uint k, uint joint_base, uint j, uint kind, out vec4 translation, out vec4 rotation,
                   out vec4 scale) {
-  if (all_dense || (layer_rec[k].y & LAYER_DENSE_CLIP) != 0u) {
+  if (kind == LAYERS_DENSE_LINEAR) {
+    uvec4 d0 = layer_d0[k];
+    sample_dense_joint_linear(d0, dense_values_per_track(d0), j, layer_span[k], translation, rotation, scale);
+    return;
+  }
+  if (kind == LAYERS_DENSE || (layer_rec[k].y & LAYER_DENSE_CLIP) != 0u) {
     uvec4 d0 = layer_d0[k];
     sample_dense_joint(d0, dense_values_per_track(d0), j, layer_span[k], translation, rotation, scale);
     return;
@@ -65,7 +73,7 @@ void sample_layer(uint k, uint joint_base, uint j, bool all_dense, out vec4 tran
 // 1 - W when W < 1, else the sums are divided by W; rotation = normalize(sum s_i w_i q_i) with
 // s_i aligning q_i to the first term of non-zero weight. A joint with a single term takes it as
 // sampled (bit for bit, as the CPU reference). A layer of weight 0 at j is not sampled.
-void blend_joint(uint joint_base, uint j, bool all_dense, out vec4 translation, out vec4 rotation, out vec4 scale) {
+void blend_joint(uint joint_base, uint j, uint kind, out vec4 translation, out vec4 rotation, out vec4 scale) {
   float total = 0.0;
   uint terms = 0u;
   vec4 t_sum = vec4(0.0), s_sum = vec4(0.0), q_sum = vec4(0.0), q_first = vec4(0.0);
@@ -75,7 +83,7 @@ void blend_joint(uint joint_base, uint j, bool all_dense, out vec4 translation, 
     total += w;
     if (w > 0.0) {
       vec4 t, r, s;
-      sample_layer(k, joint_base, j, all_dense, t, r, s);
+      sample_layer(k, joint_base, j, kind, t, r, s);
       if (terms == 0u) {
         q_first = r;
         t1 = t;
@@ -123,7 +131,7 @@ void blend_joint(uint joint_base, uint j, bool all_dense, out vec4 translation, 
     float w = layer_joint_weight(k, j);
     if (w == 0.0) continue;
     vec4 ta, ra, sa;
-    sample_layer(k, joint_base, j, all_dense, ta, ra, sa);
+    sample_layer(k, joint_base, j, kind, ta, ra, sa);
     uint ref_texel = layer_refs[k].y + j * 3u;
     vec3 tr = texelFetch(reference_poses, int(ref_texel)).xyz;
     vec4 rr = texelFetch(reference_poses, int(ref_texel + 1u));

@@ -56,14 +56,20 @@ void main() {
   // LAYERED pipeline: the branch is compiled away elsewhere).
   if (LAYERED && instances[i].layer_count > 0u) {
     load_layers(i);
-    if ((instances[i].flags & INSTANCE_LAYERS_DENSE) != 0u) {
+    uint flags = instances[i].flags;
+    if ((flags & INSTANCE_LAYERS_LINEAR) != 0u) {
       for (uint j = first; j < end; ++j) {
-        blend_joint(joint_base, j, true, translation, rotation, scale);
+        blend_joint(joint_base, j, LAYERS_DENSE_LINEAR, translation, rotation, scale);
+        compose_joint(joint_base, j, ww, root, translation, rotation, scale, previous, exponents);
+      }
+    } else if ((flags & INSTANCE_LAYERS_DENSE) != 0u) {
+      for (uint j = first; j < end; ++j) {
+        blend_joint(joint_base, j, LAYERS_DENSE, translation, rotation, scale);
         compose_joint(joint_base, j, ww, root, translation, rotation, scale, previous, exponents);
       }
     } else {
       for (uint j = first; j < end; ++j) {
-        blend_joint(joint_base, j, false, translation, rotation, scale);
+        blend_joint(joint_base, j, LAYERS_ANY, translation, rotation, scale);
         compose_joint(joint_base, j, ww, root, translation, rotation, scale, previous, exponents);
       }
     }

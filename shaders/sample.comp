@@ -29,14 +29,20 @@ void main() {
   vec4 translation, rotation, scale;
   if (LAYERED && instances[i].layer_count > 0u) {
     load_layers(i);
-    if ((instances[i].flags & INSTANCE_LAYERS_DENSE) != 0u) {
+    uint flags = instances[i].flags;
+    if ((flags & INSTANCE_LAYERS_LINEAR) != 0u) {
       for (uint j = first; j < end; ++j) {
-        blend_joint(joint_base, j, true, translation, rotation, scale);
+        blend_joint(joint_base, j, LAYERS_DENSE_LINEAR, translation, rotation, scale);
+        store_local(out_base + j * 3u, translation, rotation, scale);
+      }
+    } else if ((flags & INSTANCE_LAYERS_DENSE) != 0u) {
+      for (uint j = first; j < end; ++j) {
+        blend_joint(joint_base, j, LAYERS_DENSE, translation, rotation, scale);
         store_local(out_base + j * 3u, translation, rotation, scale);
       }
     } else {
       for (uint j = first; j < end; ++j) {
-        blend_joint(joint_base, j, false, translation, rotation, scale);
+        blend_joint(joint_base, j, LAYERS_ANY, translation, rotation, scale);
         store_local(out_base + j * 3u, translation, rotation, scale);
       }
     }

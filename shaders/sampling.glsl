@@ -96,4 +96,18 @@ void sample_dense_joint(uvec4 d0, uint values_per_track, uint j, KeySpan span, o
   scale = interpolate(uvec4(d0.x, v + 2u * values_per_track, d0.zw), span, false);
 }
 
+// sample_dense_joint for a LINEAR dense clip, the same arithmetic as interpolate() without the
+// step and cubic code (lavapipe runs every side of a branch).
+void sample_dense_joint_linear(uvec4 d0, uint values_per_track, uint j, KeySpan span, out vec4 translation,
+                               out vec4 rotation, out vec4 scale) {
+  uint v = d0.y + j * 3u * values_per_track + span.k;
+  uint next = span.exact ? 0u : 1u;  // key k + 1 exists unless the span is exact
+  vec4 ta = key_value(v), ra = key_value(v + values_per_track), sa = key_value(v + 2u * values_per_track);
+  vec4 tb = key_value(v + next), rb = key_value(v + values_per_track + next);
+  vec4 sb = key_value(v + 2u * values_per_track + next);
+  translation = span.exact ? ta : ta + (tb - ta) * span.u;
+  rotation = span.exact ? ra : slerp_shortest(ra, rb, span.u);
+  scale = span.exact ? sa : sa + (sb - sa) * span.u;
+}
+
 #endif

@@ -215,7 +215,8 @@ uint32_t PackedAssets::add_clip(uint32_t skeleton, const Clip& input, ArraySink&
   for (const JointTracks& jt : c.joints) {
     worst = std::max(worst, track_cost(jt.translation, false) + track_cost(jt.rotation, true) + track_cost(jt.scale, false));
   }
-  clip_recs.push_back({skeleton, track_base, c.duration, dense ? kInstanceDenseClip : 0u, kLoopOverhead + worst, ref_base});
+  clip_recs.push_back({skeleton, track_base, c.duration, dense ? kInstanceDenseClip : 0u, kLoopOverhead + worst, ref_base,
+                       dense && first.interpolation == Interpolation::Linear});
   clips.push_back(std::move(c));
   return uint32_t(clips.size() - 1);
 }

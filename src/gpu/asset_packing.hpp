@@ -36,6 +36,7 @@ struct ClipRec {
   uint32_t flags;  // GpuInstance::flags for instances of this clip
   uint32_t joint_cost;  // loop iterations the sampler may spend on one joint (key searches, slerp)
   uint32_t ref_base = 0;  // texel of the default additive reference (first key time) in reference_poses
+  bool dense_linear = false;  // dense with LINEAR interpolation (the layered kernel's fastest loop)
 };
 // A joint mask (one float per joint, evaluator joint order) and an additive reference pose (3
 // texels per joint: T, R, S), both uploaded once.

@@ -330,7 +330,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
         r.layer_base = layer_cursor;
         r.layer_count = inst.layer_count;
         uint32_t normal = 0;
-        bool dense = true;
+        bool dense = true, linear = true;
         for (int pass_kind = 0; pass_kind < 2; ++pass_kind) {
           for (uint32_t k = inst.layer_first; k < inst.layer_first + inst.layer_count; ++k) {
             const Layer& l = layers[k];
@@ -338,9 +338,11 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
             layer_records[layer_cursor++] = layer_record(assets, l);
             normal += pass_kind == 0 ? 1 : 0;
             dense = dense && (assets.clip_recs[l.clip].flags & kInstanceDenseClip) != 0;
+            linear = linear && assets.clip_recs[l.clip].dense_linear;
           }
         }
-        r.flags = (dense ? kInstanceLayersDense : 0u) | (normal << kInstanceNormalShift);
+        r.flags = (dense ? kInstanceLayersDense : 0u) | (dense && linear ? kInstanceLayersLinear : 0u) |
+                  (normal << kInstanceNormalShift);
       } else {
         if (inst.clip != kNoClip) r.track_base = assets.clip_recs[inst.clip].track_base;
         r.time = inst.clip == kNoClip ? 0.0f : clip_local_time(inst, assets.clip_recs[inst.clip].duration);

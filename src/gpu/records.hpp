@@ -30,6 +30,7 @@ constexpr uint32_t kLayerNoMask = 0xffffffffu;  // GpuLayer::mask_base of a laye
 // GpuInstance::flags of a layered instance: every layer's clip is dense (INSTANCE_LAYERS_DENSE),
 // and the number of normal layers, which come first in its records (INSTANCE_NORMAL_SHIFT).
 constexpr uint32_t kInstanceLayersDense = 2;
+constexpr uint32_t kInstanceLayersLinear = 4;  // ... and every one has LINEAR interpolation
 constexpr uint32_t kInstanceNormalShift = 8;
 
 // Variant index of a mesh layout (skin.comp's specialization constants 2-4): influence texels

@@ -153,9 +153,14 @@ void mixed_batch_case(gpu::Evaluator& ev, gpu::SkinningMethod method, uint32_t s
   Random rng(seed);
   std::vector<Pool> pools;
   const Character w1 = make_w1_character();
-  Clip w1_shifted = w1.clip;  // a second dense clip on W1
-  w1_shifted.name = "w1 shifted";
-  pools.push_back(add_pool(ev, rng, w1.skeleton, {w1.clip}, w1.mesh));
+  // A second dense clip on W1, STEP: stacks of W1's LINEAR clip alone run the dense LINEAR loop,
+  // stacks with the STEP one the dense loop, the random forest's clips the generic one.
+  Clip w1_step = w1.clip;
+  w1_step.name = "w1 step";
+  for (JointTracks& jt : w1_step.joints) {
+    jt.translation.interpolation = jt.rotation.interpolation = jt.scale.interpolation = Interpolation::Step;
+  }
+  pools.push_back(add_pool(ev, rng, w1.skeleton, {w1.clip, w1.clip, w1.clip, w1_step}, w1.mesh));
   const io::Asset fox = io::load_gltf(std::string(VKSKIN_MODELS_DIR) + "/Fox.glb");
   pools.push_back(add_pool(ev, rng, fox.skeleton, fox.clips, fox.meshes[0]));
   const Skeleton forest = random_skeleton(rng, 30, 7, 3, true);
