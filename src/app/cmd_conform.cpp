@@ -3,10 +3,13 @@
 #include "app/common.hpp"
 #include "app/compare.hpp"
 #include "app/gpu_session.hpp"
+#include "app/layers_cli.hpp"
+#include "cpu/layers.hpp"
 
 #include "model/text.hpp"
 
 #include <cstdio>
+#include <random>
 #include <set>
 
 namespace vkskin::app {
@@ -29,6 +32,67 @@ std::vector<double> conformance_times(const Clip& clip) {
   return times;
 }
 
+// --layers random: stack k of seed s has 1-8 layers over the asset's clips, weights 0, 1 or
+// between, masks of 1-3 random subtrees with fractional weights, additive layers against the first
+// key or an explicit reference, clamp or loop. The same seed gives the same stacks.
+ResolvedLayers random_stack(const io::Asset& asset, std::mt19937& rng) {
+  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
+  auto index = [&](size_t n) { return std::uniform_int_distribution<size_t>(0, n - 1)(rng); };
+  ResolvedLayers out;
+  const size_t count = 1 + index(kMaxLayers);
+  for (size_t k = 0; k < count; ++k) {
+    Layer l;
+    l.clip = uint32_t(index(asset.clips.size()));
+    const double duration = std::max(double(asset.clips[l.clip].duration), 0.1);
+    const double u = uniform(0.0, 1.0);
+    l.weight = u < 0.2 ? 0.0 : u < 0.4 ? 1.0 : uniform(0.05, 1.0);
+    l.time = uniform(-0.2, 1.2) * duration;
+    l.wrap = uniform(0.0, 1.0) < 0.5 ? WrapMode::Loop : WrapMode::Clamp;
+    if (uniform(0.0, 1.0) < 0.5) {
+      std::vector<MaskEntry> entries;
+      const size_t joints = asset.skeleton.joint_count();
+      for (size_t e = 0, n = 1 + index(3); e < n; ++e) {
+        const std::string& name = asset.skeleton.names[index(joints)];
+        bool repeated = name.empty();
+        for (const MaskEntry& m : entries) repeated = repeated || m.joint == name;
+        if (!repeated) entries.push_back({name, e == 0 ? 1.0f : float(uniform(0.0, 1.0))});
+      }
+      try {
+        out.masks.push_back(build_joint_mask(asset.skeleton, entries));
+        l.mask = uint32_t(out.masks.size() - 1);
+      } catch (const Error&) {
+        // an ambiguous joint name: no mask for this layer
+      }
+    }
+    if (uniform(0.0, 1.0) < 0.35) {
+      l.mode = LayerMode::Additive;
+      if (uniform(0.0, 1.0) < 0.5) {
+        const uint32_t rc = uint32_t(index(asset.clips.size()));
+        l.reference = LayerReference{rc, uniform(0.0, 1.0) * asset.clips[rc].duration};
+      }
+    }
+    out.stack.layers.push_back(l);
+  }
+  return out;
+}
+
+// The stacks to compare: --layer's at the conformance times of its first clip (layers without
+// @TIME take each time), or --layers random's.
+std::vector<ResolvedLayers> stacks_to_check(const ConformArgs& args, const io::Asset& asset) {
+  std::vector<ResolvedLayers> out;
+  if (args.layers_mode) {
+    if (asset.clips.empty()) throw Error("--layers random", "the file has no animation");
+    std::mt19937 rng(args.seed);
+    for (int k = 0; k < 24; ++k) out.push_back(random_stack(asset, rng));
+    return out;
+  }
+  const ResolvedLayers first = resolve_layers(asset, args.layers, 0.0);
+  for (double t : conformance_times(asset.clips[first.stack.layers[0].clip])) {
+    out.push_back(resolve_layers(asset, args.layers, double(float(t))));
+  }
+  return out;
+}
+
 }  // namespace
 
 int run_conform(const ConformArgs& args) {
@@ -44,9 +108,27 @@ int run_conform(const ConformArgs& args) {
     } else {
       for (size_t c = 0; c < asset.clips.size(); ++c) clips.push_back(c);
     }
+    const bool layered = !args.layers.empty() || args.layers_mode.has_value();
+    const std::vector<ResolvedLayers> stacks = layered ? stacks_to_check(args, asset) : std::vector<ResolvedLayers>{};
+    if (layered) clips.clear();
     GpuSession session(args.device, asset.file_name);
     const GpuAsset uploaded = upload_asset(session.evaluator(), asset);
     ConformanceReport report;
+    for (size_t k = 0; k < stacks.size(); ++k) {
+      const ResolvedLayers& s = stacks[k];
+      const std::vector<gpu::Layer> records = upload_layer_stack(session.evaluator(), uploaded, s.stack, s.masks);
+      const AssetPose gpu = evaluate_gpu_layers(session.evaluator(), uploaded, asset, records, args.dual_quaternion);
+      // The reference blends the float weights and times the GPU was given.
+      LayerStack exact = s.stack;
+      for (Layer& l : exact.layers) {
+        l.weight = double(float(l.weight));
+        l.time = double(float(l.time));
+      }
+      const AssetPose cpu = evaluate_cpu_pose(asset, cpu::sample_layer_stack(asset.skeleton, asset.clips, s.masks, exact),
+                                              args.dual_quaternion);
+      compare_pose(asset, gpu, cpu, "stack " + std::to_string(k) + " (" + std::to_string(s.stack.layers.size()) + " layers)",
+                   report);
+    }
     for (const std::optional<size_t>& clip : clips) {
       const std::vector<double> times = clip ? conformance_times(asset.clips[*clip]) : std::vector<double>{0.0};
       for (double t : times) {
@@ -60,8 +142,9 @@ int run_conform(const ConformArgs& args) {
       }
     }
     session.check_validation(asset.file_name);
-    std::printf("vkskin conform: %s on %s, %s\n", file.c_str(), printable(session.context().device_name()).c_str(),
-                args.dual_quaternion ? "dual quaternion" : "linear blend");
+    std::printf("vkskin conform: %s on %s, %s%s\n", file.c_str(), printable(session.context().device_name()).c_str(),
+                args.dual_quaternion ? "dual quaternion" : "linear blend",
+                layered ? (", " + std::to_string(stacks.size()) + " layer stacks").c_str() : "");
     report.print(stdout);
     if (!report.finite()) {
       report_error(file + ": conformance: " + report.non_finite_problem());

@@ -53,6 +53,9 @@ int run_crowd(const CrowdArgs& args);
 struct ConformArgs {
   std::string file;  // empty: W1
   std::optional<std::string> clip;
+  std::vector<std::string> layers;  // --layer SPEC...: that stack (SPEC 9) at the clip's conformance times
+  std::optional<std::string> layers_mode;  // --layers random: random stacks
+  uint32_t seed = 1;                       // --seed of --layers random
   bool dual_quaternion = false;
   DeviceArgs device;
 };

@@ -183,6 +183,12 @@ GpuStreamedPose evaluate_gpu_layers_streamed(gpu::Evaluator& evaluator, const Gp
   return out;
 }
 
+AssetPose evaluate_gpu_layers(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                              std::span<const gpu::Layer> layers, bool dual_quaternion) {
+  run_gpu_frame(evaluator, uploaded, asset, std::nullopt, 0.0, dual_quaternion, layers);
+  return read_gpu_pose(evaluator, asset, 0);
+}
+
 AssetPose read_gpu_pose(const gpu::Evaluator& evaluator, const io::Asset& asset, uint32_t first) {
   AssetPose out;
   const std::vector<glm::mat4> world = evaluator.joint_world(first);

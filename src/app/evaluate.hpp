@@ -87,6 +87,9 @@ std::vector<gpu::Layer> upload_layer_stack(gpu::Evaluator& evaluator, const GpuA
 GpuStreamedPose evaluate_gpu_layers_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
                                              std::span<const gpu::Layer> layers, bool dual_quaternion = false);
 
+AssetPose evaluate_gpu_layers(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                              std::span<const gpu::Layer> layers, bool dual_quaternion = false);
+
 // Reads back one character of the last GPU frame: instances first .. first + meshes - 1 hold its
 // skinned primitives in Asset::meshes order (instance `first` alone when it has no mesh).
 AssetPose read_gpu_pose(const gpu::Evaluator& evaluator, const io::Asset& asset, uint32_t first);

@@ -21,7 +21,7 @@ namespace {
 
 // Numbers arrive as text and are read by app/parse.hpp: CLI11's conversions are lenient.
 struct NumberTexts {
-  std::optional<std::string> time, instances, frames, check, bench_frames, warmup;
+  std::optional<std::string> time, instances, frames, check, bench_frames, warmup, seed;
 };
 
 void add_device_options(CLI::App* cmd, DeviceArgs& device) {
@@ -89,6 +89,10 @@ int run(int argc, char** argv) {
   conform_cmd->add_option("FILE", conform.file, "glTF/BVH file (default: the built-in W1 character)");
   conform_cmd->add_option("--clip", conform.clip, "Animation index or name (default: every animation)");
   conform_cmd->add_flag("--dqs", conform.dual_quaternion, "Dual quaternion skinning instead of linear blend");
+  conform_cmd->add_option("--layer", conform.layers, "A layer stack (SPEC 9), as eval's --layer, repeatable")->excludes("--clip");
+  conform_cmd->add_option("--layers", conform.layers_mode, "random: random layer stacks (SPEC 9) instead of clips")
+      ->check(CLI::IsMember({"random"}))->excludes("--clip")->excludes("--layer");
+  conform_cmd->add_option("--seed", numbers.seed, "Seed of --layers random (default 1)");
   add_device_options(conform_cmd, conform.device);
 
   BenchArgs bench;
@@ -135,6 +139,7 @@ int run(int argc, char** argv) {
   if (numbers.time) eval.time = parse_time(*numbers.time, "--time");
   if (numbers.instances) crowd.instances = uint32_t(parse_count(*numbers.instances, "--instances", 1, 1u << 22));
   if (numbers.frames) crowd.frames = uint32_t(parse_count(*numbers.frames, "--frames", 1, 1u << 20));
+  if (numbers.seed) conform.seed = uint32_t(parse_count(*numbers.seed, "--seed", 0, UINT32_MAX));
   if (numbers.check) crowd.check_instances = uint32_t(parse_count(*numbers.check, "--check", 0, 1u << 22));
   if (numbers.bench_frames) bench.frames = uint32_t(parse_count(*numbers.bench_frames, "--frames", 1, 10000));
   if (numbers.warmup) bench.warmup = uint32_t(parse_count(*numbers.warmup, "--warmup", 0, 10000));

@@ -102,4 +102,23 @@ TEST(Bench, UnknownWorkloadIsAOneLineError) {
   EXPECT_EQ(run_vkskin("bench --help").status, 0);
 }
 
+// SPEC 12's W4 keys, with the ratio to W2 measured in the same run (null without W2).
+TEST(Bench, W4LayeredCrowdAgainstW2) {
+  const CliRun run = run_vkskin("bench --json --frames 1 --warmup 0 --workloads W4,W2 --validate");
+  ASSERT_EQ(run.status, 0) << run.err;
+  const nlohmann::json j = nlohmann::json::parse(run.out);
+  const nlohmann::json& w4 = j.at("workloads").at("W4");
+  EXPECT_EQ(w4.at("instances"), 10000);
+  EXPECT_EQ(w4.at("joints_per_instance"), 64);
+  EXPECT_EQ(w4.at("layers_per_instance"), 4);
+  EXPECT_EQ(w4.at("skinning"), "none");
+  for (const char* key : {"frame_ms", "joints_per_s"}) {
+    for (const char* stat : {"median", "min", "max"}) EXPECT_GT(w4.at(key).at(stat).get<double>(), 0.0) << key;
+  }
+  EXPECT_GT(w4.at("ratio_to_W2").get<double>(), 0.0);
+  const nlohmann::json alone = nlohmann::json::parse(
+      run_vkskin("bench --json --frames 1 --warmup 0 --workloads W4").out);
+  EXPECT_TRUE(alone.at("workloads").at("W4").at("ratio_to_W2").is_null());
+}
+
 }  // namespace

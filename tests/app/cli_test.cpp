@@ -218,3 +218,24 @@ TEST(Cli, NodesSharingAMeshAndSkinAreTwoPrimitives) {
     EXPECT_EQ(prims[0]["positions"], prims[1]["positions"]) << backend;
   }
 }
+
+// conform with layer stacks (SPEC 9): random stacks (same seed, same report), an explicit stack,
+// and their command-line errors.
+TEST(Cli, ConformLayerStacks) {
+  const CliRun random = run_vkskin("conform " + model("Fox.glb") + " --layers random --seed 5 --validate");
+  ASSERT_EQ(random.status, 0) << random.err;
+  EXPECT_NE(random.out.find("24 layer stacks"), std::string::npos) << random.out;
+  EXPECT_NE(random.out.find("result: PASS"), std::string::npos) << random.out;
+  const CliRun again = run_vkskin("conform " + model("Fox.glb") + " --layers random --seed 5");
+  const CliRun other = run_vkskin("conform " + model("Fox.glb") + " --layers random --seed 6");
+  ASSERT_EQ(again.status, 0) << again.err;
+  EXPECT_EQ(random.out, again.out);
+  EXPECT_NE(random.out, other.out);
+  const CliRun stack = run_vkskin("conform --layer '0@0.3*0.6' --layer '0*0.5+additive~clavicle_l' --dqs");
+  ASSERT_EQ(stack.status, 0) << stack.err;
+  EXPECT_NE(stack.out.find("11 layer stacks"), std::string::npos) << stack.out;
+  expect_one_error(run_vkskin("conform --layers shuffled"), "--layers");
+  expect_one_error(run_vkskin("conform --layer 0 --clip 0"), "--clip");
+  expect_one_error(run_vkskin("conform --layer '0*2'"), "error: W1: --layer '0*2': weight");
+  expect_one_error(run_vkskin("conform --layers random --seed x"), "--seed");
+}
