@@ -161,6 +161,43 @@ TEST_F(LoopLimit, ThousandsOfJointsWith512NonUniformKeysEveryScheme) {
   }
 }
 
+// Layer stacks multiply the loop work per joint: 8 layers of a clip with 512 non-uniform keys per
+// track (own times: three binary searches per layer and joint) on 3,000 joints run in many
+// dispatch blocks (README, "Loop bound"); every joint must still match the CPU reference, on
+// every compose scheme. Without the layered cost in the plan the fused kernel's single block
+// would need ~1.5 M iterations per lane and end early.
+TEST_F(LoopLimit, EightLayersOfSearchingClipsOnThousandsOfJointsEveryScheme) {
+  for (auto scheme : {gpu::ComposeScheme::InstancePerLane, gpu::ComposeScheme::InstancePerLaneTwoPass,
+                      gpu::ComposeScheme::WorkgroupPerInstance}) {
+    SCOPED_TRACE("scheme " + std::to_string(int(scheme)));
+    Random rng(3008);
+    gpu::EvaluatorOptions eo;
+    eo.compose = scheme;
+    gpu::Evaluator& ev = make_evaluator(eo);
+    const Skeleton s = random_skeleton(rng, 3000, 8, 4);
+    const uint32_t sid = ev.add_skeleton(s);
+    const uint32_t c0 = ev.add_clip(sid, searching_clip(rng, s, 512));
+    const uint32_t c1 = ev.add_clip(sid, searching_clip(rng, s, 512));
+    const uint32_t mask = ev.add_mask(sid, build_joint_mask(s, {{s.names[0], 0.75f}, {s.names[5], 0.25f}}));
+    std::vector<gpu::Layer> layers;
+    for (uint32_t k = 0; k < 8; ++k) {
+      gpu::Layer l{k % 2 == 0 ? c0 : c1};
+      l.time = 0.3f + 0.41f * float(k);
+      l.weight = 0.2f + 0.1f * float(k);
+      l.mode = k >= 4 ? LayerMode::Additive : LayerMode::Normal;
+      if (k % 3 == 1) l.mask = mask;
+      layers.push_back(l);
+    }
+    std::vector<gpu::Instance> batch = instances(sid, c0, gpu::kNoMesh, 2, 1.0f);
+    for (gpu::Instance& inst : batch) inst.layer_count = 8;
+    gpu::ConformanceOptions o;
+    o.frame.skin_vertices = false;
+    const gpu::ConformanceReport r = gpu::run_conformance(ev, batch, layers, o);
+    expect_pass(r);
+    EXPECT_TRUE(r.status.ok()) << gpu::describe(r.status);
+  }
+}
+
 TEST_F(LoopLimit, DeepAndWideSkeletonsEveryScheme) {
   for (auto scheme : {gpu::ComposeScheme::InstancePerLaneTwoPass, gpu::ComposeScheme::WorkgroupPerInstance}) {
     for (Shape shape : {Shape::Fan, Shape::Chain}) {
