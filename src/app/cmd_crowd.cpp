@@ -4,9 +4,11 @@
 #include "app/common.hpp"
 #include "app/crowd_check.hpp"
 #include "app/gpu_session.hpp"
+#include "app/layers_cli.hpp"
 #include "app/output.hpp"
 #include "app/stats.hpp"
 
+#include "cpu/layers.hpp"
 #include "cpu/reference.hpp"
 #include "model/error.hpp"
 #include "model/text.hpp"
@@ -110,6 +112,19 @@ int run_crowd(const CrowdArgs& args) {
     auto time_of = [&](uint32_t c, uint32_t frame) {
       return crowd.duration > 0.0 ? w1_instance_time(c, frame, crowd.duration) : 0.0;
     };
+    // --layer: one stack for every character, its layers offset by the crowd's time rule
+    // (TIME + 0.37 c + k / 60, looping), in the float times and weights the GPU is given.
+    std::optional<ResolvedLayers> stack;
+    if (!args.layers.empty()) stack = resolve_layers(asset, args.layers, 0.0);
+    auto character_stack = [&](uint32_t c, uint32_t frame) {
+      LayerStack s = stack->stack;
+      for (Layer& l : s.layers) {
+        l.time = double(float(l.time + 0.37 * c + frame / 60.0));
+        l.wrap = WrapMode::Loop;
+        l.weight = double(float(l.weight));
+      }
+      return s;
+    };
 
     FrameRecord rec;
     std::string device_name = "cpu reference (double precision, 1 thread)";
@@ -134,14 +149,33 @@ int run_crowd(const CrowdArgs& args) {
           inst.world = w1_instance_world(c, crowd.characters);
         }
       }
+      std::vector<gpu::Layer> stack_records, layers;
+      if (stack) {
+        stack_records = upload_layer_stack(evaluator, uploaded, stack->stack, stack->masks);
+        layers.resize(size_t(crowd.characters) * stack_records.size());
+        for (uint32_t c = 0; c < crowd.characters; ++c) {
+          for (size_t m = 0; m < per_character; ++m) {
+            instances[c * per_character + m].layer_first = uint32_t(c * stack_records.size());
+            instances[c * per_character + m].layer_count = uint32_t(stack_records.size());
+          }
+        }
+      }
       gpu::FrameOptions options;
       options.skinning = args.dual_quaternion ? gpu::SkinningMethod::DualQuaternion : gpu::SkinningMethod::LinearBlend;
       options.skin_vertices = !mesh_ids.empty();
       for (uint32_t frame = 0; frame < args.frames; ++frame) {
         for (uint32_t c = 0; c < crowd.characters; ++c) {
           for (size_t m = 0; m < per_character; ++m) instances[c * per_character + m].time = float(time_of(c, frame));
+          if (!stack) continue;
+          const LayerStack s = character_stack(c, frame);
+          for (size_t k = 0; k < stack_records.size(); ++k) {
+            gpu::Layer& l = layers[c * stack_records.size() + k];
+            l = stack_records[k];
+            l.time = float(s.layers[k].time);
+            l.wrap = WrapMode::Loop;
+          }
         }
-        const gpu::Status status = evaluator.evaluate(instances, options);
+        const gpu::Status status = evaluator.evaluate(instances, layers, options);
         if (!status) throw Error(file + ": gpu frame " + std::to_string(frame), gpu::describe(status));
         const gpu::FrameTimings& t = evaluator.timings();
         rec.frame_ms.push_back(t.wall_ms);
@@ -151,8 +185,15 @@ int run_crowd(const CrowdArgs& args) {
         progress.update(frame + 1);
       }
       if (args.check_instances > 0) {
+        CharacterPose layered;
+        if (stack) {
+          layered = [&](size_t c) {
+            return cpu::sample_layer_stack(asset.skeleton, asset.clips, stack->masks,
+                                           character_stack(uint32_t(c), args.frames - 1));
+          };
+        }
         check = check_crowd(evaluator, asset, clip, instances, per_character, args.check_instances,
-                            args.dual_quaternion);
+                            args.dual_quaternion, layered);
       }
       if (args.out.has_value()) last_frame = read_crowd_vertices(evaluator, crowd.characters, per_character);
       session.check_validation(asset.file_name);
@@ -164,7 +205,9 @@ int run_crowd(const CrowdArgs& args) {
         const bool keep = frame + 1 == args.frames && args.out.has_value();
         for (uint32_t ch = 0; ch < crowd.characters; ++ch) {
           auto t0 = Clock::now();
-          const cpu::LocalPose pose = cpu::sample_clip(asset.skeleton, c, time_of(ch, frame), WrapMode::Clamp);
+          const cpu::LocalPose pose =
+              stack ? cpu::sample_layer_stack(asset.skeleton, asset.clips, stack->masks, character_stack(ch, frame))
+                    : cpu::sample_clip(asset.skeleton, c, time_of(ch, frame), WrapMode::Clamp);
           sample += ms_since(t0);
           t0 = Clock::now();
           const std::vector<glm::dmat4> world =

@@ -42,6 +42,7 @@ struct CrowdArgs {
   uint32_t frames = 60;
   Backend backend = Backend::Gpu;
   std::optional<std::string> clip;
+  std::vector<std::string> layers;  // --layer SPEC...: one stack for every character (SPEC 9)
   bool dual_quaternion = false;
   bool json = false;
   std::optional<std::string> out;  // last frame's skinned vertices (binary, README "crowd --out")

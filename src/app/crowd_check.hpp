@@ -5,6 +5,7 @@
 #include "cpu/reference.hpp"
 #include "gpu/evaluator.hpp"
 
+#include <functional>
 #include <optional>
 #include <span>
 #include <vector>
@@ -12,10 +13,12 @@
 namespace vkskin::app {
 
 // Checks `count` characters spread over the crowd (first and last included) of the last GPU
-// frame against the CPU reference at the same times and root transforms.
+// frame against the CPU reference at the same times and root transforms; with `layered_pose`, the
+// reference's local pose of a character is that function's (a layer stack's) instead of the clip's.
+using CharacterPose = std::function<cpu::LocalPose(size_t character)>;
 ConformanceReport check_crowd(const gpu::Evaluator& evaluator, const io::Asset& asset, std::optional<size_t> clip,
                               std::span<const gpu::Instance> instances, size_t instances_per_character,
-                              uint32_t count, bool dual_quaternion);
+                              uint32_t count, bool dual_quaternion, const CharacterPose& layered_pose = {});
 
 // One character's skinned vertices, its primitives one after another.
 struct CharacterVertices {

@@ -78,6 +78,10 @@ int run(int argc, char** argv) {
   crowd_cmd->add_option("--backend", crowd.backend, "gpu or cpu (default gpu)")
       ->transform(CLI::CheckedTransformer(kBackends, CLI::ignore_case));
   crowd_cmd->add_option("--clip", crowd.clip, "Animation index or name (default 0)");
+  crowd_cmd->add_option("--layer", crowd.layers,
+                        "A layer stack (SPEC 9) for every character, as eval's --layer; character c at frame k "
+                        "samples layer times TIME + 0.37 c + k / 60, looping")
+      ->excludes("--clip");
   crowd_cmd->add_flag("--dqs", crowd.dual_quaternion, "Dual quaternion skinning instead of linear blend");
   crowd_cmd->add_flag("--json", crowd.json, "Print the summary as one JSON object");
   crowd_cmd->add_option("--out", crowd.out, "Write the last frame's skinned vertices (binary, see README)");

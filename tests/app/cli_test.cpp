@@ -239,3 +239,35 @@ TEST(Cli, ConformLayerStacks) {
   expect_one_error(run_vkskin("conform --layer '0*2'"), "error: W1: --layer '0*2': weight");
   expect_one_error(run_vkskin("conform --layers random --seed x"), "--seed");
 }
+
+// crowd --layer: one stack for every character with the crowd's time offsets. The GPU frame's
+// check against cpu::sample_layer_stack passes, the GPU and CPU backends write the same vertices
+// within SPEC 6, and the stack changes the pose.
+TEST(Cli, CrowdWithALayerStack) {
+  const std::string stack = " --layer '0*0.6' --layer '0@0.5*0.4' --layer '0@1+additive~clavicle_l'";
+  const CliRun checked = run_vkskin("crowd --instances 16 --frames 2 --check 16 --json --validate" + stack);
+  ASSERT_EQ(checked.status, 0) << checked.err;
+  const nlohmann::json j = nlohmann::json::parse(checked.out);
+  EXPECT_TRUE(j.at("check").at("pass").get<bool>()) << checked.out;
+  auto vertices = [&](const std::string& args) {
+    const fs::path out = scratch_dir() / "layered.bin";
+    const CliRun run = run_vkskin("crowd --instances 3 --frames 2 --check 0 --out '" + out.string() + "'" + args);
+    EXPECT_EQ(run.status, 0) << run.err;
+    const std::string bytes = read_text(out);
+    std::vector<float> v((bytes.size() - 24) / 4);
+    if (bytes.size() >= 24) std::memcpy(v.data(), bytes.data() + 24, v.size() * 4);
+    return v;
+  };
+  const std::vector<float> gpu = vertices(stack), cpu = vertices(stack + " --backend cpu"), plain = vertices("");
+  ASSERT_EQ(gpu.size(), 3u * 5000u * 6u);
+  ASSERT_EQ(cpu.size(), gpu.size());
+  double error = 0.0, moved = 0.0;
+  for (size_t k = 0; k < gpu.size(); ++k) {
+    error = std::max(error, double(std::abs(gpu[k] - cpu[k])));
+    moved = std::max(moved, double(std::abs(gpu[k] - plain[k])));
+  }
+  EXPECT_LE(error, 1e-4);  // normals' tolerance; positions are within a few 1e-6 of it
+  EXPECT_GT(moved, 1e-2);
+  expect_one_error(run_vkskin("crowd --layer 0 --clip 0"), "--clip");
+  expect_one_error(run_vkskin("crowd --layer '0*1.5'"), "error: W1: --layer '0*1.5': weight");
+}
