@@ -54,6 +54,23 @@ TEST_F(Layers, SingleTermStacksAreTheSingleClipBitForBit) {
   EXPECT_EQ(std::memcmp(v0.positions.data(), v2.positions.data(), v0.positions.size() * sizeof(glm::vec3)), 0);
 }
 
+// A single-clip instance gives the same bits in a batch with stacks (layered pipeline) as alone
+// (the single-clip pipeline).
+TEST_F(Layers, SingleClipInstancesAreUnchangedInALayeredBatch) {
+  gpu::Evaluator& ev = make_evaluator();
+  const Character w1 = make_w1_character();
+  const uint32_t s = ev.add_skeleton(w1.skeleton);
+  const uint32_t c = ev.add_clip(s, w1.clip);
+  std::vector<Instance> batch = w1_crowd(s, c, gpu::kNoMesh, 2, 9, w1.clip.duration);
+  ASSERT_TRUE(ev.evaluate(std::span(batch.data(), 1), {}).ok());
+  const auto alone = ev.joint_world(0);
+  Layer half{c};
+  half.weight = 0.5f;
+  batch[1].layer_count = 1;
+  ASSERT_TRUE(ev.evaluate(batch, std::span(&half, 1), {}).ok());
+  EXPECT_TRUE(same_bits(alone, ev.joint_world(0)));
+}
+
 // A mask weight of 0 leaves the joint at its rest pose, exactly; the mask is given in the
 // caller's joint order of a shuffled skeleton (the evaluator stores it reordered).
 TEST_F(Layers, MaskedOffJointsKeepTheirRestAndMasksFollowTheCallersOrder) {
