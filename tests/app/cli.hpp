@@ -27,9 +27,8 @@ inline std::string read_text(const std::filesystem::path& path) {
   return s.str();
 }
 
-inline std::filesystem::path scratch_root() {
-  return std::filesystem::temp_directory_path() / "vkskin_cli_tests";
-}
+// Under the build tree, so that test runs of two build trees never share files.
+inline std::filesystem::path scratch_root() { return std::filesystem::path(VKSKIN_TEST_SCRATCH); }
 
 // A fresh, empty scratch folder for the current test.
 // A path as one shell word.
