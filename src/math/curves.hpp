@@ -108,6 +108,48 @@ V catmull_rom_derivative(const V& p0, const V& p1, const V& p2, const V& p3, T u
   return hermite_derivative(p1, (p2 - p0) * T(0.5), p2, (p3 - p1) * T(0.5), u);
 }
 
+// Cubic Bezier segment b0..b3, u in [0, 1] (Bernstein form), and its first three derivatives
+// with respect to u. A uniform Catmull-Rom segment p1 -> p2 is the Bezier
+// (p1, p1 + (p2 - p0) / 6, p2 - (p3 - p1) / 6, p2): Hermite tangents m / 3 from each end.
+template <class V, class T>
+V cubic_bezier(const V& b0, const V& b1, const V& b2, const V& b3, T u) {
+  const T s = T(1) - u;
+  return b0 * (s * s * s) + b1 * (T(3) * s * s * u) + b2 * (T(3) * s * u * u) + b3 * (u * u * u);
+}
+
+template <class V, class T>
+V cubic_bezier_derivative(const V& b0, const V& b1, const V& b2, const V& b3, T u) {
+  const T s = T(1) - u;
+  return (b1 - b0) * (T(3) * s * s) + (b2 - b1) * (T(6) * s * u) + (b3 - b2) * (T(3) * u * u);
+}
+
+template <class V, class T>
+V cubic_bezier_second_derivative(const V& b0, const V& b1, const V& b2, const V& b3, T u) {
+  return (b2 - b1 * T(2) + b0) * (T(6) * (T(1) - u)) + (b3 - b2 * T(2) + b1) * (T(6) * u);
+}
+
+template <class V, class T>
+V cubic_bezier_third_derivative(const V& b0, const V& b1, const V& b2, const V& b3) {
+  return (b3 - b2 * T(3) + b1 * T(3) - b0) * T(6);
+}
+
+// Fixed 8-point Gauss-Legendre quadrature of f over [a, b] (exact for polynomials of degree 15).
+template <class F>
+double gauss_legendre_8(const F& f, double a, double b) {
+  // Nodes and weights on [-1, 1] (Abramowitz & Stegun 25.4.30).
+  static constexpr double kNode[4] = {0.18343464249564980494, 0.52553240991632898582,
+                                      0.79666647741362673959, 0.96028985649753623168};
+  static constexpr double kWeight[4] = {0.36268378337836198297, 0.31370664587788728734,
+                                        0.22238103445337447054, 0.10122853629037625915};
+  const double half = 0.5 * (b - a);
+  const double mid = 0.5 * (a + b);
+  double sum = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    sum += kWeight[i] * (f(mid - half * kNode[i]) + f(mid + half * kNode[i]));
+  }
+  return sum * half;
+}
+
 // Uniform Catmull-Rom spline through points (at least 2), parameter s in [0, n - 1]; point k at s = k.
 // The end tangents use phantom points reflected through the ends (p[-1] = 2 p[0] - p[1]).
 class CatmullRomSpline {
