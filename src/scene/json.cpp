@@ -48,11 +48,14 @@ class StrictBuilder : public nlohmann::json_sax<json> {
     stack_.pop_back();
     return true;
   }
-  bool parse_error(std::size_t, const std::string&, const nlohmann::detail::exception& ex) override {
-    // "[json.exception.parse_error.101] parse error at line 1, column 5: ..." without the tag.
+  bool parse_error(std::size_t position, const std::string&, const nlohmann::detail::exception& ex) override {
+    // "[json.exception.parse_error.101] parse error at line 1, column 5: ..." without the tag; a
+    // message without a place ("number overflow parsing '1e999'") gets the byte offset.
     std::string what = ex.what();
     const size_t close = what.find("] ");
-    error_ = printable(close == std::string::npos ? what : what.substr(close + 2), kMaxMessageChars / 2);
+    if (close != std::string::npos) what = what.substr(close + 2);
+    if (what.find(" at line ") == std::string::npos) what += " (at byte " + std::to_string(position) + ")";
+    error_ = printable(what, kMaxMessageChars / 2);
     return false;
   }
 
