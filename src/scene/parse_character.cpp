@@ -9,6 +9,7 @@
 namespace vkskin::scene::detail {
 
 uint32_t find_clip(const Reader& r, const json& v, const std::string& where, const io::Asset& asset) {
+  if (asset.clips.empty()) r.fail(where, printable(asset.file_name) + " has no clips");
   if (v.is_number_integer()) {
     return uint32_t(r.integer(v, where, 0, asset.clips.empty() ? 0 : asset.clips.size() - 1));
   }
@@ -24,7 +25,6 @@ uint32_t find_clip(const Reader& r, const json& v, const std::string& where, con
     r.fail(where, "clip name '" + printable(name) + "' is ambiguous in " + printable(asset.file_name) +
                       " (" + std::to_string(matches) + " clips); give its index");
   }
-  if (asset.clips.empty()) r.fail(where, printable(asset.file_name) + " has no clips");
   return uint32_t(found);
 }
 

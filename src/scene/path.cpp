@@ -24,7 +24,7 @@ namespace {
 // Refinement of the arc-length table: relative tolerance of a piece against the segment's scale,
 // at least 4 pieces per segment (so a rule cannot agree with itself by a symmetry), at most 2^24.
 constexpr double kPieceTolerance = 1e-12;
-constexpr int kMinDepth = 2;
+constexpr int kMinDepth = 1;
 constexpr int kMaxDepth = 24;
 // A horizontal vector is zero below this fraction of its segment's size.
 constexpr double kZeroDirection = 1e-12;

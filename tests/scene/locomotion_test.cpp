@@ -67,7 +67,9 @@ const char* kFoxScene = R"({ "format": "vkskin-scene/1", "fps": 30,
       "layers": [ { "clip": "Survey", "weight": 0.5 } ] },
     { "character": "fox", "phase": 0.6,
       "path": { "type": "catmull-rom", "points": [[0, 0, 0], [3, 0, 1], [5, 0, -2]] },
-      "speed": { "cruise": 1.7, "ease_in": 1.0, "ease_out": 1.0, "ramp": "sine" } } ] })";
+      "speed": { "cruise": 1.7, "ease_in": 1.0, "ease_out": 1.0, "ramp": "sine" } },
+    { "character": "fox", "start": 10.0,
+      "path": { "type": "polyline", "points": [[0, 0, 0], [1, 0, 0]] }, "speed": { "cruise": 1.0 } } ] })";
 
 TEST(SceneLocomotion, PhaseAtCruiseAdvancesDtOverDurationAndWaitsForTheStart) {
   const Scene s = parse(kFoxScene);
@@ -119,6 +121,36 @@ TEST(SceneLocomotion, NormalAgentLayerEndsAtWOverOnePlusW) {
   for (size_t j = 0; j < fox.skeleton.joint_count(); ++j) {
     const glm::dvec3 want = walk.translation[j] * (2.0 / 3.0) + survey.translation[j] * (1.0 / 3.0);
     EXPECT_LT(glm::length(got.translation[j] - want), 1e-9 * (1.0 + glm::length(want))) << j;
+  }
+}
+
+TEST(SceneLocomotion, IdleLoopsInSceneTime) {
+  // Agent 0 sets off at 0.5 s: at 0.2 s it stands, the idle clip (Survey) alone at scene time.
+  const Scene s = parse(kFoxScene);
+  const io::Asset& fox = s.models[0];
+  const AgentFrame f = agent_frame(s, 0, 6, agent_phase_at(s, 0, 6));
+  EXPECT_EQ(f.motion.speed, 0.0);
+  std::vector<double> w(weight_count(s.characters[0]));
+  agent_weights(s, f, w);
+  EXPECT_EQ(w, (std::vector<double>{0, 0, 1}));
+  EXPECT_EQ(weight_clip(s.characters[0], 2), 0u);  // Survey
+  LayerStack stack;
+  agent_layer_stack(s, f, stack);
+  ASSERT_EQ(stack.layers.size(), 2u);
+  EXPECT_EQ(stack.layers[1].clip, 0u);
+  EXPECT_DOUBLE_EQ(stack.layers[1].time, 0.2);
+  EXPECT_EQ(stack.layers[1].wrap, WrapMode::Loop);
+  const cpu::LocalPose got = cpu::sample_layer_stack(fox.skeleton, fox.clips, s.characters[0].masks, stack);
+  const cpu::LocalPose idle = cpu::sample_clip(fox.skeleton, &fox.clips[0], 0.2, WrapMode::Loop);
+  for (size_t j = 0; j < fox.skeleton.joint_count(); ++j) EXPECT_EQ(got.translation[j], idle.translation[j]) << j;
+  // Past the idle clip's end it loops: agent 3 still stands at 4.0 s (Survey lasts 3.42 s).
+  const AgentFrame late = agent_frame(s, 3, 120, agent_phase_at(s, 3, 120));
+  agent_layer_stack(s, late, stack);
+  const cpu::LocalPose looped = cpu::sample_layer_stack(fox.skeleton, fox.clips, s.characters[0].masks, stack);
+  const double wrapped = 4.0 - double(fox.clips[0].duration);
+  const cpu::LocalPose want = cpu::sample_clip(fox.skeleton, &fox.clips[0], wrapped, WrapMode::Clamp);
+  for (size_t j = 0; j < fox.skeleton.joint_count(); ++j) {
+    EXPECT_LT(glm::length(looped.translation[j] - want.translation[j]), 1e-9) << j;
   }
 }
 

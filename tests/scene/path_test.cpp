@@ -137,21 +137,27 @@ TEST(ScenePath, ArcLengthReparameterizationMeetsSpecAccuracy) {
 }
 
 TEST(ScenePath, HeadingDirectionFollowsTheHorizontalTangent) {
-  const Path p = make(PathType::Polyline, {{0, 0, 0}, {1, 0, 0}, {1, 2, 0}, {1, 2, 1}});
-  // Along +x, then a vertical segment (no horizontal tangent: the last direction is kept), then +z.
-  EXPECT_EQ(travel_direction(p, locate(p, 0.5), 1, false), glm::dvec2(1, 0));
-  EXPECT_EQ(travel_direction(p, locate(p, 2.0), 1, false), glm::dvec2(1, 0));
-  EXPECT_EQ(travel_direction(p, locate(p, 3.5), 1, false), glm::dvec2(0, 1));
+  const Path p = make(PathType::Polyline, {{0, 0, 0}, {1, 0, 0}, {1, 0, 1}, {1, 2, 1}, {1, 2, 4}});
+  // +x, +z, then a vertical segment (no horizontal tangent: the last direction, +z, is kept), +z.
+  EXPECT_LT(glm::length(travel_direction(p, locate(p, 0.5), 1, false) - glm::dvec2(1, 0)), 1e-15);
+  EXPECT_LT(glm::length(travel_direction(p, locate(p, 1.5), 1, false) - glm::dvec2(0, 1)), 1e-15);
+  EXPECT_LT(glm::length(travel_direction(p, locate(p, 3.0), 1, false) - glm::dvec2(0, 1)), 1e-15);
+  EXPECT_LT(glm::length(travel_direction(p, locate(p, 5.0), 1, false) - glm::dvec2(0, 1)), 1e-15);
   // Backwards (a pingpong return): reversed, and on the vertical part the direction of the
-  // segment travelled just before it (the +z one, reversed).
-  EXPECT_EQ(travel_direction(p, locate(p, 3.5), -1, false), glm::dvec2(0, -1));
-  EXPECT_EQ(travel_direction(p, locate(p, 2.0), -1, false), glm::dvec2(0, -1));
-  EXPECT_EQ(travel_direction(p, locate(p, 0.5), -1, false), glm::dvec2(-1, 0));
+  // segment travelled just before it (the last one, reversed).
+  EXPECT_LT(glm::length(travel_direction(p, locate(p, 5.0), -1, false) - glm::dvec2(0, -1)), 1e-15);
+  EXPECT_LT(glm::length(travel_direction(p, locate(p, 3.0), -1, false) - glm::dvec2(0, -1)), 1e-15);
+  EXPECT_LT(glm::length(travel_direction(p, locate(p, 0.5), -1, false) - glm::dvec2(-1, 0)), 1e-15);
+  // Between a +x and a -x segment, a vertical one: forward keeps +x, backward keeps +x too (the
+  // reversed -x segment travelled just before it).
+  const Path zig = make(PathType::Polyline, {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}});
+  EXPECT_LT(glm::length(travel_direction(zig, locate(zig, 1.5), 1, false) - glm::dvec2(1, 0)), 1e-15);
+  EXPECT_LT(glm::length(travel_direction(zig, locate(zig, 1.5), -1, false) - glm::dvec2(1, 0)), 1e-15);
 
   // Starting vertically: the first direction ahead.
   const Path up = make(PathType::Polyline, {{0, 0, 0}, {0, 1, 0}, {0, 1, -3}});
-  EXPECT_EQ(travel_direction(up, locate(up, 0.0), 1, true), glm::dvec2(0, -1));
-  EXPECT_EQ(travel_direction(up, locate(up, 0.5), 1, false), glm::dvec2(0, -1));
+  EXPECT_LT(glm::length(travel_direction(up, locate(up, 0.0), 1, true) - glm::dvec2(0, -1)), 1e-15);
+  EXPECT_LT(glm::length(travel_direction(up, locate(up, 0.5), 1, false) - glm::dvec2(0, -1)), 1e-15);
 
   // A Bezier whose first control point repeats: zero tangent at the start; the direction ahead is
   // that of c''(0) = 6 (b2 - 2 b1 + b0) = (6, 0, 6).
