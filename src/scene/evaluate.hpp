@@ -73,7 +73,14 @@ struct AgentPose {
   std::vector<cpu::SkinnedVertices> primitives;  // per Asset::primitives entry, world space
 };
 
-// Steps 3 in full (allocates; this is the reference, not the fast path).
+// Step 3 in full (allocates; this is the reference, not the fast path). skin = false leaves
+// `primitives` empty (the joint worlds are what foot slide and baking need).
 AgentPose evaluate_agent_pose(const Scene& scene, const AgentFrame& frame, bool skin = true);
+
+// Foot slide of a run (SPEC 10): per agent and foot f, the world positions
+// joint_world[character.feet[f]] of evaluate_agent_pose over the frames and the agent's speeds go
+// to collect_foot_slide with this tolerance (2% of the character's height, times its scale);
+// summarize_foot_slide then gives the medians and 95th percentiles.
+inline double plant_tolerance(const Character& character) { return 0.02 * character.height * character.scale; }
 
 }  // namespace vkskin::scene

@@ -161,6 +161,11 @@ Path build_path(PathSpec spec) {
     }
     refine(path, s, 0.0, 1.0, piece_length(path.segments[s], 0.0, 1.0), kPieceTolerance * seg_scale, 0);
   }
+  // A crowd holds many tables: no capacity slack from push_back.
+  path.piece_segment.shrink_to_fit();
+  path.piece_u0.shrink_to_fit();
+  path.piece_u1.shrink_to_fit();
+  path.piece_end_length.shrink_to_fit();
   path.length = path.piece_end_length.back();
   if (!(path.length > 0.0) || !std::isfinite(path.length)) throw Error("points", "the path has zero length");
 

@@ -287,11 +287,11 @@ TEST(SceneParse, CrowdIsTheDocumentedGenerator) {
 
 TEST(SceneParse, CrowdBoundsAreErrors) {
   EXPECT_EQ(parse_error(replace(kCrowd, "\"count\": 50", "\"count\": 100000000")),
-            "test.json: crowd.count: must be an integer in 1..262144, got 100000000");
+            "test.json: crowd.count: must be an integer in 1..100000, got 100000000");
   EXPECT_EQ(parse_error(replace(kCrowd, "\"count\": 50", "\"count\": 0")),
-            "test.json: crowd.count: must be an integer in 1..262144, got 0");
+            "test.json: crowd.count: must be an integer in 1..100000, got 0");
   EXPECT_EQ(parse_error(replace(kCrowd, "\"count\": 50", "\"count\": 5.5")),
-            "test.json: crowd.count: must be an integer in 1..262144");
+            "test.json: crowd.count: must be an integer in 1..100000");
   EXPECT_EQ(parse_error(replace(kCrowd, "\"path_points\": 6", "\"path_points\": 1")),
             "test.json: crowd.path_points: must be an integer in 2..1024, got 1");
   EXPECT_EQ(parse_error(replace(kCrowd, "[0.8, 3.5]", "[3.5, 0.8]")),
@@ -299,6 +299,30 @@ TEST(SceneParse, CrowdBoundsAreErrors) {
   EXPECT_EQ(parse_error(replace(kCrowd, "[200, 100]", "[200, -1]")), "test.json: crowd.area: both sides must be > 0");
   EXPECT_EQ(parse_error(replace(kCrowd, "\"seed\": 7", "\"seed\": -7")),
             "test.json: crowd.seed: must be an integer in 0..18446744073709551615");
+}
+
+}  // namespace
+
+namespace {
+
+// Every truncation of a valid scene is an Error with the file's name in front, never a crash or
+// another exception (the sanitizer run makes this a memory check too).
+TEST(SceneParse, EveryTruncationIsAnError) {
+  const std::string text = read_text(oracle("scenes/paths_fox.json"));
+  const std::filesystem::path dir = oracle("scenes");
+  size_t errors = 0;
+  for (size_t n = 0; n < text.size(); n += 7) {
+    try {
+      parse_scene(text.substr(0, n), "cut.json", dir);
+      ADD_FAILURE() << "a scene cut at " << n << " bytes parsed";
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()).rfind("cut.json: ", 0), 0u) << e.what();
+      ++errors;
+    }
+  }
+  EXPECT_EQ(errors, (text.size() + 6) / 7);
+  // And the whole text parses.
+  EXPECT_EQ(parse_scene(text, "whole.json", dir).agents.size(), 4u);
 }
 
 }  // namespace
