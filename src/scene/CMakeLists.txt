@@ -9,6 +9,7 @@ add_library(vkskin_scene STATIC
   parse_character.cpp
   crowd.cpp
   evaluate.cpp
+  build.cpp
 )
 target_link_libraries(vkskin_scene
   PUBLIC vkskin_io vkskin_cpu vkskin_model vkskin_math

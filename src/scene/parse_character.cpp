@@ -1,5 +1,6 @@
 // Characters of a scene file: the model (path rules of SPEC 10), forward axis, scale, the
 // locomotion blend space (with `auto` speeds) and the feet.
+#include "scene/build.hpp"
 #include "scene/parse_detail.hpp"
 
 #include <algorithm>
@@ -100,72 +101,45 @@ uint32_t load_model_once(const Reader& r, const std::string& rel, const std::str
 Character parse_character(const Reader& r, const std::string& name, const json& v, const std::string& where,
                           const std::filesystem::path& base_dir, Scene& scene) {
   r.object(v, where, {"model", "forward", "scale", "locomotion", "idle", "feet"});
-  Character ch;
-  ch.name = name;
+  CharacterSpec spec;
+  spec.name = name;
   const std::string model_where = member(where, "model");
-  ch.model = load_model_once(r, r.string(r.require(v, where, "model"), model_where), model_where, base_dir, scene);
-  const io::Asset& asset = scene.models[ch.model];
-  if (const json* f = Reader::find(v, "forward")) ch.forward = r.vec3(*f, member(where, "forward"));
-  const glm::dvec2 fxz(ch.forward.x, ch.forward.z);
-  if (!(glm::length(fxz) > 1e-9 * glm::length(ch.forward))) {
-    r.fail(member(where, "forward"), "has no horizontal part (the heading turns it about +Y)");
-  }
-  ch.forward_xz = glm::normalize(fxz);
-  if (const json* s = Reader::find(v, "scale")) ch.scale = r.number_above(*s, member(where, "scale"), 0.0);
-  ch.height = character_height(asset.skeleton);
-
+  spec.model = load_model_once(r, r.string(r.require(v, where, "model"), model_where), model_where, base_dir, scene);
+  const io::Asset& asset = scene.models[spec.model];
+  if (const json* f = Reader::find(v, "forward")) spec.forward = r.vec3(*f, member(where, "forward"));
+  if (const json* s = Reader::find(v, "scale")) spec.scale = r.number_above(*s, member(where, "scale"), 0.0);
   if (const json* feet = Reader::find(v, "feet")) {
     const std::string fw = member(where, "feet");
     if (!feet->is_array() || feet->empty()) r.fail(fw, "must be a non-empty array of joint names");
     for (size_t i = 0; i < feet->size(); ++i) {
-      ch.feet.push_back(find_joint(r, r.string((*feet)[i], indexed(fw, i)), indexed(fw, i), asset));
+      spec.feet.push_back(find_joint(r, r.string((*feet)[i], indexed(fw, i)), indexed(fw, i), asset));
     }
   }
-
   const std::string lw = member(where, "locomotion");
   const json& loco = r.require(v, where, "locomotion");
   if (!loco.is_array() || loco.empty()) r.fail(lw, "must be a non-empty array of {clip, speed}");
   if (loco.size() > 256) r.fail(lw, "more than 256 clips");
-  std::vector<std::string> clip_where;
   for (size_t i = 0; i < loco.size(); ++i) {
     const std::string ew = indexed(lw, i);
     r.object(loco[i], ew, {"clip", "speed"});
-    LocomotionClip c;
-    c.clip = find_clip(r, r.require(loco[i], ew, "clip"), member(ew, "clip"), asset);
-    const Clip& clip = asset.clips[c.clip];
-    c.duration = clip.duration;
-    if (!(c.duration > 0.0)) r.fail(member(ew, "clip"), "clip '" + printable(clip.name) + "' has zero duration");
+    LocomotionSpec l;
+    l.clip = find_clip(r, r.require(loco[i], ew, "clip"), member(ew, "clip"), asset);
     const json& sp = r.require(loco[i], ew, "speed");
     if (sp.is_string()) {
       if (sp.get_ref<const std::string&>() != "auto") r.fail(member(ew, "speed"), "must be a number > 0 or \"auto\"");
-      if (ch.feet.empty()) r.fail(member(where, "feet"), "needed by an \"auto\" locomotion speed (missing)");
-      c.auto_speed = true;
-      try {
-        c.speed = auto_root_speed(asset.skeleton, clip, ch.feet, ch.forward, ch.height, ch.scale);
-      } catch (const Error& e) {
-        r.fail(member(ew, "speed"), e.what());
-      }
     } else {
-      c.speed = r.number_above(sp, member(ew, "speed"), 0.0);
+      l.speed = r.number_above(sp, member(ew, "speed"), 0.0);
     }
-    ch.locomotion.clips.push_back(c);
-    clip_where.push_back(ew);
-  }
-  std::stable_sort(ch.locomotion.clips.begin(), ch.locomotion.clips.end(),
-                   [](const LocomotionClip& a, const LocomotionClip& b) { return a.speed < b.speed; });
-  for (size_t i = 1; i < ch.locomotion.clips.size(); ++i) {
-    if (!(ch.locomotion.clips[i].speed > ch.locomotion.clips[i - 1].speed)) {
-      r.fail(lw, "two clips have the same speed " + Reader::format(ch.locomotion.clips[i].speed) +
-                     " m/s; a blend space needs distinct speeds");
-    }
+    spec.locomotion.push_back(l);
   }
   if (const json* idle = Reader::find(v, "idle"); idle && !idle->is_null()) {
-    IdleClip c;
-    c.clip = find_clip(r, *idle, member(where, "idle"), asset);
-    c.duration = asset.clips[c.clip].duration;
-    ch.locomotion.idle = c;
+    spec.idle = find_clip(r, *idle, member(where, "idle"), asset);
   }
-  return ch;
+  try {
+    return make_character(scene, spec);
+  } catch (const Error& e) {
+    r.fail(member(where, e.item()), e.problem());
+  }
 }
 
 }  // namespace

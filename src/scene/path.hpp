@@ -10,12 +10,12 @@
 //  - bezier: 3n + 1 control points, segment k uses points 3k .. 3k + 3 (never closed).
 // A closed polyline or Catmull-Rom has one more segment, p_n-1 -> p_0.
 //
-// Arc length: each segment is cut adaptively into pieces until an 8-point Gauss-Legendre rule
-// over a piece agrees with the rule over its two halves to 1e-11 of the path's scale (the control
-// polygon's length), and the table keeps the cumulative length at each piece's end. distance ->
+// Arc length: each segment is cut adaptively (at least 4 pieces) until an 8-point Gauss-Legendre
+// rule over a piece agrees with the rule over its two halves to 1e-12 of the segment's scale (its
+// control polygon's length, halved with each cut), and the table keeps the cumulative length at each piece's end. distance ->
 // parameter is a binary search over the table, then safeguarded Newton on the piece with the same
 // rule for the partial length: |length(0, u(d)) - d| <= 1e-6 L holds with a wide margin (the
-// tests measure about 1e-12 L against an independent adaptive Simpson integration).
+// tests measure about 1e-14 L against an independent adaptive Simpson integration).
 #pragma once
 
 #include <glm/glm.hpp>

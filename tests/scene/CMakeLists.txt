@@ -5,6 +5,7 @@ add_executable(vkskin_scene_tests
   parse_test.cpp
   oracle_test.cpp
   drift_test.cpp
+  build_test.cpp
 )
 target_link_libraries(vkskin_scene_tests PRIVATE vkskin_scene GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(vkskin_scene_tests PRIVATE

@@ -1,0 +1,46 @@
+// Scenes built in code rather than read from a file (a workload, a test, a tool): the same checks
+// and derived data as the parser (which uses make_character itself).
+//
+//   Scene s;
+//   s.models.push_back(asset);  s.model_paths.push_back("W1");
+//   s.characters.push_back(make_character(s, spec));
+//   generate_crowd(crowd, s.agents);        // or push_back Agents with build_path + make_motion_profile
+#pragma once
+
+#include "scene/crowd.hpp"
+#include "scene/scene.hpp"
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace vkskin::scene {
+
+struct LocomotionSpec {
+  uint32_t clip = 0;             // index into the model's clips
+  std::optional<double> speed;   // m/s in scene units; none: `auto` (needs feet)
+};
+
+struct CharacterSpec {
+  std::string name;
+  uint32_t model = 0;  // index into Scene::models
+  glm::dvec3 forward{0, 0, 1};
+  double scale = 1.0;
+  std::vector<LocomotionSpec> locomotion;
+  std::optional<uint32_t> idle;
+  std::vector<uint32_t> feet;  // skeleton joints
+};
+
+// Checks the spec against its model and completes it: forward with a horizontal part, scale > 0,
+// clip and joint indices in range, locomotion clips of duration > 0, `auto` speeds measured
+// (auto_root_speed), clips sorted by speed with distinct speeds, the height. Throws vkskin::Error
+// whose item is the field ("forward", "feet", "locomotion", "locomotion[1].speed", ...).
+Character make_character(const Scene& scene, const CharacterSpec& spec);
+
+// SPEC 12 W5: `count` agents of the built-in W1 character (model/w1.hpp; forward +z, scale 1) from
+// crowd {seed 1, area 200 x 200, 6-point Catmull-Rom paths, cruise 0.8-3.5 m/s; the crowd
+// defaults: sine ramps of 1 s, stop}, locomotion over the W1 clip listed twice at 1.2 and 3.0 m/s,
+// camera eye (0, 40, -120) looking at the origin, fov 40 degrees, 30 fps.
+Scene make_w5_scene(size_t count = 10000);
+
+}  // namespace vkskin::scene
