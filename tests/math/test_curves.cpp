@@ -367,3 +367,36 @@ TEST(ArcLength, CircleAtExponentialSpeedMatchesItsClosedForm) {
 
 }  // namespace
 }  // namespace vkskin
+
+// Cubic Bezier segments and the 8-point Gauss-Legendre rule (used by src/scene's paths).
+TEST(CubicBezier, DerivativesAgreeWithDifferencesAndTheEnds) {
+  const glm::dvec3 b0(0, 0, 0), b1(1, 2, 0), b2(3, -1, 1), b3(4, 0, 2);
+  EXPECT_EQ(vkskin::cubic_bezier(b0, b1, b2, b3, 0.0), b0);
+  EXPECT_EQ(vkskin::cubic_bezier(b0, b1, b2, b3, 1.0), b3);
+  // End tangents 3 (b1 - b0) and 3 (b3 - b2).
+  EXPECT_EQ(vkskin::cubic_bezier_derivative(b0, b1, b2, b3, 0.0), (b1 - b0) * 3.0);
+  EXPECT_EQ(vkskin::cubic_bezier_derivative(b0, b1, b2, b3, 1.0), (b3 - b2) * 3.0);
+  const double h = 1e-5;
+  for (double u : {0.1, 0.4, 0.77}) {
+    const glm::dvec3 d1 = (vkskin::cubic_bezier(b0, b1, b2, b3, u + h) - vkskin::cubic_bezier(b0, b1, b2, b3, u - h)) / (2 * h);
+    EXPECT_LT(glm::length(d1 - vkskin::cubic_bezier_derivative(b0, b1, b2, b3, u)), 1e-8);
+    const glm::dvec3 d2 = (vkskin::cubic_bezier_derivative(b0, b1, b2, b3, u + h) -
+                           vkskin::cubic_bezier_derivative(b0, b1, b2, b3, u - h)) / (2 * h);
+    EXPECT_LT(glm::length(d2 - vkskin::cubic_bezier_second_derivative(b0, b1, b2, b3, u)), 1e-7);
+    const glm::dvec3 d3 = (vkskin::cubic_bezier_second_derivative(b0, b1, b2, b3, u + h) -
+                           vkskin::cubic_bezier_second_derivative(b0, b1, b2, b3, u - h)) / (2 * h);
+    EXPECT_LT(glm::length(d3 - vkskin::cubic_bezier_third_derivative<glm::dvec3, double>(b0, b1, b2, b3)), 1e-6);
+  }
+}
+
+TEST(GaussLegendre8, ExactUpToDegree15) {
+  // integral_{-1}^{2} x^k dx = (2^(k+1) - (-1)^(k+1)) / (k + 1).
+  for (int k = 0; k <= 15; ++k) {
+    const double got = vkskin::gauss_legendre_8([k](double x) { return std::pow(x, k); }, -1.0, 2.0);
+    const double want = (std::pow(2.0, k + 1) - std::pow(-1.0, k + 1)) / (k + 1);
+    EXPECT_NEAR(got, want, 1e-12 * std::max(1.0, std::abs(want))) << k;
+  }
+  // Degree 16 is not exact any more: the rule really has 8 points.
+  const double x16 = vkskin::gauss_legendre_8([](double x) { return std::pow(x, 16); }, -1.0, 1.0);
+  EXPECT_GT(std::abs(x16 - 2.0 / 17.0), 1e-6);
+}
