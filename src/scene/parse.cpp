@@ -226,8 +226,15 @@ Scene parse_scene(std::string_view text, const std::string& file_name, const std
       r.fail("agents", std::to_string(agents->size()) + " agents, more than the limit of " + std::to_string(kMaxAgents));
     }
     scene.agents.reserve(agents->size());
+    // SPEC 8: what the paths hold is bounded by the file's size, as the JSON document is.
+    const size_t budget = 16 * text.size() + (size_t(64) << 20);
+    size_t held = 0;
     for (size_t i = 0; i < agents->size(); ++i) {
       scene.agents.push_back(parse_agent(r, (*agents)[i], indexed("agents", i), scene, masks));
+      held += sizeof(Agent) + path_bytes(scene.agents.back().path);
+      if (held > budget) {
+        r.fail(indexed("agents", i) + ".path", "the scene's paths need more than 16 x the file's size + 64 MiB of memory");
+      }
     }
   }
   scene.crowd_first = scene.agents.size();
@@ -237,6 +244,10 @@ Scene parse_scene(std::string_view text, const std::string& file_name, const std
       r.fail("crowd.count", std::to_string(scene.agents.size()) + " agents plus a crowd of " +
                                 std::to_string(scene.crowd->count) + " is more than the limit of " +
                                 std::to_string(kMaxAgents) + " agents");
+    }
+    if (scene.crowd->count * scene.crowd->path_points > kMaxCrowdPoints) {
+      r.fail("crowd", "count x path_points = " + std::to_string(scene.crowd->count * scene.crowd->path_points) +
+                          " path points, more than the limit of " + std::to_string(kMaxCrowdPoints));
     }
     try {
       generate_crowd(*scene.crowd, scene.agents);

@@ -213,6 +213,13 @@ Path build_path(PathSpec spec) {
   return path;
 }
 
+size_t path_bytes(const Path& path) {
+  return path.spec.points.capacity() * sizeof(glm::dvec3) + path.segments.capacity() * sizeof(BezierSegment) +
+         (path.piece_segment.capacity() + path.segment_first_piece.capacity()) * sizeof(uint32_t) +
+         (path.piece_u0.capacity() + path.piece_u1.capacity() + path.piece_end_length.capacity()) * sizeof(double) +
+         (path.still_forward.capacity() + path.still_backward.capacity()) * sizeof(glm::dvec2);
+}
+
 PathLocation locate(const Path& path, double distance) {
   const size_t pieces = path.piece_end_length.size();
   if (!(distance > 0.0)) return {0, 0.0};

@@ -69,6 +69,9 @@ struct PathLocation {
   double u = 0.0;
 };
 
+// Heap bytes the path holds (its vectors' capacities), for the parser's memory bound.
+size_t path_bytes(const Path& path);
+
 // u(d), d clamped to [0, length]. O(log pieces) + a few Newton steps; no allocation.
 PathLocation locate(const Path& path, double distance);
 // length(0, location): the inverse of locate() (used by the tests and the accuracy check).

@@ -34,6 +34,7 @@ namespace vkskin::scene {
 // Bounds that keep a scene's memory and the per-frame work proportional to the file.
 inline constexpr size_t kMaxAgents = 100000;  // explicit agents + crowd (about 3.5 KB each with a 6-point path)
 inline constexpr size_t kMaxCrowdPathPoints = 1024;
+inline constexpr size_t kMaxCrowdPoints = size_t(1) << 20;  // count x path_points (~600 B of table each)
 inline constexpr size_t kMaxAgentLayers = kMaxLayers - 2;  // 2 slots are the locomotion blend
 inline constexpr uint64_t kMaxSceneFileBytes = 64ull << 20;
 
