@@ -132,10 +132,10 @@ Agent parse_agent(const Reader& r, const json& v, const std::string& where, Scen
   }
   if (const json* e = Reader::find(v, "end")) a.end = EndMode(r.choice(*e, member(where, "end"), kEndNames));
   const std::string pw = member(where, "path");
+  PathSpec spec = parse_path(r, r.require(v, where, "path"), pw);
   try {
-    a.path = build_path(parse_path(r, r.require(v, where, "path"), pw));
+    a.path = build_path(std::move(spec));
   } catch (const Error& e) {
-    if (e.item().rfind(r.file, 0) == 0) throw;  // already in the file's form
     rethrow_at(r, pw, e);
   }
   a.speed = parse_speed(r, r.require(v, where, "speed"), member(where, "speed"));
