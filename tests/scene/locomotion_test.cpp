@@ -52,6 +52,8 @@ TEST(SceneLocomotion, PhaseRateIsOneOverDurationAtEachClipsSpeed) {
   // The recurrence wraps into [0, 1).
   EXPECT_NEAR(step_phase(s, 0.9, 0.5, 1.0), std::fmod(0.9 + 0.5 / 0.7, 1.0), 1e-15);
   EXPECT_EQ(step_phase(s, 0.25, 0.7, 1.0), 0.25);  // exactly one cycle
+  // frac of a sum just below an integer would round to 1.0: the phase stays in [0, 1).
+  EXPECT_EQ(step_phase(s, -1e-20, 1.0, 0.0), 0.0);
 }
 
 const char* kFoxScene = R"({ "format": "vkskin-scene/1", "fps": 30,
@@ -64,7 +66,7 @@ const char* kFoxScene = R"({ "format": "vkskin-scene/1", "fps": 30,
     { "character": "fox", "end": "loop",
       "path": { "type": "polyline", "points": [[0, 0, 0], [100, 0, 0]] },
       "speed": { "cruise": 1.0 },
-      "layers": [ { "clip": "Survey", "weight": 0.5 } ] },
+      "layers": [ { "clip": "Survey", "weight": 0.5, "speed": 0.5 } ] },
     { "character": "fox", "phase": 0.6,
       "path": { "type": "catmull-rom", "points": [[0, 0, 0], [3, 0, 1], [5, 0, -2]] },
       "speed": { "cruise": 1.7, "ease_in": 1.0, "ease_out": 1.0, "ramp": "sine" } },
@@ -112,11 +114,12 @@ TEST(SceneLocomotion, NormalAgentLayerEndsAtWOverOnePlusW) {
   ASSERT_EQ(stack.layers.size(), 3u);
   EXPECT_EQ(stack.layers[0].clip, 1u);  // Walk at phase * duration
   EXPECT_DOUBLE_EQ(stack.layers[0].time, f.phase * fox.clips[1].duration);
-  EXPECT_EQ(stack.layers[2].clip, 0u);  // Survey at scene time
+  EXPECT_EQ(stack.layers[2].clip, 0u);  // Survey at scene time x its speed
   EXPECT_DOUBLE_EQ(stack.layers[2].time, 1.5);
+  EXPECT_DOUBLE_EQ(stack.layers[2].speed, 0.5);
   const cpu::LocalPose got = cpu::sample_layer_stack(fox.skeleton, fox.clips, s.characters[0].masks, stack);
   const cpu::LocalPose walk = cpu::sample_clip(fox.skeleton, &fox.clips[1], stack.layers[0].time, WrapMode::Loop);
-  const cpu::LocalPose survey = cpu::sample_clip(fox.skeleton, &fox.clips[0], 1.5, WrapMode::Clamp);
+  const cpu::LocalPose survey = cpu::sample_clip(fox.skeleton, &fox.clips[0], 0.75, WrapMode::Clamp);
   // w = 0.5: Walk ends at 1 / 1.5, Survey at 0.5 / 1.5 = 1/3.
   for (size_t j = 0; j < fox.skeleton.joint_count(); ++j) {
     const glm::dvec3 want = walk.translation[j] * (2.0 / 3.0) + survey.translation[j] * (1.0 / 3.0);
@@ -195,6 +198,29 @@ TEST(SceneLocomotion, AutoSpeedCountsOnlyPlantedSteps) {
   const double tl = double(0.5001f);
   const double expect = (1.0 - (0.501 - tl) / (1.0 - tl)) / (501 * 0.001);
   EXPECT_NEAR(auto_root_speed(r.skeleton, r.clip, feet, {0, 0, 1}, 2.0, 1.0), expect, 1e-9);
+}
+
+TEST(SceneLocomotion, AutoSpeedPlantsEachFootAgainstItsOwnLowest) {
+  // Foot 0 rises from y = 0 to 4 in place; foot 1 stays at y = 3 sliding back 1 unit per second.
+  // Height 10.5 (rest origins 0 .. 10.5): tolerance 0.21. Steps 0..52 (4t <= 0.21) foot 0 is the
+  // lowest and planted, moving 0; from t = 0.75 on (a tie at 0.75 goes to foot 0, not planted)
+  // foot 1 is the lowest and planted at its own lowest 3: steps 751..999 add 0.001 each.
+  Skeleton sk;
+  sk.names = {"root", "foot0", "foot1"};
+  sk.parents = {-1, 0, 0};
+  sk.rest = {Transform{}, Transform{}, Transform{{0, 10.5f, 0}, glm::quat(1, 0, 0, 0), glm::vec3(1)}};
+  validate_skeleton(sk);
+  Clip clip;
+  clip.name = "TwoFeet";
+  clip.joints.resize(3);
+  clip.joints[1].translation.times = KeyArray<float>(std::vector<float>{0.0f, 1.0f});
+  clip.joints[1].translation.values = KeyArray<glm::vec3>(std::vector<glm::vec3>{{0, 0, 0}, {0, 4, 0}});
+  clip.joints[2].translation.times = KeyArray<float>(std::vector<float>{0.0f, 1.0f});
+  clip.joints[2].translation.values = KeyArray<glm::vec3>(std::vector<glm::vec3>{{0, 3, 0.5f}, {0, 3, -0.5f}});
+  validate_clip(clip, sk);
+  ASSERT_DOUBLE_EQ(character_height(sk), 10.5);
+  const uint32_t feet[] = {1, 2};
+  EXPECT_NEAR(auto_root_speed(sk, clip, feet, {0, 0, 1}, 10.5, 1.0), 0.249 / (302 * 0.001), 1e-9);
 }
 
 TEST(SceneLocomotion, AutoSpeedWithoutAPlantedStepNamesTheClip) {

@@ -330,11 +330,11 @@ TEST(SceneParse, EveryTruncationIsAnError) {
 namespace {
 
 TEST(SceneParse, PathMemoryIsBoundedByTheFile) {
-  // Crowd: count x path_points at most 2^20 (100,000 x 1,024 would be 100 M points).
+  // Crowd: count x path_points at most 2^20 (1,100 x 1,000 is 1.1 M points).
   const std::string crowd = R"({ "format": "vkskin-scene/1", "fps": 30,
     "characters": { "fox": { "model": "Fox.glb", "locomotion": [ {"clip": "Walk", "speed": 1.0} ] } },
-    "crowd": { "character": "fox", "count": 100000, "seed": 7, "area": [200, 100], "path_points": 1024, "cruise": [1, 2] } })";
-  EXPECT_EQ(parse_error(crowd), "test.json: crowd: count x path_points = 102400000 path points, more than the limit of 1048576");
+    "crowd": { "character": "fox", "count": 1100, "seed": 7, "area": [200, 100], "path_points": 1000, "cruise": [1, 2] } })";
+  EXPECT_EQ(parse_error(crowd), "test.json: crowd: count x path_points = 1100000 path points, more than the limit of 1048576");
   // The tables of explicit paths count against 16 x the file + 64 MiB: a path's table is far
   // larger than its text for a curve, so a file of nothing but short curved paths is refused.
   Path p = build_path({PathType::CatmullRom, {{0, 0, 0}, {30, 0, 1}, {0, 0, 7}, {9, 0, -40}}, false});
