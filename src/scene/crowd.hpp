@@ -5,7 +5,10 @@
 // is the top 53 bits of a draw times 2^-53. Agent by agent, in order, the draws are: phase, then
 // cruise = lo + (hi - lo) u, then for each of the path_points points x = (u - 1/2) w, then
 // z = (u - 1/2) d (y = 0). Every crowd agent starts at time 0 with the crowd's path type, ramp,
-// ease times and end mode.
+// ease times and end mode. In a file, besides SPEC 10's fields, `crowd` takes `path_type`
+// ("catmull-rom" (default) or "polyline", open paths), `ease_in` / `ease_out` (default 1 s),
+// `ramp` (default "sine") and `end` (default "stop"); count x path_points is at most
+// kMaxCrowdPoints.
 #pragma once
 
 #include "scene/scene.hpp"
