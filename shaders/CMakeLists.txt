@@ -1,6 +1,9 @@
 # Compute shaders: GLSL 4.50 compiled to SPIR-V (Vulkan 1.2) at build time and embedded as
 # uint32_t arrays in the library target vkskin_shaders (no shader files at run time).
 set(VKSKIN_SHADERS sample pose compose compose_levels skin_matrices skin baseline_skin loop_probe)
+# The snapshot renderer's shaders (src/render): FILE.STAGE is embedded as FILE_STAGE.
+list(APPEND VKSKIN_SHADERS render_bounds)
+set(VKSKIN_GRAPHICS_SHADERS render.vert render.frag grid.vert grid.frag)
 set(spv_dir "${CMAKE_CURRENT_BINARY_DIR}/spv")
 set(gen_dir "${CMAKE_CURRENT_BINARY_DIR}/include/shaders")
 # glslangValidator 12 exits 0 when it cannot write -o, so the folder must exist first and each
@@ -22,6 +25,23 @@ foreach(name ${VKSKIN_SHADERS})
     COMMENT "glslangValidator ${name}.comp"
     VERBATIM)
   list(APPEND spv_files "${spv}")
+endforeach()
+
+foreach(file ${VKSKIN_GRAPHICS_SHADERS})
+  string(REPLACE "." "_" name "${file}")
+  set(src "${CMAKE_CURRENT_SOURCE_DIR}/${file}")
+  set(spv "${spv_dir}/${name}.spv")
+  add_custom_command(
+    OUTPUT "${spv}"
+    COMMAND ${CMAKE_COMMAND} -E make_directory "${spv_dir}"
+    COMMAND ${CMAKE_COMMAND} -E rm -f "${spv}"
+    COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 -I${CMAKE_CURRENT_SOURCE_DIR} -o "${spv}" "${src}"
+    COMMAND ${CMAKE_COMMAND} -DSPV=${spv} -P "${CMAKE_CURRENT_SOURCE_DIR}/check_spirv.cmake"
+    DEPENDS "${src}" ${shader_includes} "${CMAKE_CURRENT_SOURCE_DIR}/check_spirv.cmake"
+    COMMENT "glslangValidator ${file}"
+    VERBATIM)
+  list(APPEND spv_files "${spv}")
+  list(APPEND VKSKIN_SHADERS "${name}")
 endforeach()
 
 add_custom_command(

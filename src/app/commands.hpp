@@ -71,4 +71,25 @@ struct BenchArgs {
 };
 int run_bench(const BenchArgs& args);
 
+// --camera ex,ey,ez:tx,ty,tz: six strict decimal numbers; eye == target is an error.
+struct CameraText {
+  double eye[3], target[3];
+};
+CameraText parse_camera(const std::string& text);
+
+struct SnapshotArgs {
+  std::string file;
+  std::optional<std::string> clip;
+  double time = 0.0;
+  uint32_t width = 1280, height = 720;
+  std::optional<CameraText> camera;  // none: framing every instance
+  std::optional<std::string> out;     // none: <file stem>.png in the current folder
+  bool dual_quaternion = false;
+  bool grid = true;  // --no-grid clears it
+  DeviceArgs device;
+};
+int run_snapshot(const SnapshotArgs& args);
+// --size WxH: two decimal integers >= 1 (the device's limit is checked by the renderer).
+void parse_size(const std::string& text, uint32_t& width, uint32_t& height);
+
 }  // namespace vkskin::app

@@ -22,6 +22,7 @@ namespace {
 // Numbers arrive as text and are read by app/parse.hpp: CLI11's conversions are lenient.
 struct NumberTexts {
   std::optional<std::string> time, instances, frames, check, bench_frames, warmup;
+  std::optional<std::string> snapshot_time, snapshot_size, snapshot_camera;
 };
 
 void add_device_options(CLI::App* cmd, DeviceArgs& device) {
@@ -108,10 +109,23 @@ int run(int argc, char** argv) {
   bench_cmd->add_flag("--cold-start-child", bench.cold_start_child)->group("");
   add_device_options(bench_cmd, bench.device);
 
-  const std::set<std::string> commands = {"info", "eval", "crowd", "conform", "bench"};
+  SnapshotArgs snapshot;
+  bool snapshot_no_grid = false;
+  CLI::App* snapshot_cmd = app.add_subcommand("snapshot", "Draw one pose of a model to a PNG (SPEC section 11)");
+  snapshot_cmd->add_option("FILE", snapshot.file, "glTF (.gltf/.glb) file with a skinned mesh")->required();
+  snapshot_cmd->add_option("--clip", snapshot.clip, "Animation index or name (default 0)");
+  snapshot_cmd->add_option("--time", numbers.snapshot_time, "Time in seconds (clamped to the clip; default 0)")->allow_extra_args(false);
+  snapshot_cmd->add_option("--size", numbers.snapshot_size, "Picture size WIDTHxHEIGHT (default 1280x720)");
+  snapshot_cmd->add_option("--camera", numbers.snapshot_camera, "Camera ex,ey,ez:tx,ty,tz (default: frames every instance)");
+  snapshot_cmd->add_option("--out", snapshot.out, "PNG file to write (default: FILE's stem + .png here)");
+  snapshot_cmd->add_flag("--dqs", snapshot.dual_quaternion, "Dual quaternion skinning instead of linear blend");
+  snapshot_cmd->add_flag("--no-grid", snapshot_no_grid, "Leave out the ground grid");
+  add_device_options(snapshot_cmd, snapshot.device);
+
+  const std::set<std::string> commands = {"info", "eval", "crowd", "conform", "bench", "snapshot"};
   if (argc > 1 && argv[1][0] != '-' && commands.count(argv[1]) == 0) {
     return report_error(std::string("command line: '") + vkskin::printable(argv[1]) +
-                        "': unknown command (info, eval, crowd, conform, bench; see --help)");
+                        "': unknown command (info, eval, crowd, conform, bench, snapshot; see --help)");
   }
   try {
     app.parse(argc, argv);
@@ -138,11 +152,16 @@ int run(int argc, char** argv) {
   if (numbers.check) crowd.check_instances = uint32_t(parse_count(*numbers.check, "--check", 0, 1u << 22));
   if (numbers.bench_frames) bench.frames = uint32_t(parse_count(*numbers.bench_frames, "--frames", 1, 10000));
   if (numbers.warmup) bench.warmup = uint32_t(parse_count(*numbers.warmup, "--warmup", 0, 10000));
-  for (const DeviceArgs* d : {&eval.device, &crowd.device, &conform.device, &bench.device}) check_device(*d);
+  if (numbers.snapshot_time) snapshot.time = parse_time(*numbers.snapshot_time, "--time");
+  if (numbers.snapshot_size) parse_size(*numbers.snapshot_size, snapshot.width, snapshot.height);
+  if (numbers.snapshot_camera) snapshot.camera = parse_camera(*numbers.snapshot_camera);
+  snapshot.grid = !snapshot_no_grid;
+  for (const DeviceArgs* d : {&eval.device, &crowd.device, &conform.device, &bench.device, &snapshot.device}) check_device(*d);
   check_file_given(info_cmd, info.file);
   check_file_given(eval_cmd, eval.file);
   check_file_given(crowd_cmd, crowd.file);
   check_file_given(conform_cmd, conform.file);
+  check_file_given(snapshot_cmd, snapshot.file);
 
   int status = kExitError;
   if (info_cmd->parsed()) status = run_info(info);
@@ -150,6 +169,7 @@ int run(int argc, char** argv) {
   if (crowd_cmd->parsed()) status = run_crowd(crowd);
   if (conform_cmd->parsed()) status = run_conform(conform);
   if (bench_cmd->parsed()) status = run_bench(bench);
+  if (snapshot_cmd->parsed()) status = run_snapshot(snapshot);
   // A command that printed its result but could not deliver it failed (full disk, closed pipe).
   if (status == 0) close_stdout();
   return status;

@@ -339,6 +339,21 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
     mesh.tangents.resize(count);
     for (size_t v = 0; v < count; ++v) mesh.tangents[v] = glm::vec4(d.at(v, 0), d.at(v, 1), d.at(v, 2), d.at(v, 3));
   }
+  // Indices (drawn by the renderer as a triangle list): Draco's from the bitstream, else the accessor.
+  if (prim.has_draco) {
+    mesh.indices = std::move(draco.indices);
+  } else if (prim.indices >= 0) {
+    const AccessorRule indices_rule{{Type::Scalar}, false, {}, {kUByte, kUShort, kUInt}};
+    const AccessorData d = acc_.read(prim.indices, item + " indices", indices_rule);
+    mesh.indices.resize(d.count);
+    for (size_t i = 0; i < d.count; ++i) mesh.indices[i] = uint32_t(d.at(i, 0));
+  }
+  for (size_t i = 0; i < mesh.indices.size(); ++i) {
+    if (mesh.indices[i] >= count) {
+      fail(item, "index " + std::to_string(i) + " is vertex " + std::to_string(mesh.indices[i]) + ", POSITION has " +
+                     std::to_string(count));
+    }
+  }
   if (prim.has_targets) warn(item, "morph targets are unsupported; the mesh is skinned without them");
   mesh.influences_per_vertex = uint32_t(slots);
   mesh.joint_indices.assign(count * slots, 0);

@@ -37,6 +37,12 @@ MeshValidation validate_mesh(SkinnedMesh& mesh, size_t skeleton_joint_count) {
     throw Error(item, "influence arrays hold " + std::to_string(mesh.joint_indices.size()) + " joints and " +
                           std::to_string(mesh.weights.size()) + " weights, expected " + std::to_string(n * k));
   }
+  for (size_t i = 0; i < mesh.indices.size(); ++i) {
+    if (mesh.indices[i] >= n) {
+      throw Error(item + ": index " + std::to_string(i), "vertex " + std::to_string(mesh.indices[i]) +
+                                                             " out of range [0, " + std::to_string(n) + ")");
+    }
+  }
   if (mesh.inverse_bind.empty()) mesh.inverse_bind.assign(mesh.skin_joints.size(), glm::mat4(1.0f));
   if (mesh.inverse_bind.size() != mesh.skin_joints.size()) {
     throw Error(item, std::to_string(mesh.inverse_bind.size()) + " inverse bind matrices for " +

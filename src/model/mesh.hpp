@@ -14,6 +14,9 @@ struct SkinnedMesh {
   std::vector<glm::vec3> positions;
   std::vector<glm::vec3> normals;   // empty, or one per vertex
   std::vector<glm::vec4> tangents;  // empty, or one per vertex (w = handedness)
+  // Triangle list, 3 per triangle, each < vertex_count(); empty: vertices 3 by 3 (glTF's rule for
+  // a primitive without indices). Only the renderer (src/render) reads them; skinning ignores them.
+  std::vector<uint32_t> indices;
 
   // influences_per_vertex slots per vertex, vertex-major. joint_indices index skin_joints.
   // Unused slots have weight 0.
