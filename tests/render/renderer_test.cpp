@@ -1,0 +1,316 @@
+// The snapshot renderer against independent expectations: the picture of the GPU-skinned
+// vertices against the picture of the CPU reference's vertices drawn by the same pipeline, the
+// drawn area against the projection of the reference vertices, same input -> same bytes, the
+// request checks. Every test runs with the validation layer and fails on any message.
+#include "gpu/test_util.hpp"
+
+#include "cpu/reference.hpp"
+#include "io/asset.hpp"
+#include "render/png.hpp"
+#include "render/renderer.hpp"
+#include "vk/buffer.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+namespace vkskin {
+namespace {
+
+struct Posed {
+  io::Asset asset;
+  std::vector<gpu::Instance> instances;
+  std::vector<cpu::SkinnedVertices> reference;  // per mesh, CPU reference at the same time
+};
+
+class RenderTest : public test::GpuTest {
+ protected:
+  Posed pose_model(const std::string& name, size_t clip, double time) {
+    Posed p;
+    p.asset = io::load_model(std::string(VKSKIN_MODELS_DIR) + "/" + name);
+    gpu::Evaluator& ev = make_evaluator();
+    const uint32_t skeleton = ev.add_skeleton(p.asset.skeleton);
+    const uint32_t clip_id = ev.add_clip(skeleton, p.asset.clips[clip]);
+    const float t = float(time);
+    const cpu::LocalPose local = cpu::sample_clip(p.asset.skeleton, &p.asset.clips[clip], double(t), WrapMode::Clamp);
+    const std::vector<glm::dmat4> world = cpu::compose(p.asset.skeleton, local);
+    for (const SkinnedMesh& mesh : p.asset.meshes) {
+      gpu::Instance instance;
+      instance.skeleton = skeleton;
+      instance.clip = clip_id;
+      instance.mesh = ev.add_mesh(skeleton, mesh);
+      instance.time = t;
+      p.instances.push_back(instance);
+      p.reference.push_back(cpu::skin_linear_blend(mesh, cpu::skinning_matrices(mesh, world)));
+    }
+    const gpu::Status status = ev.evaluate(p.instances);
+    EXPECT_TRUE(status.ok()) << gpu::describe(status);
+    return p;
+  }
+
+  // DrawItems over the evaluator's output of the last frame.
+  std::vector<render::DrawItem> gpu_items(const Posed& p, render::Renderer& renderer) {
+    std::vector<render::DrawItem> items;
+    for (size_t i = 0; i < p.instances.size(); ++i) {
+      render::DrawItem item;
+      item.mesh = renderer.add_mesh(p.asset.meshes[i]);
+      item.vertices = evaluator->vertex_range(uint32_t(i));
+      item.has_normals = !p.asset.meshes[i].normals.empty();
+      items.push_back(item);
+    }
+    return items;
+  }
+
+  // The CPU reference's vertices in the evaluator's layout, in buffers of their own.
+  std::vector<render::DrawItem> cpu_items(const Posed& p, const std::vector<render::DrawItem>& like) {
+    std::vector<render::DrawItem> items = like;
+    for (size_t i = 0; i < p.reference.size(); ++i) {
+      const cpu::SkinnedVertices& r = p.reference[i];
+      const bool normals = !r.normals.empty();
+      const uint32_t stride4 = normals ? 2 : 1;
+      std::vector<glm::vec4> data(r.positions.size() * stride4);
+      for (size_t v = 0; v < r.positions.size(); ++v) {
+        data[v * stride4] = glm::vec4(glm::vec3(r.positions[v]), 1.0f);
+        if (normals) data[v * stride4 + 1] = glm::vec4(glm::vec3(r.normals[v]), 0.0f);
+      }
+      cpu_buffers.emplace_back(*ctx, data.size() * sizeof(glm::vec4),
+                               VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT |
+                                   VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                               vk::MemoryUse::DeviceLocal);
+      vk::upload(*ctx, cpu_buffers.back(), 0, data.data(), data.size() * sizeof(glm::vec4));
+      items[i].vertices = {cpu_buffers.back().get(), 0, data.size() * sizeof(glm::vec4), stride4 * 16,
+                           uint32_t(r.positions.size())};
+    }
+    return items;
+  }
+
+  void TearDown() override {
+    cpu_buffers.clear();
+    GpuTest::TearDown();
+  }
+
+  std::vector<vk::Buffer> cpu_buffers;
+};
+
+struct PixelBox {
+  int x0 = INT32_MAX, y0 = INT32_MAX, x1 = -1, y1 = -1;  // inclusive
+};
+
+// Pixels that differ from the clear colour (first pixel; the grid is off).
+PixelBox drawn_box(const render::Picture& p) {
+  PixelBox b;
+  const uint8_t* bg = p.rgba.data();
+  for (uint32_t y = 0; y < p.height; ++y) {
+    for (uint32_t x = 0; x < p.width; ++x) {
+      const uint8_t* px = &p.rgba[(size_t(y) * p.width + x) * 4];
+      if (std::equal(px, px + 4, bg)) continue;
+      b.x0 = std::min(b.x0, int(x));
+      b.y0 = std::min(b.y0, int(y));
+      b.x1 = std::max(b.x1, int(x));
+      b.y1 = std::max(b.y1, int(y));
+    }
+  }
+  return b;
+}
+
+size_t differing_pixels(const render::Picture& a, const render::Picture& b, int threshold) {
+  size_t n = 0;
+  for (size_t i = 0; i < a.rgba.size(); i += 4) {
+    for (int c = 0; c < 3; ++c) {
+      if (std::abs(int(a.rgba[i + c]) - int(b.rgba[i + c])) > threshold) {
+        ++n;
+        break;
+      }
+    }
+  }
+  return n;
+}
+
+TEST_F(RenderTest, GpuPictureEqualsCpuReferencePicture) {
+  const Posed p = pose_model("CesiumMan.glb", 0, 0.7);
+  render::Renderer renderer(*ctx);
+  const std::vector<render::DrawItem> gpu = gpu_items(p, renderer);
+  const std::vector<render::DrawItem> cpu = cpu_items(p, gpu);
+  render::SnapshotRequest request;
+  request.width = 640;
+  request.height = 360;
+  request.items = gpu;
+  const render::Picture from_gpu = renderer.render(request);
+  request.items = cpu;
+  request.camera = from_gpu.camera;  // the same view: framing from float bounds could move by 1 ulp
+  const render::Picture from_cpu = renderer.render(request);
+  // Positions agree to ~1e-7 of the model size, so only pixels on silhouette and facet edges may
+  // flip; interior pixels are equal within the lighting's rounding.
+  const PixelBox box = drawn_box(from_gpu);
+  const size_t drawn = size_t(box.x1 - box.x0 + 1) * size_t(box.y1 - box.y0 + 1);
+  const size_t diff = differing_pixels(from_gpu, from_cpu, 2);
+  std::printf("pixels differing by more than 2/255: %zu of %zu in the model's box\n", diff, drawn);
+  EXPECT_LE(diff, 40u);
+  EXPECT_GT(drawn, 10000u);  // the model is really in the picture
+}
+
+TEST_F(RenderTest, DrawnAreaMatchesProjectedReferenceBounds) {
+  for (const auto& [model, clip, time] : {std::tuple{"CesiumMan.glb", size_t(0), 0.3}, std::tuple{"Fox.glb", size_t(2), 0.4}}) {
+    SCOPED_TRACE(model);
+    const Posed p = pose_model(model, clip, time);
+    render::Renderer renderer(*ctx);
+    const std::vector<render::DrawItem> items = gpu_items(p, renderer);
+    render::SnapshotRequest request;
+    request.width = 800;
+    request.height = 450;
+    request.items = items;
+    request.grid = false;
+    const render::Picture pic = renderer.render(request);
+    // Expected: the 2D box of every reference vertex projected with the picture's matrix.
+    float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
+    glm::dvec3 lo(1e30), hi(-1e30);
+    for (const cpu::SkinnedVertices& r : p.reference) {
+      for (const glm::dvec3& v : r.positions) {
+        const glm::vec3 px = render::project_to_pixel(pic.view_proj, pic.width, pic.height, glm::vec3(v));
+        ASSERT_GT(px.z, 0.0f);
+        x0 = std::min(x0, px.x), y0 = std::min(y0, px.y), x1 = std::max(x1, px.x), y1 = std::max(y1, px.y);
+        lo = glm::min(lo, v), hi = glm::max(hi, v);
+      }
+    }
+    const PixelBox box = drawn_box(pic);
+    std::printf("%s: drawn x %d..%d y %d..%d, projected x %.1f..%.1f y %.1f..%.1f\n", model, box.x0, box.x1, box.y0,
+                box.y1, x0, x1, y0, y1);
+    EXPECT_NEAR(box.x0, x0, 2.0);
+    EXPECT_NEAR(box.x1 + 1, x1, 2.0);
+    EXPECT_NEAR(box.y0, y0, 2.0);
+    EXPECT_NEAR(box.y1 + 1, y1, 2.0);
+    // The device-side bounds are the reference's bounds (float rounding only).
+    const double tol = 1e-5 * glm::length(hi - lo);
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_NEAR(pic.bounds.min[c], lo[c], tol);
+      EXPECT_NEAR(pic.bounds.max[c], hi[c], tol);
+    }
+    // The default camera frames everything: the box lies inside the picture.
+    EXPECT_GE(box.x0, 1);
+    EXPECT_GE(box.y0, 1);
+    EXPECT_LE(box.x1, int(pic.width) - 2);
+    EXPECT_LE(box.y1, int(pic.height) - 2);
+  }
+}
+
+TEST_F(RenderTest, RowZeroIsTheTop) {
+  // A camera level with the model's middle: the head (largest world y) lands in the top rows.
+  const Posed p = pose_model("CesiumMan.glb", 0, 0.0);
+  render::Renderer renderer(*ctx);
+  const std::vector<render::DrawItem> items = gpu_items(p, renderer);
+  render::SnapshotRequest request;
+  request.width = 320;
+  request.height = 320;
+  request.items = items;
+  request.grid = false;
+  const render::Picture pic = renderer.render(request);
+  const glm::vec3 top = render::project_to_pixel(pic.view_proj, pic.width, pic.height,
+                                                 glm::vec3(pic.bounds.center().x, pic.bounds.max.y, pic.bounds.center().z));
+  const glm::vec3 bottom = render::project_to_pixel(pic.view_proj, pic.width, pic.height,
+                                                    glm::vec3(pic.bounds.center().x, pic.bounds.min.y, pic.bounds.center().z));
+  EXPECT_LT(top.y, bottom.y);
+  const PixelBox box = drawn_box(pic);
+  EXPECT_NEAR(box.y0, top.y, 0.1 * pic.height);
+}
+
+TEST_F(RenderTest, SameInputSameBytes) {
+  const Posed p = pose_model("Fox.glb", 1, 0.5);
+  render::Renderer renderer(*ctx);
+  const std::vector<render::DrawItem> items = gpu_items(p, renderer);
+  render::SnapshotRequest request;
+  request.items = items;
+  std::vector<double> ms;
+  std::string first;
+  for (int run = 0; run < 5; ++run) {
+    const render::Picture pic = renderer.render(request);
+    ms.push_back(pic.gpu_ms);
+    const std::string png = render::encode_png(pic.rgba, pic.width, pic.height);
+    if (run == 0) first = png;
+    EXPECT_EQ(png, first) << "run " << run;
+  }
+  // A second renderer (fresh targets and pipelines) gives the same bytes too.
+  render::Renderer other(*ctx);
+  const std::vector<render::DrawItem> again = gpu_items(p, other);
+  request.items = again;
+  const render::Picture pic = other.render(request);
+  EXPECT_EQ(render::encode_png(pic.rgba, pic.width, pic.height), first);
+  std::sort(ms.begin(), ms.end());
+  std::printf("1280x720 render (bounds + draw + readback), median of 5: %.1f ms, %u samples\n", ms[2], renderer.samples());
+}
+
+TEST_F(RenderTest, BadRequestsAreErrors) {
+  const Posed p = pose_model("CesiumMan.glb", 0, 0.0);
+  render::Renderer renderer(*ctx);
+  const std::vector<render::DrawItem> items = gpu_items(p, renderer);
+  const glm::uvec2 limit = render::max_picture_size(*ctx);
+  auto fails = [&](render::SnapshotRequest r, const std::string& what) {
+    try {
+      renderer.render(r);
+      ADD_FAILURE() << "no error for " << what;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  render::SnapshotRequest r;
+  r.items = items;
+  r.width = 0;
+  fails(r, "size 0x720");
+  r.width = limit.x + 1;
+  fails(r, "device's image limits");
+  r.width = 64;
+  r.height = limit.y + 1;
+  fails(r, "device's image limits");
+  r.height = 64;
+  r.camera = render::Camera{glm::vec3(1, 2, 3), glm::vec3(1, 2, 3), 40.0f};
+  fails(r, "eye is at the target");
+  r.camera = render::Camera{glm::vec3(NAN, 2, 3), glm::vec3(1, 2, 3), 40.0f};
+  fails(r, "finite");
+  r.camera.reset();
+  std::vector<render::DrawItem> bad = items;
+  bad[0].mesh = 99;
+  r.items = bad;
+  fails(r, "unknown mesh");
+  bad = items;
+  bad[0].vertices.count -= 1;
+  r.items = bad;
+  fails(r, "vertex count");
+  bad = items;
+  bad[0].vertices.stride = 20;
+  r.items = bad;
+  fails(r, "output layout");
+  r.items = {};
+  fails(r, "nothing to draw");
+}
+
+TEST(RenderCamera, FramingFitsTheBoundingSphere) {
+  render::Bounds b{glm::vec3(-1, 0, -2), glm::vec3(3, 2, 4)};
+  const render::Camera c = render::frame_bounds(b, 1280, 720, 40.0f);
+  EXPECT_EQ(c.target, b.center());
+  // Vertical half angle 20 degrees is the tighter one at 16:9: distance = r / sin(20 deg).
+  EXPECT_NEAR(glm::length(c.eye - c.target), b.radius() / std::sin(glm::radians(20.0)), 1e-4);
+  // Portrait: the horizontal half angle is the tighter one.
+  const render::Camera p = render::frame_bounds(b, 360, 720, 40.0f);
+  const double half_x = std::atan(std::tan(glm::radians(20.0)) * 0.5);
+  EXPECT_NEAR(glm::length(p.eye - p.target), b.radius() / std::sin(half_x), 1e-4);
+}
+
+TEST(RenderCamera, ViewProjectionMapsTargetToCentreAndUpToTop) {
+  const render::Camera c{glm::vec3(0, 1, 5), glm::vec3(0, 1, 0), 40.0f};
+  const glm::mat4 vp = render::view_projection(c, 200, 100, {0.1f, 100.0f});
+  const glm::vec3 centre = render::project_to_pixel(vp, 200, 100, c.target);
+  EXPECT_NEAR(centre.x, 100.0f, 1e-3);
+  EXPECT_NEAR(centre.y, 50.0f, 1e-3);
+  // A point tan(20 deg) * 5 above the target sits on the top edge.
+  const glm::vec3 top = render::project_to_pixel(vp, 200, 100, glm::vec3(0, 1 + 5 * std::tan(glm::radians(20.0f)), 0));
+  EXPECT_NEAR(top.y, 0.0f, 1e-3);
+  // +x is to the right for a camera on +z looking at -z.
+  EXPECT_GT(render::project_to_pixel(vp, 200, 100, glm::vec3(1, 1, 0)).x, 100.0f);
+  // Straight down works (up falls back off +Y) and stays finite.
+  const glm::mat4 down = render::view_projection({glm::vec3(0, 10, 0), glm::vec3(0), 40.0f}, 100, 100, {0.1f, 100.0f});
+  EXPECT_TRUE(std::isfinite(render::project_to_pixel(down, 100, 100, glm::vec3(1, 0, 1)).x));
+}
+
+}  // namespace
+}  // namespace vkskin
