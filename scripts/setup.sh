@@ -20,3 +20,18 @@ if ((${#missing[@]})); then
   $sudo_cmd apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq --no-install-recommends "${missing[@]}"
 fi
+
+# The Khronos glTF Validator (npm gltf-validator, pinned in tools/package.json + package-lock.json)
+# into tools/node_modules, for the bake tests. Node.js and npm from Debian only when missing.
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+if [ ! -f "$root/tools/node_modules/gltf-validator/package.json" ]; then
+  if ! command -v node >/dev/null 2>&1 || ! command -v npm >/dev/null 2>&1; then
+    echo "setup: installing nodejs npm"
+    sudo_cmd=""
+    [ "$(id -u)" -eq 0 ] || sudo_cmd="sudo"
+    $sudo_cmd apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -qq --no-install-recommends nodejs npm
+  fi
+  echo "setup: installing gltf-validator into tools/node_modules"
+  (cd "$root/tools" && npm ci --no-audit --no-fund --loglevel=error)
+fi

@@ -7,6 +7,7 @@ add_executable(vkskin_io_tests
   quantization_test.cpp
   interpolation_test.cpp
   compressed_import_test.cpp
+  gltf_writer_test.cpp
 )
 target_link_libraries(vkskin_io_tests PRIVATE vkskin_io vkskin_cpu GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(vkskin_io_tests PRIVATE
@@ -14,7 +15,8 @@ target_compile_definitions(vkskin_io_tests PRIVATE
   VKSKIN_SHARED_DIR="${VKSKIN_SHARED_DIR}"
   VKSKIN_ORACLE_DIR="${PROJECT_SOURCE_DIR}/data/oracle"
   VKSKIN_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/corpus"
-  VKSKIN_COMPRESSED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/compressed")
+  VKSKIN_COMPRESSED_DIR="${CMAKE_CURRENT_SOURCE_DIR}/compressed"
+  VKSKIN_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools")
 gtest_discover_tests(vkskin_io_tests PROPERTIES LABELS cpu)
 
 # The compressed-geometry decoders against tests/io/compressed; the libraries' encoders make the
