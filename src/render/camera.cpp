@@ -27,13 +27,26 @@ Camera frame_bounds(const Bounds& bounds, uint32_t width, uint32_t height, float
   camera.fov_y_deg = fov_y_deg;
   camera.target = bounds.center();
   const float radius = std::max(bounds.radius(), 1e-3f);
-  const float half_y = glm::radians(fov_y_deg) * 0.5f;
-  const float aspect = float(width) / float(height);
-  const float half_x = std::atan(std::tan(half_y) * aspect);
-  // A sphere of radius r fits a cone of half angle a at distance r / sin(a).
-  const float distance = radius / std::sin(std::min(half_y, half_x));
-  const glm::vec3 direction = glm::normalize(glm::vec3(0.55f, 0.35f, 1.0f));
-  camera.eye = camera.target + direction * distance;
+  const double tan_y = std::tan(glm::radians(double(fov_y_deg)) * 0.5);
+  const double tan_x = tan_y * double(width) / double(height);
+  const glm::dvec3 dir = glm::normalize(glm::dvec3(0.55, 0.35, 1.0));  // from the target to the eye
+  const glm::dvec3 right = glm::normalize(glm::cross(glm::dvec3(0, 1, 0), dir));
+  const glm::dvec3 up = glm::cross(dir, right);
+  // The nearest eye on the ray from which all 8 corners lie inside the frustum: a corner at
+  // offset o from the centre sits at depth d - o.dir and must have |o.right| <= tan_x * depth and
+  // |o.up| <= tan_y * depth. 4% margin on each side.
+  double distance = 0.0;
+  for (int i = 0; i < 8; ++i) {
+    const glm::dvec3 corner((i & 1) ? bounds.max.x : bounds.min.x, (i & 2) ? bounds.max.y : bounds.min.y,
+                            (i & 4) ? bounds.max.z : bounds.min.z);
+    const glm::dvec3 o = corner - glm::dvec3(camera.target);
+    const double along = glm::dot(o, dir);
+    distance = std::max(distance, along + std::abs(glm::dot(o, right)) / (0.92 * tan_x));
+    distance = std::max(distance, along + std::abs(glm::dot(o, up)) / (0.92 * tan_y));
+  }
+  // Never inside the box's sphere (the near plane and the grid's fade need some distance).
+  distance = std::max(distance, 1.05 * double(radius));
+  camera.eye = camera.target + glm::vec3(dir * distance);
   return camera;
 }
 

@@ -27,8 +27,8 @@ struct Camera {
 void validate_camera(const Camera& camera);
 
 // The default camera: looks at the box's centre from the front-right and a little above (the
-// glTF front is +Z), at the distance where the box's bounding sphere fits both the vertical and
-// the horizontal field of view.
+// glTF front is +Z), from the nearest point on that ray where all 8 corners of the box are inside
+// the field of view with a 4% margin (so every agent inside the box is in the picture).
 Camera frame_bounds(const Bounds& bounds, uint32_t width, uint32_t height, float fov_y_deg = 40.0f);
 
 // Near and far planes that hold `bounds` and the ground square (half side `ground_half`, centred

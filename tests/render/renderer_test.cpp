@@ -195,6 +195,75 @@ TEST_F(RenderTest, DrawnAreaMatchesProjectedReferenceBounds) {
   }
 }
 
+TEST_F(RenderTest, SeveralInstancesOfDifferentMeshes) {
+  // Two skeletons and meshes in one batch, each instance with its own world (a scene's agents):
+  // the second instance's vertices start at a non-zero offset of the evaluator's buffer.
+  const io::Asset man = io::load_model(std::string(VKSKIN_MODELS_DIR) + "/CesiumMan.glb");
+  const io::Asset fox = io::load_model(std::string(VKSKIN_MODELS_DIR) + "/Fox.glb");
+  gpu::Evaluator& ev = make_evaluator();
+  render::Renderer renderer(*ctx);
+  std::vector<gpu::Instance> instances;
+  std::vector<render::DrawItem> items;
+  std::vector<std::vector<glm::dvec3>> reference;
+  const io::Asset* models[] = {&man, &fox, &man};
+  const glm::mat4 worlds[] = {glm::translate(glm::mat4(1.0f), glm::vec3(-1.2f, 0.0f, 0.0f)),
+                              glm::scale(glm::translate(glm::mat4(1.0f), glm::vec3(1.0f, 0.0f, 0.5f)), glm::vec3(0.012f)),
+                              glm::rotate(glm::translate(glm::mat4(1.0f), glm::vec3(0.0f, 0.0f, -2.0f)), 1.0f, glm::vec3(0, 1, 0))};
+  const glm::vec3 colors[] = {{0.8f, 0.3f, 0.2f}, {0.2f, 0.6f, 0.3f}, {0.2f, 0.3f, 0.8f}};
+  for (int k = 0; k < 3; ++k) {
+    const io::Asset& a = *models[k];
+    const uint32_t sk = ev.add_skeleton(a.skeleton);
+    const uint32_t clip = ev.add_clip(sk, a.clips[0]);
+    gpu::Instance in;
+    in.skeleton = sk;
+    in.clip = clip;
+    in.mesh = ev.add_mesh(sk, a.meshes[0]);
+    in.time = 0.25f * float(k + 1);
+    in.world = worlds[k];
+    instances.push_back(in);
+    const cpu::LocalPose local = cpu::sample_clip(a.skeleton, &a.clips[0], double(in.time), WrapMode::Clamp);
+    const std::vector<glm::dmat4> world = cpu::compose(a.skeleton, local, glm::dmat4(worlds[k]));
+    reference.push_back(cpu::skin_linear_blend(a.meshes[0], cpu::skinning_matrices(a.meshes[0], world)).positions);
+    render::DrawItem item;
+    item.mesh = renderer.add_mesh(a.meshes[0]);
+    item.color = colors[k];
+    item.has_normals = !a.meshes[0].normals.empty();
+    items.push_back(item);
+  }
+  ASSERT_TRUE(ev.evaluate(instances).ok());
+  for (int k = 0; k < 3; ++k) items[size_t(k)].vertices = ev.vertex_range(uint32_t(k));
+  EXPECT_GT(items[1].vertices.offset, 0u);
+  render::SnapshotRequest request;
+  request.width = 900;
+  request.height = 500;
+  request.items = items;
+  request.grid = false;
+  const render::Picture pic = renderer.render(request);
+  float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
+  for (const auto& r : reference) {
+    for (const glm::dvec3& v : r) {
+      const glm::vec3 px = render::project_to_pixel(pic.view_proj, pic.width, pic.height, glm::vec3(v));
+      x0 = std::min(x0, px.x), y0 = std::min(y0, px.y), x1 = std::max(x1, px.x), y1 = std::max(y1, px.y);
+    }
+  }
+  const PixelBox box = drawn_box(pic);
+  EXPECT_NEAR(box.x0, x0, 2.0);
+  EXPECT_NEAR(box.x1 + 1, x1, 2.0);
+  EXPECT_NEAR(box.y0, y0, 2.0);
+  EXPECT_NEAR(box.y1 + 1, y1, 2.0);
+  // Each instance in its own colour where its reference vertices project (the pixel at the
+  // projection of its centroid has that colour's dominant channel).
+  for (int k = 0; k < 3; ++k) {
+    glm::dvec3 c(0.0);
+    for (const glm::dvec3& v : reference[size_t(k)]) c += v / double(reference[size_t(k)].size());
+    const glm::vec3 px = render::project_to_pixel(pic.view_proj, pic.width, pic.height, glm::vec3(c));
+    const uint8_t* rgb = &pic.rgba[(size_t(px.y) * pic.width + size_t(px.x)) * 4];
+    const int dominant = int(std::max_element(rgb, rgb + 3) - rgb);
+    const int expected = int(std::max_element(&colors[k].x, &colors[k].x + 3) - &colors[k].x);
+    EXPECT_EQ(dominant, expected) << "instance " << k;
+  }
+}
+
 TEST_F(RenderTest, RowZeroIsTheTop) {
   // A camera level with the model's middle: the head (largest world y) lands in the top rows.
   const Posed p = pose_model("CesiumMan.glb", 0, 0.0);
@@ -284,16 +353,27 @@ TEST_F(RenderTest, BadRequestsAreErrors) {
   fails(r, "nothing to draw");
 }
 
-TEST(RenderCamera, FramingFitsTheBoundingSphere) {
-  render::Bounds b{glm::vec3(-1, 0, -2), glm::vec3(3, 2, 4)};
-  const render::Camera c = render::frame_bounds(b, 1280, 720, 40.0f);
-  EXPECT_EQ(c.target, b.center());
-  // Vertical half angle 20 degrees is the tighter one at 16:9: distance = r / sin(20 deg).
-  EXPECT_NEAR(glm::length(c.eye - c.target), b.radius() / std::sin(glm::radians(20.0)), 1e-4);
-  // Portrait: the horizontal half angle is the tighter one.
-  const render::Camera p = render::frame_bounds(b, 360, 720, 40.0f);
-  const double half_x = std::atan(std::tan(glm::radians(20.0)) * 0.5);
-  EXPECT_NEAR(glm::length(p.eye - p.target), b.radius() / std::sin(half_x), 1e-4);
+TEST(RenderCamera, FramingFitsEveryCornerOfTheBox) {
+  const render::Bounds b{glm::vec3(-1, 0, -2), glm::vec3(3, 2, 4)};
+  for (const glm::uvec2 size : {glm::uvec2(1280, 720), glm::uvec2(360, 720), glm::uvec2(500, 500)}) {
+    const render::Camera c = render::frame_bounds(b, size.x, size.y, 40.0f);
+    EXPECT_EQ(c.target, b.center());
+    const glm::mat4 vp = render::view_projection(c, size.x, size.y, render::depth_range(c, b, 1.0f));
+    // Every corner inside, 4% margin; some corner at the margin (the framing is tight).
+    float closest = 1.0f;
+    for (int i = 0; i < 8; ++i) {
+      const glm::vec3 p((i & 1) ? b.max.x : b.min.x, (i & 2) ? b.max.y : b.min.y, (i & 4) ? b.max.z : b.min.z);
+      const glm::vec3 px = render::project_to_pixel(vp, size.x, size.y, p);
+      const float fx = px.x / float(size.x), fy = px.y / float(size.y);
+      EXPECT_GT(px.z, 0.0f);
+      EXPECT_GE(fx, 0.039f);
+      EXPECT_LE(fx, 0.961f);
+      EXPECT_GE(fy, 0.039f);
+      EXPECT_LE(fy, 0.961f);
+      closest = std::min({closest, fx, 1.0f - fx, fy, 1.0f - fy});
+    }
+    EXPECT_NEAR(closest, 0.04f, 0.002f) << size.x << "x" << size.y;
+  }
 }
 
 TEST(RenderCamera, ViewProjectionMapsTargetToCentreAndUpToTop) {

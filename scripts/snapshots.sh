@@ -1,0 +1,12 @@
+#!/usr/bin/env bash
+# Regenerates the pictures the README shows (docs/*.png) with `vkskin snapshot`. The bytes depend
+# only on the input and the Vulkan driver (lavapipe here), so a rerun on the same platform leaves
+# git clean. The plaza scene joins once scenes land (see README, Snapshots).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/build.sh
+vkskin=./build/src/app/vkskin
+mkdir -p docs
+"$vkskin" snapshot data/models/Fox.glb --clip Run --time 0.30 --out docs/fox_run.png
+"$vkskin" snapshot data/models/CesiumMan.glb --time 0.70 --size 640x720 --out docs/cesium_man.png
+echo "snapshots: docs/fox_run.png docs/cesium_man.png"
