@@ -71,6 +71,17 @@ float nice_cell(float size) {
 
 }  // namespace
 
+glm::vec3 agent_color(uint32_t index) {
+  const double hue = std::fmod(0.1 + 0.6180339887498949 * double(index), 1.0) * 6.0;
+  const double s = 0.55, v = 0.85;
+  const int sector = int(hue);
+  const double f = hue - sector;
+  const double p = v * (1 - s), q = v * (1 - s * f), t = v * (1 - s * (1 - f));
+  const glm::dvec3 rgb = sector == 0 ? glm::dvec3(v, t, p) : sector == 1 ? glm::dvec3(q, v, p) : sector == 2 ? glm::dvec3(p, v, t)
+                       : sector == 3 ? glm::dvec3(p, q, v) : sector == 4 ? glm::dvec3(t, p, v) : glm::dvec3(v, p, q);
+  return glm::vec3(rgb * rgb);  // the HSV value was meant in sRGB; roughly linear (gamma 2)
+}
+
 glm::uvec2 max_picture_size(const vk::Context& ctx) {
   const VkPhysicalDeviceLimits& l = ctx.properties().limits;
   return {std::min(l.maxImageDimension2D, l.maxFramebufferWidth), std::min(l.maxImageDimension2D, l.maxFramebufferHeight)};

@@ -80,6 +80,10 @@ class Renderer {
   std::unique_ptr<Impl> impl_;
 };
 
+// A colour per agent for crowd pictures (linear RGB): hues 0.618 turns apart (the golden ratio
+// spreads any number of them), saturation 0.55, value 0.85. Same index, same colour.
+glm::vec3 agent_color(uint32_t index);
+
 // Largest width and height the device renders to (maxImageDimension2D and maxFramebuffer*).
 glm::uvec2 max_picture_size(const vk::Context& ctx);
 

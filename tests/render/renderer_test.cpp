@@ -376,6 +376,16 @@ TEST(RenderCamera, FramingFitsEveryCornerOfTheBox) {
   }
 }
 
+TEST(RenderCamera, AgentColoursAreDistinctAndStable) {
+  for (uint32_t i = 0; i < 16; ++i) {
+    const glm::vec3 c = render::agent_color(i);
+    EXPECT_EQ(c, render::agent_color(i));
+    EXPECT_GE(glm::min(c.r, glm::min(c.g, c.b)), 0.0f);
+    EXPECT_LE(glm::max(c.r, glm::max(c.g, c.b)), 1.0f);
+    for (uint32_t j = 0; j < i; ++j) EXPECT_GT(glm::length(c - render::agent_color(j)), 0.02f) << i << " " << j;
+  }
+}
+
 TEST(RenderCamera, ViewProjectionMapsTargetToCentreAndUpToTop) {
   const render::Camera c{glm::vec3(0, 1, 5), glm::vec3(0, 1, 0), 40.0f};
   const glm::mat4 vp = render::view_projection(c, 200, 100, {0.1f, 100.0f});
