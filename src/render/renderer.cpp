@@ -94,6 +94,14 @@ void SnapshotRequest::validate(const vk::Context& ctx, size_t mesh_count) const 
                                 " is outside 1x1.." + std::to_string(limit.x) + "x" + std::to_string(limit.y) +
                                 " (the device's image limits)");
   }
+  // Colour and depth per sample, the resolved picture and its host copy: at most half the
+  // device-local heap, so a large --size is an error, not an allocation the system cannot back.
+  const uint64_t pixel_bytes = 4 * 4 + 4 * 4 + 4 + 4;
+  const uint64_t needed = uint64_t(width) * height * pixel_bytes;
+  if (needed > ctx.device_local_heap_size() / 2) {
+    throw Error("snapshot", "size " + std::to_string(width) + "x" + std::to_string(height) + " needs " +
+                                std::to_string(needed >> 20) + " MiB, more than half the device's memory");
+  }
   if (camera) validate_camera(*camera);
   if (!(fov_y_deg > 0.0f && fov_y_deg < 180.0f)) throw Error("snapshot", "fov_y must be between 0 and 180 degrees");
   if (!finite(light_direction) || glm::length(light_direction) < 1e-6f) throw Error("snapshot", "bad light direction");

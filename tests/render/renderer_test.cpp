@@ -331,6 +331,11 @@ TEST_F(RenderTest, BadRequestsAreErrors) {
   r.width = 64;
   r.height = limit.y + 1;
   fails(r, "device's image limits");
+  // The largest size the limits allow, where its images would take more than half the memory.
+  r.width = limit.x;
+  r.height = limit.y;
+  if (uint64_t(limit.x) * limit.y * 40 > ctx->device_local_heap_size() / 2) fails(r, "more than half the device's memory");
+  r.width = 64;
   r.height = 64;
   r.camera = render::Camera{glm::vec3(1, 2, 3), glm::vec3(1, 2, 3), 40.0f};
   fails(r, "eye is at the target");
