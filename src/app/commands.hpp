@@ -92,4 +92,10 @@ int run_snapshot(const SnapshotArgs& args);
 // --size WxH: two decimal integers >= 1 (the device's limit is checked by the renderer).
 void parse_size(const std::string& text, uint32_t& width, uint32_t& height);
 
+struct MergeArgs {
+  std::vector<std::string> shards;  // bake shard files (vkskin bake --shard I/N), any order
+  std::string out;
+};
+int run_merge(const MergeArgs& args);
+
 }  // namespace vkskin::app

@@ -122,10 +122,15 @@ int run(int argc, char** argv) {
   snapshot_cmd->add_flag("--no-grid", snapshot_no_grid, "Leave out the ground grid");
   add_device_options(snapshot_cmd, snapshot.device);
 
-  const std::set<std::string> commands = {"info", "eval", "crowd", "conform", "bench", "snapshot"};
+  MergeArgs merge;
+  CLI::App* merge_cmd = app.add_subcommand("merge", "Join bake shards into the unsharded file (SPEC section 11)");
+  merge_cmd->add_option("SHARDS", merge.shards, "Shard .glb files of one bake, any order")->required();
+  merge_cmd->add_option("--out", merge.out, "The merged .glb")->required();
+
+  const std::set<std::string> commands = {"info", "eval", "crowd", "conform", "bench", "snapshot", "merge"};
   if (argc > 1 && argv[1][0] != '-' && commands.count(argv[1]) == 0) {
     return report_error(std::string("command line: '") + vkskin::printable(argv[1]) +
-                        "': unknown command (info, eval, crowd, conform, bench, snapshot; see --help)");
+                        "': unknown command (info, eval, crowd, conform, bench, snapshot, merge; see --help)");
   }
   try {
     app.parse(argc, argv);
@@ -170,6 +175,7 @@ int run(int argc, char** argv) {
   if (conform_cmd->parsed()) status = run_conform(conform);
   if (bench_cmd->parsed()) status = run_bench(bench);
   if (snapshot_cmd->parsed()) status = run_snapshot(snapshot);
+  if (merge_cmd->parsed()) status = run_merge(merge);
   // A command that printed its result but could not deliver it failed (full disk, closed pipe).
   if (status == 0) close_stdout();
   return status;

@@ -8,3 +8,13 @@ target_compile_definitions(vkskin_render_tests PRIVATE
   VKSKIN_EXE="$<TARGET_FILE:vkskin>"
   VKSKIN_MODELS_DIR="${VKSKIN_MODELS_DIR}")
 gtest_discover_tests(vkskin_render_tests PROPERTIES LABELS gpu DISCOVERY_TIMEOUT 60)
+
+# `vkskin merge` (no device: label cpu; the vkskin executable exists only in VKSKIN_GPU builds).
+add_executable(vkskin_merge_cli_tests merge_cli_test.cpp)
+target_include_directories(vkskin_merge_cli_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+target_link_libraries(vkskin_merge_cli_tests PRIVATE vkskin_io vkskin_cpu nlohmann_json::nlohmann_json GTest::gtest_main)
+add_dependencies(vkskin_merge_cli_tests vkskin)
+target_compile_definitions(vkskin_merge_cli_tests PRIVATE
+  VKSKIN_EXE="$<TARGET_FILE:vkskin>"
+  VKSKIN_MODELS_DIR="${VKSKIN_MODELS_DIR}")
+gtest_discover_tests(vkskin_merge_cli_tests PROPERTIES LABELS cpu DISCOVERY_TIMEOUT 60)
