@@ -8,6 +8,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev
   libdraco-dev libmeshoptimizer-dev draco gltfpack
+  parallel  # examples/parallel_bake.sh (the bake tests run it)
 )
 missing=()
 for p in "${packages[@]}"; do

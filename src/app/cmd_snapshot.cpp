@@ -70,8 +70,10 @@ CameraText parse_camera(const std::string& text) {
 }
 
 int run_snapshot(const SnapshotArgs& args) {
+  if (std::filesystem::path(args.file).extension() == ".json") return run_scene_snapshot(args);
   const std::string file = file_label(args.file);
   try {
+    if (args.frame || args.frames) throw Error("command line: --frame", "only a scene (.json) has frames (use --time)");
     const std::optional<CameraText>& camera_text = args.camera;
     // Created first: a bad --out fails before any work; nothing is left when anything fails.
     OutputFile out(args.out ? *args.out : default_output(args.file), {args.file});

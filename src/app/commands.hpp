@@ -8,7 +8,12 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
+
+namespace vkskin::scene {
+struct Scene;
+}
 
 namespace vkskin::app {
 
@@ -81,6 +86,7 @@ struct CameraText {
 };
 CameraText parse_camera(const std::string& text);
 
+inline constexpr uint64_t kMaxSnapshotFrames = 100000;  // pictures of one `snapshot --frames`
 struct SnapshotArgs {
   std::string file;
   std::optional<std::string> clip;
@@ -91,8 +97,13 @@ struct SnapshotArgs {
   bool dual_quaternion = false;
   bool grid = true;  // --no-grid clears it
   DeviceArgs device;
+  // A scene (.json): --frame N (default 0) or --frames A:B (name_%04d.png each); not --clip/--time.
+  bool time_given = false;
+  std::optional<uint64_t> frame;
+  std::optional<std::pair<uint64_t, uint64_t>> frames;
 };
 int run_snapshot(const SnapshotArgs& args);
+int run_scene_snapshot(const SnapshotArgs& args);  // run_snapshot of a .json file (scene_snapshot.cpp)
 // --size WxH: two decimal integers >= 1 (the device's limit is checked by the renderer).
 void parse_size(const std::string& text, uint32_t& width, uint32_t& height);
 
@@ -101,5 +112,21 @@ struct MergeArgs {
   std::string out;
 };
 int run_merge(const MergeArgs& args);
+
+// Frames of one bake at most (a bake holds every key in memory; README "Baked files").
+inline constexpr uint64_t kMaxBakeFrames = uint64_t(1) << 20;
+struct BakeArgs {
+  std::string file;  // the scene (.json)
+  std::string out;
+  std::optional<std::pair<uint64_t, uint64_t>> frames;  // --frames A:B; none: 0 to default_bake_end
+  uint32_t shard_index = 0, shard_count = 1;            // --shard I/N
+};
+int run_bake(const BakeArgs& args);
+// --frames A:B: decimal integers, 0 <= A < B <= kMaxBakeFrames.
+void parse_frame_range(const std::string& text, uint64_t& begin, uint64_t& end);
+// --shard I/N: N in 1..kMaxAgents, I in 0..N-1.
+void parse_shard(const std::string& text, uint32_t& index, uint32_t& count);
+// One past the scene's last frame: the frame after every agent has arrived (README).
+uint64_t default_bake_end(const scene::Scene& scene);
 
 }  // namespace vkskin::app

@@ -23,6 +23,7 @@ namespace {
 struct NumberTexts {
   std::optional<std::string> time, instances, frames, check, bench_frames, warmup, seed;
   std::optional<std::string> snapshot_time, snapshot_size, snapshot_camera;
+  std::optional<std::string> bake_frames, bake_shard, snapshot_frame, snapshot_frames;
 };
 
 void add_device_options(CLI::App* cmd, DeviceArgs& device) {
@@ -120,7 +121,9 @@ int run(int argc, char** argv) {
   SnapshotArgs snapshot;
   bool snapshot_no_grid = false;
   CLI::App* snapshot_cmd = app.add_subcommand("snapshot", "Draw one pose of a model to a PNG (SPEC section 11)");
-  snapshot_cmd->add_option("FILE", snapshot.file, "glTF (.gltf/.glb) file with a skinned mesh")->required();
+  snapshot_cmd->add_option("FILE", snapshot.file, "glTF (.gltf/.glb) file with a skinned mesh, or a scene (.json)")->required();
+  snapshot_cmd->add_option("--frame", numbers.snapshot_frame, "Scene frame N (default 0)");
+  snapshot_cmd->add_option("--frames", numbers.snapshot_frames, "Scene frames A:B, half-open: one NAME_%04d.png each")->excludes("--frame");
   snapshot_cmd->add_option("--clip", snapshot.clip, "Animation index or name (default 0)");
   snapshot_cmd->add_option("--time", numbers.snapshot_time, "Time in seconds (clamped to the clip; default 0)")->allow_extra_args(false);
   snapshot_cmd->add_option("--size", numbers.snapshot_size, "Picture size WIDTHxHEIGHT (default 1280x720)");
@@ -135,10 +138,17 @@ int run(int argc, char** argv) {
   merge_cmd->add_option("SHARDS", merge.shards, "Shard .glb files of one bake, any order")->required();
   merge_cmd->add_option("--out", merge.out, "The merged .glb")->required();
 
-  const std::set<std::string> commands = {"info", "eval", "crowd", "conform", "bench", "snapshot", "merge"};
+  BakeArgs bake;
+  CLI::App* bake_cmd = app.add_subcommand("bake", "Bake a scene's agents into one glTF binary (SPEC section 11)");
+  bake_cmd->add_option("SCENE", bake.file, "Scene file (.json, vkskin-scene/1)")->required();
+  bake_cmd->add_option("--out", bake.out, "The .glb to write")->required();
+  bake_cmd->add_option("--frames", numbers.bake_frames, "Frames A:B, half-open (default: 0 to the scene's last frame)");
+  bake_cmd->add_option("--shard", numbers.bake_shard, "Bake shard I of N only (agents floor(I A / N) to floor((I + 1) A / N))");
+
+  const std::set<std::string> commands = {"info", "eval", "crowd", "conform", "bench", "snapshot", "merge", "bake"};
   if (argc > 1 && argv[1][0] != '-' && commands.count(argv[1]) == 0) {
     return report_error(std::string("command line: '") + vkskin::printable(argv[1]) +
-                        "': unknown command (info, eval, crowd, conform, bench, snapshot, merge; see --help)");
+                        "': unknown command (info, eval, crowd, conform, bench, snapshot, merge, bake; see --help)");
   }
   try {
     app.parse(argc, argv);
@@ -167,15 +177,31 @@ int run(int argc, char** argv) {
   if (numbers.bench_frames) bench.frames = uint32_t(parse_count(*numbers.bench_frames, "--frames", 1, 10000));
   if (numbers.warmup) bench.warmup = uint32_t(parse_count(*numbers.warmup, "--warmup", 0, 10000));
   if (numbers.snapshot_time) snapshot.time = parse_time(*numbers.snapshot_time, "--time");
+  snapshot.time_given = numbers.snapshot_time.has_value();
+  if (numbers.snapshot_frame) snapshot.frame = parse_count(*numbers.snapshot_frame, "--frame", 0, kMaxBakeFrames - 1);
+  if (numbers.snapshot_frames) {
+    snapshot.frames.emplace();
+    parse_frame_range(*numbers.snapshot_frames, snapshot.frames->first, snapshot.frames->second);
+    if (snapshot.frames->second - snapshot.frames->first > kMaxSnapshotFrames) {
+      throw Error("command line: --frames", "'" + *numbers.snapshot_frames + "': at most " +
+                                                std::to_string(kMaxSnapshotFrames) + " pictures per command");
+    }
+  }
   if (numbers.snapshot_size) parse_size(*numbers.snapshot_size, snapshot.width, snapshot.height);
   if (numbers.snapshot_camera) snapshot.camera = parse_camera(*numbers.snapshot_camera);
   snapshot.grid = !snapshot_no_grid;
+  if (numbers.bake_frames) {
+    bake.frames.emplace();
+    parse_frame_range(*numbers.bake_frames, bake.frames->first, bake.frames->second);
+  }
+  if (numbers.bake_shard) parse_shard(*numbers.bake_shard, bake.shard_index, bake.shard_count);
   for (const DeviceArgs* d : {&eval.device, &crowd.device, &conform.device, &bench.device, &snapshot.device}) check_device(*d);
   check_file_given(info_cmd, info.file);
   check_file_given(eval_cmd, eval.file);
   check_file_given(crowd_cmd, crowd.file);
   check_file_given(conform_cmd, conform.file);
   check_file_given(snapshot_cmd, snapshot.file);
+  if (bake_cmd->count("SCENE") > 0 && bake.file.empty()) throw Error("\"\"", "SCENE: the file name is empty");
 
   int status = kExitError;
   if (info_cmd->parsed()) status = run_info(info);
@@ -185,6 +211,7 @@ int run(int argc, char** argv) {
   if (bench_cmd->parsed()) status = run_bench(bench);
   if (snapshot_cmd->parsed()) status = run_snapshot(snapshot);
   if (merge_cmd->parsed()) status = run_merge(merge);
+  if (bake_cmd->parsed()) status = run_bake(bake);
   // A command that printed its result but could not deliver it failed (full disk, closed pipe).
   if (status == 0) close_stdout();
   return status;
