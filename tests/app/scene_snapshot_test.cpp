@@ -52,28 +52,45 @@ Box drawn_box(const fs::path& png, int& width, int& height) {
   return b;
 }
 
-// The reference vertices of frame k projected (row 0 at the top), clamped to the picture.
-Box projected_box(uint64_t k) {
-  const scene::Scene scene = scene::load_scene(kScene);
-  const scene::Camera& cam = *scene.camera;
+std::vector<glm::dvec3> reference_vertices(const scene::Scene& scene, size_t agent, uint64_t k) {
+  const scene::AgentFrame frame = scene::agent_frame(scene, agent, k, scene::agent_phase_at(scene, agent, k));
+  const scene::AgentPose pose = scene::evaluate_agent_pose(scene, frame, true);
+  std::vector<glm::dvec3> out;
+  for (const auto& prim : pose.primitives) out.insert(out.end(), prim.positions.begin(), prim.positions.end());
+  return out;
+}
+
+// Vertices projected (row 0 at the top) with a camera, as pixel coordinates; w <= 0 fails unless
+// `behind` counts them instead.
+Box project(const std::vector<glm::dvec3>& vertices, const scene::Camera& cam, size_t* behind = nullptr) {
   const glm::dmat4 view = glm::lookAt(cam.eye, cam.target, glm::dvec3(0, 1, 0));
   const glm::dmat4 proj = glm::perspective(glm::radians(cam.fov_y_deg), double(kWidth) / kHeight, 0.1, 1000.0);
   Box b;
-  for (size_t a = 0; a < scene.agents.size(); ++a) {
-    const scene::AgentFrame frame = scene::agent_frame(scene, a, k, scene::agent_phase_at(scene, a, k));
-    const scene::AgentPose pose = scene::evaluate_agent_pose(scene, frame, true);
-    for (const auto& prim : pose.primitives) {
-      for (const glm::dvec3& v : prim.positions) {
-        const glm::dvec4 c = proj * view * glm::dvec4(v, 1.0);
-        EXPECT_GT(c.w, 0.0);
-        const double x = (c.x / c.w + 1.0) / 2.0 * kWidth, y = (1.0 - c.y / c.w) / 2.0 * kHeight;
-        b.x0 = std::min(b.x0, x);
-        b.x1 = std::max(b.x1, x);
-        b.y0 = std::min(b.y0, y);
-        b.y1 = std::max(b.y1, y);
-      }
+  for (const glm::dvec3& v : vertices) {
+    const glm::dvec4 c = proj * view * glm::dvec4(v, 1.0);
+    if (behind != nullptr && c.w <= 0.0) {
+      ++*behind;
+      continue;
     }
+    EXPECT_GT(c.w, 0.0);
+    const double x = (c.x / c.w + 1.0) / 2.0 * kWidth, y = (1.0 - c.y / c.w) / 2.0 * kHeight;
+    b.x0 = std::min(b.x0, x);
+    b.x1 = std::max(b.x1, x);
+    b.y0 = std::min(b.y0, y);
+    b.y1 = std::max(b.y1, y);
   }
+  return b;
+}
+
+// Every agent's reference vertices of frame k with the scene's camera, clamped to the picture.
+Box projected_box(uint64_t k) {
+  const scene::Scene scene = scene::load_scene(kScene);
+  std::vector<glm::dvec3> all;
+  for (size_t a = 0; a < scene.agents.size(); ++a) {
+    const std::vector<glm::dvec3> v = reference_vertices(scene, a, k);
+    all.insert(all.end(), v.begin(), v.end());
+  }
+  Box b = project(all, *scene.camera);
   b.x0 = std::max(b.x0, 0.0);
   b.y0 = std::max(b.y0, 0.0);
   b.x1 = std::min(b.x1, double(kWidth - 1));
@@ -112,6 +129,59 @@ TEST(SceneSnapshot, DrawnAreaIsTheProjectionOfTheReferenceAgents) {
     EXPECT_NEAR(drawn.y1, std::floor(expected.y1), 2.0);
     EXPECT_GT((drawn.x1 - drawn.x0) * (drawn.y1 - drawn.y0), 0.05 * kWidth * kHeight);
   }
+}
+
+// A close-up of agent 2, whose additive Survey layer (weight 0.4, masked to the neck) turns its
+// head: its drawn box is its own projection (the other agents are outside the picture).
+TEST(SceneSnapshot, CloseUpOfALayeredAgent) {
+  const fs::path dir = scratch_dir();
+  const scene::Scene scene = scene::load_scene(kScene);
+  // The first of these frames where the close-up shows agent 2 alone.
+  for (uint64_t k : {50u, 80u, 110u, 140u, 170u, 200u, 230u, 260u}) {
+    const std::vector<glm::dvec3> vertices = reference_vertices(scene, 2, k);
+    glm::dvec3 lo(1e9), hi(-1e9);
+    for (const glm::dvec3& v : vertices) {
+      lo = glm::min(lo, v);
+      hi = glm::max(hi, v);
+    }
+    const glm::dvec3 centre = (lo + hi) / 2.0;
+    const double radius = glm::length(hi - lo) / 2.0;
+    scene::Camera cam;
+    cam.eye = glm::vec3(centre + glm::normalize(glm::dvec3(0.5, 1.0, 0.4)) * (1.15 * radius / std::tan(glm::radians(20.0))));
+    cam.target = glm::vec3(centre);
+    cam.fov_y_deg = 40.0;
+    bool alone = true;
+    for (size_t a = 0; a < scene.agents.size() && alone; ++a) {
+      if (a == 2) continue;
+      const std::vector<glm::dvec3> v = reference_vertices(scene, a, k);
+      size_t behind = 0;
+      const Box other = project(v, cam, &behind);
+      const bool outside = other.x1 < 0 || other.x0 > kWidth || other.y1 < 0 || other.y0 > kHeight;
+      alone = behind == v.size() || (behind == 0 && outside);
+    }
+    if (!alone) continue;
+    // The text the command reads: the float values used above.
+    char text[200];
+    std::snprintf(text, sizeof text, "%.9g,%.9g,%.9g:%.9g,%.9g,%.9g", cam.eye.x, cam.eye.y, cam.eye.z, cam.target.x,
+                  cam.target.y, cam.target.z);
+    const fs::path png = dir / "close.png";
+    const CliRun run = run_vkskin(snapshot("--frame " + std::to_string(k) + " --camera " + text, png));
+    ASSERT_EQ(run.status, 0) << run.err;
+    int w = 0, h = 0;
+    const Box drawn = drawn_box(png, w, h);
+    const Box expected = project(vertices, cam);
+    std::printf("close-up, frame %llu: drawn x %.0f..%.0f y %.0f..%.0f, projected x %.1f..%.1f y %.1f..%.1f\n",
+                static_cast<unsigned long long>(k), drawn.x0, drawn.x1, drawn.y0, drawn.y1, expected.x0, expected.x1,
+                expected.y0, expected.y1);
+    EXPECT_NEAR(drawn.x0, std::floor(expected.x0), 2.0);
+    EXPECT_NEAR(drawn.x1, std::floor(expected.x1), 2.0);
+    EXPECT_NEAR(drawn.y0, std::floor(expected.y0), 2.0);
+    EXPECT_NEAR(drawn.y1, std::floor(expected.y1), 2.0);
+    EXPECT_GT(expected.x0, 0.0);
+    EXPECT_LT(expected.x1, double(kWidth));
+    return;
+  }
+  FAIL() << "no frame shows agent 2 alone";
 }
 
 TEST(SceneSnapshot, FramesWriteOnePictureEach) {
