@@ -1,3 +1,6 @@
+# tests/app/cli.hpp's scratch folders, under this build tree.
+add_compile_definitions(VKSKIN_TEST_SCRATCH="${CMAKE_CURRENT_BINARY_DIR}/scratch")
+
 # The snapshot renderer on the Vulkan device (validation layer on; any message fails a test), and
 # `vkskin snapshot` run as a user would.
 add_executable(vkskin_render_tests renderer_test.cpp snapshot_cli_test.cpp)

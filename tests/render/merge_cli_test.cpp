@@ -36,7 +36,7 @@ Bake make_bake(uint32_t agent_count) {
   const io::Asset& a = b.characters[0];
   for (uint32_t i = 0; i < agent_count; ++i) {
     io::BakeAgent agent;
-    agent.name = "a" + std::to_string(i);
+    agent.name = std::string("a") += std::to_string(i);  // not "a" + string: g++ 12 warns falsely (-Wrestrict)
     for (uint32_t f = 0; f < 6; ++f) {
       agent.motion.push_back({glm::vec3(float(i), 0.0f, 0.1f * float(f)), glm::quat(1, 0, 0, 0), glm::vec3(1.0f)});
       const cpu::LocalPose p = cpu::sample_clip(a.skeleton, &a.clips[0], f / 30.0 + 0.3 * i, WrapMode::Loop);
