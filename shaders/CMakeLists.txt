@@ -1,6 +1,6 @@
 # Compute shaders: GLSL 4.50 compiled to SPIR-V (Vulkan 1.2) at build time and embedded as
 # uint32_t arrays in the library target vkskin_shaders (no shader files at run time).
-set(VKSKIN_SHADERS sample pose compose compose_levels skin_matrices skin baseline_skin loop_probe)
+set(VKSKIN_SHADERS sample pose compose compose_levels skin_matrices skin baseline_skin loop_probe agents)
 set(spv_dir "${CMAKE_CURRENT_BINARY_DIR}/spv")
 set(gen_dir "${CMAKE_CURRENT_BINARY_DIR}/include/shaders")
 # glslangValidator 12 exits 0 when it cannot write -o, so the folder must exist first and each

@@ -5,6 +5,7 @@
 #include "app/crowd_check.hpp"
 #include "app/gpu_session.hpp"
 #include "app/output.hpp"
+#include "app/progress.hpp"
 #include "app/stats.hpp"
 
 #include "cpu/reference.hpp"
@@ -31,24 +32,6 @@ struct FrameRecord {
   std::vector<double> frame_ms, sample_ms, compose_ms, skin_ms;
 };
 
-class Progress {
- public:
-  explicit Progress(uint32_t total) : total_(total), enabled_(isatty(STDERR_FILENO) != 0) {}
-  void update(uint32_t done) {
-    if (!enabled_) return;
-    const int width = 40;
-    const int filled = int(double(done) / total_ * width);
-    std::fprintf(stderr, "\r[%.*s%*s] %u/%u frames", filled, "########################################",
-                 width - filled, "", done, total_);
-    if (done == total_) std::fprintf(stderr, "\r%*s\r", width + 30, "");
-    std::fflush(stderr);
-  }
-
- private:
-  uint32_t total_;
-  bool enabled_;
-};
-
 // Crowd layout: character c, frame k: SPEC section 5's time rule and grid, every skinned
 // primitive of the character an instance of its own.
 struct Crowd {
@@ -57,36 +40,6 @@ struct Crowd {
   size_t vertices_per_character = 0;
   double duration = 0.0;
 };
-
-// A non-finite float in the file would be a wrong result passed on silently: it is an error
-// naming the item, as in the JSON writers.
-void require_finite_vertex(const glm::vec3& v, const std::string& file, size_t character, size_t vertex, const char* what) {
-  if (std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z)) return;
-  throw Error(file + ": --out: instance " + std::to_string(character) + " vertex " + std::to_string(vertex),
-              std::string(what) + " is not finite");
-}
-
-std::string vertex_bytes(const std::vector<CharacterVertices>& frame, const std::string& file) {
-  // Layout (little-endian): "VKSKVTX1", u32 characters, u32 vertices per character, u32 has_normals,
-  // u32 reserved, then float32 [character][vertex] position xyz (+ normal xyz when has_normals).
-  std::string bytes = "VKSKVTX1";
-  const uint32_t vertices = frame.empty() ? 0u : uint32_t(frame[0].positions.size());
-  const uint32_t has_normals = !frame.empty() && !frame[0].normals.empty();
-  auto put = [&bytes](const void* p, size_t n) { bytes.append(static_cast<const char*>(p), n); };
-  const uint32_t header[4] = {uint32_t(frame.size()), vertices, has_normals, 0};
-  put(header, sizeof header);
-  for (size_t k = 0; k < frame.size(); ++k) {
-    const CharacterVertices& c = frame[k];
-    for (size_t v = 0; v < c.positions.size(); ++v) {
-      require_finite_vertex(c.positions[v], file, k, v, "position");
-      put(&c.positions[v], 12);
-      if (!has_normals) continue;
-      require_finite_vertex(c.normals[v], file, k, v, "normal");
-      put(&c.normals[v], 12);
-    }
-  }
-  return bytes;
-}
 
 nlohmann::ordered_json summary_json(const Summary& s) { return {{"median", s.median}, {"min", s.min}, {"max", s.max}}; }
 

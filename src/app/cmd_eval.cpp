@@ -10,6 +10,7 @@
 #include "app/common.hpp"
 #include "app/evaluate.hpp"
 #include "app/gpu_session.hpp"
+#include "app/json_writer.hpp"
 #include "app/layers_cli.hpp"
 #include "app/output.hpp"
 
@@ -61,88 +62,6 @@ void check_pose(const io::Asset& asset, const std::string& file, const Pose& pos
     }
     checked[m] = true;
   }
-}
-
-// Compact JSON text written through a 64 KiB buffer to the --out file or stdout (both throw on a
-// failed write, so ENOSPC and EPIPE stay errors).
-class JsonWriter {
- public:
-  explicit JsonWriter(OutputFile* out) : out_(out) { buffer_.reserve(kCapacity); }
-
-  void raw(std::string_view text) {
-    if (buffer_.size() + text.size() > kCapacity) flush();
-    buffer_.append(text);
-  }
-  void raw(char c) {
-    if (buffer_.size() + 1 > kCapacity) flush();
-    buffer_.push_back(c);
-  }
-  // As nlohmann's serializer: the number checked finite by check_pose/the caller.
-  void number(double x) {
-    char text[64];
-    const char* end = nlohmann::detail::to_chars(text, text + sizeof text, x);
-    raw(std::string_view(text, size_t(end - text)));
-  }
-  template <class Int>
-  void integer(Int x) {
-    char text[32];
-    const auto [end, ec] = std::to_chars(text, text + sizeof text, x);
-    raw(std::string_view(text, size_t(end - text)));
-  }
-  // File text: json_text (invalid UTF-8 bytes read as Latin-1), then escaped as dump() does with
-  // ensure_ascii = false: \" \\ \b \t \n \f \r, other control characters as \u00xx, the rest as is.
-  void string(std::string_view file_text) {
-    const std::string text = json_text(file_text);
-    raw('"');
-    for (const char ch : text) {
-      const unsigned char c = static_cast<unsigned char>(ch);
-      switch (c) {
-        case '"': raw("\\\""); break;
-        case '\\': raw("\\\\"); break;
-        case 0x08: raw("\\b"); break;
-        case 0x09: raw("\\t"); break;
-        case 0x0a: raw("\\n"); break;
-        case 0x0c: raw("\\f"); break;
-        case 0x0d: raw("\\r"); break;
-        default:
-          if (c <= 0x1f) {
-            static const char kHex[] = "0123456789abcdef";
-            const char escape[6] = {'\\', 'u', '0', '0', kHex[c >> 4], kHex[c & 15]};
-            raw(std::string_view(escape, 6));
-          } else {
-            raw(ch);
-          }
-      }
-    }
-    raw('"');
-  }
-  void flush() {
-    if (buffer_.empty()) return;
-    if (out_ != nullptr) {
-      out_->write(buffer_);
-    } else {
-      write_stdout(buffer_);
-    }
-    buffer_.clear();
-  }
-
- private:
-  static constexpr size_t kCapacity = size_t(64) << 10;
-  OutputFile* out_;
-  std::string buffer_;
-};
-
-void write_vec3s(JsonWriter& w, const std::vector<glm::dvec3>& v) {
-  w.raw('[');
-  for (size_t k = 0; k < v.size(); ++k) {
-    if (k > 0) w.raw(',');
-    w.number(v[k].x);
-    w.raw(',');
-    w.number(v[k].y);
-    w.raw(',');
-    w.number(v[k].z);
-  }
-  w.raw(']');
 }
 
 void write_clip_fields(JsonWriter& w, const io::Asset& asset, std::optional<size_t> clip) {
@@ -286,6 +205,8 @@ int run_eval_layers(const EvalArgs& args, const std::string& file) {
 
 int run_eval(const EvalArgs& args) {
   const std::string file = file_label(args.file);
+  if (is_scene_file(args.file)) return run_eval_scene(args);
+  if (args.frame || args.agents) return report_error(file + ": --frame/--agents: only for a scene file (.json)");
   if (!args.layers.empty()) return run_eval_layers(args, file);
   try {
     // Created first: a bad --out fails before any work, and the temporary file it holds is

@@ -33,8 +33,25 @@ struct EvalArgs {
   std::optional<std::string> out;  // none: stdout
   bool dual_quaternion = false;
   DeviceArgs device;
+  // A scene file (SPEC 10, FILE ending in .json): --frame N [--agents A:B] instead of --time.
+  bool time_given = false;
+  std::optional<uint64_t> frame;
+  std::optional<std::string> agents;  // "A:B", half-open
 };
 int run_eval(const EvalArgs& args);
+bool is_scene_file(const std::string& file);  // a .json file: eval reads it as a scene
+int run_eval_scene(const EvalArgs& args);     // cmd_scene.cpp
+
+struct SceneArgs {
+  std::string file;
+  std::optional<uint32_t> frames;  // default: 10 s of the scene's frames
+  Backend backend = Backend::Gpu;
+  uint32_t check_agents = 8;  // GPU-vs-CPU check of this many agents of the last frame
+  bool json = false;
+  std::optional<std::string> out;  // last frame's skinned vertices, the `crowd --out` layout
+  DeviceArgs device;
+};
+int run_scene(const SceneArgs& args);
 
 struct CrowdArgs {
   std::string file;  // empty: the built-in W1 character

@@ -33,7 +33,8 @@ struct ConformanceReport {
 };
 
 // Adds one case (a pose of the asset) to the report; `label` names the case in worst items.
+// `position_scale` scales the position tolerance (a scene agent's world scales its mesh).
 void compare_pose(const io::Asset& asset, const AssetPose& gpu, const AssetPose& cpu, const std::string& label,
-                  ConformanceReport& report);
+                  ConformanceReport& report, double position_scale = 1.0);
 
 }  // namespace vkskin::app

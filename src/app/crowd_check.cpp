@@ -1,6 +1,44 @@
 #include "app/crowd_check.hpp"
 
+#include "model/error.hpp"
+
+#include <cmath>
+#include <string>
+
 namespace vkskin::app {
+namespace {
+
+// A non-finite float in the file would be a wrong result passed on silently: it is an error
+// naming the item, as in the JSON writers.
+void require_finite_vertex(const glm::vec3& v, const std::string& file, size_t character, size_t vertex, const char* what) {
+  if (std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z)) return;
+  throw Error(file + ": --out: instance " + std::to_string(character) + " vertex " + std::to_string(vertex),
+              std::string(what) + " is not finite");
+}
+
+}  // namespace
+
+std::string vertex_bytes(const std::vector<CharacterVertices>& frame, const std::string& file) {
+  // Layout (little-endian): "VKSKVTX1", u32 characters, u32 vertices per character, u32 has_normals,
+  // u32 reserved, then float32 [character][vertex] position xyz (+ normal xyz when has_normals).
+  std::string bytes = "VKSKVTX1";
+  const uint32_t vertices = frame.empty() ? 0u : uint32_t(frame[0].positions.size());
+  const uint32_t has_normals = !frame.empty() && !frame[0].normals.empty();
+  auto put = [&bytes](const void* p, size_t n) { bytes.append(static_cast<const char*>(p), n); };
+  const uint32_t header[4] = {uint32_t(frame.size()), vertices, has_normals, 0};
+  put(header, sizeof header);
+  for (size_t k = 0; k < frame.size(); ++k) {
+    const CharacterVertices& c = frame[k];
+    for (size_t v = 0; v < c.positions.size(); ++v) {
+      require_finite_vertex(c.positions[v], file, k, v, "position");
+      put(&c.positions[v], 12);
+      if (!has_normals) continue;
+      require_finite_vertex(c.normals[v], file, k, v, "normal");
+      put(&c.normals[v], 12);
+    }
+  }
+  return bytes;
+}
 
 ConformanceReport check_crowd(const gpu::Evaluator& evaluator, const io::Asset& asset, std::optional<size_t> clip,
                               std::span<const gpu::Instance> instances, size_t instances_per_character,

@@ -6,6 +6,7 @@
 #include "gpu/evaluator.hpp"
 
 #include <optional>
+#include <string>
 #include <span>
 #include <vector>
 
@@ -23,6 +24,10 @@ struct CharacterVertices {
   std::vector<glm::vec3> normals;
 };
 void append_vertices(CharacterVertices& character, const cpu::SkinnedVertices& vertices);
+// The `crowd --out` / `scene --out` file (README): "VKSKVTX1", u32 characters, u32 vertices per
+// character, u32 has_normals, u32 reserved, then float32 [character][vertex] position xyz (+ normal
+// xyz). A non-finite value is an error naming "<file>: --out: instance C vertex V".
+std::string vertex_bytes(const std::vector<CharacterVertices>& frame, const std::string& file);
 std::vector<CharacterVertices> read_crowd_vertices(const gpu::Evaluator& evaluator, uint32_t characters,
                                                    size_t instances_per_character);
 

@@ -22,6 +22,7 @@ namespace {
 // Numbers arrive as text and are read by app/parse.hpp: CLI11's conversions are lenient.
 struct NumberTexts {
   std::optional<std::string> time, instances, frames, check, bench_frames, warmup;
+  std::optional<std::string> eval_frame, scene_frames, scene_check;
 };
 
 void add_device_options(CLI::App* cmd, DeviceArgs& device) {
@@ -63,7 +64,10 @@ int run(int argc, char** argv) {
                    "--backend cpu only in this version; the GPU backend comes later")
       ->allow_extra_args(false)
       ->excludes(clip_opt);
-  eval_cmd->add_option("--time", numbers.time, "Time in seconds (clamped to the clip)")->required()->allow_extra_args(false);
+  eval_cmd->add_option("--time", numbers.time, "Time in seconds (clamped to the clip); required except for a scene")
+      ->allow_extra_args(false);
+  eval_cmd->add_option("--frame", numbers.eval_frame, "Scene frame (FILE a .json scene, SPEC 10): time = frame / fps");
+  eval_cmd->add_option("--agents", eval.agents, "Scene agents A:B (half-open; default all)");
   eval_cmd->add_option("--backend", eval.backend, "cpu or gpu (default gpu)")
       ->transform(CLI::CheckedTransformer(kBackends, CLI::ignore_case));
   eval_cmd->add_option("--out", eval.out, "Write the JSON here instead of stdout (a regular file; see README)");
@@ -83,6 +87,17 @@ int run(int argc, char** argv) {
   crowd_cmd->add_option("--out", crowd.out, "Write the last frame's skinned vertices (binary, see README)");
   crowd_cmd->add_option("--check", numbers.check, "Instances of the last frame checked against the CPU reference (default 8, 0 = none)");
   add_device_options(crowd_cmd, crowd.device);
+
+  SceneArgs scene;
+  CLI::App* scene_cmd = app.add_subcommand("scene", "Run a scene (SPEC 10): agents along paths, throughput, foot slide, GPU-vs-CPU check");
+  scene_cmd->add_option("FILE", scene.file, "Scene file (.json, vkskin-scene/1)")->required();
+  scene_cmd->add_option("--frames", numbers.scene_frames, "Frames from frame 0, 1 to 1048576 (default: 10 s of the scene)");
+  scene_cmd->add_option("--backend", scene.backend, "gpu or cpu (default gpu)")
+      ->transform(CLI::CheckedTransformer(kBackends, CLI::ignore_case));
+  scene_cmd->add_option("--check", numbers.scene_check, "Agents of the last frame checked against the CPU reference (default 8, 0 = none)");
+  scene_cmd->add_flag("--json", scene.json, "Print the summary as one JSON object");
+  scene_cmd->add_option("--out", scene.out, "Write the last frame's skinned vertices (binary, the crowd --out layout)");
+  add_device_options(scene_cmd, scene.device);
 
   ConformArgs conform;
   CLI::App* conform_cmd = app.add_subcommand("conform", "GPU vs CPU reference error report (SPEC section 6)");
@@ -108,10 +123,10 @@ int run(int argc, char** argv) {
   bench_cmd->add_flag("--cold-start-child", bench.cold_start_child)->group("");
   add_device_options(bench_cmd, bench.device);
 
-  const std::set<std::string> commands = {"info", "eval", "crowd", "conform", "bench"};
+  const std::set<std::string> commands = {"info", "eval", "crowd", "scene", "conform", "bench"};
   if (argc > 1 && argv[1][0] != '-' && commands.count(argv[1]) == 0) {
     return report_error(std::string("command line: '") + vkskin::printable(argv[1]) +
-                        "': unknown command (info, eval, crowd, conform, bench; see --help)");
+                        "': unknown command (info, eval, crowd, scene, conform, bench; see --help)");
   }
   try {
     app.parse(argc, argv);
@@ -133,21 +148,31 @@ int run(int argc, char** argv) {
 
   // Strict numbers (SPEC section 8), in the ranges the commands support.
   if (numbers.time) eval.time = parse_time(*numbers.time, "--time");
+  eval.time_given = numbers.time.has_value();
+  if (numbers.eval_frame) eval.frame = parse_count(*numbers.eval_frame, "--frame", 0, UINT32_MAX - 1);
+  if (numbers.scene_frames) scene.frames = uint32_t(parse_count(*numbers.scene_frames, "--frames", 1, 1u << 20));
+  if (numbers.scene_check) scene.check_agents = uint32_t(parse_count(*numbers.scene_check, "--check", 0, 1u << 22));
   if (numbers.instances) crowd.instances = uint32_t(parse_count(*numbers.instances, "--instances", 1, 1u << 22));
   if (numbers.frames) crowd.frames = uint32_t(parse_count(*numbers.frames, "--frames", 1, 1u << 20));
   if (numbers.check) crowd.check_instances = uint32_t(parse_count(*numbers.check, "--check", 0, 1u << 22));
   if (numbers.bench_frames) bench.frames = uint32_t(parse_count(*numbers.bench_frames, "--frames", 1, 10000));
   if (numbers.warmup) bench.warmup = uint32_t(parse_count(*numbers.warmup, "--warmup", 0, 10000));
-  for (const DeviceArgs* d : {&eval.device, &crowd.device, &conform.device, &bench.device}) check_device(*d);
+  for (const DeviceArgs* d : {&eval.device, &crowd.device, &scene.device, &conform.device, &bench.device}) check_device(*d);
   check_file_given(info_cmd, info.file);
   check_file_given(eval_cmd, eval.file);
   check_file_given(crowd_cmd, crowd.file);
+  check_file_given(scene_cmd, scene.file);
+  // --time is required for a model; a scene takes --frame instead (run_eval_scene checks both).
+  if (eval_cmd->parsed() && !is_scene_file(eval.file) && !eval.time_given) {
+    return report_error("command line: --time is required");
+  }
   check_file_given(conform_cmd, conform.file);
 
   int status = kExitError;
   if (info_cmd->parsed()) status = run_info(info);
   if (eval_cmd->parsed()) status = run_eval(eval);
   if (crowd_cmd->parsed()) status = run_crowd(crowd);
+  if (scene_cmd->parsed()) status = run_scene(scene);
   if (conform_cmd->parsed()) status = run_conform(conform);
   if (bench_cmd->parsed()) status = run_bench(bench);
   // A command that printed its result but could not deliver it failed (full disk, closed pipe).

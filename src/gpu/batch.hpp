@@ -88,6 +88,7 @@ enum class StatusCode : uint8_t {
                        // wrap, a reference on a normal layer; Status::layer names the layer
   UnknownMask,         // a layer's mask id (Status::layer)
   UnknownReference,    // a layer's reference id (Status::layer)
+  NoResidentBatch,     // evaluate_resident without a prepared resident batch (or after evaluate())
 };
 
 // Loop iterations one GPU thread may run in one dispatch, all loops of the kernel together.

@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstring>
 #include <new>
 
 namespace vkskin::gpu {
@@ -33,6 +34,10 @@ struct Evaluator::Impl final : ArraySink {
   FramePlan plan;  // of the last frame
   uint32_t frame_instances = 0;  // of the last successful frame
   bool frame_ok = false;
+  // A resident batch (prepare_resident): its plan and tables stay in place until evaluate().
+  bool resident = false;
+  FrameOptions resident_options;
+  uint32_t resident_instances = 0, resident_layers = 0;
 
   Impl(vk::Context& c, const EvaluatorOptions& o) : ctx(c), opt(o) {}
 
@@ -242,6 +247,7 @@ Status Evaluator::evaluate(std::span<const Instance> instances, std::span<const 
   const auto start = std::chrono::steady_clock::now();
   Impl& m = *impl_;
   m.frame_ok = false;
+  m.resident = false;
   if (ctx_.device_lost()) return fail(StatusCode::DeviceLost, UINT32_MAX, VK_ERROR_DEVICE_LOST);
   if (instances.empty()) return fail(StatusCode::EmptyBatch);
   if (instances.size() > UINT32_MAX / 2) return fail(StatusCode::BatchTooLarge);
@@ -282,6 +288,71 @@ Status Evaluator::evaluate(std::span<const Instance> instances, std::span<const 
   return {};
 }
 
+Status Evaluator::prepare_resident(std::span<const Instance> instances, std::span<const Layer> layers,
+                                   const FrameOptions& options) {
+  Impl& m = *impl_;
+  m.frame_ok = false;
+  m.resident = false;
+  if (ctx_.device_lost()) return fail(StatusCode::DeviceLost, UINT32_MAX, VK_ERROR_DEVICE_LOST);
+  if (instances.empty()) return fail(StatusCode::EmptyBatch);
+  if (instances.size() > UINT32_MAX / 2 || layers.size() > UINT32_MAX / 2) return fail(StatusCode::BatchTooLarge);
+  Status s = m.plan_frame(instances, layers, options);
+  if (!s.ok()) return s;
+  s = m.ensure_capacity(uint32_t(instances.size()), m.plan.totals);
+  if (!s.ok()) return s;
+  s = m.ensure_layers(uint32_t(layers.size()));
+  if (!s.ok()) return s;
+  m.plan.write_tables(m.assets, instances, layers, options, m.frames.records(), m.frames.chunks(), m.frames.layers());
+  m.descriptors.write_pass_sets(ctx_.device(), m.frames, m.plan.passes);
+  m.resident = true;
+  m.resident_options = options;
+  m.resident_instances = uint32_t(instances.size());
+  m.resident_layers = uint32_t(layers.size());
+  timings_.joints = 0;
+  timings_.vertices = 0;
+  for (size_t i = 0; i < instances.size(); ++i) {
+    timings_.joints += m.plan.placements[i].joints;
+    timings_.vertices += m.plan.placements[i].skinned ? m.plan.placements[i].vertices : 0;
+  }
+  return {};
+}
+
+Status Evaluator::evaluate_resident(FrameStage* before_pose) {
+  const auto start = std::chrono::steady_clock::now();
+  Impl& m = *impl_;
+  m.frame_ok = false;
+  if (ctx_.device_lost()) return fail(StatusCode::DeviceLost, UINT32_MAX, VK_ERROR_DEVICE_LOST);
+  if (!m.resident) return fail(StatusCode::NoResidentBatch);
+  const VkResult r = m.recorder.record(m.plan, m.resident_options, before_pose);
+  if (r != VK_SUCCESS) return from_vk(r);
+  const auto submitting = std::chrono::steady_clock::now();
+  Status s = m.recorder.submit_and_wait();
+  if (!s.ok()) return s;
+  if (before_pose != nullptr) before_pose->frame_done();
+  uint32_t blamed = UINT32_MAX;
+  if (!m.frames.status_finite(blamed)) return fail(StatusCode::NonFiniteResult, blamed);
+  const auto done = std::chrono::steady_clock::now();
+  m.recorder.read_timings(timings_);
+  const auto ms = [](auto from, auto to) { return std::chrono::duration<double, std::milli>(to - from).count(); };
+  timings_.upload_ms = 0.0;
+  timings_.record_ms = ms(start, submitting);
+  timings_.submit_wait_ms = ms(submitting, done);
+  timings_.wall_ms = ms(start, done);
+  timings_.passes = uint32_t(m.plan.passes.size());
+  timings_.instances = m.resident_instances;
+  m.frame_instances = m.resident_instances;
+  m.frame_ok = true;
+  return {};
+}
+
+ResidentTables Evaluator::resident_tables() const {
+  const Impl& m = *impl_;
+  if (!m.resident) return {};
+  return {m.frames.instance_buffer.get(), uint64_t(m.resident_instances) * sizeof(GpuInstance),
+          m.frames.layer_buffer.get(), uint64_t(m.resident_layers) * sizeof(GpuLayer), m.resident_instances,
+          m.resident_layers};
+}
+
 OutputRange Evaluator::joint_world_range(uint32_t instance) const {
   const Impl& m = *impl_;
   if (!m.frame_ok || instance >= m.frame_instances) throw Error("instance " + std::to_string(instance), "not in the last successful frame");
@@ -306,6 +377,26 @@ std::vector<glm::mat4> Evaluator::joint_world(uint32_t instance) const {
   std::vector<glm::mat4> out(range.count);
   for (size_t j = 0; j < out.size(); ++j) out[j] = gpu[old_to_new[j]];
   return out;
+}
+
+void Evaluator::read_joints(std::span<const JointRef> refs, std::span<glm::mat4> out) const {
+  const Impl& m = *impl_;
+  if (out.size() != refs.size()) throw Error("read_joints", "output span of the wrong size");
+  if (refs.empty()) return;
+  uint64_t lo = UINT64_MAX, hi = 0;
+  std::vector<uint64_t> at(refs.size());
+  for (size_t k = 0; k < refs.size(); ++k) {
+    const OutputRange range = joint_world_range(refs[k].instance);
+    const std::vector<int32_t>& old_to_new = m.assets.skeleton_recs[m.plan.placements[refs[k].instance].skeleton].old_to_new;
+    if (refs[k].joint >= old_to_new.size()) throw Error("joint " + std::to_string(refs[k].joint), "not in the skeleton");
+    at[k] = range.offset + 64ull * uint64_t(old_to_new[refs[k].joint]);
+    lo = std::min(lo, at[k]);
+    hi = std::max(hi, at[k] + 64);
+  }
+  std::vector<glm::mat4> block((hi - lo) / 16 / 4 + 1);
+  vk::download(ctx_, m.frames.frame[kWorld], lo, block.data(), hi - lo);
+  const auto* bytes = reinterpret_cast<const unsigned char*>(block.data());
+  for (size_t k = 0; k < refs.size(); ++k) std::memcpy(&out[k], bytes + (at[k] - lo), 64);
 }
 
 SkinnedOutput Evaluator::skinned_vertices(uint32_t instance) const {

@@ -66,6 +66,7 @@ struct FrameTimings {
   double upload_ms = 0.0;  // host: validating the batch and writing the instance/chunk tables
   double record_ms = 0.0;  // host: recording the command buffer
   double submit_wait_ms = 0.0;  // host: vkQueueSubmit until the fence signalled
+  double pre_stage_ms = 0.0;  // GPU: a resident batch's stage before the pose stage (agents), else 0
   uint32_t passes = 0;     // storage-range splits of the last batch
   uint32_t instances = 0;
   uint64_t joints = 0, vertices = 0;
@@ -89,6 +90,26 @@ struct SkinnedOutput {
   std::vector<glm::vec3> positions;
   std::vector<glm::vec3> normals;
   std::vector<glm::vec4> tangents;
+};
+
+// A stage recorded before the pose stage, in the same command buffer, by evaluate_resident: it may
+// rewrite the resident tables on the device (GpuInstance::world, GpuLayer time and weight; layouts in
+// records.hpp), with a compute barrier after it. frame_done() is called after the frame succeeded.
+class FrameStage {
+ public:
+  virtual ~FrameStage() = default;
+  virtual void record(VkCommandBuffer cmd) const = 0;
+  virtual void frame_done() {}
+};
+
+// The tables a resident batch's pose stage reads: one GpuInstance per instance, one GpuLayer per
+// layer of the span given to prepare_resident, at those indices.
+struct ResidentTables {
+  VkBuffer instances = VK_NULL_HANDLE;
+  VkDeviceSize instance_bytes = 0;
+  VkBuffer layers = VK_NULL_HANDLE;
+  VkDeviceSize layer_bytes = 0;
+  uint32_t instance_count = 0, layer_count = 0;
 };
 
 class Evaluator {
@@ -124,11 +145,26 @@ class Evaluator {
   Status evaluate(std::span<const Instance> instances, std::span<const Layer> layers, const FrameOptions& options);
   const FrameTimings& timings() const { return timings_; }
 
+  // A resident batch (README, "Agent stage"): planned, checked and its tables written once, then
+  // run frame after frame by evaluate_resident without re-uploading anything; `before_pose`
+  // (optional) is recorded ahead of the pose stage and may rewrite the tables on the device. Any
+  // evaluate() call ends the resident batch (its tables are overwritten); evaluate_resident then
+  // returns NoResidentBatch. Same Status rules as evaluate().
+  Status prepare_resident(std::span<const Instance> instances, std::span<const Layer> layers, const FrameOptions& options);
+  Status evaluate_resident(FrameStage* before_pose = nullptr);
+  ResidentTables resident_tables() const;  // empty when there is no resident batch
+
   // Readback of the last frame (slow helpers for tests and the CLI; they throw on misuse).
   // joint_world returns matrices in the caller's original joint order.
   std::vector<glm::mat4> joint_world(uint32_t instance) const;
   SkinnedOutput skinned_vertices(uint32_t instance) const;
   OutputRange joint_world_range(uint32_t instance) const;
+  // Chosen joints of many instances in one readback (a crowd's feet, frame after frame):
+  // out[k] = world matrix of joint refs[k].joint (caller order) of instance refs[k].instance.
+  struct JointRef {
+    uint32_t instance = 0, joint = 0;
+  };
+  void read_joints(std::span<const JointRef> refs, std::span<glm::mat4> out) const;
   OutputRange vertex_range(uint32_t instance) const;  // size 0 when the instance was not skinned
 
   // Validated assets as the GPU sees them (the conformance runner feeds them to the CPU reference).

@@ -78,7 +78,7 @@ void Recorder::timestamp(uint32_t query, VkPipelineStageFlagBits stage) const {
   if (queries) vkCmdWriteTimestamp(commands.cmd, stage, queries.get(), query);
 }
 
-VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo) {
+VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo, const FrameStage* before_pose) {
   const std::vector<Pass>& passes = plan.passes;
   const std::vector<SkinRun>& runs = plan.runs;
   const Pipelines& pl = pipelines;
@@ -92,6 +92,11 @@ VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo) {
   if (queries) vkCmdResetQueryPool(commands.cmd, queries.get(), 0, kQueries);
   const uint32_t wg = opt.workgroup_size;
   timestamp(0, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT);
+  if (before_pose != nullptr) {
+    before_pose->record(commands.cmd);
+    compute_barrier();
+  }
+  timestamp(4, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT);
   const bool fused = opt.compose == ComposeScheme::InstancePerLane;
   // Joint loops run in blocks, one dispatch each, so that no lane's loops reach the driver's
   // bound (kLoopBudget); a block after the first reads its parents' world matrices from the
@@ -180,7 +185,8 @@ void Recorder::read_timings(FrameTimings& t) const {
     return;
   }
   auto ms = [&](int a, int b) { return vk::timestamp_ms(ctx, ts[a], ts[b]); };
-  t.sample_ms = ms(0, 1);
+  t.pre_stage_ms = ms(0, 4);
+  t.sample_ms = ms(4, 1);
   t.compose_ms = ms(1, 2);
   t.skin_ms = ms(2, 3);
   t.gpu_total_ms = ms(0, 3);

@@ -19,7 +19,8 @@ class Recorder {
       : ctx(ctx), opt(opt), descriptors(descriptors), pipelines(pipelines), frames(frames) {}
 
   void create();  // the command buffer, its fence and the timestamp queries
-  VkResult record(const FramePlan& plan, const FrameOptions& fo);
+  // `before_pose`: a resident batch's stage, recorded first with a barrier after it.
+  VkResult record(const FramePlan& plan, const FrameOptions& fo, const FrameStage* before_pose = nullptr);
   // Submits the recorded command buffer and waits; marks the device lost on loss or timeout.
   Status submit_and_wait();
   // Runs pipelines once on empty work so that lavapipe's JIT happens now, not in a frame.
@@ -27,7 +28,7 @@ class Recorder {
   void read_timings(FrameTimings& t) const;
 
  private:
-  static constexpr uint32_t kQueries = 4;
+  static constexpr uint32_t kQueries = 5;  // top, pose, skinning matrices, skin, end; 4: after the pre-stage
   vk::Context& ctx;
   const EvaluatorOptions& opt;
   const Descriptors& descriptors;

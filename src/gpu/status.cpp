@@ -38,6 +38,7 @@ const char* Status::message() const {
              "or not finite, an unknown mode or wrap, or a reference on a normal layer";
     case StatusCode::UnknownMask: return "unknown mask id";
     case StatusCode::UnknownReference: return "unknown reference pose id";
+    case StatusCode::NoResidentBatch: return "no resident batch prepared (prepare_resident, not followed by evaluate)";
   }
   return "unknown status";
 }

@@ -1,0 +1,342 @@
+#version 450
+// The agent stage (SPEC 10 on the device; src/gpu/agents.hpp, README "Agent stage"): one agent
+// per lane. Frame mode (step_count == 0): the agent's motion at scene time t (closed form), its
+// place on the path (arc-length table, then Newton on the piece), heading and world matrix, the
+// locomotion blend; writes its instances' world matrices and its layer records' time and weight
+// (the tables the pose stage reads next), its state, and steps the phase to the next frame:
+// p_{n+1} = frac(p_n + dt rate(v(t_n + dt / 2))). Advance mode (step_count > 0): the phase alone,
+// step_count frames from frame `frame` (the host splits long advances to stay in kLoopBudget).
+// Names mirror src/scene (path.cpp, motion.cpp, locomotion.cpp), the reference in double.
+layout(constant_id = 0) const uint WORKGROUP_SIZE = 64;
+layout(local_size_x_id = 0) in;
+
+// Mirror of InstanceRec / LayerRec in common.glsl (GpuInstance / GpuLayer in records.hpp): only
+// `world` and `time` / `weight` are written here.
+struct InstanceRec {
+  uvec4 head0, head1, head2, head3;  // joint_base .. flags, untouched
+  mat4 world;
+};
+struct LayerRec {
+  uint track_base, flags;
+  float time, weight;
+  uint mask_base, ref_base, pad0, pad1;
+};
+
+layout(std430, set = 0, binding = 0) buffer Instances { InstanceRec instances[]; };
+layout(std430, set = 0, binding = 1) buffer Layers { LayerRec layers[]; };
+// Per agent 4 vec4 (AgentState in agents.cpp): (next phase, phase, distance, speed),
+// (position, travelled), (heading cos, sin, segment, u), (weight first, weight second, first, second).
+layout(std430, set = 0, binding = 2) buffer State { vec4 state[]; };
+// Per agent 2 float texels: (start, cruise, ease_in, ease_out), (cruise_time, length, 0, 0);
+// 2 uint texels: (character, path, ramp | end << 8, instance_first), (instance_count, layer_first,
+// own_first, own_count).
+layout(set = 0, binding = 3) uniform samplerBuffer agent_f;
+layout(set = 0, binding = 4) uniform usamplerBuffer agent_u;
+// Per path: (segment texel base, segment count, piece texel base, piece count). In path_f a
+// segment is 5 texels (b0..b3 with w = control polygon length on b0; still_forward.xy,
+// still_backward.xy), a piece 1 texel (u0, u1, end length, segment).
+layout(set = 0, binding = 5) uniform usamplerBuffer path_u;
+layout(set = 0, binding = 6) uniform samplerBuffer path_f;
+// Per character: (forward x, forward z, scale, idle duration), (clip first, clip count, has idle, 0);
+// per clip (speed, duration, 0, 0); per own layer (speed, duration, loop ? 1 : 0, 0).
+layout(set = 0, binding = 7) uniform samplerBuffer character_f;
+layout(set = 0, binding = 8) uniform usamplerBuffer character_u;
+layout(set = 0, binding = 9) uniform samplerBuffer clip_f;
+layout(set = 0, binding = 10) uniform samplerBuffer own_f;
+
+layout(push_constant) uniform Push {
+  uint agent_count;
+  uint frame;       // the frame computed (frame mode) or the first frame stepped (advance mode)
+  uint step_count;  // 0: frame mode
+  float t_hi;       // frame / fps in double on the host, as float t_hi + t_lo
+  float t_lo;
+  float dt;         // 1 / fps
+} pc;
+
+const float PI = 3.14159265358979;
+const uint MAX_SEARCH = 32u;  // binary search steps over a piece table (pieces < 2^24)
+const uint NEWTON_STEPS = 4u;
+const float ZERO_DIRECTION = 1e-6;  // the reference's 1e-12 of the segment's size, as float resolves it
+
+float ramp_shape(uint ramp, float x) {
+  x = clamp(x, 0.0, 1.0);
+  if (ramp == 0u) return x;
+  if (ramp == 1u) return 0.5 - 0.5 * cos(PI * x);
+  return x * x * (3.0 - 2.0 * x);
+}
+
+float ramp_integral(uint ramp, float x) {
+  x = clamp(x, 0.0, 1.0);
+  if (ramp == 0u) return 0.5 * x * x;
+  if (ramp == 1u) return 0.5 * x - sin(PI * x) / (2.0 * PI);
+  return x * x * x - 0.5 * x * x * x * x;
+}
+
+struct Motion {
+  float travelled, distance, speed;
+  float direction;  // +1 along the path, -1 on a pingpong return
+};
+
+// scene::sample_motion at tau = t - start seconds on the way.
+Motion sample_motion(vec4 p0, vec4 p1, uint ramp, uint end_mode, float tau) {
+  Motion m = Motion(0.0, 0.0, 0.0, 1.0);
+  if (!(tau > 0.0)) return m;
+  float c = p0.y, ease_in = p0.z, ease_out = p0.w, cruise_time = p1.x, len = p1.y;
+  float s;
+  if (tau < ease_in) {
+    float x = tau / ease_in;
+    m.speed = c * ramp_shape(ramp, x);
+    s = c * ease_in * ramp_integral(ramp, x);
+  } else if (end_mode != 0u || tau < ease_in + cruise_time) {
+    m.speed = c;
+    s = 0.5 * c * ease_in + c * (tau - ease_in);
+  } else if (tau < ease_in + cruise_time + ease_out) {
+    float remaining = 1.0 - (tau - ease_in - cruise_time) / ease_out;
+    m.speed = c * ramp_shape(ramp, remaining);
+    s = len - c * ease_out * ramp_integral(ramp, remaining);
+  } else {
+    s = len;
+  }
+  m.travelled = s;
+  if (end_mode == 0u) {
+    m.distance = clamp(s, 0.0, len);
+  } else if (end_mode == 1u) {
+    m.distance = s - len * floor(s / len);
+    if (m.distance >= len) m.distance = 0.0;
+  } else {
+    float folded = s - 2.0 * len * floor(s / (2.0 * len));
+    if (folded < len) {
+      m.distance = folded;
+    } else {
+      m.distance = 2.0 * len - folded;
+      m.direction = -1.0;
+    }
+  }
+  return m;
+}
+
+vec3 control(uint seg_texel, uint k) { return texelFetch(path_f, int(seg_texel + k)).xyz; }
+
+vec3 bezier_derivative(uint st, float u) {
+  vec3 b0 = control(st, 0u), b1 = control(st, 1u), b2 = control(st, 2u), b3 = control(st, 3u);
+  float v = 1.0 - u;
+  return 3.0 * (v * v * (b1 - b0) + 2.0 * v * u * (b2 - b1) + u * u * (b3 - b2));
+}
+
+float bezier_speed(uint st, float u) { return length(bezier_derivative(st, u)); }
+
+// 8-point Gauss-Legendre of the speed over [a, b] (math::gauss_legendre_8).
+float piece_length(uint st, float a, float b) {
+  const float node[4] = float[4](0.18343464249564980494, 0.52553240991632898582, 0.79666647741362673959,
+                                 0.96028985649753623168);
+  const float weight[4] = float[4](0.36268378337836198297, 0.31370664587788728734, 0.22238103445337447054,
+                                   0.10122853629037625915);
+  float half_len = 0.5 * (b - a), mid = 0.5 * (a + b), sum = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    sum += weight[i] * (bezier_speed(st, mid - half_len * node[i]) + bezier_speed(st, mid + half_len * node[i]));
+  }
+  return sum * half_len;
+}
+
+// scene::locate: u(d) as (segment, u). Binary search for the first piece ending at or beyond d,
+// then safeguarded Newton on the piece.
+vec2 locate(uvec4 path, float len, float d) {
+  uint seg_base = path.x, seg_count = path.y, piece_base = path.z, pieces = path.w;
+  if (!(d > 0.0)) return vec2(0.0, 0.0);
+  if (d >= len) return vec2(float(seg_count - 1u), 1.0);
+  uint lo = 0u, hi = pieces;
+  for (uint it = 0u; it < MAX_SEARCH && lo < hi; ++it) {
+    uint mid = (lo + hi) / 2u;
+    if (texelFetch(path_f, int(piece_base + mid)).z < d) {
+      lo = mid + 1u;
+    } else {
+      hi = mid;
+    }
+  }
+  uint k = min(lo, pieces - 1u);
+  vec4 piece = texelFetch(path_f, int(piece_base + k));
+  uint seg = uint(piece.w);
+  uint st = seg_base + seg * 5u;
+  float start = k == 0u ? 0.0 : texelFetch(path_f, int(piece_base + k - 1u)).z;
+  float target = d - start, piece_len = piece.z - start;
+  float u0 = piece.x, ulo = piece.x, uhi = piece.y;
+  if (!(piece_len > 0.0)) return vec2(float(seg), u0);
+  float u = ulo + (uhi - ulo) * clamp(target / piece_len, 0.0, 1.0);
+  // Converged when the residual is within a few float ulps of the lengths involved: a step
+  // below the parameter's resolution must not fall back to bisection (it would jump away).
+  float resolved = 4.0 * 1.2e-7 * piece.z;
+  for (uint it = 0u; it < NEWTON_STEPS; ++it) {
+    float f = piece_length(st, u0, u) - target;
+    if (abs(f) <= resolved) break;
+    if (f < 0.0) {
+      ulo = u;
+    } else {
+      uhi = u;
+    }
+    float v = bezier_speed(st, u);
+    float next = v > 0.0 ? u - f / v : 0.5 * (ulo + uhi);
+    if (next == u) break;
+    if (!(next > ulo && next < uhi)) next = 0.5 * (ulo + uhi);
+    u = next;
+  }
+  return vec2(float(seg), u);
+}
+
+vec3 path_position(uint st, float u) {
+  vec3 b0 = control(st, 0u), b1 = control(st, 1u), b2 = control(st, 2u), b3 = control(st, 3u);
+  float v = 1.0 - u;
+  return v * v * v * b0 + 3.0 * v * v * u * b1 + 3.0 * v * u * u * b2 + u * u * u * b3;
+}
+
+// scene::travel_direction: the horizontal tangent; where it vanishes the limit of the direction
+// behind the point along the travel (ahead of it at the start), from the higher derivatives; then
+// the segment's still direction. (0, 0) where there is none.
+vec2 travel_direction(uint st, float u, float direction, bool at_start) {
+  vec3 b0 = control(st, 0u), b1 = control(st, 1u), b2 = control(st, 2u), b3 = control(st, 3u);
+  float zero = ZERO_DIRECTION * max(texelFetch(path_f, int(st)).w, 1e-30);
+  vec2 d1 = bezier_derivative(st, u).xz * direction;
+  if (length(d1) > zero) return normalize(d1);
+  vec2 d2 = (6.0 * ((1.0 - u) * (b2 - 2.0 * b1 + b0) + u * (b3 - 2.0 * b2 + b1))).xz * (at_start ? 1.0 : -1.0);
+  if (length(d2) > zero) return normalize(d2);
+  vec2 d3 = (6.0 * (b3 - 3.0 * b2 + 3.0 * b1 - b0)).xz * direction;
+  if (length(d3) > zero) return normalize(d3);
+  vec4 still = texelFetch(path_f, int(st + 4u));
+  return direction >= 0.0 ? still.xy : still.zw;
+}
+
+// The blend interval: k with s_k <= v < s_k+1 and a (k = count - 1, a = 0 at or above the fastest;
+// k = -1 below the slowest). Returns (k, a).
+vec2 find_interval(uint clip_first, uint clips, float v) {
+  if (v < texelFetch(clip_f, int(clip_first)).x) return vec2(-1.0, 0.0);
+  if (v >= texelFetch(clip_f, int(clip_first + clips - 1u)).x) return vec2(float(clips - 1u), 0.0);
+  uint k = 0u;
+  for (uint c = 1u; c + 1u < clips; ++c) {
+    if (texelFetch(clip_f, int(clip_first + c)).x <= v) k = c;
+  }
+  float s0 = texelFetch(clip_f, int(clip_first + k)).x, s1 = texelFetch(clip_f, int(clip_first + k + 1u)).x;
+  return vec2(float(k), (v - s0) / (s1 - s0));
+}
+
+// scene::phase_rate: dp/dt at speed v.
+float phase_rate(uint clip_first, uint clips, float v) {
+  vec2 iv = find_interval(clip_first, clips, v);
+  if (iv.x < 0.0) {
+    vec4 c0 = texelFetch(clip_f, int(clip_first));
+    return v / (c0.x * c0.y);
+  }
+  uint k = uint(iv.x);
+  vec4 lo = texelFetch(clip_f, int(clip_first + k));
+  if (k + 1u >= clips) return v / (lo.x * lo.y);
+  vec4 hi = texelFetch(clip_f, int(clip_first + k + 1u));
+  return v / ((1.0 - iv.y) * lo.x * lo.y + iv.y * hi.x * hi.y);
+}
+
+float step_phase(float phase, float rate) {
+  float p = phase + pc.dt * rate;
+  float f = p - floor(p);
+  return f < 1.0 ? f : 0.0;
+}
+
+// Below the duration, as gpu::clip_local_time keeps a looping time.
+float below(float t, float duration) { return t >= duration ? uintBitsToFloat(floatBitsToUint(duration) - 1u) : t; }
+
+// wrap(x_hi + x_lo) for a clip of `duration` (loop: modulo the duration; clamp: as it is, the
+// sampler clamps). x_hi + x_lo carries the scene time to about 2^-48 relative.
+float wrap_time(float x_hi, float x_lo, float duration, bool loop) {
+  if (!loop || !(duration > 0.0)) return x_hi + x_lo;
+  float q = floor(x_hi / duration);
+  float r = fma(-q, duration, x_hi) + x_lo;
+  if (r < 0.0) r += duration;
+  if (r >= duration) r -= duration;
+  return below(max(r, 0.0), duration);
+}
+
+void main() {
+  uint a = gl_GlobalInvocationID.x;
+  if (a >= pc.agent_count) return;
+  vec4 p0 = texelFetch(agent_f, int(a * 2u));
+  vec4 p1 = texelFetch(agent_f, int(a * 2u + 1u));
+  uvec4 q0 = texelFetch(agent_u, int(a * 2u));
+  uvec4 q1 = texelFetch(agent_u, int(a * 2u + 1u));
+  uint ramp = q0.z & 0xffu, end_mode = q0.z >> 8;
+  uvec4 cu = texelFetch(character_u, int(q0.x));
+  uint clip_first = cu.x, clips = cu.y;
+  bool has_idle = cu.z != 0u;
+  float start = p0.x;
+
+  if (pc.step_count > 0u) {
+    float phase = state[a * 4u].x;
+    for (uint n = 0u; n < pc.step_count; ++n) {
+      float midpoint = (float(pc.frame + n) + 0.5) * pc.dt;
+      Motion m = sample_motion(p0, p1, ramp, end_mode, midpoint - start);
+      phase = step_phase(phase, phase_rate(clip_first, clips, m.speed));
+    }
+    state[a * 4u].x = phase;
+    return;
+  }
+
+  float tau = (pc.t_hi - start) + pc.t_lo;
+  Motion m = sample_motion(p0, p1, ramp, end_mode, tau);
+  uvec4 path = texelFetch(path_u, int(q0.y));
+  vec2 where = locate(path, p1.y, m.distance);
+  uint st = path.x + uint(where.x) * 5u;
+  vec3 position = path_position(st, where.y);
+  vec2 direction = travel_direction(st, where.y, m.direction, m.travelled <= 0.0);
+  vec4 cf = texelFetch(character_f, int(q0.x));
+  vec2 heading = vec2(1.0, 0.0);
+  if (direction != vec2(0.0)) {
+    // scene::heading_rotation: angle(direction) - angle(forward) as (cos, sin).
+    heading = normalize(vec2(direction.y * cf.y + direction.x * cf.x, direction.x * cf.y - direction.y * cf.x));
+  }
+  float scale = cf.z;
+  mat4 world = mat4(vec4(heading.x * scale, 0.0, -heading.y * scale, 0.0), vec4(0.0, scale, 0.0, 0.0),
+                    vec4(heading.y * scale, 0.0, heading.x * scale, 0.0), vec4(position, 1.0));
+  for (uint k = 0u; k < q1.x; ++k) instances[q0.w + k].world = world;
+
+  // scene::locomotion_blend.
+  vec2 iv = find_interval(clip_first, clips, m.speed);
+  uint first = 0u, second = 0u;
+  float w_first = 1.0, w_second = 0.0;
+  bool second_idle = false;
+  if (iv.x < 0.0) {
+    if (has_idle) {
+      second_idle = true;
+      w_first = clamp(m.speed / texelFetch(clip_f, int(clip_first)).x, 0.0, 1.0);
+      w_second = 1.0 - w_first;
+    }
+  } else {
+    first = uint(iv.x);
+    second = min(first + 1u, clips - 1u);
+    w_first = 1.0 - iv.y;
+    w_second = iv.y;
+  }
+  vec4 s0 = state[a * 4u];
+  float phase = s0.x;
+  uint layer = q1.y;
+  for (uint c = 0u; c < clips; ++c) {
+    float duration = texelFetch(clip_f, int(clip_first + c)).y;
+    float w = (c == first ? w_first : 0.0) + (c == second && !second_idle ? w_second : 0.0);
+    layers[layer + c].time = below(phase * duration, duration);
+    layers[layer + c].weight = w;
+  }
+  layer += clips;
+  if (has_idle) {
+    // Idle loops in scene time.
+    layers[layer].time = wrap_time(pc.t_hi, pc.t_lo, cf.w, true);
+    layers[layer].weight = second_idle ? w_second : 0.0;
+    ++layer;
+  }
+  for (uint k = 0u; k < q1.w; ++k) {
+    vec4 own = texelFetch(own_f, int(q1.z + k));
+    float x_hi = pc.t_hi * own.x;
+    float x_lo = fma(pc.t_hi, own.x, -x_hi) + pc.t_lo * own.x;
+    layers[layer + k].time = wrap_time(x_hi, x_lo, own.y, own.z != 0.0);
+  }
+
+  Motion mid = sample_motion(p0, p1, ramp, end_mode, tau + 0.5 * pc.dt);
+  float next_phase = step_phase(phase, phase_rate(clip_first, clips, mid.speed));
+  state[a * 4u] = vec4(next_phase, phase, m.distance, m.speed);
+  state[a * 4u + 1u] = vec4(position, m.travelled);
+  state[a * 4u + 2u] = vec4(heading, where.x, where.y);
+  state[a * 4u + 3u] = vec4(w_first, w_second, float(first), float(second_idle ? clips : second));
+}

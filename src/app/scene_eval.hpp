@@ -1,0 +1,109 @@
+// Scenes (SPEC 10) on both backends for the commands: the adapter from scene::Scene (the double
+// precision CPU reference in src/scene) to the GPU's plain agent inputs (gpu/agents.hpp) and its
+// resident batch, one agent's frame as `eval` reports it, and the GPU-vs-CPU check of a scene.
+// gpu knows nothing of scenes; this file is the only place where both meet.
+#pragma once
+
+#include "app/compare.hpp"
+#include "app/evaluate.hpp"
+#include "gpu/agents.hpp"
+#include "gpu/evaluator.hpp"
+#include "scene/evaluate.hpp"
+#include "scene/scene.hpp"
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace vkskin::app {
+
+// The GPU's float copy of a path (scene::Path).
+gpu::AgentPath to_agent_path(const scene::Path& path);
+
+// Device bytes one agent of `character` takes in a resident batch (frame outputs with the
+// storage alignment, instance, chunk and layer records, the agent stage's share); `align` is
+// minStorageBufferOffsetAlignment (at least 16).
+uint64_t agent_device_bytes(const scene::Scene& scene, size_t agent, uint64_t align, bool skin);
+// How many agents of the given per-agent sizes fit `free_bytes`, taken in order.
+size_t agents_that_fit(const std::vector<uint64_t>& bytes_per_agent, uint64_t free_bytes);
+
+// A scene resident on the GPU: every model uploaded once, one instance per skinned primitive per
+// agent, each agent's stack [locomotion clips, idle, own layers] planned once, the agent stage.
+class GpuScene {
+ public:
+  // Throws vkskin::Error "<scene>: agents: N agents need X MiB ...: at most M fit" when the crowd
+  // does not fit the device (checked before anything is allocated), else as the evaluator does.
+  GpuScene(gpu::Evaluator& evaluator, const scene::Scene& scene, bool skin = true);
+  ~GpuScene();
+
+  // Runs frame `frame` (stepping the phases there first when the stage is elsewhere); throws
+  // vkskin::Error "<scene>: gpu frame N: <status>" when the frame fails.
+  void run_frame(uint64_t frame);
+  uint64_t next_frame() const { return stage_->frame(); }
+
+  std::vector<gpu::AgentState> states() const { return stage_->read_state(); }
+  uint32_t first_instance(size_t agent) const { return first_instance_[agent]; }
+  // Agent `agent`'s node worlds and primitives (Asset::meshes order) of the last frame.
+  AssetPose read_pose(size_t agent) const;
+  uint64_t vertices_per_frame() const { return vertices_; }
+  uint64_t joints_per_frame() const { return joints_; }
+  const gpu::Evaluator& evaluator() const { return evaluator_; }
+
+ private:
+  gpu::Evaluator& evaluator_;
+  const scene::Scene& scene_;
+  std::vector<uint32_t> first_instance_;
+  std::unique_ptr<gpu::AgentStage> stage_;
+  uint64_t vertices_ = 0, joints_ = 0;
+};
+
+// One agent at one frame as `eval` writes it (SPEC 10): primitives per Asset::primitives entry.
+struct SceneAgentResult {
+  size_t agent = 0;
+  glm::dmat4 world{1.0};
+  double distance = 0.0, speed = 0.0, phase = 0.0;
+  std::vector<double> weights;  // scene::weight_count order: locomotion clips (sorted), then idle
+  std::vector<glm::dmat4> node_world;
+  std::vector<PrimitiveResult> primitives;
+};
+
+// The CPU reference (double; the phase replayed from frame 0).
+SceneAgentResult cpu_scene_agent(const scene::Scene& scene, size_t agent, uint64_t frame);
+// The GPU's agent after gpu.run_frame(frame): state and pose read back.
+SceneAgentResult gpu_scene_agent(const scene::Scene& scene, const GpuScene& gpu, const gpu::AgentState& state,
+                                 size_t agent);
+
+// The GPU agent world from its state, as agents.comp builds it (float).
+glm::mat4 gpu_agent_world(const scene::Scene& scene, size_t agent, const gpu::AgentState& state);
+// The SPEC 10 weights of a GPU state (every locomotion clip, then idle).
+std::vector<double> gpu_agent_weights(const scene::Scene& scene, size_t agent, const gpu::AgentState& state);
+
+// Agent state of the GPU against the CPU reference after the same frames (the scene conformance
+// check): distance, speed and world translation in metres, phase in cycles (circular), weights.
+// Tolerances (README, "Agent stage"): distance 1e-5 (1 + L) m, speed 1e-5 (1 + cruise) m/s,
+// world translation 1e-5 (1 + |translation|) m (SPEC 6's joint rule), world 3x3 / scale 1e-5,
+// weights 1e-5, phase phase_tolerance(frames) cycles. worst_ratio is the largest error / tolerance.
+struct AgentStateErrors {
+  double distance = 0.0, speed = 0.0, translation = 0.0, rotation = 0.0, phase = 0.0, weight = 0.0;
+  double worst_ratio = 0.0;
+  std::string worst;  // "agent 3 phase"
+  size_t agents = 0;
+  uint64_t frames = 0;
+  bool finite = true;
+  bool pass() const { return finite && worst_ratio <= 1.0; }
+};
+// The phase tolerance (cycles) after `frames` frames of float accumulation.
+double phase_tolerance(uint64_t frames);
+void compare_agent_state(const scene::Scene& scene, size_t agent, const gpu::AgentState& gpu,
+                         const scene::AgentFrame& cpu, AgentStateErrors& errors);
+
+// Poses of `count` agents spread over the scene (first and last included) of the GPU's frame
+// `frame`, against the CPU reference at the GPU's phase (the state check holds the phase itself);
+// positions are held to SPEC 6 times the character's scale.
+ConformanceReport check_scene_agents(const scene::Scene& scene, const GpuScene& gpu, uint64_t frame, uint32_t count,
+                                     AgentStateErrors* state_errors = nullptr);
+
+}  // namespace vkskin::app

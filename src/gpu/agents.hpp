@@ -1,0 +1,133 @@
+// The GPU agent stage (SPEC 10 on the device; README, "Agent stage"): agents moving along paths,
+// their state (phase, distance, speed, heading, blend weights) resident in device memory and
+// advanced by shaders/agents.comp, recorded before the pose stage in the evaluator's own submit
+// (Evaluator::prepare_resident / evaluate_resident). Per frame the host pushes one frame time; the
+// stage writes every agent's instance world matrices and the time and weight of its layer records
+// straight into the tables the pose stage reads.
+//
+// gpu knows nothing of scenes: the inputs below are plain float data (the app converts a
+// scene::Scene, whose double-precision CPU reference the conformance tests hold this stage to).
+// An agent's layer stack, as the caller planned it with prepare_resident, is
+//   [locomotion clip 0 .. n-1 (sorted by speed), idle (if any), the agent's own layers]
+// (at most kMaxInstanceLayers): the stage sets the locomotion and idle weights (SPEC 10's blend,
+// zeros included) and every layer's clip-local time; the own layers keep their planned weights.
+#pragma once
+
+#include "gpu/evaluator.hpp"
+
+#include <glm/glm.hpp>
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+namespace vkskin::gpu {
+
+// A path as cubic Bezier segments with its arc-length table (scene::Path in float).
+struct AgentPath {
+  std::vector<std::array<glm::vec3, 4>> segments;
+  std::vector<float> segment_size;         // control polygon length (scale of the zero-direction test)
+  std::vector<glm::vec4> segment_still;    // per segment: still_forward (x, z), still_backward (x, z)
+  std::vector<uint32_t> piece_segment;     // arc-length table: piece i lies on segment piece_segment[i]
+  std::vector<float> piece_u0, piece_u1;   // its parameter range
+  std::vector<float> piece_end_length;     // length from the path start to its end (increasing)
+};
+
+enum class AgentRamp : uint32_t { Linear = 0, Sine = 1, SmoothStep = 2 };
+enum class AgentEnd : uint32_t { Stop = 0, Loop = 1, PingPong = 2 };
+
+// scene::MotionProfile in float.
+struct AgentMotion {
+  float length = 0.0f, start = 0.0f, cruise = 0.0f, ease_in = 0.0f, ease_out = 0.0f, cruise_time = 0.0f;
+  AgentRamp ramp = AgentRamp::Linear;
+  AgentEnd end = AgentEnd::Stop;
+};
+
+// A character's locomotion blend space and placement.
+struct AgentCharacter {
+  std::vector<float> clip_speed;     // strictly increasing, > 0
+  std::vector<float> clip_duration;  // > 0
+  bool has_idle = false;
+  float idle_duration = 0.0f;
+  glm::vec2 forward_xz{0.0f, 1.0f};  // unit horizontal forward axis (model space)
+  float scale = 1.0f;
+};
+
+// An agent's own layer: sampled at wrap(scene time * speed) of its clip.
+struct AgentLayerTime {
+  float speed = 1.0f;
+  float duration = 0.0f;
+  WrapMode wrap = WrapMode::Clamp;
+};
+
+struct AgentInput {
+  uint32_t character = 0;  // index into AgentScene::characters
+  uint32_t path = 0;       // index into AgentScene::paths
+  AgentMotion motion;
+  float phase = 0.0f;      // p_0 in [0, 1)
+  uint32_t instance_first = 0, instance_count = 1;  // the agent's instances (one per skinned primitive)
+  uint32_t layer_first = 0;                         // its stack in the prepared layer span
+  std::vector<AgentLayerTime> own_layers;           // after locomotion and idle
+};
+
+struct AgentScene {
+  std::vector<AgentPath> paths;
+  std::vector<AgentCharacter> characters;
+  std::vector<AgentInput> agents;
+  float fps = 30.0f;
+};
+
+// One agent's state as the stage last computed it (read back for eval and the conformance checks).
+struct AgentState {
+  float phase = 0.0f;       // the phase of the frame computed last
+  float next_phase = 0.0f;  // the phase of the next frame
+  float distance = 0.0f, speed = 0.0f, travelled = 0.0f;
+  glm::vec3 position{0.0f};
+  glm::vec2 heading{1.0f, 0.0f};  // (cos, sin) of the rotation about +Y
+  uint32_t segment = 0;
+  float u = 0.0f;
+  uint32_t first = 0, second = 0;  // blend terms: clip indices; second == clip count: idle
+  float weight_first = 1.0f, weight_second = 0.0f;
+};
+
+// Loop iterations the stage's kernel runs per agent and frame at most (a frame, or per stepped frame
+// of advance()): checked against kLoopBudget when the stage is built.
+uint32_t agent_frame_cost(const AgentScene& scene);
+uint32_t agent_step_cost(const AgentScene& scene);
+
+// Bytes of device memory the stage holds per agent (parameters and state) and for the whole scene.
+uint64_t agent_stage_bytes(const AgentScene& scene);
+
+class AgentStage final : public FrameStage {
+ public:
+  // Validates the scene (indices, counts, finite values, loop budget; throws vkskin::Error naming the
+  // item), uploads the paths, characters and agent parameters once, and the state at frame 0.
+  // `tables`: the evaluator's resident tables (Evaluator::resident_tables after prepare_resident).
+  AgentStage(vk::Context& ctx, const AgentScene& scene, const ResidentTables& tables);
+  ~AgentStage() override;
+  AgentStage(const AgentStage&) = delete;
+  AgentStage& operator=(const AgentStage&) = delete;
+
+  // The frame the next evaluate_resident(&stage) computes (0 after construction); each run of the
+  // stage computes that frame and steps every phase to the next. set_frame(n) for n ahead steps the
+  // phases on the device (advance mode, in loop-budget blocks; one submit), for n behind restarts
+  // from frame 0. Throws VulkanError.
+  uint64_t frame() const { return frame_; }
+  void set_frame(uint64_t frame);
+
+  // FrameStage: records the agent kernel for frame() and counts the frame as done.
+  void record(VkCommandBuffer cmd) const override;
+  void frame_done() override { ++frame_; }
+
+  // Readback (slow; tests and the CLI).
+  std::vector<AgentState> read_state() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  uint64_t frame_ = 0;
+};
+
+}  // namespace vkskin::gpu

@@ -1,0 +1,180 @@
+// The GPU agent stage over whole scenes against the CPU reference of src/scene (double): agent
+// state (distance, speed, world, phase, weights) frame after frame, then poses and skinned
+// vertices within SPEC 6; the arc-length accuracy of the GPU's u(d); the capacity refusal.
+#include "app/scene_eval.hpp"
+#include "scene/evaluate.hpp"
+#include "vk/context.hpp"
+
+#include "model/error.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+using namespace vkskin;
+
+namespace {
+
+std::filesystem::path oracle_scene() { return std::filesystem::path(VKSKIN_ORACLE_DIR) / "scenes/paths_fox.json"; }
+std::filesystem::path example(const char* name) { return std::filesystem::path(VKSKIN_SCENES_DIR) / name; }
+
+class SceneGpu : public ::testing::Test {
+ public:
+  void SetUp() override {
+    vk::ContextOptions o;
+    o.validation = vk::Validation::Required;
+    ctx = std::make_unique<vk::Context>(o);
+    evaluator = std::make_unique<gpu::Evaluator>(*ctx);
+  }
+  void TearDown() override {
+    evaluator.reset();
+    EXPECT_EQ(ctx->validation_message_count(), 0u) << ctx->last_validation_message();
+  }
+  std::unique_ptr<vk::Context> ctx;
+  std::unique_ptr<gpu::Evaluator> evaluator;
+};
+
+// Every agent's state every `every` frames over `frames` frames, and the poses of all agents at
+// a few of them.
+void check_whole_scene(SceneGpu& t, const scene::Scene& s, uint64_t frames, uint64_t every, double& worst_locate) {
+  app::GpuScene gpu(*t.evaluator, s);
+  scene::SceneCursor cursor = scene::start_scene(s);
+  app::AgentStateErrors state;
+  for (uint64_t f = 0; f < frames; ++f) {
+    gpu.run_frame(f);
+    if (f % every == 0 || f + 1 == frames) {
+      const std::vector<gpu::AgentState> st = gpu.states();
+      for (size_t a = 0; a < s.agents.size(); ++a) {
+        const scene::AgentFrame af = scene::agent_frame(s, a, f, cursor.phase[a]);
+        app::compare_agent_state(s, a, st[a], af, state);
+        // SPEC 10's arc-length rule, on the GPU's own (segment, u), measured by the CPU's table.
+        const scene::Path& path = s.agents[a].path;
+        const double len = scene::length_to(path, {st[a].segment, double(st[a].u)});
+        worst_locate = std::max(worst_locate, std::abs(len - af.motion.distance) / path.length);
+      }
+      if (f % (4 * every) == 0) {
+        const app::ConformanceReport poses = app::check_scene_agents(s, gpu, f, uint32_t(s.agents.size()));
+        EXPECT_TRUE(poses.pass()) << "frame " << f;
+        if (!poses.pass()) poses.print(stdout);
+      }
+    }
+    scene::step_scene(s, cursor);
+  }
+  EXPECT_TRUE(state.pass()) << state.worst << " ratio " << state.worst_ratio;
+  std::printf("[ %s on the GPU, %lu frames ] agent state worst: distance %.2e m, speed %.2e m/s, world %.2e m / "
+              "%.2e, phase %.2e cycles (limit at the end %.2e), weights %.2e; %.2f x limit (%s)\n",
+              s.file_name.c_str(), frames, state.distance, state.speed, state.translation, state.rotation, state.phase,
+              app::phase_tolerance(frames), state.weight, state.worst_ratio, state.worst.c_str());
+}
+
+TEST_F(SceneGpu, OracleSceneMatchesTheCpuReferenceFrameAfterFrame) {
+  const scene::Scene s = scene::load_scene(oracle_scene());
+  double locate = 0.0;
+  check_whole_scene(*this, s, 270, 5, locate);
+  std::printf("  |length(0, u_gpu(d)) - d| / L worst %.2e\n", locate);
+  EXPECT_LE(locate, 1e-6);  // SPEC 10's bound, here for the float stage
+}
+
+// Every path type, stop / loop / pingpong, idle, additive and masked agent layers, auto speeds.
+TEST_F(SceneGpu, ExampleScenesMatchTheCpuReference) {
+  const scene::Scene s = scene::load_scene(example("fox_paths.json"));
+  double locate = 0.0;
+  check_whole_scene(*this, s, 400, 7, locate);
+  std::printf("  |length(0, u_gpu(d)) - d| / L worst %.2e\n", locate);
+  EXPECT_LE(locate, 1e-6);
+}
+
+TEST_F(SceneGpu, PlazaCrowdAgentStateAndPoses) {
+  const scene::Scene s = scene::load_scene(example("plaza.json"));
+  ASSERT_EQ(s.agents.size(), 2000u);
+  app::GpuScene gpu(*evaluator, s);
+  const uint64_t frame = 75;
+  gpu.run_frame(frame);  // the phases stepped there on the device (advance mode), then the frame
+  scene::SceneCursor cursor = scene::start_scene(s);
+  while (cursor.frame < frame) scene::step_scene(s, cursor);
+  const std::vector<gpu::AgentState> st = gpu.states();
+  app::AgentStateErrors state;
+  for (size_t a = 0; a < s.agents.size(); ++a) {
+    app::compare_agent_state(s, a, st[a], scene::agent_frame(s, a, frame, cursor.phase[a]), state);
+  }
+  EXPECT_EQ(state.agents, 2000u);
+  EXPECT_TRUE(state.pass()) << state.worst << " ratio " << state.worst_ratio;
+  std::printf("[ plaza, 2000 agents, frame %lu ] distance %.2e m, world %.2e m, phase %.2e, weights %.2e\n", frame,
+              state.distance, state.translation, state.phase, state.weight);
+  const app::ConformanceReport poses = app::check_scene_agents(s, gpu, frame, 9);
+  poses.print(stdout);
+  EXPECT_TRUE(poses.pass());
+  EXPECT_EQ(poses.cases, 9u);
+}
+
+// Running frame N directly (the phases stepped in advance mode) lands where N frames run one
+// after the other do, and the poses follow.
+TEST_F(SceneGpu, SkippingAheadMatchesRunningEveryFrame) {
+  const scene::Scene s = scene::load_scene(example("fox_paths.json"));
+  app::GpuScene stepped(*evaluator, s);
+  for (uint64_t f = 0; f <= 120; ++f) stepped.run_frame(f);
+  const std::vector<gpu::AgentState> a = stepped.states();
+  gpu::Evaluator other(*ctx);
+  app::GpuScene skipped(other, s);
+  skipped.run_frame(120);
+  const std::vector<gpu::AgentState> b = skipped.states();
+  for (size_t k = 0; k < a.size(); ++k) {
+    EXPECT_NEAR(a[k].phase, b[k].phase, 1e-5) << k;
+    EXPECT_EQ(a[k].distance, b[k].distance) << k;
+  }
+  // And back: frame 30 again restarts from frame 0.
+  skipped.run_frame(30);
+  EXPECT_EQ(skipped.next_frame(), 31u);
+  const scene::AgentFrame ref = scene::agent_frame(s, 1, 30, scene::agent_phase_at(s, 1, 30));
+  EXPECT_NEAR(skipped.states()[1].distance, ref.motion.distance, 1e-5);
+}
+
+TEST(SceneCapacity, AgentsThatFit) {
+  EXPECT_EQ(app::agents_that_fit({10, 10, 10}, 25), 2u);
+  EXPECT_EQ(app::agents_that_fit({10, 10, 10}, 30), 3u);
+  EXPECT_EQ(app::agents_that_fit({10, 10, 10}, 9), 0u);
+  EXPECT_EQ(app::agents_that_fit({}, 0), 0u);
+}
+
+// A crowd beyond the device is refused before anything is allocated, saying how many fit.
+TEST_F(SceneGpu, CrowdBeyondTheDeviceIsRefusedUpFront) {
+  const double heap = double(ctx->device_local_heap_size());
+  const std::string base =
+      R"({"format": "vkskin-scene/1", "fps": 30, "characters": {"fox": {"model": "Fox.glb", "scale": 0.02,
+          "locomotion": [{"clip": "Walk", "speed": 1.0}]}},
+          "crowd": {"character": "fox", "seed": 3, "area": [50, 50], "path_points": 2, "path_type": "polyline",
+                    "cruise": [1, 2], "count": 1}})";
+  const scene::Scene one = scene::parse_scene(base, "one.json", VKSKIN_MODELS_DIR);
+  const uint64_t align = ctx->properties().limits.minStorageBufferOffsetAlignment;
+  const uint64_t per_agent = app::agent_device_bytes(one, 0, align, true);
+  ASSERT_GT(per_agent, 1728u * 16u);  // Fox's 1728 positions at least
+  const double count = 1.25 * heap / double(per_agent);
+  if (count > double(scene::kMaxAgents)) GTEST_SKIP() << "the device holds every crowd a scene may have";
+  std::string text = base;
+  text.replace(text.find("\"count\": 1"), 10, "\"count\": " + std::to_string(uint64_t(count)));
+  const scene::Scene big = scene::parse_scene(text, "big.json", VKSKIN_MODELS_DIR);
+  const uint64_t before = evaluator->device_memory_bytes();
+  try {
+    app::GpuScene gpu(*evaluator, big);
+    ADD_FAILURE() << "a crowd of " << big.agents.size() << " agents was accepted";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("big.json: agents"), std::string::npos) << m;
+    // Fox's assets were uploaded first (under 1 MiB), so the count may be a few below this one.
+    const size_t fit = size_t((ctx->device_local_heap_size() - before) / per_agent);
+    const size_t at = m.find("at most ");
+    ASSERT_NE(at, std::string::npos) << m;
+    const size_t said = std::stoul(m.substr(at + 8));
+    EXPECT_LE(said, fit) << m;
+    EXPECT_GE(said + 64, fit) << m;
+    EXPECT_LT(said, big.agents.size());
+    EXPECT_NE(m.find(" agents fit"), std::string::npos) << m;
+  }
+  // Nothing of the batch was allocated.
+  EXPECT_LE(evaluator->device_memory_bytes(), before + (1u << 20));
+}
+
+}  // namespace

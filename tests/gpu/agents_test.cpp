@@ -1,0 +1,287 @@
+// The agent stage (gpu/agents.hpp, shaders/agents.comp) on its own plain inputs: closed-form motion
+// on a straight line, the blend weights, the float phase recurrence against the double one over
+// 10,000 frames, loop-budget blocks of advance(), input checks, and the resident batch rules.
+#include "gpu/agents.hpp"
+#include "test_util.hpp"
+
+#include "model/error.hpp"
+
+#include <cmath>
+
+using namespace vkskin;
+using namespace vkskin::test;
+
+namespace {
+
+// A straight polyline from (0, 0, 0) to (length, 0, 0) as the scene library builds it: one
+// segment with control points at 1/3 and 2/3, so u = d / length; a table of 8 equal pieces.
+gpu::AgentPath straight_path(float length) {
+  gpu::AgentPath p;
+  p.segments.push_back({glm::vec3(0), glm::vec3(length / 3, 0, 0), glm::vec3(2 * length / 3, 0, 0), glm::vec3(length, 0, 0)});
+  p.segment_size.push_back(length);
+  p.segment_still.emplace_back(1, 0, -1, 0);
+  for (int k = 0; k < 8; ++k) {
+    p.piece_segment.push_back(0);
+    p.piece_u0.push_back(k / 8.0f);
+    p.piece_u1.push_back((k + 1) / 8.0f);
+    p.piece_end_length.push_back(length * (k + 1) / 8.0f);
+  }
+  return p;
+}
+
+// Clip speeds 1 and 3 m/s, durations 1 and 0.5 s, an idle of 2 s; forward +z, scale 0.5.
+gpu::AgentCharacter walker(bool idle) {
+  gpu::AgentCharacter c;
+  c.clip_speed = {1.0f, 3.0f};
+  c.clip_duration = {1.0f, 0.5f};
+  c.has_idle = idle;
+  c.idle_duration = 2.0f;
+  c.forward_xz = {0.0f, 1.0f};
+  c.scale = 0.5f;
+  return c;
+}
+
+class AgentStageTest : public GpuTest {
+ protected:
+  // A resident batch of `agents` W1 instances (pose only), each with a stack of `layers` layers of
+  // the W1 clip.
+  gpu::ResidentTables prepare(size_t agents, uint32_t layers) {
+    gpu::Evaluator& ev = make_evaluator();
+    const Character w1 = make_w1_character();
+    const uint32_t skeleton = ev.add_skeleton(w1.skeleton);
+    const uint32_t clip = ev.add_clip(skeleton, w1.clip);
+    std::vector<gpu::Instance> instances(agents);
+    std::vector<gpu::Layer> stack(agents * layers);
+    for (size_t a = 0; a < agents; ++a) {
+      instances[a].skeleton = skeleton;
+      instances[a].layer_first = uint32_t(a * layers);
+      instances[a].layer_count = layers;
+      for (uint32_t k = 0; k < layers; ++k) {
+        stack[a * layers + k].clip = clip;
+        stack[a * layers + k].wrap = WrapMode::Loop;
+        stack[a * layers + k].weight = 0.0f;
+      }
+    }
+    gpu::FrameOptions options;
+    options.skin_vertices = false;
+    const gpu::Status s = ev.prepare_resident(instances, stack, options);
+    EXPECT_TRUE(s.ok()) << gpu::describe(s);
+    return ev.resident_tables();
+  }
+};
+
+TEST_F(AgentStageTest, StraightLineMotionHeadingAndWeightsInClosedForm) {
+  const gpu::ResidentTables tables = prepare(2, 3);
+  gpu::AgentScene scene;
+  scene.fps = 30.0f;
+  scene.paths.push_back(straight_path(20.0f));
+  scene.characters.push_back(walker(true));
+  for (uint32_t a = 0; a < 2; ++a) {
+    gpu::AgentInput in;
+    in.motion = {20.0f, a == 0 ? 0.0f : 1.0f, 2.0f, 1.0f, 0.0f, 0.0f, gpu::AgentRamp::Linear, gpu::AgentEnd::Loop};
+    in.phase = 0.25f;
+    in.instance_first = a;
+    in.layer_first = 3 * a;
+    scene.agents.push_back(in);
+  }
+  gpu::AgentStage stage(*ctx, scene, tables);
+  gpu::Evaluator& ev = *evaluator;
+  for (uint64_t frame : {0u, 15u, 30u, 45u, 90u}) {
+    stage.set_frame(frame);
+    ASSERT_TRUE(ev.evaluate_resident(&stage).ok());
+    EXPECT_EQ(stage.frame(), frame + 1);
+    const std::vector<gpu::AgentState> st = stage.read_state();
+    for (size_t a = 0; a < 2; ++a) {
+      SCOPED_TRACE("frame " + std::to_string(frame) + " agent " + std::to_string(a));
+      // Linear ramp over 1 s to 2 m/s: d = tau^2 while ramping, then 1 + 2 (tau - 1).
+      const double tau = double(frame) / 30.0 - (a == 0 ? 0.0 : 1.0);
+      const double d = tau <= 0 ? 0.0 : tau < 1.0 ? tau * tau : 1.0 + 2.0 * (tau - 1.0);
+      const double v = tau <= 0 ? 0.0 : tau < 1.0 ? 2.0 * tau : 2.0;
+      EXPECT_NEAR(st[a].distance, d, 2e-6);
+      EXPECT_NEAR(st[a].speed, v, 2e-6);
+      EXPECT_NEAR(st[a].position.x, d, 2e-6);
+      EXPECT_EQ(st[a].position.z, 0.0f);
+      // forward +z turned onto +x: a quarter turn, (cos, sin) = (0, 1).
+      EXPECT_NEAR(st[a].heading.x, 0.0, 1e-6);
+      EXPECT_NEAR(st[a].heading.y, 1.0, 1e-6);
+      // The blend: below 1 m/s walk and idle share v; between 1 and 3, walk 1 - a and run a.
+      if (v < 1.0) {
+        EXPECT_EQ(st[a].first, 0u);
+        EXPECT_EQ(st[a].second, 2u);  // the idle slot
+        EXPECT_NEAR(st[a].weight_first, v, 1e-6);
+        EXPECT_NEAR(st[a].weight_second, 1.0 - v, 1e-6);
+      } else {
+        EXPECT_EQ(st[a].first, 0u);
+        EXPECT_EQ(st[a].second, 1u);
+        EXPECT_NEAR(st[a].weight_second, (v - 1.0) / 2.0, 1e-6);
+      }
+    }
+    // The instance world the pose stage composed from: the root joint's world is the agent's.
+    const glm::mat4 root = ev.joint_world(0)[0];
+    const std::vector<gpu::AgentState> s0 = stage.read_state();
+    EXPECT_NEAR(root[3].x, s0[0].position.x + 0.5f * make_w1_character().skeleton.rest[0].translation.z, 0.05);
+  }
+}
+
+// The SPEC 10 recurrence in float on the device against the same recurrence in double over
+// 10,000 frames (5.5 minutes at 30 fps): constant speeds (rate v / (s dur), blended between the
+// clips, below the slowest and above the fastest) and a ramp.
+TEST_F(AgentStageTest, FloatPhaseDriftOver10000Frames) {
+  const size_t agents = 64;
+  const gpu::ResidentTables tables = prepare(agents, 2);
+  gpu::AgentScene scene;
+  scene.fps = 30.0f;
+  scene.paths.push_back(straight_path(50.0f));
+  scene.characters.push_back(walker(false));
+  for (size_t a = 0; a < agents; ++a) {
+    gpu::AgentInput in;
+    const float cruise = 0.3f + 0.06f * float(a);  // 0.3 .. 4.1 m/s: every blend interval
+    const float ease = a % 2 ? 1.5f : 0.0f;
+    in.motion = {50.0f, 0.1f * float(a % 5), cruise, ease, 0.0f, 0.0f, gpu::AgentRamp::Sine, gpu::AgentEnd::Loop};
+    in.phase = float(a) / float(agents);
+    in.instance_first = uint32_t(a);
+    in.layer_first = uint32_t(2 * a);
+    scene.agents.push_back(in);
+  }
+  gpu::AgentStage stage(*ctx, scene, tables);
+  const uint64_t frames = 10000;
+  stage.set_frame(frames);
+  const std::vector<gpu::AgentState> st = stage.read_state();
+  const double dt = 1.0 / 30.0, pi = 3.14159265358979323846;
+  double worst = 0.0, sum = 0.0;
+  for (size_t a = 0; a < agents; ++a) {
+    const gpu::AgentInput& in = scene.agents[a];
+    double p = in.phase;
+    for (uint64_t n = 0; n < frames; ++n) {
+      const double tau = (double(n) + 0.5) * dt - double(in.motion.start);
+      const double c = in.motion.cruise, te = in.motion.ease_in;
+      const double v = tau <= 0 ? 0.0 : tau < te ? c * (1.0 - std::cos(pi * tau / te)) / 2.0 : c;
+      double rate;
+      if (v < 1.0) {
+        rate = v / 1.0;
+      } else if (v >= 3.0) {
+        rate = v / (3.0 * 0.5);
+      } else {
+        const double blend = (v - 1.0) / 2.0;
+        rate = v / ((1.0 - blend) * 1.0 + blend * 1.5);
+      }
+      p += dt * rate;
+      p -= std::floor(p);
+    }
+    double e = std::abs(double(st[a].next_phase) - p);
+    e = std::min(e, 1.0 - e);
+    worst = std::max(worst, e);
+    sum += e;
+  }
+  std::printf("[ phase drift ] float on the device vs double, %zu agents x %lu frames: worst %.2e, mean %.2e cycles\n",
+              agents, frames, worst, sum / double(agents));
+  EXPECT_LE(worst, 5e-4);  // README: the phase tolerance 1e-6 + 5e-8 per frame
+}
+
+// advance() splits long runs into loop-budget blocks; the blocks compute exactly what one step
+// after the other does.
+TEST_F(AgentStageTest, AdvanceBlocksMatchSteppingAndRestart) {
+  const gpu::ResidentTables tables = prepare(4, 2);
+  gpu::AgentScene scene;
+  scene.fps = 24.0f;
+  scene.paths.push_back(straight_path(30.0f));
+  scene.characters.push_back(walker(false));
+  for (uint32_t a = 0; a < 4; ++a) {
+    gpu::AgentInput in;
+    in.motion = {30.0f, 0.0f, 0.7f + a, 2.0f, 0.0f, 0.0f, gpu::AgentRamp::SmoothStep, gpu::AgentEnd::PingPong};
+    in.phase = 0.1f * float(a);
+    in.instance_first = a;
+    in.layer_first = 2 * a;
+    scene.agents.push_back(in);
+  }
+  const uint32_t block = gpu::kLoopBudget / gpu::agent_step_cost(scene);
+  const uint64_t frames = 2 * uint64_t(block) + 123;  // three dispatches
+  gpu::AgentStage one(*ctx, scene, tables);
+  one.set_frame(frames);
+  gpu::AgentStage steps(*ctx, scene, tables);
+  for (uint64_t f = 0; f <= frames; f += 997) steps.set_frame(f);
+  steps.set_frame(frames);
+  const std::vector<gpu::AgentState> a = one.read_state(), b = steps.read_state();
+  for (size_t k = 0; k < a.size(); ++k) EXPECT_EQ(a[k].next_phase, b[k].next_phase) << k;
+  // Back to an earlier frame: restarts from frame 0.
+  steps.set_frame(10);
+  gpu::AgentStage fresh(*ctx, scene, tables);
+  fresh.set_frame(10);
+  const std::vector<gpu::AgentState> c = steps.read_state(), d = fresh.read_state();
+  for (size_t k = 0; k < c.size(); ++k) EXPECT_EQ(c[k].next_phase, d[k].next_phase) << k;
+  EXPECT_NE(c[1].next_phase, a[1].next_phase);
+}
+
+TEST_F(AgentStageTest, RejectsInputsItCannotRun) {
+  const gpu::ResidentTables tables = prepare(2, 3);
+  gpu::AgentScene base;
+  base.paths.push_back(straight_path(10.0f));
+  base.characters.push_back(walker(true));
+  gpu::AgentInput in;
+  in.motion = {10.0f, 0.0f, 1.0f, 0.0f, 0.0f, 9.0f, gpu::AgentRamp::Linear, gpu::AgentEnd::Stop};
+  base.agents.push_back(in);
+  auto rejects = [&](const gpu::AgentScene& s, const std::string& text) {
+    try {
+      gpu::AgentStage stage(*ctx, s, tables);
+      ADD_FAILURE() << "accepted: " << text;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
+    }
+  };
+  { gpu::AgentStage ok(*ctx, base, tables); }
+  gpu::AgentScene s = base;
+  s.agents[0].own_layers.resize(6);  // 2 clips + idle + 6 = 9 layers
+  rejects(s, "the GPU stack holds 8");
+  s = base;
+  s.agents[0].layer_first = 4;  // 3 layers from 4 leave the 6 planned
+  rejects(s, "layers outside the resident batch");
+  s = base;
+  s.agents[0].instance_first = 2;
+  rejects(s, "instances outside the resident batch");
+  s = base;
+  s.characters[0].clip_speed = {3.0f, 1.0f};
+  rejects(s, "increasing");
+  s = base;
+  s.agents[0].motion.cruise = std::nanf("");
+  rejects(s, "finite");
+  s = base;
+  s.agents[0].path = 1;
+  rejects(s, "unknown character or path");
+  s = base;
+  s.paths[0].piece_end_length[3] = 0.5f;
+  rejects(s, "lengths not increasing");
+}
+
+TEST_F(AgentStageTest, ResidentBatchRules) {
+  const gpu::ResidentTables tables = prepare(3, 2);
+  EXPECT_EQ(tables.instance_count, 3u);
+  EXPECT_EQ(tables.layer_count, 6u);
+  gpu::Evaluator& ev = *evaluator;
+  const uint64_t uploaded = ev.asset_upload_bytes();
+  for (int k = 0; k < 3; ++k) ASSERT_TRUE(ev.evaluate_resident().ok());
+  EXPECT_EQ(ev.asset_upload_bytes(), uploaded);  // frames upload nothing
+  EXPECT_EQ(ev.timings().upload_ms, 0.0);
+  // evaluate() takes the tables over: the resident batch is gone.
+  std::vector<gpu::Instance> one(1);
+  ASSERT_TRUE(ev.evaluate(one).ok());
+  EXPECT_EQ(ev.evaluate_resident().code, gpu::StatusCode::NoResidentBatch);
+  EXPECT_EQ(ev.resident_tables().instances, VkBuffer(VK_NULL_HANDLE));
+}
+
+TEST(AgentCost, FrameAndStepCostsStayInsideTheLoopBudget) {
+  gpu::AgentScene s;
+  gpu::AgentCharacter c;
+  for (int k = 0; k < 256; ++k) {
+    c.clip_speed.push_back(1.0f + float(k));
+    c.clip_duration.push_back(1.0f);
+  }
+  s.characters.push_back(c);
+  gpu::AgentInput in;
+  in.instance_count = 256;
+  in.own_layers.resize(6);
+  s.agents.push_back(in);
+  EXPECT_LT(gpu::agent_frame_cost(s), gpu::kLoopBudget / 16);
+  EXPECT_EQ(gpu::agent_step_cost(s), 260u);
+}
+
+}  // namespace
