@@ -28,7 +28,7 @@ layout(std430, set = 0, binding = 1) buffer Layers { LayerRec layers[]; };
 // (position, travelled), (heading cos, sin, segment, u), (weight first, weight second, first, second).
 layout(std430, set = 0, binding = 2) buffer State { vec4 state[]; };
 // Per agent 2 float texels: (start, cruise, ease_in, ease_out), (cruise_time, length, 0, 0);
-// 2 uint texels: (character, path, ramp | end << 8, instance_first), (instance_count, layer_first,
+// 2 uint texels: (character, path, ramp | end << 8, instance_first), (instance_count, record_first,
 // own_first, own_count).
 layout(set = 0, binding = 3) uniform samplerBuffer agent_f;
 layout(set = 0, binding = 4) uniform usamplerBuffer agent_u;
@@ -43,6 +43,8 @@ layout(set = 0, binding = 7) uniform samplerBuffer character_f;
 layout(set = 0, binding = 8) uniform usamplerBuffer character_u;
 layout(set = 0, binding = 9) uniform samplerBuffer clip_f;
 layout(set = 0, binding = 10) uniform samplerBuffer own_f;
+// Per agent from record_first, per instance, per stack layer: the index of its LayerRec.
+layout(set = 0, binding = 11) uniform usamplerBuffer layer_records;
 
 layout(push_constant) uniform Push {
   uint agent_count;
@@ -312,25 +314,38 @@ void main() {
   }
   vec4 s0 = state[a * 4u];
   float phase = s0.x;
-  uint layer = q1.y;
-  for (uint c = 0u; c < clips; ++c) {
+  // The stack's times and weights (own layers keep their planned weights), then every instance's
+  // copy of the records.
+  float slot_time[8];
+  float slot_weight[8];
+  uint slots = 0u;
+  for (uint c = 0u; c < clips && slots < 8u; ++c) {
     float duration = texelFetch(clip_f, int(clip_first + c)).y;
-    float w = (c == first ? w_first : 0.0) + (c == second && !second_idle ? w_second : 0.0);
-    layers[layer + c].time = below(phase * duration, duration);
-    layers[layer + c].weight = w;
+    slot_time[slots] = below(phase * duration, duration);
+    slot_weight[slots] = (c == first ? w_first : 0.0) + (c == second && !second_idle ? w_second : 0.0);
+    ++slots;
   }
-  layer += clips;
-  if (has_idle) {
+  if (has_idle && slots < 8u) {
     // Idle loops in scene time.
-    layers[layer].time = wrap_time(pc.t_hi, pc.t_lo, cf.w, true);
-    layers[layer].weight = second_idle ? w_second : 0.0;
-    ++layer;
+    slot_time[slots] = wrap_time(pc.t_hi, pc.t_lo, cf.w, true);
+    slot_weight[slots] = second_idle ? w_second : 0.0;
+    ++slots;
   }
-  for (uint k = 0u; k < q1.w; ++k) {
+  uint weighted = slots;
+  for (uint k = 0u; k < q1.w && slots < 8u; ++k) {
     vec4 own = texelFetch(own_f, int(q1.z + k));
     float x_hi = pc.t_hi * own.x;
     float x_lo = fma(pc.t_hi, own.x, -x_hi) + pc.t_lo * own.x;
-    layers[layer + k].time = wrap_time(x_hi, x_lo, own.y, own.z != 0.0);
+    slot_time[slots] = wrap_time(x_hi, x_lo, own.y, own.z != 0.0);
+    slot_weight[slots] = 0.0;
+    ++slots;
+  }
+  for (uint k = 0u; k < q1.x; ++k) {
+    for (uint j = 0u; j < slots; ++j) {
+      uint r = texelFetch(layer_records, int(q1.y + k * slots + j)).x;
+      layers[r].time = slot_time[j];
+      if (j < weighted) layers[r].weight = slot_weight[j];
+    }
   }
 
   Motion mid = sample_motion(p0, p1, ramp, end_mode, tau + 0.5 * pc.dt);

@@ -59,6 +59,7 @@ struct CrowdArgs {
   uint32_t frames = 60;
   Backend backend = Backend::Gpu;
   std::optional<std::string> clip;
+  std::vector<std::string> layers;  // --layer SPEC...: one stack for every character (SPEC 9)
   bool dual_quaternion = false;
   bool json = false;
   std::optional<std::string> out;  // last frame's skinned vertices (binary, README "crowd --out")
@@ -70,6 +71,9 @@ int run_crowd(const CrowdArgs& args);
 struct ConformArgs {
   std::string file;  // empty: W1
   std::optional<std::string> clip;
+  std::vector<std::string> layers;  // --layer SPEC...: that stack (SPEC 9) at the clip's conformance times
+  std::optional<std::string> layers_mode;  // --layers random: random stacks
+  uint32_t seed = 1;                       // --seed of --layers random
   bool dual_quaternion = false;
   DeviceArgs device;
 };
@@ -79,7 +83,7 @@ struct BenchArgs {
   bool json = false;
   uint32_t frames = 7;   // measured frames per workload
   uint32_t warmup = 2;   // frames run first and discarded
-  std::string workloads = "W1,W2,W3";
+  std::string workloads = "W1,W2,W3,W4";
   std::string w3_model;  // empty: data/models/CesiumMan.glb of the source tree
   gpu::ComposeScheme compose = gpu::ComposeScheme::InstancePerLane;  // --compose, to compare schemes
   bool dual_quaternion = false;

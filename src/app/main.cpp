@@ -21,7 +21,7 @@ namespace {
 
 // Numbers arrive as text and are read by app/parse.hpp: CLI11's conversions are lenient.
 struct NumberTexts {
-  std::optional<std::string> time, instances, frames, check, bench_frames, warmup;
+  std::optional<std::string> time, instances, frames, check, bench_frames, warmup, seed;
   std::optional<std::string> eval_frame, scene_frames, scene_check;
 };
 
@@ -82,6 +82,10 @@ int run(int argc, char** argv) {
   crowd_cmd->add_option("--backend", crowd.backend, "gpu or cpu (default gpu)")
       ->transform(CLI::CheckedTransformer(kBackends, CLI::ignore_case));
   crowd_cmd->add_option("--clip", crowd.clip, "Animation index or name (default 0)");
+  crowd_cmd->add_option("--layer", crowd.layers,
+                        "A layer stack (SPEC 9) for every character, as eval's --layer; character c at frame k "
+                        "samples layer times TIME + 0.37 c + k / 60, looping")
+      ->excludes("--clip");
   crowd_cmd->add_flag("--dqs", crowd.dual_quaternion, "Dual quaternion skinning instead of linear blend");
   crowd_cmd->add_flag("--json", crowd.json, "Print the summary as one JSON object");
   crowd_cmd->add_option("--out", crowd.out, "Write the last frame's skinned vertices (binary, see README)");
@@ -104,14 +108,18 @@ int run(int argc, char** argv) {
   conform_cmd->add_option("FILE", conform.file, "glTF/BVH file (default: the built-in W1 character)");
   conform_cmd->add_option("--clip", conform.clip, "Animation index or name (default: every animation)");
   conform_cmd->add_flag("--dqs", conform.dual_quaternion, "Dual quaternion skinning instead of linear blend");
+  conform_cmd->add_option("--layer", conform.layers, "A layer stack (SPEC 9), as eval's --layer, repeatable")->excludes("--clip");
+  conform_cmd->add_option("--layers", conform.layers_mode, "random: random layer stacks (SPEC 9) instead of clips")
+      ->check(CLI::IsMember({"random"}))->excludes("--clip")->excludes("--layer");
+  conform_cmd->add_option("--seed", numbers.seed, "Seed of --layers random (default 1)");
   add_device_options(conform_cmd, conform.device);
 
   BenchArgs bench;
-  CLI::App* bench_cmd = app.add_subcommand("bench", "Benchmark workloads W1, W2, W3 (SPEC sections 5 and 7)");
+  CLI::App* bench_cmd = app.add_subcommand("bench", "Benchmark workloads W1, W2, W3, W4 (SPEC sections 5, 7 and 12)");
   bench_cmd->add_flag("--json", bench.json, "Print one JSON object (SPEC section 7) instead of the table");
   bench_cmd->add_option("--frames", numbers.bench_frames, "Measured frames per workload, 1 to 10000 (default 7)");
   bench_cmd->add_option("--warmup", numbers.warmup, "Warm-up frames per workload, discarded, 0 to 10000 (default 2)");
-  bench_cmd->add_option("--workloads", bench.workloads, "Comma-separated subset of W1,W2,W3 (default all)");
+  bench_cmd->add_option("--workloads", bench.workloads, "Comma-separated subset of W1,W2,W3,W4 (default all)");
   bench_cmd->add_option("--w3-model", bench.w3_model, "Model of W3 (default: data/models/CesiumMan.glb)");
   const std::map<std::string, vkskin::gpu::ComposeScheme> schemes = {{"lane", vkskin::gpu::ComposeScheme::InstancePerLane},
                                                              {"lane-two-pass", vkskin::gpu::ComposeScheme::InstancePerLaneTwoPass},
@@ -154,6 +162,7 @@ int run(int argc, char** argv) {
   if (numbers.scene_check) scene.check_agents = uint32_t(parse_count(*numbers.scene_check, "--check", 0, 1u << 22));
   if (numbers.instances) crowd.instances = uint32_t(parse_count(*numbers.instances, "--instances", 1, 1u << 22));
   if (numbers.frames) crowd.frames = uint32_t(parse_count(*numbers.frames, "--frames", 1, 1u << 20));
+  if (numbers.seed) conform.seed = uint32_t(parse_count(*numbers.seed, "--seed", 0, UINT32_MAX));
   if (numbers.check) crowd.check_instances = uint32_t(parse_count(*numbers.check, "--check", 0, 1u << 22));
   if (numbers.bench_frames) bench.frames = uint32_t(parse_count(*numbers.bench_frames, "--frames", 1, 10000));
   if (numbers.warmup) bench.warmup = uint32_t(parse_count(*numbers.warmup, "--warmup", 0, 10000));

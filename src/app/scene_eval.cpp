@@ -152,7 +152,7 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin) 
                  float(m.cruise_time), to_ramp(m.ramp), to_end(m.end)};
     in.phase = float(agent.phase);
     if (in.phase >= 1.0f) in.phase = 0.0f;
-    in.layer_first = uint32_t(layers.size());
+    const uint32_t layer_first = uint32_t(layers.size());
     // Planned at weight 0 (a full single layer would run as a plain clip); the stage sets weights.
     auto base_layer = [&](uint32_t clip) {
       gpu::Layer l;
@@ -184,7 +184,7 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin) 
       gpu::Instance inst;
       inst.skeleton = model.skeleton;
       inst.mesh = model.meshes.empty() ? gpu::kNoMesh : model.meshes[k];
-      inst.layer_first = in.layer_first;
+      inst.layer_first = layer_first;
       inst.layer_count = uint32_t(stack_size(s, a));
       instances.push_back(inst);
       joints_ += asset.skeleton.joint_count();
@@ -197,6 +197,18 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin) 
   options.skin_vertices = skin && vertices_ > 0;
   const gpu::Status status = evaluator.prepare_resident(instances, layers, options);
   if (!status) throw Error(name + ": gpu batch", gpu::describe(status));
+  // Where each instance's copy of its stack was written.
+  for (size_t a = 0; a < s.agents.size(); ++a) {
+    gpu::AgentInput& in = as.agents[a];
+    const uint32_t layers_per_stack = uint32_t(stack_size(s, a));
+    for (uint32_t k = 0; k < in.instance_count; ++k) {
+      for (uint32_t j = 0; j < layers_per_stack; ++j) {
+        const uint32_t record = evaluator.resident_layer_record(in.instance_first + k, j);
+        if (record == UINT32_MAX) throw Error(name + ": agents[" + std::to_string(a) + "]", "its stack has no layer records");
+        in.layer_records.push_back(record);
+      }
+    }
+  }
   stage_ = std::make_unique<gpu::AgentStage>(ctx, as, evaluator.resident_tables());
 }
 

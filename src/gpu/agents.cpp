@@ -16,7 +16,7 @@ namespace vkskin::gpu {
 namespace {
 
 constexpr uint32_t kWorkgroupSize = 64;
-constexpr uint32_t kBindingCount = 11;
+constexpr uint32_t kBindingCount = 12;
 constexpr uint32_t kStateTexels = 4;       // vec4 per agent in the state buffer
 constexpr uint32_t kMaxClips = 256;        // locomotion clips per character (scene files allow 256)
 constexpr uint32_t kMaxAgentInstances = 256;
@@ -92,7 +92,12 @@ void check_scene(const AgentScene& s, const ResidentTables& tables) {
       throw Error(item, std::to_string(layers) + " layers (locomotion clips + idle + own layers), the GPU stack holds " +
                             std::to_string(kMaxInstanceLayers));
     }
-    if (uint64_t(in.layer_first) + layers > tables.layer_count) throw Error(item, "layers outside the resident batch");
+    if (in.layer_records.size() != layers * in.instance_count) {
+      throw Error(item, "needs one layer record per instance and stack layer");
+    }
+    for (uint32_t r : in.layer_records) {
+      if (r >= tables.layer_count) throw Error(item, "layers outside the resident batch");
+    }
     for (const AgentLayerTime& l : in.own_layers) {
       if (!std::isfinite(l.speed) || !finite_non_negative(l.duration)) throw Error(item, "own layer not finite");
     }
@@ -107,7 +112,8 @@ uint32_t agent_frame_cost(const AgentScene& scene) {
   for (const AgentInput& a : scene.agents) {
     const uint32_t clips = a.character < scene.characters.size() ? uint32_t(scene.characters[a.character].clip_speed.size()) : 0;
     cost = std::max<uint32_t>(cost, kFrameOverhead + std::min(a.instance_count, kMaxAgentInstances) + kSearchSteps +
-                                        kNewtonCost + 3 * std::min(clips, kMaxClips) + uint32_t(a.own_layers.size()));
+                                        kNewtonCost + 3 * std::min(clips, kMaxClips) + uint32_t(a.own_layers.size()) +
+                                        std::min(a.instance_count, kMaxAgentInstances) * uint32_t(kMaxInstanceLayers));
   }
   return cost;
 }
@@ -123,7 +129,7 @@ uint64_t agent_stage_bytes(const AgentScene& scene) {
   for (const AgentPath& p : scene.paths) bytes += 16 * (5 * p.segments.size() + p.piece_end_length.size() + 1);
   bytes += 32 * scene.characters.size();
   for (const AgentCharacter& c : scene.characters) bytes += 16 * c.clip_speed.size();
-  for (const AgentInput& a : scene.agents) bytes += 16 * a.own_layers.size();
+  for (const AgentInput& a : scene.agents) bytes += 16 * a.own_layers.size() + 4 * a.layer_records.size();
   return bytes;
 }
 
@@ -131,7 +137,7 @@ struct AgentStage::Impl {
   vk::Context& ctx;
   AgentScene scene;
   ResidentTables tables;
-  vk::Buffer state, agent_f, agent_u, path_u, path_f, character_f, character_u, clip_f, own_f;
+  vk::Buffer state, agent_f, agent_u, path_u, path_f, character_f, character_u, clip_f, own_f, record_u;
   vk::UniqueBufferView views[9];
   vk::ComputeLayout layout;
   vk::UniqueDescriptorPool pool;
@@ -152,6 +158,7 @@ struct AgentStage::Impl {
   void upload_tables() {
     std::vector<glm::vec4> af, pf, cf, clips, own;
     std::vector<glm::uvec4> au, pu, cu;
+    std::vector<uint32_t> records;
     for (const AgentPath& p : scene.paths) {
       const uint32_t seg_base = uint32_t(pf.size());
       for (size_t k = 0; k < p.segments.size(); ++k) {
@@ -174,7 +181,8 @@ struct AgentStage::Impl {
       af.emplace_back(m.start, m.cruise, m.ease_in, m.ease_out);
       af.emplace_back(m.cruise_time, m.length, 0.0f, 0.0f);
       au.emplace_back(a.character, a.path, uint32_t(m.ramp) | (uint32_t(m.end) << 8), a.instance_first);
-      au.emplace_back(a.instance_count, a.layer_first, uint32_t(own.size()), uint32_t(a.own_layers.size()));
+      au.emplace_back(a.instance_count, uint32_t(records.size()), uint32_t(own.size()), uint32_t(a.own_layers.size()));
+      records.insert(records.end(), a.layer_records.begin(), a.layer_records.end());
       for (const AgentLayerTime& l : a.own_layers) {
         own.emplace_back(l.speed, l.duration, l.wrap == WrapMode::Loop ? 1.0f : 0.0f, 0.0f);
       }
@@ -187,12 +195,14 @@ struct AgentStage::Impl {
     character_u = texels(cu);
     clip_f = texels(clips);
     own_f = texels(own);
-    const vk::Buffer* bufs[9] = {&agent_f, &agent_u, &path_u, &path_f, &character_f, &character_u, &clip_f, &own_f, nullptr};
+    record_u = texels(records);
+    const vk::Buffer* bufs[9] = {&agent_f, &agent_u, &path_u, &path_f, &character_f, &character_u, &clip_f, &own_f, &record_u};
     const bool is_uint[8] = {false, true, true, false, false, true, false, false};
     for (int k = 0; k < 8; ++k) {
       views[k] = vk::make_texel_view(ctx, *bufs[k], is_uint[k] ? VK_FORMAT_R32G32B32A32_UINT : VK_FORMAT_R32G32B32A32_SFLOAT,
                                      bufs[k]->size() / 16 * 16);
     }
+    views[8] = vk::make_texel_view(ctx, record_u, VK_FORMAT_R32_UINT, record_u.size() / 4 * 4);
     state = vk::Buffer(ctx, scene.agents.size() * 16ull * kStateTexels, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
                        vk::MemoryUse::HostMapped);
   }
@@ -210,7 +220,7 @@ struct AgentStage::Impl {
                      VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
     }
     layout = vk::make_compute_layout(ctx.device(), bindings, sizeof(AgentPush));
-    const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 3}, {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 8}};
+    const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 3}, {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 9}};
     VkDescriptorPoolCreateInfo dpci{};
     dpci.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
     dpci.maxSets = 1;
@@ -230,8 +240,8 @@ struct AgentStage::Impl {
     const VkDescriptorBufferInfo storage[3] = {{tables.instances, 0, tables.instance_bytes},
                                                {tables.layers, 0, std::max<VkDeviceSize>(tables.layer_bytes, 32)},
                                                {state.get(), 0, VK_WHOLE_SIZE}};
-    VkBufferView texel_views[8];
-    for (int k = 0; k < 8; ++k) texel_views[k] = views[k].get();
+    VkBufferView texel_views[9];
+    for (int k = 0; k < 9; ++k) texel_views[k] = views[k].get();
     VkWriteDescriptorSet writes[kBindingCount];
     for (uint32_t b = 0; b < kBindingCount; ++b) {
       writes[b] = {};

@@ -7,7 +7,8 @@
 //
 // gpu knows nothing of scenes: the inputs below are plain float data (the app converts a
 // scene::Scene, whose double-precision CPU reference the conformance tests hold this stage to).
-// An agent's layer stack, as the caller planned it with prepare_resident, is
+// An agent's layer stack, as the caller planned it with prepare_resident (one per instance of the
+// agent), is
 //   [locomotion clip 0 .. n-1 (sorted by speed), idle (if any), the agent's own layers]
 // (at most kMaxInstanceLayers): the stage sets the locomotion and idle weights (SPEC 10's blend,
 // zeros included) and every layer's clip-local time; the own layers keep their planned weights.
@@ -68,8 +69,10 @@ struct AgentInput {
   AgentMotion motion;
   float phase = 0.0f;      // p_0 in [0, 1)
   uint32_t instance_first = 0, instance_count = 1;  // the agent's instances (one per skinned primitive)
-  uint32_t layer_first = 0;                         // its stack in the prepared layer span
   std::vector<AgentLayerTime> own_layers;           // after locomotion and idle
+  // Per instance of the agent, per layer of its stack: the GpuLayer record the evaluator wrote it
+  // to (Evaluator::resident_layer_record); instance_count x stack size entries.
+  std::vector<uint32_t> layer_records;
 };
 
 struct AgentScene {

@@ -38,6 +38,30 @@ struct Evaluator::Impl final : ArraySink {
   bool resident = false;
   FrameOptions resident_options;
   uint32_t resident_instances = 0, resident_layers = 0;
+  std::vector<uint32_t> resident_layer_first;  // per instance: its entries in resident_layer_index
+  std::vector<uint32_t> resident_layer_index;  // per stack layer: the GpuLayer record it landed in
+
+  // Where write_tables put each stack layer (frame_plan.cpp: a layered instance has its own
+  // records from GpuInstance::layer_base, normal layers first, then the additive ones, each kind in
+  // stack order); UINT32_MAX for an instance run as a single clip.
+  void index_resident_layers(std::span<const Instance> in, std::span<const Layer> layers) {
+    resident_layer_first.assign(in.size() + 1, 0);
+    resident_layer_index.clear();
+    const GpuInstance* records = frames.records();
+    for (size_t i = 0; i < in.size(); ++i) {
+      resident_layer_first[i] = uint32_t(resident_layer_index.size());
+      const std::span<const Layer> stack = layers.subspan(in[i].layer_first, in[i].layer_count);
+      const bool layered = records[i].layer_count > 0;
+      uint32_t normals = 0;
+      for (const Layer& l : stack) normals += l.mode == LayerMode::Additive ? 0 : 1;
+      uint32_t normal = 0, additive = 0;
+      for (const Layer& l : stack) {
+        const uint32_t offset = l.mode == LayerMode::Additive ? normals + additive++ : normal++;
+        resident_layer_index.push_back(layered ? records[i].layer_base + offset : UINT32_MAX);
+      }
+    }
+    resident_layer_first[in.size()] = uint32_t(resident_layer_index.size());
+  }
 
   Impl(vk::Context& c, const EvaluatorOptions& o) : ctx(c), opt(o) {}
 
@@ -256,7 +280,7 @@ Status Evaluator::evaluate(std::span<const Instance> instances, std::span<const 
   if (!s.ok()) return s;
   s = m.ensure_capacity(uint32_t(instances.size()), m.plan.totals);
   if (!s.ok()) return s;
-  s = m.ensure_layers(uint32_t(layers.size()));
+  s = m.ensure_layers(m.plan.layer_records);
   if (!s.ok()) return s;
   m.plan.write_tables(m.assets, instances, layers, options, m.frames.records(), m.frames.chunks(), m.frames.layers());
   m.descriptors.write_pass_sets(ctx_.device(), m.frames, m.plan.passes);
@@ -300,14 +324,19 @@ Status Evaluator::prepare_resident(std::span<const Instance> instances, std::spa
   if (!s.ok()) return s;
   s = m.ensure_capacity(uint32_t(instances.size()), m.plan.totals);
   if (!s.ok()) return s;
-  s = m.ensure_layers(uint32_t(layers.size()));
+  s = m.ensure_layers(m.plan.layer_records);
   if (!s.ok()) return s;
   m.plan.write_tables(m.assets, instances, layers, options, m.frames.records(), m.frames.chunks(), m.frames.layers());
   m.descriptors.write_pass_sets(ctx_.device(), m.frames, m.plan.passes);
+  try {
+    m.index_resident_layers(instances, layers);
+  } catch (const std::bad_alloc&) {
+    return fail(StatusCode::OutOfDeviceMemory, UINT32_MAX, VK_ERROR_OUT_OF_HOST_MEMORY);
+  }
   m.resident = true;
   m.resident_options = options;
   m.resident_instances = uint32_t(instances.size());
-  m.resident_layers = uint32_t(layers.size());
+  m.resident_layers = m.plan.layer_records;
   timings_.joints = 0;
   timings_.vertices = 0;
   for (size_t i = 0; i < instances.size(); ++i) {
@@ -343,6 +372,14 @@ Status Evaluator::evaluate_resident(FrameStage* before_pose) {
   m.frame_instances = m.resident_instances;
   m.frame_ok = true;
   return {};
+}
+
+uint32_t Evaluator::resident_layer_record(uint32_t instance, uint32_t layer) const {
+  const Impl& m = *impl_;
+  if (!m.resident || instance >= m.resident_instances) return UINT32_MAX;
+  const uint32_t first = m.resident_layer_first[instance];
+  if (layer >= m.resident_layer_first[instance + 1] - first) return UINT32_MAX;
+  return m.resident_layer_index[first + layer];
 }
 
 ResidentTables Evaluator::resident_tables() const {

@@ -102,8 +102,8 @@ class FrameStage {
   virtual void frame_done() {}
 };
 
-// The tables a resident batch's pose stage reads: one GpuInstance per instance, one GpuLayer per
-// layer of the span given to prepare_resident, at those indices.
+// The tables a resident batch's pose stage reads: one GpuInstance per instance and the GpuLayer
+// records of the layered instances (Evaluator::resident_layer_record says which is which).
 struct ResidentTables {
   VkBuffer instances = VK_NULL_HANDLE;
   VkDeviceSize instance_bytes = 0;
@@ -153,6 +153,10 @@ class Evaluator {
   Status prepare_resident(std::span<const Instance> instances, std::span<const Layer> layers, const FrameOptions& options);
   Status evaluate_resident(FrameStage* before_pose = nullptr);
   ResidentTables resident_tables() const;  // empty when there is no resident batch
+  // The GpuLayer record (index into ResidentTables::layers) that layer `layer` of instance
+  // `instance`'s stack was written to (each layered instance has its own records, ordered as the
+  // pose kernel reads them); UINT32_MAX when the instance runs as a single clip or out of range.
+  uint32_t resident_layer_record(uint32_t instance, uint32_t layer) const;
 
   // Readback of the last frame (slow helpers for tests and the CLI; they throw on misuse).
   // joint_world returns matrices in the caller's original joint order.
