@@ -24,7 +24,7 @@ namespace {
 // Refinement of the arc-length table: relative tolerance of a piece against the segment's scale,
 // at least 4 pieces per segment (so a rule cannot agree with itself by a symmetry), at most 2^24.
 constexpr double kPieceTolerance = 1e-12;
-constexpr int kMinDepth = 2;
+constexpr int kMinDepth = 1;
 constexpr int kMaxDepth = 24;
 // A horizontal vector is zero below this fraction of its segment's size.
 constexpr double kZeroDirection = 1e-12;
@@ -161,6 +161,11 @@ Path build_path(PathSpec spec) {
     }
     refine(path, s, 0.0, 1.0, piece_length(path.segments[s], 0.0, 1.0), kPieceTolerance * seg_scale, 0);
   }
+  // A crowd holds many tables: no capacity slack from push_back.
+  path.piece_segment.shrink_to_fit();
+  path.piece_u0.shrink_to_fit();
+  path.piece_u1.shrink_to_fit();
+  path.piece_end_length.shrink_to_fit();
   path.length = path.piece_end_length.back();
   if (!(path.length > 0.0) || !std::isfinite(path.length)) throw Error("points", "the path has zero length");
 
@@ -206,6 +211,13 @@ Path build_path(PathSpec spec) {
     if (still[s] && path.still_backward[s] == glm::dvec2(0.0)) path.still_backward[s] = last_ahead;
   }
   return path;
+}
+
+size_t path_bytes(const Path& path) {
+  return path.spec.points.capacity() * sizeof(glm::dvec3) + path.segments.capacity() * sizeof(BezierSegment) +
+         (path.piece_segment.capacity() + path.segment_first_piece.capacity()) * sizeof(uint32_t) +
+         (path.piece_u0.capacity() + path.piece_u1.capacity() + path.piece_end_length.capacity()) * sizeof(double) +
+         (path.still_forward.capacity() + path.still_backward.capacity()) * sizeof(glm::dvec2);
 }
 
 PathLocation locate(const Path& path, double distance) {
