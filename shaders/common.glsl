@@ -35,7 +35,7 @@ struct InstanceRec {
 //   1: skinmat_r (absolute texel of instance 0's skinning matrices), skinmat_step (texels between
 //      instances), vertex_w (vec4 index of instance 0's vertex 0 in vertices_out, pass-relative),
 //      vertex_step
-//   2: count (instances in this chunk)
+//   2: count (instances in this chunk), list_base (a cull segment's first entry, culled frames)
 #define INSTANCE_DENSE_CLIP 1u  // the instance's clip has sampling.glsl's dense layout
 #define INSTANCE_LAYERS_DENSE 2u  // layered: every layer's clip has the dense layout
 #define INSTANCE_LAYERS_LINEAR 4u  // layered: ... and LINEAR interpolation
@@ -92,6 +92,14 @@ layout(std430, set = 0, binding = 20) buffer FrameStatus {
 layout(std430, set = 0, binding = 21) readonly buffer Layers { LayerRec layers[]; };
 layout(set = 0, binding = 22) uniform samplerBuffer masks;
 layout(set = 0, binding = 23) uniform samplerBuffer reference_poses;
+// Culled frames (README, "Culling and LOD"), written by cull.comp: per cull segment (a pass's
+// skinned instances of one mesh, ranked in chunk order) the visible ranks from the segment's
+// list_base (chunk texel 2.y of its first chunk), in no particular order; per segment 2 texels,
+// texel 0 = {visible count, skin_matrices' indirect dispatch}; and the instance of each rank.
+layout(set = 0, binding = 24) uniform usamplerBuffer cull_list;
+layout(set = 0, binding = 25) uniform usamplerBuffer cull_segments;
+layout(set = 0, binding = 26) uniform usamplerBuffer cull_order;
+#define NO_SEGMENT 0xffffffffu
 
 layout(push_constant) uniform Push {
   uint first_instance;  // this pass's instances: [first_instance, first_instance + instance_count)
@@ -103,6 +111,8 @@ layout(push_constant) uniform Push {
   // (lavapipe: 65,535 in total per lane, shared/LAVAPIPE.md). The host sizes the blocks.
   uint block_first;
   uint block_count;
+  uint segment;  // NO_SEGMENT, or the cull segment an indirect skin_matrices / skin dispatch runs
+  uint pad_push;
 } pc;
 
 #define STATUS_WORLD 1u     // a joint world matrix is not finite

@@ -9,7 +9,8 @@
 // lane) turns the count into a VkDispatchIndirectCommand.
 layout(local_size_x = 64) in;
 
-// Per instance: x = vec4 index of joint 0's world matrix in `world`, y = mesh record.
+// Per instance: x = vec4 index of joint 0's world matrix in `world`, y = mesh record, z = cull
+// segment of an evaluator frame (NO_SEGMENT: none), w = the instance's rank in it.
 layout(std430, set = 0, binding = 0) readonly buffer Instances { uvec4 instances[]; };
 // Per mesh: x = first joint sphere, y = skin joint count, z = float bits of the weight slack.
 layout(std430, set = 0, binding = 1) readonly buffer Meshes { uvec4 meshes[]; };
@@ -26,6 +27,16 @@ layout(std430, set = 0, binding = 6) buffer Visible {
   uint pad0, pad1, pad2;
   uint visible[];                           // instance indices, in no particular order
 };
+// Evaluator frames (README, "Culling and LOD"): per instance 1 = visible (host-mapped, read after
+// the fence); per segment {visible count, skin_matrices' VkDispatchIndirectCommand}, {skin's
+// VkDispatchIndirectCommand, 0}; the segment's static {list_base, vertex workgroups}; the visible
+// ranks of each segment from its list_base.
+layout(std430, set = 0, binding = 7) writeonly buffer Flags { uint flags[]; };
+layout(std430, set = 0, binding = 8) buffer Segments { uvec4 segments[]; };
+layout(std430, set = 0, binding = 9) readonly buffer SegmentInfo { uvec4 segment_info[]; };
+layout(std430, set = 0, binding = 10) writeonly buffer SegmentList { uint segment_list[]; };
+#define NO_SEGMENT 0xffffffffu
+#define CHUNK_INSTANCES 16u
 
 layout(push_constant) uniform Push {
   vec4 planes[6];  // xyz unit normal, w = d: inside where dot(n, p) + d >= 0
@@ -34,6 +45,9 @@ layout(push_constant) uniform Push {
   uint block_count;
   uint finish;         // 1: the FINISH pass
   uint group_divisor;  // visible instances per indirect workgroup
+  uint segment_count;  // evaluator frames: cull segments, 0 for a standalone cull
+  uint segment_divisor;  // skin_matrices' workgroup size
+  uint pad;
 } pc;
 
 // cpu::kBoundsPadding.
@@ -55,6 +69,11 @@ void main() {
       dispatch_y = 1u;
       dispatch_z = 1u;
     }
+    if (i < pc.segment_count) {
+      uint n = segments[2u * i].x;
+      segments[2u * i] = uvec4(n, (n + pc.segment_divisor - 1u) / pc.segment_divisor, 1u, 1u);
+      segments[2u * i + 1u] = uvec4(segment_info[i].y, (n + CHUNK_INSTANCES - 1u) / CHUNK_INSTANCES, 1u, 0u);
+    }
     return;
   }
   if (i >= pc.instance_count) return;
@@ -62,7 +81,9 @@ void main() {
   uvec4 mesh = meshes[inst.y];
   uint count = mesh.y;
   uint first = pc.block_first;
-  if (first >= count) return;
+  // A mesh record without joints (a skin without joints, or no mesh) has no bound: the instance
+  // is decided in the first dispatch, visible and counted as unbounded.
+  if (first >= max(count, 1u)) return;
   uint end = min(count, first + pc.block_count);
   vec3 lo = vec3(3.0e38), hi = vec3(-3.0e38);
   uint exponents = 0u;
@@ -88,7 +109,7 @@ void main() {
       hi = max(hi, c + vec3(r));
     }
   }
-  bool bad = exponents == 0x7f800000u;
+  bool bad = exponents == 0x7f800000u || count == 0u;
   if (end < count) {
     boxes[2u * i] = vec4(lo, bad ? 1.0 : 0.0);
     boxes[2u * i + 1u] = vec4(hi, 0.0);
@@ -115,5 +136,10 @@ void main() {
   boxes[2u * i] = vec4(lo, bad ? 1.0 : 0.0);
   boxes[2u * i + 1u] = vec4(hi, radius);
   if (bad) atomicAdd(unbounded_count, 1u);
-  if (inside || bad) visible[atomicAdd(visible_count, 1u)] = i;
+  bool keep = inside || bad;
+  if (keep) visible[atomicAdd(visible_count, 1u)] = i;
+  if (pc.segment_count != 0u) {
+    flags[i] = keep ? 1u : 0u;
+    if (keep && inst.z != NO_SEGMENT) segment_list[segment_info[inst.z].x + atomicAdd(segments[2u * inst.z].x, 1u)] = inst.w;
+  }
 }

@@ -69,7 +69,10 @@ vec3 finish_direction(vec3 regular, float scale, vec3 fallback, float b_max, boo
 }
 
 void main() {
-  uint c = (pc.group_base + gl_WorkGroupID.y) * CHUNK_TEXELS;
+  // A culled frame's indirect dispatch (pc.segment): row y skins visible entries [16 y, 16 y + 16)
+  // of the segment, whose first chunk (pc.group_base) has the mesh and rank 0's places.
+  bool culled = pc.segment != NO_SEGMENT;
+  uint c = (pc.group_base + (culled ? 0u : gl_WorkGroupID.y)) * CHUNK_TEXELS;
   uint v = gl_GlobalInvocationID.x;
   uvec4 mesh = texelFetch(chunk_table, int(c));
   uvec4 places = texelFetch(chunk_table, int(c + 1u));
@@ -77,7 +80,14 @@ void main() {
   if (v >= vertex_count) return;
   uint groups = INFLUENCE_GROUPS == 0u ? mesh.w : INFLUENCE_GROUPS;
   uint ibase = mesh.z + v * groups;
-  uint count = texelFetch(chunk_table, int(c + 2u)).x;
+  uvec4 extra = texelFetch(chunk_table, int(c + 2u));
+  uint count = extra.x;
+  uint slot = 0u;
+  if (culled) {
+    uint visible = texelFetch(cull_segments, int(2u * pc.segment)).x;
+    slot = gl_WorkGroupID.y * uint(CHUNK_INSTANCES);
+    count = visible > slot ? min(uint(CHUNK_INSTANCES), visible - slot) : 0u;
+  }
 
   uint vb = mesh.x + v * VERTEX_TEXELS;
   vec4 position = vec4(texelFetch(vertices, int(vb)).xyz, 1.0);
@@ -92,7 +102,9 @@ void main() {
   uvec4 exponents = uvec4(0u);
   for (uint k = 0u; k < count; ++k) {
     // The chunk's instances lie at a constant stride in skinmat and in the output (placed so).
-    uint base = places.x + k * places.y;
+    // Culled: the k-th visible entry's rank in its segment, which places it as k places an instance.
+    uint rank = culled ? texelFetch(cull_list, int(extra.y + slot + k)).x : k;
+    uint base = places.x + rank * places.y;
     vec3 p = vec3(0.0), n = vec3(0.0), t = vec3(0.0);
     vec4 real = vec4(0.0), dual = vec4(0.0), pivot = vec4(0.0);
     vec4 b0 = vec4(0.0), b1 = vec4(0.0), b2 = vec4(0.0);
@@ -224,7 +236,7 @@ void main() {
         }
       }
     }
-    uint o = places.z + k * places.w + v * VERTEX_TEXELS;
+    uint o = places.z + rank * places.w + v * VERTEX_TEXELS;
     vec4 out_p = vec4(p, 1.0);
     vertices_out[o] = out_p;
     exponents = max(exponents, exponent_bits(out_p));

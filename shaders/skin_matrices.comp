@@ -14,8 +14,15 @@ const uint SKINMAT_TEXELS = DUAL_QUATERNION != 0u ? SKINMAT_TEXELS_DQ : SKINMAT_
 
 void main() {
   uint lane = gl_GlobalInvocationID.x;
-  if (lane >= pc.instance_count) return;
   uint i = pc.first_instance + lane;
+  if (pc.segment != NO_SEGMENT) {
+    // A culled frame's indirect dispatch: a lane per visible entry of the segment (cull.comp).
+    if (lane >= texelFetch(cull_segments, int(2u * pc.segment)).x) return;
+    uint list_base = texelFetch(chunk_table, int(pc.group_base * CHUNK_TEXELS + 2u)).y;
+    i = texelFetch(cull_order, int(list_base + texelFetch(cull_list, int(list_base + lane)).x)).x;
+  } else if (lane >= pc.instance_count) {
+    return;
+  }
   uint skin_count = instances[i].skin_count;
   uint skin_base = instances[i].skin_base;
   uint wr = instances[i].world_r;

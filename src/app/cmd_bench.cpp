@@ -22,6 +22,7 @@
 #include "app/output.hpp"
 #include "app/stats.hpp"
 #include "app/workload_w4.hpp"
+#include "app/workload_w5.hpp"
 
 #include "cpu/layers.hpp"
 #include "cpu/reference.hpp"
@@ -65,9 +66,9 @@ double ms_since(Clock::time_point start) {
 
 nlohmann::ordered_json summary_json(const Summary& s) { return {{"median", s.median}, {"min", s.min}, {"max", s.max}}; }
 
-enum class Workload { W1, W2, W3, W4 };
+enum class Workload { W1, W2, W3, W4, W5 };
 const char* name_of(Workload w) {
-  return w == Workload::W1 ? "W1" : w == Workload::W2 ? "W2" : w == Workload::W3 ? "W3" : "W4";
+  return w == Workload::W1 ? "W1" : w == Workload::W2 ? "W2" : w == Workload::W3 ? "W3" : w == Workload::W4 ? "W4" : "W5";
 }
 
 // "W1,W3" -> {W1, W3} in canonical order; anything else is a command-line error.
@@ -86,7 +87,8 @@ std::vector<Workload> parse_workloads(const std::string& list) {
     if (item == "W2") w = Workload::W2;
     if (item == "W3") w = Workload::W3;
     if (item == "W4") w = Workload::W4;
-    if (!w) throw Error("command line: --workloads", "'" + item + "': unknown workload (W1, W2, W3, W4)");
+    if (item == "W5") w = Workload::W5;
+    if (!w) throw Error("command line: --workloads", "'" + item + "': unknown workload (W1, W2, W3, W4, W5)");
     if (std::find(out.begin(), out.end(), *w) == out.end()) out.push_back(*w);
     start = end + 1;
   }
@@ -464,8 +466,11 @@ int run_bench(const BenchArgs& args) {
     GpuSession session(args.device, "bench");
     vk::Context& ctx = session.context();
     std::vector<WorkloadResult> results;
+    std::optional<nlohmann::ordered_json> w5;  // SPEC 12's crowd scene, with and without culling
     for (Workload w : workloads) {
-      if (w == Workload::W3) {
+      if (w == Workload::W5) {
+        w5 = run_w5(ctx, args);
+      } else if (w == Workload::W3) {
         results.push_back(run_workload(ctx, w, *w3, kW3Instances, args));
       } else {
         const io::Asset asset = load_asset_or_w1("");
@@ -488,9 +493,11 @@ int run_bench(const BenchArgs& args) {
       j["workloads"] = nlohmann::ordered_json::object();
       for (const WorkloadResult& r : results) j["workloads"][name_of(r.workload)] = workload_json(r);
       add_w4_ratio(j["workloads"], results);
+      if (w5) j["workloads"]["W5"] = *w5;
       write_stdout(dump_json(j, "bench", 2));
     } else {
       print_table(ctx.device_name(), args, cold, results);
+      if (w5) print_w5(*w5);
     }
     return 0;
   } catch (...) {

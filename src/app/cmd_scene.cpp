@@ -246,8 +246,10 @@ int run_scene(const SceneArgs& args) {
     const scene::Scene s = scene::load_scene(args.file);
     const uint32_t frames = args.frames ? *args.frames : uint32_t(std::max(1.0, std::round(10.0 * s.fps)));
     if (args.out) uniform_vertices(s, file);
-    std::vector<double> frame_ms, agents_ms, pose_ms, skinmat_ms, skin_ms;
+    std::vector<double> frame_ms, agents_ms, pose_ms, skinmat_ms, skin_ms, cull_ms, visible_agents;
     std::string device_name = "cpu reference (double precision, 1 thread)";
+    const bool culling = args.backend == Backend::Gpu && !args.no_cull && s.camera.has_value();
+    std::optional<cpu::Frustum> frustum;
     FootTrack feet = make_foot_track(s, frames);
     std::optional<ConformanceReport> check;
     AgentStateErrors state_errors;
@@ -258,14 +260,30 @@ int run_scene(const SceneArgs& args) {
     if (args.backend == Backend::Gpu) {
       GpuSession session(args.device, s.file_name);
       device_name = session.context().device_name();
-      GpuScene gpu(session.evaluator(), s);
+      // Culling with the scene's camera (README, "Culling and LOD"); the last frame runs unculled
+      // when the check or --out needs every agent's vertices.
+      if (culling) frustum = scene_frustum(s);
+      GpuScene gpu(session.evaluator(), s, true, frustum ? &*frustum : nullptr);
       vertices = gpu.vertices_per_frame();
       std::vector<gpu::Evaluator::JointRef> refs;
       for (size_t f = 0; f < feet.feet.size(); ++f) refs.push_back({gpu.first_instance(feet.foot_agent[f]), feet.foot_joint[f]});
       std::vector<glm::mat4> foot_world(refs.size());
       for (uint32_t frame = 0; frame < frames; ++frame) {
+        const bool uncull = frustum && frame + 1 == frames && (args.check_agents > 0 || args.out);
+        if (uncull) gpu.set_cull(nullptr);
         gpu.run_frame(frame);
         const gpu::FrameTimings& t = session.evaluator().timings();
+        if (frustum && !uncull) {
+          size_t seen = 0;
+          for (size_t a = 0; a < s.agents.size(); ++a) {
+            const size_t meshes = s.models[s.characters[s.agents[a].character].model].meshes.size();
+            bool any = false;
+            for (size_t m = 0; m < meshes; ++m) any = any || !session.evaluator().culled(gpu.first_instance(a) + uint32_t(m));
+            seen += any ? 1 : 0;
+          }
+          visible_agents.push_back(double(seen));
+          cull_ms.push_back(t.cull_ms);
+        }
         frame_ms.push_back(t.wall_ms);
         agents_ms.push_back(t.pre_stage_ms);
         pose_ms.push_back(t.sample_ms);
@@ -344,6 +362,7 @@ int run_scene(const SceneArgs& args) {
     const Summary agents_per_s = rate_per_s(double(s.agents.size()), frame);
     const Summary vertices_per_s = rate_per_s(double(vertices), frame);
     const bool gpu = args.backend == Backend::Gpu;
+    const Summary visible = summarize(visible_agents.empty() ? std::vector<double>{double(s.agents.size())} : visible_agents);
     const std::string non_finite = check ? check->non_finite_problem() : std::string();
     if (!non_finite.empty()) throw Error(file + ": GPU-vs-CPU check", non_finite);
     if (check && !state_errors.finite) throw Error(file + ": GPU-vs-CPU check: " + state_errors.worst, "not finite");
@@ -360,6 +379,9 @@ int run_scene(const SceneArgs& args) {
                        {"sample", summary_json(pose)},
                        {"compose", summary_json(skinmat)},
                        {"skin", summary_json(skin)}};
+      if (frustum) j["stage_ms"]["cull"] = summary_json(summarize(cull_ms));
+      j["culling"] = frustum.has_value();
+      j["visible_agents"] = summary_json(visible);
       j["agents_per_s"] = summary_json(agents_per_s);
       j["skinned_vertices_per_s"] = summary_json(vertices_per_s);
       j["foot_slide"] = {{"median_mps", slide.median_mps},       {"p95_mps", slide.p95_mps},
@@ -385,8 +407,10 @@ int run_scene(const SceneArgs& args) {
       row("frame (wall)", frame, "ms", 1.0);
       row(gpu ? "  agents (GPU timestamps)" : "  agents (host clock)", agents, "ms", 1.0);
       row(gpu ? "  pose: sample + compose (GPU)" : "  pose: sample + compose (host)", pose, "ms", 1.0);
+      if (frustum) row("  cull (GPU)", summarize(cull_ms), "ms", 1.0);
       if (gpu) row("  skinning matrices (GPU)", skinmat, "ms", 1.0);
       row(gpu ? "  skin (GPU timestamps)" : "  skin (host clock)", skin, "ms", 1.0);
+      row(frustum ? "visible agents (culled frames)" : "visible agents (no culling)", visible, "", 1.0);
       row("agents/s", agents_per_s, "M/s", 1e-6);
       row("skinned vertices/s", vertices_per_s, "M/s", 1e-6);
       std::printf("foot slide (%zu planted samples): median %.4f m/s, p95 %.4f m/s; of the agent's speed: median %.4f, "

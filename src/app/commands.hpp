@@ -49,6 +49,7 @@ struct SceneArgs {
   uint32_t check_agents = 8;  // GPU-vs-CPU check of this many agents of the last frame
   bool json = false;
   std::optional<std::string> out;  // last frame's skinned vertices, the `crowd --out` layout
+  bool no_cull = false;  // GPU: culling is on with the scene's camera unless this is set (or no camera)
   DeviceArgs device;
 };
 int run_scene(const SceneArgs& args);

@@ -101,6 +101,7 @@ int run(int argc, char** argv) {
   scene_cmd->add_option("--check", numbers.scene_check, "Agents of the last frame checked against the CPU reference (default 8, 0 = none)");
   scene_cmd->add_flag("--json", scene.json, "Print the summary as one JSON object");
   scene_cmd->add_option("--out", scene.out, "Write the last frame's skinned vertices (binary, the crowd --out layout)");
+  scene_cmd->add_flag("--no-cull", scene.no_cull, "GPU: skin every agent (default: frustum culling with the scene's camera)");
   add_device_options(scene_cmd, scene.device);
 
   ConformArgs conform;
@@ -115,11 +116,11 @@ int run(int argc, char** argv) {
   add_device_options(conform_cmd, conform.device);
 
   BenchArgs bench;
-  CLI::App* bench_cmd = app.add_subcommand("bench", "Benchmark workloads W1, W2, W3, W4 (SPEC sections 5, 7 and 12)");
+  CLI::App* bench_cmd = app.add_subcommand("bench", "Benchmark workloads W1, W2, W3, W4, W5 (SPEC sections 5, 7 and 12)");
   bench_cmd->add_flag("--json", bench.json, "Print one JSON object (SPEC section 7) instead of the table");
   bench_cmd->add_option("--frames", numbers.bench_frames, "Measured frames per workload, 1 to 10000 (default 7)");
   bench_cmd->add_option("--warmup", numbers.warmup, "Warm-up frames per workload, discarded, 0 to 10000 (default 2)");
-  bench_cmd->add_option("--workloads", bench.workloads, "Comma-separated subset of W1,W2,W3,W4 (default all)");
+  bench_cmd->add_option("--workloads", bench.workloads, "Comma-separated subset of W1,W2,W3,W4,W5 (default W1,W2,W3,W4; W5, the 10,000-agent scene with culling, takes minutes on lavapipe)");
   bench_cmd->add_option("--w3-model", bench.w3_model, "Model of W3 (default: data/models/CesiumMan.glb)");
   const std::map<std::string, vkskin::gpu::ComposeScheme> schemes = {{"lane", vkskin::gpu::ComposeScheme::InstancePerLane},
                                                              {"lane-two-pass", vkskin::gpu::ComposeScheme::InstancePerLaneTwoPass},

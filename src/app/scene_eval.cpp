@@ -93,7 +93,24 @@ size_t agents_that_fit(const std::vector<uint64_t>& bytes_per_agent, uint64_t fr
   return bytes_per_agent.size();
 }
 
-GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin) : evaluator_(evaluator), scene_(s) {
+cpu::Frustum scene_frustum(const scene::Scene& s, std::optional<double> fov_y_deg) {
+  if (!s.camera) throw Error(s.file_name + ": camera", "the scene has none to cull with");
+  cpu::Camera c;
+  c.eye = s.camera->eye;
+  c.target = s.camera->target;
+  c.fov_y_deg = fov_y_deg ? *fov_y_deg : s.camera->fov_y_deg;
+  c.aspect = 1280.0 / 720.0;
+  c.near = 0.1;
+  c.far = 10000.0;
+  try {
+    return cpu::make_frustum(c);
+  } catch (const Error& e) {
+    throw Error(s.file_name + ": camera", e.problem());
+  }
+}
+
+GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin, const cpu::Frustum* cull)
+    : evaluator_(evaluator), scene_(s) {
   const std::string name = s.file_name;
   // Models once, clips on first use, masks per character.
   std::vector<GpuAsset> models;
@@ -195,6 +212,8 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin) 
   }
   gpu::FrameOptions options;
   options.skin_vertices = skin && vertices_ > 0;
+  options.cull = cull != nullptr;
+  if (cull != nullptr) options.frustum = *cull;
   const gpu::Status status = evaluator.prepare_resident(instances, layers, options);
   if (!status) throw Error(name + ": gpu batch", gpu::describe(status));
   // Where each instance's copy of its stack was written.
@@ -213,6 +232,11 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin) 
 }
 
 GpuScene::~GpuScene() = default;
+
+void GpuScene::set_cull(const cpu::Frustum* cull) {
+  const gpu::Status status = evaluator_.set_resident_culling(cull);
+  if (!status) throw Error(scene_.file_name + ": culling", gpu::describe(status));
+}
 
 void GpuScene::run_frame(uint64_t frame) {
   if (stage_->frame() != frame) stage_->set_frame(frame);

@@ -6,6 +6,7 @@
 
 #include "app/compare.hpp"
 #include "app/evaluate.hpp"
+#include "cpu/bounds.hpp"
 #include "gpu/agents.hpp"
 #include "gpu/evaluator.hpp"
 #include "scene/evaluate.hpp"
@@ -15,10 +16,17 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace vkskin::app {
+
+// The scene's camera as a frustum for culling (README, "Culling and LOD"): SPEC 10's eye, target
+// and fov_y_deg, SPEC 12's 1280 x 720 image (aspect 16:9), near 0.1 m and far 10 km (decided
+// here: the file has no clip range). Throws vkskin::Error "<scene>: camera: ..." for a camera
+// make_frustum refuses, or when the scene has no camera. fov_y_deg replaces the camera's.
+cpu::Frustum scene_frustum(const scene::Scene& scene, std::optional<double> fov_y_deg = std::nullopt);
 
 // The GPU's float copy of a path (scene::Path).
 gpu::AgentPath to_agent_path(const scene::Path& path);
@@ -36,13 +44,16 @@ class GpuScene {
  public:
   // Throws vkskin::Error "<scene>: agents: N agents need X MiB ...: at most M fit" when the crowd
   // does not fit the device (checked before anything is allocated), else as the evaluator does.
-  GpuScene(gpu::Evaluator& evaluator, const scene::Scene& scene, bool skin = true);
+  // cull: frustum culling of every frame (FrameOptions::cull), e.g. scene_frustum(scene).
+  GpuScene(gpu::Evaluator& evaluator, const scene::Scene& scene, bool skin = true, const cpu::Frustum* cull = nullptr);
   ~GpuScene();
 
   // Runs frame `frame` (stepping the phases there first when the stage is elsewhere); throws
   // vkskin::Error "<scene>: gpu frame N: <status>" when the frame fails.
   void run_frame(uint64_t frame);
   uint64_t next_frame() const { return stage_->frame(); }
+  // Culling from the next frame on (nullptr: off); throws vkskin::Error when the evaluator refuses.
+  void set_cull(const cpu::Frustum* cull);
 
   std::vector<gpu::AgentState> states() const { return stage_->read_state(); }
   uint32_t first_instance(size_t agent) const { return first_instance_[agent]; }

@@ -3,6 +3,7 @@
 // gpu/evaluator.hpp includes this header and is the one to include.
 #pragma once
 
+#include "cpu/bounds.hpp"
 #include "model/clip.hpp"
 #include "model/layers.hpp"
 
@@ -63,6 +64,14 @@ struct FrameOptions {
   // false: pose only (W2) - joint world matrices, no skinning; instances' meshes are ignored.
   // Joint world matrices are always produced (skinning needs them anyway).
   bool skin_vertices = true;
+  // Frustum culling (README, "Culling and LOD"): pose -> cull -> skinning matrices -> skin in one
+  // command buffer; only instances whose linear blend bound meets `frustum` get skinning matrices
+  // and vertices (indirect dispatches, no host readback within the frame). Every instance still
+  // gets its pose. Culled instances have no vertex output this frame (Evaluator::vertex_range is
+  // empty, Evaluator::culled is true). Dual quaternion frames are never culled (no GPU DQS bound
+  // yet): `cull` is ignored for them and every instance is skinned.
+  bool cull = false;
+  cpu::Frustum frustum{};
 };
 
 enum class StatusCode : uint8_t {

@@ -16,7 +16,7 @@ namespace vkskin::gpu {
 namespace {
 
 constexpr uint32_t kWorkgroupSize = 64;  // local_size_x of cull.comp
-constexpr uint32_t kBindingCount = 7;
+constexpr uint32_t kBindingCount = 11;
 constexpr uint64_t kFenceTimeoutNs = 20'000'000'000ull;
 // The kernel's loops besides the joint loop (6 planes) and the compiler's, against kLoopBudget.
 constexpr uint32_t kOtherLoopIterations = 64;
@@ -24,7 +24,7 @@ constexpr uint32_t kOtherLoopIterations = 64;
 // Mirrors Push of shaders/cull.comp.
 struct Push {
   glm::vec4 planes[6];
-  uint32_t instance_count, block_first, block_count, finish, group_divisor, pad[3];
+  uint32_t instance_count, block_first, block_count, finish, group_divisor, segment_count, segment_divisor, pad;
 };
 static_assert(sizeof(Push) == 128);
 
@@ -53,7 +53,7 @@ Culler::Culler(vk::Context& ctx, CullerOptions options) : ctx_(ctx), options_(op
   for (uint32_t b = 0; b < kBindingCount; ++b) bindings[b] = {b, binding_type(b), 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
   layout_ = vk::make_compute_layout(ctx_.device(), bindings, sizeof(Push));
   pipeline_ = vk::make_compute_pipeline(ctx_.device(), layout_.pipeline_layout.get(), shaders::cull);
-  const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 4}, {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 3}};
+  const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 8}, {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 3}};
   VkDescriptorPoolCreateInfo dpci{};
   dpci.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
   dpci.maxSets = 1;
@@ -71,6 +71,7 @@ Culler::Culler(vk::Context& ctx, CullerOptions options) : ctx_(ctx), options_(op
   vk_check(vkAllocateDescriptorSets(ctx_.device(), &dsai, &set_), "vkAllocateDescriptorSets");
   commands_ = vk::make_command_slot(ctx_, VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT);
   queries_ = vk::make_timestamp_pool(ctx_, 2);
+  grow_segments(1);
 }
 
 Culler::~Culler() {
@@ -109,6 +110,31 @@ uint32_t Culler::add_mesh(const SkinnedMesh& mesh) {
   return uint32_t(meshes_.size() - 1);
 }
 
+uint32_t Culler::add_unbounded_mesh() {
+  meshes_.push_back(MeshRecord{});
+  std::vector<glm::uvec4> table;
+  for (const MeshRecord& m : meshes_) table.emplace_back(m.first, m.count, m.slack_bits, 0u);
+  vkQueueWaitIdle(ctx_.queue());
+  mesh_buffer_ = vk::Buffer(ctx_, table.size() * sizeof(glm::uvec4), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                            vk::MemoryUse::DeviceLocal);
+  vk::upload(ctx_, mesh_buffer_, 0, table.data(), table.size() * sizeof(glm::uvec4));
+  if (!sphere_buffer_) {
+    // The texel bindings need a buffer even when no mesh has spheres.
+    const glm::vec4 none(0.0f, 0.0f, 0.0f, -1.0f);
+    const uint32_t zero = 0;
+    sphere_buffer_ = vk::Buffer(ctx_, sizeof(none), VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                                vk::MemoryUse::DeviceLocal);
+    vk::upload(ctx_, sphere_buffer_, 0, &none, sizeof(none));
+    joint_buffer_ = vk::Buffer(ctx_, 4, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                               vk::MemoryUse::DeviceLocal);
+    vk::upload(ctx_, joint_buffer_, 0, &zero, 4);
+    sphere_view_ = vk::make_texel_view(ctx_, sphere_buffer_, VK_FORMAT_R32G32B32A32_SFLOAT);
+    joint_view_ = vk::make_texel_view(ctx_, joint_buffer_, VK_FORMAT_R32_UINT);
+  }
+  descriptors_dirty_ = true;
+  return uint32_t(meshes_.size() - 1);
+}
+
 void Culler::grow(uint32_t instances) {
   if (instances <= capacity_) return;
   const uint32_t capacity = std::max(instances, capacity_ * 2);
@@ -122,12 +148,45 @@ void Culler::grow(uint32_t instances) {
                         VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT |
                             VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
                         vk::MemoryUse::DeviceLocal);
+  flags_ = vk::Buffer(ctx_, uint64_t(capacity) * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::HostMapped);
+  list_ = vk::Buffer(ctx_, uint64_t(capacity) * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
+                     vk::MemoryUse::DeviceLocal);
+  order_ = vk::Buffer(ctx_, uint64_t(capacity) * 4, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, vk::MemoryUse::HostMapped);
+  list_view_ = vk::make_texel_view(ctx_, list_, VK_FORMAT_R32_UINT);
+  order_view_ = vk::make_texel_view(ctx_, order_, VK_FORMAT_R32_UINT);
   capacity_ = capacity;
   descriptors_dirty_ = true;
+  ++generation_;
+}
+
+void Culler::grow_segments(uint32_t segments) {
+  if (segments <= segment_capacity_) return;
+  const uint32_t capacity = std::max(segments, segment_capacity_ * 2);
+  if (uint64_t(capacity) * kSegmentBytes > ctx_.properties().limits.maxStorageBufferRange) {
+    throw Error("culler: " + std::to_string(segments) + " segments", "exceed maxStorageBufferRange");
+  }
+  vkQueueWaitIdle(ctx_.queue());
+  segments_ = vk::Buffer(ctx_, uint64_t(capacity) * kSegmentBytes,
+                         VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT |
+                             VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT |
+                             VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+                         vk::MemoryUse::DeviceLocal);
+  segment_info_ = vk::Buffer(ctx_, uint64_t(capacity) * 16, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::HostMapped);
+  segments_view_ = vk::make_texel_view(ctx_, segments_, VK_FORMAT_R32G32B32A32_UINT);
+  segment_capacity_ = capacity;
+  descriptors_dirty_ = true;
+  ++generation_;
 }
 
 void Culler::prepare(std::span<const CullInstance> instances, VkBuffer world, VkDeviceSize world_bytes) {
+  prepare(instances, world, world_bytes, {}, {}, 64);
+}
+
+void Culler::prepare(std::span<const CullInstance> instances, VkBuffer world, VkDeviceSize world_bytes,
+                     std::span<const CullSegment> segments, std::span<const uint32_t> order, uint32_t segment_divisor) {
   if (instances.empty()) throw Error("culler", "no instances");
+  if (segment_divisor == 0) throw Error("culler", "segment_divisor must be > 0");
+  if (order.size() > instances.size()) throw Error("culler", "order longer than the batch");
   if (world == VK_NULL_HANDLE || world_bytes == 0 || world_bytes % 16 != 0) throw Error("culler", "no world buffer, or its size is not whole vec4s");
   if (world_bytes / 16 > ctx_.properties().limits.maxTexelBufferElements) throw Error("culler", "world buffer exceeds maxTexelBufferElements");
   grow(uint32_t(instances.size()));
@@ -136,15 +195,26 @@ void Culler::prepare(std::span<const CullInstance> instances, VkBuffer world, Vk
   max_skin_joints_ = 0;
   for (size_t i = 0; i < instances.size(); ++i) {
     const CullInstance& in = instances[i];
-    const std::string item = "culler: instance " + std::to_string(i);
-    if (in.mesh >= meshes_.size()) throw Error(item, "unknown mesh");
+    // The message is built only on failure: prepare runs every evaluator frame.
+    const auto refuse = [i](const char* problem) { throw Error("culler: instance " + std::to_string(i), problem); };
+    if (in.mesh >= meshes_.size()) refuse("unknown mesh");
     const MeshRecord& m = meshes_[in.mesh];
-    if (m.max_joint >= in.joint_count) throw Error(item, "the mesh's skin joints exceed the instance's joints");
+    if (m.max_joint >= in.joint_count) refuse("the mesh's skin joints exceed the instance's joints");
     if (in.world_offset % 16 != 0 || in.world_offset + uint64_t(in.joint_count) * 64 > world_bytes)
-      throw Error(item, "world matrices outside the world buffer");
-    table[i] = glm::uvec4(uint32_t(in.world_offset / 16), in.mesh, 0u, 0u);
+      refuse("world matrices outside the world buffer");
+    if (in.segment != kNoCullSegment && (in.segment >= segments.size() || segments[in.segment].list_base + uint64_t(in.rank) >= order.size()))
+      refuse("cull segment or rank outside the segment table");
+    table[i] = glm::uvec4(uint32_t(in.world_offset / 16), in.mesh, in.segment, in.rank);
     max_skin_joints_ = std::max(max_skin_joints_, m.count);
   }
+  grow_segments(uint32_t(std::max<size_t>(segments.size(), 1)));
+  auto* info = static_cast<glm::uvec4*>(segment_info_.mapped());
+  auto* order_table = static_cast<uint32_t*>(order_.mapped());
+  if (info == nullptr || order_table == nullptr) throw Error("culler", "segment tables are not host-mapped");
+  for (size_t s = 0; s < segments.size(); ++s) info[s] = glm::uvec4(segments[s].list_base, segments[s].vertex_groups, 0u, 0u);
+  if (!order.empty()) std::memcpy(order_table, order.data(), order.size() * 4);
+  segment_count_ = uint32_t(segments.size());
+  segment_divisor_ = segment_divisor;
   if (world != world_ || world_bytes != world_bytes_) {
     vkQueueWaitIdle(ctx_.queue());
     world_view_ = texel_view(ctx_.device(), world, VK_FORMAT_R32G32B32A32_SFLOAT, world_bytes);
@@ -159,9 +229,10 @@ void Culler::prepare(std::span<const CullInstance> instances, VkBuffer world, Vk
 void Culler::write_descriptors() {
   const VkDescriptorBufferInfo buffers[kBindingCount] = {
       {instance_buffer_.get(), 0, VK_WHOLE_SIZE}, {mesh_buffer_.get(), 0, VK_WHOLE_SIZE}, {}, {}, {}, {box_buffer_.get(), 0, VK_WHOLE_SIZE},
-      {visible_.get(), 0, VK_WHOLE_SIZE}};
+      {visible_.get(), 0, VK_WHOLE_SIZE}, {flags_.get(), 0, VK_WHOLE_SIZE}, {segments_.get(), 0, VK_WHOLE_SIZE},
+      {segment_info_.get(), 0, VK_WHOLE_SIZE}, {list_.get(), 0, VK_WHOLE_SIZE}};
   const VkBufferView views[kBindingCount] = {VK_NULL_HANDLE, VK_NULL_HANDLE, world_view_.get(), sphere_view_.get(), joint_view_.get(),
-                                             VK_NULL_HANDLE, VK_NULL_HANDLE};
+                                             VK_NULL_HANDLE, VK_NULL_HANDLE, VK_NULL_HANDLE, VK_NULL_HANDLE, VK_NULL_HANDLE, VK_NULL_HANDLE};
   VkWriteDescriptorSet writes[kBindingCount];
   for (uint32_t b = 0; b < kBindingCount; ++b) {
     writes[b] = {};
@@ -181,7 +252,7 @@ void Culler::write_descriptors() {
 }
 
 uint32_t Culler::dispatches() const {
-  return (max_skin_joints_ + options_.joint_block - 1) / options_.joint_block + 1;
+  return std::max(1u, (max_skin_joints_ + options_.joint_block - 1) / options_.joint_block) + 1;
 }
 
 void Culler::record(VkCommandBuffer cmd, const cpu::Frustum& frustum, uint32_t group_divisor) const {
@@ -190,7 +261,10 @@ void Culler::record(VkCommandBuffer cmd, const cpu::Frustum& frustum, uint32_t g
   push.instance_count = instance_count_;
   push.block_count = options_.joint_block;
   push.group_divisor = std::max(1u, group_divisor);
+  push.segment_count = segment_count_;
+  push.segment_divisor = segment_divisor_;
   vkCmdFillBuffer(cmd, visible_.get(), 0, sizeof(CullHeader), 0u);
+  if (segment_count_ > 0) vkCmdFillBuffer(cmd, segments_.get(), 0, segment_count_ * kSegmentBytes, 0u);
   VkMemoryBarrier mb{};
   mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
   mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
@@ -201,7 +275,8 @@ void Culler::record(VkCommandBuffer cmd, const cpu::Frustum& frustum, uint32_t g
   const uint32_t groups = (instance_count_ + kWorkgroupSize - 1) / kWorkgroupSize;
   mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
   mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
-  for (uint32_t first = 0; first < max_skin_joints_; first += options_.joint_block) {
+  // At least one dispatch: instances of meshes without a bound are decided in the first.
+  for (uint32_t first = 0; first < std::max(1u, max_skin_joints_); first += options_.joint_block) {
     push.block_first = first;
     vkCmdPushConstants(cmd, layout_.pipeline_layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(Push), &push);
     vkCmdDispatch(cmd, groups, 1, 1);
@@ -209,7 +284,7 @@ void Culler::record(VkCommandBuffer cmd, const cpu::Frustum& frustum, uint32_t g
   }
   push.finish = 1;
   vkCmdPushConstants(cmd, layout_.pipeline_layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(Push), &push);
-  vkCmdDispatch(cmd, 1, 1, 1);
+  vkCmdDispatch(cmd, (std::max(1u, segment_count_) + kWorkgroupSize - 1) / kWorkgroupSize, 1, 1);
   mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_INDIRECT_COMMAND_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_HOST_READ_BIT;
   vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
                        VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_DRAW_INDIRECT_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT |

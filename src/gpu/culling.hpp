@@ -41,6 +41,17 @@ struct CullInstance {
   uint32_t mesh = 0;
   VkDeviceSize world_offset = 0;
   uint32_t joint_count = 0;
+  // Evaluator frames: the cull segment the instance is skinned in (kNoCullSegment: none) and its
+  // rank there; a visible instance's rank is appended to the segment's list.
+  uint32_t segment = 0xffffffffu;
+  uint32_t rank = 0;
+};
+constexpr uint32_t kNoCullSegment = 0xffffffffu;
+
+// An evaluator frame's cull segment (README, "Culling and LOD"): its ranks are listed from
+// list_base (segments do not overlap), and its skin dispatch has vertex_groups workgroups in x.
+struct CullSegment {
+  uint32_t list_base = 0, vertex_groups = 0;
 };
 
 // The visible buffer's layout (cull.comp's Visible): a 32-byte header, then one uint per instance.
@@ -68,12 +79,19 @@ class Culler {
   // The mesh as the evaluator holds it (Evaluator::mesh(id)): its skin_joints index the joints of
   // the world buffer's per-instance matrices. Re-uploads the sphere table (not a per-frame path).
   uint32_t add_mesh(const SkinnedMesh& mesh);
+  // A mesh record without a bound: its instances are always visible (counted as unbounded).
+  uint32_t add_unbounded_mesh();
 
   // Writes the instance table and binds `world` (bytes [0, world_bytes), storage + uniform texel
   // usage, such as the evaluator's world buffer). Grows the buffers when the batch is larger
   // (allocating only then). Throws for an unknown mesh, a mesh whose joints exceed the instance's
   // joint_count, an offset not at a vec4, or a world range beyond maxTexelBufferElements.
   void prepare(std::span<const CullInstance> instances, VkBuffer world, VkDeviceSize world_bytes);
+  // An evaluator frame: also per instance its visible flag, and per segment the visible ranks
+  // and the indirect records of skin_matrices (workgroups of `segment_divisor` lanes) and skin.
+  // `order` maps list_base + rank to the instance (read by skin_matrices.comp).
+  void prepare(std::span<const CullInstance> instances, VkBuffer world, VkDeviceSize world_bytes,
+               std::span<const CullSegment> segments, std::span<const uint32_t> order, uint32_t segment_divisor);
 
   // Records the cull of the prepared batch: clears the header, one dispatch per joint block, the
   // indirect record, then a barrier making list and record visible to compute shaders, indirect
@@ -93,8 +111,27 @@ class Culler {
   uint32_t dispatches() const;  // joint blocks of the prepared batch (plus one for the record)
   uint32_t instance_count() const { return instance_count_; }
 
+  // Evaluator frames. Per segment 32 bytes: {visible count, skin_matrices' record}, {skin's record, 0}.
+  VkBuffer segment_buffer() const { return segments_.get(); }
+  static constexpr VkDeviceSize kSegmentBytes = 32;
+  static constexpr VkDeviceSize kSkinMatrixRecord = 4;  // offsets within a segment
+  static constexpr VkDeviceSize kSkinRecord = 16;
+  VkBufferView segment_view() const { return segments_view_.get(); }  // RGBA32UI, 2 texels per segment
+  VkBufferView list_view() const { return list_view_.get(); }         // R32UI
+  VkBufferView order_view() const { return order_view_.get(); }       // R32UI
+  // Per instance of the last evaluator frame, 1 = visible (host-mapped: valid after its fence).
+  const uint32_t* visible_flags() const { return static_cast<const uint32_t*>(flags_.mapped()); }
+  // The world buffer was replaced (its handle may be reused): the next prepare makes a new view.
+  void forget_world() {
+    world_ = VK_NULL_HANDLE;
+    world_bytes_ = 0;
+  }
+  // Changes whenever a buffer or view above is replaced (descriptor sets must be rewritten).
+  uint64_t generation() const { return generation_; }
+
  private:
   void grow(uint32_t instances);
+  void grow_segments(uint32_t segments);
   void write_descriptors();
 
   vk::Context& ctx_;
@@ -112,6 +149,11 @@ class Culler {
   VkBuffer world_ = VK_NULL_HANDLE;
   VkDeviceSize world_bytes_ = 0;
   bool descriptors_dirty_ = true;
+  // Evaluator frames.
+  vk::Buffer flags_, segments_, segment_info_, list_, order_;
+  vk::UniqueBufferView segments_view_, list_view_, order_view_;
+  uint32_t segment_capacity_ = 0, segment_count_ = 0, segment_divisor_ = 64;
+  uint64_t generation_ = 0;
 
   vk::ComputeLayout layout_;
   vk::UniquePipeline pipeline_;

@@ -5,6 +5,7 @@
 #include "gpu/evaluator.hpp"
 
 #include "gpu/asset_packing.hpp"
+#include "gpu/culling.hpp"
 #include "gpu/device_arrays.hpp"
 #include "gpu/frame_plan.hpp"
 #include "gpu/pipelines.hpp"
@@ -40,6 +41,15 @@ struct Evaluator::Impl final : ArraySink {
   uint32_t resident_instances = 0, resident_layers = 0;
   std::vector<uint32_t> resident_layer_first;  // per instance: its entries in resident_layer_index
   std::vector<uint32_t> resident_layer_index;  // per stack layer: the GpuLayer record it landed in
+  // Culled frames (README, "Culling and LOD"): the cull kernel, created on the first culled frame,
+  // with every mesh's joint spheres; whether the last frame culled.
+  std::unique_ptr<Culler> culler;
+  std::vector<uint32_t> culler_mesh;  // evaluator mesh -> culler mesh
+  uint32_t culler_unbounded = 0;      // the culler's mesh record without a bound
+  uint64_t culler_generation = 0;
+  std::vector<CullInstance> cull_instances;
+  std::vector<CullSegment> cull_segments;
+  bool frame_culled = false;
 
   // Where write_tables put each stack layer (frame_plan.cpp: a layered instance has its own
   // records from GpuInstance::layer_base, normal layers first, then the additive ones, each kind in
@@ -72,7 +82,64 @@ struct Evaluator::Impl final : ArraySink {
     write_all_sets();
   }
 
-  void write_all_sets() { descriptors.write_all_sets(ctx.device(), arrays, frames); }
+  CullViews cull_views() const {
+    if (!culler) return {};
+    return {culler->list_view(), culler->segment_view(), culler->order_view()};
+  }
+  void write_all_sets() { descriptors.write_all_sets(ctx.device(), arrays, frames, cull_views()); }
+
+  // The cull of a planned, culled frame: culler tables from the plan's placements and segments.
+  Status prepare_cull(uint32_t count) {
+    try {
+      if (!culler) {
+        culler = std::make_unique<Culler>(ctx);
+        culler_unbounded = culler->add_unbounded_mesh();
+      }
+      while (culler_mesh.size() < assets.meshes.size()) {
+        const SkinnedMesh& mesh = assets.meshes[culler_mesh.size()];
+        culler_mesh.push_back(mesh.skin_joints.empty() ? culler_unbounded : culler->add_mesh(mesh));
+      }
+      if (cull_instances.size() < count) cull_instances.resize(count);
+      uint32_t listed = 0;
+      for (size_t i = 0; i < count; ++i) {
+        const Placement& p = plan.placements[i];
+        cull_instances[i] = {p.skinned ? culler_mesh[p.mesh] : culler_unbounded, p.offset[kWorld], p.joints, p.segment, p.rank};
+        listed += p.segment != kNoSegment ? 1 : 0;
+      }
+      cull_segments.resize(plan.segments.size());
+      for (size_t k = 0; k < plan.segments.size(); ++k) {
+        const CullSegmentPlan& seg = plan.segments[k];
+        cull_segments[k] = {seg.list_base, (seg.vertex_count + opt.workgroup_size - 1) / opt.workgroup_size};
+      }
+      culler->prepare(std::span(cull_instances.data(), count), frames.frame[kWorld].get(), frames.frame[kWorld].size(),
+                      cull_segments, std::span(plan.cull_order.data(), listed), opt.workgroup_size);
+    } catch (const VulkanError& e) {
+      return from_vk(e.result());
+    } catch (const std::bad_alloc&) {
+      return fail(StatusCode::OutOfDeviceMemory, UINT32_MAX, VK_ERROR_OUT_OF_HOST_MEMORY);
+    } catch (const Error&) {
+      return fail(StatusCode::BatchTooLarge);  // a world buffer beyond the texel limit, a table beyond a binding
+    }
+    if (culler->generation() != culler_generation) {
+      culler_generation = culler->generation();
+      write_all_sets();  // resets the pass ranges too
+      descriptors.write_pass_sets(ctx.device(), frames, plan.passes);
+    }
+    return {};
+  }
+
+  // After the fence: skinned (visible) instances and their vertices.
+  void count_visible(FrameTimings& t, uint32_t instances) const {
+    const uint32_t* flags = frame_culled ? culler->visible_flags() : nullptr;
+    t.visible_instances = 0;
+    t.vertices = 0;
+    for (uint32_t i = 0; i < instances; ++i) {
+      const Placement& p = plan.placements[i];
+      if (!p.skinned || (flags != nullptr && flags[i] == 0)) continue;
+      ++t.visible_instances;
+      t.vertices += p.vertices;
+    }
+  }
 
   void create_table_buffers(uint32_t instances) {
     frames.create_table_buffers(ctx, instances);
@@ -142,7 +209,13 @@ struct Evaluator::Impl final : ArraySink {
     try {
       if (instances > frames.cap_instances) create_table_buffers(instances);
       for (uint32_t b = 0; b < kFrameBufferCount; ++b) {
-        if (totals[b] > frames.cap_bytes[b]) frames.create_frame_buffer(ctx, b, totals[b]);
+        if (totals[b] > frames.cap_bytes[b]) {
+          if (b == kWorld && culler) {
+            vkQueueWaitIdle(ctx.queue());
+            culler->forget_world();
+          }
+          frames.create_frame_buffer(ctx, b, totals[b]);
+        }
       }
     } catch (const VulkanError& e) {
       status = from_vk(e.result());
@@ -284,8 +357,14 @@ Status Evaluator::evaluate(std::span<const Instance> instances, std::span<const 
   if (!s.ok()) return s;
   m.plan.write_tables(m.assets, instances, layers, options, m.frames.records(), m.frames.chunks(), m.frames.layers());
   m.descriptors.write_pass_sets(ctx_.device(), m.frames, m.plan.passes);
+  m.frame_culled = frame_culls(options);
+  if (m.frame_culled) {
+    s = m.prepare_cull(uint32_t(instances.size()));
+    if (!s.ok()) return s;
+  }
+  const FrameCull cull{m.culler.get(), &options.frustum};
   const auto recording = std::chrono::steady_clock::now();
-  const VkResult r = m.recorder.record(m.plan, options);
+  const VkResult r = m.recorder.record(m.plan, options, nullptr, m.frame_culled ? &cull : nullptr);
   if (r != VK_SUCCESS) return from_vk(r);
   const auto submitting = std::chrono::steady_clock::now();
   s = m.recorder.submit_and_wait();
@@ -302,11 +381,8 @@ Status Evaluator::evaluate(std::span<const Instance> instances, std::span<const 
   timings_.passes = uint32_t(m.plan.passes.size());
   timings_.instances = uint32_t(instances.size());
   timings_.joints = 0;
-  timings_.vertices = 0;
-  for (size_t i = 0; i < instances.size(); ++i) {
-    timings_.joints += m.plan.placements[i].joints;
-    timings_.vertices += m.plan.placements[i].skinned ? m.plan.placements[i].vertices : 0;
-  }
+  for (size_t i = 0; i < instances.size(); ++i) timings_.joints += m.plan.placements[i].joints;
+  m.count_visible(timings_, uint32_t(instances.size()));
   m.frame_instances = uint32_t(instances.size());
   m.frame_ok = true;
   return {};
@@ -328,6 +404,11 @@ Status Evaluator::prepare_resident(std::span<const Instance> instances, std::spa
   if (!s.ok()) return s;
   m.plan.write_tables(m.assets, instances, layers, options, m.frames.records(), m.frames.chunks(), m.frames.layers());
   m.descriptors.write_pass_sets(ctx_.device(), m.frames, m.plan.passes);
+  m.frame_culled = frame_culls(options);
+  if (m.frame_culled) {
+    s = m.prepare_cull(uint32_t(instances.size()));
+    if (!s.ok()) return s;
+  }
   try {
     m.index_resident_layers(instances, layers);
   } catch (const std::bad_alloc&) {
@@ -352,7 +433,9 @@ Status Evaluator::evaluate_resident(FrameStage* before_pose) {
   m.frame_ok = false;
   if (ctx_.device_lost()) return fail(StatusCode::DeviceLost, UINT32_MAX, VK_ERROR_DEVICE_LOST);
   if (!m.resident) return fail(StatusCode::NoResidentBatch);
-  const VkResult r = m.recorder.record(m.plan, m.resident_options, before_pose);
+  m.frame_culled = frame_culls(m.resident_options);
+  const FrameCull cull{m.culler.get(), &m.resident_options.frustum};
+  const VkResult r = m.recorder.record(m.plan, m.resident_options, before_pose, m.frame_culled ? &cull : nullptr);
   if (r != VK_SUCCESS) return from_vk(r);
   const auto submitting = std::chrono::steady_clock::now();
   Status s = m.recorder.submit_and_wait();
@@ -369,8 +452,20 @@ Status Evaluator::evaluate_resident(FrameStage* before_pose) {
   timings_.wall_ms = ms(start, done);
   timings_.passes = uint32_t(m.plan.passes.size());
   timings_.instances = m.resident_instances;
+  m.count_visible(timings_, m.resident_instances);
   m.frame_instances = m.resident_instances;
   m.frame_ok = true;
+  return {};
+}
+
+Status Evaluator::set_resident_culling(const cpu::Frustum* frustum) {
+  Impl& m = *impl_;
+  if (!m.resident) return fail(StatusCode::NoResidentBatch);
+  m.frame_ok = false;
+  m.resident_options.cull = frustum != nullptr;
+  if (frustum != nullptr) m.resident_options.frustum = *frustum;
+  // The plan's cull segments exist for every skinned batch; the culler's tables are written now.
+  if (frame_culls(m.resident_options)) return m.prepare_cull(m.resident_instances);
   return {};
 }
 
@@ -401,8 +496,14 @@ OutputRange Evaluator::vertex_range(uint32_t instance) const {
   const Impl& m = *impl_;
   if (!m.frame_ok || instance >= m.frame_instances) throw Error("instance " + std::to_string(instance), "not in the last successful frame");
   const Placement& p = m.plan.placements[instance];
-  if (!p.skinned) return {m.frames.frame[kVertexOut].get(), 0, 0, 0, 0};
+  if (!p.skinned || culled(instance)) return {m.frames.frame[kVertexOut].get(), 0, 0, 0, 0};
   return {m.frames.frame[kVertexOut].get(), p.offset[kVertexOut], uint64_t(p.out_stride) * p.vertices, p.out_stride, p.vertices};
+}
+
+bool Evaluator::culled(uint32_t instance) const {
+  const Impl& m = *impl_;
+  if (!m.frame_ok || instance >= m.frame_instances) throw Error("instance " + std::to_string(instance), "not in the last successful frame");
+  return m.frame_culled && m.plan.placements[instance].skinned && m.culler->visible_flags()[instance] == 0;
 }
 
 std::vector<glm::mat4> Evaluator::joint_world(uint32_t instance) const {

@@ -67,6 +67,10 @@ struct FrameTimings {
   double record_ms = 0.0;  // host: recording the command buffer
   double submit_wait_ms = 0.0;  // host: vkQueueSubmit until the fence signalled
   double pre_stage_ms = 0.0;  // GPU: a resident batch's stage before the pose stage (agents), else 0
+  double cull_ms = 0.0;       // GPU: the frustum cull of a culled frame (FrameOptions::cull), else 0
+  // Skinned instances of the frame: with culling, those whose bound met the frustum (read after
+  // the fence from the cull's host-mapped flags, never within the frame); `vertices` counts theirs.
+  uint32_t visible_instances = 0;
   uint32_t passes = 0;     // storage-range splits of the last batch
   uint32_t instances = 0;
   uint64_t joints = 0, vertices = 0;
@@ -153,6 +157,9 @@ class Evaluator {
   Status prepare_resident(std::span<const Instance> instances, std::span<const Layer> layers, const FrameOptions& options);
   Status evaluate_resident(FrameStage* before_pose = nullptr);
   ResidentTables resident_tables() const;  // empty when there is no resident batch
+  // Turns culling of the resident batch's frames on with `frustum` (copied), or off (nullptr),
+  // from the next evaluate_resident; the last frame's outputs count as gone (frame_ok false).
+  Status set_resident_culling(const cpu::Frustum* frustum);
   // The GpuLayer record (index into ResidentTables::layers) that layer `layer` of instance
   // `instance`'s stack was written to (each layered instance has its own records, ordered as the
   // pose kernel reads them); UINT32_MAX when the instance runs as a single clip or out of range.
@@ -169,7 +176,11 @@ class Evaluator {
     uint32_t instance = 0, joint = 0;
   };
   void read_joints(std::span<const JointRef> refs, std::span<glm::mat4> out) const;
-  OutputRange vertex_range(uint32_t instance) const;  // size 0 when the instance was not skinned
+  // Size 0 when the instance was not skinned this frame: no mesh, pose only, or culled.
+  OutputRange vertex_range(uint32_t instance) const;
+  // True when the last frame culled the instance (FrameOptions::cull): it has its joints but no
+  // vertices this frame (vertex_range empty, skinned_vertices empty; the buffer keeps old values).
+  bool culled(uint32_t instance) const;
 
   // Validated assets as the GPU sees them (the conformance runner feeds them to the CPU reference).
   size_t skeleton_count() const;

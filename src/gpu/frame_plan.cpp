@@ -92,6 +92,10 @@ uint32_t layered_setup_cost(const PackedAssets& assets, std::span<const Layer> s
 
 uint64_t align_up(uint64_t v, uint64_t a) { return (v + a - 1) / a * a; }
 
+bool frame_culls(const FrameOptions& fo) {
+  return fo.cull && fo.skin_vertices && fo.skinning == SkinningMethod::LinearBlend;
+}
+
 uint32_t block_units(uint32_t unit_cost) { return std::max<uint32_t>(1, kLoopBudget / std::max<uint32_t>(1, unit_cost)); }
 
 uint32_t sample_block(ComposeScheme compose, const Pass& pass) {
@@ -111,6 +115,8 @@ void FramePlan::size_scratch(uint32_t instances) {
   placements.resize(instances);
   order.resize(instances);
   runs.reserve(instances + kMaxPasses);  // a run holds at least one chunk of at least one instance
+  segments.reserve(instances + kMaxPasses);
+  cull_order.resize(instances);
 }
 
 PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets, std::span<const Instance> in,
@@ -122,6 +128,8 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
       placements.resize(in.size());
       order.resize(in.size());
       runs.reserve(in.size() + kMaxPasses);
+      segments.reserve(in.size() + kMaxPasses);
+      cull_order.resize(in.size());
     } catch (const std::bad_alloc&) {
       return {StatusCode::OutOfDeviceMemory, UINT32_MAX, true};
     }
@@ -180,6 +188,9 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
     p.vertices = 0;
     p.out_stride = 0;
     p.attributes = 0;
+    p.segment = kNoSegment;
+    p.rank = 0;
+    p.mesh = skinned ? inst.mesh : kNoMesh;
     if (skinned) {
       const MeshRec& m = assets.mesh_recs[inst.mesh];
       size[kSkinmat] = align_up(16ull * kSkinmatTexels[method] * m.skin_count, align);
@@ -243,6 +254,10 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
   uint32_t chunk_count = 0;
   uint32_t layer_cursor = 0;
   runs.clear();
+  segments.clear();
+  // Cull segments whenever vertices are skinned (cheap): a resident batch may turn culling on later.
+  const bool cull = fo.skin_vertices;
+  uint32_t listed = 0;  // entries of cull_order so far
   for (Pass& pass : passes) {
     pass.run_first = uint32_t(runs.size());
     if (fo.skin_vertices) {
@@ -276,8 +291,21 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
         c.skinmat_step = uint32_t(skinmat_size / 16);
         c.vertex_w = uint32_t((vertex_at - pass.base[kVertexOut]) / 16);
         c.vertex_step = uint32_t(vertex_size / 16);
+        // A culled frame's segment starts at a chunk: a new pass or mesh, or a full segment.
+        if (cull && (segments.empty() || segments.back().pass != uint32_t(&pass - passes.data()) ||
+                     in[cull_order[segments.back().list_base]].mesh != mesh ||
+                     segments.back().count >= kMaxGroups * kChunkInstances)) {
+          segments.push_back({uint32_t(&pass - passes.data()), chunk_count, listed, 0, m.vertex_count, m.variant});
+          c.list_base = listed;
+        }
         while (k < sum && c.count < kChunkInstances && in[order[k]].mesh == mesh) {
           Placement& p = placements[order[k]];
+          if (cull) {
+            CullSegmentPlan& seg = segments.back();
+            p.segment = uint32_t(segments.size() - 1);
+            p.rank = seg.count++;
+            cull_order[listed++] = order[k];
+          }
           p.offset[kSkinmat] = skinmat_at;
           p.offset[kVertexOut] = vertex_at;
           skinmat_at += skinmat_size;

@@ -61,7 +61,19 @@ struct Placement {
   uint32_t skeleton, joints, vertices, out_stride;
   uint32_t attributes;  // of the mesh: bit 0 normals, bit 1 tangents
   bool skinned;
+  uint32_t segment, rank;  // culled frames: the instance's cull segment (kNoSegment: none) and rank
+  uint32_t mesh;           // the instance's mesh (kNoMesh when not skinned)
 };
+
+// A culled frame's segment (README, "Culling and LOD"): the skinned instances of one mesh in one
+// pass, in chunk order from the chunk `chunk` (rank r at its places + r * step), at most
+// kMaxGroups chunks of instances, so that the indirect skin dispatch's rows stay within the limit.
+struct CullSegmentPlan {
+  uint32_t pass, chunk, list_base, count, vertex_count, variant;
+};
+
+// Whether a frame culls: culling asked, vertices skinned, linear blend (no GPU DQS bound).
+bool frame_culls(const FrameOptions& fo);
 
 uint64_t align_up(uint64_t v, uint64_t a);
 
@@ -89,6 +101,9 @@ class FramePlan {
   std::vector<SkinRun> runs;
   uint64_t totals[kFrameBufferCount] = {};  // bytes of each frame buffer the batch needs
   uint32_t layer_records = 0;  // GpuLayer records of the batch's layered instances
+  // Culled frames (write_tables): the segments, and per list_base + rank the instance.
+  std::vector<CullSegmentPlan> segments;
+  std::vector<uint32_t> cull_order;
 
   FramePlan() { passes.reserve(kMaxPasses); }
   void size_scratch(uint32_t instances);  // scratch for batches of `instances`

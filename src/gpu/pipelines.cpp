@@ -21,7 +21,7 @@ void Descriptors::create(VkDevice device, uint64_t max_binding_range) {
   const VkDescriptorSetLayout set_layout = layout.set_layout.get();
 
   const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 7 * kMaxPasses},
-                                         {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 17 * kMaxPasses}};
+                                         {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 20 * kMaxPasses}};
   VkDescriptorPoolCreateInfo dpci{};
   dpci.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
   dpci.maxSets = kMaxPasses;
@@ -46,7 +46,7 @@ VkDescriptorBufferInfo Descriptors::storage_info(const vk::Buffer& b, uint64_t o
   return {b.get(), offset, std::min<uint64_t>(range, max_range)};
 }
 
-void Descriptors::write_all_sets(VkDevice device, const AssetArrays& a, const FrameBuffers& f) const {
+void Descriptors::write_all_sets(VkDevice device, const AssetArrays& a, const FrameBuffers& f, const CullViews& cull) const {
   VkBufferView texel_views[kBindingCount] = {};
   texel_views[kParents] = a.parents.view.get();
   texel_views[kRest] = a.rest.view.get();
@@ -65,6 +65,9 @@ void Descriptors::write_all_sets(VkDevice device, const AssetArrays& a, const Fr
   texel_views[kChunks] = f.chunk_view.get();
   texel_views[kMasks] = a.masks.view.get();
   texel_views[kReferencePoses] = a.reference_poses.view.get();
+  texel_views[kCullList] = cull.list != VK_NULL_HANDLE ? cull.list : a.skin_joints.view.get();
+  texel_views[kCullSegments] = cull.segments != VK_NULL_HANDLE ? cull.segments : f.chunk_view.get();
+  texel_views[kCullOrder] = cull.order != VK_NULL_HANDLE ? cull.order : a.skin_joints.view.get();
   VkDescriptorBufferInfo infos[kBindingCount] = {};
   infos[kInstances] = {f.instance_buffer.get(), 0, VK_WHOLE_SIZE};
   infos[kFrameStatus] = {f.status_buffer.get(), 0, VK_WHOLE_SIZE};

@@ -16,6 +16,12 @@
 
 namespace vkskin::gpu {
 
+// The cull buffers' texel views the skinning kernels read in culled frames (culling.hpp); null
+// before the first culled frame, when other uint views stand in (never read then).
+struct CullViews {
+  VkBufferView list = VK_NULL_HANDLE, segments = VK_NULL_HANDLE, order = VK_NULL_HANDLE;
+};
+
 struct Descriptors {
   vk::ComputeLayout layout;
   vk::UniqueDescriptorPool descriptor_pool;
@@ -24,7 +30,7 @@ struct Descriptors {
 
   void create(VkDevice device, uint64_t max_binding_range);
   // Every binding of every set; the pass-dependent storage ranges start at offset 0.
-  void write_all_sets(VkDevice device, const AssetArrays& arrays, const FrameBuffers& frames) const;
+  void write_all_sets(VkDevice device, const AssetArrays& arrays, const FrameBuffers& frames, const CullViews& cull) const;
   // The storage ranges of each pass's outputs.
   void write_pass_sets(VkDevice device, const FrameBuffers& frames, std::span<const Pass> passes) const;
 

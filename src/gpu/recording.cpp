@@ -47,8 +47,8 @@ void Recorder::compute_barrier() const {
 }
 
 void Recorder::push(uint32_t first, uint32_t count, uint32_t group_base, uint32_t group_count, uint32_t block_first,
-                    uint32_t block_count) const {
-  const Push p{first, count, group_base, group_count, block_first, block_count};
+                    uint32_t block_count, uint32_t segment) const {
+  const Push p{first, count, group_base, group_count, block_first, block_count, segment, 0};
   vkCmdPushConstants(commands.cmd, descriptors.layout.pipeline_layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(p), &p);
 }
 
@@ -78,7 +78,7 @@ void Recorder::timestamp(uint32_t query, VkPipelineStageFlagBits stage) const {
   if (queries) vkCmdWriteTimestamp(commands.cmd, stage, queries.get(), query);
 }
 
-VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo, const FrameStage* before_pose) {
+VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo, const FrameStage* before_pose, const FrameCull* cull) {
   const std::vector<Pass>& passes = plan.passes;
   const std::vector<SkinRun>& runs = plan.runs;
   const Pipelines& pl = pipelines;
@@ -137,7 +137,29 @@ VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo, const F
     }
   }
   const uint32_t method = fo.skinning == SkinningMethod::DualQuaternion ? 1 : 0;
-  if (fo.skin_vertices) {
+  const bool culled = cull != nullptr && cull->culler != nullptr && frame_culls(fo);
+  const Culler* culler = culled ? cull->culler : nullptr;
+  culled_ = culled;
+  timestamp(5, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT);
+  if (culled) {
+    compute_barrier();
+    culler->record(commands.cmd, *cull->frustum);
+  }
+  timestamp(6, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT);
+  if (fo.skin_vertices && culled) {
+    // Indirect over each segment's visible entries: the host never learns the count in the frame.
+    compute_barrier();
+    const uint32_t block = skin_matrix_block(fo.skinning);
+    for (uint32_t s = 0; s < plan.segments.size(); ++s) {
+      const CullSegmentPlan& seg = plan.segments[s];
+      const Pass& pass = passes[seg.pass];
+      bind(pl.p_skinmat[method].get(), seg.pass);
+      for (uint32_t k = 0; k < pass.max_skin; k += block) {
+        push(pass.first, pass.count, seg.chunk, 0, k, block, s);
+        vkCmdDispatchIndirect(commands.cmd, culler->segment_buffer(), s * Culler::kSegmentBytes + Culler::kSkinMatrixRecord);
+      }
+    }
+  } else if (fo.skin_vertices) {
     compute_barrier();
     for (uint32_t p = 0; p < passes.size(); ++p) {
       if (passes[p].run_count == 0) continue;
@@ -152,7 +174,15 @@ VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo, const F
   }
   compute_barrier();
   timestamp(2, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT);
-  if (fo.skin_vertices) {
+  if (fo.skin_vertices && culled) {
+    for (uint32_t s = 0; s < plan.segments.size(); ++s) {
+      const CullSegmentPlan& seg = plan.segments[s];
+      if (seg.vertex_count == 0) continue;
+      bind(pl.p_skin[method][seg.variant].get(), seg.pass);
+      push(passes[seg.pass].first, passes[seg.pass].count, seg.chunk, 0, 0, 0, s);
+      vkCmdDispatchIndirect(commands.cmd, culler->segment_buffer(), s * Culler::kSegmentBytes + Culler::kSkinRecord);
+    }
+  } else if (fo.skin_vertices) {
     for (uint32_t p = 0; p < passes.size(); ++p) {
       const Pass& pass = passes[p];
       for (uint32_t r = pass.run_first; r < pass.run_first + pass.run_count; ++r) {
@@ -187,7 +217,8 @@ void Recorder::read_timings(FrameTimings& t) const {
   auto ms = [&](int a, int b) { return vk::timestamp_ms(ctx, ts[a], ts[b]); };
   t.pre_stage_ms = ms(0, 4);
   t.sample_ms = ms(4, 1);
-  t.compose_ms = ms(1, 2);
+  t.compose_ms = ms(1, 5) + ms(6, 2);
+  t.cull_ms = culled_ ? ms(5, 6) : 0.0;
   t.skin_ms = ms(2, 3);
   t.gpu_total_ms = ms(0, 3);
   t.gpu_valid = true;

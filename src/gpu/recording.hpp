@@ -2,6 +2,7 @@
 // blocks) with their barriers and timestamps, submit and wait, pipeline warm-up, GPU timings.
 #pragma once
 
+#include "gpu/culling.hpp"
 #include "gpu/device_arrays.hpp"
 #include "gpu/evaluator.hpp"
 #include "gpu/frame_plan.hpp"
@@ -12,6 +13,12 @@
 
 namespace vkskin::gpu {
 
+// A culled frame's cull (README, "Culling and LOD"), recorded after the world matrices are final.
+struct FrameCull {
+  const Culler* culler = nullptr;
+  const cpu::Frustum* frustum = nullptr;
+};
+
 class Recorder {
  public:
   Recorder(vk::Context& ctx, const EvaluatorOptions& opt, const Descriptors& descriptors, const Pipelines& pipelines,
@@ -20,7 +27,10 @@ class Recorder {
 
   void create();  // the command buffer, its fence and the timestamp queries
   // `before_pose`: a resident batch's stage, recorded first with a barrier after it.
-  VkResult record(const FramePlan& plan, const FrameOptions& fo, const FrameStage* before_pose = nullptr);
+  // `cull` (frames where frame_culls(fo)): skinning matrices and skin run indirect over the
+  // visible entries of plan.segments.
+  VkResult record(const FramePlan& plan, const FrameOptions& fo, const FrameStage* before_pose = nullptr,
+                  const FrameCull* cull = nullptr);
   // Submits the recorded command buffer and waits; marks the device lost on loss or timeout.
   Status submit_and_wait();
   // Runs pipelines once on empty work so that lavapipe's JIT happens now, not in a frame.
@@ -28,7 +38,8 @@ class Recorder {
   void read_timings(FrameTimings& t) const;
 
  private:
-  static constexpr uint32_t kQueries = 5;  // top, pose, skinning matrices, skin, end; 4: after the pre-stage
+  // top, pose, skinning matrices, skin, end; 4: after the pre-stage; 5, 6: around the cull
+  static constexpr uint32_t kQueries = 7;
   vk::Context& ctx;
   const EvaluatorOptions& opt;
   const Descriptors& descriptors;
@@ -36,10 +47,11 @@ class Recorder {
   const FrameBuffers& frames;
   vk::CommandSlot commands;
   vk::UniqueQueryPool queries;
+  bool culled_ = false;  // the recorded frame culls
 
   void compute_barrier() const;
   void push(uint32_t first, uint32_t count, uint32_t group_base, uint32_t group_count, uint32_t block_first = 0,
-            uint32_t block_count = UINT32_MAX) const;
+            uint32_t block_count = UINT32_MAX, uint32_t segment = kNoSegment) const;
   void bind(VkPipeline pipeline, uint32_t set) const;
   void timestamp(uint32_t query, VkPipelineStageFlagBits stage) const;
 };

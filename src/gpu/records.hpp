@@ -12,7 +12,8 @@ namespace vkskin::gpu {
 enum Binding : uint32_t {
   kInstances, kParents, kRest, kTracks, kTimes, kValues, kLocalsOut, kLocalsIn, kWorldOut, kWorldIn,
   kSkinJoints, kInverseBinds, kSkinmatOut, kSkinmatIn, kVertices, kInfluenceJoints, kInfluenceWeights,
-  kVerticesOut, kChunks, kLevels, kFrameStatus, kLayers, kMasks, kReferencePoses, kBindingCount
+  kVerticesOut, kChunks, kLevels, kFrameStatus, kLayers, kMasks, kReferencePoses,
+  kCullList, kCullSegments, kCullOrder, kBindingCount
 };
 
 // The four per-instance frame buffers written through storage bindings.
@@ -73,14 +74,20 @@ static_assert(sizeof(GpuLayer) == 32);
 struct GpuChunk {
   uint32_t vertex_base, vertex_count, influence_base, influence_groups;
   uint32_t skinmat_r, skinmat_step, vertex_w, vertex_step;
-  uint32_t count, pad[3];
+  uint32_t count;
+  uint32_t list_base;  // a cull segment's first chunk: the segment's first entry in the cull list / order
+  uint32_t pad[2];
 };
 static_assert(sizeof(GpuChunk) == 48);
+
+constexpr uint32_t kNoSegment = 0xffffffffu;  // NO_SEGMENT of shaders/common.glsl
 
 // The push constants of shaders/common.glsl.
 struct Push {
   uint32_t first_instance, instance_count, group_base, group_count;
   uint32_t block_first, block_count;  // loop work of one dispatch (common.glsl)
+  uint32_t segment = kNoSegment;      // culled frames: the cull segment of an indirect dispatch
+  uint32_t pad = 0;
 };
 
 // The FrameStatus block of shaders/common.glsl.

@@ -1,0 +1,248 @@
+// Culling inside the evaluator's frame (FrameOptions::cull; README, "Culling and LOD"): the GPU's
+// visible set against the CPU reference's (cpu::linear_blend_bounds + cpu::visible_instances on
+// the same joint matrices), zero false culls (every vertex of a culled instance, skinned by the
+// unculled frame, is outside the frustum), visible outputs bit for bit those of the unculled
+// frame, dual quaternion frames never culled, the resident path, passes and mixed batches.
+#include "cpu/bounds.hpp"
+#include "model/bounds.hpp"
+#include "test_util.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace vkskin {
+namespace {
+
+struct Frame {
+  std::vector<std::vector<glm::vec3>> positions, normals;
+  std::vector<std::vector<glm::mat4>> worlds;
+};
+
+class FrameCulling : public test::GpuTest {
+ protected:
+  void setup(size_t count, gpu::EvaluatorOptions o = {}) {
+    w1 = make_w1_character();
+    gpu::Evaluator& ev = make_evaluator(o);
+    skeleton = ev.add_skeleton(w1.skeleton);
+    clip = ev.add_clip(skeleton, w1.clip);
+    mesh = ev.add_mesh(skeleton, w1.mesh);
+    instances = test::w1_crowd(skeleton, clip, mesh, count, 5, w1.clip.duration);
+    bounds = compute_mesh_bounds(w1.mesh);
+  }
+
+  Frame read(bool vertices = true) const {
+    Frame f;
+    for (uint32_t i = 0; i < instances.size(); ++i) {
+      f.worlds.push_back(evaluator->joint_world(i));
+      if (!vertices) continue;
+      gpu::SkinnedOutput out = evaluator->skinned_vertices(i);
+      f.positions.push_back(std::move(out.positions));
+      f.normals.push_back(std::move(out.normals));
+    }
+    return f;
+  }
+
+  // The reference's bounds of instance i from the GPU's joint matrices (double).
+  cpu::InstanceBounds cpu_bounds(const Frame& f, uint32_t i) const {
+    return cpu::linear_blend_bounds(bounds, std::vector<glm::dmat4>(f.worlds[i].begin(), f.worlds[i].end()));
+  }
+
+  // The smallest plane margin of the box corner and the sphere (> 0 inside the culling rule).
+  static double margin(const cpu::Frustum& f, const cpu::InstanceBounds& b) {
+    double m = std::numeric_limits<double>::infinity();
+    for (const cpu::Plane& p : f.planes) {
+      const glm::dvec3 corner(p.normal.x >= 0 ? b.box.max.x : b.box.min.x, p.normal.y >= 0 ? b.box.max.y : b.box.min.y,
+                              p.normal.z >= 0 ? b.box.max.z : b.box.min.z);
+      m = std::min({m, p.distance(corner), p.distance(b.sphere.centre) + b.sphere.radius});
+    }
+    return m;
+  }
+
+  // A culled frame against the unculled one: the visible set equals the CPU's (but within float
+  // reach of a plane), no culled instance has a vertex inside, visible outputs and every joint
+  // are bit for bit the unculled frame's. Returns the visible count.
+  size_t check(const cpu::Frustum& f, const Frame& unculled, const Frame& culled, size_t* false_culls = nullptr) {
+    std::vector<cpu::InstanceBounds> all;
+    for (uint32_t i = 0; i < instances.size(); ++i) all.push_back(cpu_bounds(unculled, i));
+    const std::vector<uint32_t> want = cpu::visible_instances(f, all);
+    size_t visible = 0, ambiguous = 0;
+    for (uint32_t i = 0; i < instances.size(); ++i) {
+      EXPECT_EQ(0, std::memcmp(culled.worlds[i].data(), unculled.worlds[i].data(), 64 * culled.worlds[i].size())) << i;
+      const bool kept = !evaluator->culled(i);
+      visible += kept ? 1 : 0;
+      const double m = margin(f, all[i]);
+      if (std::abs(m) < 1e-5 * (1 + glm::length(all[i].sphere.centre))) {
+        ++ambiguous;
+      } else {
+        EXPECT_EQ(kept, std::binary_search(want.begin(), want.end(), i)) << "instance " << i << " margin " << m;
+      }
+      if (kept) {
+        EXPECT_EQ(evaluator->vertex_range(i).count, w1.mesh.positions.size());
+        EXPECT_EQ(culled.positions[i].size(), unculled.positions[i].size());
+        EXPECT_EQ(0, std::memcmp(culled.positions[i].data(), unculled.positions[i].data(), 12 * unculled.positions[i].size())) << i;
+        EXPECT_EQ(0, std::memcmp(culled.normals[i].data(), unculled.normals[i].data(), 12 * unculled.normals[i].size())) << i;
+        continue;
+      }
+      EXPECT_EQ(evaluator->vertex_range(i).count, 0u);
+      EXPECT_EQ(evaluator->vertex_range(i).size, 0u);
+      EXPECT_TRUE(culled.positions[i].empty());
+      size_t inside = 0;
+      for (const glm::vec3& p : unculled.positions[i]) inside += cpu::point_in_frustum(f, glm::dvec3(p)) ? 1 : 0;
+      EXPECT_EQ(inside, 0u) << "false cull of instance " << i;
+      if (false_culls != nullptr) *false_culls += inside > 0 ? 1 : 0;
+    }
+    EXPECT_LE(ambiguous, instances.size() / 50 + 1);
+    EXPECT_EQ(evaluator->timings().visible_instances, visible);
+    EXPECT_EQ(evaluator->timings().vertices, visible * w1.mesh.positions.size());
+    return visible;
+  }
+
+  Character w1;
+  uint32_t skeleton = 0, clip = 0, mesh = 0;
+  std::vector<gpu::Instance> instances;
+  MeshBounds bounds;
+};
+
+gpu::FrameOptions culled_options(const cpu::Frustum& f) {
+  gpu::FrameOptions fo;
+  fo.cull = true;
+  fo.frustum = f;
+  return fo;
+}
+
+// 600 W1 characters (a 25 x 24 grid 2 m apart) seen by a camera inside the crowd: a good part is
+// culled, by every plane.
+TEST_F(FrameCulling, VisibleSetIsTheCpuReferencesAndOutputsAreUnchanged) {
+  setup(600);
+  ASSERT_TRUE(evaluator->evaluate(instances).ok());
+  const Frame unculled = read();
+  const cpu::Frustum f = cpu::make_frustum({{24, 6, -8}, {24, 0, 24}, 40.0, 16.0 / 9.0, 0.5, 40.0});
+  ASSERT_TRUE(evaluator->evaluate(instances, culled_options(f)).ok());
+  const size_t visible = check(f, unculled, read());
+  EXPECT_GT(visible, 100u);
+  EXPECT_LT(visible, 500u);
+  const gpu::FrameTimings& t = evaluator->timings();
+  if (t.gpu_valid) {
+    EXPECT_GT(t.cull_ms, 0.0);
+  }
+  // A camera that sees nothing skins nothing; the next unculled frame skins everything again.
+  ASSERT_TRUE(evaluator->evaluate(instances, culled_options(cpu::make_frustum({{24, 6, -8}, {24, 6, -50}, 40.0, 1.0, 0.5, 40.0}))).ok());
+  EXPECT_EQ(evaluator->timings().visible_instances, 0u);
+  EXPECT_EQ(evaluator->timings().vertices, 0u);
+  ASSERT_TRUE(evaluator->evaluate(instances).ok());
+  EXPECT_EQ(evaluator->timings().visible_instances, 600u);
+  EXPECT_FALSE(evaluator->culled(0));
+}
+
+// 50 camera positions with the W5 scene's lens (fov 40 degrees, 16:9) orbiting and crossing a
+// moving crowd of 300: the GPU path never culls an instance with a vertex in view.
+TEST_F(FrameCulling, SweepOf50CamerasHasNoFalseCulls) {
+  setup(300);
+  size_t false_culls = 0, culled = 0;
+  for (int cam = 0; cam < 50; ++cam) {
+    for (size_t i = 0; i < instances.size(); ++i) instances[i].time = float(0.033 * cam + 0.01 * i);
+    ASSERT_TRUE(evaluator->evaluate(instances).ok());
+    const Frame unculled = read();
+    const double a = 2.0 * glm::pi<double>() * cam / 50.0;
+    const double r = 8.0 + 30.0 * (cam % 5) / 4.0;
+    const glm::dvec3 centre(17, 0, 12);
+    const glm::dvec3 eye = centre + glm::dvec3(r * std::cos(a), 1.0 + (cam % 7) * 4.0, r * std::sin(a));
+    const glm::dvec3 target = centre + glm::dvec3(6.0 * std::sin(3 * a), 0.0, 6.0 * std::cos(2 * a));
+    const cpu::Frustum f = cpu::make_frustum({eye, target, 40.0, 1280.0 / 720.0, 0.1 + cam % 3, 20.0 + 10.0 * (cam % 4)});
+    ASSERT_TRUE(evaluator->evaluate(instances, culled_options(f)).ok());
+    culled += instances.size() - check(f, unculled, read(), &false_culls);
+  }
+  EXPECT_EQ(false_culls, 0u);
+  EXPECT_GT(culled, 2000u);  // the sweep culls (out of 15,000 instance-frames)
+  EXPECT_LT(culled, 14000u);
+}
+
+// Dual quaternion frames are never culled (there is no GPU DQS bound): cull is ignored.
+TEST_F(FrameCulling, DualQuaternionFramesAreNotCulled) {
+  setup(200);
+  gpu::FrameOptions dq;
+  dq.skinning = gpu::SkinningMethod::DualQuaternion;
+  ASSERT_TRUE(evaluator->evaluate(instances, dq).ok());
+  const Frame unculled = read();
+  gpu::FrameOptions fo = culled_options(cpu::make_frustum({{10, 3, -5}, {10, 3, -50}, 40.0, 1.0, 0.5, 40.0}));  // sees none
+  fo.skinning = gpu::SkinningMethod::DualQuaternion;
+  ASSERT_TRUE(evaluator->evaluate(instances, fo).ok());
+  EXPECT_EQ(evaluator->timings().visible_instances, 200u);
+  EXPECT_EQ(evaluator->timings().cull_ms, 0.0);
+  const Frame got = read();
+  for (uint32_t i = 0; i < 200; ++i) {
+    EXPECT_FALSE(evaluator->culled(i));
+    EXPECT_EQ(0, std::memcmp(got.positions[i].data(), unculled.positions[i].data(), 12 * got.positions[i].size())) << i;
+  }
+}
+
+// The resident batch culls every frame with the frustum it was prepared with, as evaluate does.
+TEST_F(FrameCulling, ResidentBatchCulls) {
+  setup(400);
+  ASSERT_TRUE(evaluator->evaluate(instances).ok());
+  const Frame unculled = read();
+  const cpu::Frustum f = cpu::make_frustum({{30, 10, -10}, {10, 0, 20}, 40.0, 16.0 / 9.0, 0.5, 45.0});
+  ASSERT_TRUE(evaluator->prepare_resident(instances, {}, culled_options(f)).ok());
+  for (int frame = 0; frame < 2; ++frame) {
+    ASSERT_TRUE(evaluator->evaluate_resident().ok());
+    const size_t visible = check(f, unculled, read());
+    EXPECT_GT(visible, 50u);
+    EXPECT_LT(visible, 350u);
+  }
+}
+
+// Storage passes (a 2 MiB binding: 11 W1 instances' vertices per pass), instances without a
+// mesh and a mesh without skin joints (never culled) in one batch: the same visible set as in
+// one pass, outputs unchanged.
+TEST_F(FrameCulling, PassesAndMixedInstances) {
+  gpu::EvaluatorOptions o;
+  o.max_binding_bytes = 2u << 20;
+  setup(240, o);
+  SkinnedMesh rigid = w1.mesh;
+  rigid.name = "rigid";
+  rigid.skin_joints.clear();
+  rigid.inverse_bind.clear();
+  rigid.joint_indices.clear();
+  rigid.weights.clear();
+  rigid.influences_per_vertex = 0;
+  uint32_t rigid_mesh = gpu::kNoMesh;
+  try {
+    rigid_mesh = evaluator->add_mesh(skeleton, rigid);
+  } catch (const Error&) {
+    // The evaluator may refuse a skin without joints; then only pose-only instances are mixed in.
+  }
+  for (size_t i = 0; i < instances.size(); i += 7) instances[i].mesh = gpu::kNoMesh;
+  if (rigid_mesh != gpu::kNoMesh) instances[3].mesh = rigid_mesh;
+  ASSERT_TRUE(evaluator->evaluate(instances).ok());
+  EXPECT_GT(evaluator->timings().passes, 10u);
+  const Frame unculled = read();
+  const cpu::Frustum f = cpu::make_frustum({{15, 5, -8}, {15, 0, 15}, 40.0, 16.0 / 9.0, 0.5, 30.0});
+  ASSERT_TRUE(evaluator->evaluate(instances, culled_options(f)).ok());
+  const Frame culled = read();
+  std::vector<cpu::InstanceBounds> all;
+  size_t visible = 0, skinned = 0;
+  for (uint32_t i = 0; i < instances.size(); ++i) {
+    EXPECT_EQ(0, std::memcmp(culled.worlds[i].data(), unculled.worlds[i].data(), 64 * culled.worlds[i].size())) << i;
+    if (instances[i].mesh != mesh) {
+      EXPECT_FALSE(evaluator->culled(i)) << i;  // nothing to cull, or no bound
+      EXPECT_EQ(culled.positions[i], unculled.positions[i]) << i;
+      visible += instances[i].mesh != gpu::kNoMesh ? 1 : 0;
+      continue;
+    }
+    ++skinned;
+    const cpu::InstanceBounds b = cpu_bounds(unculled, i);
+    if (std::abs(margin(f, b)) > 1e-5 * (1 + glm::length(b.sphere.centre))) {
+      EXPECT_EQ(!evaluator->culled(i), cpu::bounds_in_frustum(f, b)) << i;
+    }
+    if (evaluator->culled(i)) continue;
+    ++visible;
+    EXPECT_EQ(0, std::memcmp(culled.positions[i].data(), unculled.positions[i].data(), 12 * unculled.positions[i].size())) << i;
+  }
+  EXPECT_EQ(evaluator->timings().visible_instances, visible);
+  EXPECT_GT(visible, 20u);
+  EXPECT_LT(visible, skinned);
+}
+
+}  // namespace
+}  // namespace vkskin
