@@ -59,6 +59,24 @@ enum class SkinningMethod : uint8_t { LinearBlend, DualQuaternion };
 //                            hierarchy level per step, thread per joint, barrier between levels.
 enum class ComposeScheme : uint8_t { InstancePerLane, InstancePerLaneTwoPass, WorkgroupPerInstance };
 
+// Animation LOD by distance (README, "Culling and LOD"): an instance whose root (the translation
+// of Instance::world) lies farther than distance_2 from eye updates its pose every 2nd frame,
+// farther than distance_4 every 4th, on the frames where (frame + instance) % period == 0 (so the
+// load is even); on the others its joints keep the values of its last update (and its vertices
+// are skinned from them). Valid only for a batch equal in layout to the previous frame's (the same
+// instances in the same order): otherwise, and in the first frame, every instance updates.
+// Off by default: eval and conform stay exact.
+struct LodOptions {
+  bool enabled = false;
+  glm::vec3 eye{0.0f};
+  float distance_2 = 50.0f, distance_4 = 100.0f;
+  uint64_t frame = 0;
+};
+
+// LOD: the update period (1, 2 or 4) of an instance at `world`, and whether it updates this frame.
+uint32_t lod_period(const LodOptions& lod, const glm::mat4& world) noexcept;
+bool lod_updates(const LodOptions& lod, uint32_t instance, const glm::mat4& world) noexcept;
+
 struct FrameOptions {
   SkinningMethod skinning = SkinningMethod::LinearBlend;
   // false: pose only (W2) - joint world matrices, no skinning; instances' meshes are ignored.
@@ -72,6 +90,7 @@ struct FrameOptions {
   // yet): `cull` is ignored for them and every instance is skinned.
   bool cull = false;
   cpu::Frustum frustum{};
+  LodOptions lod{};  // per-frame evaluate() only (a resident batch ignores it)
 };
 
 enum class StatusCode : uint8_t {

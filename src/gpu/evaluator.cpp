@@ -343,6 +343,10 @@ Status Evaluator::evaluate(std::span<const Instance> instances, const FrameOptio
 Status Evaluator::evaluate(std::span<const Instance> instances, std::span<const Layer> layers, const FrameOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   Impl& m = *impl_;
+  // LOD reuses the last frame's joints only when it succeeded with the same layout (checked below).
+  const bool last_ok = m.frame_ok && !m.resident && m.frame_instances == instances.size();
+  uint64_t last_totals[kFrameBufferCount];
+  std::copy(m.plan.totals, m.plan.totals + kFrameBufferCount, last_totals);
   m.frame_ok = false;
   m.resident = false;
   if (ctx_.device_lost()) return fail(StatusCode::DeviceLost, UINT32_MAX, VK_ERROR_DEVICE_LOST);
@@ -355,6 +359,7 @@ Status Evaluator::evaluate(std::span<const Instance> instances, std::span<const 
   if (!s.ok()) return s;
   s = m.ensure_layers(m.plan.layer_records);
   if (!s.ok()) return s;
+  m.plan.lod_reuse = options.lod.enabled && last_ok && std::equal(last_totals, last_totals + kFrameBufferCount, m.plan.totals);
   m.plan.write_tables(m.assets, instances, layers, options, m.frames.records(), m.frames.chunks(), m.frames.layers());
   m.descriptors.write_pass_sets(ctx_.device(), m.frames, m.plan.passes);
   m.frame_culled = frame_culls(options);
@@ -383,6 +388,7 @@ Status Evaluator::evaluate(std::span<const Instance> instances, std::span<const 
   timings_.joints = 0;
   for (size_t i = 0; i < instances.size(); ++i) timings_.joints += m.plan.placements[i].joints;
   m.count_visible(timings_, uint32_t(instances.size()));
+  timings_.lod_skipped = m.plan.lod_skipped;
   m.frame_instances = uint32_t(instances.size());
   m.frame_ok = true;
   return {};
@@ -402,6 +408,7 @@ Status Evaluator::prepare_resident(std::span<const Instance> instances, std::spa
   if (!s.ok()) return s;
   s = m.ensure_layers(m.plan.layer_records);
   if (!s.ok()) return s;
+  m.plan.lod_reuse = false;  // a resident batch does not run LOD
   m.plan.write_tables(m.assets, instances, layers, options, m.frames.records(), m.frames.chunks(), m.frames.layers());
   m.descriptors.write_pass_sets(ctx_.device(), m.frames, m.plan.passes);
   m.frame_culled = frame_culls(options);
@@ -409,6 +416,7 @@ Status Evaluator::prepare_resident(std::span<const Instance> instances, std::spa
     s = m.prepare_cull(uint32_t(instances.size()));
     if (!s.ok()) return s;
   }
+  timings_.lod_skipped = 0;
   try {
     m.index_resident_layers(instances, layers);
   } catch (const std::bad_alloc&) {

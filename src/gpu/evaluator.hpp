@@ -71,6 +71,7 @@ struct FrameTimings {
   // Skinned instances of the frame: with culling, those whose bound met the frustum (read after
   // the fence from the cull's host-mapped flags, never within the frame); `vertices` counts theirs.
   uint32_t visible_instances = 0;
+  uint32_t lod_skipped = 0;  // instances whose pose LOD did not update this frame (FrameOptions::lod)
   uint32_t passes = 0;     // storage-range splits of the last batch
   uint32_t instances = 0;
   uint64_t joints = 0, vertices = 0;

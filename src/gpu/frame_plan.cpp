@@ -92,6 +92,15 @@ uint32_t layered_setup_cost(const PackedAssets& assets, std::span<const Layer> s
 
 uint64_t align_up(uint64_t v, uint64_t a) { return (v + a - 1) / a * a; }
 
+uint32_t lod_period(const LodOptions& lod, const glm::mat4& world) noexcept {
+  const float d = glm::length(glm::vec3(world[3]) - lod.eye);
+  return d > lod.distance_4 ? 4u : d > lod.distance_2 ? 2u : 1u;
+}
+
+bool lod_updates(const LodOptions& lod, uint32_t instance, const glm::mat4& world) noexcept {
+  return !lod.enabled || (lod.frame + instance) % lod_period(lod, world) == 0;
+}
+
 bool frame_culls(const FrameOptions& fo) {
   return fo.cull && fo.skin_vertices && fo.skinning == SkinningMethod::LinearBlend;
 }
@@ -255,6 +264,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
   uint32_t layer_cursor = 0;
   runs.clear();
   segments.clear();
+  lod_skipped = 0;
   // Cull segments whenever vertices are skinned (cheap): a resident batch may turn culling on later.
   const bool cull = fo.skin_vertices;
   uint32_t listed = 0;  // entries of cull_order so far
@@ -377,6 +387,11 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
         r.flags = inst.clip == kNoClip ? 0u : assets.clip_recs[inst.clip].flags;
       }
       r.world = inst.world;
+      // LOD: a joint count of 0 makes the pose kernels skip the instance; its joints stay.
+      if (lod_reuse && !lod_updates(fo.lod, i, inst.world)) {
+        r.joint_count = 0;
+        ++lod_skipped;
+      }
       records[i] = r;
     }
   }

@@ -104,6 +104,10 @@ class FramePlan {
   // Culled frames (write_tables): the segments, and per list_base + rank the instance.
   std::vector<CullSegmentPlan> segments;
   std::vector<uint32_t> cull_order;
+  // LOD (FrameOptions::lod): set by the caller when the previous frame's joints may be reused
+  // (same layout, it succeeded); write_tables counts the instances whose pose it skipped.
+  bool lod_reuse = false;
+  uint32_t lod_skipped = 0;
 
   FramePlan() { passes.reserve(kMaxPasses); }
   void size_scratch(uint32_t instances);  // scratch for batches of `instances`
