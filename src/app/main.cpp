@@ -24,6 +24,7 @@ struct NumberTexts {
   std::optional<std::string> time, instances, frames, check, bench_frames, warmup, seed;
   std::optional<std::string> snapshot_time, snapshot_size, snapshot_camera;
   std::optional<std::string> bake_frames, bake_shard, snapshot_frame, snapshot_frames;
+  std::optional<std::string> eval_frame, scene_frames, scene_check;
 };
 
 void add_device_options(CLI::App* cmd, DeviceArgs& device) {
@@ -65,7 +66,10 @@ int run(int argc, char** argv) {
                    "--backend cpu only in this version; the GPU backend comes later")
       ->allow_extra_args(false)
       ->excludes(clip_opt);
-  eval_cmd->add_option("--time", numbers.time, "Time in seconds (clamped to the clip)")->required()->allow_extra_args(false);
+  eval_cmd->add_option("--time", numbers.time, "Time in seconds (clamped to the clip); required except for a scene")
+      ->allow_extra_args(false);
+  eval_cmd->add_option("--frame", numbers.eval_frame, "Scene frame (FILE a .json scene, SPEC 10): time = frame / fps");
+  eval_cmd->add_option("--agents", eval.agents, "Scene agents A:B (half-open; default all)");
   eval_cmd->add_option("--backend", eval.backend, "cpu or gpu (default gpu)")
       ->transform(CLI::CheckedTransformer(kBackends, CLI::ignore_case));
   eval_cmd->add_option("--out", eval.out, "Write the JSON here instead of stdout (a regular file; see README)");
@@ -90,6 +94,18 @@ int run(int argc, char** argv) {
   crowd_cmd->add_option("--check", numbers.check, "Instances of the last frame checked against the CPU reference (default 8, 0 = none)");
   add_device_options(crowd_cmd, crowd.device);
 
+  SceneArgs scene;
+  CLI::App* scene_cmd = app.add_subcommand("scene", "Run a scene (SPEC 10): agents along paths, throughput, foot slide, GPU-vs-CPU check");
+  scene_cmd->add_option("FILE", scene.file, "Scene file (.json, vkskin-scene/1)")->required();
+  scene_cmd->add_option("--frames", numbers.scene_frames, "Frames from frame 0, 1 to 1048576 (default: 10 s of the scene)");
+  scene_cmd->add_option("--backend", scene.backend, "gpu or cpu (default gpu)")
+      ->transform(CLI::CheckedTransformer(kBackends, CLI::ignore_case));
+  scene_cmd->add_option("--check", numbers.scene_check, "Agents of the last frame checked against the CPU reference (default 8, 0 = none)");
+  scene_cmd->add_flag("--json", scene.json, "Print the summary as one JSON object");
+  scene_cmd->add_option("--out", scene.out, "Write the last frame's skinned vertices (binary, the crowd --out layout)");
+  scene_cmd->add_flag("--no-cull", scene.no_cull, "GPU: skin every agent (default: frustum culling with the scene's camera)");
+  add_device_options(scene_cmd, scene.device);
+
   ConformArgs conform;
   CLI::App* conform_cmd = app.add_subcommand("conform", "GPU vs CPU reference error report (SPEC section 6)");
   conform_cmd->add_option("FILE", conform.file, "glTF/BVH file (default: the built-in W1 character)");
@@ -102,11 +118,11 @@ int run(int argc, char** argv) {
   add_device_options(conform_cmd, conform.device);
 
   BenchArgs bench;
-  CLI::App* bench_cmd = app.add_subcommand("bench", "Benchmark workloads W1, W2, W3, W4 (SPEC sections 5, 7 and 12)");
+  CLI::App* bench_cmd = app.add_subcommand("bench", "Benchmark workloads W1, W2, W3, W4, W5 (SPEC sections 5, 7 and 12)");
   bench_cmd->add_flag("--json", bench.json, "Print one JSON object (SPEC section 7) instead of the table");
   bench_cmd->add_option("--frames", numbers.bench_frames, "Measured frames per workload, 1 to 10000 (default 7)");
   bench_cmd->add_option("--warmup", numbers.warmup, "Warm-up frames per workload, discarded, 0 to 10000 (default 2)");
-  bench_cmd->add_option("--workloads", bench.workloads, "Comma-separated subset of W1,W2,W3,W4 (default all)");
+  bench_cmd->add_option("--workloads", bench.workloads, "Comma-separated subset of W1,W2,W3,W4,W5 (default W1,W2,W3,W4; W5, the 10,000-agent scene with culling, takes minutes on lavapipe)");
   bench_cmd->add_option("--w3-model", bench.w3_model, "Model of W3 (default: data/models/CesiumMan.glb)");
   const std::map<std::string, vkskin::gpu::ComposeScheme> schemes = {{"lane", vkskin::gpu::ComposeScheme::InstancePerLane},
                                                              {"lane-two-pass", vkskin::gpu::ComposeScheme::InstancePerLaneTwoPass},
@@ -145,10 +161,10 @@ int run(int argc, char** argv) {
   bake_cmd->add_option("--frames", numbers.bake_frames, "Frames A:B, half-open (default: 0 to the scene's last frame)");
   bake_cmd->add_option("--shard", numbers.bake_shard, "Bake shard I of N only (agents floor(I A / N) to floor((I + 1) A / N))");
 
-  const std::set<std::string> commands = {"info", "eval", "crowd", "conform", "bench", "snapshot", "merge", "bake"};
+  const std::set<std::string> commands = {"info", "eval", "crowd", "scene", "conform", "bench", "snapshot", "merge", "bake"};
   if (argc > 1 && argv[1][0] != '-' && commands.count(argv[1]) == 0) {
     return report_error(std::string("command line: '") + vkskin::printable(argv[1]) +
-                        "': unknown command (info, eval, crowd, conform, bench, snapshot, merge, bake; see --help)");
+                        "': unknown command (info, eval, crowd, scene, conform, bench, snapshot, merge, bake; see --help)");
   }
   try {
     app.parse(argc, argv);
@@ -170,6 +186,10 @@ int run(int argc, char** argv) {
 
   // Strict numbers (SPEC section 8), in the ranges the commands support.
   if (numbers.time) eval.time = parse_time(*numbers.time, "--time");
+  eval.time_given = numbers.time.has_value();
+  if (numbers.eval_frame) eval.frame = parse_count(*numbers.eval_frame, "--frame", 0, UINT32_MAX - 1);
+  if (numbers.scene_frames) scene.frames = uint32_t(parse_count(*numbers.scene_frames, "--frames", 1, 1u << 20));
+  if (numbers.scene_check) scene.check_agents = uint32_t(parse_count(*numbers.scene_check, "--check", 0, 1u << 22));
   if (numbers.instances) crowd.instances = uint32_t(parse_count(*numbers.instances, "--instances", 1, 1u << 22));
   if (numbers.frames) crowd.frames = uint32_t(parse_count(*numbers.frames, "--frames", 1, 1u << 20));
   if (numbers.seed) conform.seed = uint32_t(parse_count(*numbers.seed, "--seed", 0, UINT32_MAX));
@@ -195,10 +215,15 @@ int run(int argc, char** argv) {
     parse_frame_range(*numbers.bake_frames, bake.frames->first, bake.frames->second);
   }
   if (numbers.bake_shard) parse_shard(*numbers.bake_shard, bake.shard_index, bake.shard_count);
-  for (const DeviceArgs* d : {&eval.device, &crowd.device, &conform.device, &bench.device, &snapshot.device}) check_device(*d);
+  for (const DeviceArgs* d : {&eval.device, &crowd.device, &scene.device, &conform.device, &bench.device, &snapshot.device}) check_device(*d);
   check_file_given(info_cmd, info.file);
   check_file_given(eval_cmd, eval.file);
   check_file_given(crowd_cmd, crowd.file);
+  check_file_given(scene_cmd, scene.file);
+  // --time is required for a model; a scene takes --frame instead (run_eval_scene checks both).
+  if (eval_cmd->parsed() && !is_scene_file(eval.file) && !eval.time_given) {
+    return report_error("command line: --time is required");
+  }
   check_file_given(conform_cmd, conform.file);
   check_file_given(snapshot_cmd, snapshot.file);
   if (bake_cmd->count("SCENE") > 0 && bake.file.empty()) throw Error("\"\"", "SCENE: the file name is empty");
@@ -207,6 +232,7 @@ int run(int argc, char** argv) {
   if (info_cmd->parsed()) status = run_info(info);
   if (eval_cmd->parsed()) status = run_eval(eval);
   if (crowd_cmd->parsed()) status = run_crowd(crowd);
+  if (scene_cmd->parsed()) status = run_scene(scene);
   if (conform_cmd->parsed()) status = run_conform(conform);
   if (bench_cmd->parsed()) status = run_bench(bench);
   if (snapshot_cmd->parsed()) status = run_snapshot(snapshot);

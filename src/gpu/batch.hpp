@@ -3,6 +3,7 @@
 // gpu/evaluator.hpp includes this header and is the one to include.
 #pragma once
 
+#include "cpu/bounds.hpp"
 #include "model/clip.hpp"
 #include "model/layers.hpp"
 
@@ -58,11 +59,38 @@ enum class SkinningMethod : uint8_t { LinearBlend, DualQuaternion };
 //                            hierarchy level per step, thread per joint, barrier between levels.
 enum class ComposeScheme : uint8_t { InstancePerLane, InstancePerLaneTwoPass, WorkgroupPerInstance };
 
+// Animation LOD by distance (README, "Culling and LOD"): an instance whose root (the translation
+// of Instance::world) lies farther than distance_2 from eye updates its pose every 2nd frame,
+// farther than distance_4 every 4th, on the frames where (frame + instance) % period == 0 (so the
+// load is even); on the others its joints keep the values of its last update (and its vertices
+// are skinned from them). Valid only for a batch equal in layout to the previous frame's (the same
+// instances in the same order): otherwise, and in the first frame, every instance updates.
+// Off by default: eval and conform stay exact.
+struct LodOptions {
+  bool enabled = false;
+  glm::vec3 eye{0.0f};
+  float distance_2 = 50.0f, distance_4 = 100.0f;
+  uint64_t frame = 0;
+};
+
+// LOD: the update period (1, 2 or 4) of an instance at `world`, and whether it updates this frame.
+uint32_t lod_period(const LodOptions& lod, const glm::mat4& world) noexcept;
+bool lod_updates(const LodOptions& lod, uint32_t instance, const glm::mat4& world) noexcept;
+
 struct FrameOptions {
   SkinningMethod skinning = SkinningMethod::LinearBlend;
   // false: pose only (W2) - joint world matrices, no skinning; instances' meshes are ignored.
   // Joint world matrices are always produced (skinning needs them anyway).
   bool skin_vertices = true;
+  // Frustum culling (README, "Culling and LOD"): pose -> cull -> skinning matrices -> skin in one
+  // command buffer; only instances whose linear blend bound meets `frustum` get skinning matrices
+  // and vertices (indirect dispatches, no host readback within the frame). Every instance still
+  // gets its pose. Culled instances have no vertex output this frame (Evaluator::vertex_range is
+  // empty, Evaluator::culled is true). Dual quaternion frames are never culled (no GPU DQS bound
+  // yet): `cull` is ignored for them and every instance is skinned.
+  bool cull = false;
+  cpu::Frustum frustum{};
+  LodOptions lod{};  // per-frame evaluate() only (a resident batch ignores it)
 };
 
 enum class StatusCode : uint8_t {
@@ -88,6 +116,7 @@ enum class StatusCode : uint8_t {
                        // wrap, a reference on a normal layer; Status::layer names the layer
   UnknownMask,         // a layer's mask id (Status::layer)
   UnknownReference,    // a layer's reference id (Status::layer)
+  NoResidentBatch,     // evaluate_resident without a prepared resident batch (or after evaluate())
 };
 
 // Loop iterations one GPU thread may run in one dispatch, all loops of the kernel together.
