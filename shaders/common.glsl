@@ -39,6 +39,7 @@ struct InstanceRec {
 #define INSTANCE_DENSE_CLIP 1u  // the instance's clip has sampling.glsl's dense layout
 #define INSTANCE_LAYERS_DENSE 2u  // layered: every layer's clip has the dense layout
 #define INSTANCE_LAYERS_LINEAR 4u  // layered: ... and LINEAR interpolation
+#define INSTANCE_DENSE_LINEAR 16u  // single clip: INSTANCE_DENSE_CLIP with LINEAR interpolation
 #define INSTANCE_NORMAL_SHIFT 8u  // layered: flags >> 8 = the number of normal layers (listed first)
 
 // One layer of a stack (GpuLayer in src/gpu/records.hpp), 32 bytes. A later device stage may

@@ -72,30 +72,41 @@ void sample_layer(uint k, uint joint_base, uint j, uint kind, out vec4 translati
 // SPEC 9 at joint j. Normal layers: w_i = weight_i * mask_i[j], W = sum w_i; the rest joins with
 // 1 - W when W < 1, else the sums are divided by W; rotation = normalize(sum s_i w_i q_i) with
 // s_i aligning q_i to the first term of non-zero weight. A joint with a single term takes it as
-// sampled (bit for bit, as the CPU reference). A layer of weight 0 at j is not sampled.
+// sampled (bit for bit, as the CPU reference). A layer of weight 0 at j is not sampled: the
+// layers to sample are bits of `pending`, visited lowest first (stack order) by do-while loops,
+// not tested by a branch. gallivm runs both sides of every branch, but leaves a loop once no
+// lane is active at its end: a do-while runs as many bodies as the busiest lane needs (at least
+// one), where a loop testing at the top runs one more with no lane active (README Performance).
 void blend_joint(uint joint_base, uint j, uint kind, out vec4 translation, out vec4 rotation, out vec4 scale) {
   float total = 0.0;
+  uint pending = 0u;
+  for (uint k = 0u; k < layer_n; ++k) {
+    float w = layer_joint_weight(k, j);
+    if (k < normal_n) total += w;
+    pending |= (w > 0.0 ? 1u : 0u) << k;
+  }
+  uint additive = pending & ~((1u << normal_n) - 1u);
+  pending &= (1u << normal_n) - 1u;
   uint terms = 0u;
   vec4 t_sum = vec4(0.0), s_sum = vec4(0.0), q_sum = vec4(0.0), q_first = vec4(0.0);
   vec4 t1 = vec4(0.0), r1 = vec4(0.0, 0.0, 0.0, 1.0), s1 = vec4(1.0);
-  for (uint k = 0u; k < normal_n; ++k) {
+  if (pending != 0u) do {
+    uint k = uint(findLSB(pending));
+    pending &= pending - 1u;
     float w = layer_joint_weight(k, j);
-    total += w;
-    if (w > 0.0) {
-      vec4 t, r, s;
-      sample_layer(k, joint_base, j, kind, t, r, s);
-      if (terms == 0u) {
-        q_first = r;
-        t1 = t;
-        r1 = r;
-        s1 = s;
-      }
-      t_sum += w * t;
-      s_sum += w * s;
-      q_sum += (dot(r, q_first) >= 0.0 ? w : -w) * r;
-      ++terms;
+    vec4 t, r, s;
+    sample_layer(k, joint_base, j, kind, t, r, s);
+    if (terms == 0u) {
+      q_first = r;
+      t1 = t;
+      r1 = r;
+      s1 = s;
     }
-  }
+    t_sum += w * t;
+    s_sum += w * s;
+    q_sum += (dot(r, q_first) >= 0.0 ? w : -w) * r;
+    ++terms;
+  } while (pending != 0u);
   if (total < 1.0) {
     uint rest_texel = (joint_base + j) * 3u;
     vec4 t = texelFetch(rest, int(rest_texel)), r = texelFetch(rest, int(rest_texel + 1u));
@@ -127,9 +138,10 @@ void blend_joint(uint joint_base, uint j, uint kind, out vec4 translation, out v
   // Additive layers in stack order: t += w (t_a - t_r); r = r * slerp(identity, conj(r_r) r_a, w)
   // on the shorter arc; s *= 1 + w (s_a / s_r - 1), factor 1 where s_r is 0. A component whose
   // sample equals its reference is left untouched (as the CPU reference).
-  for (uint k = normal_n; k < layer_n; ++k) {
+  if (additive != 0u) do {
+    uint k = uint(findLSB(additive));
+    additive &= additive - 1u;
     float w = layer_joint_weight(k, j);
-    if (w == 0.0) continue;
     vec4 ta, ra, sa;
     sample_layer(k, joint_base, j, kind, ta, ra, sa);
     uint ref_texel = layer_refs[k].y + j * 3u;
@@ -146,7 +158,7 @@ void blend_joint(uint joint_base, uint j, uint kind, out vec4 translation, out v
     vec3 factor = 1.0 + w * (sa.xyz / mix(sr, vec3(1.0), zero) - 1.0);
     bvec3 apply = bvec3(!zero.x && sa.x != sr.x, !zero.y && sa.y != sr.y, !zero.z && sa.z != sr.z);
     scale.xyz = mix(scale.xyz, scale.xyz * factor, apply);
-  }
+  } while (additive != 0u);
 }
 
 #endif

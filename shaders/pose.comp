@@ -73,6 +73,15 @@ void main() {
         compose_joint(joint_base, j, ww, root, translation, rotation, scale, previous, exponents);
       }
     }
+  } else if ((instances[i].flags & INSTANCE_DENSE_LINEAR) != 0u) {
+    // The usual exporter output: no step / cubic code (lavapipe runs every side of a branch).
+    uvec4 d0 = texelFetch(tracks, int(track_base * 2u));
+    uint values_per_track = dense_values_per_track(d0);
+    KeySpan span = locate(d0, track_base, t);
+    for (uint j = first; j < end; ++j) {
+      sample_dense_joint_linear(d0, values_per_track, j, span, translation, rotation, scale);
+      compose_joint(joint_base, j, ww, root, translation, rotation, scale, previous, exponents);
+    }
   } else if ((instances[i].flags & INSTANCE_DENSE_CLIP) != 0u) {
     uvec4 d0 = texelFetch(tracks, int(track_base * 2u));
     uint values_per_track = dense_values_per_track(d0);

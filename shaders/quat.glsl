@@ -20,14 +20,22 @@ vec3 quat_rotate(vec4 q, vec3 v) {
 // are the series in (cos t - 1) of Eberly, "A Fast and Accurate Algorithm for Computing SLERP"
 // (2011), 8 terms; arcs wider than 90 degrees are first halved at the exact midpoint, keeping
 // cos t >= 0.7 where the weights' error is below 5e-9.
+// Written out term by term (i = 8 .. 1: 1 / (i (2i + 1)) and i / (2i + 1)) rather than as a loop.
+#define SLERP_TERM(a, b) s = 1.0 + (u2 * (a) - (b)) * x_minus_1 * s
 float slerp_weight(float u, float x_minus_1) {
+  float u2 = u * u;
   float s = 1.0;
-  for (int i = 8; i >= 1; --i) {
-    float fi = float(i);
-    s = 1.0 + ((u * u / (fi * (2.0 * fi + 1.0))) - fi / (2.0 * fi + 1.0)) * x_minus_1 * s;
-  }
+  SLERP_TERM(1.0 / 136.0, 8.0 / 17.0);
+  SLERP_TERM(1.0 / 105.0, 7.0 / 15.0);
+  SLERP_TERM(1.0 / 78.0, 6.0 / 13.0);
+  SLERP_TERM(1.0 / 55.0, 5.0 / 11.0);
+  SLERP_TERM(1.0 / 36.0, 4.0 / 9.0);
+  SLERP_TERM(1.0 / 21.0, 3.0 / 7.0);
+  SLERP_TERM(1.0 / 10.0, 2.0 / 5.0);
+  SLERP_TERM(1.0 / 3.0, 1.0 / 3.0);
   return u * s;
 }
+#undef SLERP_TERM
 
 vec4 slerp_shortest(vec4 a, vec4 b, float u) {
   if (dot(a, b) < 0.0) b = -b;

@@ -55,6 +55,8 @@ GpuLayer layer_record(const PackedAssets& assets, const Layer& l) {
   return r;
 }
 
+uint32_t single_clip_flags(const ClipRec& c) { return c.flags | (c.dense_linear ? kInstanceDenseLinear : 0u); }
+
 }  // namespace
 
 float clip_local_time(float time, float speed, WrapMode wrap, float duration) noexcept {
@@ -321,7 +323,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
         const ClipRec& c = assets.clip_recs[l.clip];
         r.track_base = c.track_base;
         r.time = clip_local_time(l.time, l.speed, l.wrap, c.duration);
-        r.flags = c.flags;
+        r.flags = single_clip_flags(c);
       } else if (inst.layer_count > 0) {
         // Normal layers first, then the additive ones, each in stack order: the blend is the same
         // (normal layers all combine before any additive applies) and the kernel loops over each
@@ -346,7 +348,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
       } else {
         if (inst.clip != kNoClip) r.track_base = assets.clip_recs[inst.clip].track_base;
         r.time = inst.clip == kNoClip ? 0.0f : clip_local_time(inst, assets.clip_recs[inst.clip].duration);
-        r.flags = inst.clip == kNoClip ? 0u : assets.clip_recs[inst.clip].flags;
+        r.flags = inst.clip == kNoClip ? 0u : single_clip_flags(assets.clip_recs[inst.clip]);
       }
       r.world = inst.world;
       records[i] = r;

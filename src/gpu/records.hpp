@@ -32,6 +32,9 @@ constexpr uint32_t kLayerNoMask = 0xffffffffu;  // GpuLayer::mask_base of a laye
 constexpr uint32_t kInstanceLayersDense = 2;
 constexpr uint32_t kInstanceLayersLinear = 4;  // ... and every one has LINEAR interpolation
 constexpr uint32_t kInstanceNormalShift = 8;
+// GpuInstance::flags of a single clip: dense with LINEAR interpolation (INSTANCE_DENSE_LINEAR):
+// the pose kernels' loop without the step / cubic code.
+constexpr uint32_t kInstanceDenseLinear = 16;
 
 // Variant index of a mesh layout (skin.comp's specialization constants 2-4): influence texels
 // 1..kStaticGroupVariants unrolled, 0 = dynamic; attributes bit 0 normals, bit 1 tangents.
