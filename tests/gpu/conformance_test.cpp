@@ -32,6 +32,38 @@ TEST_F(Conformance, W1DualQuaternion) {
   expect_pass(gpu::run_conformance(ev, w1_crowd(s, c, m, 48, 7, w1.clip.duration), o));
 }
 
+// Dense clips that are not LINEAR must not take the kernel's dense LINEAR loop: W1's clip as
+// STEP and as CUBICSPLINE (zero tangents: a Hermite ease, not a lerp, between the same keys).
+TEST_F(Conformance, W1DenseStepAndCubicSingleClips) {
+  gpu::Evaluator& ev = make_evaluator();
+  const Character w1 = make_w1_character();
+  Clip step = w1.clip, cubic = w1.clip;
+  step.name = "w1 step";
+  cubic.name = "w1 cubic";
+  for (JointTracks& jt : step.joints) {
+    jt.translation.interpolation = jt.rotation.interpolation = jt.scale.interpolation = Interpolation::Step;
+  }
+  auto to_cubic = [](auto& track) {
+    using V = typename std::decay_t<decltype(track.values)>::value_type;
+    std::vector<V> values;
+    for (const V& v : track.values) values.insert(values.end(), {v * 0.0f, v, v * 0.0f});
+    track.values = values;
+    track.interpolation = Interpolation::CubicSpline;
+  };
+  for (JointTracks& jt : cubic.joints) {
+    to_cubic(jt.translation);
+    to_cubic(jt.rotation);
+    to_cubic(jt.scale);
+  }
+  const uint32_t s = ev.add_skeleton(w1.skeleton);
+  const uint32_t m = ev.add_mesh(s, w1.mesh);
+  for (const Clip* clip : {&step, &cubic}) {
+    const uint32_t c = ev.add_clip(s, *clip);
+    // Frame 17 of the W1 grid with per-instance offsets: times between keys.
+    expect_pass(gpu::run_conformance(ev, w1_crowd(s, c, m, 32, 17, clip->duration)));
+  }
+}
+
 }  // namespace
 }  // namespace vkskin::test
 
