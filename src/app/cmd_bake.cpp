@@ -60,6 +60,8 @@ std::string scene_identity(const std::string& scene_path, const scene::Scene& sc
   return text;
 }
 
+constexpr uint64_t kMaxBakeKeyBytes = uint64_t(4) << 30;
+
 Transform to_transform(const glm::dvec3& t, const glm::dquat& r, const glm::dvec3& s) {
   return {glm::vec3(t), glm::quat(r), glm::vec3(s)};
 }
@@ -123,6 +125,18 @@ int run_bake(const BakeArgs& args) {
                                       " shards for " + std::to_string(total) + " agents: some are empty");
     }
     const io::AgentRange range = io::shard_agents(args.shard_index, args.shard_count, total);
+    // Every agent's keys are held until the file is written (40 bytes a TRS), and a GLB is at most
+    // 4 GiB: refuse up front what cannot fit rather than run out of memory (SPEC 8).
+    uint64_t key_bytes = 0;
+    for (uint32_t a = range.begin; a < range.end; ++a) {
+      const scene::Character& character = scene.characters[scene.agents[a].character];
+      key_bytes += (end - begin) * (1 + scene.models[character.model].skeleton.joint_count()) * sizeof(Transform);
+    }
+    if (key_bytes > kMaxBakeKeyBytes) {
+      throw Error(file + ": bake", std::to_string(range.end - range.begin) + " agents x " + std::to_string(end - begin) +
+                                       " frames need " + std::to_string(key_bytes >> 20) +
+                                       " MiB of keys, more than a GLB holds (4 GiB): use --shard I/N or --frames A:B");
+    }
 
     std::vector<io::BakeAgent> agents;
     agents.reserve(range.end - range.begin);

@@ -184,6 +184,10 @@ TEST(Bake, BadShardsAndFramesAreOneErrorLineAndNoFile) {
     expect_one_error(run, item);
     EXPECT_FALSE(fs::exists(out));
   }
+  // The plaza's default range (2,000 agents x 8,782 frames) is far beyond a GLB: refused up front.
+  const CliRun huge = run_vkskin("bake " + quote(fs::path(VKSKIN_SCENES_DIR) / "plaza.json") + " --out " + quote(out));
+  expect_one_error(huge, "use --shard");
+  EXPECT_FALSE(fs::exists(out));
   // A scene that does not load: its error line, no file.
   const fs::path broken = dir / "broken.json";
   std::ofstream(broken) << R"({"format": "vkskin-scene/1", "fps": 30})";
