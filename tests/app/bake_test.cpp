@@ -138,10 +138,10 @@ TEST(Bake, ShardsMergeIntoTheUnshardedBytes) {
 }
 
 TEST(Bake, TheBakedSceneHasNoValidatorError) {
-  if (!fs::exists(VKSKIN_TOOLS_DIR "/node_modules/gltf-validator/package.json") ||
-      std::system("node --version > /dev/null 2>&1") != 0) {
-    GTEST_SKIP() << "glTF Validator not installed: run scripts/setup.sh";
-  }
+  // scripts/setup.sh installs it: a missing validator fails the suite rather than skipping the check.
+  ASSERT_TRUE(fs::exists(VKSKIN_TOOLS_DIR "/node_modules/gltf-validator/package.json") &&
+              std::system("node --version > /dev/null 2>&1") == 0)
+      << "glTF Validator not installed: run scripts/setup.sh";
   const fs::path dir = scratch_dir();
   const fs::path baked = dir / "fox_paths.glb";
   const CliRun bake =

@@ -280,7 +280,8 @@ bool validator_installed() {
 }
 
 TEST(GltfValidator, BakedFilesHaveNoErrorsAndABadFileFails) {
-  if (!validator_installed()) GTEST_SKIP() << "glTF Validator not installed: run scripts/setup.sh";
+  // scripts/setup.sh installs it: a missing validator fails the suite rather than skipping the check.
+  ASSERT_TRUE(validator_installed()) << "glTF Validator not installed: run scripts/setup.sh";
   for (const char* model : {"CesiumMan.glb", "Fox.glb", "RiggedFigure.glb"}) {
     SCOPED_TRACE(model);
     const Synthetic s = make_synthetic(model, 3, 0, 10);
