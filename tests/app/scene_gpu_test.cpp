@@ -132,6 +132,39 @@ TEST_F(SceneGpu, SkippingAheadMatchesRunningEveryFrame) {
   EXPECT_NEAR(skipped.states()[1].distance, ref.motion.distance, 1e-5);
 }
 
+// An additive agent layer listed before a normal one: the pose kernel reads normal layers first, so
+// the records are not in stack order; two primitives-worth of instances are not needed for that,
+// but two agents of different stacks share the batch.
+TEST_F(SceneGpu, AgentLayersOutOfKernelOrder) {
+  const std::string text = R"({"format": "vkskin-scene/1", "fps": 25,
+      "characters": {"fox": {"model": "Fox.glb", "scale": 0.02, "idle": "Survey",
+          "locomotion": [{"clip": "Walk", "speed": 1.0}, {"clip": "Run", "speed": 2.6}]}},
+      "agents": [
+        {"character": "fox", "path": {"type": "polyline", "points": [[0, 0, 0], [6, 0, 1]]},
+         "speed": {"cruise": 1.8, "ease_in": 1.0, "ease_out": 1.0, "ramp": "sine"},
+         "layers": [{"clip": "Survey", "weight": 0.6, "mode": "additive", "mask": "b_Spine01_02", "wrap": "loop"},
+                    {"clip": "Run", "weight": 0.3, "speed": 1.3, "wrap": "loop"},
+                    {"clip": "Walk", "weight": 0.5, "mode": "additive", "reference": {"clip": "Run", "time": 0.2}}]},
+        {"character": "fox", "start": 0.4, "phase": 0.3, "end": "pingpong",
+         "path": {"type": "catmull-rom", "points": [[0, 0, 3], [3, 0, 5], [6, 0, 3]]},
+         "speed": {"cruise": 0.7, "ease_in": 0.5}}]})";
+  const scene::Scene s = scene::parse_scene(text, "order.json", VKSKIN_MODELS_DIR);
+  app::GpuScene gpu(*evaluator, s);
+  // Agent 0: Walk, Run, Survey (idle) normal; Survey additive, Run normal, Walk additive: the
+  // normal own layer is written before both additive ones.
+  const uint32_t base = evaluator->resident_layer_record(0, 0);
+  EXPECT_EQ(evaluator->resident_layer_record(0, 4), base + 3);
+  EXPECT_EQ(evaluator->resident_layer_record(0, 3), base + 4);
+  EXPECT_EQ(evaluator->resident_layer_record(0, 5), base + 5);
+  for (uint64_t f = 0; f < 200; ++f) {
+    gpu.run_frame(f);
+    if (f % 20 != 0) continue;
+    const app::ConformanceReport poses = app::check_scene_agents(s, gpu, f, 2);
+    EXPECT_TRUE(poses.pass()) << "frame " << f;
+    if (!poses.pass()) poses.print(stdout);
+  }
+}
+
 TEST(SceneCapacity, AgentsThatFit) {
   EXPECT_EQ(app::agents_that_fit({10, 10, 10}, 25), 2u);
   EXPECT_EQ(app::agents_that_fit({10, 10, 10}, 30), 3u);
