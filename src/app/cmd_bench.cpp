@@ -22,6 +22,7 @@
 #include "app/output.hpp"
 #include "app/stats.hpp"
 #include "app/workload_w4.hpp"
+#include "app/workload_w5.hpp"
 
 #include "cpu/layers.hpp"
 #include "cpu/reference.hpp"
@@ -452,7 +453,20 @@ int run_bench(const BenchArgs& args) {
   try {
     if (args.cold_start_child) return run_cold_start_child(args);
     if (args.frames == 0) throw Error("command line: --frames", "must be at least 1");
-    const std::vector<Workload> workloads = parse_workloads(args.workloads);
+    // W5 (the scene crowd) runs apart from the others (app/workload_w5.hpp).
+    std::string listed;
+    bool w5 = false;
+    for (size_t at = 0; at <= args.workloads.size();) {
+      const size_t comma = std::min(args.workloads.find(',', at), args.workloads.size());
+      const std::string item = args.workloads.substr(at, comma - at);
+      if (item == "W5") {
+        w5 = true;
+      } else {
+        listed += (listed.empty() ? "" : ",") + item;
+      }
+      at = comma + 1;
+    }
+    const std::vector<Workload> workloads = listed.empty() && w5 ? std::vector<Workload>{} : parse_workloads(listed);
     const std::string w3_model = args.w3_model.empty() ? std::string(VKSKIN_DEFAULT_W3_MODEL) : args.w3_model;
     std::optional<io::Asset> w3;
     if (std::find(workloads.begin(), workloads.end(), Workload::W3) != workloads.end()) {
@@ -472,6 +486,8 @@ int run_bench(const BenchArgs& args) {
         results.push_back(run_workload(ctx, w, asset, w == Workload::W1 ? kW1Instances : kW2Instances, args));  // W2, W4: 10,000
       }
     }
+    std::optional<W5Result> w5_result;
+    if (w5) w5_result = run_w5(ctx, args.frames, args.warmup);
     session.check_validation("bench");
 
     if (args.json) {
@@ -488,9 +504,11 @@ int run_bench(const BenchArgs& args) {
       j["workloads"] = nlohmann::ordered_json::object();
       for (const WorkloadResult& r : results) j["workloads"][name_of(r.workload)] = workload_json(r);
       add_w4_ratio(j["workloads"], results);
+      if (w5_result) j["workloads"]["W5"] = w5_json(*w5_result);
       write_stdout(dump_json(j, "bench", 2));
     } else {
       print_table(ctx.device_name(), args, cold, results);
+      if (w5_result) print_w5(*w5_result);
     }
     return 0;
   } catch (...) {
