@@ -117,25 +117,35 @@ Motion sample_motion(vec4 p0, vec4 p1, uint ramp, uint end_mode, float tau) {
   return m;
 }
 
-vec3 control(uint seg_texel, uint k) { return texelFetch(path_f, int(seg_texel + k)).xyz; }
+// A segment's control points, loaded once per use: the Newton steps evaluate its derivative
+// 40 times (texel fetches are the cost here, not the arithmetic).
+struct Segment {
+  vec3 b0, b1, b2, b3;
+  float size;  // control polygon length
+};
 
-vec3 bezier_derivative(uint st, float u) {
-  vec3 b0 = control(st, 0u), b1 = control(st, 1u), b2 = control(st, 2u), b3 = control(st, 3u);
-  float v = 1.0 - u;
-  return 3.0 * (v * v * (b1 - b0) + 2.0 * v * u * (b2 - b1) + u * u * (b3 - b2));
+Segment load_segment(uint st) {
+  vec4 b0 = texelFetch(path_f, int(st));
+  return Segment(b0.xyz, texelFetch(path_f, int(st + 1u)).xyz, texelFetch(path_f, int(st + 2u)).xyz,
+                 texelFetch(path_f, int(st + 3u)).xyz, b0.w);
 }
 
-float bezier_speed(uint st, float u) { return length(bezier_derivative(st, u)); }
+vec3 bezier_derivative(Segment g, float u) {
+  float v = 1.0 - u;
+  return 3.0 * (v * v * (g.b1 - g.b0) + 2.0 * v * u * (g.b2 - g.b1) + u * u * (g.b3 - g.b2));
+}
+
+float bezier_speed(Segment g, float u) { return length(bezier_derivative(g, u)); }
 
 // 8-point Gauss-Legendre of the speed over [a, b] (math::gauss_legendre_8).
-float piece_length(uint st, float a, float b) {
-  const float node[4] = float[4](0.18343464249564980494, 0.52553240991632898582, 0.79666647741362673959,
-                                 0.96028985649753623168);
-  const float weight[4] = float[4](0.36268378337836198297, 0.31370664587788728734, 0.22238103445337447054,
-                                   0.10122853629037625915);
+float piece_length(Segment g, float a, float b) {
+  const vec4 node = vec4(0.18343464249564980494, 0.52553240991632898582, 0.79666647741362673959,
+                         0.96028985649753623168);
+  const vec4 weight = vec4(0.36268378337836198297, 0.31370664587788728734, 0.22238103445337447054,
+                           0.10122853629037625915);
   float half_len = 0.5 * (b - a), mid = 0.5 * (a + b), sum = 0.0;
   for (int i = 0; i < 4; ++i) {
-    sum += weight[i] * (bezier_speed(st, mid - half_len * node[i]) + bezier_speed(st, mid + half_len * node[i]));
+    sum += weight[i] * (bezier_speed(g, mid - half_len * node[i]) + bezier_speed(g, mid + half_len * node[i]));
   }
   return sum * half_len;
 }
@@ -158,7 +168,7 @@ vec2 locate(uvec4 path, float len, float d) {
   uint k = min(lo, pieces - 1u);
   vec4 piece = texelFetch(path_f, int(piece_base + k));
   uint seg = uint(piece.w);
-  uint st = seg_base + seg * 5u;
+  Segment g = load_segment(seg_base + seg * 5u);
   float start = k == 0u ? 0.0 : texelFetch(path_f, int(piece_base + k - 1u)).z;
   float target = d - start, piece_len = piece.z - start;
   float u0 = piece.x, ulo = piece.x, uhi = piece.y;
@@ -168,14 +178,14 @@ vec2 locate(uvec4 path, float len, float d) {
   // below the parameter's resolution must not fall back to bisection (it would jump away).
   float resolved = 4.0 * 1.2e-7 * piece.z;
   for (uint it = 0u; it < NEWTON_STEPS; ++it) {
-    float f = piece_length(st, u0, u) - target;
+    float f = piece_length(g, u0, u) - target;
     if (abs(f) <= resolved) break;
     if (f < 0.0) {
       ulo = u;
     } else {
       uhi = u;
     }
-    float v = bezier_speed(st, u);
+    float v = bezier_speed(g, u);
     float next = v > 0.0 ? u - f / v : 0.5 * (ulo + uhi);
     if (next == u) break;
     if (!(next > ulo && next < uhi)) next = 0.5 * (ulo + uhi);
@@ -184,19 +194,18 @@ vec2 locate(uvec4 path, float len, float d) {
   return vec2(float(seg), u);
 }
 
-vec3 path_position(uint st, float u) {
-  vec3 b0 = control(st, 0u), b1 = control(st, 1u), b2 = control(st, 2u), b3 = control(st, 3u);
+vec3 path_position(Segment g, float u) {
   float v = 1.0 - u;
-  return v * v * v * b0 + 3.0 * v * v * u * b1 + 3.0 * v * u * u * b2 + u * u * u * b3;
+  return v * v * v * g.b0 + 3.0 * v * v * u * g.b1 + 3.0 * v * u * u * g.b2 + u * u * u * g.b3;
 }
 
 // scene::travel_direction: the horizontal tangent; where it vanishes the limit of the direction
 // behind the point along the travel (ahead of it at the start), from the higher derivatives; then
 // the segment's still direction. (0, 0) where there is none.
-vec2 travel_direction(uint st, float u, float direction, bool at_start) {
-  vec3 b0 = control(st, 0u), b1 = control(st, 1u), b2 = control(st, 2u), b3 = control(st, 3u);
-  float zero = ZERO_DIRECTION * max(texelFetch(path_f, int(st)).w, 1e-30);
-  vec2 d1 = bezier_derivative(st, u).xz * direction;
+vec2 travel_direction(Segment g, uint st, float u, float direction, bool at_start) {
+  vec3 b0 = g.b0, b1 = g.b1, b2 = g.b2, b3 = g.b3;
+  float zero = ZERO_DIRECTION * max(g.size, 1e-30);
+  vec2 d1 = bezier_derivative(g, u).xz * direction;
   if (length(d1) > zero) return normalize(d1);
   vec2 d2 = (6.0 * ((1.0 - u) * (b2 - 2.0 * b1 + b0) + u * (b3 - 2.0 * b2 + b1))).xz * (at_start ? 1.0 : -1.0);
   if (length(d2) > zero) return normalize(d2);
@@ -282,8 +291,9 @@ void main() {
   uvec4 path = texelFetch(path_u, int(q0.y));
   vec2 where = locate(path, p1.y, m.distance);
   uint st = path.x + uint(where.x) * 5u;
-  vec3 position = path_position(st, where.y);
-  vec2 direction = travel_direction(st, where.y, m.direction, m.travelled <= 0.0);
+  Segment g = load_segment(st);
+  vec3 position = path_position(g, where.y);
+  vec2 direction = travel_direction(g, st, where.y, m.direction, m.travelled <= 0.0);
   vec4 cf = texelFetch(character_f, int(q0.x));
   vec2 heading = vec2(1.0, 0.0);
   if (direction != vec2(0.0)) {
