@@ -16,6 +16,7 @@
 #include "model/text.hpp"
 #include "scene/locomotion.hpp"
 
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -158,9 +159,9 @@ nlohmann::ordered_json summary_json(const Summary& s) { return {{"median", s.med
 
 // The feet of every agent, frame after frame, and the agents' speeds (SPEC 10 foot slide).
 struct FootTrack {
-  std::vector<std::vector<glm::dvec3>> feet;  // [agent * 2 + foot][frame]... per (agent, foot)
-  std::vector<std::vector<double>> speed;     // [agent][frame]
-  std::vector<uint32_t> foot_agent, foot_joint;
+  std::vector<std::vector<glm::dvec3>> feet;  // per (agent, foot) in agent order: [frame]
+  std::vector<std::vector<double>> speed;     // per agent: [frame]
+  std::vector<uint32_t> foot_agent, foot_joint;  // per (agent, foot): the agent and the skeleton joint
 };
 
 FootTrack make_foot_track(const scene::Scene& s, uint32_t frames) {

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace vkskin::app {
 namespace {
@@ -151,7 +152,7 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin) 
     in.motion = {float(m.length), float(m.start), float(m.cruise), float(m.ease_in), float(m.ease_out),
                  float(m.cruise_time), to_ramp(m.ramp), to_end(m.end)};
     in.phase = float(agent.phase);
-    if (in.phase >= 1.0f) in.phase = 0.0f;
+    if (in.phase >= 1.0f) in.phase = 0.0f;  // a phase just below 1 may round up to 1 in float
     const uint32_t layer_first = uint32_t(layers.size());
     // Planned at weight 0 (a full single layer would run as a plain clip); the stage sets weights.
     auto base_layer = [&](uint32_t clip) {
