@@ -182,7 +182,7 @@ scene::FootSlide foot_slide(const scene::Scene& s, const FootTrack& t) {
   scene::FootSlideSamples samples;
   for (size_t f = 0; f < t.feet.size(); ++f) {
     const scene::Character& ch = s.characters[s.agents[t.foot_agent[f]].character];
-    scene::collect_foot_slide(t.feet[f], t.speed[t.foot_agent[f]], s.fps, 0.02 * ch.height * ch.scale, samples);
+    scene::collect_foot_slide(t.feet[f], t.speed[t.foot_agent[f]], s.fps, scene::plant_tolerance(ch), samples);
   }
   return scene::summarize_foot_slide(samples);
 }

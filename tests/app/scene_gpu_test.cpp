@@ -165,6 +165,54 @@ TEST_F(SceneGpu, AgentLayersOutOfKernelOrder) {
   }
 }
 
+// The feet for foot slide: read_joints gathers chosen joints of many instances in one readback;
+// against the CPU reference's joint worlds at the GPU's phase, then the summaries of both.
+TEST_F(SceneGpu, FeetForFootSlideMatchTheReference) {
+  const scene::Scene s = scene::load_scene(oracle_scene());
+  app::GpuScene gpu(*evaluator, s);
+  std::vector<gpu::Evaluator::JointRef> refs;
+  std::vector<size_t> agent_of;
+  for (size_t a = 0; a < s.agents.size(); ++a) {
+    for (uint32_t j : s.characters[s.agents[a].character].feet) {
+      refs.push_back({gpu.first_instance(a), j});
+      agent_of.push_back(a);
+    }
+  }
+  ASSERT_EQ(refs.size(), 8u);
+  std::vector<glm::mat4> feet(refs.size());
+  std::vector<std::vector<glm::dvec3>> gpu_track(refs.size()), cpu_track(refs.size());
+  std::vector<std::vector<double>> speed(s.agents.size());
+  double worst = 0.0;
+  for (uint64_t f = 0; f < 60; ++f) {
+    gpu.run_frame(f);
+    evaluator->read_joints(refs, feet);
+    const std::vector<gpu::AgentState> st = gpu.states();
+    for (size_t a = 0; a < s.agents.size(); ++a) speed[a].push_back(st[a].speed);
+    for (size_t k = 0; k < refs.size(); ++k) {
+      const size_t a = agent_of[k];
+      const scene::AgentPose pose = scene::evaluate_agent_pose(s, scene::agent_frame(s, a, f, double(st[a].phase)), false);
+      const glm::dvec3 want(pose.joint_world.at(refs[k].joint)[3]);
+      gpu_track[k].push_back(glm::dvec3(feet[k][3]));
+      cpu_track[k].push_back(want);
+      worst = std::max(worst, glm::length(gpu_track[k].back() - want));
+    }
+  }
+  EXPECT_LE(worst, 1e-4);  // metres; SPEC 6's joint rule is 1e-5 (1 + |t|) per element
+  scene::FootSlideSamples g, c;
+  for (size_t k = 0; k < refs.size(); ++k) {
+    const scene::Character& ch = s.characters[s.agents[agent_of[k]].character];
+    scene::collect_foot_slide(gpu_track[k], speed[agent_of[k]], s.fps, scene::plant_tolerance(ch), g);
+    scene::collect_foot_slide(cpu_track[k], speed[agent_of[k]], s.fps, scene::plant_tolerance(ch), c);
+  }
+  const scene::FootSlide gs = scene::summarize_foot_slide(g), cs = scene::summarize_foot_slide(c);
+  EXPECT_GT(gs.samples, 0u);
+  EXPECT_EQ(gs.samples, cs.samples);
+  EXPECT_NEAR(gs.median_mps, cs.median_mps, 1e-3);
+  EXPECT_NEAR(gs.p95_mps, cs.p95_mps, 1e-3);
+  std::printf("[ feet ] worst %.2e m over 60 frames; foot slide median %.4f / %.4f m/s (GPU / CPU)\n", worst,
+              gs.median_mps, cs.median_mps);
+}
+
 TEST(SceneCapacity, AgentsThatFit) {
   EXPECT_EQ(app::agents_that_fit({10, 10, 10}, 25), 2u);
   EXPECT_EQ(app::agents_that_fit({10, 10, 10}, 30), 3u);
