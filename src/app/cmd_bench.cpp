@@ -454,6 +454,7 @@ int run_bench(const BenchArgs& args) {
   try {
     if (args.cold_start_child) return run_cold_start_child(args);
     if (args.frames == 0) throw Error("command line: --frames", "must be at least 1");
+    // W5 (the scene crowd, app/workload_w5.hpp) runs after the others, with and without culling.
     const std::vector<Workload> workloads = parse_workloads(args.workloads);
     const std::string w3_model = args.w3_model.empty() ? std::string(VKSKIN_DEFAULT_W3_MODEL) : args.w3_model;
     std::optional<io::Asset> w3;

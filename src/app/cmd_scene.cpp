@@ -16,6 +16,7 @@
 #include "model/text.hpp"
 #include "scene/locomotion.hpp"
 
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -158,9 +159,9 @@ nlohmann::ordered_json summary_json(const Summary& s) { return {{"median", s.med
 
 // The feet of every agent, frame after frame, and the agents' speeds (SPEC 10 foot slide).
 struct FootTrack {
-  std::vector<std::vector<glm::dvec3>> feet;  // [agent * 2 + foot][frame]... per (agent, foot)
-  std::vector<std::vector<double>> speed;     // [agent][frame]
-  std::vector<uint32_t> foot_agent, foot_joint;
+  std::vector<std::vector<glm::dvec3>> feet;  // per (agent, foot) in agent order: [frame]
+  std::vector<std::vector<double>> speed;     // per agent: [frame]
+  std::vector<uint32_t> foot_agent, foot_joint;  // per (agent, foot): the agent and the skeleton joint
 };
 
 FootTrack make_foot_track(const scene::Scene& s, uint32_t frames) {
@@ -181,7 +182,7 @@ scene::FootSlide foot_slide(const scene::Scene& s, const FootTrack& t) {
   scene::FootSlideSamples samples;
   for (size_t f = 0; f < t.feet.size(); ++f) {
     const scene::Character& ch = s.characters[s.agents[t.foot_agent[f]].character];
-    scene::collect_foot_slide(t.feet[f], t.speed[t.foot_agent[f]], s.fps, 0.02 * ch.height * ch.scale, samples);
+    scene::collect_foot_slide(t.feet[f], t.speed[t.foot_agent[f]], s.fps, scene::plant_tolerance(ch), samples);
   }
   return scene::summarize_foot_slide(samples);
 }
@@ -246,7 +247,7 @@ int run_scene(const SceneArgs& args) {
     const scene::Scene s = scene::load_scene(args.file);
     const uint32_t frames = args.frames ? *args.frames : uint32_t(std::max(1.0, std::round(10.0 * s.fps)));
     if (args.out) uniform_vertices(s, file);
-    std::vector<double> frame_ms, agents_ms, pose_ms, skinmat_ms, skin_ms, cull_ms, visible_agents;
+    std::vector<double> frame_ms, agents_ms, pose_ms, skinmat_ms, skin_ms, cull_ms, visible_agents, skinned;
     std::string device_name = "cpu reference (double precision, 1 thread)";
     const bool culling = args.backend == Backend::Gpu && !args.no_cull && s.camera.has_value();
     std::optional<cpu::Frustum> frustum;
@@ -283,6 +284,7 @@ int run_scene(const SceneArgs& args) {
           }
           visible_agents.push_back(double(seen));
           cull_ms.push_back(t.cull_ms);
+          skinned.push_back(double(t.vertices));
         }
         frame_ms.push_back(t.wall_ms);
         agents_ms.push_back(t.pre_stage_ms);
@@ -297,6 +299,8 @@ int run_scene(const SceneArgs& args) {
         }
         progress.update(frame + 1);
       }
+      // Culled frames skin only the visible agents' vertices: the rate counts those (median frame).
+      if (!skinned.empty()) vertices = uint64_t(summarize(skinned).median);
       if (args.check_agents > 0) check = check_scene_agents(s, gpu, frames - 1, args.check_agents, &state_errors);
       if (args.out) {
         for (size_t a = 0; a < s.agents.size(); ++a) {

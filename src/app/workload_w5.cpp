@@ -4,6 +4,7 @@
 #include "app/stats.hpp"
 #include "scene/build.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <optional>
@@ -90,12 +91,14 @@ void print_w5(const nlohmann::ordered_json& j) {
 }
 
 nlohmann::ordered_json run_w5(vk::Context& ctx, const BenchArgs& args, uint32_t agents) {
+  const auto start = std::chrono::steady_clock::now();
   const scene::Scene s = scene::make_w5_scene(agents);
   const cpu::Frustum wide = scene_frustum(s), narrow = scene_frustum(s, kW5NarrowFovDeg);
   gpu::EvaluatorOptions eo;
   eo.compose = args.compose;
   gpu::Evaluator ev(ctx, eo);
   GpuScene gpu(ev, s, true, &wide);
+  const double setup_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   // Sample frames spread evenly over the scene's 10 s; each runs culled, unculled and narrow
   // (the agent stage replays to the frame in its own submit, outside the measured frame).
   const uint32_t total = uint32_t(std::round(10.0 * s.fps));
@@ -117,9 +120,13 @@ nlohmann::ordered_json run_w5(vk::Context& ctx, const BenchArgs& args, uint32_t 
   const Summary with = summarize(culled.frame), without = summarize(unculled.frame);
   const double visible = summarize(culled.visible).median;
   nlohmann::ordered_json j;
+  j["instances"] = s.agents.size();
   j["agents"] = s.agents.size();
+  j["culling"] = true;
   j["joints_per_agent"] = s.models[0].skeleton.joint_count();
   j["vertices_per_agent"] = s.models[0].meshes.empty() ? 0 : s.models[0].meshes[0].vertex_count();
+  j["joints_per_instance"] = j["joints_per_agent"];
+  j["vertices_per_instance"] = j["vertices_per_agent"];
   j["sample_frames"] = args.frames;
   j["scene_frames"] = total;
   j["frame_ms"] = summary_json(with);
@@ -127,6 +134,14 @@ nlohmann::ordered_json run_w5(vk::Context& ctx, const BenchArgs& args, uint32_t 
   j["visible_agents"] = visible;
   j["visible_fraction"] = visible / n;
   j["skinned_vertices_per_s"] = summary_json(summarize(culled.vertices_per_s));
+  // The keys of the unculled version of W5 (the culled frames' stages).
+  j["stage_ms"] = {{"agents", summary_json(summarize(culled.agents))}, {"sample", summary_json(summarize(culled.pose))},
+                   {"cull", summary_json(summarize(culled.cull))},     {"compose", summary_json(summarize(culled.skinmat))},
+                   {"skin", summary_json(summarize(culled.skin))}};
+  const double pose_median = summarize(culled.pose).median;
+  j["agent_stage_fraction_of_pose"] = pose_median > 0.0 ? summarize(culled.agents).median / pose_median : 0.0;
+  j["device_memory_bytes"] = ev.device_memory_bytes();
+  j["setup_ms"] = setup_ms;
   // SPEC 12: culling pays when frame_ms <= (visible / N + 0.1) * frame_ms_no_culling.
   const double target = (visible / n + 0.1) * without.median;
   j["culling_target_ms"] = target;

@@ -16,17 +16,17 @@ namespace vkskin::gpu {
 namespace {
 
 constexpr uint32_t kWorkgroupSize = 64;  // local_size_x of cull.comp
-constexpr uint32_t kBindingCount = 11;
+constexpr uint32_t kCullBindingCount = 11;
 constexpr uint64_t kFenceTimeoutNs = 20'000'000'000ull;
 // The kernel's loops besides the joint loop (6 planes) and the compiler's, against kLoopBudget.
 constexpr uint32_t kOtherLoopIterations = 64;
 
 // Mirrors Push of shaders/cull.comp.
-struct Push {
+struct CullPush {
   glm::vec4 planes[6];
   uint32_t instance_count, block_first, block_count, finish, group_divisor, segment_count, segment_divisor, pad;
 };
-static_assert(sizeof(Push) == 128);
+static_assert(sizeof(CullPush) == 128);
 
 VkDescriptorType binding_type(uint32_t b) {
   return b >= 2 && b <= 4 ? VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
@@ -49,9 +49,9 @@ Culler::Culler(vk::Context& ctx, CullerOptions options) : ctx_(ctx), options_(op
   if (options_.joint_block == 0 || options_.joint_block > kLoopBudget - kOtherLoopIterations) {
     throw Error("culler", "joint_block must lie in [1, kLoopBudget - " + std::to_string(kOtherLoopIterations) + "]");
   }
-  VkDescriptorSetLayoutBinding bindings[kBindingCount];
-  for (uint32_t b = 0; b < kBindingCount; ++b) bindings[b] = {b, binding_type(b), 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
-  layout_ = vk::make_compute_layout(ctx_.device(), bindings, sizeof(Push));
+  VkDescriptorSetLayoutBinding bindings[kCullBindingCount];
+  for (uint32_t b = 0; b < kCullBindingCount; ++b) bindings[b] = {b, binding_type(b), 1, VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
+  layout_ = vk::make_compute_layout(ctx_.device(), bindings, sizeof(CullPush));
   pipeline_ = vk::make_compute_pipeline(ctx_.device(), layout_.pipeline_layout.get(), shaders::cull);
   const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 8}, {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 3}};
   VkDescriptorPoolCreateInfo dpci{};
@@ -227,14 +227,14 @@ void Culler::prepare(std::span<const CullInstance> instances, VkBuffer world, Vk
 }
 
 void Culler::write_descriptors() {
-  const VkDescriptorBufferInfo buffers[kBindingCount] = {
+  const VkDescriptorBufferInfo buffers[kCullBindingCount] = {
       {instance_buffer_.get(), 0, VK_WHOLE_SIZE}, {mesh_buffer_.get(), 0, VK_WHOLE_SIZE}, {}, {}, {}, {box_buffer_.get(), 0, VK_WHOLE_SIZE},
       {visible_.get(), 0, VK_WHOLE_SIZE}, {flags_.get(), 0, VK_WHOLE_SIZE}, {segments_.get(), 0, VK_WHOLE_SIZE},
       {segment_info_.get(), 0, VK_WHOLE_SIZE}, {list_.get(), 0, VK_WHOLE_SIZE}};
-  const VkBufferView views[kBindingCount] = {VK_NULL_HANDLE, VK_NULL_HANDLE, world_view_.get(), sphere_view_.get(), joint_view_.get(),
+  const VkBufferView views[kCullBindingCount] = {VK_NULL_HANDLE, VK_NULL_HANDLE, world_view_.get(), sphere_view_.get(), joint_view_.get(),
                                              VK_NULL_HANDLE, VK_NULL_HANDLE, VK_NULL_HANDLE, VK_NULL_HANDLE, VK_NULL_HANDLE, VK_NULL_HANDLE};
-  VkWriteDescriptorSet writes[kBindingCount];
-  for (uint32_t b = 0; b < kBindingCount; ++b) {
+  VkWriteDescriptorSet writes[kCullBindingCount];
+  for (uint32_t b = 0; b < kCullBindingCount; ++b) {
     writes[b] = {};
     writes[b].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
     writes[b].dstSet = set_;
@@ -247,7 +247,7 @@ void Culler::write_descriptors() {
       writes[b].pBufferInfo = &buffers[b];
     }
   }
-  vkUpdateDescriptorSets(ctx_.device(), kBindingCount, writes, 0, nullptr);
+  vkUpdateDescriptorSets(ctx_.device(), kCullBindingCount, writes, 0, nullptr);
   descriptors_dirty_ = false;
 }
 
@@ -256,7 +256,7 @@ uint32_t Culler::dispatches() const {
 }
 
 void Culler::record(VkCommandBuffer cmd, const cpu::Frustum& frustum, uint32_t group_divisor) const {
-  Push push{};
+  CullPush push{};
   for (int p = 0; p < 6; ++p) push.planes[p] = glm::vec4(glm::vec3(frustum.planes[p].normal), float(frustum.planes[p].d));
   push.instance_count = instance_count_;
   push.block_count = options_.joint_block;
@@ -278,12 +278,12 @@ void Culler::record(VkCommandBuffer cmd, const cpu::Frustum& frustum, uint32_t g
   // At least one dispatch: instances of meshes without a bound are decided in the first.
   for (uint32_t first = 0; first < std::max(1u, max_skin_joints_); first += options_.joint_block) {
     push.block_first = first;
-    vkCmdPushConstants(cmd, layout_.pipeline_layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(Push), &push);
+    vkCmdPushConstants(cmd, layout_.pipeline_layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(CullPush), &push);
     vkCmdDispatch(cmd, groups, 1, 1);
     vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
   }
   push.finish = 1;
-  vkCmdPushConstants(cmd, layout_.pipeline_layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(Push), &push);
+  vkCmdPushConstants(cmd, layout_.pipeline_layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(CullPush), &push);
   vkCmdDispatch(cmd, (std::max(1u, segment_count_) + kWorkgroupSize - 1) / kWorkgroupSize, 1, 1);
   mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_INDIRECT_COMMAND_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_HOST_READ_BIT;
   vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
@@ -349,6 +349,35 @@ CullReadback Culler::readback() const {
   out.boxes.resize(instance_count_);
   for (uint32_t i = 0; i < instance_count_; ++i) out.boxes[i] = {glm::dvec3(boxes[2 * i]), glm::dvec3(boxes[2 * i + 1])};
   return out;
+}
+
+bool FrameCuller::prepare(vk::Context& ctx, const PackedAssets& assets, const FramePlan& plan, uint32_t count, VkBuffer world,
+                          VkDeviceSize world_bytes, uint32_t workgroup_size) {
+  if (!culler_) {
+    culler_ = std::make_unique<Culler>(ctx);
+    unbounded_ = culler_->add_unbounded_mesh();
+  }
+  while (mesh_.size() < assets.meshes.size()) {
+    const SkinnedMesh& mesh = assets.meshes[mesh_.size()];
+    mesh_.push_back(mesh.skin_joints.empty() ? unbounded_ : culler_->add_mesh(mesh));
+  }
+  if (instances_.size() < count) instances_.resize(count);
+  uint32_t listed = 0;
+  for (size_t i = 0; i < count; ++i) {
+    const Placement& p = plan.placements[i];
+    instances_[i] = {p.skinned ? mesh_[p.mesh] : unbounded_, p.offset[kWorld], p.joints, p.segment, p.rank};
+    listed += p.segment != kNoSegment ? 1 : 0;
+  }
+  segments_.resize(plan.segments.size());
+  for (size_t k = 0; k < plan.segments.size(); ++k) {
+    const CullSegmentPlan& seg = plan.segments[k];
+    segments_[k] = {seg.list_base, (seg.vertex_count + workgroup_size - 1) / workgroup_size};
+  }
+  culler_->prepare(std::span(instances_.data(), count), world, world_bytes, segments_, std::span(plan.cull_order.data(), listed),
+                   workgroup_size);
+  if (culler_->generation() == generation_) return false;
+  generation_ = culler_->generation();
+  return true;
 }
 
 }  // namespace vkskin::gpu

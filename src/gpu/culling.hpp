@@ -16,6 +16,8 @@
 #pragma once
 
 #include "cpu/bounds.hpp"
+#include "gpu/asset_packing.hpp"
+#include "gpu/frame_plan.hpp"
 #include "model/mesh.hpp"
 #include "vk/buffer.hpp"
 #include "vk/commands.hpp"
@@ -24,6 +26,7 @@
 #include "vk/pipeline.hpp"
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -161,6 +164,27 @@ class Culler {
   VkDescriptorSet set_ = VK_NULL_HANDLE;
   vk::CommandSlot commands_;
   vk::UniqueQueryPool queries_;
+};
+
+// The evaluator's culling state (README, "Culling and LOD"): the Culler, created on the first
+// culled frame with every mesh's joint spheres (a mesh without skin joints gets the unbounded
+// record), and its per-frame tables written from the frame plan's placements and segments.
+class FrameCuller {
+ public:
+  // The cull of a planned frame of `count` instances whose joint matrices are in `world`. Throws
+  // as Culler::prepare / add_mesh; allocates only when the batch grows. Returns true when the
+  // culler's buffers or views changed (descriptor sets that name them must be rewritten).
+  bool prepare(vk::Context& ctx, const PackedAssets& assets, const FramePlan& plan, uint32_t count, VkBuffer world,
+               VkDeviceSize world_bytes, uint32_t workgroup_size);
+  Culler* culler() const { return culler_.get(); }
+
+ private:
+  std::unique_ptr<Culler> culler_;
+  std::vector<uint32_t> mesh_;  // evaluator mesh -> culler mesh
+  uint32_t unbounded_ = 0;      // the culler's mesh record without a bound
+  uint64_t generation_ = 0;
+  std::vector<CullInstance> instances_;
+  std::vector<CullSegment> segments_;
 };
 
 }  // namespace vkskin::gpu

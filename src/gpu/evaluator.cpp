@@ -43,12 +43,7 @@ struct Evaluator::Impl final : ArraySink {
   std::vector<uint32_t> resident_layer_index;  // per stack layer: the GpuLayer record it landed in
   // Culled frames (README, "Culling and LOD"): the cull kernel, created on the first culled frame,
   // with every mesh's joint spheres; whether the last frame culled.
-  std::unique_ptr<Culler> culler;
-  std::vector<uint32_t> culler_mesh;  // evaluator mesh -> culler mesh
-  uint32_t culler_unbounded = 0;      // the culler's mesh record without a bound
-  uint64_t culler_generation = 0;
-  std::vector<CullInstance> cull_instances;
-  std::vector<CullSegment> cull_segments;
+  FrameCuller cull;
   bool frame_culled = false;
 
   // Where write_tables put each stack layer (frame_plan.cpp: a layered instance has its own
@@ -83,36 +78,17 @@ struct Evaluator::Impl final : ArraySink {
   }
 
   CullViews cull_views() const {
-    if (!culler) return {};
-    return {culler->list_view(), culler->segment_view(), culler->order_view()};
+    const Culler* c = cull.culler();
+    if (c == nullptr) return {};
+    return {c->list_view(), c->segment_view(), c->order_view()};
   }
   void write_all_sets() { descriptors.write_all_sets(ctx.device(), arrays, frames, cull_views()); }
 
   // The cull of a planned, culled frame: culler tables from the plan's placements and segments.
   Status prepare_cull(uint32_t count) {
+    bool changed = false;
     try {
-      if (!culler) {
-        culler = std::make_unique<Culler>(ctx);
-        culler_unbounded = culler->add_unbounded_mesh();
-      }
-      while (culler_mesh.size() < assets.meshes.size()) {
-        const SkinnedMesh& mesh = assets.meshes[culler_mesh.size()];
-        culler_mesh.push_back(mesh.skin_joints.empty() ? culler_unbounded : culler->add_mesh(mesh));
-      }
-      if (cull_instances.size() < count) cull_instances.resize(count);
-      uint32_t listed = 0;
-      for (size_t i = 0; i < count; ++i) {
-        const Placement& p = plan.placements[i];
-        cull_instances[i] = {p.skinned ? culler_mesh[p.mesh] : culler_unbounded, p.offset[kWorld], p.joints, p.segment, p.rank};
-        listed += p.segment != kNoSegment ? 1 : 0;
-      }
-      cull_segments.resize(plan.segments.size());
-      for (size_t k = 0; k < plan.segments.size(); ++k) {
-        const CullSegmentPlan& seg = plan.segments[k];
-        cull_segments[k] = {seg.list_base, (seg.vertex_count + opt.workgroup_size - 1) / opt.workgroup_size};
-      }
-      culler->prepare(std::span(cull_instances.data(), count), frames.frame[kWorld].get(), frames.frame[kWorld].size(),
-                      cull_segments, std::span(plan.cull_order.data(), listed), opt.workgroup_size);
+      changed = cull.prepare(ctx, assets, plan, count, frames.frame[kWorld].get(), frames.frame[kWorld].size(), opt.workgroup_size);
     } catch (const VulkanError& e) {
       return from_vk(e.result());
     } catch (const std::bad_alloc&) {
@@ -120,8 +96,7 @@ struct Evaluator::Impl final : ArraySink {
     } catch (const Error&) {
       return fail(StatusCode::BatchTooLarge);  // a world buffer beyond the texel limit, a table beyond a binding
     }
-    if (culler->generation() != culler_generation) {
-      culler_generation = culler->generation();
+    if (changed) {
       write_all_sets();  // resets the pass ranges too
       descriptors.write_pass_sets(ctx.device(), frames, plan.passes);
     }
@@ -130,7 +105,7 @@ struct Evaluator::Impl final : ArraySink {
 
   // After the fence: skinned (visible) instances and their vertices.
   void count_visible(FrameTimings& t, uint32_t instances) const {
-    const uint32_t* flags = frame_culled ? culler->visible_flags() : nullptr;
+    const uint32_t* flags = frame_culled ? cull.culler()->visible_flags() : nullptr;
     t.visible_instances = 0;
     t.vertices = 0;
     for (uint32_t i = 0; i < instances; ++i) {
@@ -210,9 +185,9 @@ struct Evaluator::Impl final : ArraySink {
       if (instances > frames.cap_instances) create_table_buffers(instances);
       for (uint32_t b = 0; b < kFrameBufferCount; ++b) {
         if (totals[b] > frames.cap_bytes[b]) {
-          if (b == kWorld && culler) {
+          if (b == kWorld && cull.culler() != nullptr) {
             vkQueueWaitIdle(ctx.queue());
-            culler->forget_world();
+            cull.culler()->forget_world();
           }
           frames.create_frame_buffer(ctx, b, totals[b]);
         }
@@ -367,7 +342,7 @@ Status Evaluator::evaluate(std::span<const Instance> instances, std::span<const 
     s = m.prepare_cull(uint32_t(instances.size()));
     if (!s.ok()) return s;
   }
-  const FrameCull cull{m.culler.get(), &options.frustum};
+  const FrameCull cull{m.cull.culler(), &options.frustum};
   const auto recording = std::chrono::steady_clock::now();
   const VkResult r = m.recorder.record(m.plan, options, nullptr, m.frame_culled ? &cull : nullptr);
   if (r != VK_SUCCESS) return from_vk(r);
@@ -442,7 +417,7 @@ Status Evaluator::evaluate_resident(FrameStage* before_pose) {
   if (ctx_.device_lost()) return fail(StatusCode::DeviceLost, UINT32_MAX, VK_ERROR_DEVICE_LOST);
   if (!m.resident) return fail(StatusCode::NoResidentBatch);
   m.frame_culled = frame_culls(m.resident_options);
-  const FrameCull cull{m.culler.get(), &m.resident_options.frustum};
+  const FrameCull cull{m.cull.culler(), &m.resident_options.frustum};
   const VkResult r = m.recorder.record(m.plan, m.resident_options, before_pose, m.frame_culled ? &cull : nullptr);
   if (r != VK_SUCCESS) return from_vk(r);
   const auto submitting = std::chrono::steady_clock::now();
@@ -511,7 +486,7 @@ OutputRange Evaluator::vertex_range(uint32_t instance) const {
 bool Evaluator::culled(uint32_t instance) const {
   const Impl& m = *impl_;
   if (!m.frame_ok || instance >= m.frame_instances) throw Error("instance " + std::to_string(instance), "not in the last successful frame");
-  return m.frame_culled && m.plan.placements[instance].skinned && m.culler->visible_flags()[instance] == 0;
+  return m.frame_culled && m.plan.placements[instance].skinned && m.cull.culler()->visible_flags()[instance] == 0;
 }
 
 std::vector<glm::mat4> Evaluator::joint_world(uint32_t instance) const {
