@@ -30,12 +30,6 @@ namespace vkskin::app {
 
 namespace {
 
-Error bad_option(const std::string& option, const std::string& text, const std::string& problem) {
-  std::string quoted = "'";
-  quoted += printable(text);
-  return Error("command line: " + option, quoted + "': " + problem);
-}
-
 // FNV-1a 64 (Fowler, Noll, Vo) over the bytes of every file the bake depends on.
 struct Fnv1a64 {
   uint64_t hash = 0xcbf29ce484222325ull;

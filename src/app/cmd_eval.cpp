@@ -118,25 +118,7 @@ void write_eval_json(JsonWriter& w, const io::Asset& asset, std::optional<size_t
     const io::SkinnedPrimitive& sp = asset.primitives[p];
     // Primitives sharing a mesh print its one result again.
     const PrimitiveResult& r = pose.primitives()[sp.mesh_index];
-    w.raw(p > 0 ? ",{\"node\":" : "{\"node\":");
-    w.integer(sp.node);
-    w.raw(",\"mesh\":");
-    w.integer(sp.mesh);
-    w.raw(",\"primitive\":");
-    w.integer(sp.primitive);
-    w.raw(",\"skin\":");
-    w.integer(sp.skin);
-    w.raw(",\"vertex_count\":");
-    w.integer(r.positions.size());
-    w.raw(",\"positions\":");
-    write_vec3s(w, r.positions);
-    w.raw(",\"normals\":");
-    if (r.normals.empty()) {
-      w.raw("null");
-    } else {
-      write_vec3s(w, r.normals);
-    }
-    w.raw('}');
+    write_primitive(w, sp, r.positions, r.normals, p == 0);
   }
   w.raw("]}\n");
   w.flush();

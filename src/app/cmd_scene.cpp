@@ -129,25 +129,7 @@ void write_scene_json(JsonWriter& w, const scene::Scene& s, uint64_t frame, cons
     for (size_t p = 0; p < asset.primitives.size(); ++p) {
       const io::SkinnedPrimitive& sp = asset.primitives[p];
       const PrimitiveResult& pr = r.primitives[p];
-      w.raw(p > 0 ? ",{\"node\":" : "{\"node\":");
-      w.integer(sp.node);
-      w.raw(",\"mesh\":");
-      w.integer(sp.mesh);
-      w.raw(",\"primitive\":");
-      w.integer(sp.primitive);
-      w.raw(",\"skin\":");
-      w.integer(sp.skin);
-      w.raw(",\"vertex_count\":");
-      w.integer(pr.positions.size());
-      w.raw(",\"positions\":");
-      write_vec3s(w, pr.positions);
-      w.raw(",\"normals\":");
-      if (pr.normals.empty()) {
-        w.raw("null");
-      } else {
-        write_vec3s(w, pr.normals);
-      }
-      w.raw('}');
+      write_primitive(w, sp, pr.positions, pr.normals, p == 0);
     }
     w.raw("]}");
   }

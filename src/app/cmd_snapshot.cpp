@@ -22,12 +22,6 @@ namespace vkskin::app {
 
 namespace {
 
-Error bad_option(const std::string& option, const std::string& text, const std::string& problem) {
-  std::string quoted = "'";
-  quoted += printable(text);
-  return Error("command line: " + option, quoted + "': " + problem);
-}
-
 std::vector<std::string_view> split(std::string_view text, char sep) {
   std::vector<std::string_view> parts;
   size_t start = 0;

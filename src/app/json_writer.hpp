@@ -4,6 +4,7 @@
 
 #include "app/common.hpp"
 #include "app/output.hpp"
+#include "io/asset.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -96,6 +97,30 @@ inline void write_vec3s(JsonWriter& w, const std::vector<glm::dvec3>& v) {
     w.number(v[k].z);
   }
   w.raw(']');
+}
+
+// One object of SPEC 4's "primitives" array ("normals" null when the mesh has none).
+inline void write_primitive(JsonWriter& w, const io::SkinnedPrimitive& sp, const std::vector<glm::dvec3>& positions,
+                            const std::vector<glm::dvec3>& normals, bool first) {
+  w.raw(first ? "{\"node\":" : ",{\"node\":");
+  w.integer(sp.node);
+  w.raw(",\"mesh\":");
+  w.integer(sp.mesh);
+  w.raw(",\"primitive\":");
+  w.integer(sp.primitive);
+  w.raw(",\"skin\":");
+  w.integer(sp.skin);
+  w.raw(",\"vertex_count\":");
+  w.integer(positions.size());
+  w.raw(",\"positions\":");
+  write_vec3s(w, positions);
+  w.raw(",\"normals\":");
+  if (normals.empty()) {
+    w.raw("null");
+  } else {
+    write_vec3s(w, normals);
+  }
+  w.raw('}');
 }
 
 }  // namespace vkskin::app

@@ -12,9 +12,7 @@ namespace vkskin::app {
 namespace {
 
 Error bad(std::string_view text, const std::string& option, const std::string& problem) {
-  std::string quoted = "'";  // not "'" + string: g++ 12 warns falsely (-Wrestrict) on that form
-  quoted += printable(text);
-  return Error("command line: " + option, quoted + "': " + problem);
+  return bad_option(option, text, problem);
 }
 
 bool has_hex_prefix(std::string_view t) {
@@ -23,6 +21,12 @@ bool has_hex_prefix(std::string_view t) {
 }
 
 }  // namespace
+
+Error bad_option(const std::string& option, std::string_view text, const std::string& problem) {
+  std::string quoted = "'";  // not "'" + string: g++ 12 warns falsely (-Wrestrict) on that form
+  quoted += printable(text);
+  return Error("command line: " + option, quoted + "': " + problem);
+}
 
 double parse_time(std::string_view text, const std::string& option) {
   if (text.empty()) throw bad(text, option, "empty; expected a decimal number");

@@ -3,6 +3,8 @@
 // "nan", so every numeric option is taken as text and read here.
 #pragma once
 
+#include "model/error.hpp"
+
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -19,5 +21,9 @@ uint64_t parse_count(std::string_view text, const std::string& option, uint64_t 
 // True when `text` is written as an index (digits only): --clip and --device then read it with
 // parse_count; anything else is a name.
 bool looks_like_index(std::string_view text);
+
+// The error of an option whose text is malformed: Error("command line: OPTION", "'TEXT': problem"),
+// the text printed escaped (model/text.hpp).
+Error bad_option(const std::string& option, std::string_view text, const std::string& problem);
 
 }  // namespace vkskin::app
