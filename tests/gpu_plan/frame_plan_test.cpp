@@ -3,6 +3,7 @@
 // batch checks evaluate() reports.
 #include "gpu/asset_packing.hpp"
 #include "gpu/frame_plan.hpp"
+#include "plan_fixtures.hpp"
 #include "model/w1.hpp"
 
 #include <gtest/gtest.h>
@@ -14,11 +15,8 @@
 namespace vkskin::gpu {
 namespace {
 
-// Packs without uploading.
-struct NoDevice final : ArraySink {
-  void sync(const HostArrays&) override {}
-  void rollback() override {}
-};
+using testing_fixtures::keyed_clip;
+using testing_fixtures::NoDevice;
 
 Skeleton chain(uint32_t joints) {
   Skeleton s;
@@ -36,25 +34,6 @@ Skeleton fan(uint32_t joints) {
   Skeleton s = chain(joints);
   for (uint32_t j = 1; j < joints; ++j) s.parents[j] = 0;
   return s;
-}
-
-// `keys` non-uniform keys (gaps growing with k) on every track of every joint.
-Clip keyed_clip(const Skeleton& s, uint32_t keys) {
-  std::vector<float> times(keys);
-  for (uint32_t k = 0; k < keys; ++k) times[k] = 0.01f * float(k) + 0.001f * float(k) * float(k);
-  Clip c;
-  c.name = "keyed";
-  c.duration = times.back();
-  c.joints.resize(s.joint_count());
-  for (JointTracks& jt : c.joints) {
-    jt.translation.times = times;
-    jt.translation.values = std::vector<glm::vec3>(keys, glm::vec3(0.0f, 0.125f, 0.0f));
-    jt.rotation.times = times;
-    jt.rotation.values = std::vector<glm::quat>(keys, glm::quat(1.0f, 0.0f, 0.0f, 0.0f));
-    jt.scale.times = times;
-    jt.scale.values = std::vector<glm::vec3>(keys, glm::vec3(1.0f));
-  }
-  return c;
 }
 
 // Every vertex on skin joint 0, `influences` slots per vertex.

@@ -4,6 +4,7 @@
 #include "cpu/reference.hpp"
 #include "gpu/asset_packing.hpp"
 #include "gpu/frame_plan.hpp"
+#include "plan_fixtures.hpp"
 #include "model/error.hpp"
 #include "model/w1.hpp"
 
@@ -17,10 +18,8 @@
 namespace vkskin::gpu {
 namespace {
 
-struct NoDevice final : ArraySink {
-  void sync(const HostArrays&) override {}
-  void rollback() override {}
-};
+using testing_fixtures::keyed_clip;
+using testing_fixtures::NoDevice;
 
 PlanLimits limits() {
   PlanLimits l;
@@ -29,25 +28,6 @@ PlanLimits limits() {
   l.max_texel_elements = uint64_t(1) << 27;
   l.heap_bytes = uint64_t(1) << 34;
   return l;
-}
-
-// 512 non-uniform keys on every track (joint cost 50, as frame_plan_test's keyed clip).
-Clip keyed_clip(const Skeleton& s, uint32_t keys) {
-  std::vector<float> times(keys);
-  for (uint32_t k = 0; k < keys; ++k) times[k] = 0.01f * float(k) + 0.001f * float(k) * float(k);
-  Clip c;
-  c.name = "keyed";
-  c.duration = times.back();
-  c.joints.resize(s.joint_count());
-  for (JointTracks& jt : c.joints) {
-    jt.translation.times = times;
-    jt.translation.values = std::vector<glm::vec3>(keys, glm::vec3(0.0f, 0.125f, 0.0f));
-    jt.rotation.times = times;
-    jt.rotation.values = std::vector<glm::quat>(keys, glm::quat(1.0f, 0.0f, 0.0f, 0.0f));
-    jt.scale.times = times;
-    jt.scale.values = std::vector<glm::vec3>(keys, glm::vec3(1.0f));
-  }
-  return c;
 }
 
 class LayerPlan : public ::testing::Test {
