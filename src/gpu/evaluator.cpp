@@ -84,6 +84,15 @@ struct Evaluator::Impl final : ArraySink {
   }
   void write_all_sets() { descriptors.write_all_sets(ctx.device(), arrays, frames, cull_views()); }
 
+  // An asset upload: refused on a lost device, then the descriptor sets see the grown arrays.
+  template <class Add>
+  uint32_t add_asset(Add add) {
+    if (ctx.device_lost()) throw VulkanError("Evaluator", VK_ERROR_DEVICE_LOST, "device lost");
+    const uint32_t id = add();
+    write_all_sets();
+    return id;
+  }
+
   // The cull of a planned, culled frame: culler tables from the plan's placements and segments.
   Status prepare_cull(uint32_t count) {
     bool changed = false;
@@ -260,45 +269,33 @@ Evaluator::~Evaluator() {
 
 uint32_t Evaluator::add_skeleton(const Skeleton& input) {
   Impl& m = *impl_;
-  if (ctx_.device_lost()) throw VulkanError("Evaluator", VK_ERROR_DEVICE_LOST, "device lost");
-  const uint32_t id = m.assets.add_skeleton(input, m);
-  m.write_all_sets();
-  return id;
+  return m.add_asset([&] { return m.assets.add_skeleton(input, m); });
 }
 
 uint32_t Evaluator::add_clip(uint32_t skeleton, const Clip& input) {
   Impl& m = *impl_;
-  if (ctx_.device_lost()) throw VulkanError("Evaluator", VK_ERROR_DEVICE_LOST, "device lost");
-  const uint32_t id = m.assets.add_clip(skeleton, input, m);
-  m.write_all_sets();
-  return id;
+  return m.add_asset([&] { return m.assets.add_clip(skeleton, input, m); });
 }
 
 uint32_t Evaluator::add_mesh(uint32_t skeleton, const SkinnedMesh& input) {
   Impl& m = *impl_;
-  if (ctx_.device_lost()) throw VulkanError("Evaluator", VK_ERROR_DEVICE_LOST, "device lost");
-  PreparedMesh prepared = m.assets.prepare_mesh(skeleton, input);
-  m.ensure_skin_pipelines(prepared.rec.variant);
-  const uint32_t id = m.assets.add_mesh(std::move(prepared), m);
-  m.plan.set_mesh_count(m.assets.meshes.size());
-  m.write_all_sets();
-  return id;
+  return m.add_asset([&] {
+    PreparedMesh prepared = m.assets.prepare_mesh(skeleton, input);
+    m.ensure_skin_pipelines(prepared.rec.variant);
+    const uint32_t id = m.assets.add_mesh(std::move(prepared), m);
+    m.plan.set_mesh_count(m.assets.meshes.size());
+    return id;
+  });
 }
 
 uint32_t Evaluator::add_mask(uint32_t skeleton, const JointMask& mask) {
   Impl& m = *impl_;
-  if (ctx_.device_lost()) throw VulkanError("Evaluator", VK_ERROR_DEVICE_LOST, "device lost");
-  const uint32_t id = m.assets.add_mask(skeleton, mask, m);
-  m.write_all_sets();
-  return id;
+  return m.add_asset([&] { return m.assets.add_mask(skeleton, mask, m); });
 }
 
 uint32_t Evaluator::add_reference_pose(uint32_t clip, double time) {
   Impl& m = *impl_;
-  if (ctx_.device_lost()) throw VulkanError("Evaluator", VK_ERROR_DEVICE_LOST, "device lost");
-  const uint32_t id = m.assets.add_reference_pose(clip, time, m);
-  m.write_all_sets();
-  return id;
+  return m.add_asset([&] { return m.assets.add_reference_pose(clip, time, m); });
 }
 
 void Evaluator::reserve(uint32_t instances, uint64_t joints, uint64_t skin_joints, uint64_t vertices, bool tangents) {
