@@ -1,11 +1,10 @@
 #version 450
 // The agent stage (SPEC 10 on the device; src/gpu/agents.hpp, README "Agent stage"): one agent
-// per lane. Frame mode (step_count == 0): the agent's motion at scene time t (closed form), its
-// place on the path (arc-length table, then Newton on the piece), heading and world matrix, the
-// locomotion blend; writes its instances' world matrices and its layer records' time and weight
-// (the tables the pose stage reads next), its state, and steps the phase to the next frame:
-// p_{n+1} = frac(p_n + dt rate(v(t_n + dt / 2))). Advance mode (step_count > 0): the phase alone,
-// step_count frames from frame `frame` (the host splits long advances to stay in kLoopBudget).
+// per lane. The host gives each agent's motion and phase of the frame (binding 12, computed in
+// double: the phase is a recurrence over every earlier frame, which float32 cannot carry through
+// an hour of scene time); here its place on the path (arc-length table, then Newton on the
+// piece), heading and world matrix, the locomotion blend; writes its instances' world matrices and
+// its layer records' time and weight (the tables the pose stage reads next) and its state.
 // Names mirror src/scene (path.cpp, motion.cpp, locomotion.cpp), the reference in double.
 layout(constant_id = 0) const uint WORKGROUP_SIZE = 64;
 layout(local_size_x_id = 0) in;
@@ -24,10 +23,11 @@ struct LayerRec {
 
 layout(std430, set = 0, binding = 0) buffer Instances { InstanceRec instances[]; };
 layout(std430, set = 0, binding = 1) buffer Layers { LayerRec layers[]; };
-// Per agent 4 vec4 (AgentState in agents.cpp): (next phase, phase, distance, speed),
+// Per agent 4 vec4 (AgentState in agents.cpp): (0, phase, distance, speed),
 // (position, travelled), (heading cos, sin, segment, u), (weight first, weight second, first, second).
 layout(std430, set = 0, binding = 2) buffer State { vec4 state[]; };
-// Per agent 2 float texels: (start, cruise, ease_in, ease_out), (cruise_time, length, 0, 0);
+// Per agent 2 float texels: (start, cruise, ease_in, ease_out), (cruise_time, length, 0, 0) (the
+// motion itself comes from the host: only the length is read);
 // 2 uint texels: (character, path, ramp | end << 8, instance_first), (instance_count, record_first,
 // own_first, own_count).
 layout(set = 0, binding = 3) uniform samplerBuffer agent_f;
@@ -45,77 +45,20 @@ layout(set = 0, binding = 9) uniform samplerBuffer clip_f;
 layout(set = 0, binding = 10) uniform samplerBuffer own_f;
 // Per agent from record_first, per instance, per stack layer: the index of its LayerRec.
 layout(set = 0, binding = 11) uniform usamplerBuffer layer_records;
+// Per agent, this frame: (distance, speed, travelled, direction), (phase, t0, t1, t2), (t3 .. t6):
+// t_k the clip-local times of the stack's layers after the locomotion clips (idle, own layers).
+layout(std430, set = 0, binding = 12) readonly buffer Motions { vec4 motion_in[]; };
 
 layout(push_constant) uniform Push {
   uint agent_count;
-  uint frame;       // the frame computed (frame mode) or the first frame stepped (advance mode)
-  uint step_count;  // 0: frame mode
-  float t_hi;       // frame / fps in double on the host, as float t_hi + t_lo
+  uint frame;  // the frame computed
+  float t_hi;  // frame / fps in double on the host, as float t_hi + t_lo
   float t_lo;
-  float dt;         // 1 / fps
 } pc;
 
-const float PI = 3.14159265358979;
 const uint MAX_SEARCH = 32u;  // binary search steps over a piece table (pieces < 2^24)
 const uint NEWTON_STEPS = 4u;
 const float ZERO_DIRECTION = 1e-6;  // the reference's 1e-12 of the segment's size, as float resolves it
-
-float ramp_shape(uint ramp, float x) {
-  x = clamp(x, 0.0, 1.0);
-  if (ramp == 0u) return x;
-  if (ramp == 1u) return 0.5 - 0.5 * cos(PI * x);
-  return x * x * (3.0 - 2.0 * x);
-}
-
-float ramp_integral(uint ramp, float x) {
-  x = clamp(x, 0.0, 1.0);
-  if (ramp == 0u) return 0.5 * x * x;
-  if (ramp == 1u) return 0.5 * x - sin(PI * x) / (2.0 * PI);
-  return x * x * x - 0.5 * x * x * x * x;
-}
-
-struct Motion {
-  float travelled, distance, speed;
-  float direction;  // +1 along the path, -1 on a pingpong return
-};
-
-// scene::sample_motion at tau = t - start seconds on the way.
-Motion sample_motion(vec4 p0, vec4 p1, uint ramp, uint end_mode, float tau) {
-  Motion m = Motion(0.0, 0.0, 0.0, 1.0);
-  if (!(tau > 0.0)) return m;
-  float c = p0.y, ease_in = p0.z, ease_out = p0.w, cruise_time = p1.x, len = p1.y;
-  float s;
-  if (tau < ease_in) {
-    float x = tau / ease_in;
-    m.speed = c * ramp_shape(ramp, x);
-    s = c * ease_in * ramp_integral(ramp, x);
-  } else if (end_mode != 0u || tau < ease_in + cruise_time) {
-    m.speed = c;
-    s = 0.5 * c * ease_in + c * (tau - ease_in);
-  } else if (tau < ease_in + cruise_time + ease_out) {
-    float remaining = 1.0 - (tau - ease_in - cruise_time) / ease_out;
-    m.speed = c * ramp_shape(ramp, remaining);
-    s = len - c * ease_out * ramp_integral(ramp, remaining);
-  } else {
-    s = len;
-  }
-  m.travelled = s;
-  if (end_mode == 0u) {
-    m.distance = clamp(s, 0.0, len);
-  } else if (end_mode == 1u) {
-    m.distance = s - len * floor(s / len);
-    if (m.distance >= len) m.distance = 0.0;
-  } else {
-    float folded = s - 2.0 * len * floor(s / (2.0 * len));
-    if (folded < len) {
-      m.distance = folded;
-    } else {
-      m.distance = 2.0 * len - folded;
-      m.direction = -1.0;
-    }
-  }
-  return m;
-}
 
 // A segment's control points, loaded once per use: the Newton steps evaluate its derivative
 // 40 times (texel fetches are the cost here, not the arithmetic).
@@ -228,72 +171,29 @@ vec2 find_interval(uint clip_first, uint clips, float v) {
   return vec2(float(k), (v - s0) / (s1 - s0));
 }
 
-// scene::phase_rate: dp/dt at speed v.
-float phase_rate(uint clip_first, uint clips, float v) {
-  vec2 iv = find_interval(clip_first, clips, v);
-  if (iv.x < 0.0) {
-    vec4 c0 = texelFetch(clip_f, int(clip_first));
-    return v / (c0.x * c0.y);
-  }
-  uint k = uint(iv.x);
-  vec4 lo = texelFetch(clip_f, int(clip_first + k));
-  if (k + 1u >= clips) return v / (lo.x * lo.y);
-  vec4 hi = texelFetch(clip_f, int(clip_first + k + 1u));
-  return v / ((1.0 - iv.y) * lo.x * lo.y + iv.y * hi.x * hi.y);
-}
-
-float step_phase(float phase, float rate) {
-  float p = phase + pc.dt * rate;
-  float f = p - floor(p);
-  return f < 1.0 ? f : 0.0;
-}
-
 // Below the duration, as gpu::clip_local_time keeps a looping time.
 float below(float t, float duration) { return t >= duration ? uintBitsToFloat(floatBitsToUint(duration) - 1u) : t; }
-
-// wrap(x_hi + x_lo) for a clip of `duration` (loop: modulo the duration; clamp: as it is, the
-// sampler clamps). x_hi + x_lo carries the scene time to about 2^-48 relative.
-float wrap_time(float x_hi, float x_lo, float duration, bool loop) {
-  if (!loop || !(duration > 0.0)) return x_hi + x_lo;
-  float q = floor(x_hi / duration);
-  float r = fma(-q, duration, x_hi) + x_lo;
-  if (r < 0.0) r += duration;
-  if (r >= duration) r -= duration;
-  return below(max(r, 0.0), duration);
-}
 
 void main() {
   uint a = gl_GlobalInvocationID.x;
   if (a >= pc.agent_count) return;
-  vec4 p0 = texelFetch(agent_f, int(a * 2u));
   vec4 p1 = texelFetch(agent_f, int(a * 2u + 1u));
   uvec4 q0 = texelFetch(agent_u, int(a * 2u));
   uvec4 q1 = texelFetch(agent_u, int(a * 2u + 1u));
-  uint ramp = q0.z & 0xffu, end_mode = q0.z >> 8;
   uvec4 cu = texelFetch(character_u, int(q0.x));
   uint clip_first = cu.x, clips = cu.y;
   bool has_idle = cu.z != 0u;
-  float start = p0.x;
-
-  if (pc.step_count > 0u) {
-    float phase = state[a * 4u].x;
-    for (uint n = 0u; n < pc.step_count; ++n) {
-      float midpoint = (float(pc.frame + n) + 0.5) * pc.dt;
-      Motion m = sample_motion(p0, p1, ramp, end_mode, midpoint - start);
-      phase = step_phase(phase, phase_rate(clip_first, clips, m.speed));
-    }
-    state[a * 4u].x = phase;
-    return;
-  }
-
-  float tau = (pc.t_hi - start) + pc.t_lo;
-  Motion m = sample_motion(p0, p1, ramp, end_mode, tau);
+  // distance, speed, travelled, direction (+1 along the path, -1 on a pingpong return).
+  vec4 m = motion_in[a * 3u];
+  vec4 m1 = motion_in[a * 3u + 1u], m2 = motion_in[a * 3u + 2u];
+  float phase = m1.x;
+  float later_time[7] = float[7](m1.y, m1.z, m1.w, m2.x, m2.y, m2.z, m2.w);
   uvec4 path = texelFetch(path_u, int(q0.y));
-  vec2 where = locate(path, p1.y, m.distance);
+  vec2 where = locate(path, p1.y, m.x);
   uint st = path.x + uint(where.x) * 5u;
   Segment g = load_segment(st);
   vec3 position = path_position(g, where.y);
-  vec2 direction = travel_direction(g, st, where.y, m.direction, m.travelled <= 0.0);
+  vec2 direction = travel_direction(g, st, where.y, m.w, m.z <= 0.0);
   vec4 cf = texelFetch(character_f, int(q0.x));
   vec2 heading = vec2(1.0, 0.0);
   if (direction != vec2(0.0)) {
@@ -306,14 +206,14 @@ void main() {
   for (uint k = 0u; k < q1.x; ++k) instances[q0.w + k].world = world;
 
   // scene::locomotion_blend.
-  vec2 iv = find_interval(clip_first, clips, m.speed);
+  vec2 iv = find_interval(clip_first, clips, m.y);
   uint first = 0u, second = 0u;
   float w_first = 1.0, w_second = 0.0;
   bool second_idle = false;
   if (iv.x < 0.0) {
     if (has_idle) {
       second_idle = true;
-      w_first = clamp(m.speed / texelFetch(clip_f, int(clip_first)).x, 0.0, 1.0);
+      w_first = clamp(m.y / texelFetch(clip_f, int(clip_first)).x, 0.0, 1.0);
       w_second = 1.0 - w_first;
     }
   } else {
@@ -322,8 +222,6 @@ void main() {
     w_first = 1.0 - iv.y;
     w_second = iv.y;
   }
-  vec4 s0 = state[a * 4u];
-  float phase = s0.x;
   // The stack's times and weights (own layers keep their planned weights), then every instance's
   // copy of the records.
   float slot_time[8];
@@ -335,20 +233,20 @@ void main() {
     slot_weight[slots] = (c == first ? w_first : 0.0) + (c == second && !second_idle ? w_second : 0.0);
     ++slots;
   }
+  uint later = 0u;
   if (has_idle && slots < 8u) {
     // Idle loops in scene time.
-    slot_time[slots] = wrap_time(pc.t_hi, pc.t_lo, cf.w, true);
+    slot_time[slots] = later_time[min(later, 6u)];
     slot_weight[slots] = second_idle ? w_second : 0.0;
     ++slots;
+    ++later;
   }
   uint weighted = slots;
   for (uint k = 0u; k < q1.w && slots < 8u; ++k) {
-    vec4 own = texelFetch(own_f, int(q1.z + k));
-    float x_hi = pc.t_hi * own.x;
-    float x_lo = fma(pc.t_hi, own.x, -x_hi) + pc.t_lo * own.x;
-    slot_time[slots] = wrap_time(x_hi, x_lo, own.y, own.z != 0.0);
+    slot_time[slots] = later_time[min(later, 6u)];
     slot_weight[slots] = 0.0;
     ++slots;
+    ++later;
   }
   for (uint k = 0u; k < q1.x; ++k) {
     for (uint j = 0u; j < slots; ++j) {
@@ -358,10 +256,8 @@ void main() {
     }
   }
 
-  Motion mid = sample_motion(p0, p1, ramp, end_mode, tau + 0.5 * pc.dt);
-  float next_phase = step_phase(phase, phase_rate(clip_first, clips, mid.speed));
-  state[a * 4u] = vec4(next_phase, phase, m.distance, m.speed);
-  state[a * 4u + 1u] = vec4(position, m.travelled);
+  state[a * 4u] = vec4(0.0, phase, m.x, m.y);
+  state[a * 4u + 1u] = vec4(position, m.z);
   state[a * 4u + 2u] = vec4(heading, where.x, where.y);
   state[a * 4u + 3u] = vec4(w_first, w_second, float(first), float(second_idle ? clips : second));
 }

@@ -2,7 +2,7 @@
 // README "Baked files"), from the scene library's CPU reference (double precision, rounded to the
 // file's float32 once).
 //
-// Per agent: its phase at A replayed from frame 0 (agent_phase_at), then per frame the closed-form
+// Per agent: its phase at A (agent_phase_at: O(log A) + ramp frames), then per frame the closed-form
 // agent frame and the SPEC 9 local pose (evaluate_agent_pose without skinning); the agent node
 // carries T(position) Ry(heading) S(scale). --shard I/N bakes SPEC 11's agent range only, and the
 // shards merge (vkskin merge) into the unsharded bytes: every shard carries the same scene
@@ -112,6 +112,7 @@ int run_bake(const BakeArgs& args) {
     for (const io::Asset& model : scene.models) print_warnings(model);
     const uint64_t begin = args.frames ? args.frames->first : 0;
     const uint64_t end = args.frames ? args.frames->second : default_bake_end(scene);
+    scene::check_frame(scene, end - 1, "--frames: last frame");
     const uint32_t total = uint32_t(scene.agents.size());
     if (args.shard_count > total && total > 0) {
       // Allowed (SPEC's ranges give empty shards), but worth saying.
@@ -142,7 +143,9 @@ int run_bake(const BakeArgs& args) {
       baked.name = "agent " + std::to_string(a);
       baked.motion.reserve(end - begin);
       baked.joints.reserve((end - begin) * joints);
-      double phase = scene::agent_phase_at(scene, a, begin);
+      const scene::PhaseSchedule schedule = scene::phase_schedule(scene, a);
+      double phase = scene::agent_phase_at(scene, a, begin, schedule);
+      double cruise_phase = begin > schedule.cruise ? scene::agent_phase_at(scene, a, schedule.cruise, schedule) : phase;
       for (uint64_t f = begin; f < end; ++f) {
         const scene::AgentFrame frame = scene::agent_frame(scene, a, f, phase);
         const scene::AgentPose pose = scene::evaluate_agent_pose(scene, frame, false);
@@ -150,7 +153,7 @@ int run_bake(const BakeArgs& args) {
         for (size_t j = 0; j < joints; ++j) {
           baked.joints.push_back(to_transform(pose.local.translation[j], pose.local.rotation[j], pose.local.scale[j]));
         }
-        phase = scene::step_agent_phase(scene, a, f, phase);
+        phase = scene::next_phase(scene, a, schedule, f, phase, cruise_phase);
       }
       agents.push_back(std::move(baked));
     }

@@ -199,6 +199,7 @@ int run_eval_scene(const EvalArgs& args) {
     std::optional<OutputFile> out;
     if (args.out) out.emplace(*args.out, std::vector<std::string>{args.file});
     const scene::Scene s = scene::load_scene(args.file);
+    scene::check_frame(s, *args.frame, "--frame");
     const AgentRange range = parse_agents(args.agents, s.agents.size(), file);
     std::vector<SceneAgentResult> results;
     if (args.backend == Backend::Gpu) {
@@ -228,6 +229,7 @@ int run_scene(const SceneArgs& args) {
     if (args.out) out.emplace(*args.out, std::vector<std::string>{args.file});
     const scene::Scene s = scene::load_scene(args.file);
     const uint32_t frames = args.frames ? *args.frames : uint32_t(std::max(1.0, std::round(10.0 * s.fps)));
+    if (frames > 0) scene::check_frame(s, frames - 1, "--frames: last frame");
     if (args.out) uniform_vertices(s, file);
     std::vector<double> frame_ms, agents_ms, pose_ms, skinmat_ms, skin_ms, cull_ms, visible_agents, skinned;
     std::string device_name = "cpu reference (double precision, 1 thread)";

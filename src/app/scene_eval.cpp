@@ -230,6 +230,8 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin, 
     }
   }
   stage_ = std::make_unique<gpu::AgentStage>(ctx, as, evaluator.resident_tables());
+  cursor_ = scene::start_scene(s);
+  motion_.resize(s.agents.size());
 }
 
 GpuScene::~GpuScene() = default;
@@ -239,10 +241,43 @@ void GpuScene::set_cull(const cpu::Frustum* cull) {
   if (!status) throw Error(scene_.file_name + ": culling", gpu::describe(status));
 }
 
+namespace {
+
+// gpu::clip_local_time from a double scene time, as the CPU reference wraps it.
+float local_time(double t, double speed, WrapMode wrap, double duration) {
+  const float f = float(cpu::wrap_time(t * speed, duration, wrap));
+  if (wrap == WrapMode::Loop && duration > 0.0 && f >= float(duration)) return std::nextafter(float(duration), 0.0f);
+  return f;
+}
+
+}  // namespace
+
 void GpuScene::run_frame(uint64_t frame) {
-  if (stage_->frame() != frame) stage_->set_frame(frame);
+  scene::check_frame(scene_, frame);
+  if (cursor_.frame != frame) cursor_ = scene::cursor_at(scene_, frame);
+  const double t = scene::frame_time(scene_, frame);
+  for (size_t a = 0; a < scene_.agents.size(); ++a) {
+    const scene::Agent& agent = scene_.agents[a];
+    const scene::Character& ch = scene_.characters[agent.character];
+    const io::Asset& asset = scene_.models[ch.model];
+    const scene::MotionSample m = scene::sample_motion(agent.motion, t);
+    gpu::AgentFrameMotion& g = motion_[a];
+    g.distance = float(m.distance);
+    g.speed = float(m.speed);
+    g.travelled = float(m.travelled);
+    g.direction = float(m.direction);
+    g.phase = float(cursor_.phase[a]);
+    if (g.phase >= 1.0f) g.phase = 0.0f;  // a phase just below 1 may round up to 1 in float
+    size_t k = 0;
+    if (ch.locomotion.idle) g.later_times[k++] = local_time(t, 1.0, WrapMode::Loop, ch.locomotion.idle->duration);
+    for (const Layer& l : agent.layers) {
+      if (k < g.later_times.size()) g.later_times[k++] = local_time(t, l.speed, l.wrap, asset.clips[l.clip].duration);
+    }
+  }
+  stage_->set_frame(frame, motion_);
   const gpu::Status status = evaluator_.evaluate_resident(stage_.get());
   if (!status) throw Error(scene_.file_name + ": gpu frame " + std::to_string(frame), gpu::describe(status));
+  scene::step_scene(scene_, cursor_);
 }
 
 AssetPose GpuScene::read_pose(size_t agent) const {
@@ -301,7 +336,7 @@ SceneAgentResult gpu_scene_agent(const scene::Scene& s, const GpuScene& gpu, con
   return r;
 }
 
-double phase_tolerance(uint64_t frames) { return 1e-6 + 5e-8 * double(frames); }
+double phase_tolerance(uint64_t) { return 1e-6; }
 
 void compare_agent_state(const scene::Scene& s, size_t agent, const gpu::AgentState& g, const scene::AgentFrame& c,
                          AgentStateErrors& e) {
@@ -362,12 +397,9 @@ ConformanceReport check_scene_agents(const scene::Scene& s, const GpuScene& gpu,
     const size_t a = count == 1 ? 0 : k * (agents - 1) / (count - 1);
     const scene::Character& ch = s.characters[s.agents[a].character];
     const io::Asset& asset = s.models[ch.model];
-    if (state_errors != nullptr) {
-      const scene::AgentFrame reference = scene::agent_frame(s, a, frame, scene::agent_phase_at(s, a, frame));
-      compare_agent_state(s, a, states[a], reference, *state_errors);
-    }
-    // The pose at the GPU's own phase: float phase accumulation is held by the state check.
-    const scene::AgentFrame af = scene::agent_frame(s, a, frame, double(states[a].phase));
+    // The reference frame at the reference phase: the GPU's is the host's, rounded to float.
+    const scene::AgentFrame af = scene::agent_frame(s, a, frame, scene::agent_phase_at(s, a, frame));
+    if (state_errors != nullptr) compare_agent_state(s, a, states[a], af, *state_errors);
     scene::AgentPose pose = scene::evaluate_agent_pose(s, af);
     AssetPose cpu_pose{std::move(pose.node_world), by_mesh(asset, pose.primitives)};
     compare_pose(asset, gpu.read_pose(a), cpu_pose, "agent " + std::to_string(a), report, ch.scale);

@@ -48,10 +48,12 @@ class GpuScene {
   GpuScene(gpu::Evaluator& evaluator, const scene::Scene& scene, bool skin = true, const cpu::Frustum* cull = nullptr);
   ~GpuScene();
 
-  // Runs frame `frame` (stepping the phases there first when the stage is elsewhere); throws
-  // vkskin::Error "<scene>: gpu frame N: <status>" when the frame fails.
+  // Runs frame `frame`: the agents' motion and phases from the double reference (the next frame
+  // one step from the last, any other in O(log frame) + ramp frames per agent), the rest on the
+  // GPU. Throws vkskin::Error "<scene>: gpu frame N: <status>" when the frame fails, and for a
+  // frame past SPEC 10's limit.
   void run_frame(uint64_t frame);
-  uint64_t next_frame() const { return stage_->frame(); }
+  uint64_t next_frame() const { return cursor_.frame; }
   // Culling from the next frame on (nullptr: off); throws vkskin::Error when the evaluator refuses.
   void set_cull(const cpu::Frustum* cull);
 
@@ -68,6 +70,8 @@ class GpuScene {
   const scene::Scene& scene_;
   std::vector<uint32_t> first_instance_;
   std::unique_ptr<gpu::AgentStage> stage_;
+  scene::SceneCursor cursor_;                  // the phases of the frame run next (host, double)
+  std::vector<gpu::AgentFrameMotion> motion_;  // what the stage gets per frame
   uint64_t vertices_ = 0, joints_ = 0;
 };
 
@@ -96,7 +100,7 @@ std::vector<double> gpu_agent_weights(const scene::Scene& scene, size_t agent, c
 // check): distance, speed and world translation in metres, phase in cycles (circular), weights.
 // Tolerances (README, "Agent stage"): distance 1e-5 (1 + L) m, speed 1e-5 (1 + cruise) m/s,
 // world translation 1e-5 (1 + |translation|) m (SPEC 6's joint rule), world 3x3 / scale 1e-5,
-// weights 1e-5, phase phase_tolerance(frames) cycles. worst_ratio is the largest error / tolerance.
+// weights 1e-5, phase phase_tolerance(frames) cycles (the host's double phase rounded to float). worst_ratio is the largest error / tolerance.
 struct AgentStateErrors {
   double distance = 0.0, speed = 0.0, translation = 0.0, rotation = 0.0, phase = 0.0, weight = 0.0;
   double worst_ratio = 0.0;
@@ -106,14 +110,14 @@ struct AgentStateErrors {
   bool finite = true;
   bool pass() const { return finite && worst_ratio <= 1.0; }
 };
-// The phase tolerance (cycles) after `frames` frames of float accumulation.
+// The phase tolerance (cycles): 1e-6 at every frame (the phase no longer accumulates in float).
 double phase_tolerance(uint64_t frames);
 void compare_agent_state(const scene::Scene& scene, size_t agent, const gpu::AgentState& gpu,
                          const scene::AgentFrame& cpu, AgentStateErrors& errors);
 
 // Poses of `count` agents spread over the scene (first and last included) of the GPU's frame
-// `frame`, against the CPU reference at the GPU's phase (the state check holds the phase itself);
-// positions are held to SPEC 6 times the character's scale.
+// `frame`, against the CPU reference (its own phase); positions are held to SPEC 6 times the
+// character's scale.
 ConformanceReport check_scene_agents(const scene::Scene& scene, const GpuScene& gpu, uint64_t frame, uint32_t count,
                                      AgentStateErrors* state_errors = nullptr);
 

@@ -4,8 +4,8 @@
 // stack from the scene library (agent_layer_stack: two locomotion slots, then the agent's layers)
 // as gpu::Layer records; masks (per character) and reference poses (per distinct clip and time)
 // are uploaded once. The renderer draws every instance straight from the evaluator's output, one
-// colour per agent (render::agent_color). The phases advance frame by frame (step_scene), so
-// --frames A:B costs O(agents x B) on the host besides the pictures.
+// colour per agent (render::agent_color). The phases start at A (cursor_at: O(log A) + ramp frames
+// per agent) and advance frame by frame (step_scene): --frames A:B costs O(agents x (B - A)).
 #include "app/commands.hpp"
 #include "app/common.hpp"
 #include "app/evaluate.hpp"
@@ -115,6 +115,7 @@ int run_scene_snapshot(const SnapshotArgs& args) {
     for (uint64_t f = begin; f < end; ++f) check_output_path(picture_path(args, several, f), {args.file});
 
     const scene::Scene scene = scene::load_scene(args.file);
+    scene::check_frame(scene, end - 1);
     for (const io::Asset& model : scene.models) print_warnings(model);
     for (const io::Asset& model : scene.models) {
       if (model.meshes.empty()) throw Error(model.file_name, "has no skinned mesh to draw");
@@ -139,8 +140,7 @@ int run_scene_snapshot(const SnapshotArgs& args) {
       request.camera = render::Camera{glm::vec3(scene.camera->eye), glm::vec3(scene.camera->target), float(scene.camera->fov_y_deg)};
     }
 
-    scene::SceneCursor cursor = scene::start_scene(scene);
-    while (cursor.frame < begin) scene::step_scene(scene, cursor);
+    scene::SceneCursor cursor = scene::cursor_at(scene, begin);
     std::vector<gpu::Instance> instances;
     std::vector<gpu::Layer> layers;
     std::vector<uint32_t> instance_agent, instance_mesh;

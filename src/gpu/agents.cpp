@@ -16,20 +16,24 @@ namespace vkskin::gpu {
 namespace {
 
 constexpr uint32_t kWorkgroupSize = 64;
-constexpr uint32_t kBindingCount = 12;
+constexpr uint32_t kBindingCount = 13;
 constexpr uint32_t kStateTexels = 4;       // vec4 per agent in the state buffer
 constexpr uint32_t kMaxClips = 256;        // locomotion clips per character (scene files allow 256)
 constexpr uint32_t kMaxAgentInstances = 256;
 constexpr uint32_t kMaxPieces = 1u << 24;  // pieces and segments are exact as float
 // Loop iterations of agents.comp outside the per-clip loops (search, Newton with its rule, layers).
 constexpr uint32_t kSearchSteps = 32, kNewtonCost = 4 * (1 + 4), kFrameOverhead = 16;
-constexpr uint64_t kFenceTimeoutNs = 60'000'000'000ull;
 
 // Mirrors Push of shaders/agents.comp.
 struct AgentPush {
-  uint32_t agent_count, frame, step_count;
-  float t_hi, t_lo, dt;
+  uint32_t agent_count, frame;
+  float t_hi, t_lo;
 };
+
+constexpr uint32_t kMotionTexels = 3;  // vec4 per agent in the motion buffer
+
+// Bindings 0-2 (instances, layers, state) and 12 (motion) are storage buffers, the rest texel buffers.
+bool is_storage(uint32_t binding) { return binding <= 2 || binding == 12; }
 
 bool finite_non_negative(float x) { return std::isfinite(x) && x >= 0.0f; }
 
@@ -118,14 +122,8 @@ uint32_t agent_frame_cost(const AgentScene& scene) {
   return cost;
 }
 
-uint32_t agent_step_cost(const AgentScene& scene) {
-  uint32_t clips = 0;
-  for (const AgentCharacter& c : scene.characters) clips = std::max<uint32_t>(clips, uint32_t(c.clip_speed.size()));
-  return 4 + std::min(clips, kMaxClips);
-}
-
 uint64_t agent_stage_bytes(const AgentScene& scene) {
-  uint64_t bytes = scene.agents.size() * (16ull * kStateTexels + 64);
+  uint64_t bytes = scene.agents.size() * (16ull * (kStateTexels + kMotionTexels) + 64);
   for (const AgentPath& p : scene.paths) bytes += 16 * (5 * p.segments.size() + p.piece_end_length.size() + 1);
   bytes += 32 * scene.characters.size();
   for (const AgentCharacter& c : scene.characters) bytes += 16 * c.clip_speed.size();
@@ -137,13 +135,12 @@ struct AgentStage::Impl {
   vk::Context& ctx;
   AgentScene scene;
   ResidentTables tables;
-  vk::Buffer state, agent_f, agent_u, path_u, path_f, character_f, character_u, clip_f, own_f, record_u;
+  vk::Buffer state, motion, agent_f, agent_u, path_u, path_f, character_f, character_u, clip_f, own_f, record_u;
   vk::UniqueBufferView views[9];
   vk::ComputeLayout layout;
   vk::UniqueDescriptorPool pool;
   VkDescriptorSet set = VK_NULL_HANDLE;
   vk::UniquePipeline pipeline;
-  vk::CommandSlot commands;
 
   Impl(vk::Context& c, const AgentScene& s, const ResidentTables& t) : ctx(c), scene(s), tables(t) {}
 
@@ -205,22 +202,28 @@ struct AgentStage::Impl {
     views[8] = vk::make_texel_view(ctx, record_u, VK_FORMAT_R32_UINT, record_u.size() / 4 * 4);
     state = vk::Buffer(ctx, scene.agents.size() * 16ull * kStateTexels, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
                        vk::MemoryUse::HostMapped);
+    motion = vk::Buffer(ctx, scene.agents.size() * 16ull * kMotionTexels, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
+                        vk::MemoryUse::HostMapped);
   }
 
   void reset_state() {
-    auto* s = static_cast<glm::vec4*>(state.mapped());
-    std::memset(s, 0, state.size());
-    for (size_t a = 0; a < scene.agents.size(); ++a) s[a * kStateTexels] = glm::vec4(scene.agents[a].phase, 0, 0, 0);
+    std::memset(state.mapped(), 0, state.size());
+    auto* m = static_cast<glm::vec4*>(motion.mapped());
+    std::memset(m, 0, motion.size());
+    for (size_t a = 0; a < scene.agents.size(); ++a) {
+      m[a * kMotionTexels] = glm::vec4(0, 0, 0, 1);
+      m[a * kMotionTexels + 1] = glm::vec4(scene.agents[a].phase, 0, 0, 0);
+    }
   }
 
   void create_pipeline() {
     VkDescriptorSetLayoutBinding bindings[kBindingCount];
     for (uint32_t b = 0; b < kBindingCount; ++b) {
-      bindings[b] = {b, b <= 2 ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER : VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 1,
+      bindings[b] = {b, is_storage(b) ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER : VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 1,
                      VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
     }
     layout = vk::make_compute_layout(ctx.device(), bindings, sizeof(AgentPush));
-    const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 3}, {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 9}};
+    const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 4}, {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 9}};
     VkDescriptorPoolCreateInfo dpci{};
     dpci.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
     dpci.maxSets = 1;
@@ -237,9 +240,10 @@ struct AgentStage::Impl {
     dsai.pSetLayouts = &set_layout;
     vk_check(vkAllocateDescriptorSets(ctx.device(), &dsai, &set), "vkAllocateDescriptorSets");
 
-    const VkDescriptorBufferInfo storage[3] = {{tables.instances, 0, tables.instance_bytes},
+    const VkDescriptorBufferInfo storage[4] = {{tables.instances, 0, tables.instance_bytes},
                                                {tables.layers, 0, std::max<VkDeviceSize>(tables.layer_bytes, 32)},
-                                               {state.get(), 0, VK_WHOLE_SIZE}};
+                                               {state.get(), 0, VK_WHOLE_SIZE},
+                                               {motion.get(), 0, VK_WHOLE_SIZE}};
     VkBufferView texel_views[9];
     for (int k = 0; k < 9; ++k) texel_views[k] = views[k].get();
     VkWriteDescriptorSet writes[kBindingCount];
@@ -250,8 +254,8 @@ struct AgentStage::Impl {
       writes[b].dstBinding = b;
       writes[b].descriptorCount = 1;
       writes[b].descriptorType = bindings[b].descriptorType;
-      if (b <= 2) {
-        writes[b].pBufferInfo = &storage[b];
+      if (is_storage(b)) {
+        writes[b].pBufferInfo = &storage[b <= 2 ? b : 3];
       } else {
         writes[b].pTexelBufferView = &texel_views[b - 3];
       }
@@ -259,7 +263,6 @@ struct AgentStage::Impl {
     vkUpdateDescriptorSets(ctx.device(), kBindingCount, writes, 0, nullptr);
     const uint32_t constants[1] = {kWorkgroupSize};
     pipeline = vk::make_compute_pipeline(ctx.device(), layout.pipeline_layout.get(), shaders::agents, constants);
-    commands = vk::make_command_slot(ctx, VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT);
   }
 
   void dispatch(VkCommandBuffer cmd, const AgentPush& push) const {
@@ -274,51 +277,9 @@ struct AgentStage::Impl {
     AgentPush p{};
     p.agent_count = uint32_t(scene.agents.size());
     p.frame = uint32_t(frame);
-    p.step_count = 0;
     p.t_hi = float(t);
     p.t_lo = float(t - double(p.t_hi));
-    p.dt = float(1.0 / double(scene.fps));
     return p;
-  }
-
-  // Steps every phase from frame `from` by `count` frames: one submit, loop-budget blocks.
-  void advance(uint64_t from, uint64_t count) {
-    if (count == 0) return;
-    const uint32_t block = std::max<uint32_t>(1, kLoopBudget / agent_step_cost(scene));
-    vk_check(vkResetCommandBuffer(commands.cmd, 0), "vkResetCommandBuffer");
-    VkCommandBufferBeginInfo bi{};
-    bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
-    bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-    vk_check(vkBeginCommandBuffer(commands.cmd, &bi), "vkBeginCommandBuffer");
-    for (uint64_t done = 0; done < count; done += block) {
-      AgentPush p = frame_push(from + done);
-      p.step_count = uint32_t(std::min<uint64_t>(block, count - done));
-      if (done > 0) {
-        VkMemoryBarrier mb{};
-        mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
-        mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-        mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
-        vkCmdPipelineBarrier(commands.cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1,
-                             &mb, 0, nullptr, 0, nullptr);
-      }
-      dispatch(commands.cmd, p);
-    }
-    VkMemoryBarrier mb{};
-    mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
-    mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-    mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT | VK_ACCESS_SHADER_READ_BIT;
-    vkCmdPipelineBarrier(commands.cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-                         VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0, nullptr, 0,
-                         nullptr);
-    vk_check(vkEndCommandBuffer(commands.cmd), "vkEndCommandBuffer");
-    VkSubmitInfo si{};
-    si.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
-    si.commandBufferCount = 1;
-    si.pCommandBuffers = &commands.cmd;
-    VkFence f = commands.fence.get();
-    vk_check(vkQueueSubmit(ctx.queue(), 1, &si, f), "vkQueueSubmit");
-    vk_check(vkWaitForFences(ctx.device(), 1, &f, VK_TRUE, kFenceTimeoutNs), "vkWaitForFences");
-    vk_check(vkResetFences(ctx.device(), 1, &f), "vkResetFences");
   }
 };
 
@@ -332,13 +293,19 @@ AgentStage::AgentStage(vk::Context& ctx, const AgentScene& scene, const Resident
 
 AgentStage::~AgentStage() = default;
 
-void AgentStage::set_frame(uint64_t frame) {
+void AgentStage::set_frame(uint64_t frame, std::span<const AgentFrameMotion> motion) {
   if (frame >= uint64_t(UINT32_MAX)) throw Error("agent stage: frame " + std::to_string(frame), "beyond 2^32 - 1");
-  if (frame < frame_) {
-    impl_->reset_state();
-    frame_ = 0;
+  if (motion.size() != impl_->scene.agents.size()) {
+    throw Error("agent stage: frame " + std::to_string(frame), "needs the motion of every agent");
   }
-  impl_->advance(frame_, frame - frame_);
+  auto* m = static_cast<glm::vec4*>(impl_->motion.mapped());
+  for (size_t a = 0; a < motion.size(); ++a) {
+    const AgentFrameMotion& in = motion[a];
+    m[a * kMotionTexels] = glm::vec4(in.distance, in.speed, in.travelled, in.direction);
+    const std::array<float, 7>& t = in.later_times;
+    m[a * kMotionTexels + 1] = glm::vec4(in.phase, t[0], t[1], t[2]);
+    m[a * kMotionTexels + 2] = glm::vec4(t[3], t[4], t[5], t[6]);
+  }
   frame_ = frame;
 }
 
@@ -350,7 +317,6 @@ std::vector<AgentState> AgentStage::read_state() const {
   for (size_t a = 0; a < out.size(); ++a) {
     const glm::vec4* v = s + a * kStateTexels;
     AgentState& o = out[a];
-    o.next_phase = v[0].x;
     o.phase = v[0].y;
     o.distance = v[0].z;
     o.speed = v[0].w;

@@ -1,9 +1,11 @@
 // The GPU agent stage (SPEC 10 on the device; README, "Agent stage"): agents moving along paths,
-// their state (phase, distance, speed, heading, blend weights) resident in device memory and
-// advanced by shaders/agents.comp, recorded before the pose stage in the evaluator's own submit
-// (Evaluator::prepare_resident / evaluate_resident). Per frame the host pushes one frame time; the
-// stage writes every agent's instance world matrices and the time and weight of its layer records
-// straight into the tables the pose stage reads.
+// their state (distance, speed, heading, blend weights) resident in device memory and computed by
+// shaders/agents.comp, recorded before the pose stage in the evaluator's own submit
+// (Evaluator::prepare_resident / evaluate_resident). Per frame the host gives the frame time and
+// each agent's motion and phase (AgentFrameMotion, from the double-precision reference: the phase
+// is a recurrence over all earlier frames, and float32 loses it within minutes of scene time);
+// the stage places the agents on their paths and writes their instance world matrices and the
+// time and weight of their layer records straight into the tables the pose stage reads.
 //
 // gpu knows nothing of scenes: the inputs below are plain float data (the app converts a
 // scene::Scene, whose double-precision CPU reference the conformance tests hold this stage to).
@@ -82,10 +84,21 @@ struct AgentScene {
   float fps = 30.0f;
 };
 
+// One agent's motion at one frame, from the host (scene::sample_motion and the phase recurrence).
+struct AgentFrameMotion {
+  float distance = 0.0f;   // on the path, [0, length]
+  float speed = 0.0f;      // >= 0
+  float travelled = 0.0f;  // since the start; <= 0 before it (the heading looks ahead then)
+  float direction = 1.0f;  // +1 along the path, -1 on a pingpong return
+  float phase = 0.0f;      // [0, 1)
+  // Clip-local times (gpu::clip_local_time of the scene time) of the stack's layers after the
+  // locomotion clips: the idle (if any), then the own layers.
+  std::array<float, 7> later_times{};
+};
+
 // One agent's state as the stage last computed it (read back for eval and the conformance checks).
 struct AgentState {
-  float phase = 0.0f;       // the phase of the frame computed last
-  float next_phase = 0.0f;  // the phase of the next frame
+  float phase = 0.0f;  // the phase of the frame computed last
   float distance = 0.0f, speed = 0.0f, travelled = 0.0f;
   glm::vec3 position{0.0f};
   glm::vec2 heading{1.0f, 0.0f};  // (cos, sin) of the rotation about +Y
@@ -95,10 +108,9 @@ struct AgentState {
   float weight_first = 1.0f, weight_second = 0.0f;
 };
 
-// Loop iterations the stage's kernel runs per agent and frame at most (a frame, or per stepped frame
-// of advance()): checked against kLoopBudget when the stage is built.
+// Loop iterations the stage's kernel runs per agent and frame at most: checked against kLoopBudget
+// when the stage is built.
 uint32_t agent_frame_cost(const AgentScene& scene);
-uint32_t agent_step_cost(const AgentScene& scene);
 
 // Bytes of device memory the stage holds per agent (parameters and state) and for the whole scene.
 uint64_t agent_stage_bytes(const AgentScene& scene);
@@ -113,16 +125,15 @@ class AgentStage final : public FrameStage {
   AgentStage(const AgentStage&) = delete;
   AgentStage& operator=(const AgentStage&) = delete;
 
-  // The frame the next evaluate_resident(&stage) computes (0 after construction); each run of the
-  // stage computes that frame and steps every phase to the next. set_frame(n) for n ahead steps the
-  // phases on the device (advance mode, in loop-budget blocks; one submit), for n behind restarts
-  // from frame 0. Throws VulkanError.
+  // The frame the next evaluate_resident(&stage) computes, with every agent's motion at it
+  // (motion.size() == agents; written to host-visible memory the kernel reads, so call it only
+  // between frames). Throws vkskin::Error for a wrong count or a frame past 2^32 - 1.
+  void set_frame(uint64_t frame, std::span<const AgentFrameMotion> motion);
   uint64_t frame() const { return frame_; }
-  void set_frame(uint64_t frame);
 
-  // FrameStage: records the agent kernel for frame() and counts the frame as done.
+  // FrameStage: records the agent kernel for frame().
   void record(VkCommandBuffer cmd) const override;
-  void frame_done() override { ++frame_; }
+  void frame_done() override {}
 
   // Readback (slow; tests and the CLI).
   std::vector<AgentState> read_state() const;

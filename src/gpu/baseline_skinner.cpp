@@ -233,9 +233,9 @@ double BaselineSkinner::run() {
   si.pCommandBuffers = &commands_.cmd;
   const auto start = std::chrono::steady_clock::now();
   VkResult r = vkQueueSubmit(ctx_.queue(), 1, &si, fence);
-  if (r == VK_SUCCESS) r = vkWaitForFences(ctx_.device(), 1, &fence, VK_TRUE, kFenceTimeoutNs);
+  if (r == VK_ERROR_DEVICE_LOST) ctx_.mark_device_lost();
+  if (r == VK_SUCCESS) r = vk::wait_for_fence(ctx_, fence, kFenceTimeoutNs);
   const double wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  if (r == VK_ERROR_DEVICE_LOST || r == VK_TIMEOUT) ctx_.mark_device_lost();
   if (r == VK_TIMEOUT) throw VulkanError("baseline skinner: fence wait", r, "timed out");
   vk_check(r, "baseline skinner: vkQueueSubmit / vkWaitForFences");
   if (!queries_) return wall_ms;

@@ -324,9 +324,9 @@ double Culler::run(const cpu::Frustum& frustum, uint32_t group_divisor) {
   si.pCommandBuffers = &cmd;
   const auto start = std::chrono::steady_clock::now();
   VkResult r = vkQueueSubmit(ctx_.queue(), 1, &si, fence);
-  if (r == VK_SUCCESS) r = vkWaitForFences(ctx_.device(), 1, &fence, VK_TRUE, kFenceTimeoutNs);
+  if (r == VK_ERROR_DEVICE_LOST) ctx_.mark_device_lost();
+  if (r == VK_SUCCESS) r = vk::wait_for_fence(ctx_, fence, kFenceTimeoutNs);
   const double wall_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  if (r == VK_ERROR_DEVICE_LOST || r == VK_TIMEOUT) ctx_.mark_device_lost();
   vk_check(r, "culler: vkQueueSubmit / vkWaitForFences");
   if (!queries_) return wall_ms;
   uint64_t ts[2] = {};

@@ -24,15 +24,9 @@ Status Recorder::submit_and_wait() {
     if (r == VK_ERROR_DEVICE_LOST) ctx.mark_device_lost();
     return from_vk(r);
   }
-  r = vkWaitForFences(ctx.device(), 1, &f, VK_TRUE, opt.fence_timeout_ns);
-  if (r == VK_TIMEOUT) {
-    ctx.mark_device_lost();
-    return fail(StatusCode::Timeout, UINT32_MAX, r);
-  }
-  if (r != VK_SUCCESS) {
-    if (r == VK_ERROR_DEVICE_LOST) ctx.mark_device_lost();
-    return from_vk(r);
-  }
+  r = vk::wait_for_fence(ctx, f, opt.fence_timeout_ns);
+  if (r == VK_TIMEOUT) return fail(StatusCode::Timeout, UINT32_MAX, r);
+  if (r != VK_SUCCESS) return from_vk(r);
   r = vkResetFences(ctx.device(), 1, &f);
   return r == VK_SUCCESS ? Status{} : from_vk(r);
 }

@@ -175,8 +175,8 @@ struct Renderer::Impl {
     const VkFence fence = slot.fence.get();
     vk_check(vkResetFences(ctx.device(), 1, &fence), "vkResetFences");
     vk_check(vkQueueSubmit(ctx.queue(), 1, &si, fence), "vkQueueSubmit");
-    const VkResult r = vkWaitForFences(ctx.device(), 1, &fence, VK_TRUE, 60'000'000'000ull);
-    if (r == VK_TIMEOUT) throw VulkanError("snapshot", r, "the picture took more than 60 s");
+    const VkResult r = vk::wait_for_fence(ctx, fence);
+    if (r == VK_TIMEOUT) throw VulkanError("snapshot", r, "the picture took longer than the fence timeout");
     vk_check(r, "vkWaitForFences");
   }
 

@@ -22,7 +22,7 @@ std::string entry(size_t i, const char* field) { return "locomotion[" + std::to_
 
 }  // namespace
 
-Character make_character(const Scene& scene, const CharacterSpec& spec) {
+Character make_character(const Scene& scene, const CharacterSpec& spec, AutoSpeedCache* cache) {
   if (spec.model >= scene.models.size()) throw Error("model", "index out of range");
   const io::Asset& asset = scene.models[spec.model];
   Character ch;
@@ -53,17 +53,31 @@ Character make_character(const Scene& scene, const CharacterSpec& spec) {
     c.duration = clip.duration;
     if (!(c.duration > 0.0)) throw Error(entry(i, "clip"), "clip '" + printable(clip.name) + "' has zero duration");
     if (l.speed) {
-      if (!std::isfinite(*l.speed) || !(*l.speed > 0.0)) {
-        throw Error(entry(i, "speed"), "must be > 0, got " + format(*l.speed));
+      if (!std::isfinite(*l.speed) || !(*l.speed > 0.0) || *l.speed > kMaxClipSpeed) {
+        throw Error(entry(i, "speed"), "must be in (0, 1000] m/s (SPEC 10's limit), got " + format(*l.speed));
       }
       c.speed = *l.speed;
     } else {
       if (ch.feet.empty()) throw Error("feet", "needed by an \"auto\" locomotion speed (missing)");
       c.auto_speed = true;
       try {
-        c.speed = auto_root_speed(asset.skeleton, clip, ch.feet, ch.forward, ch.height, ch.scale);
+        // Measured at scale 1 and scaled: the same bits as measuring at the scale (a / b * scale).
+        const AutoSpeedKey key{spec.model, l.clip, ch.feet, ch.forward};
+        const auto it = cache != nullptr ? cache->find(key) : AutoSpeedCache::iterator{};
+        double unscaled = 0.0;
+        if (cache != nullptr && it != cache->end()) {
+          unscaled = it->second;
+        } else {
+          unscaled = auto_root_speed(asset.skeleton, clip, ch.feet, ch.forward, ch.height, 1.0);
+          if (cache != nullptr) cache->emplace(key, unscaled);
+        }
+        c.speed = unscaled * ch.scale;
       } catch (const Error& e) {
         throw Error(entry(i, "speed"), e.what());
+      }
+      if (!std::isfinite(c.speed) || !(c.speed > 0.0) || c.speed > kMaxClipSpeed) {
+        throw Error(entry(i, "speed"), "\"auto\" measures " + format(c.speed) +
+                                           " m/s, outside SPEC 10's limit (0, 1000] m/s (check the scale)");
       }
     }
     ch.locomotion.clips.push_back(c);

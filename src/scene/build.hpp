@@ -10,8 +10,10 @@
 #include "scene/crowd.hpp"
 #include "scene/scene.hpp"
 
+#include <map>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace vkskin::scene {
@@ -31,11 +33,25 @@ struct CharacterSpec {
   std::vector<uint32_t> feet;  // skeleton joints
 };
 
+// `auto` speeds at scale 1 by (model, clip, feet, forward): characters sharing a model and clip
+// measure it once (a scene of 1,000 identical characters measured it 1,000 times).
+struct AutoSpeedKey {
+  uint32_t model = 0, clip = 0;
+  std::vector<uint32_t> feet;
+  glm::dvec3 forward{0.0};
+  bool operator<(const AutoSpeedKey& o) const {
+    return std::tie(model, clip, feet, forward.x, forward.y, forward.z) <
+           std::tie(o.model, o.clip, o.feet, o.forward.x, o.forward.y, o.forward.z);
+  }
+};
+using AutoSpeedCache = std::map<AutoSpeedKey, double>;
+
 // Checks the spec against its model and completes it: forward with a horizontal part, scale > 0,
 // clip and joint indices in range, locomotion clips of duration > 0, `auto` speeds measured
 // (auto_root_speed), clips sorted by speed with distinct speeds, the height. Throws vkskin::Error
 // whose item is the field ("forward", "feet", "locomotion", "locomotion[1].speed", ...).
-Character make_character(const Scene& scene, const CharacterSpec& spec);
+// `cache` (optional) keeps measured `auto` speeds across calls.
+Character make_character(const Scene& scene, const CharacterSpec& spec, AutoSpeedCache* cache = nullptr);
 
 // SPEC 12 W5: `count` agents of the built-in W1 character (model/w1.hpp; forward +z, scale 1) from
 // crowd {seed 1, area 200 x 200, 6-point Catmull-Rom paths, cruise 0.8-3.5 m/s; the crowd

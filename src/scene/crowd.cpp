@@ -17,8 +17,16 @@ uint64_t SplitMix64::next() {
 double SplitMix64::uniform() { return double(next() >> 11) * 0x1.0p-53; }
 
 void generate_crowd(const CrowdSpec& crowd, std::vector<Agent>& agents) {
+  if (crowd.count > kMaxCrowdCount || crowd.path_points > kMaxCrowdPathPoints) {
+    throw Error("crowd", "count " + std::to_string(crowd.count) + " or path_points " + std::to_string(crowd.path_points) +
+                             " beyond SPEC 10's limits (10^6 agents, 256 points)");
+  }
   SplitMix64 rng{crowd.seed};
   agents.reserve(agents.size() + crowd.count);
+  // SPEC 10's memory budget, held as the agents are made: what they really hold (the vector's
+  // slots and each path's tables) against 64 MiB + 4 KiB per agent + 64 bytes per path point.
+  uint64_t held = uint64_t(crowd.count) * sizeof(Agent);
+  const uint64_t points_per_agent = crowd.path_points;
   for (size_t i = 0; i < crowd.count; ++i) {
     Agent a;
     a.character = crowd.character;
@@ -40,6 +48,14 @@ void generate_crowd(const CrowdSpec& crowd, std::vector<Agent>& agents) {
       a.motion = make_motion_profile(a.speed, a.end, a.start, a.path.length);
     } catch (const Error& e) {
       throw Error("crowd: agent " + std::to_string(i) + ": " + e.item(), e.problem());
+    }
+    held += path_bytes(a.path);
+    const uint64_t budget = kSceneBaseBytes + (i + 1) * (kSceneBytesPerAgent + kSceneBytesPerPoint * points_per_agent);
+    if (held > budget) {
+      throw Error("crowd", std::to_string(crowd.count) + " agents of " + std::to_string(crowd.path_points) +
+                               " path points need more than SPEC 10's memory budget (64 MiB + 4 KiB per agent + 64 bytes "
+                               "per path point; exceeded at agent " + std::to_string(i) +
+                               "): lower crowd.count or crowd.path_points");
     }
     agents.push_back(std::move(a));
   }

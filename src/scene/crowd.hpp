@@ -7,8 +7,9 @@
 // z = (u - 1/2) d (y = 0). Every crowd agent starts at time 0 with the crowd's path type, ramp,
 // ease times and end mode. In a file, besides SPEC 10's fields, `crowd` takes `path_type`
 // ("catmull-rom" (default) or "polyline", open paths), `ease_in` / `ease_out` (default 1 s),
-// `ramp` (default "sine") and `end` (default "stop"); count x path_points is at most
-// kMaxCrowdPoints.
+// `ramp` (default "sine") and `end` (default "stop"). SPEC 10's limits: count <= 10^6,
+// path_points <= 256, and the memory the agents hold within 64 MiB + 4 KiB per agent + 64 bytes
+// per path point.
 #pragma once
 
 #include "scene/scene.hpp"
@@ -24,7 +25,7 @@ struct SplitMix64 {
 };
 
 // The crowd's agents (path tables built), appended to `agents`. Throws vkskin::Error("crowd", ...)
-// if a drawn path has zero length.
+// if a drawn path is outside the limits or the agents outgrow the memory budget.
 void generate_crowd(const CrowdSpec& crowd, std::vector<Agent>& agents);
 
 }  // namespace vkskin::scene

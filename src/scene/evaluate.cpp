@@ -4,6 +4,7 @@
 #include "model/error.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace vkskin::scene {
 
@@ -13,10 +14,65 @@ double speed_at(const Agent& agent, double t) { return sample_motion(agent.motio
 
 }  // namespace
 
+void check_frame(const Scene& scene, uint64_t frame, const std::string& what) {
+  if (frame <= kMaxFrame) return;
+  throw Error(scene.file_name + ": " + what + " " + std::to_string(frame),
+              "beyond SPEC 10's limit of 2^24 = " + std::to_string(kMaxFrame) + " frames");
+}
+
+double wrap_phase(double x) {
+  const double f = x - std::floor(x);
+  // x just below an integer can round to 1.0; the phase stays in [0, 1).
+  return f < 1.0 ? f : 0.0;
+}
+
+PhaseSchedule phase_schedule(const Scene& scene, size_t agent) {
+  const Agent& a = scene.agents.at(agent);
+  const double dt = 1.0 / scene.fps;
+  // The first frame whose midpoint stage is at least `stage` (binary search: the stage never
+  // decreases with the frame).
+  auto first_frame = [&](MotionStage stage) {
+    uint64_t lo = 0, hi = kMaxFrame + 1;
+    while (lo < hi) {
+      const uint64_t mid = lo + (hi - lo) / 2;
+      if (motion_stage(a.motion, frame_time(scene, mid) + 0.5 * dt) >= stage) {
+        hi = mid;
+      } else {
+        lo = mid + 1;
+      }
+    }
+    return lo;
+  };
+  PhaseSchedule p;
+  p.ramp_in = first_frame(MotionStage::RampIn);
+  p.cruise = first_frame(MotionStage::Cruise);
+  p.ramp_out = first_frame(MotionStage::RampOut);
+  p.arrived = first_frame(MotionStage::Arrived);
+  p.cruise_step = dt * phase_rate(scene.characters[a.character].locomotion, a.motion.cruise);
+  return p;
+}
+
 SceneCursor start_scene(const Scene& scene) {
   SceneCursor c;
   c.phase.reserve(scene.agents.size());
-  for (const Agent& a : scene.agents) c.phase.push_back(a.phase);
+  c.schedule.reserve(scene.agents.size());
+  for (size_t i = 0; i < scene.agents.size(); ++i) {
+    c.phase.push_back(scene.agents[i].phase);
+    c.schedule.push_back(phase_schedule(scene, i));
+  }
+  c.cruise_phase = c.phase;
+  return c;
+}
+
+SceneCursor cursor_at(const Scene& scene, uint64_t frame) {
+  check_frame(scene, frame);
+  SceneCursor c = start_scene(scene);
+  c.frame = frame;
+  for (size_t i = 0; i < scene.agents.size(); ++i) {
+    const PhaseSchedule& p = c.schedule[i];
+    c.phase[i] = agent_phase_at(scene, i, frame, p);
+    if (frame > p.cruise) c.cruise_phase[i] = agent_phase_at(scene, i, p.cruise, p);
+  }
   return c;
 }
 
@@ -27,17 +83,37 @@ double step_agent_phase(const Scene& scene, size_t agent, uint64_t frame, double
   return step_phase(scene.characters[a.character].locomotion, phase, dt, speed_at(a, midpoint));
 }
 
+double next_phase(const Scene& scene, size_t agent, const PhaseSchedule& p, uint64_t n, double phase,
+                  double& cruise_phase) {
+  if (n < p.ramp_in || n >= p.arrived) return phase;  // standing: the phase does not move
+  if (n >= p.cruise && n < p.ramp_out) {
+    if (n == p.cruise) cruise_phase = phase;
+    return wrap_phase(cruise_phase + double(n + 1 - p.cruise) * p.cruise_step);
+  }
+  return step_agent_phase(scene, agent, n, phase);
+}
+
 void step_scene(const Scene& scene, SceneCursor& cursor) {
   for (size_t i = 0; i < scene.agents.size() && i < cursor.phase.size(); ++i) {
-    cursor.phase[i] = step_agent_phase(scene, i, cursor.frame, cursor.phase[i]);
+    cursor.phase[i] = next_phase(scene, i, cursor.schedule[i], cursor.frame, cursor.phase[i], cursor.cruise_phase[i]);
   }
   ++cursor.frame;
 }
 
 double agent_phase_at(const Scene& scene, size_t agent, uint64_t frame) {
-  double p = scene.agents.at(agent).phase;
-  for (uint64_t n = 0; n < frame; ++n) p = step_agent_phase(scene, agent, n, p);
-  return p;
+  return agent_phase_at(scene, agent, frame, phase_schedule(scene, agent));
+}
+
+double agent_phase_at(const Scene& scene, size_t agent, uint64_t frame, const PhaseSchedule& p) {
+  check_frame(scene, frame);
+  double phase = scene.agents.at(agent).phase;
+  // Ramp in, stepped; cruise in closed form; ramp out, stepped; standing frames change nothing.
+  for (uint64_t n = p.ramp_in; n < std::min(frame, p.cruise); ++n) phase = step_agent_phase(scene, agent, n, phase);
+  if (frame > p.cruise && p.ramp_out > p.cruise) {
+    phase = wrap_phase(phase + double(std::min(frame, p.ramp_out) - p.cruise) * p.cruise_step);
+  }
+  for (uint64_t n = p.ramp_out; n < std::min(frame, p.arrived); ++n) phase = step_agent_phase(scene, agent, n, phase);
+  return phase;
 }
 
 AgentFrame agent_frame(const Scene& scene, size_t agent, uint64_t frame, double phase) {

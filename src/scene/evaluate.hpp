@@ -1,9 +1,12 @@
 // The CPU reference of a scene (SPEC 10), in double precision.
 //
 // A frame of an agent is computed in three steps, each a plain function of plain data:
-//  1. its phase: the only quantity with history. SceneCursor holds every agent's phase at one
-//     frame; step_scene() advances all of them by one frame (O(agents), no allocation), and
-//     agent_phase_at() replays one agent from frame 0 (O(frame)).
+//  1. its phase: the only quantity with history. Its per-frame increment depends only on the
+//     speed at the frame's midpoint, which is constant (0 or cruise) outside the ramps: there the
+//     phase is the closed form frac(p + k dt rate), and only the ramps' frames are stepped one by
+//     one (PhaseSchedule). SceneCursor holds every agent's phase at one frame; step_scene()
+//     advances all of them by one frame (O(agents), no allocation), and agent_phase_at() reaches
+//     any frame of one agent in O(log frames) + its ramp frames, with the same values.
 //  2. agent_frame(): everything else in closed form at that frame: motion (distance, speed,
 //     direction), heading and world transform, the locomotion blend. No allocation.
 //  3. agent_layer_stack() / evaluate_agent_pose(): the SPEC 9 stack (2 locomotion slots, then the
@@ -25,19 +28,42 @@
 
 namespace vkskin::scene {
 
+// Where the phase recurrence of one agent has a closed form. Frame n's step uses the motion stage
+// at its midpoint t_n + dt / 2 (motion_stage), non-decreasing in n; frames [0, ramp_in) wait
+// (speed 0: the phase stands), [ramp_in, cruise) ramp in (stepped), [cruise, ramp_out) cruise
+// (p_n = frac(p_cruise + (n - cruise) cruise_step)), [ramp_out, arrived) ramp out (stepped),
+// [arrived, ...) stand. Frame numbers past kMaxFrame + 1 are kept as kMaxFrame + 1.
+struct PhaseSchedule {
+  uint64_t ramp_in = 0, cruise = 0, ramp_out = 0, arrived = 0;
+  double cruise_step = 0.0;  // dt * rate(cruise)
+};
+PhaseSchedule phase_schedule(const Scene& scene, size_t agent);
+
 // Every agent's phase at frame `frame` (phase[i] for scene.agents[i]).
 struct SceneCursor {
   uint64_t frame = 0;
   std::vector<double> phase;
+  std::vector<PhaseSchedule> schedule;
+  std::vector<double> cruise_phase;  // the phase at schedule.cruise, once reached
 };
 
 SceneCursor start_scene(const Scene& scene);  // frame 0: each agent's `phase`
+// The cursor at `frame` without stepping there: O(agents (log frame + ramp frames)).
+SceneCursor cursor_at(const Scene& scene, uint64_t frame);
 void step_scene(const Scene& scene, SceneCursor& cursor);  // frame -> frame + 1
 
+// p_{n+1} from p_n = phase for one agent, as step_scene() does it: standing frames keep it,
+// cruise frames take the closed form from cruise_phase (set here at frame p.cruise), ramp frames
+// step. A caller starting past p.cruise sets cruise_phase = agent_phase_at(p.cruise) first.
+double next_phase(const Scene& scene, size_t agent, const PhaseSchedule& p, uint64_t frame, double phase,
+                  double& cruise_phase);
 // p_{n+1} = frac(p_n + dt rate(v(t_n + dt / 2))) for one agent (SPEC 10).
 double step_agent_phase(const Scene& scene, size_t agent, uint64_t frame, double phase);
-// p_frame, replayed from p_0: O(frame).
+// p_frame: O(log frame) + the ramp frames before it. Throws vkskin::Error past kMaxFrame.
 double agent_phase_at(const Scene& scene, size_t agent, uint64_t frame);
+double agent_phase_at(const Scene& scene, size_t agent, uint64_t frame, const PhaseSchedule& schedule);
+// frac(x) in [0, 1), as the recurrence takes it.
+double wrap_phase(double x);
 
 struct AgentFrame {
   size_t agent = 0;

@@ -1,11 +1,14 @@
 #include "scene/motion.hpp"
 
 #include "model/error.hpp"
+#include "scene/limits.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <numbers>
+#include <string>
 
 namespace vkskin::scene {
 
@@ -47,14 +50,29 @@ double ramp_integral(Ramp ramp, double x) {
   return 0.5 * x * x;
 }
 
+namespace {
+
+std::string number_text(double d) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.9g", d);
+  return buf;
+}
+
+// SPEC 10 Limits: a finite x in [lo, hi], else an error naming the field.
+void check_range(double x, double lo, double hi, const char* field, const char* unit) {
+  if (std::isfinite(x) && x >= lo && x <= hi) return;
+  throw Error(field, "must be a finite number in [" + number_text(lo) + ", " + number_text(hi) + "] " + unit + ", got " +
+                         number_text(x));
+}
+
+}  // namespace
+
 MotionProfile make_motion_profile(const SpeedSpec& speed, EndMode end, double start, double path_length) {
-  if (!std::isfinite(speed.cruise) || !(speed.cruise > 0.0)) throw Error("speed.cruise", "must be a finite number > 0");
-  if (!std::isfinite(speed.ease_in) || speed.ease_in < 0.0) throw Error("speed.ease_in", "must be a finite number >= 0");
-  if (!std::isfinite(speed.ease_out) || speed.ease_out < 0.0) {
-    throw Error("speed.ease_out", "must be a finite number >= 0");
-  }
-  if (!std::isfinite(start) || start < 0.0) throw Error("start", "must be a finite number >= 0");
-  if (!std::isfinite(path_length) || !(path_length > 0.0)) throw Error("path", "has zero length");
+  check_range(speed.cruise, kMinCruise, kMaxCruise, "speed.cruise", "m/s");
+  check_range(speed.ease_in, 0.0, kMaxDuration, "speed.ease_in", "s");
+  check_range(speed.ease_out, 0.0, kMaxDuration, "speed.ease_out", "s");
+  check_range(start, 0.0, kMaxDuration, "start", "s");
+  check_range(path_length, kMinPathLength, kMaxPathLength, "path length", "m");
   MotionProfile p;
   p.length = path_length;
   p.start = start;
@@ -79,20 +97,30 @@ MotionProfile make_motion_profile(const SpeedSpec& speed, EndMode end, double st
   return p;
 }
 
+MotionStage motion_stage(const MotionProfile& p, double t) {
+  const double tau = t - p.start;
+  if (!(tau > 0.0)) return MotionStage::Waiting;
+  if (tau < p.ease_in) return MotionStage::RampIn;
+  if (p.end != EndMode::Stop || tau < p.ease_in + p.cruise_time) return MotionStage::Cruise;
+  if (tau < p.ease_in + p.cruise_time + p.ease_out) return MotionStage::RampOut;
+  return MotionStage::Arrived;
+}
+
 MotionSample sample_motion(const MotionProfile& p, double t) {
   MotionSample m;
   const double tau = t - p.start;
-  if (!(tau > 0.0)) return m;
+  const MotionStage stage = motion_stage(p, t);
+  if (stage == MotionStage::Waiting) return m;
   const double c = p.cruise;
   double s = 0.0;
-  if (tau < p.ease_in) {
+  if (stage == MotionStage::RampIn) {
     const double x = tau / p.ease_in;
     m.speed = c * ramp_shape(p.ramp, x);
     s = c * p.ease_in * ramp_integral(p.ramp, x);
-  } else if (p.end != EndMode::Stop || tau < p.ease_in + p.cruise_time) {
+  } else if (stage == MotionStage::Cruise) {
     m.speed = c;
     s = 0.5 * c * p.ease_in + c * (tau - p.ease_in);
-  } else if (tau < p.ease_in + p.cruise_time + p.ease_out) {
+  } else if (stage == MotionStage::RampOut) {
     // The ramp down mirrored: 1 - x of it remains.
     const double remaining = 1.0 - (tau - p.ease_in - p.cruise_time) / p.ease_out;
     m.speed = c * ramp_shape(p.ramp, remaining);

@@ -53,8 +53,8 @@ struct MotionProfile {
   EndMode end = EndMode::Stop;
 };
 
-// Throws vkskin::Error ("speed.cruise", ...) for a cruise that is not finite and > 0, ease
-// durations that are not finite and >= 0, or a start that is not finite and >= 0.
+// Throws vkskin::Error ("speed.cruise", ...) outside SPEC 10's limits (scene/limits.hpp): cruise
+// in [1e-3, 1e3] m/s, ease durations and start in [0, 1e4] s, path length in [1e-3, 1e7] m.
 MotionProfile make_motion_profile(const SpeedSpec& speed, EndMode end, double start, double path_length);
 
 struct MotionSample {
@@ -63,6 +63,11 @@ struct MotionSample {
   double speed = 0.0;      // v >= 0
   int direction = 1;       // +1 along the path, -1 on a pingpong return
 };
+
+// Which part of the profile scene time t falls in; the speed is constant (0 or cruise) in
+// Waiting, Cruise and Arrived. Non-decreasing in t; sample_motion takes the same branches.
+enum class MotionStage : uint8_t { Waiting = 0, RampIn = 1, Cruise = 2, RampOut = 3, Arrived = 4 };
+MotionStage motion_stage(const MotionProfile& profile, double t);
 
 // Closed form at scene time t. No allocation.
 MotionSample sample_motion(const MotionProfile& profile, double t);

@@ -4,6 +4,7 @@
 #include "scene/json.hpp"
 #include "scene/parse_detail.hpp"
 
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <system_error>
@@ -43,6 +44,9 @@ PathSpec parse_path(const Reader& r, const json& v, const std::string& where) {
   const std::string pw = member(where, "points");
   const json& pts = r.require(v, where, "points");
   if (!pts.is_array()) r.fail(pw, "must be an array of [x, y, z] points");
+  if (pts.size() > kMaxPathPoints) {
+    r.fail(pw, std::to_string(pts.size()) + " points, more than SPEC 10's limit of " + std::to_string(kMaxPathPoints));
+  }
   spec.points.reserve(pts.size());
   for (size_t i = 0; i < pts.size(); ++i) spec.points.push_back(r.vec3(pts[i], indexed(pw, i)));
   if (const json* c = Reader::find(v, "closed")) spec.closed = r.boolean(*c, member(where, "closed"));
@@ -52,9 +56,9 @@ PathSpec parse_path(const Reader& r, const json& v, const std::string& where) {
 SpeedSpec parse_speed(const Reader& r, const json& v, const std::string& where) {
   r.object(v, where, {"cruise", "ease_in", "ease_out", "ramp"});
   SpeedSpec s;
-  s.cruise = r.number_above(r.require(v, where, "cruise"), member(where, "cruise"), 0.0);
-  if (const json* e = Reader::find(v, "ease_in")) s.ease_in = r.number_at_least(*e, member(where, "ease_in"), 0.0);
-  if (const json* e = Reader::find(v, "ease_out")) s.ease_out = r.number_at_least(*e, member(where, "ease_out"), 0.0);
+  s.cruise = r.number_in(r.require(v, where, "cruise"), member(where, "cruise"), kMinCruise, kMaxCruise);
+  if (const json* e = Reader::find(v, "ease_in")) s.ease_in = r.duration(*e, member(where, "ease_in"));
+  if (const json* e = Reader::find(v, "ease_out")) s.ease_out = r.duration(*e, member(where, "ease_out"));
   if (const json* e = Reader::find(v, "ramp")) s.ramp = Ramp(r.choice(*e, member(where, "ramp"), kRampNames));
   return s;
 }
@@ -79,7 +83,12 @@ Layer parse_layer(const Reader& r, const json& v, const std::string& where, cons
     if (l.weight < 0.0 || l.weight > 1.0) r.fail(member(where, "weight"), "must be in [0, 1], got " + Reader::format(l.weight));
   }
   if (const json* m = Reader::find(v, "mode")) l.mode = LayerMode(r.choice(*m, member(where, "mode"), kModeNames));
-  if (const json* s = Reader::find(v, "speed")) l.speed = r.number(*s, member(where, "speed"));
+  if (const json* s = Reader::find(v, "speed")) {
+    l.speed = r.number(*s, member(where, "speed"));
+    if (std::abs(l.speed) > kMaxClipSpeed) {
+      r.fail(member(where, "speed"), "must be in [-1000, 1000] (SPEC 10's limit), got " + Reader::format(l.speed));
+    }
+  }
   if (const json* w = Reader::find(v, "wrap")) l.wrap = WrapMode(r.choice(*w, member(where, "wrap"), kWrapNames));
   if (const json* m = Reader::find(v, "mask")) {
     const std::string mw = member(where, "mask");
@@ -125,7 +134,7 @@ Agent parse_agent(const Reader& r, const json& v, const std::string& where, Scen
   a.character = find_character(r, r.require(v, where, "character"), member(where, "character"), scene);
   Character& ch = scene.characters[a.character];
   const io::Asset& asset = scene.models[ch.model];
-  if (const json* s = Reader::find(v, "start")) a.start = r.number_at_least(*s, member(where, "start"), 0.0);
+  if (const json* s = Reader::find(v, "start")) a.start = r.duration(*s, member(where, "start"));
   if (const json* p = Reader::find(v, "phase")) {
     a.phase = r.number(*p, member(where, "phase"));
     if (a.phase < 0.0 || !(a.phase < 1.0)) r.fail(member(where, "phase"), "must be in [0, 1), got " + Reader::format(a.phase));
@@ -163,13 +172,19 @@ CrowdSpec parse_crowd(const Reader& r, const json& v, const Scene& scene) {
                   "ramp", "end"});
   CrowdSpec c;
   c.character = find_character(r, r.require(v, w, "character"), "crowd.character", scene);
-  c.count = size_t(r.integer(r.require(v, w, "count"), "crowd.count", 1, kMaxAgents));
+  c.count = size_t(r.integer(r.require(v, w, "count"), "crowd.count", 1, kMaxCrowdCount));
   c.seed = r.integer(r.require(v, w, "seed"), "crowd.seed", 0, UINT64_MAX);
   c.area = r.vec2(r.require(v, w, "area"), "crowd.area");
-  if (!(c.area.x > 0.0) || !(c.area.y > 0.0)) r.fail("crowd.area", "both sides must be > 0");
+  // Points stay within SPEC 10's 1e7 m of the origin: |x| <= w / 2, |z| <= d / 2.
+  if (!(c.area.x > 0.0) || !(c.area.y > 0.0) || c.area.x > kMaxCoordinate || c.area.y > kMaxCoordinate) {
+    r.fail("crowd.area", "both sides must be in (0, 1e7] m, got [" + Reader::format(c.area.x) + ", " +
+                             Reader::format(c.area.y) + "]");
+  }
   c.path_points = size_t(r.integer(r.require(v, w, "path_points"), "crowd.path_points", 2, kMaxCrowdPathPoints));
   c.cruise = r.vec2(r.require(v, w, "cruise"), "crowd.cruise");
-  if (!(c.cruise.x > 0.0) || c.cruise.y < c.cruise.x) r.fail("crowd.cruise", "must be [lo, hi] with 0 < lo <= hi");
+  if (!(c.cruise.x >= kMinCruise) || c.cruise.y < c.cruise.x || c.cruise.y > kMaxCruise) {
+    r.fail("crowd.cruise", "must be [lo, hi] with 0.001 <= lo <= hi <= 1000 m/s (SPEC 10's limits)");
+  }
   c.speed.cruise = c.cruise.x;
   c.speed.ease_in = 1.0;
   c.speed.ease_out = 1.0;
@@ -178,8 +193,8 @@ CrowdSpec parse_crowd(const Reader& r, const json& v, const Scene& scene) {
     c.path_type = PathType(r.choice(*t, "crowd.path_type", kPathNames));
     if (c.path_type == PathType::Bezier) r.fail("crowd.path_type", "must be \"polyline\" or \"catmull-rom\"");
   }
-  if (const json* e = Reader::find(v, "ease_in")) c.speed.ease_in = r.number_at_least(*e, "crowd.ease_in", 0.0);
-  if (const json* e = Reader::find(v, "ease_out")) c.speed.ease_out = r.number_at_least(*e, "crowd.ease_out", 0.0);
+  if (const json* e = Reader::find(v, "ease_in")) c.speed.ease_in = r.duration(*e, "crowd.ease_in");
+  if (const json* e = Reader::find(v, "ease_out")) c.speed.ease_out = r.duration(*e, "crowd.ease_out");
   if (const json* e = Reader::find(v, "ramp")) c.speed.ramp = Ramp(r.choice(*e, "crowd.ramp", kRampNames));
   if (const json* e = Reader::find(v, "end")) c.end = EndMode(r.choice(*e, "crowd.end", kEndNames));
   return c;
@@ -212,8 +227,7 @@ Scene parse_scene(std::string_view text, const std::string& file_name, const std
   scene.file_name = file_name;
   const std::string& format = r.string(r.require(doc, "", "format"), "format");
   if (format != "vkskin-scene/1") r.fail("format", "expected \"vkskin-scene/1\", got '" + printable(format) + "'");
-  scene.fps = r.number_above(r.require(doc, "", "fps"), "fps", 0.0);
-  if (scene.fps > 1000.0) r.fail("fps", "must be at most 1000, got " + Reader::format(scene.fps));
+  scene.fps = r.number_in(r.require(doc, "", "fps"), "fps", kMinFps, kMaxFps);
   detail::parse_characters(r, r.require(doc, "", "characters"), base_dir, scene);
 
   const json* agents = Reader::find(doc, "agents");
@@ -244,10 +258,6 @@ Scene parse_scene(std::string_view text, const std::string& file_name, const std
       r.fail("crowd.count", std::to_string(scene.agents.size()) + " agents plus a crowd of " +
                                 std::to_string(scene.crowd->count) + " is more than the limit of " +
                                 std::to_string(kMaxAgents) + " agents");
-    }
-    if (scene.crowd->count * scene.crowd->path_points > kMaxCrowdPoints) {
-      r.fail("crowd", "count x path_points = " + std::to_string(scene.crowd->count * scene.crowd->path_points) +
-                          " path points, more than the limit of " + std::to_string(kMaxCrowdPoints));
     }
     try {
       generate_crowd(*scene.crowd, scene.agents);

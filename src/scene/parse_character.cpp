@@ -99,7 +99,7 @@ uint32_t load_model_once(const Reader& r, const std::string& rel, const std::str
 }
 
 Character parse_character(const Reader& r, const std::string& name, const json& v, const std::string& where,
-                          const std::filesystem::path& base_dir, Scene& scene) {
+                          const std::filesystem::path& base_dir, Scene& scene, AutoSpeedCache& cache) {
   r.object(v, where, {"model", "forward", "scale", "locomotion", "idle", "feet"});
   CharacterSpec spec;
   spec.name = name;
@@ -136,7 +136,7 @@ Character parse_character(const Reader& r, const std::string& name, const json& 
     spec.idle = find_clip(r, *idle, member(where, "idle"), asset);
   }
   try {
-    return make_character(scene, spec);
+    return make_character(scene, spec, &cache);
   } catch (const Error& e) {
     r.fail(member(where, e.item()), e.problem());
   }
@@ -146,9 +146,10 @@ Character parse_character(const Reader& r, const std::string& name, const json& 
 
 void parse_characters(const Reader& r, const json& v, const std::filesystem::path& base_dir, Scene& scene) {
   if (!v.is_object() || v.empty()) r.fail("characters", "must be an object with at least one character");
+  AutoSpeedCache cache;
   for (const auto& [name, value] : v.items()) {
     const std::string where = "characters." + printable(name);
-    scene.characters.push_back(parse_character(r, name, value, where, base_dir, scene));
+    scene.characters.push_back(parse_character(r, name, value, where, base_dir, scene, cache));
   }
 }
 

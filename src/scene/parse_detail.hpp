@@ -60,6 +60,14 @@ struct Reader {
     if (!(d > lo)) fail(where, "must be > " + format(lo) + ", got " + format(d));
     return d;
   }
+  // SPEC 10 Limits: a finite number in [lo, hi].
+  double number_in(const json& v, const std::string& where, double lo, double hi) const {
+    const double d = number(v, where);
+    if (!(d >= lo && d <= hi)) fail(where, "must be in [" + format(lo) + ", " + format(hi) + "], got " + format(d));
+    return d;
+  }
+  // Ease times and start: seconds in [0, 1e4].
+  double duration(const json& v, const std::string& where) const { return number_in(v, where, 0.0, kMaxDuration); }
   uint64_t integer(const json& v, const std::string& where, uint64_t lo, uint64_t hi) const {
     if (!v.is_number_integer() || (v.is_number_integer() && !v.is_number_unsigned() && v.get<int64_t>() < 0)) {
       fail(where, "must be an integer in " + std::to_string(lo) + ".." + std::to_string(hi));

@@ -2,9 +2,11 @@
 
 #include "math/curves.hpp"
 #include "model/error.hpp"
+#include "scene/limits.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
@@ -127,10 +129,16 @@ std::vector<BezierSegment> make_segments(const PathSpec& spec) {
 Path build_path(PathSpec spec) {
   const size_t n = spec.points.size();
   if (n < 2) throw Error("points", "needs at least 2 points, got " + std::to_string(n));
+  if (n > kMaxPathPoints) {
+    throw Error("points", std::to_string(n) + " points, more than SPEC 10's limit of " + std::to_string(kMaxPathPoints));
+  }
   for (size_t i = 0; i < n; ++i) {
     const glm::dvec3& q = spec.points[i];
     if (!std::isfinite(q.x) || !std::isfinite(q.y) || !std::isfinite(q.z)) {
       throw Error("points[" + std::to_string(i) + "]", "is not finite");
+    }
+    if (!(glm::length(q) <= kMaxCoordinate)) {
+      throw Error("points[" + std::to_string(i) + "]", "is farther than SPEC 10's limit of 1e7 m from the origin");
     }
   }
   if (spec.type == PathType::Bezier) {
@@ -167,7 +175,11 @@ Path build_path(PathSpec spec) {
   path.piece_u1.shrink_to_fit();
   path.piece_end_length.shrink_to_fit();
   path.length = path.piece_end_length.back();
-  if (!(path.length > 0.0) || !std::isfinite(path.length)) throw Error("points", "the path has zero length");
+  if (!(path.length >= kMinPathLength && path.length <= kMaxPathLength)) {
+    char text[96];
+    std::snprintf(text, sizeof text, "the path is %.9g m long, outside SPEC 10's limits [0.001, 1e7] m", path.length);
+    throw Error("points", text);
+  }
 
   // Directions for segments without horizontal motion (see Path::still_*).
   const size_t count = path.segments.size();

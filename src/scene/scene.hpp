@@ -16,6 +16,7 @@
 
 #include "io/asset.hpp"
 #include "model/layers.hpp"
+#include "scene/limits.hpp"
 #include "scene/locomotion.hpp"
 #include "scene/motion.hpp"
 #include "scene/path.hpp"
@@ -32,9 +33,8 @@
 namespace vkskin::scene {
 
 // Bounds that keep a scene's memory and the per-frame work proportional to the file.
-inline constexpr size_t kMaxAgents = 100000;  // explicit agents + crowd (about 3.5 KB each with a 6-point path)
-inline constexpr size_t kMaxCrowdPathPoints = 1024;
-inline constexpr size_t kMaxCrowdPoints = size_t(1) << 20;  // count x path_points (~600 B of table each)
+// Explicit agents + crowd; memory is held to SPEC 10's budget (limits.hpp) as well.
+inline constexpr size_t kMaxAgents = 2 * kMaxCrowdCount;
 inline constexpr size_t kMaxAgentLayers = kMaxLayers - 2;  // 2 slots are the locomotion blend
 inline constexpr uint64_t kMaxSceneFileBytes = 64ull << 20;
 
@@ -101,5 +101,8 @@ Scene parse_scene(std::string_view text, const std::string& file_name, const std
 
 // Scene time of frame n: n / fps.
 inline double frame_time(const Scene& scene, uint64_t frame) { return double(frame) / scene.fps; }
+
+// Throws vkskin::Error("<scene>: <what> N", ...) for a frame beyond SPEC 10's limit (kMaxFrame).
+void check_frame(const Scene& scene, uint64_t frame, const std::string& what = "frame");
 
 }  // namespace vkskin::scene

@@ -29,8 +29,8 @@ void submit_once(Context& ctx, Record record) {
   si.commandBufferCount = 1;
   si.pCommandBuffers = &cmd;
   VkResult r = vkQueueSubmit(ctx.queue(), 1, &si, fence_handle);
-  if (r == VK_SUCCESS) r = vkWaitForFences(ctx.device(), 1, &fence_handle, VK_TRUE, 60'000'000'000ull);
-  if (r == VK_ERROR_DEVICE_LOST || r == VK_TIMEOUT) ctx.mark_device_lost();
+  if (r == VK_ERROR_DEVICE_LOST) ctx.mark_device_lost();
+  if (r == VK_SUCCESS) r = wait_for_fence(ctx, fence_handle);
   if (r != VK_SUCCESS) throw VulkanError("buffer transfer", r);
 }
 

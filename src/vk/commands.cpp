@@ -46,4 +46,17 @@ double timestamp_ms(const Context& ctx, uint64_t from, uint64_t to) {
   return double((to & mask) - (from & mask)) * double(ctx.properties().limits.timestampPeriod) * 1e-6;
 }
 
+VkResult wait_for_fence(Context& ctx, VkFence fence, uint64_t timeout_ns) {
+  if (timeout_ns == UINT64_MAX) timeout_ns = ctx.fence_timeout_ns();
+  const VkResult r = vkWaitForFences(ctx.device(), 1, &fence, VK_TRUE, timeout_ns);
+  if (r == VK_TIMEOUT) {
+    ctx.mark_device_lost();
+    // Returns when the work is done, or with VK_ERROR_DEVICE_LOST, after which freeing is legal.
+    vkDeviceWaitIdle(ctx.device());
+  } else if (r == VK_ERROR_DEVICE_LOST) {
+    ctx.mark_device_lost();
+  }
+  return r;
+}
+
 }  // namespace vkskin::vk

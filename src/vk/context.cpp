@@ -186,7 +186,8 @@ uint32_t select_physical_device(const std::vector<PhysicalDeviceInfo>& devices, 
   throw Error("device \"" + std::string(selector) + "\"", "no Vulkan device matches (found: " + names + ")");
 }
 
-Context::Context(const ContextOptions& options) : owns_(true), on_message_(options.on_message) {
+Context::Context(const ContextOptions& options)
+    : owns_(true), on_message_(options.on_message), fence_timeout_ns_(options.fence_timeout_ns) {
   bool validation = false;
   switch (options.validation) {
     case Validation::Off: break;

@@ -36,6 +36,9 @@ struct ContextOptions {
   // to the counters below). Must not throw.
   std::function<void(MessageSeverity, std::string_view)> on_message;
   std::string application_name = "vkskin";
+  // How long a submit may run before the device counts as lost (vk::wait_for_fence); tests force
+  // it short. The evaluator's frames use FrameOptions::fence_timeout_ns.
+  uint64_t fence_timeout_ns = 60'000'000'000ull;
 };
 
 // Handles owned by the caller; the Context uses them and never destroys them. The device must
@@ -93,6 +96,10 @@ class Context {
   bool device_lost() const { return device_lost_.load(); }
   void mark_device_lost() { device_lost_.store(true); }
 
+  // ContextOptions::fence_timeout_ns (60 s for adopted handles).
+  uint64_t fence_timeout_ns() const { return fence_timeout_ns_; }
+  void set_fence_timeout_ns(uint64_t ns) { fence_timeout_ns_ = ns; }
+
   // Memory type index with all of `required` among `type_bits`, preferring also `preferred`;
   // UINT32_MAX when none.
   uint32_t find_memory_type(uint32_t type_bits, VkMemoryPropertyFlags required,
@@ -125,6 +132,7 @@ class Context {
   mutable std::mutex message_mutex_;
   std::string last_message_;
   std::atomic<bool> device_lost_{false};
+  uint64_t fence_timeout_ns_ = 60'000'000'000ull;
 };
 
 }  // namespace vkskin::vk

@@ -92,7 +92,7 @@ TEST_F(SceneGpu, PlazaCrowdAgentStateAndPoses) {
   ASSERT_EQ(s.agents.size(), 2000u);
   app::GpuScene gpu(*evaluator, s);
   const uint64_t frame = 75;
-  gpu.run_frame(frame);  // the phases stepped there on the device (advance mode), then the frame
+  gpu.run_frame(frame);  // the phases there from the host's closed form, then the frame
   scene::SceneCursor cursor = scene::start_scene(s);
   while (cursor.frame < frame) scene::step_scene(s, cursor);
   const std::vector<gpu::AgentState> st = gpu.states();
@@ -110,8 +110,8 @@ TEST_F(SceneGpu, PlazaCrowdAgentStateAndPoses) {
   EXPECT_EQ(poses.cases, 9u);
 }
 
-// Running frame N directly (the phases stepped in advance mode) lands where N frames run one
-// after the other do, and the poses follow.
+// Running frame N directly (the phases from the closed form) lands where N frames run one after
+// the other do, and the poses follow.
 TEST_F(SceneGpu, SkippingAheadMatchesRunningEveryFrame) {
   const scene::Scene s = scene::load_scene(example("fox_paths.json"));
   app::GpuScene stepped(*evaluator, s);
@@ -125,11 +125,34 @@ TEST_F(SceneGpu, SkippingAheadMatchesRunningEveryFrame) {
     EXPECT_NEAR(a[k].phase, b[k].phase, 1e-5) << k;
     EXPECT_EQ(a[k].distance, b[k].distance) << k;
   }
-  // And back: frame 30 again restarts from frame 0.
+  // And back to frame 30.
   skipped.run_frame(30);
   EXPECT_EQ(skipped.next_frame(), 31u);
   const scene::AgentFrame ref = scene::agent_frame(s, 1, 30, scene::agent_phase_at(s, 1, 30));
   EXPECT_NEAR(skipped.states()[1].distance, ref.motion.distance, 1e-5);
+}
+
+// SPEC 10: both backends conform for every frame of the first hour (108,000 frames at 30 fps).
+// Float32 scene time and a float phase recurrence lost 1.2e-4 at frame 30,000 of this scene
+// (SPEC 6 allows 2.9e-5); late frames are reached without replaying the earlier ones.
+TEST_F(SceneGpu, LateFramesOfAnHourConform) {
+  const scene::Scene s = scene::load_scene(example("fox_paths.json"));
+  ASSERT_EQ(s.fps, 30.0);
+  app::GpuScene gpu(*evaluator, s);
+  for (uint64_t frame : {30000u, 107999u}) {
+    gpu.run_frame(frame);
+    app::AgentStateErrors state;
+    const app::ConformanceReport poses =
+        app::check_scene_agents(s, gpu, frame, uint32_t(s.agents.size()), &state);
+    std::printf("[ %s frame %lu ] agent state %.2f x limit (%s), poses:\n", s.file_name.c_str(), frame,
+                state.worst_ratio, state.worst.c_str());
+    poses.print(stdout);
+    EXPECT_TRUE(state.pass()) << frame << ": " << state.worst << " ratio " << state.worst_ratio;
+    EXPECT_TRUE(poses.pass()) << frame;
+    EXPECT_EQ(poses.cases, s.agents.size());
+  }
+  // Frames past SPEC 10's limit are refused.
+  EXPECT_THROW(gpu.run_frame(scene::kMaxFrame + 1), Error);
 }
 
 // An additive agent layer listed before a normal one: the pose kernel reads normal layers first, so

@@ -1,6 +1,6 @@
-// The agent stage (gpu/agents.hpp, shaders/agents.comp) on its own plain inputs: closed-form motion
-// on a straight line, the blend weights, the float phase recurrence against the double one over
-// 10,000 frames, loop-budget blocks of advance(), input checks, and the resident batch rules.
+// The agent stage (gpu/agents.hpp, shaders/agents.comp) on its own plain inputs: the host's motion
+// placed on a straight line, the heading, the blend weights, the phase and layer times passed
+// through, input checks, and the resident batch rules.
 #include "gpu/agents.hpp"
 #include "test_util.hpp"
 
@@ -95,9 +95,18 @@ TEST_F(AgentStageTest, StraightLineMotionHeadingAndWeightsInClosedForm) {
   gpu::AgentStage stage(*ctx, scene, tables);
   gpu::Evaluator& ev = *evaluator;
   for (uint64_t frame : {0u, 15u, 30u, 45u, 90u}) {
-    stage.set_frame(frame);
+    // The host's motion: a linear ramp over 1 s to 2 m/s, d = tau^2 while ramping, then 1 + 2 (tau - 1).
+    std::vector<gpu::AgentFrameMotion> motion(2);
+    for (size_t a = 0; a < 2; ++a) {
+      const double tau = double(frame) / 30.0 - (a == 0 ? 0.0 : 1.0);
+      motion[a].distance = float(tau <= 0 ? 0.0 : tau < 1.0 ? tau * tau : 1.0 + 2.0 * (tau - 1.0));
+      motion[a].speed = float(tau <= 0 ? 0.0 : tau < 1.0 ? 2.0 * tau : 2.0);
+      motion[a].travelled = motion[a].distance;
+      motion[a].phase = 0.25f + 0.01f * float(frame);
+    }
+    stage.set_frame(frame, motion);
     ASSERT_TRUE(ev.evaluate_resident(&stage).ok());
-    EXPECT_EQ(stage.frame(), frame + 1);
+    EXPECT_EQ(stage.frame(), frame);
     const std::vector<gpu::AgentState> st = stage.read_state();
     for (size_t a = 0; a < 2; ++a) {
       SCOPED_TRACE("frame " + std::to_string(frame) + " agent " + std::to_string(a));
@@ -105,6 +114,7 @@ TEST_F(AgentStageTest, StraightLineMotionHeadingAndWeightsInClosedForm) {
       const double tau = double(frame) / 30.0 - (a == 0 ? 0.0 : 1.0);
       const double d = tau <= 0 ? 0.0 : tau < 1.0 ? tau * tau : 1.0 + 2.0 * (tau - 1.0);
       const double v = tau <= 0 ? 0.0 : tau < 1.0 ? 2.0 * tau : 2.0;
+      EXPECT_EQ(st[a].phase, 0.25f + 0.01f * float(frame));
       EXPECT_NEAR(st[a].distance, d, 2e-6);
       EXPECT_NEAR(st[a].speed, v, 2e-6);
       EXPECT_NEAR(st[a].position.x, d, 2e-6);
@@ -131,95 +141,6 @@ TEST_F(AgentStageTest, StraightLineMotionHeadingAndWeightsInClosedForm) {
   }
 }
 
-// The SPEC 10 recurrence in float on the device against the same recurrence in double over
-// 10,000 frames (5.5 minutes at 30 fps): constant speeds (rate v / (s dur), blended between the
-// clips, below the slowest and above the fastest) and a ramp.
-TEST_F(AgentStageTest, FloatPhaseDriftOver10000Frames) {
-  const size_t agents = 64;
-  const gpu::ResidentTables tables = prepare(agents, 2);
-  gpu::AgentScene scene;
-  scene.fps = 30.0f;
-  scene.paths.push_back(straight_path(50.0f));
-  scene.characters.push_back(walker(false));
-  for (size_t a = 0; a < agents; ++a) {
-    gpu::AgentInput in;
-    const float cruise = 0.3f + 0.06f * float(a);  // 0.3 .. 4.1 m/s: every blend interval
-    const float ease = a % 2 ? 1.5f : 0.0f;
-    in.motion = {50.0f, 0.1f * float(a % 5), cruise, ease, 0.0f, 0.0f, gpu::AgentRamp::Sine, gpu::AgentEnd::Loop};
-    in.phase = float(a) / float(agents);
-    in.instance_first = uint32_t(a);
-    in.layer_records = records(uint32_t(a));
-    scene.agents.push_back(in);
-  }
-  gpu::AgentStage stage(*ctx, scene, tables);
-  const uint64_t frames = 10000;
-  stage.set_frame(frames);
-  const std::vector<gpu::AgentState> st = stage.read_state();
-  const double dt = 1.0 / 30.0, pi = 3.14159265358979323846;
-  double worst = 0.0, sum = 0.0;
-  for (size_t a = 0; a < agents; ++a) {
-    const gpu::AgentInput& in = scene.agents[a];
-    double p = in.phase;
-    for (uint64_t n = 0; n < frames; ++n) {
-      const double tau = (double(n) + 0.5) * dt - double(in.motion.start);
-      const double c = in.motion.cruise, te = in.motion.ease_in;
-      const double v = tau <= 0 ? 0.0 : tau < te ? c * (1.0 - std::cos(pi * tau / te)) / 2.0 : c;
-      double rate;
-      if (v < 1.0) {
-        rate = v / 1.0;
-      } else if (v >= 3.0) {
-        rate = v / (3.0 * 0.5);
-      } else {
-        const double blend = (v - 1.0) / 2.0;
-        rate = v / ((1.0 - blend) * 1.0 + blend * 1.5);
-      }
-      p += dt * rate;
-      p -= std::floor(p);
-    }
-    double e = std::abs(double(st[a].next_phase) - p);
-    e = std::min(e, 1.0 - e);
-    worst = std::max(worst, e);
-    sum += e;
-  }
-  std::printf("[ phase drift ] float on the device vs double, %zu agents x %lu frames: worst %.2e, mean %.2e cycles\n",
-              agents, frames, worst, sum / double(agents));
-  EXPECT_LE(worst, 5e-4);  // README: the phase tolerance 1e-6 + 5e-8 per frame
-}
-
-// advance() splits long runs into loop-budget blocks; the blocks compute exactly what one step
-// after the other does.
-TEST_F(AgentStageTest, AdvanceBlocksMatchSteppingAndRestart) {
-  const gpu::ResidentTables tables = prepare(4, 2);
-  gpu::AgentScene scene;
-  scene.fps = 24.0f;
-  scene.paths.push_back(straight_path(30.0f));
-  scene.characters.push_back(walker(false));
-  for (uint32_t a = 0; a < 4; ++a) {
-    gpu::AgentInput in;
-    in.motion = {30.0f, 0.0f, 0.7f + a, 2.0f, 0.0f, 0.0f, gpu::AgentRamp::SmoothStep, gpu::AgentEnd::PingPong};
-    in.phase = 0.1f * float(a);
-    in.instance_first = a;
-    in.layer_records = records(a);
-    scene.agents.push_back(in);
-  }
-  const uint32_t block = gpu::kLoopBudget / gpu::agent_step_cost(scene);
-  const uint64_t frames = 2 * uint64_t(block) + 123;  // three dispatches
-  gpu::AgentStage one(*ctx, scene, tables);
-  one.set_frame(frames);
-  gpu::AgentStage steps(*ctx, scene, tables);
-  for (uint64_t f = 0; f <= frames; f += 997) steps.set_frame(f);
-  steps.set_frame(frames);
-  const std::vector<gpu::AgentState> a = one.read_state(), b = steps.read_state();
-  for (size_t k = 0; k < a.size(); ++k) EXPECT_EQ(a[k].next_phase, b[k].next_phase) << k;
-  // Back to an earlier frame: restarts from frame 0.
-  steps.set_frame(10);
-  gpu::AgentStage fresh(*ctx, scene, tables);
-  fresh.set_frame(10);
-  const std::vector<gpu::AgentState> c = steps.read_state(), d = fresh.read_state();
-  for (size_t k = 0; k < c.size(); ++k) EXPECT_EQ(c[k].next_phase, d[k].next_phase) << k;
-  EXPECT_NE(c[1].next_phase, a[1].next_phase);
-}
-
 TEST_F(AgentStageTest, RejectsInputsItCannotRun) {
   const gpu::ResidentTables tables = prepare(2, 3);
   gpu::AgentScene base;
@@ -237,7 +158,11 @@ TEST_F(AgentStageTest, RejectsInputsItCannotRun) {
       EXPECT_NE(std::string(e.what()).find(text), std::string::npos) << e.what();
     }
   };
-  { gpu::AgentStage ok(*ctx, base, tables); }
+  {
+    gpu::AgentStage ok(*ctx, base, tables);
+    std::vector<gpu::AgentFrameMotion> two(2);
+    EXPECT_THROW(ok.set_frame(0, two), Error);  // one agent, two motions
+  }
   gpu::AgentScene s = base;
   s.agents[0].own_layers.resize(6);  // 2 clips + idle + 6 = 9 layers
   s.agents[0].layer_records.resize(9);
@@ -285,7 +210,7 @@ TEST_F(AgentStageTest, ResidentBatchRules) {
   EXPECT_EQ(ev.resident_tables().instances, VkBuffer(VK_NULL_HANDLE));
 }
 
-TEST(AgentCost, FrameAndStepCostsStayInsideTheLoopBudget) {
+TEST(AgentCost, FrameCostStaysInsideTheLoopBudget) {
   gpu::AgentScene s;
   gpu::AgentCharacter c;
   for (int k = 0; k < 256; ++k) {
@@ -298,7 +223,6 @@ TEST(AgentCost, FrameAndStepCostsStayInsideTheLoopBudget) {
   in.own_layers.resize(6);
   s.agents.push_back(in);
   EXPECT_LT(gpu::agent_frame_cost(s), gpu::kLoopBudget / 8);
-  EXPECT_EQ(gpu::agent_step_cost(s), 260u);
 }
 
 }  // namespace

@@ -1,5 +1,8 @@
-// Bad input to the evaluator API: each case is a clear Status (per frame) or vkskin::Error (assets).
+// Bad input to the evaluator API: each case is a clear Status (per frame) or vkskin::Error (assets);
+// fence timeouts.
 #include "test_util.hpp"
+#include "vk/buffer.hpp"
+#include "vk/commands.hpp"
 
 namespace vkskin::test {
 namespace {
@@ -172,6 +175,55 @@ TEST_F(EvaluatorErrors, TimingsReported) {
   EXPECT_GE(t.wall_ms, t.gpu_total_ms * 0.5);
   EXPECT_EQ(t.instances, 64u);
   EXPECT_EQ(t.vertices, 64u * 30);
+}
+
+
+// A frame whose fence times out (forced to 1 ns here; a slow machine does the same with the real
+// 20 s) is an error that leaves the device idle before anything is freed: the evaluator's buffers
+// and command buffer are destroyed below while, without the wait in vk::wait_for_fence, lavapipe's
+// queue thread would still be skinning into them (the validation layer reports a destroyed
+// in-use object then, and TearDown fails on it; outside the layer that was a use-after-free).
+class FenceTimeout : public GpuTest {};
+
+TEST_F(FenceTimeout, TimedOutFrameIsAnErrorAndFreesNothingInUse) {
+  gpu::Evaluator& ev = make_evaluator();
+  const Character w1 = make_w1_character();
+  const uint32_t s = ev.add_skeleton(w1.skeleton);
+  const uint32_t c = ev.add_clip(s, w1.clip);
+  const uint32_t m = ev.add_mesh(s, w1.mesh);
+  const std::vector<gpu::Instance> crowd = w1_crowd(s, c, m, 64, 3, w1.clip.duration);
+  gpu::FrameOptions o;
+  o.fence_timeout_ns = 1;
+  const gpu::Status st = ev.evaluate(crowd, o);
+  EXPECT_EQ(st.code, StatusCode::Timeout) << gpu::describe(st);
+  EXPECT_NE(gpu::describe(st).find("timed out"), std::string::npos) << gpu::describe(st);
+  EXPECT_TRUE(ctx->device_lost());
+  // Every later frame is refused without touching the device.
+  EXPECT_EQ(ev.evaluate(crowd).code, StatusCode::DeviceLost);
+  evaluator.reset();  // frees the frame's buffers now: TearDown counts the validation messages
+}
+
+// vk::wait_for_fence, which every submit here waits with: after a timeout the submitted work has
+// finished (its fence is signalled) by the time the error returns, so its objects can be freed.
+TEST_F(FenceTimeout, WaitReturnsTheTimeoutOnlyOnceTheWorkIsDone) {
+  EXPECT_EQ(ctx->fence_timeout_ns(), 60'000'000'000ull);  // ContextOptions' default
+  vk::Buffer big(*ctx, 256ull << 20, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::DeviceLocal);
+  const vk::CommandSlot slot = vk::make_command_slot(*ctx, VK_COMMAND_POOL_CREATE_TRANSIENT_BIT);
+  VkCommandBufferBeginInfo bi{};
+  bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
+  ASSERT_EQ(vkBeginCommandBuffer(slot.cmd, &bi), VK_SUCCESS);
+  for (int k = 0; k < 8; ++k) vkCmdFillBuffer(slot.cmd, big.get(), 0, VK_WHOLE_SIZE, uint32_t(k));  // 2 GiB of stores
+  ASSERT_EQ(vkEndCommandBuffer(slot.cmd), VK_SUCCESS);
+  VkSubmitInfo si{};
+  si.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
+  si.commandBufferCount = 1;
+  si.pCommandBuffers = &slot.cmd;
+  const VkFence fence = slot.fence.get();
+  ASSERT_EQ(vkQueueSubmit(ctx->queue(), 1, &si, fence), VK_SUCCESS);
+  ctx->set_fence_timeout_ns(1);
+  EXPECT_EQ(vk::wait_for_fence(*ctx, fence), VK_TIMEOUT);
+  EXPECT_EQ(vkGetFenceStatus(ctx->device(), fence), VK_SUCCESS);  // done: nothing is in use any more
+  EXPECT_TRUE(ctx->device_lost());
 }
 
 }  // namespace

@@ -6,6 +6,7 @@ add_executable(vkskin_scene_tests
   oracle_test.cpp
   drift_test.cpp
   build_test.cpp
+  limits_test.cpp
 )
 target_link_libraries(vkskin_scene_tests PRIVATE vkskin_scene GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(vkskin_scene_tests PRIVATE

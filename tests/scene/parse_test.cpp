@@ -126,13 +126,13 @@ TEST(SceneParse, NonFiniteAndNegativeNumbersAreErrors) {
   EXPECT_EQ(parse_error(big), "test.json: number overflow parsing '1e999' (at byte " +
                                   std::to_string(big.find("1e999") + 5) + ")");
   EXPECT_EQ(parse_error(scene_with_agent(replace(agent(), "1.5", "-1.5"))),
-            "test.json: agents[0].speed.cruise: must be > 0, got -1.5");
+            "test.json: agents[0].speed.cruise: must be in [0.001, 1000], got -1.5");
   EXPECT_EQ(parse_error(scene_with_agent(replace(agent(), "\"cruise\": 1.5", "\"cruise\": 1.5, \"ease_in\": -1"))),
-            "test.json: agents[0].speed.ease_in: must be >= 0, got -1");
+            "test.json: agents[0].speed.ease_in: must be in [0, 10000], got -1");
   EXPECT_EQ(parse_error(scene_with_agent(replace(agent(), "\"cruise\": 1.5", "\"cruise\": 1.5, \"ease_out\": \"2\""))),
             "test.json: agents[0].speed.ease_out: must be a number");
   EXPECT_EQ(parse_error(scene_with_agent(agent(", \"start\": -0.5"))),
-            "test.json: agents[0].start: must be >= 0, got -0.5");
+            "test.json: agents[0].start: must be in [0, 10000], got -0.5");
   EXPECT_EQ(parse_error(scene_with_agent(agent(", \"phase\": 1"))), "test.json: agents[0].phase: must be in [0, 1), got 1");
   EXPECT_EQ(parse_error(replace(scene_with_agent(agent()), "\"scale\": 0.02", "\"scale\": 0")),
             "test.json: characters.fox.scale: must be > 0, got 0");
@@ -144,7 +144,7 @@ TEST(SceneParse, NonFiniteAndNegativeNumbersAreErrors) {
             "test.json: characters.fox.locomotion: two clips have the same speed 1 m/s; a blend space needs distinct "
             "speeds");
   EXPECT_EQ(parse_error(replace(scene_with_agent(agent()), "\"fps\": 30", "\"fps\": 0")),
-            "test.json: fps: must be > 0, got 0");
+            "test.json: fps: must be in [1, 1000], got 0");
 }
 
 TEST(SceneParse, BadPathsAreErrors) {
@@ -287,16 +287,16 @@ TEST(SceneParse, CrowdIsTheDocumentedGenerator) {
 
 TEST(SceneParse, CrowdBoundsAreErrors) {
   EXPECT_EQ(parse_error(replace(kCrowd, "\"count\": 50", "\"count\": 100000000")),
-            "test.json: crowd.count: must be an integer in 1..100000, got 100000000");
+            "test.json: crowd.count: must be an integer in 1..1000000, got 100000000");
   EXPECT_EQ(parse_error(replace(kCrowd, "\"count\": 50", "\"count\": 0")),
-            "test.json: crowd.count: must be an integer in 1..100000, got 0");
+            "test.json: crowd.count: must be an integer in 1..1000000, got 0");
   EXPECT_EQ(parse_error(replace(kCrowd, "\"count\": 50", "\"count\": 5.5")),
-            "test.json: crowd.count: must be an integer in 1..100000");
+            "test.json: crowd.count: must be an integer in 1..1000000");
   EXPECT_EQ(parse_error(replace(kCrowd, "\"path_points\": 6", "\"path_points\": 1")),
-            "test.json: crowd.path_points: must be an integer in 2..1024, got 1");
+            "test.json: crowd.path_points: must be an integer in 2..256, got 1");
   EXPECT_EQ(parse_error(replace(kCrowd, "[0.8, 3.5]", "[3.5, 0.8]")),
-            "test.json: crowd.cruise: must be [lo, hi] with 0 < lo <= hi");
-  EXPECT_EQ(parse_error(replace(kCrowd, "[200, 100]", "[200, -1]")), "test.json: crowd.area: both sides must be > 0");
+            "test.json: crowd.cruise: must be [lo, hi] with 0.001 <= lo <= hi <= 1000 m/s (SPEC 10's limits)");
+  EXPECT_EQ(parse_error(replace(kCrowd, "[200, 100]", "[200, -1]")), "test.json: crowd.area: both sides must be in (0, 1e7] m, got [200, -1]");
   EXPECT_EQ(parse_error(replace(kCrowd, "\"seed\": 7", "\"seed\": -7")),
             "test.json: crowd.seed: must be an integer in 0..18446744073709551615");
 }
@@ -330,11 +330,17 @@ TEST(SceneParse, EveryTruncationIsAnError) {
 namespace {
 
 TEST(SceneParse, PathMemoryIsBoundedByTheFile) {
-  // Crowd: count x path_points at most 2^20 (1,100 x 1,000 is 1.1 M points).
+  // Crowd: SPEC 10's budget, 64 MiB + 4 KiB per agent + 64 bytes per path point; a 256-point
+  // Catmull-Rom path holds about 150 KB of tables, so 100,000 of them are refused early.
   const std::string crowd = R"({ "format": "vkskin-scene/1", "fps": 30,
     "characters": { "fox": { "model": "Fox.glb", "locomotion": [ {"clip": "Walk", "speed": 1.0} ] } },
-    "crowd": { "character": "fox", "count": 1100, "seed": 7, "area": [200, 100], "path_points": 1000, "cruise": [1, 2] } })";
-  EXPECT_EQ(parse_error(crowd), "test.json: crowd: count x path_points = 1100000 path points, more than the limit of 1048576");
+    "crowd": { "character": "fox", "count": 100000, "seed": 7, "area": [200, 100], "path_points": 256, "cruise": [1, 2] } })";
+  const std::string e = parse_error(crowd);
+  EXPECT_EQ(e.rfind("test.json: crowd: 100000 agents of 256 path points need more than SPEC 10's memory budget (64 MiB + "
+                    "4 KiB per agent + 64 bytes per path point; exceeded at agent ", 0), 0u) << e;
+  // The same crowd with 6-point paths fits it.
+  EXPECT_EQ(parse(replace(replace(crowd, "\"path_points\": 256", "\"path_points\": 6"), "100000", "2000")).agents.size(),
+            2000u);
   // The tables of explicit paths count against 16 x the file + 64 MiB: a path's table is far
   // larger than its text for a curve, so a file of nothing but short curved paths is refused.
   Path p = build_path({PathType::CatmullRom, {{0, 0, 0}, {30, 0, 1}, {0, 0, 7}, {9, 0, -40}}, false});
