@@ -51,9 +51,7 @@ layout(std430, set = 0, binding = 12) readonly buffer Motions { vec4 motion_in[]
 
 layout(push_constant) uniform Push {
   uint agent_count;
-  uint frame;  // the frame computed
-  float t_hi;  // frame / fps in double on the host, as float t_hi + t_lo
-  float t_lo;
+  uint frame;  // the frame computed (scene time itself stays on the host, in double)
 } pc;
 
 const uint MAX_SEARCH = 32u;  // binary search steps over a piece table (pieces < 2^24)

@@ -204,10 +204,11 @@ int run_eval_scene(const EvalArgs& args) {
     std::vector<SceneAgentResult> results;
     if (args.backend == Backend::Gpu) {
       GpuSession session(args.device, s.file_name);
-      GpuScene gpu(session.evaluator(), s);
+      // Only the agents asked for are uploaded and run.
+      GpuScene gpu(session.evaluator(), s, true, nullptr, range.first, range.end);
       gpu.run_frame(*args.frame);
       const std::vector<gpu::AgentState> states = gpu.states();
-      for (size_t a = range.first; a < range.end; ++a) results.push_back(gpu_scene_agent(s, gpu, states[a], a));
+      for (size_t a = range.first; a < range.end; ++a) results.push_back(gpu_scene_agent(s, gpu, states[a - range.first], a));
       session.check_validation(s.file_name);
     } else {
       for (size_t a = range.first; a < range.end; ++a) results.push_back(cpu_scene_agent(s, a, *args.frame));

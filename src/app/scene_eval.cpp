@@ -110,8 +110,10 @@ cpu::Frustum scene_frustum(const scene::Scene& s, std::optional<double> fov_y_de
   }
 }
 
-GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin, const cpu::Frustum* cull)
-    : evaluator_(evaluator), scene_(s) {
+GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin, const cpu::Frustum* cull,
+                   size_t agent_first, size_t agent_end)
+    : evaluator_(evaluator), scene_(s), first_(agent_first), end_(std::min(agent_end, s.agents.size())) {
+  if (first_ >= end_) throw Error(s.file_name + ": agents", "the GPU scene needs at least one agent of the range");
   const std::string name = s.file_name;
   // Models once, clips on first use, masks per character.
   std::vector<GpuAsset> models;
@@ -126,14 +128,14 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin, 
   // Capacity, before the batch allocates anything (lavapipe would overcommit host memory instead).
   vk::Context& ctx = evaluator.context();
   const uint64_t align = ctx.properties().limits.minStorageBufferOffsetAlignment;
-  std::vector<uint64_t> per_agent(s.agents.size());
+  std::vector<uint64_t> per_agent(end_ - first_);
   uint64_t total = 0;
-  for (size_t a = 0; a < s.agents.size(); ++a) total += per_agent[a] = agent_device_bytes(s, a, align, skin);
+  for (size_t a = first_; a < end_; ++a) total += per_agent[a - first_] = agent_device_bytes(s, a, align, skin);
   const uint64_t heap = ctx.device_local_heap_size();
   const uint64_t held = evaluator.device_memory_bytes();
   const uint64_t free_bytes = heap > held ? heap - held : 0;
   if (total > free_bytes) {
-    throw Error(name + ": agents", std::to_string(s.agents.size()) + " agents need " + mib(total) +
+    throw Error(name + ": agents", std::to_string(end_ - first_) + " agents need " + mib(total) +
                                        " of device memory, " + mib(free_bytes) + " are free on " +
                                        ctx.device_name() + ": at most " +
                                        std::to_string(agents_that_fit(per_agent, free_bytes)) + " agents fit");
@@ -155,8 +157,8 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin, 
     g.scale = float(ch.scale);
     as.characters.push_back(std::move(g));
   }
-  first_instance_.resize(s.agents.size());
-  for (size_t a = 0; a < s.agents.size(); ++a) {
+  first_instance_.resize(end_ - first_);
+  for (size_t a = first_; a < end_; ++a) {
     const scene::Agent& agent = s.agents[a];
     const scene::Character& ch = s.characters[agent.character];
     const io::Asset& asset = s.models[ch.model];
@@ -196,7 +198,7 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin, 
       in.own_layers.push_back({float(own.speed), float(asset.clips[own.clip].duration), own.wrap});
     }
     in.instance_first = uint32_t(instances.size());
-    first_instance_[a] = in.instance_first;
+    first_instance_[a - first_] = in.instance_first;
     const size_t count = std::max<size_t>(1, model.meshes.size());
     for (size_t k = 0; k < count; ++k) {
       gpu::Instance inst;
@@ -218,8 +220,8 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin, 
   const gpu::Status status = evaluator.prepare_resident(instances, layers, options);
   if (!status) throw Error(name + ": gpu batch", gpu::describe(status));
   // Where each instance's copy of its stack was written.
-  for (size_t a = 0; a < s.agents.size(); ++a) {
-    gpu::AgentInput& in = as.agents[a];
+  for (size_t a = first_; a < end_; ++a) {
+    gpu::AgentInput& in = as.agents[a - first_];
     const uint32_t layers_per_stack = uint32_t(stack_size(s, a));
     for (uint32_t k = 0; k < in.instance_count; ++k) {
       for (uint32_t j = 0; j < layers_per_stack; ++j) {
@@ -230,8 +232,11 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin, 
     }
   }
   stage_ = std::make_unique<gpu::AgentStage>(ctx, as, evaluator.resident_tables());
-  cursor_ = scene::start_scene(s);
-  motion_.resize(s.agents.size());
+  motion_.resize(end_ - first_);
+  for (size_t a = first_; a < end_; ++a) schedule_.push_back(scene::phase_schedule(s, a));
+  phase_.resize(end_ - first_);
+  cruise_phase_.resize(end_ - first_);
+  next_frame_ = UINT64_MAX;  // nothing run yet: the first frame is reached in closed form
 }
 
 GpuScene::~GpuScene() = default;
@@ -254,19 +259,25 @@ float local_time(double t, double speed, WrapMode wrap, double duration) {
 
 void GpuScene::run_frame(uint64_t frame) {
   scene::check_frame(scene_, frame);
-  if (cursor_.frame != frame) cursor_ = scene::cursor_at(scene_, frame);
+  if (frame != next_frame_) {
+    for (size_t a = first_; a < end_; ++a) {
+      const scene::PhaseSchedule& p = schedule_[a - first_];
+      phase_[a - first_] = scene::agent_phase_at(scene_, a, frame, p);
+      if (frame > p.cruise) cruise_phase_[a - first_] = scene::agent_phase_at(scene_, a, p.cruise, p);
+    }
+  }
   const double t = scene::frame_time(scene_, frame);
-  for (size_t a = 0; a < scene_.agents.size(); ++a) {
+  for (size_t a = first_; a < end_; ++a) {
     const scene::Agent& agent = scene_.agents[a];
     const scene::Character& ch = scene_.characters[agent.character];
     const io::Asset& asset = scene_.models[ch.model];
     const scene::MotionSample m = scene::sample_motion(agent.motion, t);
-    gpu::AgentFrameMotion& g = motion_[a];
+    gpu::AgentFrameMotion& g = motion_[a - first_];
     g.distance = float(m.distance);
     g.speed = float(m.speed);
     g.travelled = float(m.travelled);
     g.direction = float(m.direction);
-    g.phase = float(cursor_.phase[a]);
+    g.phase = float(phase_[a - first_]);
     if (g.phase >= 1.0f) g.phase = 0.0f;  // a phase just below 1 may round up to 1 in float
     size_t k = 0;
     if (ch.locomotion.idle) g.later_times[k++] = local_time(t, 1.0, WrapMode::Loop, ch.locomotion.idle->duration);
@@ -277,12 +288,16 @@ void GpuScene::run_frame(uint64_t frame) {
   stage_->set_frame(frame, motion_);
   const gpu::Status status = evaluator_.evaluate_resident(stage_.get());
   if (!status) throw Error(scene_.file_name + ": gpu frame " + std::to_string(frame), gpu::describe(status));
-  scene::step_scene(scene_, cursor_);
+  for (size_t a = first_; a < end_; ++a) {
+    const size_t k = a - first_;
+    phase_[k] = scene::next_phase(scene_, a, schedule_[k], frame, phase_[k], cruise_phase_[k]);
+  }
+  next_frame_ = frame + 1;
 }
 
 AssetPose GpuScene::read_pose(size_t agent) const {
   const io::Asset& asset = scene_.models[scene_.characters[scene_.agents[agent].character].model];
-  return read_gpu_pose(evaluator_, asset, first_instance_[agent]);
+  return read_gpu_pose(evaluator_, asset, first_instance_[agent - first_]);
 }
 
 SceneAgentResult cpu_scene_agent(const scene::Scene& s, size_t agent, uint64_t frame) {
@@ -390,16 +405,16 @@ void compare_agent_state(const scene::Scene& s, size_t agent, const gpu::AgentSt
 ConformanceReport check_scene_agents(const scene::Scene& s, const GpuScene& gpu, uint64_t frame, uint32_t count,
                                      AgentStateErrors* state_errors) {
   ConformanceReport report;
-  const size_t agents = s.agents.size();
+  const size_t agents = gpu.agent_end() - gpu.agent_first();
   count = uint32_t(std::min<size_t>(count, agents));
   const std::vector<gpu::AgentState> states = gpu.states();
   for (uint32_t k = 0; k < count; ++k) {
-    const size_t a = count == 1 ? 0 : k * (agents - 1) / (count - 1);
+    const size_t a = gpu.agent_first() + (count == 1 ? 0 : k * (agents - 1) / (count - 1));
     const scene::Character& ch = s.characters[s.agents[a].character];
     const io::Asset& asset = s.models[ch.model];
     // The reference frame at the reference phase: the GPU's is the host's, rounded to float.
     const scene::AgentFrame af = scene::agent_frame(s, a, frame, scene::agent_phase_at(s, a, frame));
-    if (state_errors != nullptr) compare_agent_state(s, a, states[a], af, *state_errors);
+    if (state_errors != nullptr) compare_agent_state(s, a, states[a - gpu.agent_first()], af, *state_errors);
     scene::AgentPose pose = scene::evaluate_agent_pose(s, af);
     AssetPose cpu_pose{std::move(pose.node_world), by_mesh(asset, pose.primitives)};
     compare_pose(asset, gpu.read_pose(a), cpu_pose, "agent " + std::to_string(a), report, ch.scale);

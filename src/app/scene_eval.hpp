@@ -45,7 +45,9 @@ class GpuScene {
   // Throws vkskin::Error "<scene>: agents: N agents need X MiB ...: at most M fit" when the crowd
   // does not fit the device (checked before anything is allocated), else as the evaluator does.
   // cull: frustum culling of every frame (FrameOptions::cull), e.g. scene_frustum(scene).
-  GpuScene(gpu::Evaluator& evaluator, const scene::Scene& scene, bool skin = true, const cpu::Frustum* cull = nullptr);
+  // [agent_first, agent_end): the agents uploaded and run (eval --agents A:B runs only those).
+  GpuScene(gpu::Evaluator& evaluator, const scene::Scene& scene, bool skin = true, const cpu::Frustum* cull = nullptr,
+           size_t agent_first = 0, size_t agent_end = SIZE_MAX);
   ~GpuScene();
 
   // Runs frame `frame`: the agents' motion and phases from the double reference (the next frame
@@ -53,12 +55,15 @@ class GpuScene {
   // GPU. Throws vkskin::Error "<scene>: gpu frame N: <status>" when the frame fails, and for a
   // frame past SPEC 10's limit.
   void run_frame(uint64_t frame);
-  uint64_t next_frame() const { return cursor_.frame; }
+  uint64_t next_frame() const { return next_frame_; }
+  size_t agent_first() const { return first_; }
+  size_t agent_end() const { return end_; }
   // Culling from the next frame on (nullptr: off); throws vkskin::Error when the evaluator refuses.
   void set_cull(const cpu::Frustum* cull);
 
+  // states()[a - agent_first()] is scene agent a's.
   std::vector<gpu::AgentState> states() const { return stage_->read_state(); }
-  uint32_t first_instance(size_t agent) const { return first_instance_[agent]; }
+  uint32_t first_instance(size_t agent) const { return first_instance_[agent - first_]; }
   // Agent `agent`'s node worlds and primitives (Asset::meshes order) of the last frame.
   AssetPose read_pose(size_t agent) const;
   uint64_t vertices_per_frame() const { return vertices_; }
@@ -70,7 +75,11 @@ class GpuScene {
   const scene::Scene& scene_;
   std::vector<uint32_t> first_instance_;
   std::unique_ptr<gpu::AgentStage> stage_;
-  scene::SceneCursor cursor_;                  // the phases of the frame run next (host, double)
+  size_t first_ = 0, end_ = 0;
+  // The range's phases of frame next_frame_ (host, double; scene::next_phase steps them).
+  uint64_t next_frame_ = UINT64_MAX;
+  std::vector<scene::PhaseSchedule> schedule_;
+  std::vector<double> phase_, cruise_phase_;
   std::vector<gpu::AgentFrameMotion> motion_;  // what the stage gets per frame
   uint64_t vertices_ = 0, joints_ = 0;
 };

@@ -27,7 +27,6 @@ constexpr uint32_t kSearchSteps = 32, kNewtonCost = 4 * (1 + 4), kFrameOverhead 
 // Mirrors Push of shaders/agents.comp.
 struct AgentPush {
   uint32_t agent_count, frame;
-  float t_hi, t_lo;
 };
 
 constexpr uint32_t kMotionTexels = 3;  // vec4 per agent in the motion buffer
@@ -272,15 +271,7 @@ struct AgentStage::Impl {
     vkCmdDispatch(cmd, (push.agent_count + kWorkgroupSize - 1) / kWorkgroupSize, 1, 1);
   }
 
-  AgentPush frame_push(uint64_t frame) const {
-    const double t = double(frame) / double(scene.fps);
-    AgentPush p{};
-    p.agent_count = uint32_t(scene.agents.size());
-    p.frame = uint32_t(frame);
-    p.t_hi = float(t);
-    p.t_lo = float(t - double(p.t_hi));
-    return p;
-  }
+  AgentPush frame_push(uint64_t frame) const { return {uint32_t(scene.agents.size()), uint32_t(frame)}; }
 };
 
 AgentStage::AgentStage(vk::Context& ctx, const AgentScene& scene, const ResidentTables& tables) {

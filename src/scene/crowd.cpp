@@ -23,10 +23,19 @@ void generate_crowd(const CrowdSpec& crowd, std::vector<Agent>& agents) {
   }
   SplitMix64 rng{crowd.seed};
   agents.reserve(agents.size() + crowd.count);
-  // SPEC 10's memory budget, held as the agents are made: what they really hold (the vector's
-  // slots and each path's tables) against 64 MiB + 4 KiB per agent + 64 bytes per path point.
-  uint64_t held = uint64_t(crowd.count) * sizeof(Agent);
-  const uint64_t points_per_agent = crowd.path_points;
+  // SPEC 10's memory budget for the crowd: 64 MiB + 4 KiB per agent + 64 bytes per path point,
+  // against what the agents really hold (the vector's slots and each path's tables). Checked as
+  // they are made, and from the first 16 on projected to the whole count, so that a crowd over
+  // budget fails after a small part of the work.
+  const uint64_t budget = kSceneBaseBytes + crowd.count * (kSceneBytesPerAgent + kSceneBytesPerPoint * crowd.path_points);
+  const uint64_t slots = uint64_t(crowd.count) * sizeof(Agent);
+  uint64_t tables = 0;
+  auto over_budget = [&](size_t made, uint64_t need) {
+    return Error("crowd", std::to_string(crowd.count) + " agents of " + std::to_string(crowd.path_points) +
+                              " path points need about " + std::to_string(need >> 20) + " MiB, more than SPEC 10's budget of " +
+                              std::to_string(budget >> 20) + " MiB (64 MiB + 4 KiB per agent + 64 bytes per path point; " +
+                              "seen after " + std::to_string(made) + " agents): lower crowd.count or crowd.path_points");
+  };
   for (size_t i = 0; i < crowd.count; ++i) {
     Agent a;
     a.character = crowd.character;
@@ -49,14 +58,9 @@ void generate_crowd(const CrowdSpec& crowd, std::vector<Agent>& agents) {
     } catch (const Error& e) {
       throw Error("crowd: agent " + std::to_string(i) + ": " + e.item(), e.problem());
     }
-    held += path_bytes(a.path);
-    const uint64_t budget = kSceneBaseBytes + (i + 1) * (kSceneBytesPerAgent + kSceneBytesPerPoint * points_per_agent);
-    if (held > budget) {
-      throw Error("crowd", std::to_string(crowd.count) + " agents of " + std::to_string(crowd.path_points) +
-                               " path points need more than SPEC 10's memory budget (64 MiB + 4 KiB per agent + 64 bytes "
-                               "per path point; exceeded at agent " + std::to_string(i) +
-                               "): lower crowd.count or crowd.path_points");
-    }
+    tables += path_bytes(a.path);
+    const uint64_t projected = slots + tables / (i + 1) * crowd.count;
+    if (slots + tables > budget || (i + 1 >= 16 && projected > budget)) throw over_budget(i + 1, std::max(projected, slots + tables));
     agents.push_back(std::move(a));
   }
 }

@@ -131,11 +131,12 @@ TEST(SceneMotion, BadSpeedsAreErrors) {
     }
     return "";
   };
-  EXPECT_EQ(problem({-1.0, 0, 0, Ramp::Linear}), "speed.cruise: must be a finite number > 0");
-  EXPECT_EQ(problem({NAN, 0, 0, Ramp::Linear}), "speed.cruise: must be a finite number > 0");
-  EXPECT_EQ(problem({1.0, -1, 0, Ramp::Linear}), "speed.ease_in: must be a finite number >= 0");
-  EXPECT_EQ(problem({1.0, 0, INFINITY, Ramp::Linear}), "speed.ease_out: must be a finite number >= 0");
-  EXPECT_EQ(problem({1.0, 0, 0, Ramp::Linear}, -2.0), "start: must be a finite number >= 0");
+  EXPECT_EQ(problem({-1.0, 0, 0, Ramp::Linear}), "speed.cruise: must be a finite number in [0.001, 1000] m/s, got -1");
+  EXPECT_EQ(problem({NAN, 0, 0, Ramp::Linear}), "speed.cruise: must be a finite number in [0.001, 1000] m/s, got nan");
+  EXPECT_EQ(problem({1.0, -1, 0, Ramp::Linear}), "speed.ease_in: must be a finite number in [0, 10000] s, got -1");
+  EXPECT_EQ(problem({1.0, 0, INFINITY, Ramp::Linear}), "speed.ease_out: must be a finite number in [0, 10000] s, got inf");
+  EXPECT_EQ(problem({1.0, 0, 0, Ramp::Linear}, -2.0), "start: must be a finite number in [0, 10000] s, got -2");
+  EXPECT_EQ(problem({1e10, 0, 0, Ramp::Linear}), "speed.cruise: must be a finite number in [0.001, 1000] m/s, got 1e+10");
 }
 
 TEST(SceneMotion, AgentWorldTurnsForwardOntoTheDirection) {

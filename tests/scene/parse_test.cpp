@@ -336,8 +336,11 @@ TEST(SceneParse, PathMemoryIsBoundedByTheFile) {
     "characters": { "fox": { "model": "Fox.glb", "locomotion": [ {"clip": "Walk", "speed": 1.0} ] } },
     "crowd": { "character": "fox", "count": 100000, "seed": 7, "area": [200, 100], "path_points": 256, "cruise": [1, 2] } })";
   const std::string e = parse_error(crowd);
-  EXPECT_EQ(e.rfind("test.json: crowd: 100000 agents of 256 path points need more than SPEC 10's memory budget (64 MiB + "
-                    "4 KiB per agent + 64 bytes per path point; exceeded at agent ", 0), 0u) << e;
+  EXPECT_EQ(e.rfind("test.json: crowd: 100000 agents of 256 path points need about ", 0), 0u) << e;
+  EXPECT_NE(e.find(" MiB, more than SPEC 10's budget of 2017 MiB (64 MiB + 4 KiB per agent + 64 bytes per path point; "
+                   "seen after 16 agents): lower crowd.count or crowd.path_points"),
+            std::string::npos)
+      << e;
   // The same crowd with 6-point paths fits it.
   EXPECT_EQ(parse(replace(replace(crowd, "\"path_points\": 256", "\"path_points\": 6"), "100000", "2000")).agents.size(),
             2000u);
