@@ -37,7 +37,7 @@ struct ContextOptions {
   std::function<void(MessageSeverity, std::string_view)> on_message;
   std::string application_name = "vkskin";
   // How long a submit may run before the device counts as lost (vk::wait_for_fence); tests force
-  // it short. The evaluator's frames use FrameOptions::fence_timeout_ns.
+  // it short. The evaluator's frames use EvaluatorOptions::fence_timeout_ns.
   uint64_t fence_timeout_ns = 60'000'000'000ull;
 };
 

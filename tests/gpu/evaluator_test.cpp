@@ -186,15 +186,28 @@ TEST_F(EvaluatorErrors, TimingsReported) {
 class FenceTimeout : public GpuTest {};
 
 TEST_F(FenceTimeout, TimedOutFrameIsAnErrorAndFreesNothingInUse) {
-  gpu::Evaluator& ev = make_evaluator();
+  gpu::EvaluatorOptions o;
+  o.fence_timeout_ns = 1;
+  {
+    // The constructor's pipeline warm-up submits too: the same error, thrown, and nothing in use freed.
+    try {
+      gpu::Evaluator warm(*ctx, o);
+      ADD_FAILURE() << "a 1 ns warm-up did not time out";
+    } catch (const VulkanError& e) {
+      EXPECT_EQ(e.result(), VK_TIMEOUT) << e.what();
+    }
+  }
+  EXPECT_TRUE(ctx->device_lost());
+  EXPECT_EQ(ctx->validation_message_count(), 0u) << ctx->last_validation_message();
+  ctx = std::make_unique<vk::Context>(validated_options());  // a lost device stays lost: a new one
+  o.warm_pipelines = false;
+  gpu::Evaluator& ev = make_evaluator(o);
   const Character w1 = make_w1_character();
   const uint32_t s = ev.add_skeleton(w1.skeleton);
   const uint32_t c = ev.add_clip(s, w1.clip);
   const uint32_t m = ev.add_mesh(s, w1.mesh);
   const std::vector<gpu::Instance> crowd = w1_crowd(s, c, m, 64, 3, w1.clip.duration);
-  gpu::FrameOptions o;
-  o.fence_timeout_ns = 1;
-  const gpu::Status st = ev.evaluate(crowd, o);
+  const gpu::Status st = ev.evaluate(crowd);
   EXPECT_EQ(st.code, StatusCode::Timeout) << gpu::describe(st);
   EXPECT_NE(gpu::describe(st).find("timed out"), std::string::npos) << gpu::describe(st);
   EXPECT_TRUE(ctx->device_lost());

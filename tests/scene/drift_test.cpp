@@ -94,3 +94,50 @@ TEST(SceneDrift, CursorAndReplayAgreeOverALongRun) {
 }
 
 }  // namespace
+
+namespace {
+
+// Which representation of scene time a float32 kernel could use for SPEC 10's first hour: the
+// distance along the path (loop: travelled modulo the length) from tau = t - start, at the
+// frames 30,000 and 107,999 of fox_paths.json, against the double reference. (a) one float t;
+// (b) t as two floats t_hi + t_lo (the agent stage's former push constants), tau = (t_hi - start)
+// + t_lo, then float arithmetic; (c) an integer frame and a float offset: tau = float(n - n0) *
+// dt + (n0 dt - start) with n0 the agent's start frame; (d) the host's double distance rounded to
+// float once (what the agent stage takes now). Printed for the README; the test holds (d) to
+// SPEC 6's 2.9e-5 m of this scene and shows (a)-(c) do not.
+TEST(SceneDrift, TimeRepresentationsAtTheEndOfTheHour) {
+  const Scene s = load_scene(scenes_dir() / "fox_paths.json");
+  const float dt = float(1.0 / s.fps);
+  double worst[4] = {0, 0, 0, 0};
+  for (uint64_t n : {uint64_t(30000), uint64_t(107999)}) {
+    const double t = frame_time(s, n);
+    for (const Agent& a : s.agents) {
+      const MotionProfile& m = a.motion;
+      if (m.end == EndMode::Stop) continue;  // arrived long before: distance L either way
+      const double exact = sample_motion(m, t).distance;
+      auto distance_of = [&](float tau) {
+        // The cruise formula and the loop / pingpong fold in float, as the former kernel did.
+        const float c = float(m.cruise), len = float(m.length);
+        const float sv = 0.5f * c * float(m.ease_in) + c * (tau - float(m.ease_in));
+        if (m.end == EndMode::Loop) return double(sv - len * std::floor(sv / len));
+        const float folded = sv - 2.0f * len * std::floor(sv / (2.0f * len));
+        return double(folded < len ? folded : 2.0f * len - folded);
+      };
+      const float t_hi = float(t), t_lo = float(t - double(t_hi));
+      const uint64_t n0 = uint64_t(std::ceil(m.start * s.fps));
+      const float offset = float(double(n0) / s.fps - m.start);
+      const double d[4] = {distance_of(float(t) - float(m.start)), distance_of((t_hi - float(m.start)) + t_lo),
+                           distance_of(float(n - n0) * dt + offset), double(float(exact))};
+      for (int k = 0; k < 4; ++k) worst[k] = std::max(worst[k], std::abs(d[k] - exact));
+    }
+  }
+  std::printf("[ time as float at frames 30,000 and 107,999, loop / pingpong agents ] distance error: one float %.2e m, "
+              "two floats %.2e m, frame + float offset %.2e m, host double rounded once %.2e m\n",
+              worst[0], worst[1], worst[2], worst[3]);
+  const double spec6 = 2.9e-5;  // SPEC 6's position bound for this scene's Fox at scale 0.02 (issue 20)
+  EXPECT_LT(worst[3], spec6);
+  EXPECT_GT(worst[1], spec6);
+  EXPECT_GT(worst[2], spec6);
+}
+
+}  // namespace
