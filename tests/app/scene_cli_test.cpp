@@ -176,6 +176,15 @@ TEST(SceneEval, FrameAndTimeRules) {
   expect_one_error(run_vkskin("eval " + oracle_scene() + " --frame -1 --backend cpu"), "--frame");
   expect_one_error(run_vkskin("eval " + model("Fox.glb") + " --time 0.5 --frame 3 --backend cpu"), "only for a scene");
   expect_one_error(run_vkskin("eval " + model("Fox.glb") + " --backend cpu"), "--time is required");
+  // SPEC 10: frames past 2^24 are refused before any work (the GPU used to replay 2^32 frames
+  // into one submit, time out after 60 s and free what lavapipe still ran: SIGSEGV).
+  for (const char* backend : {"cpu", "gpu"}) {
+    expect_one_error(run_vkskin("eval " + oracle_scene() + " --frame 4294967294 --agents 0:1 --backend " + backend),
+                     "paths_fox.json: --frame 4294967294: beyond SPEC 10's limit of 2^24 = 16777216 frames");
+  }
+  // The last frame allowed, on the CPU (cheap: the phase is closed form between the ramps).
+  const CliRun last = run_vkskin("eval " + oracle_scene() + " --frame 16777216 --agents 0:1 --backend cpu");
+  EXPECT_EQ(last.status, 0) << last.err;
 }
 
 TEST(SceneEval, OutFileAndNoPartialOutput) {
