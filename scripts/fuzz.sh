@@ -1,8 +1,10 @@
 #!/bin/sh
 # Builds a libFuzzer target with clang (ASan + UBSan) and runs it for N seconds.
-#   scripts/fuzz.sh [SECONDS=60] [JOBS=1] [TARGET=import|scene]
+#   scripts/fuzz.sh [SECONDS=60] [JOBS=1] [TARGET=import|scene|merge]
 # TARGET scene fuzzes the scene parser (SPEC 10) with data/scenes and the oracle scene as seeds,
-# its corpus in build-fuzz/corpus-scene; the rest of this comment is about the importer target.
+# its corpus in build-fuzz/corpus-scene; TARGET merge fuzzes merge's shard files (SPEC 11), seeded
+# with genuine shards the target writes itself, corpus in build-fuzz/corpus-merge; the rest of this
+# comment is about the importer target.
 # Seeds: tests/io/corpus (hand-made valid and malformed files, strict_* among them: offsets near
 # 2^32/2^64, zero lengths, aliased buffers, huge counts, meshopt/Draco extension JSON) and the
 # small sample models; fuzz/gltf.dict holds the glTF property names. The growing corpus is kept in
@@ -13,7 +15,7 @@ set -eu
 SECONDS_TO_RUN=${1:-60}
 JOBS=${2:-1}
 TARGET=${3:-import}
-case "$TARGET" in import|scene) ;; *) echo "error: fuzz.sh: TARGET: '$TARGET' is not import or scene" >&2; exit 1 ;; esac
+case "$TARGET" in import|scene|merge) ;; *) echo "error: fuzz.sh: TARGET: '$TARGET' is not import, scene or merge" >&2; exit 1 ;; esac
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 SRC=${SRC:-$ROOT}
 BUILD=${BUILD:-$ROOT/build-fuzz}
@@ -30,6 +32,19 @@ if [ "$TARGET" = scene ]; then
   UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 ASAN_OPTIONS=detect_leaks=1 \
     "$BUILD/fuzz/vkskin_fuzz_scene" "$BUILD/corpus-scene" "$BUILD/seeds-scene" -max_len=16384 -rss_limit_mb=4096 \
     -timeout=20 -max_total_time="$SECONDS_TO_RUN" -artifact_prefix="$BUILD/artifacts/scene-" -print_final_stats=1
+  exit $?
+fi
+if [ "$TARGET" = merge ]; then
+  mkdir -p "$BUILD/corpus-merge" "$BUILD/seeds-merge" "$BUILD/artifacts"
+  VKSKIN_FUZZ_WRITE_SEEDS="$BUILD/seeds-merge" "$BUILD/fuzz/vkskin_fuzz_merge"
+  cd "$BUILD"
+  PARALLEL=""
+  [ "$JOBS" -gt 1 ] && PARALLEL="-jobs=$JOBS -workers=$JOBS"
+  # shellcheck disable=SC2086
+  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 ASAN_OPTIONS=detect_leaks=1 \
+    "$BUILD/fuzz/vkskin_fuzz_merge" "$BUILD/corpus-merge" "$BUILD/seeds-merge" -max_len=65536 -dict="$ROOT/fuzz/gltf.dict" \
+    -rss_limit_mb=2048 -timeout=10 -max_total_time="$SECONDS_TO_RUN" $PARALLEL -artifact_prefix="$BUILD/artifacts/merge-" \
+    -print_final_stats=1
   exit $?
 fi
 mkdir -p "$BUILD/corpus" "$BUILD/seeds" "$BUILD/artifacts"

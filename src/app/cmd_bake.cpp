@@ -54,8 +54,6 @@ std::string scene_identity(const std::string& scene_path, const scene::Scene& sc
   return text;
 }
 
-constexpr uint64_t kMaxBakeKeyBytes = uint64_t(4) << 30;
-
 Transform to_transform(const glm::dvec3& t, const glm::dquat& r, const glm::dvec3& s) {
   return {glm::vec3(t), glm::quat(r), glm::vec3(s)};
 }
@@ -109,6 +107,7 @@ int run_bake(const BakeArgs& args) {
     // Created first: a bad --out fails before any work; nothing is left when anything fails.
     OutputFile out(args.out, {args.file});
     const scene::Scene scene = scene::load_scene(args.file);
+    out.protect(scene.sources);
     for (const io::Asset& model : scene.models) print_warnings(model);
     const uint64_t begin = args.frames ? args.frames->first : 0;
     const uint64_t end = args.frames ? args.frames->second : default_bake_end(scene);
@@ -119,17 +118,22 @@ int run_bake(const BakeArgs& args) {
                                       " shards for " + std::to_string(total) + " agents: some are empty");
     }
     const io::AgentRange range = io::shard_agents(args.shard_index, args.shard_count, total);
-    // Every agent's keys are held until the file is written (40 bytes a TRS), and a GLB is at most
-    // 4 GiB: refuse up front what cannot fit rather than run out of memory (SPEC 8).
+    // Every agent's keys are held until the file is written (40 bytes a TRS, as in the file), and
+    // a bake vkskin could not load again is of no use: refuse up front, before any work, what would
+    // exceed io::kMaxBakeFileBytes rather than run for minutes (SPEC 8; README "Baked files").
     uint64_t key_bytes = 0;
+    for (const io::Asset& model : scene.models) {
+      for (const SkinnedMesh& m : model.meshes) key_bytes += m.vertex_count() * 64 + m.indices.size() * 4;
+    }
     for (uint32_t a = range.begin; a < range.end; ++a) {
       const scene::Character& character = scene.characters[scene.agents[a].character];
       key_bytes += (end - begin) * (1 + scene.models[character.model].skeleton.joint_count()) * sizeof(Transform);
     }
-    if (key_bytes > kMaxBakeKeyBytes) {
+    if (key_bytes > io::kMaxBakeFileBytes) {
       throw Error(file + ": bake", std::to_string(range.end - range.begin) + " agents x " + std::to_string(end - begin) +
-                                       " frames need " + std::to_string(key_bytes >> 20) +
-                                       " MiB of keys, more than a GLB holds (4 GiB): use --shard I/N or --frames A:B");
+                                       " frames would make a file of up to " + std::to_string(key_bytes >> 20) +
+                                       " MiB, more than vkskin reads (" + std::to_string(io::kMaxBakeFileBytes >> 20) +
+                                       " MiB): use --shard I/N or --frames A:B");
     }
 
     std::vector<io::BakeAgent> agents;

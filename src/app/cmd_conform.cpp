@@ -8,7 +8,9 @@
 
 #include "model/text.hpp"
 
+#include <algorithm>
 #include <cstdio>
+#include <limits>
 #include <random>
 #include <set>
 
@@ -18,14 +20,20 @@ namespace {
 // Times that exercise every sampling branch: before the first key, on keys, between keys,
 // the end, past the end.
 std::vector<double> conformance_times(const Clip& clip) {
+  // Channels that share a sampler share its key times (KeyArray): each distinct array is read
+  // once, so 1,200 channels on one sampler cost its keys once, not 1,200 times.
   std::set<float> key_times;
+  std::set<const void*> seen;
   for (const JointTracks& j : clip.joints) {
-    for (const std::vector<float>* t : {&j.translation.times, &j.rotation.times, &j.scale.times}) {
+    for (const KeyArray<float>* t : {&j.translation.times, &j.rotation.times, &j.scale.times}) {
+      if (t->empty() || !seen.insert(t->identity()).second) continue;
       key_times.insert(t->begin(), t->end());
     }
   }
   const double d = clip.duration;
-  std::vector<double> times = {-0.25 * d - 0.1, 0.0, 0.137 * d, 0.5 * d, 0.731 * d, d, 1.5 * d + 0.1};
+  // Past both ends, but within float32 (the GPU's time): a clip of 3e38 s is valid.
+  const double past_end = std::min(1.5 * d + 0.1, double(std::numeric_limits<float>::max()));
+  std::vector<double> times = {-0.25 * d - 0.1, 0.0, 0.137 * d, 0.5 * d, 0.731 * d, d, past_end};
   // A few keys exactly (up to 4, spread over the clip).
   std::vector<float> keys(key_times.begin(), key_times.end());
   for (size_t i = 0; i < 4 && !keys.empty(); ++i) times.push_back(keys[i * (keys.size() - 1) / 3]);

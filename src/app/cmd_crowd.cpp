@@ -55,6 +55,7 @@ int run_crowd(const CrowdArgs& args) {
     std::optional<OutputFile> out;
     if (args.out) out.emplace(*args.out, std::vector<std::string>{args.file});
     io::Asset asset = load_asset_or_w1(args.file);
+    if (out) out->protect(asset.sources);
     print_warnings(asset);
     const std::optional<size_t> clip = resolve_clip(asset, args.clip);
     Crowd crowd;
@@ -197,6 +198,8 @@ int run_crowd(const CrowdArgs& args) {
     // A NaN or Inf in the check is reported as the error naming its item: neither the JSON nor
     // the table may show it as a number.
     const std::string non_finite = check ? check->non_finite_problem() : std::string();
+    // `--out -` puts the vertices on stdout: the report then goes to stderr.
+    std::FILE* const report = args.out && is_stdout_path(*args.out) ? stderr : stdout;
     if (args.json) {
       if (!non_finite.empty()) throw Error(file + ": GPU-vs-CPU check", non_finite);
       nlohmann::ordered_json j;
@@ -214,14 +217,14 @@ int run_crowd(const CrowdArgs& args) {
       j["skinned_vertices_per_s"] = summary_json(vertices_per_s);
       j["skin_stage_vertices_per_s"] = summary_json(skin_vertices_per_s);
       if (check) j["check"] = check->to_json();
-      write_stdout(dump_json(j, file, 2));
+      write_report(report, dump_json(j, file, 2));
     } else {
-      std::printf("vkskin crowd: %s, %u instances x %zu joints x %zu vertices, %u frames, backend %s (%s), %s\n",
+      std::fprintf(report, "vkskin crowd: %s, %u instances x %zu joints x %zu vertices, %u frames, backend %s (%s), %s\n",
                   file.c_str(), crowd.characters, crowd.joints, crowd.vertices_per_character, args.frames,
                   backend, printable(device_name).c_str(), args.dual_quaternion ? "dual quaternion" : "linear blend");
-      std::printf("%-40s %12s %12s %12s\n", "per frame", "median", "min", "max");
-      auto row = [](const char* name, const Summary& s, const char* unit, double scale) {
-        std::printf("%-40s %12.3f %12.3f %12.3f %s\n", name, s.median * scale, s.min * scale, s.max * scale, unit);
+      std::fprintf(report, "%-40s %12s %12s %12s\n", "per frame", "median", "min", "max");
+      auto row = [report](const char* name, const Summary& s, const char* unit, double scale) {
+        std::fprintf(report, "%-40s %12.3f %12.3f %12.3f %s\n", name, s.median * scale, s.min * scale, s.max * scale, unit);
       };
       row("frame (wall)", frame, "ms", 1.0);
       // The GPU samples and composes in one kernel (gpu::FrameTimings), then prepares the
@@ -233,7 +236,7 @@ int run_crowd(const CrowdArgs& args) {
       row("joints/s", joints_per_s, "M/s", 1e-6);
       row("skinned vertices/s", vertices_per_s, "M/s", 1e-6);
       row("  skin stage alone", skin_vertices_per_s, "M/s", 1e-6);
-      if (check) check->print(stdout);
+      if (check) check->print(report);
     }
     if (!non_finite.empty()) throw Error(file + ": GPU-vs-CPU check", non_finite);
     // A failed check fails the command, which then leaves no output file.

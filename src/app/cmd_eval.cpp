@@ -166,6 +166,7 @@ int run_eval_layers(const EvalArgs& args, const std::string& file) {
     std::optional<OutputFile> out;
     if (args.out) out.emplace(*args.out, std::vector<std::string>{args.file});
     io::Asset asset = io::load_model(args.file);
+    if (out) out->protect(asset.sources);
     print_warnings(asset);
     const ResolvedLayers layers = resolve_layers(asset, args.layers, args.time);
     if (args.backend == Backend::Gpu) {
@@ -195,6 +196,11 @@ int run_eval_layers(const EvalArgs& args, const std::string& file) {
 
 }  // namespace
 
+void check_rest_pose(const io::Asset& asset, const std::string& file) {
+  const StreamedPose pose = evaluate_cpu_streamed(asset, std::nullopt, 0.0);
+  check_pose(asset, file, CpuPoseView{asset, pose});
+}
+
 int run_eval(const EvalArgs& args) {
   const std::string file = file_label(args.file);
   if (is_scene_file(args.file)) return run_eval_scene(args);
@@ -206,6 +212,7 @@ int run_eval(const EvalArgs& args) {
     std::optional<OutputFile> out;
     if (args.out) out.emplace(*args.out, std::vector<std::string>{args.file});
     io::Asset asset = io::load_model(args.file);
+    if (out) out->protect(asset.sources);
     print_warnings(asset);
     const std::optional<size_t> clip = resolve_clip(asset, args.clip);
     OutputFile* const to = out ? &*out : nullptr;

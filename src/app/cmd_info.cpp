@@ -37,6 +37,9 @@ uint32_t max_used_influences(const SkinnedMesh& mesh) {
 int run_info(const InfoArgs& args) {
   try {
     const io::Asset asset = io::load_model(args.file);
+    // SPEC 8: info validates as eval does, so the rest pose is evaluated too (the CPU reference's
+    // float32 overflow checks of world matrices, skinning matrices and positions).
+    check_rest_pose(asset, file_label(args.file));
     print_warnings(asset);
     const Skeleton& s = asset.skeleton;
     size_t roots = 0;

@@ -18,18 +18,26 @@ namespace vkskin::app {
 
 namespace {
 
-// A GLB's length field is 32 bits, so no shard is larger than 4 GiB.
-constexpr uint64_t kMaxShardBytes = uint64_t(4) << 30;
+// All shards are held at once: together at most 4 x the largest file merge writes (each shard
+// repeats the character section), checked on their sizes before anything is read.
+constexpr uint64_t kMaxShardsBytes = 4 * io::kMaxBakeFileBytes;
 
-std::string read_shard(const std::string& path) {
+uint64_t shard_size(const std::string& path) {
   const std::string label = file_label(path);
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) throw Error(label, std::string("cannot read: ") + std::strerror(errno));
   if (!S_ISREG(st.st_mode)) throw Error(label, "is not a regular file");
-  if (uint64_t(st.st_size) > kMaxShardBytes) throw Error(label, "is larger than a GLB can be (4 GiB)");
+  if (uint64_t(st.st_size) > io::kMaxBakeFileBytes) {
+    throw Error(label, "is larger than a vkskin bake can be (" + std::to_string(io::kMaxBakeFileBytes >> 20) + " MiB)");
+  }
+  return uint64_t(st.st_size);
+}
+
+std::string read_shard(const std::string& path, uint64_t size) {
+  const std::string label = file_label(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(label, "cannot be opened");
-  std::string bytes(size_t(st.st_size), '\0');
+  std::string bytes(size_t(size), '\0');
   in.read(bytes.data(), std::streamsize(bytes.size()));
   if (!in || in.peek() != std::char_traits<char>::eof()) throw Error(label, "changed while it was read");
   return bytes;
@@ -40,10 +48,17 @@ std::string read_shard(const std::string& path) {
 int run_merge(const MergeArgs& args) {
   try {
     OutputFile out(args.out, args.shards);
+    std::vector<uint64_t> sizes;
+    uint64_t total = 0;
+    for (const std::string& path : args.shards) total += sizes.emplace_back(shard_size(path));
+    if (total > kMaxShardsBytes) {
+      throw Error("merge", "the shards add up to " + std::to_string(total >> 20) + " MiB, more than merge reads at once (" +
+                               std::to_string(kMaxShardsBytes >> 20) + " MiB)");
+    }
     std::vector<std::string> shards, names;
-    for (const std::string& path : args.shards) {
-      shards.push_back(read_shard(path));
-      names.push_back(file_label(path));
+    for (size_t i = 0; i < args.shards.size(); ++i) {
+      shards.push_back(read_shard(args.shards[i], sizes[i]));
+      names.push_back(file_label(args.shards[i]));
     }
     out.write(io::merge_bake_glbs(shards, names));
     out.commit();

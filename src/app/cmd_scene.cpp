@@ -199,6 +199,7 @@ int run_eval_scene(const EvalArgs& args) {
     std::optional<OutputFile> out;
     if (args.out) out.emplace(*args.out, std::vector<std::string>{args.file});
     const scene::Scene s = scene::load_scene(args.file);
+    if (out) out->protect(s.sources);
     const AgentRange range = parse_agents(args.agents, s.agents.size(), file);
     std::vector<SceneAgentResult> results;
     if (args.backend == Backend::Gpu) {
@@ -227,6 +228,7 @@ int run_scene(const SceneArgs& args) {
     std::optional<OutputFile> out;
     if (args.out) out.emplace(*args.out, std::vector<std::string>{args.file});
     const scene::Scene s = scene::load_scene(args.file);
+    if (out) out->protect(s.sources);
     const uint32_t frames = args.frames ? *args.frames : uint32_t(std::max(1.0, std::round(10.0 * s.fps)));
     if (args.out) uniform_vertices(s, file);
     std::vector<double> frame_ms, agents_ms, pose_ms, skinmat_ms, skin_ms, cull_ms, visible_agents, skinned;
@@ -352,6 +354,8 @@ int run_scene(const SceneArgs& args) {
     const std::string non_finite = check ? check->non_finite_problem() : std::string();
     if (!non_finite.empty()) throw Error(file + ": GPU-vs-CPU check", non_finite);
     if (check && !state_errors.finite) throw Error(file + ": GPU-vs-CPU check: " + state_errors.worst, "not finite");
+    // `--out -` puts the vertices on stdout: the report then goes to stderr.
+    std::FILE* const report = args.out && is_stdout_path(*args.out) ? stderr : stdout;
     if (args.json) {
       nlohmann::ordered_json j;
       j["scene"] = json_text(s.file_name);
@@ -382,13 +386,13 @@ int run_scene(const SceneArgs& args) {
                             {"weights", state_errors.weight},         {"worst_ratio_to_limit", state_errors.worst_ratio},
                             {"pass", state_errors.pass()}};
       }
-      write_stdout(dump_json(j, file, 2));
+      write_report(report, dump_json(j, file, 2));
     } else {
-      std::printf("vkskin scene: %s, %zu agents, %u frames at %g fps, backend %s (%s)\n", printable(s.file_name).c_str(),
+      std::fprintf(report, "vkskin scene: %s, %zu agents, %u frames at %g fps, backend %s (%s)\n", printable(s.file_name).c_str(),
                   s.agents.size(), frames, s.fps, gpu ? "gpu" : "cpu", printable(device_name).c_str());
-      std::printf("%-40s %12s %12s %12s\n", "per frame", "median", "min", "max");
-      auto row = [](const char* name, const Summary& v, const char* unit, double scale) {
-        std::printf("%-40s %12.3f %12.3f %12.3f %s\n", name, v.median * scale, v.min * scale, v.max * scale, unit);
+      std::fprintf(report, "%-40s %12s %12s %12s\n", "per frame", "median", "min", "max");
+      auto row = [report](const char* name, const Summary& v, const char* unit, double scale) {
+        std::fprintf(report, "%-40s %12.3f %12.3f %12.3f %s\n", name, v.median * scale, v.min * scale, v.max * scale, unit);
       };
       row("frame (wall)", frame, "ms", 1.0);
       row(gpu ? "  agents (GPU timestamps)" : "  agents (host clock)", agents, "ms", 1.0);
@@ -399,16 +403,16 @@ int run_scene(const SceneArgs& args) {
       row(frustum ? "visible agents (culled frames)" : "visible agents (no culling)", visible, "", 1.0);
       row("agents/s", agents_per_s, "M/s", 1e-6);
       row("skinned vertices/s", vertices_per_s, "M/s", 1e-6);
-      std::printf("foot slide (%zu planted samples): median %.4f m/s, p95 %.4f m/s; of the agent's speed: median %.4f, "
+      std::fprintf(report, "foot slide (%zu planted samples): median %.4f m/s, p95 %.4f m/s; of the agent's speed: median %.4f, "
                   "p95 %.4f\n",
                   slide.samples, slide.median_mps, slide.p95_mps, slide.median_fraction, slide.p95_fraction);
       if (check) {
-        std::printf("agent state after %u frames (%zu agents): distance %.2e m, speed %.2e m/s, world %.2e m / %.2e, "
+        std::fprintf(report, "agent state after %u frames (%zu agents): distance %.2e m, speed %.2e m/s, world %.2e m / %.2e, "
                     "phase %.2e (limit %.2e), weights %.2e  %s\n",
                     frames - 1, state_errors.agents, state_errors.distance, state_errors.speed, state_errors.translation,
                     state_errors.rotation, state_errors.phase, phase_tolerance(frames - 1), state_errors.weight,
                     state_errors.pass() ? "ok" : ("FAIL at " + state_errors.worst).c_str());
-        check->print(stdout);
+        check->print(report);
       }
     }
     if (check && (!check->pass() || !state_errors.pass())) {

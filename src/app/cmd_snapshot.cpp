@@ -72,6 +72,7 @@ int run_snapshot(const SnapshotArgs& args) {
     // Created first: a bad --out fails before any work; nothing is left when anything fails.
     OutputFile out(args.out ? *args.out : default_output(args.file), {args.file});
     io::Asset asset = io::load_model(args.file);
+    out.protect(asset.sources);
     print_warnings(asset);
     const std::optional<size_t> clip = resolve_clip(asset, args.clip);
     if (asset.meshes.empty()) throw Error(asset.file_name, "has no skinned mesh to draw");

@@ -11,6 +11,10 @@
 #include <utility>
 #include <vector>
 
+namespace vkskin::io {
+struct Asset;
+}
+
 namespace vkskin::scene {
 struct Scene;
 }
@@ -28,6 +32,9 @@ struct InfoArgs {
   std::string file;
 };
 int run_info(const InfoArgs& args);
+// What eval checks of a pose (SPEC 8: finite, float32-representable world matrices, skinning
+// matrices and vertices), on the rest pose: info validates as eval does. Throws vkskin::Error.
+void check_rest_pose(const io::Asset& asset, const std::string& file);
 
 struct EvalArgs {
   std::string file;

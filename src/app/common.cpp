@@ -2,6 +2,7 @@
 
 #include "app/output.hpp"
 
+#include "io/strict_json.hpp"
 #include "model/error.hpp"
 #include "model/text.hpp"
 #include "vk/error.hpp"
@@ -68,7 +69,8 @@ int report_exception(const std::string& file, bool prefix_errors) {
     if (!prefix_errors || message.rfind(file + ": ", 0) == 0) return report_error(message);
     return report_error(file + ": " + message);
   } catch (const std::exception& e) {
-    return report_error(file + ": internal error: " + e.what());
+    // Library text (nlohmann's "[json.exception...]" tags) never reaches the user as it is.
+    return report_error(file + ": internal error: " + io::json_problem(e));
   } catch (...) {
     return report_error(file + ": internal error: unknown exception");
   }

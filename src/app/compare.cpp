@@ -30,7 +30,7 @@ void compare_pose(const io::Asset& asset, const AssetPose& gpu, const AssetPose&
     const PrimitiveResult& c = cpu.primitives[p];
     const PrimitiveResult empty;
     const PrimitiveResult& g = p < gpu.primitives.size() ? gpu.primitives[p] : empty;
-    gpu::compare_vectors(report.positions, c.positions, g.positions, position_scale * gpu::position_tolerance(asset.meshes[p]),
+    gpu::compare_positions(report.positions, c.positions, g.positions, position_scale * gpu::position_tolerance(asset.meshes[p]),
                          primitive_label);
     if (!c.normals.empty() || !g.normals.empty()) {
       gpu::compare_vectors(report.normals, c.normals, g.normals, gpu::kNormalTolerance, primitive_label);

@@ -62,8 +62,7 @@ int run(int argc, char** argv) {
   eval_cmd
       ->add_option("--layer", eval.layers,
                    "A layer of a pose stack (SPEC 9), repeatable, at most 8: CLIP[@TIME][*WEIGHT][+additive][~MASKJOINT] "
-                   "(TIME defaults to --time, WEIGHT to 1; ~MASKJOINT: that joint's subtree only). Evaluated on "
-                   "--backend cpu only in this version; the GPU backend comes later")
+                   "(TIME defaults to --time, WEIGHT to 1; ~MASKJOINT: that joint's subtree only); either backend")
       ->allow_extra_args(false)
       ->excludes(clip_opt);
   eval_cmd->add_option("--time", numbers.time, "Time in seconds (clamped to the clip); required except for a scene")
@@ -128,7 +127,8 @@ int run(int argc, char** argv) {
                                                              {"lane-two-pass", vkskin::gpu::ComposeScheme::InstancePerLaneTwoPass},
                                                              {"workgroup", vkskin::gpu::ComposeScheme::WorkgroupPerInstance}};
   bench_cmd->add_option("--compose", bench.compose, "Pose scheme: lane (default), lane-two-pass or workgroup")
-      ->transform(CLI::CheckedTransformer(schemes, CLI::ignore_case));
+      // No mapping in the help: CLI11 would print the uint8_t enum values as raw bytes (NUL, ^A, ^B).
+      ->transform(CLI::CheckedTransformer(schemes, CLI::ignore_case).description(""));
   bench_cmd->add_flag("--dqs", bench.dual_quaternion, "Dual quaternion skinning instead of linear blend");
   // The child process whose spawn-to-exit time is cold_start_ms; not for users.
   bench_cmd->add_flag("--cold-start-child", bench.cold_start_child)->group("");

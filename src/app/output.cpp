@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <optional>
 
 namespace vkskin::app {
 namespace {
@@ -58,7 +59,7 @@ bool same_file(const struct stat& a, const struct stat& b) { return a.st_dev == 
 // leads to anything else (FIFO, device, socket, directory) it is refused. The output may not be
 // the same file (device and inode, symlinks followed) as an input or as this process's standard
 // streams: `--out` through /proc/self/fd/1 is refused whatever stdout is.
-std::string resolve_target(const std::string& path, const std::vector<std::string>& inputs) {
+std::string resolve_target(const std::string& path, const std::vector<io::SourceFile>& inputs) {
   if (path.empty()) throw OutputError("command line: --out", "the file name is empty");
   if (path.back() == '/') throw output_error(path, "names a folder, not a regular file");
   struct stat l {};
@@ -75,10 +76,9 @@ std::string resolve_target(const std::string& path, const std::vector<std::strin
   } else if (!S_ISREG(l.st_mode)) {
     throw output_error(path, std::string("is ") + kind_of(l.st_mode) + ", not a regular file");
   }
-  for (const std::string& input : inputs) {
-    struct stat in {};
-    if (!input.empty() && stat(input.c_str(), &in) == 0 && same_file(in, t)) {
-      throw output_error(path, "is the input file " + quoted(input) + " (it would be overwritten)");
+  for (const io::SourceFile& input : inputs) {
+    if (uint64_t(t.st_dev) == input.device && uint64_t(t.st_ino) == input.inode) {
+      throw output_error(path, "is the input file " + quoted(input.path) + " (it would be overwritten)");
     }
   }
   static const char* const kStreams[] = {"stdin", "stdout", "stderr"};
@@ -89,6 +89,16 @@ std::string resolve_target(const std::string& path, const std::vector<std::strin
     }
   }
   return path;
+}
+
+// The command-line inputs that exist, as identities taken now.
+std::vector<io::SourceFile> identify_inputs(const std::vector<std::string>& paths) {
+  std::vector<io::SourceFile> out;
+  for (const std::string& input : paths) {
+    if (input.empty()) continue;
+    if (std::optional<io::SourceFile> source = io::identify_file(input)) out.push_back(std::move(*source));
+  }
+  return out;
 }
 
 // Hidden, short and unique per process: ".vkskin-<FNV-1a of the name>-<pid>.tmp" stays far below
@@ -131,12 +141,18 @@ void install_signal_handlers() {
   }
 }
 
+void check_output_path(const std::string& path, const std::vector<io::SourceFile>& inputs) {
+  if (!is_stdout_path(path)) resolve_target(path, inputs);
+}
+
 void check_output_path(const std::string& path, const std::vector<std::string>& inputs) {
-  resolve_target(path, inputs);
+  check_output_path(path, identify_inputs(inputs));
 }
 
 OutputFile::OutputFile(const std::string& path, const std::vector<std::string>& inputs)
-    : path_(path), target_(resolve_target(path, inputs)), inputs_(inputs) {
+    : path_(path), inputs_(identify_inputs(inputs)), stdout_(is_stdout_path(path)) {
+  if (stdout_) return;
+  target_ = resolve_target(path, inputs_);
   for (unsigned attempt = 0; fd_ < 0; ++attempt) {
     const std::string name = temp_name(target_, attempt);
     if (name.size() >= sizeof g_temp_path) throw output_error(path_, "the path is too long");
@@ -156,6 +172,17 @@ OutputFile::OutputFile(const std::string& path, const std::vector<std::string>& 
   }
 }
 
+void OutputFile::protect(const std::vector<io::SourceFile>& inputs) {
+  if (stdout_) return;
+  inputs_.insert(inputs_.end(), inputs.begin(), inputs.end());
+  try {
+    resolve_target(path_, inputs);
+  } catch (...) {
+    discard();
+    throw;
+  }
+}
+
 OutputFile::~OutputFile() { discard(); }
 
 void OutputFile::discard() {
@@ -168,6 +195,7 @@ void OutputFile::discard() {
 }
 
 void OutputFile::write(std::string_view bytes) {
+  if (stdout_) return write_stdout(bytes);
   if (fd_ < 0) throw output_error(path_, "the output file is closed");
   while (!bytes.empty()) {
     const ssize_t n = ::write(fd_, bytes.data(), bytes.size());
@@ -182,6 +210,7 @@ void OutputFile::write(std::string_view bytes) {
 }
 
 void OutputFile::commit() {
+  if (stdout_) return flush_stdout();
   if (fd_ < 0) throw output_error(path_, "the output file is closed");
   const int closed = close(fd_);
   const int close_errno = errno;
@@ -216,6 +245,11 @@ void write_stdout(std::string_view bytes) {
   if (std::fwrite(bytes.data(), 1, bytes.size(), stdout) != bytes.size()) {
     throw OutputError("stdout", "write: " + errno_text(errno));
   }
+}
+
+void write_report(std::FILE* report, std::string_view text) {
+  if (report == stdout) return write_stdout(text);
+  std::fwrite(text.data(), 1, text.size(), report);
 }
 
 void flush_stdout() {

@@ -3,8 +3,10 @@
 // failed write to stdout or --out is an error.
 #pragma once
 
+#include "io/asset.hpp"
 #include "model/error.hpp"
 
+#include <cstdio>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -29,7 +31,8 @@ void install_signal_handlers();
 // An output file being written. The constructor checks the path and creates the temporary file
 // (so a bad --out fails before any work); commit() renames it into place. Until then, and when the
 // object is destroyed uncommitted (a failed command), no file exists at `path`. Throws
-// vkskin::Error naming the path.
+// vkskin::Error naming the path. The path "-" is stdout (the tools' convention): write() goes to
+// stdout and commit() flushes it.
 class OutputFile {
  public:
   // `inputs`: files the command reads; the output may not be one of them (same device and inode).
@@ -37,6 +40,11 @@ class OutputFile {
   ~OutputFile();
   OutputFile(const OutputFile&) = delete;
   OutputFile& operator=(const OutputFile&) = delete;
+
+  // Every file the loaded inputs came from (Asset::sources, Scene::sources): refused now when the
+  // output is one of them, and again at commit(). Called once the inputs are loaded, so the files
+  // a model or scene names (models, external buffers, images) are protected as well.
+  void protect(const std::vector<io::SourceFile>& inputs);
 
   void write(std::string_view bytes);
   void commit();
@@ -46,15 +54,23 @@ class OutputFile {
   std::string path_;     // as given, for messages
   std::string target_;   // the path renamed onto (resolve_target)
   std::string temp_;
-  std::vector<std::string> inputs_;
+  std::vector<io::SourceFile> inputs_;
   int fd_ = -1;
+  bool stdout_ = false;  // path "-"
 };
 
-// Checks an output path without creating anything (what the constructor checks first).
+// The output of OutputFile's path "-".
+inline bool is_stdout_path(const std::string& path) { return path == "-"; }
+
+// Checks an output path without creating anything (what the constructor and protect() check).
 void check_output_path(const std::string& path, const std::vector<std::string>& inputs);
+void check_output_path(const std::string& path, const std::vector<io::SourceFile>& inputs);
 
 // Writes to stdout; a failed write throws vkskin::Error("stdout", ...).
 void write_stdout(std::string_view bytes);
+// A command's report: to stdout through write_stdout(), or to another stream (stderr, when the
+// output file is stdout).
+void write_report(std::FILE* report, std::string_view text);
 // Flushes stdout and throws when any write to it failed (ferror) or the flush does.
 void flush_stdout();
 // flush_stdout() then fclose(stdout); the last thing a successful command does.

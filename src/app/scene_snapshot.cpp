@@ -111,10 +111,14 @@ int run_scene_snapshot(const SnapshotArgs& args) {
     const bool several = args.frames.has_value();
     const uint64_t begin = several ? args.frames->first : args.frame.value_or(0);
     const uint64_t end = several ? args.frames->second : begin + 1;
+    if (several && args.out && is_stdout_path(*args.out)) {
+      throw OutputError("-: --out", "--frames writes one picture per frame, which cannot all go to stdout");
+    }
     // Checked before any work: a bad --out fails first.
     for (uint64_t f = begin; f < end; ++f) check_output_path(picture_path(args, several, f), {args.file});
 
     const scene::Scene scene = scene::load_scene(args.file);
+    for (uint64_t f = begin; f < end; ++f) check_output_path(picture_path(args, several, f), scene.sources);
     for (const io::Asset& model : scene.models) print_warnings(model);
     for (const io::Asset& model : scene.models) {
       if (model.meshes.empty()) throw Error(model.file_name, "has no skinned mesh to draw");
@@ -187,6 +191,7 @@ int run_scene_snapshot(const SnapshotArgs& args) {
       session.check_validation(scene.file_name);
       const std::string path = picture_path(args, several, f);
       OutputFile out(path, {args.file});
+      out.protect(scene.sources);
       out.write(render::encode_png(picture.rgba, picture.width, picture.height));
       out.commit();
       committed.paths.push_back(path);

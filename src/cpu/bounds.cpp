@@ -198,6 +198,8 @@ Frustum make_frustum(const Camera& camera) {
   if (!(camera.near > 0.0 && camera.far > camera.near)) throw fail("clip distances need 0 < near < far");
   const glm::dvec3 view = camera.target - camera.eye;
   if (!(glm::length(view) > 0.0)) throw fail("eye and target coincide");
+  // 1e308 apart: the distance overflows, and a direction from it would be NaN, not "+Y".
+  if (!std::isfinite(glm::length(view))) throw fail("eye and target are too far apart (their distance is not finite)");
   const glm::dvec3 forward = glm::normalize(view);
   const glm::dvec3 side = glm::cross(forward, glm::dvec3(0.0, 1.0, 0.0));
   if (!(glm::length(side) > 1e-9)) throw fail("view direction is along +Y");

@@ -1,4 +1,5 @@
 #include "cpu/layers.hpp"
+#include "model/text.hpp"
 
 #include "math/quat.hpp"
 #include "model/error.hpp"
@@ -113,7 +114,7 @@ LocalPose sample_layer_stack(const Skeleton& skeleton, std::span<const Clip> cli
     }
     if (!finite(t) || !finite(r) || !finite(s)) {
       std::string item = "joint " + std::to_string(j);
-      if (j < skeleton.names.size() && !skeleton.names[j].empty()) item += " '" + skeleton.names[j] + "'";
+      if (j < skeleton.names.size() && !skeleton.names[j].empty()) item += " " + quoted_name(skeleton.names[j]);
       throw Error(item, "the layered pose is not finite");
     }
     out.translation[j] = t;

@@ -1,4 +1,5 @@
 #include "cpu/reference.hpp"
+#include "model/text.hpp"
 #include "cpu/joint_worlds.hpp"
 
 #include "math/quat.hpp"
@@ -174,7 +175,7 @@ void check_rest(const Skeleton& skeleton) {
 // sample_clip's checks of the clip as a whole; returns the local time.
 double check_clip(const Skeleton& skeleton, const Clip& clip, double t, WrapMode wrap) {
   if (clip.joints.size() != skeleton.joint_count()) {
-    throw Error("clip '" + clip.name + "'", "has tracks for " + std::to_string(clip.joints.size()) +
+    throw Error("clip " + quoted_name(clip.name), "has tracks for " + std::to_string(clip.joints.size()) +
                                                 " joints, skeleton has " + std::to_string(skeleton.joint_count()));
   }
   return wrap_time(t, clip.duration, wrap);
@@ -197,7 +198,7 @@ JointLocal sample_joint(const Skeleton& skeleton, const Clip* clip, size_t j, do
     if (!tracks.rotation.empty()) local.rotation = sample_track(tracks.rotation, local_t);
     if (!tracks.scale.empty()) local.scale = sample_track(tracks.scale, local_t);
   } catch (const Error& e) {
-    throw Error("clip '" + clip->name + "': joint " + std::to_string(j) + ": " + e.item(), e.problem());
+    throw Error("clip " + quoted_name(clip->name) + ": joint " + std::to_string(j) + ": " + e.item(), e.problem());
   }
   return local;
 }
@@ -319,7 +320,7 @@ namespace {
 // world(j) for j in [0, joint_count).
 template <class World>
 std::vector<glm::dmat4> skinning_matrices_of(const SkinnedMesh& mesh, size_t joint_count, const World& world_of) {
-  const auto item = [&mesh] { return "mesh '" + mesh.name + "'"; };
+  const auto item = [&mesh] { return "mesh " + quoted_name(mesh.name); };
   if (!mesh.inverse_bind.empty() && mesh.inverse_bind.size() != mesh.skin_joints.size()) {
     throw Error(item(), std::to_string(mesh.inverse_bind.size()) + " inverse bind matrices for " +
                           std::to_string(mesh.skin_joints.size()) + " skin joints");
@@ -355,7 +356,7 @@ std::vector<glm::dmat4> skinning_matrices(const SkinnedMesh& mesh, const JointWo
 namespace {
 
 void check_mesh(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices) {
-  const std::string item = "mesh '" + mesh.name + "'";
+  const std::string item = "mesh " + quoted_name(mesh.name);
   const size_t n = mesh.vertex_count();
   const size_t slots = mesh.influences_per_vertex;
   if (mesh.joint_indices.size() != n * slots || mesh.weights.size() != n * slots) {
@@ -395,7 +396,7 @@ void check_mesh(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_ma
 }
 
 [[noreturn, gnu::noinline, gnu::cold]] void position_overflows(const SkinnedMesh& mesh, size_t v) {
-  throw Error("mesh '" + mesh.name + "': vertex " + std::to_string(v), "position overflows float32");
+  throw Error("mesh " + quoted_name(mesh.name) + ": vertex " + std::to_string(v), "position overflows float32");
 }
 
 inline void check_position(const SkinnedMesh& mesh, size_t v, const glm::dvec3& p) {

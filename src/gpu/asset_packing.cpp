@@ -1,4 +1,5 @@
 #include "gpu/asset_packing.hpp"
+#include "model/text.hpp"
 
 #include "cpu/reference.hpp"
 #include "gpu/records.hpp"
@@ -168,11 +169,11 @@ uint32_t PackedAssets::add_skeleton(const Skeleton& input, ArraySink& sink) {
 }
 
 uint32_t PackedAssets::add_clip(uint32_t skeleton, const Clip& input, ArraySink& sink) {
-  if (skeleton >= skeletons.size()) throw Error("clip '" + input.name + "'", "unknown skeleton id " + std::to_string(skeleton));
+  if (skeleton >= skeletons.size()) throw Error("clip " + quoted_name(input.name), "unknown skeleton id " + std::to_string(skeleton));
   const Skeleton& s = skeletons[skeleton];
   Clip c = input;
   if (c.joints.size() != s.joint_count()) {
-    throw Error("clip '" + c.name + "'", std::to_string(c.joints.size()) + " joint track sets for a skeleton of " +
+    throw Error("clip " + quoted_name(c.name), std::to_string(c.joints.size()) + " joint track sets for a skeleton of " +
                                              std::to_string(s.joint_count()) + " joints");
   }
   remap_clip(c, skeleton_recs[skeleton].old_to_new);
@@ -263,7 +264,7 @@ uint32_t PackedAssets::add_reference_pose(uint32_t clip, double time, ArraySink&
 }
 
 PreparedMesh PackedAssets::prepare_mesh(uint32_t skeleton, const SkinnedMesh& input) const {
-  if (skeleton >= skeletons.size()) throw Error("mesh '" + input.name + "'", "unknown skeleton id " + std::to_string(skeleton));
+  if (skeleton >= skeletons.size()) throw Error("mesh " + quoted_name(input.name), "unknown skeleton id " + std::to_string(skeleton));
   const Skeleton& s = skeletons[skeleton];
   PreparedMesh out{input, MeshRec{}};
   SkinnedMesh& mesh = out.mesh;
@@ -279,7 +280,7 @@ PreparedMesh PackedAssets::prepare_mesh(uint32_t skeleton, const SkinnedMesh& in
   rec.skin_count = uint32_t(mesh.skin_joints.size());
   rec.out_stride = rec.vertex_stride;
   if (rec.influence_groups > kMaxInfluenceGroups) {
-    throw Error("mesh '" + input.name + "'", std::to_string(mesh.influences_per_vertex) + " influences per vertex; the GPU path supports " +
+    throw Error("mesh " + quoted_name(input.name), std::to_string(mesh.influences_per_vertex) + " influences per vertex; the GPU path supports " +
                                                  std::to_string(4 * kMaxInfluenceGroups));
   }
   rec.variant = skin_variant(rec.influence_groups, rec.attributes);

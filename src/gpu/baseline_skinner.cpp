@@ -1,4 +1,5 @@
 #include "gpu/baseline_skinner.hpp"
+#include "model/text.hpp"
 
 #include "gpu/evaluator.hpp"
 #include "model/error.hpp"
@@ -30,21 +31,21 @@ VkDescriptorBufferInfo whole(const vk::Buffer& b) { return {b.get(), 0, VK_WHOLE
 BaselineSkinner::BaselineSkinner(vk::Context& ctx, const SkinnedMesh& mesh, uint64_t max_binding_bytes) : ctx_(ctx) {
   const size_t vertices = mesh.vertex_count();
   const uint32_t slots = mesh.influences_per_vertex;
-  if (vertices == 0) throw Error("baseline skinner: mesh '" + mesh.name + "'", "no vertices");
+  if (vertices == 0) throw Error("baseline skinner: mesh " + quoted_name(mesh.name), "no vertices");
   if (slots == 0 || mesh.joint_indices.size() != vertices * slots || mesh.weights.size() != vertices * slots) {
-    throw Error("baseline skinner: mesh '" + mesh.name + "'", "influence arrays do not match the vertex count");
+    throw Error("baseline skinner: mesh " + quoted_name(mesh.name), "influence arrays do not match the vertex count");
   }
   if (!mesh.normals.empty() && mesh.normals.size() != vertices) {
-    throw Error("baseline skinner: mesh '" + mesh.name + "'", "normal count does not match the vertex count");
+    throw Error("baseline skinner: mesh " + quoted_name(mesh.name), "normal count does not match the vertex count");
   }
-  if (mesh.skin_joints.empty()) throw Error("baseline skinner: mesh '" + mesh.name + "'", "the skin has no joints");
+  if (mesh.skin_joints.empty()) throw Error("baseline skinner: mesh " + quoted_name(mesh.name), "the skin has no joints");
   vertex_count_ = uint32_t(vertices);
   skin_joint_count_ = uint32_t(mesh.skin_joints.size());
   influence_groups_ = (slots + 3) / 4;
   // The kernel's one loop runs once per group of 4 influences: keep it under the loop bound that
   // lavapipe enforces silently (gpu::kLoopBudget, counted at 8 iterations per group).
   if (influence_groups_ > gpu::kLoopBudget / 8) {
-    throw Error("baseline skinner: mesh '" + mesh.name + "'",
+    throw Error("baseline skinner: mesh " + quoted_name(mesh.name),
                 std::to_string(slots) + " influences per vertex exceed the kernel's loop bound (" +
                     std::to_string(4 * (gpu::kLoopBudget / 8)) + ")");
   }
@@ -60,7 +61,7 @@ BaselineSkinner::BaselineSkinner(vk::Context& ctx, const SkinnedMesh& mesh, uint
     for (uint32_t s = 0; s < slots; ++s) {
       const uint32_t joint = mesh.joint_indices[v * slots + s];
       if (joint >= skin_joint_count_) {
-        throw Error("baseline skinner: mesh '" + mesh.name + "': vertex " + std::to_string(v),
+        throw Error("baseline skinner: mesh " + quoted_name(mesh.name) + ": vertex " + std::to_string(v),
                     "joint index " + std::to_string(joint) + " outside the skin");
       }
       joints[v * influence_groups_ + s / 4][s % 4] = joint;
@@ -85,7 +86,7 @@ BaselineSkinner::BaselineSkinner(vk::Context& ctx, const SkinnedMesh& mesh, uint
   instance_stride_bytes_ = align_up(uint64_t(vertex_count_) * 2 * sizeof(glm::vec4), align);
   const uint64_t output_range = max_binding_bytes ? std::min(max_range, max_binding_bytes) : max_range;
   const uint64_t per_binding = std::min<uint64_t>(output_range / instance_stride_bytes_, kMaxGroups);
-  if (per_binding == 0) throw Error("baseline skinner: mesh '" + mesh.name + "'", "one instance's output exceeds maxStorageBufferRange");
+  if (per_binding == 0) throw Error("baseline skinner: mesh " + quoted_name(mesh.name), "one instance's output exceeds maxStorageBufferRange");
   instances_per_binding_ = uint32_t(per_binding);
   create_pipeline();
 }

@@ -86,6 +86,19 @@ void compare_vectors(QuantityError& q, std::span<const glm::dvec3> reference, st
   }
 }
 
+void compare_positions(QuantityError& q, std::span<const glm::dvec3> reference, std::span<const glm::dvec3> result,
+                       double tolerance, uint32_t instance) {
+  const size_t n = std::max(reference.size(), result.size());
+  for (size_t k = 0; k < n; ++k) {
+    if (k >= reference.size() || k >= result.size()) {
+      q.add(INFINITY, tolerance, instance, uint32_t(k));
+      continue;
+    }
+    q.add(vector_error(reference[k], result[k]), tolerance + kFarPositionTolerance * glm::length(reference[k]), instance,
+          uint32_t(k));
+  }
+}
+
 std::string describe_max_mean(const QuantityError& q) {
   char buf[160];
   if (!q.finite()) {
@@ -204,7 +217,7 @@ ConformanceReport run_conformance(Evaluator& evaluator, std::span<const Instance
                                            ? cpu::skin_dual_quaternion(mesh, jm)
                                            : cpu::skin_linear_blend(mesh, jm);
       const SkinnedOutput gpu = evaluator.skinned_vertices(i);
-      compare_vectors(report.positions, ref.positions, widen(gpu.positions), position_tolerance(mesh), i);
+      compare_positions(report.positions, ref.positions, widen(gpu.positions), position_tolerance(mesh), i);
       if (!ref.normals.empty()) compare_vectors(report.normals, ref.normals, widen(gpu.normals), kNormalTolerance, i);
       if (!ref.tangents.empty()) {
         std::vector<glm::dvec3> tangents;

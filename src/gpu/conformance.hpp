@@ -51,6 +51,8 @@ double vector_error(const glm::dvec3& reference, const glm::dvec3& result);  // 
 double joint_tolerance(std::span<const glm::dmat4> reference_world);  // 1e-5 * (1 + largest |translation|)
 double position_tolerance(const SkinnedMesh& mesh);                   // 2e-5 * bind-pose bbox diagonal
 inline constexpr double kNormalTolerance = 1e-4;                      // normals and tangents
+// Positions also get 4e-7 x |p| for a world-space position p: float32 far from the origin.
+inline constexpr double kFarPositionTolerance = 4e-7;
 
 // One case: item k of `reference` against item k of `result`. Items missing on one side (size
 // mismatch) count as non-finite errors.
@@ -58,6 +60,11 @@ void compare_joints(QuantityError& q, std::span<const glm::dmat4> reference, std
                     uint32_t instance);
 void compare_vectors(QuantityError& q, std::span<const glm::dvec3> reference, std::span<const glm::dvec3> result,
                      double tolerance, uint32_t instance);
+
+// Positions: item k's tolerance is `tolerance` (position_tolerance) + kFarPositionTolerance x
+// |reference[k]| (SPEC 6).
+void compare_positions(QuantityError& q, std::span<const glm::dvec3> reference, std::span<const glm::dvec3> result,
+                       double tolerance, uint32_t instance);
 
 // "max 1.2e-06 mean 3e-07" or "not finite (3 items with NaN or Inf)": never prints a non-finite number.
 std::string describe_max_mean(const QuantityError& q);
@@ -70,7 +77,7 @@ struct ConformanceOptions {
 struct ConformanceReport {
   Status status;  // of the GPU frame; nothing is compared when it failed
   QuantityError joints;     // joint world matrices: tol 1e-5 * (1 + largest |translation| of the pose)
-  QuantityError positions;  // skinned positions (largest component): tol 2e-5 * bind-pose bbox diagonal
+  QuantityError positions;  // skinned positions (largest component): tol 2e-5 * bind-pose bbox diagonal + 4e-7 |p|
   QuantityError normals;    // skinned normals (largest component): tol 1e-4
   QuantityError tangents;   // skinned tangents xyz (largest component): tol 1e-4 (as normals)
   uint32_t instances_checked = 0;

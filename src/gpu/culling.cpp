@@ -1,4 +1,5 @@
 #include "gpu/culling.hpp"
+#include "model/text.hpp"
 
 #include "gpu/batch.hpp"
 #include "model/bounds.hpp"
@@ -80,14 +81,14 @@ Culler::~Culler() {
 
 uint32_t Culler::add_mesh(const SkinnedMesh& mesh) {
   // A mesh without skin joints would leave its instances' lanes without a dispatch to test them.
-  if (mesh.skin_joints.empty()) throw Error("culler: mesh '" + mesh.name + "'", "the skin has no joints");
+  if (mesh.skin_joints.empty()) throw Error("culler: mesh " + quoted_name(mesh.name), "the skin has no joints");
   const MeshBounds bounds = compute_mesh_bounds(mesh);
   MeshRecord rec;
   rec.first = uint32_t(spheres_.size());
   rec.count = uint32_t(bounds.joints.size());
   rec.slack_bits = std::bit_cast<uint32_t>(bounds.weight_slack);
   for (const JointSphere& js : bounds.joints) {
-    if (js.joint < 0) throw Error("culler: mesh '" + mesh.name + "'", "negative skin joint");
+    if (js.joint < 0) throw Error("culler: mesh " + quoted_name(mesh.name), "negative skin joint");
     spheres_.emplace_back(js.centre, js.radius);
     sphere_joints_.push_back(uint32_t(js.joint));
     rec.max_joint = std::max(rec.max_joint, uint32_t(js.joint));

@@ -3,6 +3,8 @@
 #include "io/detail.hpp"
 #include "model/text.hpp"
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <cctype>
 #include <fstream>
@@ -50,6 +52,12 @@ void rethrow_with_file(const Error& e, const std::string& file, const std::strin
 }
 
 }  // namespace detail
+
+std::optional<SourceFile> identify_file(const std::filesystem::path& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return std::nullopt;
+  return SourceFile{path.string(), uint64_t(st.st_dev), uint64_t(st.st_ino)};
+}
 
 Asset load_model(const std::filesystem::path& path) {
   std::string ext = path.extension().string();

@@ -79,6 +79,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -95,6 +96,16 @@ struct SkinnedPrimitive {
 
 enum class SourceFormat { Gltf, Bvh };
 
+// A file that loading an asset read (the model file, a .gltf's external buffers) or that the
+// model refers to without reading it (a .gltf's external images): its device and inode, taken
+// after it was opened, so that no command's --out can replace an input (SPEC 8).
+struct SourceFile {
+  std::string path;  // as resolved, for messages
+  uint64_t device = 0, inode = 0;
+};
+// The identity of an existing file (symlinks followed); nullopt when it cannot be inspected.
+std::optional<SourceFile> identify_file(const std::filesystem::path& path);
+
 struct Asset {
   std::string file_name;  // base name, e.g. "CesiumMan.glb"
   SourceFormat format = SourceFormat::Gltf;
@@ -104,6 +115,7 @@ struct Asset {
   std::vector<SkinnedMesh> meshes;
   std::vector<SkinnedPrimitive> primitives;  // parallel to meshes
   std::vector<std::string> warnings;
+  std::vector<SourceFile> sources;  // every file the asset came from (load_gltf, load_bvh)
 
   // Skeleton joint count in file order is joint_of_node.size().
   size_t node_count() const { return joint_of_node.size(); }

@@ -6,6 +6,7 @@
 // channels and one LINEAR translation track per joint with position channels, key k at
 // k * Frame Time. Joints without channels keep their rest transform (T(OFFSET), no rotation).
 #include "io/asset.hpp"
+#include "model/text.hpp"
 
 #include "io/detail.hpp"
 
@@ -176,7 +177,7 @@ void Parser::parse_joint(int32_t parent, int depth) {
   j.name = name;
   j.parent = parent;
   j.offset = parse_offset();
-  const std::string jitem = "joint '" + name + "'";
+  const std::string jitem = "joint " + quoted_name(name);
   Token t = expect_any("CHANNELS, JOINT, End Site or }");
   if (t.text == "CHANNELS") {
     const Token nt = expect_any("a channel count");
@@ -382,7 +383,10 @@ Asset load_bvh_memory(const char* data, size_t size, const std::string& file_nam
 Asset load_bvh(const std::filesystem::path& path) {
   const std::string file = path.filename().string();
   const std::vector<uint8_t> bytes = detail::read_file(path, file);
-  return load_bvh_memory(reinterpret_cast<const char*>(bytes.data()), bytes.size(), file);
+  const std::optional<SourceFile> source = identify_file(path);
+  Asset asset = load_bvh_memory(reinterpret_cast<const char*>(bytes.data()), bytes.size(), file);
+  if (source) asset.sources.push_back(*source);
+  return asset;
 }
 
 }  // namespace vkskin::io

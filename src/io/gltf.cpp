@@ -422,23 +422,27 @@ Asset Importer::run(Document&& doc) {
     }
   }
   std::vector<bool> done(asset_.meshes.size(), false);
-  std::vector<size_t> renormalized(asset_.meshes.size(), 0);
+  std::vector<MeshValidation> checked(asset_.meshes.size());
   for (const SkinnedPrimitive& sp : asset_.primitives) {
     const std::string item = "mesh " + std::to_string(sp.mesh) + " primitive " + std::to_string(sp.primitive);
     if (!done[sp.mesh_index]) {
       done[sp.mesh_index] = true;
       try {
         remap_mesh(asset_.meshes[sp.mesh_index], asset_.joint_of_node);
-        renormalized[sp.mesh_index] =
-            validate_mesh(asset_.meshes[sp.mesh_index], asset_.skeleton.joint_count()).renormalized_vertices;
+        checked[sp.mesh_index] = validate_mesh(asset_.meshes[sp.mesh_index], asset_.skeleton.joint_count());
       } catch (const Error& e) {
         detail::rethrow_with_file(e, file_, item);
       }
     }
     // SPEC 3: one warning per skinned primitive, shared mesh or not.
-    if (renormalized[sp.mesh_index] > 0) {
+    const MeshValidation& v = checked[sp.mesh_index];
+    if (v.renormalized_vertices > 0) {
       warn(item + " (node " + std::to_string(sp.node) + ")",
-           std::to_string(renormalized[sp.mesh_index]) + " vertices have weights that do not sum to 1; renormalized");
+           std::to_string(v.renormalized_vertices) + " vertices have weights that do not sum to 1; renormalized");
+    }
+    if (v.zero_weight_vertices > 0) {
+      warn(item + " (node " + std::to_string(sp.node) + ")",
+           std::to_string(v.zero_weight_vertices) + " vertices have all weights zero; weight 1 on their first joint");
     }
   }
   return std::move(asset_);
@@ -477,9 +481,13 @@ Asset parse(const uint8_t* data, size_t size, const std::string& file, const fs:
   }
   Document doc = parse_document(json.data(), json.size(), file);
   const BufferSet buffers = load_buffers(doc, binary ? &glb : nullptr, base, file);
+  std::vector<SourceFile> sources = buffers.sources;
+  for (SourceFile& image : image_sources(doc, base)) sources.push_back(std::move(image));
   Accessors accessors(doc, buffers, file, uint64_t(size) + buffers.bytes_read);
   Importer importer(doc, accessors, file);
-  return importer.run(std::move(doc));
+  Asset asset = importer.run(std::move(doc));
+  asset.sources = std::move(sources);
+  return asset;
 }
 
 }  // namespace
@@ -498,7 +506,10 @@ Asset load_gltf(const fs::path& path) {
   if (ext != ".glb" && ext != ".gltf") binary = bytes.size() >= 4 && std::memcmp(bytes.data(), "glTF", 4) == 0;
   fs::path dir = path.parent_path();
   if (dir.empty()) dir = ".";
-  return parse(bytes.data(), bytes.size(), file, dir, binary);
+  const std::optional<SourceFile> source = identify_file(path);
+  Asset asset = parse(bytes.data(), bytes.size(), file, dir, binary);
+  if (source) asset.sources.insert(asset.sources.begin(), *source);
+  return asset;
 }
 
 }  // namespace vkskin::io

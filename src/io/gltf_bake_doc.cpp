@@ -1,5 +1,7 @@
 #include "io/gltf_bake_doc.hpp"
 
+#include "model/error.hpp"
+
 #include <utility>
 
 namespace vkskin::io::bake_doc {
@@ -44,6 +46,8 @@ std::string encode_glb(const Doc& doc) {
   json.resize((json.size() + 3) & ~size_t(3), ' ');
   std::string bin = doc.bin;
   bin.resize((bin.size() + 3) & ~size_t(3), '\0');
+  // A GLB's lengths are 32 bits: never write a wrapped header.
+  if (uint64_t(12) + 8 + json.size() + 8 + bin.size() > UINT32_MAX) throw Error("bake", "the file would exceed a GLB's 4 GiB");
   std::string out;
   put_u32(out, kGlbMagic);
   put_u32(out, 2);

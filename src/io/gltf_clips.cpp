@@ -5,6 +5,7 @@
 #include "math/quat.hpp"
 #include "model/text.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -17,21 +18,32 @@ const std::vector<float>& Importer::sampler_times(int64_t input, const std::stri
   if (auto it = times_.find(input); it != times_.end()) return it->second;
   const AccessorData in = acc_.read(input, sitem + " input", {{Type::Scalar}, true, {}, {}});
   std::vector<float> times(in.count);
+  size_t repeats = 0;
   for (size_t k = 0; k < in.count; ++k) {
     const double t = in.values[k];
     if (!std::isfinite(t)) {
       fail(sitem, "input accessor " + std::to_string(input) + " key " + std::to_string(k) + " time is " + num(t));
     }
-    if (k > 0 && !(t > in.values[k - 1])) {
+    if (k > 0 && t < in.values[k - 1]) {
       fail(sitem, "input accessor " + std::to_string(input) + " key " + std::to_string(k) + " time " + num(t) +
-                      (t == in.values[k - 1] ? " repeats" : " decreases from") + " the previous key time " +
-                      num(in.values[k - 1]) + " (times must strictly increase)");
+                      " decreases from the previous key time " + num(in.values[k - 1]) + " (times must not decrease)");
     }
     times[k] = float(t);
-    if (k > 0 && !(times[k] > times[k - 1])) {
-      fail(sitem, "input accessor " + std::to_string(input) + " key " + std::to_string(k) +
-                      " time is not distinct from the previous one in single precision");
+    repeats += k > 0 && times[k] == times[k - 1];
+  }
+  // SPEC 2: equal consecutive times (in the file, or once rounded to float) are a step: the later
+  // key holds from that time on, as three.js plays them. Each earlier key of a run moves down by
+  // one float step, so the clip keeps strictly increasing times and every sampler (CPU and GPU)
+  // plays the step unchanged; before the step the curve runs 1 ulp shorter, far below SPEC 6.
+  if (repeats > 0) {
+    for (size_t k = in.count - 1; k > 0; --k) {
+      if (times[k - 1] < times[k]) continue;
+      // Near 0 the step below would be subnormal, which a GPU may flush to zero (an equal time again).
+      const float down = std::nextafter(times[k], -INFINITY);
+      times[k - 1] = std::isnormal(down) ? down : std::min(down, times[k] - 1e-37f);
     }
+    warn(sitem, "input accessor " + std::to_string(input) + " has " + std::to_string(repeats) +
+                    " key time(s) equal to the previous one; each is played as a step (the later key holds from that time on)");
   }
   return times_.emplace(input, std::move(times)).first->second;
 }

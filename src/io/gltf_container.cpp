@@ -192,6 +192,7 @@ BufferSet load_buffers(const Document& doc, const GlbChunks* glb, const fs::path
           throw Error(at(file, item), "the buffers' files add up to more than the limit of " +
                                           std::to_string(detail::kMaxTotalBytes) + " bytes");
         }
+        if (std::optional<SourceFile> source = identify_file(full)) set.sources.push_back(std::move(*source));
         set.owned.push_back(std::move(data));
         it = files.emplace(full, set.owned.size() - 1).first;
       }
@@ -207,6 +208,20 @@ BufferSet load_buffers(const Document& doc, const GlbChunks* glb, const fs::path
     set.buffers.push_back(lb);
   }
   return set;
+}
+
+std::vector<SourceFile> image_sources(const Document& doc, const fs::path& base_dir) {
+  std::vector<SourceFile> out;
+  if (base_dir.empty()) return out;
+  for (const std::string& uri : doc.image_uris) {
+    if (uri.rfind("data:", 0) == 0) continue;
+    try {
+      if (std::optional<SourceFile> source = identify_file(resolve_uri(uri, base_dir, "", ""))) out.push_back(std::move(*source));
+    } catch (const Error&) {
+      // Not a file inside the folder: nothing there to protect.
+    }
+  }
+  return out;
 }
 
 }  // namespace vkskin::io::gltf

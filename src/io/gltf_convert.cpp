@@ -148,6 +148,10 @@ void Converter::element(const std::string& array, size_t i, const json& v) {
   else if (array == "bufferViews") view(i, v);
   else if (array == "buffers") buffer(i, v);
   else if (array == "animations") animation(i, v);
+  else if (array == "images") {
+    // Images are never read, so any uri that is not a string is left alone as before.
+    if (auto u = v.find("uri"); u != v.end() && u->is_string()) doc_.image_uris.push_back(u->get<std::string>());
+  }
   else if (array == "scenes") {
     Reader r(file_, "scene " + std::to_string(i));
     std::vector<int32_t> roots;

@@ -7,6 +7,7 @@
 // truncated), and every byte offset / length / count fits uint64.
 #pragma once
 
+#include "io/asset.hpp"
 #include "model/clip.hpp"
 #include "model/skeleton.hpp"
 
@@ -136,6 +137,7 @@ struct Document {
   std::vector<ViewDoc> views;
   std::vector<BufferDoc> buffers;
   std::vector<AnimationDoc> animations;
+  std::vector<std::string> image_uris;  // string uris of images (never read)
   int64_t scene = -1;
   std::vector<std::vector<int32_t>> scenes;  // root node indices per scene
   std::vector<std::string> extensions_required;
@@ -164,9 +166,13 @@ struct BufferSet {
   std::vector<LoadedBuffer> buffers;  // parallel to Document::buffers
   std::vector<std::unique_ptr<std::vector<uint8_t>>> owned;
   uint64_t bytes_read = 0;  // distinct bytes loaded (external files, decoded data: URIs)
+  std::vector<SourceFile> sources;  // the external files read
 };
 // base_dir empty: external URIs are refused.
 BufferSet load_buffers(const Document& doc, const GlbChunks* glb, const std::filesystem::path& base_dir,
                        const std::string& file);
+// The external images that exist inside base_dir (a uri that does not resolve is harmless: images
+// are never read).
+std::vector<SourceFile> image_sources(const Document& doc, const std::filesystem::path& base_dir);
 
 }  // namespace vkskin::io::gltf

@@ -8,6 +8,7 @@
 #include "io/detail.hpp"
 #include "io/gltf_convert.hpp"
 #include "io/gltf_doc.hpp"
+#include "io/strict_json.hpp"
 #include "model/text.hpp"
 
 #include <nlohmann/json.hpp>
@@ -76,6 +77,7 @@ class SchemaTable {
         {"buffers", arr(obj({{"uri", kLeaf}, {"byteLength", kLeaf},
                              {"extensions", obj({{"EXT_meshopt_compression", fallback},
                                                  {"KHR_meshopt_compression", fallback}})}}))},
+        {"images", arr(obj({{"uri", kLeaf}}))},  // only to protect external images from --out
         {"animations", arr(obj({{"name", kLeaf},
                                 {"channels", arr(obj({{"sampler", kLeaf},
                                                       {"target", obj({{"node", kLeaf}, {"path", kLeaf}})}}))},
@@ -228,7 +230,7 @@ class Handler {
  private:
   static bool convertible(const std::string& k) {
     return k == "nodes" || k == "meshes" || k == "skins" || k == "accessors" || k == "bufferViews" ||
-           k == "buffers" || k == "animations" || k == "scenes";
+           k == "buffers" || k == "animations" || k == "scenes" || k == "images";
   }
   static std::string element_name(const std::string& k) {
     if (k == "nodes") return "node";
@@ -238,6 +240,7 @@ class Handler {
     if (k == "bufferViews") return "bufferView";
     if (k == "scenes") return "scene";
     if (k == "buffers") return "buffer";
+    if (k == "images") return "image";
     return "animation";
   }
   std::string element_item(size_t d) const {
@@ -317,7 +320,7 @@ Document parse_document(const uint8_t* text, size_t size, const std::string& fil
     });
     (void)root;  // everything was converted by the callback
   } catch (const json::exception& e) {
-    throw Error(at(file, "JSON"), printable(first_line(e.what()), 300));
+    throw Error(at(file, "JSON"), printable(first_line(json_problem(e)), 300));
   }
   return doc;
 }

@@ -1,5 +1,6 @@
 #include "io/gltf_writer.hpp"
 
+#include "io/detail.hpp"
 #include "io/gltf_bake_doc.hpp"
 #include "model/error.hpp"
 
@@ -14,6 +15,8 @@
 #include <utility>
 
 namespace vkskin::io {
+
+static_assert(kMaxBakeFileBytes == detail::kMaxFileBytes, "a bake must be loadable by load_gltf");
 
 namespace {
 

@@ -56,6 +56,10 @@ struct BakeInput {
   void validate() const;
 };
 
+// Largest bake or merged file written: what vkskin's importer reads (io/detail.hpp kMaxFileBytes),
+// so every file bake and merge write can be loaded again (SPEC 11's eval of a baked file).
+inline constexpr uint64_t kMaxBakeFileBytes = uint64_t(256) << 20;
+
 // The .glb bytes. Throws vkskin::Error.
 std::string write_bake_glb(const BakeInput& input);
 

@@ -1,4 +1,5 @@
 #include "model/bounds.hpp"
+#include "model/text.hpp"
 
 #include "model/error.hpp"
 
@@ -21,7 +22,7 @@ float round_up(double x) {
 }  // namespace
 
 MeshBounds compute_mesh_bounds(const SkinnedMesh& mesh) {
-  const std::string item = "mesh '" + mesh.name + "'";
+  const std::string item = "mesh " + quoted_name(mesh.name);
   const size_t n = mesh.vertex_count();
   const size_t slots = mesh.influences_per_vertex;
   const size_t joints = mesh.skin_joints.size();

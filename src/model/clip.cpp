@@ -1,4 +1,5 @@
 #include "model/clip.hpp"
+#include "model/text.hpp"
 
 #include "model/error.hpp"
 
@@ -108,7 +109,7 @@ size_t Clip::key_count() const {
 }
 
 void validate_clip(Clip& clip, const Skeleton& skeleton) {
-  const std::string clip_item = "clip '" + clip.name + "'";
+  const std::string clip_item = "clip " + quoted_name(clip.name);
   if (clip.joints.size() != skeleton.joint_count()) {
     throw Error(clip_item, "has tracks for " + std::to_string(clip.joints.size()) + " joints, skeleton has " +
                                std::to_string(skeleton.joint_count()));
@@ -117,7 +118,7 @@ void validate_clip(Clip& clip, const Skeleton& skeleton) {
   SharedKeys shared;
   for (size_t j = 0; j < clip.joints.size(); ++j) {
     std::string joint = clip_item + ": joint " + std::to_string(j);
-    if (!skeleton.names[j].empty()) joint += " '" + skeleton.names[j] + "'";
+    if (!skeleton.names[j].empty()) joint += " " + quoted_name(skeleton.names[j]);
     JointTracks& tracks = clip.joints[j];
     validate_track(tracks.translation, joint + ": translation track", shared);
     validate_track(tracks.rotation, joint + ": rotation track", shared);
@@ -131,7 +132,7 @@ void validate_clip(Clip& clip, const Skeleton& skeleton) {
 
 void remap_clip(Clip& clip, const std::vector<int32_t>& old_to_new) {
   if (clip.joints.size() != old_to_new.size()) {
-    throw Error("clip '" + clip.name + "'", "joint remap does not match its track count");
+    throw Error("clip " + quoted_name(clip.name), "joint remap does not match its track count");
   }
   std::vector<JointTracks> remapped(clip.joints.size());
   for (size_t old = 0; old < old_to_new.size(); ++old) remapped[old_to_new[old]] = std::move(clip.joints[old]);

@@ -1,4 +1,5 @@
 #include "model/mesh.hpp"
+#include "model/text.hpp"
 
 #include "model/error.hpp"
 
@@ -17,7 +18,7 @@ bool finite(const glm::vec<N, float>& v) {
   return true;
 }
 
-std::string mesh_item(const SkinnedMesh& m) { return "mesh '" + m.name + "'"; }
+std::string mesh_item(const SkinnedMesh& m) { return "mesh " + quoted_name(m.name); }
 
 }  // namespace
 
@@ -81,11 +82,15 @@ MeshValidation validate_mesh(SkinnedMesh& mesh, size_t skeleton_joint_count) {
       }
       sum += w;
     }
-    if (!(sum > 0.0)) throw Error(vertex, "all joint weights are zero");
-    if (std::abs(sum - 1.0) > 1e-3) {
-      for (size_t i = v * k; i < (v + 1) * k; ++i) mesh.weights[i] = float(mesh.weights[i] / sum);
-      ++result.renormalized_vertices;
+    // SPEC 3: weights divided by their sum (in double, rounded once), so that skinning commutes
+    // with moving the character; a zero sum takes weight 1 on its first listed joint (three.js).
+    if (!(sum > 0.0)) {
+      for (size_t i = v * k; i < (v + 1) * k; ++i) mesh.weights[i] = i == v * k ? 1.0f : 0.0f;
+      ++result.zero_weight_vertices;
+      continue;
     }
+    if (std::abs(sum - 1.0) > 1e-3) ++result.renormalized_vertices;
+    for (size_t i = v * k; i < (v + 1) * k; ++i) mesh.weights[i] = float(double(mesh.weights[i]) / sum);
   }
   return result;
 }

@@ -33,6 +33,7 @@ struct SkinnedMesh {
 
 struct MeshValidation {
   size_t renormalized_vertices = 0;  // vertices whose weight sum was off by more than 1e-3
+  size_t zero_weight_vertices = 0;   // vertices whose weights summed to 0 (now 1 on their first slot)
 };
 
 // Checks sizes, joint indices (in range of skin_joints, skin_joints in range of the skeleton),

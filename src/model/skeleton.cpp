@@ -1,4 +1,5 @@
 #include "model/skeleton.hpp"
+#include "model/text.hpp"
 
 #include "model/error.hpp"
 
@@ -12,7 +13,7 @@ namespace {
 
 std::string joint_item(const Skeleton& s, size_t j) {
   std::string item = "joint " + std::to_string(j);
-  if (j < s.names.size() && !s.names[j].empty()) item += " '" + s.names[j] + "'";
+  if (j < s.names.size() && !s.names[j].empty()) item += " " + quoted_name(s.names[j]);
   return item;
 }
 

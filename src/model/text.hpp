@@ -20,6 +20,15 @@ size_t utf8_sequence_length(std::string_view text, size_t i);
 // `\xNN`, and a backslash as `\\`; cut after max_chars output characters with `...`.
 std::string printable(std::string_view text, size_t max_chars = kMaxQuotedChars);
 
+// A name from a file as a message shows it: 'printable(name)', cut at kMaxQuotedChars, so that a
+// message about a 1 MB name still fits its line with the problem in it.
+inline std::string quoted_name(std::string_view name) {
+  std::string q(1, '\'');  // not "'" + string: g++ 12 warns falsely (-Wrestrict) on that form
+  q += printable(name);
+  q += '\'';
+  return q;
+}
+
 // One diagnostic line: control characters and invalid UTF-8 escaped as by printable() (backslashes
 // kept, since quoted parts are already printable()), cut at kMaxMessageChars.
 std::string message_line(std::string_view text);

@@ -54,7 +54,8 @@ MotionProfile make_motion_profile(const SpeedSpec& speed, EndMode end, double st
     throw Error("speed.ease_out", "must be a finite number >= 0");
   }
   if (!std::isfinite(start) || start < 0.0) throw Error("start", "must be a finite number >= 0");
-  if (!std::isfinite(path_length) || !(path_length > 0.0)) throw Error("path", "has zero length");
+  if (!std::isfinite(path_length)) throw Error("path", "length is not finite");
+  if (!(path_length > 0.0)) throw Error("path", "has zero length");
   MotionProfile p;
   p.length = path_length;
   p.start = start;

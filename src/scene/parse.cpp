@@ -278,7 +278,11 @@ Scene load_scene(const std::filesystem::path& path) {
   if (!in || (size > 0 && !in.read(text.data(), std::streamsize(size)))) r.fail("", "cannot read the file");
   std::filesystem::path dir = path.parent_path();
   if (dir.empty()) dir = ".";
-  return parse_scene(text, name, dir);
+  const std::optional<io::SourceFile> source = io::identify_file(path);
+  Scene scene = parse_scene(text, name, dir);
+  if (source) scene.sources.push_back(*source);
+  for (const io::Asset& model : scene.models) scene.sources.insert(scene.sources.end(), model.sources.begin(), model.sources.end());
+  return scene;
 }
 
 }  // namespace vkskin::scene

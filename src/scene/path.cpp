@@ -146,7 +146,8 @@ Path build_path(PathSpec spec) {
   path.spec = std::move(spec);
   double scale = 0.0;
   for (const BezierSegment& b : path.segments) scale += polygon_length(b);
-  if (!(scale > 0.0) || !std::isfinite(scale)) throw Error("points", "the path has zero length");
+  if (!std::isfinite(scale)) throw Error("points", "the path's length is not finite (points too far apart)");
+  if (!(scale > 0.0)) throw Error("points", "the path has zero length");
   for (uint32_t s = 0; s < path.segments.size(); ++s) {
     path.segment_first_piece.push_back(uint32_t(path.piece_end_length.size()));
     const double seg_scale = polygon_length(path.segments[s]);
@@ -167,7 +168,8 @@ Path build_path(PathSpec spec) {
   path.piece_u1.shrink_to_fit();
   path.piece_end_length.shrink_to_fit();
   path.length = path.piece_end_length.back();
-  if (!(path.length > 0.0) || !std::isfinite(path.length)) throw Error("points", "the path has zero length");
+  if (!std::isfinite(path.length)) throw Error("points", "the path's length is not finite (points too far apart)");
+  if (!(path.length > 0.0)) throw Error("points", "the path has zero length");
 
   // Directions for segments without horizontal motion (see Path::still_*).
   const size_t count = path.segments.size();

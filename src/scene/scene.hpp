@@ -89,6 +89,7 @@ struct Scene {
   size_t crowd_first = 0;     // index of the first crowd agent (= agents.size() without a crowd)
   std::optional<CrowdSpec> crowd;
   std::optional<Camera> camera;
+  std::vector<io::SourceFile> sources;  // load_scene: the scene file, then every model's sources
 };
 
 // Reads, checks and loads a scene file; model paths resolve against its folder. Throws

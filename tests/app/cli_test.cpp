@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <fstream>
 
 using namespace vkskin::cli_test;
 namespace fs = std::filesystem;
@@ -11,11 +12,51 @@ namespace fs = std::filesystem;
 namespace {
 
 TEST(Cli, HelpOnEveryCommand) {
-  for (const char* command : {"", "info", "eval", "crowd", "conform"}) {
+  for (const char* command : {"", "info", "eval", "crowd", "conform", "bench", "scene", "snapshot", "bake", "merge"}) {
     const CliRun run = run_vkskin(std::string(command) + " --help");
     EXPECT_EQ(run.status, 0) << command;
     EXPECT_NE(run.out.find("Usage"), std::string::npos) << command;
+    // Plain text: no NUL or other control byte but the newline (bench's once had both).
+    for (unsigned char c : run.out) {
+      EXPECT_TRUE(c >= 0x20 || c == '\n') << command << ": byte " << int(c);
+      if (!(c >= 0x20 || c == '\n')) break;
+    }
   }
+  // --layer works on both backends now.
+  const CliRun eval = run_vkskin("eval --help");
+  EXPECT_EQ(eval.out.find("only in this version"), std::string::npos);
+  EXPECT_EQ(eval.out.find("comes later"), std::string::npos);
+}
+
+fs::path write_text_file(const std::string& name, const std::string& text) {
+  const fs::path path = scratch_dir() / name;
+  std::ofstream(path) << text;
+  return path;
+}
+
+// SPEC 8: info validates as eval does: a rest pose whose world translation overflows float32
+// (root scale 10 over a child translation of 3e38) is refused by both (issue 20, class 9).
+TEST(Cli, InfoRefusesWhatEvalRefuses) {
+  const fs::path file = write_text_file("overflow.gltf", R"({"asset": {"version": "2.0"}, "scenes": [{"nodes": [0]}],
+      "nodes": [{"scale": [10, 10, 10], "children": [1]}, {"translation": [3e38, 0, 0]}]})");
+  expect_one_error(run_vkskin("eval " + quote(file) + " --time 0 --backend cpu"), "overflow.gltf: ");
+  expect_one_error(run_vkskin("info " + quote(file)), "overflow.gltf: ");
+}
+
+// A clip of 3e38 s is valid; conform's times past its end stay within float32 (issue 20, class 9).
+TEST(Cli, ConformOnAClipOfThreeE38Seconds) {
+  const fs::path file = write_text_file("long.gltf", R"({"asset": {"version": "2.0"}, "scenes": [{"nodes": [0]}],
+      "nodes": [{"children": [1]}, {}],
+      "buffers": [{"byteLength": 32, "uri": "data:application/octet-stream;base64,AAAAAOaxYX8AAAAAAAAAAAAAAAAAAAAAAACAPwAAAAA="}],
+      "bufferViews": [{"buffer": 0, "byteLength": 8}, {"buffer": 0, "byteOffset": 8, "byteLength": 24}],
+      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 2, "type": "SCALAR"},
+                    {"bufferView": 1, "componentType": 5126, "count": 2, "type": "VEC3"}],
+      "animations": [{"samplers": [{"input": 0, "output": 1}], "channels": [{"sampler": 0, "target": {"node": 1, "path": "translation"}}]}]})");
+  const CliRun info = run_vkskin("info " + quote(file));
+  ASSERT_EQ(info.status, 0) << info.err;
+  const CliRun run = run_vkskin("conform " + quote(file));
+  EXPECT_EQ(run.status, 0) << run.err;
+  EXPECT_EQ(run.err.find("not finite"), std::string::npos) << run.err;
 }
 
 TEST(Cli, EvalJsonHasTheSpecShape) {

@@ -132,6 +132,27 @@ TEST_F(SceneGpu, SkippingAheadMatchesRunningEveryFrame) {
   EXPECT_NEAR(skipped.states()[1].distance, ref.motion.distance, 1e-5);
 }
 
+// SPEC 6's 4e-7 |p| term (issue 20, class 8): a crowd 1 km from the origin, where float32 world
+// positions are good to about 6e-5 m, conforms on the GPU; Fox at scale 0.02 alone would allow
+// only 2e-5 x its 3 m diagonal.
+TEST_F(SceneGpu, CrowdOneKilometreOutConforms) {
+  const std::string text = R"({"format": "vkskin-scene/1", "fps": 30,
+    "characters": {"fox": {"model": "Fox.glb", "scale": 0.02, "locomotion": [{"clip": "Walk", "speed": 1.0}]}},
+    "agents": [
+      {"character": "fox", "path": {"type": "polyline", "points": [[1000, 0, 0], [1000, 0, 40]]}, "speed": {"cruise": 1.0}},
+      {"character": "fox", "path": {"type": "catmull-rom", "points": [[-700, 0, 700], [-690, 0, 705], [-680, 0, 700]]},
+       "speed": {"cruise": 1.5, "ease_in": 1.0}}]})";
+  const scene::Scene s = scene::parse_scene(text, "far.json", VKSKIN_MODELS_DIR);
+  app::GpuScene gpu(*evaluator, s);
+  for (uint64_t f : {0u, 45u, 90u}) {
+    gpu.run_frame(f);
+    const app::ConformanceReport report = app::check_scene_agents(s, gpu, f, 2);
+    EXPECT_TRUE(report.pass()) << "frame " << f << ": positions worst " << report.positions.worst_error << " of "
+                               << report.positions.worst_tolerance;
+    EXPECT_GT(report.positions.count, 1000u);
+  }
+}
+
 // An additive agent layer listed before a normal one: the pose kernel reads normal layers first, so
 // the records are not in stack order; two primitives-worth of instances are not needed for that,
 // but two agents of different stacks share the batch.

@@ -3,7 +3,11 @@
 
 #include "cpu/reference.hpp"
 
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
 #include <cmath>
+#include <fstream>
 
 using namespace vkskin;
 using namespace vkskin::io;
@@ -389,4 +393,62 @@ TEST(Gltf, InMemoryGlb) {
   const Asset a = load_gltf_memory(bytes.data(), bytes.size(), "mem.glb", {}, true);
   EXPECT_EQ(a.file_name, "mem.glb");
   EXPECT_EQ(a.meshes.size(), 1u);
+}
+
+namespace {
+
+std::string base64(const std::string& bytes) {
+  static const char* const k = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  for (size_t i = 0; i < bytes.size(); i += 3) {
+    const size_t n = std::min<size_t>(3, bytes.size() - i);
+    uint32_t v = 0;
+    for (size_t j = 0; j < 3; ++j) v = (v << 8) | (j < n ? uint8_t(bytes[i + j]) : 0u);
+    for (size_t c = 0; c < 4; ++c) out += c <= n ? k[(v >> (18 - 6 * c)) & 63] : '=';
+  }
+  return out;
+}
+
+// SimpleSkin.gltf with its animation's key times replaced by `times` (12 keys, in a new buffer).
+Asset simple_skin_with_times(const std::vector<float>& times) {
+  nlohmann::json g = nlohmann::json::parse(std::ifstream(model_path("SimpleSkin.gltf")));
+  const std::string bytes(reinterpret_cast<const char*>(times.data()), times.size() * 4);
+  g["buffers"].push_back({{"uri", "data:application/gltf-buffer;base64," + base64(bytes)}, {"byteLength", bytes.size()}});
+  g["bufferViews"].push_back({{"buffer", g["buffers"].size() - 1}, {"byteLength", bytes.size()}});
+  const size_t input = g["animations"][0]["samplers"][0]["input"];
+  g["accessors"][input] = {{"bufferView", g["bufferViews"].size() - 1}, {"componentType", 5126}, {"count", times.size()}, {"type", "SCALAR"}};
+  const std::string text = g.dump();
+  return load_gltf_memory(reinterpret_cast<const uint8_t*>(text.data()), text.size(), "keys.gltf", {}, false);
+}
+
+}  // namespace
+
+// SPEC 2 (issue 20, class 9; three.js's LittlestTokyo has one): two equal consecutive key times
+// are a step, the later key holding from that time on, with one warning; decreasing times stay an
+// error.
+TEST(Gltf, EqualConsecutiveKeyTimesAreAStep) {
+  std::vector<float> times = {0.0f, 0.5f, 0.5f, 1.5f, 2.0f, 2.5f, 3.0f, 3.5f, 4.0f, 4.5f, 5.0f, 5.5f};
+  const Asset a = simple_skin_with_times(times);
+  ASSERT_EQ(a.warnings.size(), 1u);
+  EXPECT_NE(a.warnings[0].find("animation 0 sampler 0"), std::string::npos) << a.warnings[0];
+  EXPECT_NE(a.warnings[0].find("played as a step"), std::string::npos) << a.warnings[0];
+  const size_t joint = size_t(a.joint_of_node[2]);
+  const Track<glm::quat>& track = a.clips[0].joints[joint].rotation;
+  ASSERT_EQ(track.key_count(), 12u);
+  const auto key = [&](size_t k) { return glm::dquat(track.values[k]); };
+  const auto rotation_at = [&](double t) { return cpu::sample_clip(a.skeleton, &a.clips[0], t, WrapMode::Clamp).rotation[joint]; };
+  const auto near = [](const glm::dquat& x, const glm::dquat& y) { return std::abs(std::abs(glm::dot(x, y)) - 1.0) < 1e-9; };
+  EXPECT_TRUE(near(rotation_at(0.5), key(2)));  // the later key holds at the repeated time
+  EXPECT_TRUE(near(rotation_at(1.0), glm::slerp(key(2), key(3), 0.5)));
+  EXPECT_TRUE(near(rotation_at(0.25), glm::slerp(key(0), key(1), 0.5)));
+  EXPECT_FALSE(near(key(1), key(2)));  // a real step in this clip
+  EXPECT_DOUBLE_EQ(a.clips[0].duration, 5.5);
+
+  times[2] = 0.4f;
+  try {
+    (void)simple_skin_with_times(times);
+    ADD_FAILURE() << "decreasing key times were accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("decreases"), std::string::npos) << e.what();
+  }
 }

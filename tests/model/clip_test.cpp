@@ -72,6 +72,25 @@ TEST(Clip, RejectsNonIncreasingTimes) {
   EXPECT_NE(e.find("not after the previous"), std::string::npos) << e;
 }
 
+// Names in messages are cut at 200 characters (issue 20, class 9): a 1 MB clip and joint name
+// still leave the problem inside SPEC 8's 1000-character line.
+TEST(Clip, LongNamesAreCutSoTheProblemShows) {
+  Clip c = simple_clip();
+  c.name = std::string(1 << 20, 'c');
+  c.joints[1].rotation.times[2] = 0.5f;
+  Skeleton s = two_joints();
+  s.names[1] = std::string(1 << 20, 'j');
+  std::string e;
+  try {
+    validate_clip(c, s);
+  } catch (const Error& error) {
+    e = error.what();
+  }
+  EXPECT_LE(e.size(), 600u);
+  EXPECT_NE(e.find("not after the previous"), std::string::npos) << e.substr(0, 1000);
+  EXPECT_NE(e.find(std::string(200, 'j') + "..."), std::string::npos);
+}
+
 TEST(Clip, RejectsNonFiniteTimesAndValues) {
   Clip c = simple_clip();
   c.joints[0].translation.times[0] = std::nanf("");

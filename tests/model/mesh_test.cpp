@@ -38,14 +38,30 @@ TEST(Mesh, ValidMeshGetsIdentityInverseBinds) {
   EXPECT_DOUBLE_EQ(bbox_diagonal(m), 13.0);
 }
 
-TEST(Mesh, RenormalizesOffUnitWeightSums) {
+TEST(Mesh, RenormalizesEveryVertexAndCountsLargeOffsets) {
   SkinnedMesh m = two_vertex_mesh();
-  m.weights = {1.0f, 3.0f, 1.0005f, 0.0f};  // 4.0 is renormalized, 1.0005 is within 1e-3
+  // 4.0 is off by more than 1e-3 (counted for the warning); 0.9995 is within it, but SPEC 3
+  // normalizes it too: a crowd 1 km out would move by (1 - 0.9995) x 1000 m otherwise.
+  m.weights = {1.0f, 3.0f, 0.6f, 0.3995f};
   const MeshValidation v = validate_mesh(m, 2);
   EXPECT_EQ(v.renormalized_vertices, 1u);
-  EXPECT_FLOAT_EQ(m.weights[0], 0.25f);
-  EXPECT_FLOAT_EQ(m.weights[1], 0.75f);
-  EXPECT_FLOAT_EQ(m.weights[2], 1.0005f);
+  EXPECT_EQ(v.zero_weight_vertices, 0u);
+  EXPECT_EQ(m.weights[0], 0.25f);
+  EXPECT_EQ(m.weights[1], 0.75f);
+  // Divided in double and rounded once.
+  EXPECT_EQ(m.weights[2], float(double(0.6f) / (double(0.6f) + double(0.3995f))));
+  EXPECT_EQ(m.weights[3], float(double(0.3995f) / (double(0.6f) + double(0.3995f))));
+  EXPECT_NEAR(double(m.weights[2]) + double(m.weights[3]), 1.0, 1e-7);
+}
+
+TEST(Mesh, ZeroWeightSumGetsWeightOneOnItsFirstJoint) {
+  SkinnedMesh m = two_vertex_mesh();
+  m.weights[2] = 0.0f;
+  m.weights[3] = 0.0f;
+  const MeshValidation v = validate_mesh(m, 2);
+  EXPECT_EQ(v.zero_weight_vertices, 1u);
+  EXPECT_EQ(m.weights[2], 1.0f);
+  EXPECT_EQ(m.weights[3], 0.0f);
 }
 
 TEST(Mesh, RejectsBadInfluences) {
@@ -58,9 +74,6 @@ TEST(Mesh, RejectsBadInfluences) {
   m = two_vertex_mesh();
   m.weights[0] = std::nanf("");
   EXPECT_NE(error_of(m).find("must be finite"), std::string::npos);
-  m = two_vertex_mesh();
-  m.weights[2] = 0.0f;
-  EXPECT_NE(error_of(m).find("vertex 1: all joint weights are zero"), std::string::npos);
   m = two_vertex_mesh();
   m.weights.pop_back();
   EXPECT_NE(error_of(m).find("expected 4"), std::string::npos);
