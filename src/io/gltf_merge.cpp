@@ -202,9 +202,6 @@ Shard parse_shard(const std::string& bytes, const std::string& name) {
   if (bytes.size() < 20 || get_u32(bytes, 0) != kGlbMagic || get_u32(bytes, 4) != 2 || get_u32(bytes, 8) != bytes.size()) {
     throw fail("bad GLB header");
   }
-  // The importer's checks first, with its bounds: a hostile shard costs no more than loading it.
-  const Asset asset = load_gltf_memory(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), name, {}, true);
-  (void)asset;
   const uint32_t json_len = get_u32(bytes, 12);
   if (get_u32(bytes, 16) != kJsonChunk || uint64_t(json_len) + 20 > bytes.size()) throw fail("bad JSON chunk");
   size_t at = 20 + size_t(json_len);
@@ -221,6 +218,12 @@ Shard parse_shard(const std::string& bytes, const std::string& name) {
   // other formatting can ride along into the merged file.
   if (s.root.dump(-1, ' ', false, Json::error_handler_t::replace) != text.substr(0, text.find_last_not_of(' ') + 1)) {
     throw fail("the JSON chunk is not as vkskin bake writes it (edited or from another tool)");
+  }
+  // The importer's checks, with its bounds, on every shard that has nodes (an empty shard, a
+  // valid bake of no agents, holds only the character section, which the merged file's reload
+  // checks): a hostile shard costs no more than loading it.
+  if (!r.array_at(s.root, "nodes").empty()) {
+    (void)load_gltf_memory(reinterpret_cast<const uint8_t*>(bytes.data()), bytes.size(), name, {}, true);
   }
   const Json& asset_json = r.at(s.root, "asset", "JSON");
   const Json& extras = asset_json.contains("extras") ? asset_json.at("extras") : Json();

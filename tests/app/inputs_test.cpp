@@ -90,15 +90,15 @@ TEST(Inputs, OutDashIsStdout) {
 }
 
 
-// SPEC 3 (issue 20, class 8): weights summing to 0.999 (inside the old 1e-3 slack, so they were
-// kept) pulled every vertex (1 - 0.999) x its distance from the origin: 1 m for a character 1 km
+// SPEC 3 (issue 20, class 8): weights summing to 0.9992 (inside the old 1e-3 slack, so they were
+// kept) pulled every vertex (1 - 0.9992) x its distance from the origin: 0.8 m for a character 1 km
 // out, while the baked file (weights renormalized for the validator) stayed put. Now the importer
 // normalizes every vertex, so `eval SCENE` and eval of the baked file agree within SPEC 6 with its
 // 4e-7 |p| term.
 TEST(Inputs, WeightsOffOneAgreeBakedAndEvaluatedOneKilometreOut) {
   const fs::path dir = scratch_dir();
   const fs::path gltf = write_external_gltf(dir);
-  scale_weights(gltf, 0.999f);
+  scale_weights(gltf, 0.9992f);
   const json scene_json = {
       {"format", "vkskin-scene/1"},
       {"fps", 30},
