@@ -1,18 +1,14 @@
 #version 450
-// The ground: one square on the y = 0 plane, four vertices made from gl_VertexIndex (a triangle
-// strip; no vertex buffer).
-layout(push_constant) uniform GridPush {
-  mat4 view_proj;
-  vec4 center_extent;  // x, z of the centre; half side; unused
-  vec4 cell;           // minor cell size; major every `y` cells; fade start (fraction of the half side); unused
-  vec4 ground;         // ground colour (linear)
-  vec4 background;     // background colour (linear), what the grid fades into
-} pc;
-
-layout(location = 0) out vec2 ground_xz;
+#extension GL_GOOGLE_include_directive : require
+#include "grid.glsl"
+// The ground: one triangle over the whole picture (no vertex buffer); each pixel intersects its
+// own view ray with y = 0 in grid.frag. The ray is affine in device coordinates, so screen-linear
+// interpolation of the corners' rays is exact, and it has length 1 along the view direction.
+layout(location = 0) noperspective out vec3 ray;
 
 void main() {
-  const vec2 corner = vec2(float(gl_VertexIndex & 1), float((gl_VertexIndex >> 1) & 1)) * 2.0 - 1.0;
-  ground_xz = pc.center_extent.xy + corner * pc.center_extent.z;
-  gl_Position = pc.view_proj * vec4(ground_xz.x, 0.0, ground_xz.y, 1.0);
+  // (-1, -1), (3, -1), (-1, 3): covers [-1, 1]^2.
+  const vec2 ndc = vec2(float((gl_VertexIndex & 1) * 4 - 1), float((gl_VertexIndex & 2) * 2 - 1));
+  ray = pc.forward.xyz + ndc.x * pc.ray_dx.xyz + ndc.y * pc.ray_dy.xyz;
+  gl_Position = vec4(ndc, 0.5, 1.0);  // the depth comes from grid.frag
 }

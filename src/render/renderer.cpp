@@ -21,7 +21,7 @@ namespace vkskin::render {
 
 namespace {
 
-// Mirrors render.vert / render.frag DrawPush and grid.vert / grid.frag GridPush.
+// Mirrors render.vert / render.frag DrawPush and grid.glsl's GridPush.
 struct DrawPush {
   glm::mat4 view_proj;
   glm::vec4 color;
@@ -29,16 +29,17 @@ struct DrawPush {
   glm::vec4 light_dir;
 };
 struct GridPush {
-  glm::mat4 view_proj;
-  glm::vec4 center_extent;
-  glm::vec4 cell;
+  glm::vec4 eye;
+  glm::vec4 forward;
+  glm::vec4 ray_dx, ray_dy;
+  glm::vec4 depth;
   glm::vec4 ground;
   glm::vec4 background;
 };
 struct BoundsPush {
   uint32_t first, stride, count, base;
 };
-static_assert(sizeof(DrawPush) == 112 && sizeof(GridPush) == 128 && sizeof(BoundsPush) == 16);
+static_assert(sizeof(DrawPush) == 112 && sizeof(GridPush) == 112 && sizeof(BoundsPush) == 16);
 
 constexpr uint32_t kBoundsGroup = 64;  // render_bounds.comp local_size_x
 
@@ -60,14 +61,6 @@ float linear_to_srgb(float c) {
 }
 
 bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
-
-// A grid cell of 1, 2 or 5 times a power of ten, about a tenth of the size shown.
-float nice_cell(float size) {
-  const float raw = std::max(size / 10.0f, 1e-6f);
-  const float decade = std::pow(10.0f, std::floor(std::log10(raw)));
-  const float m = raw / decade;
-  return decade * (m < 1.5f ? 1.0f : m < 3.5f ? 2.0f : m < 7.5f ? 5.0f : 10.0f);
-}
 
 }  // namespace
 
@@ -193,8 +186,7 @@ struct Renderer::Impl {
   }
 
   Bounds compute_bounds(std::span<const DrawItem> items);
-  void draw(const SnapshotRequest& request, const glm::mat4& view_proj, const Camera& camera, const Bounds& bounds,
-            float ground_half);
+  void draw(const SnapshotRequest& request, const glm::mat4& view_proj, const Camera& camera, const DepthRange& depth);
 };
 
 Bounds Renderer::Impl::compute_bounds(std::span<const DrawItem> items) {
@@ -286,7 +278,7 @@ Bounds Renderer::Impl::compute_bounds(std::span<const DrawItem> items) {
 }
 
 void Renderer::Impl::draw(const SnapshotRequest& request, const glm::mat4& view_proj, const Camera& camera,
-                          const Bounds& bounds, float ground_half) {
+                          const DepthRange& depth) {
   begin();
   barrier_after_evaluator();
   const glm::vec3 bg = request.background;
@@ -309,17 +301,19 @@ void Renderer::Impl::draw(const SnapshotRequest& request, const glm::mat4& view_
   vkCmdSetScissor(cmd, 0, 1, &scissor);
 
   if (request.grid) {
+    // The camera alone: the ground is fixed in the world (SPEC 11).
+    const ViewRays rays = view_rays(camera, target.width, target.height);
     GridPush gp{};
-    gp.view_proj = view_proj;
-    const glm::vec3 c = bounds.center();
-    gp.center_extent = glm::vec4(c.x, c.z, ground_half, 0.0f);
-    gp.cell = glm::vec4(nice_cell(std::max(bounds.max.x - bounds.min.x, bounds.max.z - bounds.min.z) * 2.0f), 10.0f,
-                        0.35f, 0.0f);
+    gp.eye = glm::vec4(camera.eye, 1.0f);
+    gp.forward = glm::vec4(rays.forward, 0.0f);
+    gp.ray_dx = glm::vec4(rays.dx, 0.0f);
+    gp.ray_dy = glm::vec4(rays.dy, 0.0f);
+    gp.depth = glm::vec4(depth.far_plane / (depth.far_plane - depth.near_plane), depth.near_plane, 0.0f, 0.0f);
     gp.ground = glm::vec4(0.62f, 0.64f, 0.66f, 1.0f);
     gp.background = glm::vec4(bg, 1.0f);
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, grid_pipeline.get());
     vkCmdPushConstants(cmd, grid_layout.get(), VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_FRAGMENT_BIT, 0, sizeof(gp), &gp);
-    vkCmdDraw(cmd, 4, 1, 0, 0);
+    vkCmdDraw(cmd, 3, 1, 0, 0);
   }
 
   DrawPush dp{};
@@ -374,7 +368,6 @@ Renderer::Renderer(vk::Context& ctx) : impl_(std::make_unique<Impl>(ctx)) {
   grid.layout = m.grid_layout.get();
   grid.samples = m.format.samples;
   grid.shaders = {shaders::grid_vert, shaders::grid_frag};
-  grid.topology = VK_PRIMITIVE_TOPOLOGY_TRIANGLE_STRIP;
   m.grid_pipeline = make_graphics_pipeline(device, grid);
 
   std::array<VkDescriptorSetLayoutBinding, 2> bindings{};
@@ -428,14 +421,19 @@ Picture Renderer::render(const SnapshotRequest& request) {
   out.height = request.height;
   out.bounds = m.compute_bounds(request.items);
   out.camera = request.camera ? *request.camera : frame_bounds(out.bounds, request.width, request.height, request.fov_y_deg);
-  const float ground_half = std::max(out.bounds.radius(), 1e-3f) * 6.0f;
-  const DepthRange depth = depth_range(out.camera, out.bounds, ground_half);
+  validate_view(out.camera, out.bounds);
+  const DepthRange depth = depth_range(out.camera, out.bounds);
   out.view_proj = view_projection(out.camera, request.width, request.height, depth);
+  for (int c = 0; c < 4; ++c) {
+    if (!finite(glm::vec3(out.view_proj[c])) || !std::isfinite(out.view_proj[c][3])) {
+      throw Error("camera", "the view-projection matrix is not finite (the scene is too far or too large for float32)");
+    }
+  }
   if (m.target.width != request.width || m.target.height != request.height) {
     m.target = RenderTarget{};
     m.target = make_render_target(m.ctx, m.pass.get(), m.format, request.width, request.height);
   }
-  m.draw(request, out.view_proj, out.camera, out.bounds, ground_half);
+  m.draw(request, out.view_proj, out.camera, depth);
   out.rgba.resize(size_t(request.width) * request.height * 4);
   std::memcpy(out.rgba.data(), m.target.readback.mapped(), out.rgba.size());
   out.gpu_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();

@@ -2,8 +2,9 @@
 // device draws N instances, each a mesh's index buffer over skinned vertices that stay where the
 // evaluator wrote them (gpu::Evaluator::vertex_range, bound as a vertex buffer: no readback), into
 // an offscreen colour + depth target (4x MSAA where the device has it), with one directional light
-// plus ambient and a procedural ground grid on y = 0; the picture is read back as 8-bit RGBA, row
-// 0 at the top. Same input, same bytes on one device (no time- or order-dependent state).
+// plus ambient and a procedural ground grid on y = 0 fixed in the world (it depends on the camera
+// alone); the picture is read back as 8-bit RGBA, row 0 at the top. Same input, same bytes on one
+// device (no time- or order-dependent state).
 //
 // Errors: bad requests throw vkskin::Error (item "snapshot" / "camera" / "instance K"), Vulkan
 // failures VulkanError. Not a per-frame path of the evaluator: render() allocates.

@@ -3,6 +3,7 @@
 // drawn area against the projection of the reference vertices, same input -> same bytes, the
 // request checks. Every test runs with the validation layer and fails on any message.
 #include "gpu/test_util.hpp"
+#include "render/reference_vertices.hpp"
 
 #include "cpu/reference.hpp"
 #include "io/asset.hpp"
@@ -15,6 +16,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
+#include <span>
 
 namespace vkskin {
 namespace {
@@ -66,23 +69,7 @@ class RenderTest : public test::GpuTest {
   // The CPU reference's vertices in the evaluator's layout, in buffers of their own.
   std::vector<render::DrawItem> cpu_items(const Posed& p, const std::vector<render::DrawItem>& like) {
     std::vector<render::DrawItem> items = like;
-    for (size_t i = 0; i < p.reference.size(); ++i) {
-      const cpu::SkinnedVertices& r = p.reference[i];
-      const bool normals = !r.normals.empty();
-      const uint32_t stride4 = normals ? 2 : 1;
-      std::vector<glm::vec4> data(r.positions.size() * stride4);
-      for (size_t v = 0; v < r.positions.size(); ++v) {
-        data[v * stride4] = glm::vec4(glm::vec3(r.positions[v]), 1.0f);
-        if (normals) data[v * stride4 + 1] = glm::vec4(glm::vec3(r.normals[v]), 0.0f);
-      }
-      cpu_buffers.emplace_back(*ctx, data.size() * sizeof(glm::vec4),
-                               VK_BUFFER_USAGE_VERTEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT |
-                                   VK_BUFFER_USAGE_TRANSFER_DST_BIT,
-                               vk::MemoryUse::DeviceLocal);
-      vk::upload(*ctx, cpu_buffers.back(), 0, data.data(), data.size() * sizeof(glm::vec4));
-      items[i].vertices = {cpu_buffers.back().get(), 0, data.size() * sizeof(glm::vec4), stride4 * 16,
-                           uint32_t(r.positions.size())};
-    }
+    for (size_t i = 0; i < p.reference.size(); ++i) items[i].vertices = test::upload_reference(*ctx, p.reference[i], cpu_buffers);
     return items;
   }
 
@@ -341,6 +328,17 @@ TEST_F(RenderTest, BadRequestsAreErrors) {
   fails(r, "eye is at the target");
   r.camera = render::Camera{glm::vec3(NAN, 2, 3), glm::vec3(1, 2, 3), 40.0f};
   fails(r, "finite");
+  // A direction that underflows float32 (NaN view matrix), and one below 1e-6 of the model's
+  // size (CesiumMan is about 1.5 m): errors, not blank pictures.
+  r.camera = render::Camera{glm::vec3(0, 0, 1e-30f), glm::vec3(0), 40.0f};
+  fails(r, "less than 1e-6 of the scene's size");
+  r.camera = render::Camera{glm::vec3(0, 1, 1e-6f), glm::vec3(0, 1, 0), 40.0f};
+  fails(r, "less than 1e-6 of the scene's size");
+  r.camera = render::Camera{glm::vec3(3e38f, 0, 0), glm::vec3(-3e38f, 0, 0), 40.0f};
+  fails(r, "not finite");
+  // 1e-4 of the size is a valid (close) view.
+  r.camera = render::Camera{glm::vec3(0, 1, 3e-4f), glm::vec3(0, 1, 0), 40.0f};
+  EXPECT_NO_THROW(renderer.render(r));
   r.camera.reset();
   std::vector<render::DrawItem> bad = items;
   bad[0].mesh = 99;
@@ -358,12 +356,142 @@ TEST_F(RenderTest, BadRequestsAreErrors) {
   fails(r, "nothing to draw");
 }
 
+// The projection of a box's corners, grown by `margin` pixels.
+PixelBox projected_box(const render::Picture& pic, const render::Bounds& b, int margin) {
+  PixelBox box;
+  for (int i = 0; i < 8; ++i) {
+    const glm::vec3 p((i & 1) ? b.max.x : b.min.x, (i & 2) ? b.max.y : b.min.y, (i & 4) ? b.max.z : b.min.z);
+    const glm::vec3 px = render::project_to_pixel(pic.view_proj, pic.width, pic.height, p);
+    EXPECT_GT(px.z, 0.0f);
+    box.x0 = std::min(box.x0, int(std::floor(px.x)) - margin), box.x1 = std::max(box.x1, int(std::ceil(px.x)) + margin);
+    box.y0 = std::min(box.y0, int(std::floor(px.y)) - margin), box.y1 = std::max(box.y1, int(std::ceil(px.y)) + margin);
+  }
+  return box;
+}
+
+bool inside(const PixelBox& b, uint32_t x, uint32_t y) { return int(x) >= b.x0 && int(x) <= b.x1 && int(y) >= b.y0 && int(y) <= b.y1; }
+
+// CesiumMan skinned with `world`, drawn with the ground on.
+render::Picture draw_placed(gpu::Evaluator& ev, render::Renderer& renderer, const io::Asset& man,
+                            uint32_t mesh, const glm::mat4& world, std::optional<render::Camera> camera) {
+  gpu::Instance in;
+  in.skeleton = 0;
+  in.clip = 0;
+  in.mesh = 0;
+  in.time = 0.4f;
+  in.world = world;
+  EXPECT_TRUE(ev.evaluate(std::span(&in, 1)).ok());
+  render::DrawItem item;
+  item.mesh = mesh;
+  item.vertices = ev.vertex_range(0);
+  item.has_normals = !man.meshes[0].normals.empty();
+  render::SnapshotRequest request;
+  request.width = 480;
+  request.height = 270;
+  request.items = std::span(&item, 1);
+  request.camera = camera;
+  return renderer.render(request);
+}
+
+TEST_F(RenderTest, GroundIsFixedInTheWorld) {
+  // SPEC 11: with one camera, pictures differ only where the characters are, whatever their size
+  // and place (a character at full size, one at 1/100 elsewhere, one 100 times larger far away).
+  const io::Asset man = io::load_model(std::string(VKSKIN_MODELS_DIR) + "/CesiumMan.glb");
+  gpu::Evaluator& ev = make_evaluator();
+  ASSERT_EQ(ev.add_skeleton(man.skeleton), 0u);
+  ASSERT_EQ(ev.add_clip(0, man.clips[0]), 0u);
+  ASSERT_EQ(ev.add_mesh(0, man.meshes[0]), 0u);
+  render::Renderer renderer(*ctx);
+  const uint32_t mesh = renderer.add_mesh(man.meshes[0]);
+  const render::Camera camera{glm::vec3(2.5f, 1.6f, 4.0f), glm::vec3(0.0f, 0.5f, 0.0f), 40.0f};
+  const glm::mat4 worlds[] = {glm::mat4(1.0f), glm::scale(glm::translate(glm::mat4(1.0f), glm::vec3(-1.0f, 0.0f, 1.0f)), glm::vec3(0.01f)),
+                              glm::scale(glm::translate(glm::mat4(1.0f), glm::vec3(-500.0f, 0.0f, -800.0f)), glm::vec3(100.0f))};
+  std::vector<render::Picture> pics;
+  std::vector<PixelBox> boxes;
+  for (const glm::mat4& w : worlds) {
+    pics.push_back(draw_placed(ev, renderer, man, mesh, w, camera));
+    boxes.push_back(projected_box(pics.back(), pics.back().bounds, 2));
+  }
+  for (size_t k = 1; k < pics.size(); ++k) {
+    size_t outside = 0, changed = 0, inside_changed = 0;
+    for (uint32_t y = 0; y < pics[0].height; ++y) {
+      for (uint32_t x = 0; x < pics[0].width; ++x) {
+        const size_t i = (size_t(y) * pics[0].width + x) * 4;
+        const bool differs = !std::equal(&pics[0].rgba[i], &pics[0].rgba[i] + 4, &pics[k].rgba[i]);
+        if (inside(boxes[0], x, y) || inside(boxes[k], x, y)) {
+          inside_changed += differs;
+          continue;
+        }
+        ++outside;
+        changed += differs;
+      }
+    }
+    std::printf("placement %zu: %zu of %zu pixels outside the boxes changed, %zu inside\n", k, changed, outside, inside_changed);
+    EXPECT_EQ(changed, 0u) << "placement " << k;
+    EXPECT_GT(inside_changed, 500u) << "placement " << k;
+    EXPECT_GT(outside, size_t(pics[0].width) * pics[0].height / 2);
+  }
+}
+
+TEST_F(RenderTest, GroundBrightnessDoesNotDependOnTheScale) {
+  // Default framing of the same pose at 0.003, 1 and 70 times its size: the same picture up to
+  // where the 10^k grid lines fall, so the ground's mean colour outside the model agrees.
+  const io::Asset man = io::load_model(std::string(VKSKIN_MODELS_DIR) + "/CesiumMan.glb");
+  gpu::Evaluator& ev = make_evaluator();
+  ev.add_skeleton(man.skeleton);
+  ev.add_clip(0, man.clips[0]);
+  ev.add_mesh(0, man.meshes[0]);
+  render::Renderer renderer(*ctx);
+  const uint32_t mesh = renderer.add_mesh(man.meshes[0]);
+  std::vector<double> means;
+  for (const float scale : {3e-3f, 1.0f, 70.0f}) {
+    const render::Picture pic = draw_placed(ev, renderer, man, mesh, glm::scale(glm::mat4(1.0f), glm::vec3(scale)), std::nullopt);
+    const PixelBox box = projected_box(pic, pic.bounds, 2);
+    double sum = 0.0;
+    size_t n = 0;
+    for (uint32_t y = pic.height / 2; y < pic.height; ++y) {  // the lower half: ground, not haze
+      for (uint32_t x = 0; x < pic.width; ++x) {
+        if (inside(box, x, y)) continue;
+        const uint8_t* p = &pic.rgba[(size_t(y) * pic.width + x) * 4];
+        sum += (p[0] + p[1] + p[2]) / 3.0;
+        ++n;
+      }
+    }
+    ASSERT_GT(n, 10000u);
+    means.push_back(sum / double(n));
+    std::printf("scale %g: ground mean %.2f over %zu pixels\n", double(scale), means.back(), n);
+  }
+  EXPECT_NEAR(means[0], means[1], 3.0);
+  EXPECT_NEAR(means[2], means[1], 3.0);
+}
+
+TEST(RenderCamera, ViewRaysMatchTheProjection) {
+  // eye + d * ray(x, y) projects to device (x, y) at view depth d, for the ground shader's rays.
+  for (const render::Camera& c : {render::Camera{glm::vec3(2, 3, 5), glm::vec3(0, 1, 0), 40.0f},
+                                  render::Camera{glm::vec3(0, 10, 0), glm::vec3(0.0f), 60.0f},
+                                  render::Camera{glm::vec3(-4, -1, 2), glm::vec3(1, 0.5f, -3), 25.0f}}) {
+    const uint32_t w = 320, h = 180;
+    const glm::mat4 vp = render::view_projection(c, w, h, {0.1f, 100.0f});
+    const render::ViewRays rays = render::view_rays(c, w, h);
+    EXPECT_NEAR(glm::length(rays.forward), 1.0f, 1e-6f);
+    for (const glm::vec2 ndc : {glm::vec2(0, 0), glm::vec2(-1, -1), glm::vec2(1, -1), glm::vec2(0.3f, 0.8f)}) {
+      const float d = 7.0f;
+      const glm::vec3 ray = rays.forward + ndc.x * rays.dx + ndc.y * rays.dy;
+      EXPECT_NEAR(glm::dot(ray, rays.forward), 1.0f, 1e-6f);
+      const glm::vec3 px = render::project_to_pixel(vp, w, h, c.eye + d * ray);
+      EXPECT_NEAR(px.x, (ndc.x * 0.5f + 0.5f) * float(w), 1e-3f);
+      EXPECT_NEAR(px.y, (ndc.y * 0.5f + 0.5f) * float(h), 1e-3f);
+      EXPECT_NEAR(px.z, d, 1e-4f);  // w = view depth
+    }
+  }
+}
+
 TEST(RenderCamera, FramingFitsEveryCornerOfTheBox) {
   const render::Bounds b{glm::vec3(-1, 0, -2), glm::vec3(3, 2, 4)};
   for (const glm::uvec2 size : {glm::uvec2(1280, 720), glm::uvec2(360, 720), glm::uvec2(500, 500)}) {
     const render::Camera c = render::frame_bounds(b, size.x, size.y, 40.0f);
     EXPECT_EQ(c.target, b.center());
-    const glm::mat4 vp = render::view_projection(c, size.x, size.y, render::depth_range(c, b, 1.0f));
+    const glm::mat4 vp = render::view_projection(c, size.x, size.y, render::depth_range(c, b));
     // Every corner inside, 4% margin; some corner at the margin (the framing is tight).
     float closest = 1.0f;
     for (int i = 0; i < 8; ++i) {
