@@ -135,6 +135,11 @@ std::vector<double> time_cpu_reference(const io::Asset& asset, const Clip* clip,
                                        uint32_t frame, bool layers = false) {
   const std::vector<JointMask> masks = layers ? w4_masks(asset.skeleton) : std::vector<JointMask>{};
   const uint32_t timed = std::min(kCpuInstancesTimed, characters);
+  // The meshes' input checks run once, as at an upload; each frame checks what it computes.
+  std::vector<cpu::CheckedMesh> meshes;
+  if (skin) {
+    for (const SkinnedMesh& m : asset.meshes) meshes.emplace_back(m);
+  }
   std::vector<double> frames;
   size_t sink = 0;  // keeps the work observable
   for (uint32_t rep = 0; rep < kCpuRepetitions; ++rep) {
@@ -148,8 +153,8 @@ std::vector<double> time_cpu_reference(const io::Asset& asset, const Clip* clip,
       const auto world = cpu::compose(asset.skeleton, pose, glm::dmat4(w1_instance_world(c, characters)));
       sink += world.size();
       if (!skin) continue;
-      for (const SkinnedMesh& m : asset.meshes) {
-        sink += cpu::skin_linear_blend(m, cpu::skinning_matrices(m, world)).positions.size();
+      for (const cpu::CheckedMesh& m : meshes) {
+        sink += m.linear_blend(cpu::skinning_matrices(m.mesh(), world)).positions.size();
       }
     }
     frames.push_back(ms_since(start) * double(characters) / timed);
@@ -177,6 +182,7 @@ WorkloadResult run_workload(vk::Context& ctx, Workload workload, const io::Asset
   // A fresh evaluator per workload, so that device_memory_bytes is this workload's alone.
   gpu::EvaluatorOptions evaluator_options;
   evaluator_options.compose = args.compose;
+  evaluator_options.chunk_instances = args.chunk_instances;
   gpu::Evaluator evaluator(ctx, evaluator_options);
   const GpuAsset uploaded = upload_asset(evaluator, asset);
   const size_t per_character = r.skinned ? uploaded.meshes.size() : 1;
@@ -486,6 +492,7 @@ int run_bench(const BenchArgs& args) {
       j["compose_scheme"] = args.compose == gpu::ComposeScheme::InstancePerLane          ? "lane"
                             : args.compose == gpu::ComposeScheme::InstancePerLaneTwoPass ? "lane-two-pass"
                                                                                          : "workgroup";
+      j["chunk_instances"] = args.chunk_instances;
       j["cold_start_ms"] = summarize(cold.warm_cache).median;
       j["cold_start_cold_cache_ms"] = cold.cold_cache;
       j["cold_start_runs_ms"] = summary_json(summarize(cold.warm_cache));

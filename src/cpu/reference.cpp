@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <string>
 
@@ -354,7 +355,8 @@ std::vector<glm::dmat4> skinning_matrices(const SkinnedMesh& mesh, const JointWo
 
 namespace {
 
-void check_mesh(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices) {
+// The mesh's own inputs: array sizes.
+void check_mesh_arrays(const SkinnedMesh& mesh) {
   const std::string item = "mesh '" + mesh.name + "'";
   const size_t n = mesh.vertex_count();
   const size_t slots = mesh.influences_per_vertex;
@@ -368,19 +370,34 @@ void check_mesh(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_ma
   if (!mesh.tangents.empty() && mesh.tangents.size() != n) {
     throw Error(item, std::to_string(mesh.tangents.size()) + " tangents for " + std::to_string(n) + " vertices");
   }
+}
+
+// What a frame brings: the joint matrices.
+void check_joint_matrices(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices) {
   for (size_t k = 0; k < joint_matrices.size(); ++k) {
     if (!finite(joint_matrices[k]) || !fits_float(joint_matrices[k])) {
-      throw Error(item + ": skin joint " + std::to_string(k), "skinning matrix is not finite or overflows float32");
+      throw Error("mesh '" + mesh.name + "': skin joint " + std::to_string(k),
+                  "skinning matrix is not finite or overflows float32");
     }
   }
+}
+
+// The mesh's own inputs per vertex: joint indices below joint_count, weights, attributes.
+// Returns 1 + the largest joint index.
+size_t check_vertices(const SkinnedMesh& mesh, size_t joint_count) {
+  const std::string item = "mesh '" + mesh.name + "'";
+  const size_t n = mesh.vertex_count();
+  const size_t slots = mesh.influences_per_vertex;
+  size_t needed = 0;
   for (size_t v = 0; v < n; ++v) {
     double sum = 0.0;
     const auto vertex = [&] { return item + ": vertex " + std::to_string(v); };
     for (size_t i = v * slots; i < (v + 1) * slots; ++i) {
-      if (mesh.joint_indices[i] >= joint_matrices.size()) {
+      if (mesh.joint_indices[i] >= joint_count) {
         throw Error(vertex(), "joint index " + std::to_string(mesh.joint_indices[i]) + " out of range [0, " +
-                                std::to_string(joint_matrices.size()) + ")");
+                                std::to_string(joint_count) + ")");
       }
+      needed = std::max<size_t>(needed, size_t(mesh.joint_indices[i]) + 1);
       const float w = mesh.weights[i];
       if (!std::isfinite(w) || w < 0.0f) throw Error(vertex(), "weight " + num(w) + " is not finite and >= 0");
       sum += w;
@@ -392,6 +409,21 @@ void check_mesh(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_ma
       throw Error(vertex(), "attribute is not finite");
     }
   }
+  return needed;
+}
+
+// skin_*'s checks of a mesh and its joint matrices in one call, in this order.
+void check_mesh(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices) {
+  check_mesh_arrays(mesh);
+  check_joint_matrices(mesh, joint_matrices);
+  check_vertices(mesh, joint_matrices.size());
+}
+
+// A CheckedMesh's per-frame checks: the joint matrices, and enough of them for its indices (the
+// vertex check names the first index out of range).
+void check_frame(const SkinnedMesh& mesh, size_t joints_needed, const std::vector<glm::dmat4>& joint_matrices) {
+  check_joint_matrices(mesh, joint_matrices);
+  if (joint_matrices.size() < joints_needed) check_vertices(mesh, joint_matrices.size());
 }
 
 [[noreturn, gnu::noinline, gnu::cold]] void position_overflows(const SkinnedMesh& mesh, size_t v) {
@@ -408,11 +440,9 @@ inline void check_position(const SkinnedMesh& mesh, size_t v, const glm::dvec3& 
 // norm). Then `fallback(B)` * d with B = sum_i w_i J3_i over all influences (cofactor(B) n for
 // normals, B t for tangents), zero when shorter than 1e-12 * |B|^2 |n| (resp. |B| |t|); then the
 // normalized bind direction; a zero bind direction stays zero.
+// Out of line: the common path stays short enough to inline into the vertex loop.
 template <class Blend>
-glm::dvec3 finish_direction(const glm::dvec3& regular, double scale, const Blend& blend3, bool cofactor_rule,
-                            const glm::dvec3& bind) {
-  const double len = glm::length(regular);
-  if (len > 1e-12 * scale && len > 0.0) return regular / len;
+[[gnu::noinline]] glm::dvec3 fallback_direction(const Blend& blend3, bool cofactor_rule, const glm::dvec3& bind) {
   const glm::dmat3 b = blend3();
   const double b_max = max_abs(b);
   const glm::dvec3 f = (cofactor_rule ? cofactor(b) : b) * bind;
@@ -420,6 +450,14 @@ glm::dvec3 finish_direction(const glm::dvec3& regular, double scale, const Blend
   const double b_len = glm::length(bind);
   if (f_len > 1e-12 * (cofactor_rule ? b_max * b_max : b_max) * b_len && f_len > 0.0) return f / f_len;
   return b_len > 0.0 ? bind / b_len : glm::dvec3(0.0);
+}
+
+template <class Blend>
+[[gnu::always_inline]] inline glm::dvec3 finish_direction(const glm::dvec3& regular, double scale, const Blend& blend3,
+                                                          bool cofactor_rule, const glm::dvec3& bind) {
+  const double len = glm::length(regular);
+  if (len > 1e-12 * scale && len > 0.0) return regular / len;
+  return fallback_direction(blend3, cofactor_rule, bind);
 }
 
 // The 3x3 parts of the joint matrices with what the blends need of them.
@@ -452,8 +490,32 @@ glm::dmat3 blend_j3(const SkinnedMesh& mesh, const JointParts& parts, size_t v) 
 
 }  // namespace
 
+CheckedMesh::CheckedMesh(const SkinnedMesh& mesh, Prechecked) : mesh_(&mesh) {
+  normal_length_.reserve(mesh.normals.size());
+  for (const glm::vec3& n : mesh.normals) normal_length_.push_back(glm::length(glm::dvec3(n)));
+  tangent_length_.reserve(mesh.tangents.size());
+  for (const glm::vec4& t : mesh.tangents) tangent_length_.push_back(glm::length(glm::dvec3(t)));
+}
+
+namespace {
+const SkinnedMesh& with_arrays_checked(const SkinnedMesh& mesh) {
+  check_mesh_arrays(mesh);
+  return mesh;
+}
+}  // namespace
+
+CheckedMesh::CheckedMesh(const SkinnedMesh& mesh) : CheckedMesh(with_arrays_checked(mesh), Prechecked{}) {
+  joints_needed_ = check_vertices(mesh, SIZE_MAX);
+}
+
 SkinnedVertices skin_linear_blend(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices) {
   check_mesh(mesh, joint_matrices);
+  return CheckedMesh(mesh, CheckedMesh::Prechecked{}).linear_blend(joint_matrices);
+}
+
+SkinnedVertices CheckedMesh::linear_blend(const std::vector<glm::dmat4>& joint_matrices) const {
+  const SkinnedMesh& mesh = *mesh_;
+  check_frame(mesh, joints_needed_, joint_matrices);
   // SPEC section 3: each regular joint's normal matrix is inverse(J3)^T; singular joints (zero or
   // flat scale) move positions but add nothing to normals or tangents.
   const JointParts parts(joint_matrices);
@@ -488,9 +550,9 @@ SkinnedVertices skin_linear_blend(const SkinnedMesh& mesh, const std::vector<glm
     check_position(mesh, v, position);
     out.positions[v] = position;
     const auto blend3 = [&] { return blend_j3(mesh, parts, v); };
-    if (normals) out.normals[v] = finish_direction(normal, normal_scale * glm::length(bind_n), blend3, true, bind_n);
+    if (normals) out.normals[v] = finish_direction(normal, normal_scale * normal_length_[v], blend3, true, bind_n);
     if (tangents) {
-      out.tangents[v] = finish_direction(tangent, tangent_scale * glm::length(bind_t), blend3, false, bind_t);
+      out.tangents[v] = finish_direction(tangent, tangent_scale * tangent_length_[v], blend3, false, bind_t);
     }
   }
   return out;
@@ -522,6 +584,12 @@ glm::dquat canonical_sign(const glm::dquat& q) {
 
 SkinnedVertices skin_dual_quaternion(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices) {
   check_mesh(mesh, joint_matrices);
+  return CheckedMesh(mesh, CheckedMesh::Prechecked{}).dual_quaternion(joint_matrices);
+}
+
+SkinnedVertices CheckedMesh::dual_quaternion(const std::vector<glm::dmat4>& joint_matrices) const {
+  const SkinnedMesh& mesh = *mesh_;
+  check_frame(mesh, joints_needed_, joint_matrices);
   // Split each joint matrix M = [R * S | t] by polar decomposition: the rigid part is blended as
   // dual quaternions, the stretch S linearly (Kavan, Collins, Zara, O'Sullivan 2007, section 4).
   // polar_decompose makes R proper for mirrored joints ((-Q)(-S), SPEC section 3) and falls back to

@@ -3,7 +3,8 @@
 //
 // Every function checks its inputs' sizes and indices and throws vkskin::Error (item + problem)
 // instead of reading out of bounds; non-finite times and outputs that float32 cannot hold (world
-// matrices, skinning matrices, positions beyond ~3.4e38) are errors too, never results.
+// matrices, skinning matrices, positions beyond ~3.4e38) are errors too, never results. Callers
+// that skin one mesh every frame check it once (CheckedMesh) instead of per call.
 #pragma once
 
 #include "model/clip.hpp"
@@ -55,6 +56,31 @@ struct SkinnedVertices {
   std::vector<glm::dvec3> positions;
   std::vector<glm::dvec3> normals;   // empty when the mesh has none
   std::vector<glm::dvec3> tangents;  // empty when the mesh has none (xyz only; w is unchanged)
+};
+
+// A mesh whose own inputs passed the skinning checks once, at upload (influence arrays, joint
+// indices, weights, finite attributes), with the bind directions' lengths that SPEC 3's
+// thresholds use every frame. Its linear_blend / dual_quaternion check only what a frame brings
+// (the joint matrices and the results) and are bit-identical to skin_linear_blend /
+// skin_dual_quaternion of the mesh, which are made of them. It refers to `mesh`, which must
+// outlive it unchanged.
+class CheckedMesh {
+ public:
+  explicit CheckedMesh(const SkinnedMesh& mesh);  // throws Error as skin_linear_blend would
+  const SkinnedMesh& mesh() const { return *mesh_; }
+
+  SkinnedVertices linear_blend(const std::vector<glm::dmat4>& joint_matrices) const;
+  SkinnedVertices dual_quaternion(const std::vector<glm::dmat4>& joint_matrices) const;
+
+ private:
+  struct Prechecked {};
+  CheckedMesh(const SkinnedMesh& mesh, Prechecked);
+  friend SkinnedVertices skin_linear_blend(const SkinnedMesh&, const std::vector<glm::dmat4>&);
+  friend SkinnedVertices skin_dual_quaternion(const SkinnedMesh&, const std::vector<glm::dmat4>&);
+
+  const SkinnedMesh* mesh_;
+  size_t joints_needed_ = 0;                            // 1 + the largest joint index
+  std::vector<double> normal_length_, tangent_length_;  // per vertex (empty without them)
 };
 
 // Linear blend skinning exactly as SPEC section 3: positions blend joint matrices; normals blend

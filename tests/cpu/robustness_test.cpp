@@ -199,6 +199,74 @@ TEST(Robustness, SkinningChecksMeshAgainstJointMatrices) {
   }
 }
 
+// CheckedMesh: the same checks, the mesh's own ones once at construction and the frame's (joint
+// matrices) per call.
+TEST(Robustness, CheckedMeshChecksTheMeshOnceAndEachFrame) {
+  const std::vector<glm::dmat4> joints(2, glm::dmat4(1.0));
+  SkinnedMesh m = one_vertex_mesh();
+  m.weights = {NAN, 1.0f};
+  EXPECT_ERROR(CheckedMesh{m}, "vertex 0: weight");
+  m = one_vertex_mesh();
+  m.weights.pop_back();
+  EXPECT_ERROR(CheckedMesh{m}, "influence arrays");
+  m = one_vertex_mesh();
+  m.positions[0].x = INFINITY;
+  EXPECT_ERROR(CheckedMesh{m}, "attribute is not finite");
+  m = one_vertex_mesh();
+  m.weights = {0.0f, 0.0f};
+  EXPECT_ERROR(CheckedMesh{m}, "all joint weights are zero");
+  m = one_vertex_mesh();
+  const CheckedMesh checked(m);
+  for (int dqs = 0; dqs < 2; ++dqs) {
+    const auto skin = [&](const std::vector<glm::dmat4>& j) { return dqs ? checked.dual_quaternion(j) : checked.linear_blend(j); };
+    EXPECT_ERROR(skin(std::vector<glm::dmat4>(1, glm::dmat4(1.0))), "vertex 0: joint index 1 out of range [0, 1)");
+    std::vector<glm::dmat4> bad = joints;
+    bad[1][3][0] = NAN;
+    EXPECT_ERROR(skin(bad), "skin joint 1");
+    bad[1] = glm::dmat4(1e39);
+    EXPECT_ERROR(skin(bad), "overflows float32");
+    EXPECT_EQ(skin(joints).positions[0], glm::dvec3(1, 2, 3));
+  }
+}
+
+// CheckedMesh's skinning is skin_linear_blend's / skin_dual_quaternion's bit for bit: the W1
+// character over its clip, and vertices that take SPEC 3's fallbacks (a zero-scale joint, normals
+// and tangents that cancel).
+TEST(Robustness, CheckedMeshSkinningIsTheReferenceBitForBit) {
+  const Character c = make_w1_character();
+  const CheckedMesh checked(c.mesh);
+  auto expect_same = [](const SkinnedVertices& a, const SkinnedVertices& b) {
+    ASSERT_EQ(a.positions.size(), b.positions.size());
+    ASSERT_EQ(a.normals.size(), b.normals.size());
+    ASSERT_EQ(a.tangents.size(), b.tangents.size());
+    for (size_t v = 0; v < a.positions.size(); ++v) ASSERT_EQ(a.positions[v], b.positions[v]) << v;
+    for (size_t v = 0; v < a.normals.size(); ++v) ASSERT_EQ(a.normals[v], b.normals[v]) << v;
+    for (size_t v = 0; v < a.tangents.size(); ++v) ASSERT_EQ(a.tangents[v], b.tangents[v]) << v;
+  };
+  for (const double t : {0.0, 0.37, 1.1}) {
+    const std::vector<glm::dmat4> joints =
+        skinning_matrices(c.mesh, compose(c.skeleton, sample_clip(c.skeleton, &c.clip, t, WrapMode::Loop)));
+    expect_same(checked.linear_blend(joints), skin_linear_blend(c.mesh, joints));
+    expect_same(checked.dual_quaternion(joints), skin_dual_quaternion(c.mesh, joints));
+  }
+  // Vertex 0 on a zero-scale joint alone (cofactor fallback, then bind direction), vertex 1 with
+  // two mirrored joints whose normal terms cancel, both with tangents.
+  SkinnedMesh m;
+  m.name = "fallbacks";
+  m.positions = {glm::vec3(1, 2, 3), glm::vec3(-1, 0.5f, 2)};
+  m.normals = {glm::vec3(0, 1, 0), glm::vec3(0.6f, 0.8f, 0)};
+  m.tangents = {glm::vec4(1, 0, 0, 1), glm::vec4(0, 0, 1, -1)};
+  m.influences_per_vertex = 2;
+  m.joint_indices = {0, 1, 1, 2};
+  m.weights = {1.0f, 0.0f, 0.5f, 0.5f};
+  m.skin_joints = {0, 1, 2};
+  const std::vector<glm::dmat4> joints = {glm::scale(glm::dmat4(1.0), glm::dvec3(0.0, 1.0, 1.0)), glm::dmat4(1.0),
+                                          glm::scale(glm::dmat4(1.0), glm::dvec3(-1.0, -1.0, -1.0))};
+  const CheckedMesh fallbacks(m);
+  expect_same(fallbacks.linear_blend(joints), skin_linear_blend(m, joints));
+  expect_same(fallbacks.dual_quaternion(joints), skin_dual_quaternion(m, joints));
+}
+
 // JointWorlds (what eval reads node by node) holds only parents' and kept joints' world matrices
 // and recomputes the rest: every matrix is compose()'s bit for bit, and every error is the one
 // sample_clip() + compose() give, in their order.
