@@ -92,6 +92,7 @@ struct BenchArgs {
   std::string workloads = "W1,W2,W3,W4";  // W5 (the scene crowd, SPEC 12) on request
   std::string w3_model;  // empty: data/models/CesiumMan.glb of the source tree
   gpu::ComposeScheme compose = gpu::ComposeScheme::InstancePerLane;  // --compose, to compare schemes
+  uint32_t chunk_instances = 16;  // --chunk-instances: gpu::EvaluatorOptions::chunk_instances
   bool dual_quaternion = false;
   bool cold_start_child = false;  // hidden: the child process that cold_start_ms times
   DeviceArgs device;

@@ -21,7 +21,7 @@ namespace {
 
 // Numbers arrive as text and are read by app/parse.hpp: CLI11's conversions are lenient.
 struct NumberTexts {
-  std::optional<std::string> time, instances, frames, check, bench_frames, warmup, seed;
+  std::optional<std::string> time, instances, frames, check, bench_frames, warmup, seed, chunk_instances;
   std::optional<std::string> snapshot_time, snapshot_size, snapshot_camera;
   std::optional<std::string> bake_frames, bake_shard, snapshot_frame, snapshot_frames;
   std::optional<std::string> eval_frame, scene_frames, scene_check;
@@ -130,6 +130,7 @@ int run(int argc, char** argv) {
   bench_cmd->add_option("--compose", bench.compose, "Pose scheme: lane (default), lane-two-pass or workgroup")
       ->transform(CLI::CheckedTransformer(schemes, CLI::ignore_case));
   bench_cmd->add_flag("--dqs", bench.dual_quaternion, "Dual quaternion skinning instead of linear blend");
+  bench_cmd->add_option("--chunk-instances", numbers.chunk_instances, "Instances per skinning thread, 1 to 16 (default 16), to compare");
   // The child process whose spawn-to-exit time is cold_start_ms; not for users.
   bench_cmd->add_flag("--cold-start-child", bench.cold_start_child)->group("");
   add_device_options(bench_cmd, bench.device);
@@ -196,6 +197,7 @@ int run(int argc, char** argv) {
   if (numbers.check) crowd.check_instances = uint32_t(parse_count(*numbers.check, "--check", 0, 1u << 22));
   if (numbers.bench_frames) bench.frames = uint32_t(parse_count(*numbers.bench_frames, "--frames", 1, 10000));
   if (numbers.warmup) bench.warmup = uint32_t(parse_count(*numbers.warmup, "--warmup", 0, 10000));
+  if (numbers.chunk_instances) bench.chunk_instances = uint32_t(parse_count(*numbers.chunk_instances, "--chunk-instances", 1, 16));
   if (numbers.snapshot_time) snapshot.time = parse_time(*numbers.snapshot_time, "--time");
   snapshot.time_given = numbers.snapshot_time.has_value();
   if (numbers.snapshot_frame) snapshot.frame = parse_count(*numbers.snapshot_frame, "--frame", 0, kMaxBakeFrames - 1);

@@ -230,6 +230,10 @@ Evaluator::Evaluator(vk::Context& ctx, EvaluatorOptions options) : ctx_(ctx), im
       options.workgroup_size > ctx.properties().limits.maxComputeWorkGroupInvocations) {
     throw Error("EvaluatorOptions", "workgroup_size " + std::to_string(options.workgroup_size) + " unsupported");
   }
+  if (options.chunk_instances == 0 || options.chunk_instances > kChunkInstances) {
+    throw Error("EvaluatorOptions", "chunk_instances " + std::to_string(options.chunk_instances) + " is not in 1.." +
+                                        std::to_string(kChunkInstances));
+  }
   const VkPhysicalDeviceLimits& limits = ctx.properties().limits;
   PlanLimits& pl = m.limits;
   pl.align = std::max<uint64_t>(16, limits.minStorageBufferOffsetAlignment);
@@ -241,6 +245,7 @@ Evaluator::Evaluator(vk::Context& ctx, EvaluatorOptions options) : ctx_(ctx), im
   pl.heap_bytes = ctx.device_local_heap_size();
   pl.workgroup_size = options.workgroup_size;
   pl.compose = options.compose;
+  pl.chunk_instances = options.chunk_instances;
   VkPhysicalDeviceMaintenance3Properties m3{};
   m3.sType = VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MAINTENANCE_3_PROPERTIES;
   VkPhysicalDeviceProperties2 p2{};

@@ -43,6 +43,9 @@ struct EvaluatorOptions {
   // values force pass splitting (tests).
   uint64_t max_binding_bytes = 0;
   bool warm_pipelines = true;  // run every pipeline once at construction (lavapipe JIT-compiles then)
+  // Instances per skinning thread in unculled frames, 1..16 (16 measured best on lavapipe; a GPU
+  // with more lanes than vertices may prefer fewer: scripts/gpu_check.sh measures them).
+  uint32_t chunk_instances = 16;
 };
 
 struct Status {

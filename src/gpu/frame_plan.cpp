@@ -134,6 +134,7 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
                            std::span<const Layer> layers, const FrameOptions& fo, uint64_t asset_bytes) {
   const uint32_t method = fo.skinning == SkinningMethod::DualQuaternion ? 1 : 0;
   const uint64_t max_range = limits.max_range, align = limits.align;
+  chunk_instances = std::clamp<uint32_t>(limits.chunk_instances, 1, kChunkInstances);
   if (in.size() > placements.size()) {
     try {
       placements.resize(in.size());
@@ -310,7 +311,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
           segments.push_back({uint32_t(&pass - passes.data()), chunk_count, listed, 0, m.vertex_count, m.variant});
           c.list_base = listed;
         }
-        while (k < sum && c.count < kChunkInstances && in[order[k]].mesh == mesh) {
+        while (k < sum && c.count < chunk_instances && in[order[k]].mesh == mesh) {
           Placement& p = placements[order[k]];
           if (cull) {
             CullSegmentPlan& seg = segments.back();

@@ -26,6 +26,9 @@ struct PlanLimits {
   uint64_t heap_bytes = 0;          // device-local heap size
   uint32_t workgroup_size = 64;
   ComposeScheme compose = ComposeScheme::InstancePerLane;
+  // Instances one skinning thread loops over in an unculled frame, 1..kChunkInstances (a culled
+  // frame's rows always hold kChunkInstances: shaders' CHUNK_INSTANCES).
+  uint32_t chunk_instances = kChunkInstances;
 };
 
 // A planning failure; out_of_host_memory tells OutOfDeviceMemory from a failed host allocation.
@@ -108,6 +111,7 @@ class FramePlan {
   // (same layout, it succeeded); write_tables counts the instances whose pose it skipped.
   bool lod_reuse = false;
   uint32_t lod_skipped = 0;
+  uint32_t chunk_instances = kChunkInstances;  // plan()'s PlanLimits::chunk_instances, for write_tables
 
   FramePlan() { passes.reserve(kMaxPasses); }
   void size_scratch(uint32_t instances);  // scratch for batches of `instances`

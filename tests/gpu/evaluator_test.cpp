@@ -1,6 +1,8 @@
 // Bad input to the evaluator API: each case is a clear Status (per frame) or vkskin::Error (assets).
 #include "test_util.hpp"
 
+#include "model/error.hpp"
+
 namespace vkskin::test {
 namespace {
 
@@ -44,6 +46,43 @@ TEST_F(EvaluatorErrors, GoodBatchWorks) {
   EXPECT_EQ(evaluator->joint_world(3).size(), 10u);
   EXPECT_EQ(evaluator->skinned_vertices(3).positions.size(), 30u);
   EXPECT_NE(evaluator->vertex_range(0).buffer, VkBuffer(VK_NULL_HANDLE));
+}
+
+TEST_F(EvaluatorErrors, ChunkInstancesChangeNoResult) {
+  // EvaluatorOptions::chunk_instances (instances per skinning thread): 37 instances at distinct
+  // times skinned in chunks of 1, 5 and 16 give the same bits; 0 and 17 are refused.
+  Random rng(9);
+  const Skeleton s = random_skeleton(rng, 10, 4, 1);
+  const Clip clip = random_clip(rng, s);
+  const SkinnedMesh mesh = random_mesh(rng, s, 70, 4);
+  std::vector<gpu::SkinnedOutput> first;
+  for (const uint32_t chunk : {16u, 1u, 5u}) {
+    gpu::EvaluatorOptions o;
+    o.chunk_instances = chunk;
+    gpu::Evaluator& ev = make_evaluator(o);
+    gpu::Instance one;
+    one.skeleton = ev.add_skeleton(s);
+    one.clip = ev.add_clip(one.skeleton, clip);
+    one.mesh = ev.add_mesh(one.skeleton, mesh);
+    std::vector<gpu::Instance> batch(37, one);
+    for (uint32_t k = 0; k < batch.size(); ++k) batch[k].time = 0.05f * float(k);
+    ASSERT_TRUE(ev.evaluate(batch).ok());
+    for (uint32_t k = 0; k < batch.size(); ++k) {
+      const gpu::SkinnedOutput out = ev.skinned_vertices(k);
+      if (chunk == 16) {
+        first.push_back(out);
+        continue;
+      }
+      EXPECT_EQ(out.positions, first[k].positions) << "chunk " << chunk << ", instance " << k;
+      EXPECT_EQ(out.normals, first[k].normals) << "chunk " << chunk << ", instance " << k;
+    }
+  }
+  EXPECT_NE(first[0].positions, first[1].positions);  // the instances differ
+  for (const uint32_t bad : {0u, 17u}) {
+    gpu::EvaluatorOptions o;
+    o.chunk_instances = bad;
+    EXPECT_THROW(make_evaluator(o), Error) << bad;
+  }
 }
 
 TEST_F(EvaluatorErrors, EmptyBatch) {

@@ -224,6 +224,23 @@ TEST_F(FramePlanTest, BatchChecksNameTheInstance) {
   check(w, StatusCode::NonAffineTransform);
 }
 
+TEST_F(FramePlanTest, ChunkInstancesBoundsEachChunk) {
+  // PlanLimits::chunk_instances (EvaluatorOptions): 40 instances of one mesh in chunks of 6.
+  const uint32_t s = assets.add_skeleton(chain(4), sink);
+  const uint32_t m0 = add_mesh(s, mesh(100, 4, 4));
+  std::vector<Instance> in(40, Instance{s, kNoClip, m0});
+  PlanLimits limits = lavapipe_like();
+  limits.chunk_instances = 6;
+  ASSERT_TRUE(run(limits, in).ok());
+  std::vector<GpuInstance> records(in.size());
+  std::vector<GpuChunk> chunks(in.size());
+  plan.write_tables(assets, in, {}, records.data(), chunks.data());
+  ASSERT_EQ(plan.runs.size(), 1u);
+  ASSERT_EQ(plan.runs[0].chunk_count, 7u);  // 6 x 6 + 4
+  for (uint32_t c = 0; c < 7; ++c) EXPECT_EQ(chunks[c].count, c < 6 ? 6u : 4u) << c;
+  EXPECT_EQ(chunks[1].vertex_w, 600u);  // still one stride per instance: chunk 1 starts at instance 6
+}
+
 TEST_F(FramePlanTest, ChunksGroupAPassesSkinnedInstancesByMesh) {
   const uint32_t s = assets.add_skeleton(chain(4), sink);
   const uint32_t m0 = add_mesh(s, mesh(100, 4, 4));   // 1 influence texel
