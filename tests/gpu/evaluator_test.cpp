@@ -77,7 +77,8 @@ TEST_F(EvaluatorErrors, ChunkInstancesChangeNoResult) {
       EXPECT_EQ(out.normals, first[k].normals) << "chunk " << chunk << ", instance " << k;
     }
   }
-  EXPECT_NE(first[0].positions, first[1].positions);  // the instances differ
+  // The instances differ (times past the clip's last key clamp to one pose).
+  EXPECT_TRUE(std::any_of(first.begin(), first.end(), [&](const gpu::SkinnedOutput& o) { return o.positions != first[0].positions; }));
   for (const uint32_t bad : {0u, 17u}) {
     gpu::EvaluatorOptions o;
     o.chunk_instances = bad;
