@@ -88,6 +88,7 @@ layout(set = 0, binding = 19) uniform isamplerBuffer levels;
 layout(std430, set = 0, binding = 20) buffer FrameStatus {
   uint status_flags;
   uint status_instance;
+  uint status_redone;  // vertex rows the second skinning dispatch redid
 };
 
 layout(std430, set = 0, binding = 21) readonly buffer Layers { LayerRec layers[]; };
@@ -101,6 +102,14 @@ layout(set = 0, binding = 24) uniform usamplerBuffer cull_list;
 layout(set = 0, binding = 25) uniform usamplerBuffer cull_segments;
 layout(set = 0, binding = 26) uniform usamplerBuffer cull_order;
 #define NO_SEGMENT 0xffffffffu
+// The skinning redo list (README, "Singular joints"): skin.comp's first dispatch computes only the
+// regular formula and appends each vertex row it could not finish that way (SPEC 3's fallback
+// cases) to its region; the second dispatch, indirect over the region, redoes those rows with the
+// full formula. Per region a header of 4 words at flag_header: {x, y, z} a
+// VkDispatchIndirectCommand (zeroed before the frame, filled by the appends), then the entry
+// count; entries from flag_base, 2 words each: vertex, row of the first dispatch.
+layout(std430, set = 0, binding = 27) buffer SkinFlags { uint skin_flags[]; };
+#define FLAG_COUNT 3u
 
 layout(push_constant) uniform Push {
   uint first_instance;  // this pass's instances: [first_instance, first_instance + instance_count)
@@ -113,7 +122,11 @@ layout(push_constant) uniform Push {
   uint block_first;
   uint block_count;
   uint segment;  // NO_SEGMENT, or the cull segment an indirect skin_matrices / skin dispatch runs
-  uint pad_push;
+  // Skin dispatches: the word of their redo region's header and of its first entry in skin_flags,
+  // and (tests) non-zero to send every vertex row to the second dispatch.
+  uint flag_header;
+  uint flag_base;
+  uint redo_all;
 } pc;
 
 #define STATUS_WORLD 1u     // a joint world matrix is not finite

@@ -8,6 +8,13 @@
 // Each mesh layout is its own pipeline (specialization constants below): with the influence count
 // and attributes known, the loops unroll and the branches vanish, which halved the time on
 // lavapipe compared with run-time loop bounds (README, Performance).
+//
+// Two dispatches per run: the first computes only the regular formula and appends the vertex rows
+// that need SPEC 3's fallback (no regular normal term, or regular terms that cancel; in dual
+// quaternion skinning a singular influence or blended stretch) to a redo list; the second (REDO),
+// indirect over that list, recomputes those rows with the full formula, which gives the first's
+// result bit for bit wherever the first's applies. lavapipe executes both sides of every branch,
+// so a fallback in the first dispatch would cost every vertex (README, Performance).
 #include "common.glsl"
 #include "quat.glsl"
 
@@ -16,6 +23,11 @@ layout(constant_id = 1) const uint DUAL_QUATERNION = 0;
 layout(constant_id = 2) const uint INFLUENCE_GROUPS = 1;
 layout(constant_id = 3) const bool HAS_NORMALS = true;
 layout(constant_id = 4) const bool HAS_TANGENTS = false;
+// (5 is pose.comp's LAYERED.) A culled frame's first dispatch: its instances are a cull segment's
+// visible entries, whose ranks it reads; unculled pipelines have no such read (it cost 6.5%).
+layout(constant_id = 6) const bool CULLED = false;
+// The second dispatch: one thread per redo-list entry (culled or not, from pc.segment).
+layout(constant_id = 7) const bool REDO = false;
 const uint SKINMAT_TEXELS = DUAL_QUATERNION != 0u ? SKINMAT_TEXELS_DQ : SKINMAT_TEXELS_LB;
 const uint VERTEX_TEXELS = 1u + (HAS_NORMALS ? 1u : 0u) + (HAS_TANGENTS ? 1u : 0u);
 const uint MAX_GROUPS = INFLUENCE_GROUPS == 0u ? 64u : INFLUENCE_GROUPS;
@@ -68,12 +80,39 @@ vec3 finish_direction(vec3 regular, float scale, vec3 fallback, float b_max, boo
   return fallback_is_zero(fallback, b_max, squared, bind) ? vec3(0.0) : fallback;
 }
 
+// Appends vertex v of row `row` to this dispatch's redo region; the appends that open a workgroup
+// of the second dispatch count it in the region's VkDispatchIndirectCommand.
+void append_redo(uint v, uint row) {
+  uint e = atomicAdd(skin_flags[pc.flag_header + FLAG_COUNT], 1u);
+  if (e % WORKGROUP_SIZE == 0u) atomicAdd(skin_flags[pc.flag_header], 1u);
+  if (e == 0u) {
+    skin_flags[pc.flag_header + 1u] = 1u;
+    skin_flags[pc.flag_header + 2u] = 1u;
+  }
+  skin_flags[pc.flag_base + 2u * e] = v;
+  skin_flags[pc.flag_base + 2u * e + 1u] = row;
+}
+
 void main() {
+  // The vertex and the row of up to 16 instances this thread skins: its place in the first
+  // dispatch's grid, or in the second an entry the first appended.
+  if (pc.instance_count == 0u) return;  // a warm-up dispatch (Recorder::warm_up)
+  uint v, row;
+  if (REDO) {
+    uint e = gl_GlobalInvocationID.x;
+    uint entries = skin_flags[pc.flag_header + FLAG_COUNT];
+    if (e == 0u) atomicAdd(status_redone, entries);
+    if (e >= entries) return;
+    v = skin_flags[pc.flag_base + 2u * e];
+    row = skin_flags[pc.flag_base + 2u * e + 1u];
+  } else {
+    v = gl_GlobalInvocationID.x;
+    row = gl_WorkGroupID.y;
+  }
   // A culled frame's indirect dispatch (pc.segment): row y skins visible entries [16 y, 16 y + 16)
   // of the segment, whose first chunk (pc.group_base) has the mesh and rank 0's places.
-  bool culled = pc.segment != NO_SEGMENT;
-  uint c = (pc.group_base + (culled ? 0u : gl_WorkGroupID.y)) * CHUNK_TEXELS;
-  uint v = gl_GlobalInvocationID.x;
+  bool culled = REDO ? pc.segment != NO_SEGMENT : CULLED;
+  uint c = (pc.group_base + (culled ? 0u : row)) * CHUNK_TEXELS;
   uvec4 mesh = texelFetch(chunk_table, int(c));
   uvec4 places = texelFetch(chunk_table, int(c + 1u));
   uint vertex_count = mesh.y;
@@ -85,7 +124,7 @@ void main() {
   uint slot = 0u;
   if (culled) {
     uint visible = texelFetch(cull_segments, int(2u * pc.segment)).x;
-    slot = gl_WorkGroupID.y * uint(CHUNK_INSTANCES);
+    slot = row * uint(CHUNK_INSTANCES);
     count = visible > slot ? min(uint(CHUNK_INSTANCES), visible - slot) : 0u;
   }
 
@@ -100,6 +139,7 @@ void main() {
   // Exponent bits of everything written, tested once per thread after the loop: a report inside
   // it would be a per-lane atomic loop per instance on lavapipe.
   uvec4 exponents = uvec4(0u);
+  bool flagged = false;  // first dispatch: an instance of the row needs the second
   for (uint k = 0u; k < count; ++k) {
     // The chunk's instances lie at a constant stride in skinmat and in the output (placed so).
     // Culled: the k-th visible entry's rank in its segment, which places it as k places an instance.
@@ -113,7 +153,7 @@ void main() {
     // SPEC 3 as the CPU reference: singular joints add nothing to normals or tangents; a vertex
     // whose regular terms are absent or cancel falls back to the cofactor of its blended matrix
     // (B t for tangents), then to the bind direction.
-    bool have_regular = false, any_singular = false;
+    bool any_singular = false;
     float n_scale = 0.0, t_scale = 0.0;
     for (uint g = 0u; g < MAX_GROUPS; ++g) {
       if (g >= groups) break;
@@ -135,7 +175,6 @@ void main() {
           // (-0 where that element is zero): one test per influence instead of SPEC 3's.
           uint mark = floatBitsToUint(r0.x);
           bool regular = w != 0.0 && (mark & 1u) == 0u && mark != 0x80000000u;
-          have_regular = have_regular || regular;
           if (HAS_NORMALS) {
             // SPEC 3 normal matrix inverse(J3)^T = cofactor(J3) / det(J3), from the rows of J3.
             vec3 c0 = cross(r1.xyz, r2.xyz), c1 = cross(r2.xyz, r0.xyz), c2 = cross(r0.xyz, r1.xyz);
@@ -168,15 +207,22 @@ void main() {
         }
       }
     }
+    // This instance needs SPEC 3's fallback, which only the second dispatch computes.
+    bool redo = false;
     if (DUAL_QUATERNION == 0u) {
       p = vec3(dot(b0, position), dot(b1, position), dot(b2, position));
-      mat3 b = transpose(mat3(b0.xyz, b1.xyz, b2.xyz));  // sum_i w_i J3_i (rows b0..b2)
-      float b_max = max_abs(b);
-      if (HAS_NORMALS) {
-        vec3 f = counts_as_zero(n, n_scale) ? cofactor(b) * normal : vec3(0.0);
-        n = finish_direction(n, n_scale, f, b_max, true, normal);
+      bool normal_zero = HAS_NORMALS && counts_as_zero(n, n_scale);
+      bool tangent_zero = HAS_TANGENTS && counts_as_zero(t, t_scale * max_abs(tangent.xyz));
+      redo = normal_zero || tangent_zero;
+      if (REDO) {
+        mat3 b = transpose(mat3(b0.xyz, b1.xyz, b2.xyz));  // sum_i w_i J3_i (rows b0..b2)
+        float b_max = max_abs(b);
+        if (HAS_NORMALS) {
+          vec3 f = normal_zero ? cofactor(b) * normal : vec3(0.0);
+          n = finish_direction(n, n_scale, f, b_max, true, normal);
+        }
+        if (HAS_TANGENTS) t = finish_direction(t, t_scale * max_abs(tangent.xyz), b * tangent.xyz, b_max, false, tangent.xyz);
       }
-      if (HAS_TANGENTS) t = finish_direction(t, t_scale * max_abs(tangent.xyz), b * tangent.xyz, b_max, false, tangent.xyz);
     }
     if (DUAL_QUATERNION != 0u) {
       float norm = length(real);
@@ -194,62 +240,69 @@ void main() {
         float det_s = determinant(s3);
         n = rotation * cof_n * (det_s < 0.0 ? -1.0 : 1.0);
         t = rotation * (s3 * tangent.xyz);
-        // Rare: a singular influence (R_n, S_n of the regular ones, pivot the first of them), or
-        // a singular M_n. Where no influence is regular or M_n is singular, the linear blend's
-        // fallback cofactor(B) n (B t), B = sum_i w_i J3_i with J3_i = R_i S_i, then the bind
-        // direction. (Measured: lavapipe runs this block for every lane, taken or not, even
-        // behind a subgroupAny test; it about doubles the dual quaternion skin stage. See README.)
+        // Rare, the second dispatch's: a singular influence (R_n, S_n of the regular ones, pivot
+        // the first of them), or a singular M_n. Where no influence is regular or M_n is
+        // singular, the linear blend's fallback cofactor(B) n (B t), B = sum_i w_i J3_i with
+        // J3_i = R_i S_i, then the bind direction. (lavapipe runs this block for every lane,
+        // taken or not, even behind a subgroupAny test: in the first dispatch it doubled the
+        // dual quaternion skin stage. See README.)
         bool rare = any_singular || is_singular(s3, det_s);
-        {
-        uint rare_groups = rare ? groups : 0u;
-        vec4 real_regular = vec4(0.0), pivot_regular = vec4(0.0);
-        mat3 s3_regular = mat3(0.0), b = mat3(0.0);
-        bool have_regular_pivot = false;
-        for (uint g = 0u; g < rare_groups; ++g) {
-          uvec4 joints = texelFetch(influence_joints, int(ibase + g));
-          vec4 weights = texelFetch(influence_weights, int(ibase + g));
-          for (int s = 0; s < 4; ++s) {
-            float w = weights[s];
-            uint m = base + joints[s] * SKINMAT_TEXELS;
-            vec4 r = skinmat(m), st0 = skinmat(m + 2u);
-            mat3 stretch = mat3(st0.xyz, skinmat(m + 3u).xyz, skinmat(m + 4u).xyz);
-            b += w * (mat3_cast(r) * stretch);
-            bool regular = w != 0.0 && st0.w == 0.0;
-            bool take = regular && !have_regular_pivot;
-            pivot_regular = take ? r : pivot_regular;
-            have_regular_pivot = have_regular_pivot || take;
-            float wr = regular ? w : 0.0;
-            real_regular += hemisphere_sign(pivot_regular, r) * wr * r;
-            s3_regular += wr * stretch;
+        redo = rare;
+        if (REDO) {
+          uint rare_groups = rare ? groups : 0u;
+          vec4 real_regular = vec4(0.0), pivot_regular = vec4(0.0);
+          mat3 s3_regular = mat3(0.0), b = mat3(0.0);
+          bool have_regular_pivot = false;
+          for (uint g = 0u; g < rare_groups; ++g) {
+            uvec4 joints = texelFetch(influence_joints, int(ibase + g));
+            vec4 weights = texelFetch(influence_weights, int(ibase + g));
+            for (int s = 0; s < 4; ++s) {
+              float w = weights[s];
+              uint m = base + joints[s] * SKINMAT_TEXELS;
+              vec4 r = skinmat(m), st0 = skinmat(m + 2u);
+              mat3 stretch = mat3(st0.xyz, skinmat(m + 3u).xyz, skinmat(m + 4u).xyz);
+              b += w * (mat3_cast(r) * stretch);
+              bool regular = w != 0.0 && st0.w == 0.0;
+              bool take = regular && !have_regular_pivot;
+              pivot_regular = take ? r : pivot_regular;
+              have_regular_pivot = have_regular_pivot || take;
+              float wr = regular ? w : 0.0;
+              real_regular += hemisphere_sign(pivot_regular, r) * wr * r;
+              s3_regular += wr * stretch;
+            }
           }
-        }
-        if (rare_groups != 0u) {
-          mat3 m_n = have_regular_pivot ? mat3_cast(real_regular / length(real_regular)) * s3_regular : mat3(0.0);
-          float det_n = determinant(m_n);
-          bool use_mn = have_regular_pivot && !is_singular(m_n, det_n);
-          float b_max = max_abs(b);
-          vec3 fn = cofactor(b) * normal, ft = b * tangent.xyz;
-          n = use_mn ? cofactor(m_n) * normal * (det_n < 0.0 ? -1.0 : 1.0)
-                     : (fallback_is_zero(fn, b_max, true, normal) ? vec3(0.0) : fn);
-          t = use_mn ? m_n * tangent.xyz : (fallback_is_zero(ft, b_max, false, tangent.xyz) ? vec3(0.0) : ft);
-        }
+          if (rare_groups != 0u) {
+            mat3 m_n = have_regular_pivot ? mat3_cast(real_regular / length(real_regular)) * s3_regular : mat3(0.0);
+            float det_n = determinant(m_n);
+            bool use_mn = have_regular_pivot && !is_singular(m_n, det_n);
+            float b_max = max_abs(b);
+            vec3 fn = cofactor(b) * normal, ft = b * tangent.xyz;
+            n = use_mn ? cofactor(m_n) * normal * (det_n < 0.0 ? -1.0 : 1.0)
+                       : (fallback_is_zero(fn, b_max, true, normal) ? vec3(0.0) : fn);
+            t = use_mn ? m_n * tangent.xyz : (fallback_is_zero(ft, b_max, false, tangent.xyz) ? vec3(0.0) : ft);
+          }
         }
       }
     }
     uint o = places.z + rank * places.w + v * VERTEX_TEXELS;
     vec4 out_p = vec4(p, 1.0);
     vertices_out[o] = out_p;
-    exponents = max(exponents, exponent_bits(out_p));
+    uvec4 e = exponent_bits(out_p);
     if (HAS_NORMALS) {
       vec4 out_n = vec4(normalize_or(n, normal), 0.0);
       vertices_out[o + 1u] = out_n;
-      exponents = max(exponents, exponent_bits(out_n));
+      e = max(e, exponent_bits(out_n));
     }
     if (HAS_TANGENTS) {
       vec4 out_t = vec4(normalize_or(t, tangent.xyz), tangent.w);
       vertices_out[o + (HAS_NORMALS ? 2u : 1u)] = out_t;
-      exponents = max(exponents, exponent_bits(out_t));
+      e = max(e, exponent_bits(out_t));
     }
+    // A row the second dispatch redoes reports its own outputs there.
+    bool provisional = !REDO && redo;
+    exponents = max(exponents, provisional ? uvec4(0u) : e);
+    flagged = flagged || provisional;
   }
+  if (!REDO && (flagged || (pc.redo_all != 0u && count != 0u))) append_redo(v, row);
   if (has_non_finite(exponents)) report_non_finite(STATUS_VERTEX, 0xffffffffu);
 }

@@ -91,6 +91,9 @@ struct FrameOptions {
   bool cull = false;
   cpu::Frustum frustum{};
   LodOptions lod{};  // per-frame evaluate() only (a resident batch ignores it)
+  // Diagnostics (tests): every skinned vertex also takes the second skinning dispatch, the one
+  // that redoes SPEC 3's fallback cases; the output must not change (README, "Singular joints").
+  bool redo_all_vertices = false;
 };
 
 enum class StatusCode : uint8_t {

@@ -109,8 +109,17 @@ void FrameBuffers::create_layer_buffer(vk::Context& ctx, uint32_t layers) {
   cap_layers = layers;
 }
 
+void FrameBuffers::create_flag_buffer(vk::Context& ctx, uint64_t bytes) {
+  flag_buffer = vk::Buffer();
+  flag_buffer = vk::Buffer(ctx, std::max<uint64_t>(bytes, 16),
+                           VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT |
+                               VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                           vk::MemoryUse::DeviceLocal);
+  cap_flag_bytes = flag_buffer.size();
+}
+
 uint64_t FrameBuffers::bytes() const {
-  uint64_t total = instance_buffer.size() + chunk_buffer.size() + layer_buffer.size();
+  uint64_t total = instance_buffer.size() + chunk_buffer.size() + layer_buffer.size() + flag_buffer.size();
   for (const vk::Buffer& b : frame) total += b.size();
   return total;
 }
@@ -119,6 +128,7 @@ void FrameBuffers::reset_status() const {
   auto* st = static_cast<GpuFrameStatus*>(status_buffer.mapped());
   st->flags = 0;
   st->instance = UINT32_MAX;
+  st->redone = 0;
 }
 
 bool FrameBuffers::status_finite(uint32_t& instance) const {
@@ -126,6 +136,10 @@ bool FrameBuffers::status_finite(uint32_t& instance) const {
   if (st->flags == 0) return true;
   instance = st->instance;
   return false;
+}
+
+uint32_t FrameBuffers::status_redone() const {
+  return static_cast<const volatile GpuFrameStatus*>(status_buffer.mapped())->redone;
 }
 
 }  // namespace vkskin::gpu

@@ -52,6 +52,9 @@ struct FrameBuffers {
   uint32_t cap_layers = 0;
   vk::Buffer status_buffer;  // GpuFrameStatus, host-mapped: zeroed before a submit, read after the fence
   vk::UniqueBufferView chunk_view;  // the chunk table is read per lane, so through texels
+  // skin.comp's redo regions (common.glsl's SkinFlags): headers, then entries; device-local.
+  vk::Buffer flag_buffer;
+  uint64_t cap_flag_bytes = 0;
   vk::Buffer frame[kFrameBufferCount];
   vk::UniqueBufferView frame_view[3];  // locals, world, skinmat read back as texels
   uint32_t cap_instances = 0;
@@ -61,6 +64,7 @@ struct FrameBuffers {
   void create_frame_buffer(vk::Context& ctx, uint32_t b, uint64_t bytes);
   void create_table_buffers(vk::Context& ctx, uint32_t instances);
   void create_layer_buffer(vk::Context& ctx, uint32_t layers);
+  void create_flag_buffer(vk::Context& ctx, uint64_t bytes);
   uint64_t bytes() const;  // tables and frame buffers
 
   GpuInstance* records() const { return static_cast<GpuInstance*>(instance_buffer.mapped()); }
@@ -70,6 +74,7 @@ struct FrameBuffers {
   // The kernels' verdict (coherent memory, made visible by the frame's last barrier and the
   // fence): true when every value was finite; else `instance` is the one to blame.
   bool status_finite(uint32_t& instance) const;
+  uint32_t status_redone() const;  // vertex rows the second skinning dispatch redid
 };
 
 }  // namespace vkskin::gpu

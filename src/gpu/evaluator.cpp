@@ -130,13 +130,37 @@ struct Evaluator::Impl final : ArraySink {
     plan.size_scratch(instances);
   }
 
-  // Creates (and warms) the skinning pipelines of a mesh layout for both methods.
+  // Creates (and warms) the skinning pipelines of a mesh layout: the linear blend ones now, the
+  // others (dual quaternion, culled) when a frame first needs them (ensure_frame_pipelines).
   void ensure_skin_pipelines(uint32_t variant) {
-    if (!pipelines.create_skin_pipelines(variant)) return;
-    if (opt.warm_pipelines) {
-      const VkPipeline both[2] = {pipelines.p_skin[0][variant].get(), pipelines.p_skin[1][variant].get()};
-      recorder.warm_up(both);
+    std::vector<VkPipeline> created;
+    for (SkinKind kind : {kSkinLinear, kRedoLinear}) {
+      if (VkPipeline p = pipelines.create_skin_pipeline(kind, variant)) created.push_back(p);
     }
+    if (opt.warm_pipelines && !created.empty()) recorder.warm_up(created);
+  }
+
+  // The skinning pipelines a frame with these options runs, for every mesh layout added so far.
+  Status ensure_frame_pipelines(const FrameOptions& fo) {
+    if (!fo.skin_vertices) return {};
+    const bool dual = fo.skinning == SkinningMethod::DualQuaternion;
+    if (!dual && !frame_culls(fo)) return {};
+    try {
+      std::vector<VkPipeline> created;
+      for (uint32_t v = 0; v < kSkinVariants; ++v) {
+        if (!pipelines.has_skin_layout(v)) continue;
+        for (SkinKind kind : {kSkinDual, kRedoDual, kSkinLinearCulled}) {
+          if ((kind == kSkinLinearCulled) == dual) continue;
+          if (VkPipeline p = pipelines.create_skin_pipeline(kind, v)) created.push_back(p);
+        }
+      }
+      if (opt.warm_pipelines && !created.empty()) recorder.warm_up(created);
+    } catch (const VulkanError& e) {
+      return from_vk(e.result());
+    } catch (const std::bad_alloc&) {
+      return fail(StatusCode::OutOfDeviceMemory, UINT32_MAX, VK_ERROR_OUT_OF_HOST_MEMORY);
+    }
+    return {};
   }
 
   Status plan_frame(std::span<const Instance> in, std::span<const Layer> layers, const FrameOptions& fo) {
@@ -173,6 +197,37 @@ struct Evaluator::Impl final : ArraySink {
       return fail(StatusCode::OutOfDeviceMemory, UINT32_MAX, VK_ERROR_OUT_OF_HOST_MEMORY);
     }
     return {};
+  }
+
+  // The redo buffer the written tables need (FramePlan::flag_bytes); a pass's part is one binding.
+  Status ensure_plan_flags() {
+    for (const Pass& p : plan.passes) {
+      if (p.flag_bytes > limits.max_range) return fail(StatusCode::BatchTooLarge);
+    }
+    return ensure_flags(plan.flag_bytes);
+  }
+
+  // Grows the redo buffer to at least `bytes`.
+  Status ensure_flags(uint64_t bytes) {
+    if (bytes <= frames.cap_flag_bytes) return {};
+    if (arrays.bytes() + frames.bytes() - frames.cap_flag_bytes + bytes > ctx.device_local_heap_size()) {
+      return fail(StatusCode::OutOfDeviceMemory, UINT32_MAX, VK_ERROR_OUT_OF_DEVICE_MEMORY);
+    }
+    Status status;
+    try {
+      frames.create_flag_buffer(ctx, std::max(bytes, 2 * frames.cap_flag_bytes));
+    } catch (const VulkanError& e) {
+      status = from_vk(e.result());
+    } catch (const std::bad_alloc&) {
+      status = fail(StatusCode::OutOfDeviceMemory, UINT32_MAX, VK_ERROR_OUT_OF_HOST_MEMORY);
+    }
+    try {
+      if (!frames.flag_buffer) frames.create_flag_buffer(ctx, 16);
+      write_all_sets();
+    } catch (...) {
+      ctx.mark_device_lost();
+    }
+    return status;
   }
 
   // Grows the frame buffers (allocation happens only here).
@@ -257,6 +312,7 @@ Evaluator::Evaluator(vk::Context& ctx, EvaluatorOptions options) : ctx_(ctx), im
   m.create_table_buffers(1);
   m.frames.create_layer_buffer(ctx, 1);
   m.frames.create_status(ctx);
+  m.frames.create_flag_buffer(ctx, 16);
   for (uint32_t b = 0; b < kFrameBufferCount; ++b) m.frames.create_frame_buffer(ctx, b, 16);
   m.write_all_sets();
   if (options.warm_pipelines) m.recorder.warm_up(m.pipelines.frame_pipelines());
@@ -304,7 +360,16 @@ void Evaluator::reserve(uint32_t instances, uint64_t joints, uint64_t skin_joint
   const uint64_t totals[kFrameBufferCount] = {48 * joints + slack, 64 * joints + slack,
                                               16ull * kSkinmatTexels[1] * skin_joints + slack,
                                               (tangents ? 48 : 32) * vertices + slack};
-  const Status s = m.ensure_capacity(std::max<uint32_t>(instances, 1), totals);
+  Status s = m.ensure_capacity(std::max<uint32_t>(instances, 1), totals);
+  if (s.ok()) {
+    // The redo buffer: a header per run and segment (at most 2 per instance), an entry per vertex
+    // and chunk row: vertices / 16 for full chunks, plus a partial row of each mesh (one pass).
+    uint64_t rows_rounding = 0;
+    for (const MeshRec& r : m.assets.mesh_recs) rows_rounding += r.vertex_count;
+    s = m.ensure_flags(4 * (2ull * kFlagHeaderWords * std::max<uint32_t>(instances, 1) +
+                            kFlagEntryWords * (vertices / kChunkInstances + rows_rounding)) +
+                       kMaxPasses * m.limits.align);
+  }
   if (!s.ok()) throw VulkanError("Evaluator::reserve", s.result == VK_SUCCESS ? VK_ERROR_OUT_OF_DEVICE_MEMORY : s.result, s.message());
 }
 
@@ -331,8 +396,12 @@ Status Evaluator::evaluate(std::span<const Instance> instances, std::span<const 
   if (!s.ok()) return s;
   s = m.ensure_layers(m.plan.layer_records);
   if (!s.ok()) return s;
+  s = m.ensure_frame_pipelines(options);
+  if (!s.ok()) return s;
   m.plan.lod_reuse = options.lod.enabled && last_ok && std::equal(last_totals, last_totals + kFrameBufferCount, m.plan.totals);
   m.plan.write_tables(m.assets, instances, layers, options, m.frames.records(), m.frames.chunks(), m.frames.layers());
+  s = m.ensure_plan_flags();
+  if (!s.ok()) return s;
   m.descriptors.write_pass_sets(ctx_.device(), m.frames, m.plan.passes);
   m.frame_culled = frame_culls(options);
   if (m.frame_culled) {
@@ -350,6 +419,7 @@ Status Evaluator::evaluate(std::span<const Instance> instances, std::span<const 
   if (!m.frames.status_finite(blamed)) return fail(StatusCode::NonFiniteResult, blamed);
   const auto done = std::chrono::steady_clock::now();
   m.recorder.read_timings(timings_);
+  timings_.redone_rows = m.frames.status_redone();
   const auto ms = [](auto from, auto to) { return std::chrono::duration<double, std::milli>(to - from).count(); };
   timings_.upload_ms = ms(start, recording);
   timings_.record_ms = ms(recording, submitting);
@@ -380,8 +450,12 @@ Status Evaluator::prepare_resident(std::span<const Instance> instances, std::spa
   if (!s.ok()) return s;
   s = m.ensure_layers(m.plan.layer_records);
   if (!s.ok()) return s;
+  s = m.ensure_frame_pipelines(options);
+  if (!s.ok()) return s;
   m.plan.lod_reuse = false;  // a resident batch does not run LOD
   m.plan.write_tables(m.assets, instances, layers, options, m.frames.records(), m.frames.chunks(), m.frames.layers());
+  s = m.ensure_plan_flags();
+  if (!s.ok()) return s;
   m.descriptors.write_pass_sets(ctx_.device(), m.frames, m.plan.passes);
   m.frame_culled = frame_culls(options);
   if (m.frame_culled) {
@@ -425,6 +499,7 @@ Status Evaluator::evaluate_resident(FrameStage* before_pose) {
   if (!m.frames.status_finite(blamed)) return fail(StatusCode::NonFiniteResult, blamed);
   const auto done = std::chrono::steady_clock::now();
   m.recorder.read_timings(timings_);
+  timings_.redone_rows = m.frames.status_redone();
   const auto ms = [](auto from, auto to) { return std::chrono::duration<double, std::milli>(to - from).count(); };
   timings_.upload_ms = 0.0;
   timings_.record_ms = ms(start, submitting);
@@ -445,7 +520,9 @@ Status Evaluator::set_resident_culling(const cpu::Frustum* frustum) {
   m.resident_options.cull = frustum != nullptr;
   if (frustum != nullptr) m.resident_options.frustum = *frustum;
   // The plan's cull segments exist for every skinned batch; the culler's tables are written now.
-  if (frame_culls(m.resident_options)) return m.prepare_cull(m.resident_instances);
+  if (!frame_culls(m.resident_options)) return {};
+  const Status s = m.ensure_frame_pipelines(m.resident_options);
+  return s.ok() ? m.prepare_cull(m.resident_instances) : s;
   return {};
 }
 

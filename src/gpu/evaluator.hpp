@@ -72,6 +72,9 @@ struct FrameTimings {
   // the fence from the cull's host-mapped flags, never within the frame); `vertices` counts theirs.
   uint32_t visible_instances = 0;
   uint32_t lod_skipped = 0;  // instances whose pose LOD did not update this frame (FrameOptions::lod)
+  // Vertex rows (a vertex of up to 16 instances) the second skinning dispatch redid with SPEC 3's
+  // fallback: 0 on regular input.
+  uint32_t redone_rows = 0;
   uint32_t passes = 0;     // storage-range splits of the last batch
   uint32_t instances = 0;
   uint64_t joints = 0, vertices = 0;

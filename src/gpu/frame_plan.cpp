@@ -147,6 +147,7 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
   }
   passes.clear();
   layer_records = 0;
+  this->align = align;
   uint64_t cursor[kFrameBufferCount] = {};
   Pass pass;
   for (uint32_t i = 0; i < in.size(); ++i) {
@@ -270,8 +271,10 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
   // Cull segments whenever vertices are skinned (cheap): a resident batch may turn culling on later.
   const bool cull = fo.skin_vertices;
   uint32_t listed = 0;  // entries of cull_order so far
+  flag_bytes = 0;
   for (Pass& pass : passes) {
     pass.run_first = uint32_t(runs.size());
+    const size_t segment_first = segments.size();
     if (fo.skin_vertices) {
       // Counting sort of the pass's skinned instances by mesh.
       std::fill(mesh_cursor.begin(), mesh_cursor.end(), 0u);
@@ -336,6 +339,30 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
       }
     }
     pass.run_count = uint32_t(runs.size()) - pass.run_first;
+    // Redo regions: each dispatch appends at most one entry per vertex and row, a row being a
+    // chunk of a run, or 16 visible entries of a segment.
+    const uint32_t headers = (pass.run_count + uint32_t(segments.size() - segment_first)) * kFlagHeaderWords;
+    uint64_t run_words = headers, segment_words = headers;
+    uint32_t header = 0;
+    for (uint32_t r = pass.run_first; r < pass.run_first + pass.run_count; ++r, header += kFlagHeaderWords) {
+      SkinRun& run = runs[r];
+      run.flag_header = header;
+      run.flag_base = uint32_t(run_words);
+      for (uint32_t c = run.chunk_first; c < run.chunk_first + run.chunk_count; ++c) {
+        run_words += uint64_t(kFlagEntryWords) * chunks[c].vertex_count;
+      }
+    }
+    for (size_t s = segment_first; s < segments.size(); ++s, header += kFlagHeaderWords) {
+      CullSegmentPlan& seg = segments[s];
+      seg.flag_header = header;
+      seg.flag_base = uint32_t(segment_words);
+      const uint64_t rows = (seg.count + kChunkInstances - 1) / kChunkInstances;
+      segment_words += uint64_t(kFlagEntryWords) * rows * seg.vertex_count;
+    }
+    pass.flag_header_bytes = 4 * headers;
+    pass.flag_offset = flag_bytes;
+    pass.flag_bytes = 4 * std::max(run_words, segment_words);
+    flag_bytes = align_up(flag_bytes + pass.flag_bytes, align);
     for (uint32_t i = pass.first; i < pass.first + pass.count; ++i) {
       const Instance& inst = in[i];
       const Placement& p = placements[i];

@@ -38,8 +38,10 @@ struct PlanStatus {
 };
 
 // One skinning dispatch: consecutive chunks of one pass that use the same pipeline variant.
+// flag_header, flag_base: its redo region in the pass's part of skin_flags (common.glsl), words.
 struct SkinRun {
   uint32_t chunk_first, chunk_count, max_vertices, variant;
+  uint32_t flag_header = 0, flag_base = 0;
 };
 
 struct Pass {
@@ -53,6 +55,10 @@ struct Pass {
   uint64_t base[kFrameBufferCount] = {};
   uint64_t end[kFrameBufferCount] = {};
   uint32_t run_first = 0, run_count = 0;
+  // The pass's part of the redo buffer (skin.comp): its runs' and segments' headers, then their
+  // entries (a frame skins either the runs or the segments, so these share the space). Bytes.
+  uint64_t flag_offset = 0, flag_bytes = 0;
+  uint32_t flag_header_bytes = 0;  // the headers, zeroed at the start of each frame
 };
 
 struct Placement {
@@ -70,6 +76,7 @@ struct Placement {
 // kMaxGroups chunks of instances, so that the indirect skin dispatch's rows stay within the limit.
 struct CullSegmentPlan {
   uint32_t pass, chunk, list_base, count, vertex_count, variant;
+  uint32_t flag_header = 0, flag_base = 0;  // as SkinRun's
 };
 
 // Whether a frame culls: culling asked, vertices skinned, linear blend (no GPU DQS bound).
@@ -101,6 +108,7 @@ class FramePlan {
   std::vector<SkinRun> runs;
   uint64_t totals[kFrameBufferCount] = {};  // bytes of each frame buffer the batch needs
   uint32_t layer_records = 0;  // GpuLayer records of the batch's layered instances
+  uint64_t flag_bytes = 0;     // the redo buffer the batch needs (write_tables)
   // Culled frames (write_tables): the segments, and per list_base + rank the instance.
   std::vector<CullSegmentPlan> segments;
   std::vector<uint32_t> cull_order;
@@ -122,7 +130,8 @@ class FramePlan {
                   const FrameOptions& fo, uint64_t asset_bytes) {
     return plan(limits, assets, in, {}, fo, asset_bytes);
   }
-  // Sweep 2: skinning chunks and runs, then the instance records (after a successful plan);
+  // Sweep 2: skinning chunks and runs, their redo regions, then the instance records (after a
+  // successful plan);
   // `records` and `chunks` hold at least in.size() entries, `layer_records` this->layer_records:
   // each layered instance gets its own records, normal layers first.
   void write_tables(const PackedAssets& assets, std::span<const Instance> in, std::span<const Layer> layers,
@@ -135,6 +144,7 @@ class FramePlan {
  private:
   std::vector<uint32_t> order;
   std::vector<uint32_t> mesh_cursor;
+  uint64_t align = 16;  // plan()'s storage offset alignment, for the passes' redo regions
 };
 
 }  // namespace vkskin::gpu

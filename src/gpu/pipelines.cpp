@@ -13,14 +13,14 @@ void Descriptors::create(VkDevice device, uint64_t max_binding_range) {
   VkDescriptorSetLayoutBinding bindings[kBindingCount];
   for (uint32_t b = 0; b < kBindingCount; ++b) {
     const bool storage = b == kInstances || b == kLocalsOut || b == kWorldOut || b == kSkinmatOut ||
-                         b == kVerticesOut || b == kFrameStatus || b == kLayers;
+                         b == kVerticesOut || b == kFrameStatus || b == kLayers || b == kSkinFlags;
     bindings[b] = {b, storage ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER : VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 1,
                    VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
   }
   layout = vk::make_compute_layout(device, bindings, sizeof(Push));
   const VkDescriptorSetLayout set_layout = layout.set_layout.get();
 
-  const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 7 * kMaxPasses},
+  const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 8 * kMaxPasses},
                                          {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 20 * kMaxPasses}};
   VkDescriptorPoolCreateInfo dpci{};
   dpci.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
@@ -72,6 +72,7 @@ void Descriptors::write_all_sets(VkDevice device, const AssetArrays& a, const Fr
   infos[kInstances] = {f.instance_buffer.get(), 0, VK_WHOLE_SIZE};
   infos[kFrameStatus] = {f.status_buffer.get(), 0, VK_WHOLE_SIZE};
   infos[kLayers] = {f.layer_buffer.get(), 0, VK_WHOLE_SIZE};
+  infos[kSkinFlags] = storage_info(f.flag_buffer, 0, max_range);
   infos[kLocalsOut] = storage_info(f.frame[kLocals], 0, max_range);
   infos[kWorldOut] = storage_info(f.frame[kWorld], 0, max_range);
   infos[kSkinmatOut] = storage_info(f.frame[kSkinmat], 0, max_range);
@@ -100,11 +101,13 @@ void Descriptors::write_all_sets(VkDevice device, const AssetArrays& a, const Fr
 void Descriptors::write_pass_sets(VkDevice device, const FrameBuffers& f, std::span<const Pass> passes) const {
   for (uint32_t p = 0; p < passes.size(); ++p) {
     const Pass& pass = passes[p];
-    VkDescriptorBufferInfo infos[kFrameBufferCount];
-    VkWriteDescriptorSet writes[kFrameBufferCount];
-    const uint32_t bindings[kFrameBufferCount] = {kLocalsOut, kWorldOut, kSkinmatOut, kVerticesOut};
-    for (uint32_t b = 0; b < kFrameBufferCount; ++b) {
-      infos[b] = storage_info(f.frame[b], pass.base[b], pass.end[b] - pass.base[b]);
+    constexpr uint32_t kCount = kFrameBufferCount + 1;
+    VkDescriptorBufferInfo infos[kCount];
+    VkWriteDescriptorSet writes[kCount];
+    const uint32_t bindings[kCount] = {kLocalsOut, kWorldOut, kSkinmatOut, kVerticesOut, kSkinFlags};
+    for (uint32_t b = 0; b < kCount; ++b) {
+      infos[b] = b < kFrameBufferCount ? storage_info(f.frame[b], pass.base[b], pass.end[b] - pass.base[b])
+                                       : storage_info(f.flag_buffer, pass.flag_offset, pass.flag_bytes);
       writes[b] = {};
       writes[b].sType = VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET;
       writes[b].dstSet = sets[p];
@@ -113,16 +116,17 @@ void Descriptors::write_pass_sets(VkDevice device, const FrameBuffers& f, std::s
       writes[b].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
       writes[b].pBufferInfo = &infos[b];
     }
-    vkUpdateDescriptorSets(device, kFrameBufferCount, writes, 0, nullptr);
+    vkUpdateDescriptorSets(device, kCount, writes, 0, nullptr);
   }
 }
 
 vk::UniquePipeline Pipelines::make_pipeline(std::span<const uint32_t> code, uint32_t method, uint32_t variant,
-                                            bool layered) {
+                                            bool layered, bool culled, bool redo) {
   // constant_id 0 workgroup size, 1 skinning method, 2-4 skin.comp's mesh layout, 5 LAYERED of
-  // pose.comp / sample.comp (layer stacks; false compiles the single-clip kernel alone).
-  const uint32_t constants[6] = {workgroup_size, method, variant / 4, variant & 1u, (variant >> 1) & 1u,
-                                 layered ? 1u : 0u};
+  // pose.comp / sample.comp (layer stacks; false compiles the single-clip kernel alone), 6 CULLED
+  // and 7 REDO of skin.comp.
+  const uint32_t constants[8] = {workgroup_size, method, variant / 4, variant & 1u, (variant >> 1) & 1u,
+                                 layered ? 1u : 0u, culled ? 1u : 0u, redo ? 1u : 0u};
   return vk::make_compute_pipeline(device, pipeline_layout, code, constants);
 }
 
@@ -159,10 +163,12 @@ VkPipeline Pipelines::layered_pipeline() const {
   return compose == ComposeScheme::InstancePerLane ? p_pose_layered.get() : p_sample_layered.get();
 }
 
-bool Pipelines::create_skin_pipelines(uint32_t variant) {
-  if (p_skin[0][variant]) return false;
-  for (uint32_t method = 0; method < 2; ++method) p_skin[method][variant] = make_pipeline(shaders::skin, method, variant);
-  return true;
+VkPipeline Pipelines::create_skin_pipeline(SkinKind kind, uint32_t variant) {
+  vk::UniquePipeline& p = p_skin[kind][variant];
+  if (p) return VK_NULL_HANDLE;
+  const uint32_t method = kind == kSkinDual || kind == kRedoDual ? 1 : 0;
+  p = make_pipeline(shaders::skin, method, variant, false, kind == kSkinLinearCulled, kind == kRedoLinear || kind == kRedoDual);
+  return p.get();
 }
 
 std::vector<VkPipeline> Pipelines::frame_pipelines() const {

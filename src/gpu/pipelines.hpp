@@ -46,13 +46,24 @@ struct Pipelines {
   vk::UniquePipeline p_pose, p_sample, p_compose, p_compose_levels, p_skinmat[2];
   // The pose / sample kernel with layer stacks (LAYERED = true), used for passes that have any.
   vk::UniquePipeline p_pose_layered, p_sample_layered;
-  // Skinning pipelines per method and mesh layout, created when a mesh first needs one.
-  vk::UniquePipeline p_skin[2][kSkinVariants];
+  // Skinning pipelines per kind (records.hpp's SkinKind) and mesh layout, created when a mesh
+  // first needs one.
+  vk::UniquePipeline p_skin[kSkinKinds][kSkinVariants];
 
   // Only the chosen scheme's kernels, and skin_matrices for both methods.
   void create(VkDevice device, VkPipelineLayout layout, uint32_t workgroup_size, ComposeScheme compose);
-  // Creates the skinning pipelines of a mesh layout for both methods; false when they existed.
-  bool create_skin_pipelines(uint32_t variant);
+  // Creates the skinning pipeline of a kind for a mesh layout; null when it existed. A mesh's
+  // layout gets the linear blend kinds when it is added, the others when a frame first needs them
+  // (each costs a JIT compile on lavapipe).
+  VkPipeline create_skin_pipeline(SkinKind kind, uint32_t variant);
+  bool has_skin_layout(uint32_t variant) const { return bool(p_skin[kSkinLinear][variant]); }
+  // The first dispatch's pipeline for a method (0 linear blend, 1 dual quaternion), and the second's.
+  VkPipeline skin_pipeline(uint32_t method, bool culled, uint32_t variant) const {
+    return p_skin[method == 1 ? kSkinDual : culled ? kSkinLinearCulled : kSkinLinear][variant].get();
+  }
+  VkPipeline redo_pipeline(uint32_t method, uint32_t variant) const {
+    return p_skin[method == 1 ? kRedoDual : kRedoLinear][variant].get();
+  }
   // The scheme's layered pose / sample pipeline, created on the first batch with a layer stack
   // (~9 ms on lavapipe, not paid by programs without layers); returns it when it was created now.
   VkPipeline create_layered_pipeline();
@@ -61,7 +72,7 @@ struct Pipelines {
 
  private:
   vk::UniquePipeline make_pipeline(std::span<const uint32_t> code, uint32_t method, uint32_t variant = 0,
-                                   bool layered = false);
+                                   bool layered = false, bool culled = false, bool redo = false);
 };
 
 }  // namespace vkskin::gpu

@@ -48,8 +48,69 @@ void Recorder::compute_barrier() const {
 
 void Recorder::push(uint32_t first, uint32_t count, uint32_t group_base, uint32_t group_count, uint32_t block_first,
                     uint32_t block_count, uint32_t segment) const {
-  const Push p{first, count, group_base, group_count, block_first, block_count, segment, 0};
+  Push p{first, count, group_base, group_count, block_first, block_count};
+  p.segment = segment;
+  push(p);
+}
+
+void Recorder::push(const Push& p) const {
   vkCmdPushConstants(commands.cmd, descriptors.layout.pipeline_layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(p), &p);
+}
+
+void Recorder::record_skin(const FramePlan& plan, const FrameOptions& fo, const Culler* culler) const {
+  const std::vector<Pass>& passes = plan.passes;
+  const uint32_t method = fo.skinning == SkinningMethod::DualQuaternion ? 1 : 0;
+  const uint32_t wg = opt.workgroup_size;
+  // One dispatch per run (or segment) with its redo region; `redo` picks the pass.
+  auto each_dispatch = [&](auto&& dispatch) {
+    if (culler != nullptr) {
+      for (uint32_t s = 0; s < plan.segments.size(); ++s) {
+        const CullSegmentPlan& seg = plan.segments[s];
+        if (seg.vertex_count == 0) continue;
+        const Pass& pass = passes[seg.pass];
+        Push p{pass.first, pass.count, seg.chunk, 0, 0, 0};
+        p.segment = s;
+        p.flag_header = seg.flag_header;
+        p.flag_base = seg.flag_base;
+        dispatch(p, seg.pass, seg.variant, [&] {
+          vkCmdDispatchIndirect(commands.cmd, culler->segment_buffer(), s * Culler::kSegmentBytes + Culler::kSkinRecord);
+        });
+      }
+      return;
+    }
+    for (uint32_t pi = 0; pi < passes.size(); ++pi) {
+      const Pass& pass = passes[pi];
+      for (uint32_t r = pass.run_first; r < pass.run_first + pass.run_count; ++r) {
+        const SkinRun& run = plan.runs[r];
+        if (run.max_vertices == 0) continue;
+        Push p{pass.first, pass.count, run.chunk_first, run.chunk_count, 0, 0};
+        p.flag_header = run.flag_header;
+        p.flag_base = run.flag_base;
+        dispatch(p, pi, run.variant, [&] { vkCmdDispatch(commands.cmd, (run.max_vertices + wg - 1) / wg, run.chunk_count, 1); });
+      }
+    }
+  };
+  const Pipelines& pl = pipelines;
+  each_dispatch([&](Push& p, uint32_t pass, uint32_t variant, auto&& grid) {
+    p.redo_all = fo.redo_all_vertices ? 1 : 0;
+    bind(pl.skin_pipeline(method, culler != nullptr, variant), pass);
+    push(p);
+    grid();
+  });
+  // The redo dispatches read the regions' counts and indirect commands, and overwrite rows.
+  VkMemoryBarrier mb{};
+  mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
+  mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+  mb.dstAccessMask = VK_ACCESS_INDIRECT_COMMAND_READ_BIT | VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
+  vkCmdPipelineBarrier(commands.cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                       VK_PIPELINE_STAGE_DRAW_INDIRECT_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0, nullptr,
+                       0, nullptr);
+  const VkBuffer flags = frames.flag_buffer.get();
+  each_dispatch([&](Push& p, uint32_t pass, uint32_t variant, auto&&) {
+    bind(pl.redo_pipeline(method, variant), pass);
+    push(p);
+    vkCmdDispatchIndirect(commands.cmd, flags, passes[pass].flag_offset + 4ull * p.flag_header);
+  });
 }
 
 void Recorder::bind(VkPipeline pipeline, uint32_t set) const {
@@ -80,7 +141,6 @@ void Recorder::timestamp(uint32_t query, VkPipelineStageFlagBits stage) const {
 
 VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo, const FrameStage* before_pose, const FrameCull* cull) {
   const std::vector<Pass>& passes = plan.passes;
-  const std::vector<SkinRun>& runs = plan.runs;
   const Pipelines& pl = pipelines;
   VkResult r = vkResetCommandBuffer(commands.cmd, 0);
   if (r != VK_SUCCESS) return r;
@@ -92,6 +152,20 @@ VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo, const F
   if (queries) vkCmdResetQueryPool(commands.cmd, queries.get(), 0, kQueries);
   const uint32_t wg = opt.workgroup_size;
   timestamp(0, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT);
+  if (fo.skin_vertices) {
+    // The redo regions' headers start empty (skin.comp's appends fill them).
+    for (const Pass& pass : passes) {
+      if (pass.flag_header_bytes != 0) {
+        vkCmdFillBuffer(commands.cmd, frames.flag_buffer.get(), pass.flag_offset, pass.flag_header_bytes, 0);
+      }
+    }
+    VkMemoryBarrier mb{};
+    mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
+    mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+    mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
+    vkCmdPipelineBarrier(commands.cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0,
+                         nullptr, 0, nullptr);
+  }
   if (before_pose != nullptr) {
     before_pose->record(commands.cmd);
     compute_barrier();
@@ -174,26 +248,7 @@ VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo, const F
   }
   compute_barrier();
   timestamp(2, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT);
-  if (fo.skin_vertices && culled) {
-    for (uint32_t s = 0; s < plan.segments.size(); ++s) {
-      const CullSegmentPlan& seg = plan.segments[s];
-      if (seg.vertex_count == 0) continue;
-      bind(pl.p_skin[method][seg.variant].get(), seg.pass);
-      push(passes[seg.pass].first, passes[seg.pass].count, seg.chunk, 0, 0, 0, s);
-      vkCmdDispatchIndirect(commands.cmd, culler->segment_buffer(), s * Culler::kSegmentBytes + Culler::kSkinRecord);
-    }
-  } else if (fo.skin_vertices) {
-    for (uint32_t p = 0; p < passes.size(); ++p) {
-      const Pass& pass = passes[p];
-      for (uint32_t r = pass.run_first; r < pass.run_first + pass.run_count; ++r) {
-        const SkinRun& run = runs[r];
-        if (run.max_vertices == 0) continue;
-        bind(pl.p_skin[method][run.variant].get(), p);
-        push(pass.first, pass.count, run.chunk_first, run.chunk_count);
-        vkCmdDispatch(commands.cmd, (run.max_vertices + wg - 1) / wg, run.chunk_count, 1);
-      }
-    }
-  }
+  if (fo.skin_vertices) record_skin(plan, fo, culler);
   // Outputs become visible to host readback and to later transfers / shader reads.
   VkMemoryBarrier mb{};
   mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;

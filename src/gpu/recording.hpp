@@ -52,6 +52,9 @@ class Recorder {
   void compute_barrier() const;
   void push(uint32_t first, uint32_t count, uint32_t group_base, uint32_t group_count, uint32_t block_first = 0,
             uint32_t block_count = UINT32_MAX, uint32_t segment = kNoSegment) const;
+  void push(const Push& p) const;
+  // The skin stage's dispatches (first, then the redo), runs or a culled frame's segments.
+  void record_skin(const FramePlan& plan, const FrameOptions& fo, const Culler* culler) const;
   void bind(VkPipeline pipeline, uint32_t set) const;
   void timestamp(uint32_t query, VkPipelineStageFlagBits stage) const;
 };

@@ -13,7 +13,7 @@ enum Binding : uint32_t {
   kInstances, kParents, kRest, kTracks, kTimes, kValues, kLocalsOut, kLocalsIn, kWorldOut, kWorldIn,
   kSkinJoints, kInverseBinds, kSkinmatOut, kSkinmatIn, kVertices, kInfluenceJoints, kInfluenceWeights,
   kVerticesOut, kChunks, kLevels, kFrameStatus, kLayers, kMasks, kReferencePoses,
-  kCullList, kCullSegments, kCullOrder, kBindingCount
+  kCullList, kCullSegments, kCullOrder, kSkinFlags, kBindingCount
 };
 
 // The four per-instance frame buffers written through storage bindings.
@@ -42,6 +42,15 @@ constexpr uint32_t kInstanceDenseLinear = 16;
 constexpr uint32_t skin_variant(uint32_t groups, uint32_t attributes) {
   return (groups <= kStaticGroupVariants ? groups : 0) * 4 + attributes;
 }
+
+// The skinning pipelines of a mesh layout (skin.comp's constants 1, 6, 7): the first dispatch per
+// method and, for linear blend, culled frames (dual quaternion frames never cull), then the
+// second dispatch (REDO) per method.
+enum SkinKind : uint32_t { kSkinLinear, kSkinDual, kSkinLinearCulled, kRedoLinear, kRedoDual, kSkinKinds };
+// The skin_flags words of a redo region's header (common.glsl): a VkDispatchIndirectCommand, the
+// entry count; and per entry (a vertex row).
+constexpr uint32_t kFlagHeaderWords = 4;
+constexpr uint32_t kFlagEntryWords = 2;
 
 // Mirror InstanceRec (std430) and the chunk table layout of shaders/common.glsl.
 struct alignas(16) GpuInstance {
@@ -90,12 +99,16 @@ struct Push {
   uint32_t first_instance, instance_count, group_base, group_count;
   uint32_t block_first, block_count;  // loop work of one dispatch (common.glsl)
   uint32_t segment = kNoSegment;      // culled frames: the cull segment of an indirect dispatch
-  uint32_t pad = 0;
+  uint32_t flag_header = 0, flag_base = 0;  // skin dispatches: their redo region in skin_flags (words)
+  uint32_t redo_all = 0;                    // tests: every vertex row goes to the second dispatch
 };
+static_assert(sizeof(Push) == 40);
 
 // The FrameStatus block of shaders/common.glsl.
 struct GpuFrameStatus {
-  uint32_t flags, instance, pad[2];
+  uint32_t flags, instance;
+  uint32_t redone;  // vertex rows the second skinning dispatch redid
+  uint32_t pad;
 };
 
 }  // namespace vkskin::gpu

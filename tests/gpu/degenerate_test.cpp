@@ -9,6 +9,7 @@
 #include <glm/gtc/matrix_inverse.hpp>
 
 #include <cmath>
+#include <cstring>
 
 namespace vkskin::test {
 namespace {
@@ -126,9 +127,22 @@ TEST_F(Degenerate, ZeroAndFlatScaleJointsFollowSpec3) {
     SCOPED_TRACE(method == gpu::SkinningMethod::LinearBlend ? "linear blend" : "dual quaternion");
     gpu::FrameOptions fo;
     fo.skinning = method;
-    const gpu::Status st = ev.evaluate(std::span(&inst, 1), fo);
+    gpu::Status st = ev.evaluate(std::span(&inst, 1), fo);
     ASSERT_TRUE(st.ok()) << gpu::describe(st);
+    // SPEC 3's fallback is the skin stage's second dispatch (shaders/skin.comp): linear blend
+    // redoes the vertices without a regular influence (2 to 5), dual quaternion also those with
+    // a weighted singular one (0 and 7).
+    EXPECT_EQ(ev.timings().redone_rows, method == gpu::SkinningMethod::LinearBlend ? 4u : 6u);
     const gpu::SkinnedOutput out = ev.skinned_vertices(0);
+    // Every vertex through the second dispatch: the same bytes.
+    fo.redo_all_vertices = true;
+    st = ev.evaluate(std::span(&inst, 1), fo);
+    ASSERT_TRUE(st.ok()) << gpu::describe(st);
+    EXPECT_EQ(ev.timings().redone_rows, slots.size());
+    const gpu::SkinnedOutput all_redone = ev.skinned_vertices(0);
+    EXPECT_EQ(0, std::memcmp(out.positions.data(), all_redone.positions.data(), 12 * slots.size()));
+    EXPECT_EQ(0, std::memcmp(out.normals.data(), all_redone.normals.data(), 12 * slots.size()));
+    EXPECT_EQ(0, std::memcmp(out.tangents.data(), all_redone.tangents.data(), 16 * slots.size()));
     const cpu::SkinnedVertices ref =
         method == gpu::SkinningMethod::LinearBlend ? cpu::skin_linear_blend(gm, joints) : cpu::skin_dual_quaternion(gm, joints);
     double max_p = 0.0, max_n = 0.0, max_t = 0.0;

@@ -266,6 +266,23 @@ TEST_F(FramePlanTest, ChunksGroupAPassesSkinnedInstancesByMesh) {
   }
   EXPECT_EQ(records[45].skin_count, 0u);
   EXPECT_FALSE(plan.placements[45].skinned);
+  // Redo regions (skin.comp's second dispatch): 4 header words for each of the 2 runs and 2 cull
+  // segments, then room for one entry (2 words) per vertex and row: run 0 has 3 rows of m0
+  // (100 vertices), run 1 one of m1 (300); the segments (m0's 40 instances: 3 rows, m1's 5: 1)
+  // share the space after the headers with the runs.
+  ASSERT_EQ(plan.segments.size(), 2u);
+  EXPECT_EQ(plan.runs[0].flag_header, 0u);
+  EXPECT_EQ(plan.runs[1].flag_header, 4u);
+  EXPECT_EQ(plan.segments[0].flag_header, 8u);
+  EXPECT_EQ(plan.segments[1].flag_header, 12u);
+  EXPECT_EQ(plan.runs[0].flag_base, 16u);
+  EXPECT_EQ(plan.runs[1].flag_base, 16u + 2 * 3 * 100);
+  EXPECT_EQ(plan.segments[0].flag_base, 16u);
+  EXPECT_EQ(plan.segments[1].flag_base, 16u + 2 * 3 * 100);
+  EXPECT_EQ(plan.passes[0].flag_header_bytes, 64u);
+  EXPECT_EQ(plan.passes[0].flag_offset, 0u);
+  EXPECT_EQ(plan.passes[0].flag_bytes, 4u * (16 + 2 * 3 * 100 + 2 * 300));
+  EXPECT_EQ(plan.flag_bytes, plan.passes[0].flag_bytes);
 
   // Pose only: no chunks, no runs, no skinning outputs.
   ASSERT_TRUE(run(lavapipe_like(), in, FrameOptions{SkinningMethod::LinearBlend, false}).ok());
