@@ -377,7 +377,7 @@ void check_mesh_arrays(const SkinnedMesh& mesh) {
 void check_joint_matrices(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices) {
   for (size_t k = 0; k < joint_matrices.size(); ++k) {
     if (!finite(joint_matrices[k]) || !fits_float(joint_matrices[k])) {
-      throw Error("mesh '" + mesh.name + "': skin joint " + std::to_string(k),
+      throw Error("mesh " + quoted_name(mesh.name) + ": skin joint " + std::to_string(k),
                   "skinning matrix is not finite or overflows float32");
     }
   }
