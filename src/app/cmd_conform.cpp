@@ -124,8 +124,9 @@ int run_conform(const ConformArgs& args) {
         l.weight = double(float(l.weight));
         l.time = double(float(l.time));
       }
+      const MorphWeights weights = layer_morph_weights(asset, s.masks, exact);
       const AssetPose cpu = evaluate_cpu_pose(asset, cpu::sample_layer_stack(asset.skeleton, asset.clips, s.masks, exact),
-                                              args.dual_quaternion);
+                                              args.dual_quaternion, glm::dmat4(1.0), &weights);
       compare_pose(asset, gpu, cpu, "stack " + std::to_string(k) + " (" + std::to_string(s.stack.layers.size()) + " layers)",
                    report);
     }

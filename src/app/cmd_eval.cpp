@@ -60,6 +60,11 @@ void check_pose(const io::Asset& asset, const std::string& file, const Pose& pos
         }
       }
     }
+    for (size_t k = 0; k < r.morph_weights.size(); ++k) {
+      if (!std::isfinite(r.morph_weights[k])) {
+        throw Error(file + ": primitive " + std::to_string(p) + ": morph weight " + std::to_string(k), "is not finite");
+      }
+    }
     checked[m] = true;
   }
 }
@@ -118,7 +123,7 @@ void write_eval_json(JsonWriter& w, const io::Asset& asset, std::optional<size_t
     const io::SkinnedPrimitive& sp = asset.primitives[p];
     // Primitives sharing a mesh print its one result again.
     const PrimitiveResult& r = pose.primitives()[sp.mesh_index];
-    write_primitive(w, sp, r.positions, r.normals, p == 0);
+    write_primitive(w, sp, r.positions, r.normals, r.morph_weights, p == 0);
   }
   w.raw("]}\n");
   w.flush();
@@ -183,7 +188,8 @@ int run_eval_layers(const EvalArgs& args, const std::string& file) {
       return 0;
     }
     const cpu::LocalPose local = cpu::sample_layer_stack(asset.skeleton, asset.clips, layers.masks, layers.stack);
-    const AssetPose pose = evaluate_cpu_pose(asset, local, args.dual_quaternion);
+    const MorphWeights weights = layer_morph_weights(asset, layers.masks, layers.stack);
+    const AssetPose pose = evaluate_cpu_pose(asset, local, args.dual_quaternion, glm::dmat4(1.0), &weights);
     check_and_write(asset, file, std::nullopt, args.time, args.backend, AssetPoseView{pose}, out ? &*out : nullptr,
                     &layers);
     if (out) out->commit();

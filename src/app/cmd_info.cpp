@@ -16,6 +16,7 @@ std::string interpolation_modes(const Clip& clip) {
     if (!j.translation.empty()) modes.insert(interpolation_name(j.translation.interpolation));
     if (!j.rotation.empty()) modes.insert(interpolation_name(j.rotation.interpolation));
     if (!j.scale.empty()) modes.insert(interpolation_name(j.scale.interpolation));
+    if (!j.weights.empty()) modes.insert(interpolation_name(j.weights.interpolation));
   }
   std::string out;
   for (const std::string& m : modes) out += (out.empty() ? "" : " ") + m;
@@ -61,6 +62,10 @@ int run_info(const InfoArgs& args) {
                   m, p.node, p.mesh, p.primitive, p.skin, mesh.vertex_count(), mesh.skin_joints.size(),
                   mesh.influences_per_vertex, max_used_influences(mesh), mesh.normals.empty() ? "no" : "yes",
                   mesh.tangents.empty() ? "no" : "yes");
+      if (!mesh.morph_targets.empty()) {
+        std::printf("      %zu morph targets, %zu (target, vertex) entries\n", mesh.morph_targets.size(),
+                    mesh.morph_entries());
+      }
     }
     std::printf("warnings: %zu\n", asset.warnings.size());
     return 0;

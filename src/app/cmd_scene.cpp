@@ -129,7 +129,7 @@ void write_scene_json(JsonWriter& w, const scene::Scene& s, uint64_t frame, cons
     for (size_t p = 0; p < asset.primitives.size(); ++p) {
       const io::SkinnedPrimitive& sp = asset.primitives[p];
       const PrimitiveResult& pr = r.primitives[p];
-      write_primitive(w, sp, pr.positions, pr.normals, p == 0);
+      write_primitive(w, sp, pr.positions, pr.normals, pr.morph_weights, p == 0);
     }
     w.raw("]}");
   }

@@ -43,23 +43,48 @@ std::vector<glm::dmat4> to_node_order(std::vector<glm::dmat4> world, const std::
   return world;
 }
 
+// Mesh m's primitive: morphed with weights[m] (SPEC 14), then skinned.
+template <class Worlds>
+PrimitiveResult morph_and_skin(const SkinnedMesh& mesh, const Worlds& world, std::vector<double> weights,
+                               bool dual_quaternion) {
+  const std::vector<glm::dmat4> joints = cpu::skinning_matrices(mesh, world);
+  cpu::SkinnedVertices v = cpu::skin_morphed(mesh, joints, weights, dual_quaternion);
+  return {std::move(v.positions), std::move(v.normals), std::move(weights)};
+}
+
 }  // namespace
+
+MorphWeights clip_morph_weights(const io::Asset& asset, std::optional<size_t> clip, double time) {
+  const Clip* c = clip ? &asset.clips.at(*clip) : nullptr;
+  MorphWeights out;
+  for (const SkinnedMesh& mesh : asset.meshes) out.push_back(cpu::sample_morph_weights(mesh, c, time));
+  return out;
+}
+
+MorphWeights layer_morph_weights(const io::Asset& asset, std::span<const JointMask> masks, const LayerStack& stack) {
+  MorphWeights out;
+  for (const SkinnedMesh& mesh : asset.meshes) {
+    out.push_back(cpu::sample_layer_morph_weights(mesh, asset.skeleton, asset.clips, masks, stack));
+  }
+  return out;
+}
 
 AssetPose evaluate_cpu(const io::Asset& asset, std::optional<size_t> clip, double time, bool dual_quaternion,
                        const glm::dmat4& root) {
   const Clip* c = clip ? &asset.clips[*clip] : nullptr;
-  return evaluate_cpu_pose(asset, cpu::sample_clip(asset.skeleton, c, time, WrapMode::Clamp), dual_quaternion, root);
+  const MorphWeights weights = clip_morph_weights(asset, clip, time);
+  return evaluate_cpu_pose(asset, cpu::sample_clip(asset.skeleton, c, time, WrapMode::Clamp), dual_quaternion, root,
+                           &weights);
 }
 
 AssetPose evaluate_cpu_pose(const io::Asset& asset, const cpu::LocalPose& pose, bool dual_quaternion,
-                            const glm::dmat4& root) {
+                            const glm::dmat4& root, const MorphWeights* morph_weights) {
   const std::vector<glm::dmat4> world = cpu::compose(asset.skeleton, pose, root);
   AssetPose out;
-  for (const SkinnedMesh& mesh : asset.meshes) {
-    const std::vector<glm::dmat4> joints = cpu::skinning_matrices(mesh, world);
-    cpu::SkinnedVertices v =
-        dual_quaternion ? cpu::skin_dual_quaternion(mesh, joints) : cpu::skin_linear_blend(mesh, joints);
-    out.primitives.push_back({std::move(v.positions), std::move(v.normals)});
+  for (size_t m = 0; m < asset.meshes.size(); ++m) {
+    const SkinnedMesh& mesh = asset.meshes[m];
+    std::vector<double> weights = morph_weights ? morph_weights->at(m) : cpu::sample_morph_weights(mesh, nullptr, 0.0);
+    out.primitives.push_back(morph_and_skin(mesh, world, std::move(weights), dual_quaternion));
   }
   out.node_world = to_node_order(std::move(world), asset.joint_of_node);
   return out;
@@ -76,10 +101,7 @@ StreamedPose evaluate_cpu_streamed(const io::Asset& asset, std::optional<size_t>
   }
   StreamedPose out{cpu::JointWorlds(asset.skeleton, c, time, WrapMode::Clamp, skin_joints), {}};
   for (const SkinnedMesh& mesh : asset.meshes) {
-    const std::vector<glm::dmat4> joints = cpu::skinning_matrices(mesh, out.joints);
-    cpu::SkinnedVertices v =
-        dual_quaternion ? cpu::skin_dual_quaternion(mesh, joints) : cpu::skin_linear_blend(mesh, joints);
-    out.primitives.push_back({std::move(v.positions), std::move(v.normals)});
+    out.primitives.push_back(morph_and_skin(mesh, out.joints, cpu::sample_morph_weights(mesh, c, time), dual_quaternion));
   }
   return out;
 }

@@ -18,7 +18,14 @@ namespace vkskin::app {
 struct PrimitiveResult {
   std::vector<glm::dvec3> positions;
   std::vector<glm::dvec3> normals;  // empty when the mesh has none
+  std::vector<double> morph_weights;  // the effective weights (SPEC 14); empty without targets
 };
+
+// Effective morph weights (SPEC 14) per entry of Asset::meshes: a clip's at `time` (clamped, as
+// eval samples), the defaults without a clip; or a layer stack's (SPEC 9 rules).
+using MorphWeights = std::vector<std::vector<double>>;
+MorphWeights clip_morph_weights(const io::Asset& asset, std::optional<size_t> clip, double time);
+MorphWeights layer_morph_weights(const io::Asset& asset, std::span<const JointMask> masks, const LayerStack& stack);
 
 struct AssetPose {
   std::vector<glm::dmat4> node_world;  // file node (glTF) / file joint (BVH) order
@@ -28,9 +35,10 @@ struct AssetPose {
 AssetPose evaluate_cpu(const io::Asset& asset, std::optional<size_t> clip, double time, bool dual_quaternion = false,
                        const glm::dmat4& root = glm::dmat4(1.0));
 
-// The same from a local pose already sampled (a single clip's, or a layer stack's: SPEC 9).
+// The same from a local pose already sampled (a single clip's, or a layer stack's: SPEC 9), with
+// the morph weights that go with it (nullptr: the default weights).
 AssetPose evaluate_cpu_pose(const io::Asset& asset, const cpu::LocalPose& pose, bool dual_quaternion = false,
-                            const glm::dmat4& root = glm::dmat4(1.0));
+                            const glm::dmat4& root = glm::dmat4(1.0), const MorphWeights* morph_weights = nullptr);
 // evaluate_cpu for a consumer that reads one node at a time (eval): the same numbers, but only the
 // world matrices of parents and skin joints are held (cpu::JointWorlds), not one per node.
 struct StreamedPose {

@@ -101,7 +101,8 @@ inline void write_vec3s(JsonWriter& w, const std::vector<glm::dvec3>& v) {
 
 // One object of SPEC 4's "primitives" array ("normals" null when the mesh has none).
 inline void write_primitive(JsonWriter& w, const io::SkinnedPrimitive& sp, const std::vector<glm::dvec3>& positions,
-                            const std::vector<glm::dvec3>& normals, bool first) {
+                            const std::vector<glm::dvec3>& normals, const std::vector<double>& morph_weights,
+                            bool first) {
   w.raw(first ? "{\"node\":" : ",{\"node\":");
   w.integer(sp.node);
   w.raw(",\"mesh\":");
@@ -109,7 +110,11 @@ inline void write_primitive(JsonWriter& w, const io::SkinnedPrimitive& sp, const
   w.raw(",\"primitive\":");
   w.integer(sp.primitive);
   w.raw(",\"skin\":");
-  w.integer(sp.skin);
+  if (sp.skin < 0) {
+    w.raw("null");  // a morph-only primitive (SPEC 14)
+  } else {
+    w.integer(sp.skin);
+  }
   w.raw(",\"vertex_count\":");
   w.integer(positions.size());
   w.raw(",\"positions\":");
@@ -120,7 +125,12 @@ inline void write_primitive(JsonWriter& w, const io::SkinnedPrimitive& sp, const
   } else {
     write_vec3s(w, normals);
   }
-  w.raw('}');
+  w.raw(",\"morph_weights\":[");
+  for (size_t k = 0; k < morph_weights.size(); ++k) {
+    if (k > 0) w.raw(',');
+    w.number(morph_weights[k]);
+  }
+  w.raw("]}");
 }
 
 }  // namespace vkskin::app

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 
 namespace vkskin::cpu {
@@ -394,6 +395,22 @@ void check_mesh(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_ma
   }
 }
 
+// The bind attributes skinning reads: the mesh's, or the morphed ones (SPEC 14).
+struct BindSource {
+  const SkinnedMesh& mesh;
+  const MorphedVertices* morphed;
+  BindSource(const SkinnedMesh& m, const MorphedVertices* mv) : mesh(m), morphed(mv) {
+    const size_t n = m.vertex_count();
+    if (mv && (mv->positions.size() != n || mv->normals.size() != m.normals.size() ||
+               mv->tangents.size() != m.tangents.size())) {
+      throw Error("mesh '" + m.name + "'", "morphed vertices do not match the mesh");
+    }
+  }
+  glm::dvec3 position(size_t v) const { return morphed ? morphed->positions[v] : glm::dvec3(mesh.positions[v]); }
+  glm::dvec3 normal(size_t v) const { return morphed ? morphed->normals[v] : glm::dvec3(mesh.normals[v]); }
+  glm::dvec3 tangent(size_t v) const { return morphed ? morphed->tangents[v] : glm::dvec3(mesh.tangents[v]); }
+};
+
 [[noreturn, gnu::noinline, gnu::cold]] void position_overflows(const SkinnedMesh& mesh, size_t v) {
   throw Error("mesh '" + mesh.name + "': vertex " + std::to_string(v), "position overflows float32");
 }
@@ -452,8 +469,13 @@ glm::dmat3 blend_j3(const SkinnedMesh& mesh, const JointParts& parts, size_t v) 
 
 }  // namespace
 
-SkinnedVertices skin_linear_blend(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices) {
+namespace {
+
+// The skinning functions over bind attributes that may be morphed (SPEC 14; nullptr: the mesh's).
+SkinnedVertices linear_blend(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices,
+                             const MorphedVertices* morphed) {
   check_mesh(mesh, joint_matrices);
+  const BindSource bind(mesh, morphed);
   // SPEC section 3: each regular joint's normal matrix is inverse(J3)^T; singular joints (zero or
   // flat scale) move positions but add nothing to normals or tangents.
   const JointParts parts(joint_matrices);
@@ -465,9 +487,9 @@ SkinnedVertices skin_linear_blend(const SkinnedMesh& mesh, const std::vector<glm
   if (normals) out.normals.resize(n);
   if (tangents) out.tangents.resize(n);
   for (size_t v = 0; v < n; ++v) {
-    const glm::dvec4 p(glm::dvec3(mesh.positions[v]), 1.0);
-    const glm::dvec3 bind_n = normals ? glm::dvec3(mesh.normals[v]) : glm::dvec3(0.0);
-    const glm::dvec3 bind_t = tangents ? glm::dvec3(mesh.tangents[v]) : glm::dvec3(0.0);
+    const glm::dvec4 p(bind.position(v), 1.0);
+    const glm::dvec3 bind_n = normals ? bind.normal(v) : glm::dvec3(0.0);
+    const glm::dvec3 bind_t = tangents ? bind.tangent(v) : glm::dvec3(0.0);
     glm::dvec3 position(0.0), normal(0.0), tangent(0.0);
     double normal_scale = 0.0, tangent_scale = 0.0;
     for (size_t i = v * slots; i < (v + 1) * slots; ++i) {
@@ -496,8 +518,6 @@ SkinnedVertices skin_linear_blend(const SkinnedMesh& mesh, const std::vector<glm
   return out;
 }
 
-namespace {
-
 // A unit dual quaternion real + eps * dual for a rotation r and translation t: dual = 0.5 * (t, 0) * r.
 struct DualQuat {
   glm::dquat real;
@@ -518,10 +538,10 @@ glm::dquat canonical_sign(const glm::dquat& q) {
   return q;  // unreachable for a unit quaternion (one component is >= 0.5)
 }
 
-}  // namespace
-
-SkinnedVertices skin_dual_quaternion(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices) {
+SkinnedVertices dual_quaternion_blend(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices,
+                                      const MorphedVertices* morphed) {
   check_mesh(mesh, joint_matrices);
+  const BindSource bind(mesh, morphed);
   // Split each joint matrix M = [R * S | t] by polar decomposition: the rigid part is blended as
   // dual quaternions, the stretch S linearly (Kavan, Collins, Zara, O'Sullivan 2007, section 4).
   // polar_decompose makes R proper for mirrored joints ((-Q)(-S), SPEC section 3) and falls back to
@@ -584,7 +604,7 @@ SkinnedVertices skin_dual_quaternion(const SkinnedMesh& mesh, const std::vector<
     // Translation of a unit dual quaternion: t = 2 * dual * conj(real).
     const glm::dquat tq = dual * glm::conjugate(real) * 2.0;
     const glm::dmat3 rotation = glm::mat3_cast(real);
-    const glm::dvec3 position = rotation * (s * glm::dvec3(mesh.positions[v])) + glm::dvec3(tq.x, tq.y, tq.z);
+    const glm::dvec3 position = rotation * (s * bind.position(v)) + glm::dvec3(tq.x, tq.y, tq.z);
     check_position(mesh, v, position);
     out.positions[v] = position;
     if (!normals && !tangents) continue;
@@ -601,17 +621,35 @@ SkinnedVertices skin_dual_quaternion(const SkinnedMesh& mesh, const std::vector<
     has_regular = has_regular && !singular(m_n);
     const auto blend3 = [&] { return blend_j3(mesh, parts, v); };
     if (normals) {
-      const glm::dvec3 bind_n(mesh.normals[v]);
+      const glm::dvec3 bind_n = bind.normal(v);
       const glm::dvec3 normal = has_regular ? cofactor(m_n) / glm::determinant(m_n) * bind_n : glm::dvec3(0.0);
       out.normals[v] = finish_direction(normal, 0.0, blend3, true, bind_n);
     }
     if (tangents) {
-      const glm::dvec3 bind_t(mesh.tangents[v]);
+      const glm::dvec3 bind_t = bind.tangent(v);
       const glm::dvec3 tangent = has_regular ? m_n * bind_t : glm::dvec3(0.0);
       out.tangents[v] = finish_direction(tangent, 0.0, blend3, false, bind_t);
     }
   }
   return out;
+}
+
+}  // namespace
+
+SkinnedVertices skin_linear_blend(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices) {
+  return linear_blend(mesh, joint_matrices, nullptr);
+}
+
+SkinnedVertices skin_dual_quaternion(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices) {
+  return dual_quaternion_blend(mesh, joint_matrices, nullptr);
+}
+
+SkinnedVertices skin_morphed(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices,
+                             std::span<const double> weights, bool dual_quaternion) {
+  std::optional<MorphedVertices> morphed;
+  if (any_morph_weight(weights)) morphed = morph_vertices(mesh, weights);
+  const MorphedVertices* m = morphed ? &*morphed : nullptr;
+  return dual_quaternion ? dual_quaternion_blend(mesh, joint_matrices, m) : linear_blend(mesh, joint_matrices, m);
 }
 
 }  // namespace vkskin::cpu

@@ -6,6 +6,7 @@
 // matrices, skinning matrices, positions beyond ~3.4e38) are errors too, never results.
 #pragma once
 
+#include "cpu/morph.hpp"
 #include "model/clip.hpp"
 #include "model/mesh.hpp"
 #include "model/skeleton.hpp"
@@ -87,5 +88,10 @@ inline constexpr double kCanonicalSignComponent = 1e-4;
 // = normalize(inverse(M_n)^T n), tangent = normalize(M_n t); a vertex with no regular influence
 // or a singular M_n takes the fallback of skin_linear_blend.
 SkinnedVertices skin_dual_quaternion(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices);
+
+// SPEC 14 then SPEC 3: morph_vertices with `weights` (skipped when all are 0), then the chosen
+// skinning of the morphed bind positions, normals and tangents.
+SkinnedVertices skin_morphed(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices,
+                             std::span<const double> weights, bool dual_quaternion);
 
 }  // namespace vkskin::cpu

@@ -265,6 +265,10 @@ uint32_t PackedAssets::add_reference_pose(uint32_t clip, double time, ArraySink&
 PreparedMesh PackedAssets::prepare_mesh(uint32_t skeleton, const SkinnedMesh& input) const {
   if (skeleton >= skeletons.size()) throw Error("mesh '" + input.name + "'", "unknown skeleton id " + std::to_string(skeleton));
   const Skeleton& s = skeletons[skeleton];
+  // Not silently skinned without its targets (SPEC 8: never a wrong result without an error).
+  if (!input.morph_targets.empty()) {
+    throw Error("mesh '" + input.name + "'", "has morph targets, which the GPU backend does not apply yet; use --backend cpu");
+  }
   PreparedMesh out{input, MeshRec{}};
   SkinnedMesh& mesh = out.mesh;
   validate_mesh(mesh, s.joint_count());

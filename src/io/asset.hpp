@@ -10,8 +10,8 @@
 //  - clips: validated against the skeleton (validate_clip), joint order = skeleton order.
 //    glTF: one per animation, in file order. BVH: exactly one (LINEAR, key k at k * Frame Time).
 //  - primitives: one entry per skinned primitive in SPEC section 4 order (nodes with both mesh
-//    and skin by node index, then that mesh's primitives in order); mesh_index says which entry
-//    of `meshes` holds its data.
+//    and skin by node index, then that mesh's primitives in order), then the morph-only ones
+//    (SPEC 14: skin -1); mesh_index says which entry of `meshes` holds its data.
 //  - meshes: one SkinnedMesh per distinct (mesh, primitive, skin). Nodes that use the same mesh
 //    with the same skin give identical results (SPEC 3 ignores the skinned node's transform), so
 //    their primitives entries share one mesh_index: meshes.size() <= primitives.size(), and each
@@ -62,8 +62,15 @@
 //    TRS cannot represent gives a warning, a non-affine matrix an error.
 //  - Rotation keys are normalized on import (SPEC section 3); for CUBICSPLINE only the values,
 //    not the tangents.
-//  - Animation channels on "weights" (morph targets) give a warning and are dropped. Meshes with
-//    morph targets are skinned without them, with a warning.
+//  - Morph targets (SPEC 14, docs/morph.md): POSITION / NORMAL / TANGENT deltas (float or
+//    KHR_mesh_quantization integers, dense or sparse, through the same decoders), stored sparsely
+//    per target (SkinnedMesh::morph_targets); other target attributes give one warning. Default
+//    weights: the node's, else the mesh's, else 0. `weights` channels (LINEAR / STEP /
+//    CUBICSPLINE) go into JointTracks::weights of the node; on a node without targets they give
+//    a warning and are dropped. A morphed primitive gets its own mesh per node (its weights are
+//    the node's). A primitive with targets on a node without skin is listed after the skinned
+//    ones, in node order, with skin -1: its mesh has one influence, the node itself (identity
+//    inverse bind), so both backends place it by the node's world.
 //  - Two channels on the same node and path: the later one wins, with a warning.
 //  - External URIs (buffers) resolve relative to the .gltf's folder only: absolute paths, URI
 //    schemes other than data:, and paths that leave the folder (.., symlinks) are errors. Images

@@ -67,6 +67,11 @@ void Importer::check_references() const {
       const std::string item = "mesh " + std::to_string(m) + " primitive " + std::to_string(p);
       for (const auto& [name, index] : prim.attributes) check(index, d_.accessors.size(), item, printable(name) + " accessor");
       check(prim.indices, d_.accessors.size(), item, "indices accessor");
+      for (size_t t = 0; t < prim.targets.size(); ++t) {
+        for (const auto& [name, index] : prim.targets[t]) {
+          check(index, d_.accessors.size(), item, "target " + std::to_string(t) + " " + printable(name) + " accessor");
+        }
+      }
       if (prim.has_draco) check(prim.draco_view, d_.views.size(), item, "KHR_draco_mesh_compression bufferView");
     }
   }
@@ -173,6 +178,121 @@ void Importer::build_meshes() {
     const MeshDoc& mesh = d_.meshes[size_t(node.mesh)];
     for (size_t p = 0; p < mesh.primitives.size(); ++p) build_primitive(int(i), int(node.mesh), int(p), int(node.skin));
   }
+  // SPEC 14: then every primitive with morph targets on a node without skin, by node.
+  for (size_t i = 0; i < d_.nodes.size(); ++i) {
+    const NodeDoc& node = d_.nodes[i];
+    if (node.mesh < 0 || node.skin >= 0) continue;
+    const MeshDoc& mesh = d_.meshes[size_t(node.mesh)];
+    for (size_t p = 0; p < mesh.primitives.size(); ++p) {
+      if (!mesh.primitives[p].targets.empty()) build_primitive(int(i), int(node.mesh), int(p), -1);
+    }
+  }
+}
+
+const std::vector<float>* Importer::node_weights(int node_index) const {
+  auto it = std::lower_bound(d_.node_weights.begin(), d_.node_weights.end(), node_index,
+                             [](const auto& entry, int node) { return entry.first < node; });
+  return it != d_.node_weights.end() && it->first == node_index ? &it->second : nullptr;
+}
+
+// Morph targets of one primitive (SPEC 14), kept sparsely: per target the vertices with a
+// non-zero position, normal or tangent delta. A sparse accessor without a bufferView is read
+// entry by entry (Accessors::read_rows), so a file's memory follows the entries it holds.
+void Importer::build_morph_targets(const PrimitiveDoc& prim, const std::string& item, int node_index, int mesh_index,
+                                   SkinnedMesh& mesh) {
+  const size_t count = mesh.vertex_count();
+  const MeshDoc& md = d_.meshes[size_t(mesh_index)];
+  const size_t targets = prim.targets.size();
+  for (const PrimitiveDoc& other : md.primitives) {
+    if (other.targets.size() != targets) {
+      fail(item, "has " + std::to_string(targets) + " morph targets, another primitive of mesh " +
+                     std::to_string(mesh_index) + " has " + std::to_string(other.targets.size()) +
+                     " (glTF requires the same number)");
+    }
+  }
+  // Default weights: the node's, else the mesh's, else 0 (SPEC 14).
+  const std::vector<float>* defaults = node_weights(node_index);
+  const char* source = "node ";
+  if (defaults == nullptr && !md.weights.empty()) {
+    defaults = &md.weights;
+    source = "mesh ";
+  }
+  if (defaults != nullptr && defaults->size() != targets) {
+    fail(std::string(source) + std::to_string(defaults == &md.weights ? mesh_index : node_index),
+         "weights has " + std::to_string(defaults->size()) + " entries for " + std::to_string(targets) +
+             " morph targets");
+  }
+  mesh.morph_weights = defaults ? *defaults : std::vector<float>(targets, 0.0f);
+  mesh.morph_joint = node_index;  // a node index until remap_mesh
+  if (targets == 0) return;
+  // glTF 2.0 target attributes: float, or KHR_mesh_quantization's normalized (and for POSITION
+  // also raw) integers. TANGENT deltas are VEC3.
+  const AccessorRule position_rule{{Type::Vec3}, true, kAllInts, kAllInts};
+  const AccessorRule direction_rule{{Type::Vec3}, true, kSignedInts, {}};
+  const bool normals = !mesh.normals.empty(), tangents = !mesh.tangents.empty();
+  std::vector<uint32_t> slot_of(count, UINT32_MAX);  // vertex -> entry of the current target
+  std::vector<uint32_t> rows;
+  bool warned = false;
+  mesh.morph_targets.resize(targets);
+  for (size_t t = 0; t < targets; ++t) {
+    const std::string titem = item + " target " + std::to_string(t);
+    MorphTarget& target = mesh.morph_targets[t];
+    std::vector<glm::vec3>* deltas[3] = {&target.positions, &target.normals, &target.tangents};
+    bool has[3] = {false, false, false};
+    for (const auto& [name, index] : prim.targets[t]) {
+      const int which = name == "POSITION" ? 0 : name == "NORMAL" ? 1 : name == "TANGENT" ? 2 : -1;
+      if (which < 0 || (which == 1 && !normals) || (which == 2 && !tangents)) {
+        // Attributes vkskin does not output (TEXCOORD_n, COLOR_n), or deltas of one the mesh lacks.
+        if (!warned) warn(titem, "morph attribute " + printable(name) + " is not used; ignored");
+        warned = true;
+        continue;
+      }
+      const std::string use = titem + " " + name;
+      const AccessorRule& rule = which == 0 ? position_rule : direction_rule;
+      const AccessorDoc& a = acc_.checked(index, use, rule);
+      if (a.count != count) {
+        fail(titem, name + " accessor " + std::to_string(index) + " has " + std::to_string(a.count) +
+                        " elements, POSITION has " + std::to_string(count));
+      }
+      has[which] = true;
+      const AccessorData d = acc_.read_rows(index, use, rule, rows);
+      for (size_t e = 0; e < d.count; ++e) {
+        const size_t v = rows.empty() ? e : size_t(rows[e]);
+        const glm::dvec3 delta(d.at(e, 0), d.at(e, 1), d.at(e, 2));
+        if (!std::isfinite(delta.x) || !std::isfinite(delta.y) || !std::isfinite(delta.z)) {
+          fail(use, "vertex " + std::to_string(v) + " delta is not finite");
+        }
+        if (delta == glm::dvec3(0.0)) continue;
+        if (slot_of[v] == UINT32_MAX) {
+          slot_of[v] = uint32_t(target.vertices.size());
+          target.vertices.push_back(uint32_t(v));
+          for (auto* list : deltas) list->emplace_back(0.0f);
+        }
+        (*deltas[which])[slot_of[v]] = glm::vec3(delta);
+      }
+    }
+    // Entries in vertex order; a target without NORMAL / TANGENT keeps no such deltas.
+    const size_t m = target.vertices.size();
+    std::vector<uint32_t> order(m);
+    for (size_t e = 0; e < m; ++e) order[e] = uint32_t(e);
+    std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return target.vertices[a] < target.vertices[b]; });
+    MorphTarget sorted;
+    for (uint32_t e : order) {
+      sorted.vertices.push_back(target.vertices[e]);
+      slot_of[target.vertices[e]] = UINT32_MAX;
+      sorted.positions.push_back(target.positions[e]);
+      if (has[1]) sorted.normals.push_back(target.normals[e]);
+      if (has[2]) sorted.tangents.push_back(target.tangents[e]);
+    }
+    target = std::move(sorted);
+    // 4-byte units held per entry (vertex index, 3 floats per delta array), against the budget.
+    skinned_slots_ += uint64_t(m) * (1 + 3 * (1 + uint64_t(has[1]) + uint64_t(has[2])));
+    if (skinned_slots_ * 4 > derived_budget(acc_.total_bytes())) {
+      fail(titem, "morph targets would take " + std::to_string(skinned_slots_ * 4) +
+                      " bytes with the meshes, more than this file's size allows (" +
+                      std::to_string(derived_budget(acc_.total_bytes())) + ")");
+    }
+  }
 }
 
 void Importer::build_primitive(int node_index, int mesh_index, int prim_index, int skin_index) {
@@ -181,15 +301,18 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
   sp.mesh = mesh_index;
   sp.primitive = prim_index;
   sp.skin = skin_index;
-  const auto key = std::make_tuple(mesh_index, prim_index, skin_index);
+  const PrimitiveDoc& prim = d_.meshes[size_t(mesh_index)].primitives[size_t(prim_index)];
+  // A morphed primitive has its node's weights (and a morph-only one its node's world): one mesh
+  // per node.
+  const auto key = std::make_tuple(mesh_index, prim_index, skin_index, prim.targets.empty() ? -1 : node_index);
   if (auto it = mesh_of_.find(key); it != mesh_of_.end()) {
     // Same mesh and skin: SPEC 3 ignores the node's transform, so the skinned result is the same.
     sp.mesh_index = it->second;
     asset_.primitives.push_back(sp);
     return;
   }
-  const PrimitiveDoc& prim = d_.meshes[size_t(mesh_index)].primitives[size_t(prim_index)];
   const std::string item = "mesh " + std::to_string(mesh_index) + " primitive " + std::to_string(prim_index);
+  const bool skinned = skin_index >= 0;
   const std::string where = item + " (node " + std::to_string(node_index) + ")";
   // Maps, so that a primitive with 10^5 attributes costs no 10^10 name comparisons.
   const std::map<std::string_view, int64_t> attributes(prim.attributes.begin(), prim.attributes.end());
@@ -204,7 +327,7 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
 
   // Every JOINTS_n / WEIGHTS_n set, n = 0, 1, ... without gaps.
   size_t sets = 0;
-  while (attr("JOINTS_" + std::to_string(sets)) >= 0 || attr("WEIGHTS_" + std::to_string(sets)) >= 0) {
+  while (skinned && attr("JOINTS_" + std::to_string(sets)) >= 0 || attr("WEIGHTS_" + std::to_string(sets)) >= 0) {
     const std::string js = "JOINTS_" + std::to_string(sets);
     const std::string ws = "WEIGHTS_" + std::to_string(sets);
     if (attr(js) < 0 || attr(ws) < 0) {
@@ -213,6 +336,7 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
     if (++sets > 1024) fail(item, "has more than 1024 JOINTS_n/WEIGHTS_n sets");
   }
   for (const auto& [name, index] : prim.attributes) {
+    if (!skinned) break;  // a morph-only primitive's JOINTS_n / WEIGHTS_n are not used
     for (const char* prefix : {"JOINTS_", "WEIGHTS_"}) {
       if (name.rfind(prefix, 0) == 0) {
         const std::string rest = name.substr(std::strlen(prefix));
@@ -225,8 +349,11 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
       }
     }
   }
-  if (sets == 0) fail(item, "is skinned by skin " + std::to_string(skin_index) + " but has no JOINTS_0/WEIGHTS_0");
-  const size_t slots = 4 * sets;
+  if (skinned && sets == 0) {
+    fail(item, "is skinned by skin " + std::to_string(skin_index) + " but has no JOINTS_0/WEIGHTS_0");
+  }
+  // A morph-only primitive has one influence: its node, weight 1 (SPEC 14: placed by the node's world).
+  const size_t slots = skinned ? 4 * sets : 1;
 
   std::vector<std::string> used{"POSITION"};
   if (attr("NORMAL") >= 0) used.push_back("NORMAL");
@@ -354,11 +481,11 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
                      std::to_string(count));
     }
   }
-  if (prim.has_targets) warn(item, "morph targets are unsupported; the mesh is skinned without them");
+  build_morph_targets(prim, item, node_index, mesh_index, mesh);
   mesh.influences_per_vertex = uint32_t(slots);
   mesh.joint_indices.assign(count * slots, 0);
-  mesh.weights.assign(count * slots, 0.0f);
-  const size_t skin_joint_count = skin_nodes_[size_t(skin_index)].size();
+  mesh.weights.assign(count * slots, skinned ? 0.0f : 1.0f);
+  const size_t skin_joint_count = skinned ? skin_nodes_[size_t(skin_index)].size() : 1;
   for (size_t s = 0; s < sets; ++s) {
     const std::string js = "JOINTS_" + std::to_string(s);
     const std::string ws = "WEIGHTS_" + std::to_string(s);
@@ -385,8 +512,9 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
     for (size_t k = 0; k < slots; ++k) sum += mesh.weights[v * slots + k];
     if (!(sum > 0.0)) fail(item, "vertex " + std::to_string(v) + " has no positive weight");
   }
-  mesh.skin_joints = skin_nodes_[size_t(skin_index)];  // node indices for now; remapped later
-  mesh.inverse_bind = skin_inverse_[size_t(skin_index)];
+  // Node indices for now; remapped later.
+  mesh.skin_joints = skinned ? skin_nodes_[size_t(skin_index)] : std::vector<int32_t>{node_index};
+  mesh.inverse_bind = skinned ? skin_inverse_[size_t(skin_index)] : std::vector<glm::mat4>{glm::mat4(1.0f)};
   sp.mesh_index = asset_.meshes.size();
   mesh_of_.emplace(key, sp.mesh_index);
   asset_.meshes.push_back(std::move(mesh));

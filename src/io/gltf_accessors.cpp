@@ -243,6 +243,27 @@ const AccessorDoc& Accessors::checked(int64_t index, const std::string& use, con
   return a;
 }
 
+void Accessors::read_sparse(int64_t index, std::vector<uint32_t>& rows, std::vector<double>& values) {
+  const AccessorDoc& a = doc_.accessors[size_t(index)];
+  const std::string sitem = "accessor " + std::to_string(index) + " sparse";
+  const int components = type_components(a.type);
+  const size_t n = size_t(a.sparse.count);
+  std::vector<double> idx(n);
+  values.resize(n * size_t(components));
+  read_elements(sitem + " indices", a.sparse.indices_view, a.sparse.indices_offset, n, a.sparse.indices_component, 1,
+                false, idx.data());
+  read_elements(sitem + " values", a.sparse.values_view, a.sparse.values_offset, n, a.component, components,
+                a.normalized, values.data());
+  rows.resize(n);
+  for (size_t k = 0; k < n; ++k) {
+    if (idx[k] >= double(a.count) || (k > 0 && idx[k] <= idx[k - 1])) {
+      fail(sitem, "index " + std::to_string(uint64_t(idx[k])) + " at " + std::to_string(k) +
+                      " is out of range or not strictly increasing");
+    }
+    rows[k] = uint32_t(idx[k]);
+  }
+}
+
 AccessorData Accessors::read(int64_t index, const std::string& use, const AccessorRule& rule) {
   const AccessorDoc& a = checked(index, use, rule);
   const std::string item = "accessor " + std::to_string(index);
@@ -256,23 +277,28 @@ AccessorData Accessors::read(int64_t index, const std::string& use, const Access
     read_elements(item, a.view, a.byte_offset, a.count, a.component, components, a.normalized, out.values.data());
   }
   if (a.has_sparse) {
-    const std::string sitem = item + " sparse";
-    const size_t n = size_t(a.sparse.count);
-    std::vector<double> idx(n);
-    std::vector<double> vals(n * size_t(components));
-    read_elements(sitem + " indices", a.sparse.indices_view, a.sparse.indices_offset, n, a.sparse.indices_component, 1,
-                  false, idx.data());
-    read_elements(sitem + " values", a.sparse.values_view, a.sparse.values_offset, n, a.component, components,
-                  a.normalized, vals.data());
-    for (size_t k = 0; k < n; ++k) {
-      if (idx[k] >= double(a.count) || (k > 0 && idx[k] <= idx[k - 1])) {
-        fail(sitem, "index " + std::to_string(uint64_t(idx[k])) + " at " + std::to_string(k) +
-                        " is out of range or not strictly increasing");
+    std::vector<uint32_t> rows;
+    std::vector<double> vals;
+    read_sparse(index, rows, vals);
+    for (size_t k = 0; k < rows.size(); ++k) {
+      for (int c = 0; c < components; ++c) {
+        out.values[size_t(rows[k]) * size_t(components) + size_t(c)] = vals[k * size_t(components) + size_t(c)];
       }
-      const size_t e = size_t(idx[k]);
-      for (int c = 0; c < components; ++c) out.values[e * size_t(components) + size_t(c)] = vals[k * size_t(components) + size_t(c)];
     }
   }
+  return out;
+}
+
+AccessorData Accessors::read_rows(int64_t index, const std::string& use, const AccessorRule& rule,
+                                  std::vector<uint32_t>& rows) {
+  const AccessorDoc& a = checked(index, use, rule);
+  rows.clear();
+  if (a.view >= 0 || !a.has_sparse) return read(index, use, rule);
+  check_accessor(index, false);  // the ranges of the sparse entries; nothing of size count is allocated
+  AccessorData out;
+  out.components = type_components(a.type);
+  read_sparse(index, rows, out.values);
+  out.count = rows.size();
   return out;
 }
 

@@ -39,6 +39,10 @@ class Accessors {
   std::span<const uint8_t> view_bytes(int64_t view, const std::string& item);
   // Type/component rule check, then the dequantized values.
   AccessorData read(int64_t index, const std::string& use, const AccessorRule& rule);
+  // The elements that may be non-zero: for a sparse accessor without a bufferView only its sparse
+  // entries (`rows` lists them, ascending; element k of the result is row rows[k]), so that
+  // memory follows the entries, not count; otherwise every element (read(); `rows` empty).
+  AccessorData read_rows(int64_t index, const std::string& use, const AccessorRule& rule, std::vector<uint32_t>& rows);
   // Type/component rule check only (for a Draco-decoded attribute).
   const AccessorDoc& checked(int64_t index, const std::string& use, const AccessorRule& rule) const;
 
@@ -52,6 +56,7 @@ class Accessors {
   uint64_t check_range(const std::string& item, int64_t view, uint64_t byte_offset, uint64_t count, int component,
                        int components) const;
   void check_accessor(int64_t index, bool allocating) const;
+  void read_sparse(int64_t index, std::vector<uint32_t>& rows, std::vector<double>& values);
   void read_elements(const std::string& item, int64_t view, uint64_t byte_offset, uint64_t count, int component,
                      int components, bool normalized, double* out);
 

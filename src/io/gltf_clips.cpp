@@ -5,6 +5,7 @@
 #include "math/quat.hpp"
 #include "model/text.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -36,21 +37,25 @@ const std::vector<float>& Importer::sampler_times(int64_t input, const std::stri
   return times_.emplace(input, std::move(times)).first->second;
 }
 
-const Importer::CachedSampler& Importer::sampler_values(const SamplerDoc& smp, bool rotation, const std::string& sitem,
-                                                        const std::string& path) {
-  const auto key = std::make_tuple(smp.input, smp.output, int(smp.interpolation), rotation);
+const Importer::CachedSampler& Importer::sampler_values(const SamplerDoc& smp, PathKind kind, const std::string& sitem,
+                                                        const std::string& path, size_t weight_count) {
+  const bool rotation = kind == PathKind::Rotation;
+  const auto key = std::make_tuple(smp.input, smp.output, int(smp.interpolation), int(kind), weight_count);
   if (auto it = samplers_.find(key); it != samplers_.end()) return it->second;
   const std::vector<float>& times = sampler_times(smp.input, sitem);
-  const size_t per_key = smp.interpolation == Interpolation::CubicSpline ? 3 : 1;
+  const size_t per_key = (smp.interpolation == Interpolation::CubicSpline ? 3 : 1) * weight_count;
   const AccessorRule vec3_rule{{Type::Vec3}, true, kAllInts, kAllInts};
   const AccessorRule rot_rule{{Type::Vec4}, true, kAllInts, {}};
-  const AccessorRule& rule = rotation ? rot_rule : vec3_rule;
+  // glTF: morph weights are float or normalized integers.
+  const AccessorRule weights_rule{{Type::Scalar}, true, kAllInts, {}};
+  const AccessorRule& rule = rotation ? rot_rule : kind == PathKind::Weights ? weights_rule : vec3_rule;
   const std::string use = sitem + " output (" + path + ")";
   const AccessorDoc& a = acc_.checked(smp.output, use, rule);
-  if (a.count != uint64_t(times.size()) * per_key) {  // before reading anything
+  if (a.count / per_key != uint64_t(times.size()) || a.count % per_key != 0) {  // before reading anything
     fail(sitem, "output accessor " + std::to_string(smp.output) + " has " + std::to_string(a.count) +
                     " elements for " + std::to_string(times.size()) + " keys" +
-                    (per_key == 3 ? " (CUBICSPLINE needs 3 per key)" : ""));
+                    (kind == PathKind::Weights ? " of " + std::to_string(weight_count) + " morph weights" : "") +
+                    (smp.interpolation == Interpolation::CubicSpline ? " (CUBICSPLINE needs 3 per key)" : ""));
   }
   const AccessorData out = acc_.read(smp.output, use, rule);
   for (size_t k = 0; k < out.values.size(); ++k) {
@@ -60,7 +65,13 @@ const Importer::CachedSampler& Importer::sampler_values(const SamplerDoc& smp, b
     }
   }
   CachedSampler c;
-  if (rotation) {
+  if (kind == PathKind::Weights) {
+    c.scalar.times = times;
+    c.scalar.interpolation = smp.interpolation;
+    std::vector<float> values(out.values.size());
+    for (size_t e = 0; e < values.size(); ++e) values[e] = float(out.values[e]);
+    c.scalar.values = std::move(values);
+  } else if (rotation) {
     c.quat.times = times;
     c.quat.interpolation = smp.interpolation;
     c.quat.values.resize(out.count);
@@ -108,11 +119,19 @@ Clip Importer::build_clip(size_t index) {
                      std::to_string(anim.samplers.size()) + ")");
     }
     const std::string& path = ch.path;
+    // The morph weights of the node's mesh: as many per key as its primitives have targets.
+    size_t weight_count = 0;
     if (path == "weights") {
-      warn(item, "morph-target weights channel (node " + std::to_string(ch.node) + ") is unsupported; ignored");
-      continue;
+      const int32_t mesh = d_.nodes[size_t(ch.node)].mesh;
+      weight_count = mesh < 0 || d_.meshes[size_t(mesh)].primitives.empty()
+                         ? 0
+                         : d_.meshes[size_t(mesh)].primitives[0].targets.size();
+      if (weight_count == 0) {
+        warn(item, "weights channel on node " + std::to_string(ch.node) + ", which has no morph targets; ignored");
+        continue;
+      }
     }
-    if (path != "translation" && path != "rotation" && path != "scale") {
+    if (path != "translation" && path != "rotation" && path != "scale" && path != "weights") {
       warn(item, "unknown target path \"" + printable(path) + "\"; ignored");
       continue;
     }
@@ -121,10 +140,14 @@ Clip Importer::build_clip(size_t index) {
     }
     const SamplerDoc& smp = anim.samplers[size_t(ch.sampler)];
     const std::string sitem = aitem + " sampler " + std::to_string(ch.sampler);
-    const CachedSampler& cached = sampler_values(smp, path == "rotation", sitem, path);
+    const PathKind kind = path == "rotation" ? PathKind::Rotation : path == "weights" ? PathKind::Weights : PathKind::Vec3;
+    const CachedSampler& cached = sampler_values(smp, kind, sitem, path, std::max<size_t>(weight_count, 1));
     JointTracks& jt = clip.joints[size_t(ch.node)];
     // Plain assignments of the cached arrays: with model::Track's shared key arrays these are O(1).
-    if (path == "rotation") {
+    if (kind == PathKind::Weights) {
+      jt.weights = cached.scalar;
+      jt.weight_count = uint32_t(weight_count);
+    } else if (path == "rotation") {
       jt.rotation.times = cached.quat.times;
       jt.rotation.values = cached.quat.values;
       jt.rotation.interpolation = cached.quat.interpolation;

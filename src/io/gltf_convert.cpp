@@ -100,8 +100,11 @@ class Reader {
     if (!v.is_boolean()) fail(what + " is not a boolean");
     return v.get<bool>();
   }
+  // n = SIZE_MAX: any length.
   std::vector<double> numbers(const json& v, const std::string& what, size_t n) const {
-    if (!v.is_array() || v.size() != n) fail(what + " is not an array of " + std::to_string(n) + " numbers");
+    if (!v.is_array() || (n != SIZE_MAX && v.size() != n)) {
+      fail(what + " is not an array of " + (n == SIZE_MAX ? std::string() : std::to_string(n) + " ") + "numbers");
+    }
     std::vector<double> out;
     for (const json& e : v) {
       if (!e.is_number()) fail(what + " contains " + show(e) + ", not a number");
@@ -176,6 +179,10 @@ void Converter::node(size_t i, const json& v) {
       const std::vector<double> d = r.numbers(e, k, 3);
       (k == "translation" ? t.translation : t.scale) = glm::vec3(glm::dvec3(d[0], d[1], d[2]));
       trs = true;
+    } else if (k == "weights") {
+      std::vector<float> w;
+      for (double d : r.numbers(e, "weights", SIZE_MAX)) w.push_back(float(d));
+      doc_.node_weights.emplace_back(int32_t(i), std::move(w));
     } else if (k == "rotation") {
       const std::vector<double> d = r.numbers(e, k, 4);
       glm::dquat q = quat_from_xyzw(d[0], d[1], d[2], d[3]);
@@ -214,6 +221,9 @@ void Converter::mesh(size_t i, const json& v) {
   Reader r(file_, "mesh " + std::to_string(i));
   MeshDoc m;
   if (auto it = v.find("name"); it != v.end()) m.name = r.string(*it, "name");
+  if (auto it = v.find("weights"); it != v.end()) {
+    for (double d : r.numbers(*it, "weights", SIZE_MAX)) m.weights.push_back(float(d));
+  }
   auto prims = v.find("primitives");
   if (prims == v.end()) r.fail("has no primitives");
   for (const json& pv : r.array(*prims, "primitives")) {
@@ -223,7 +233,11 @@ void Converter::mesh(size_t i, const json& v) {
     auto attrs = pv.find("attributes");
     if (attrs == pv.end()) pr.fail("has no attributes");
     p.attributes = pr.attributes(*attrs, "attributes");
-    if (auto t = pv.find("targets"); t != pv.end()) p.has_targets = !pr.array(*t, "targets").empty();
+    if (auto t = pv.find("targets"); t != pv.end()) {
+      for (const json& tv : pr.array(*t, "targets")) {
+        p.targets.push_back(pr.attributes(tv, "target " + std::to_string(p.targets.size())));
+      }
+    }
     if (auto ind = pv.find("indices"); ind != pv.end()) p.indices = pr.index(*ind, "indices");
     if (auto mode = pv.find("mode"); mode != pv.end()) {
       if (pr.size(*mode, "mode") > 6) pr.fail("mode " + Reader::show(*mode) + " is not 0..6");

@@ -89,7 +89,7 @@ using AttributeMap = std::vector<std::pair<std::string, int64_t>>;  // in file o
 struct PrimitiveDoc {
   AttributeMap attributes;
   int64_t indices = -1;
-  bool has_targets = false;
+  std::vector<AttributeMap> targets;  // morph targets: POSITION / NORMAL / TANGENT accessors
   bool has_draco = false;
   int64_t draco_view = -1;
   AttributeMap draco_attributes;
@@ -97,6 +97,7 @@ struct PrimitiveDoc {
 
 struct MeshDoc {
   std::string name;
+  std::vector<float> weights;  // default morph weights (empty: none given)
   std::vector<PrimitiveDoc> primitives;
 };
 
@@ -130,6 +131,9 @@ struct Document {
   std::vector<Transform> node_rest;
   std::vector<NodeDoc> nodes;
   std::vector<int32_t> children;
+  // Nodes with a `weights` array (morph weights overriding their mesh's), kept apart so that
+  // NodeDoc stays 16 bytes: (node, weights), in node order.
+  std::vector<std::pair<int32_t, std::vector<float>>> node_weights;
   std::vector<MeshDoc> meshes;
   std::vector<SkinDoc> skins;
   std::vector<AccessorDoc> accessors;

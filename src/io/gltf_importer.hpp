@@ -52,17 +52,24 @@ class Importer {
   void build_nodes();
   void build_skins();
   void build_meshes();
+  // skin_index -1: a morph-only primitive (targets, no skin), bound to its node as its one joint.
   void build_primitive(int node_index, int mesh_index, int prim_index, int skin_index);
+  void build_morph_targets(const PrimitiveDoc& prim, const std::string& item, int node_index, int mesh_index,
+                           SkinnedMesh& mesh);
+  const std::vector<float>* node_weights(int node_index) const;
   void build_clips();
   Clip build_clip(size_t index);
 
+  enum class PathKind { Vec3, Rotation, Weights };
   struct CachedSampler {
     Track<glm::vec3> vec3;
     Track<glm::quat> quat;
+    Track<float> scalar;
   };
   const std::vector<float>& sampler_times(int64_t input, const std::string& sitem);
-  const CachedSampler& sampler_values(const SamplerDoc& smp, bool rotation, const std::string& sitem,
-                                      const std::string& path);
+  // weight_count: values per key of a weights sampler (PathKind::Weights).
+  const CachedSampler& sampler_values(const SamplerDoc& smp, PathKind kind, const std::string& sitem,
+                                      const std::string& path, size_t weight_count = 1);
 
   const Document& d_;
   Accessors& acc_;
@@ -71,9 +78,11 @@ class Importer {
   Asset asset_;
   std::vector<std::vector<int32_t>> skin_nodes_;      // per skin: joint node indices
   std::vector<std::vector<glm::mat4>> skin_inverse_;  // per skin
-  std::map<std::tuple<int, int, int>, size_t> mesh_of_;  // (mesh, primitive, skin) -> Asset::meshes
+  // (mesh, primitive, skin, node) -> Asset::meshes; node -1 unless the primitive has morph targets
+  // (its weights are the node's).
+  std::map<std::tuple<int, int, int, int>, size_t> mesh_of_;
   std::map<int64_t, std::vector<float>> times_;
-  std::map<std::tuple<int64_t, int64_t, int, bool>, CachedSampler> samplers_;
+  std::map<std::tuple<int64_t, int64_t, int, int, size_t>, CachedSampler> samplers_;
 };
 
 }  // namespace vkskin::io::gltf

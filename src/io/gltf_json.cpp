@@ -48,7 +48,7 @@ class SchemaTable {
     nodes_.emplace_back();  // 0: leaf
     root_ = add();
     const int primitive = obj({{"attributes", open()}, {"indices", kLeaf}, {"mode", kLeaf},
-                               {"targets", arr(obj({}))},
+                               {"targets", arr(open())},
                                {"extensions", obj({{"KHR_draco_mesh_compression",
                                                     obj({{"bufferView", kLeaf}, {"attributes", open()}})}})}});
     const int meshopt = obj({{"buffer", kLeaf}, {"byteOffset", kLeaf}, {"byteLength", kLeaf}, {"byteStride", kLeaf},
@@ -61,8 +61,8 @@ class SchemaTable {
         {"scene", kLeaf},
         {"scenes", arr(obj({{"nodes", kLeaf}}))},
         {"nodes", arr(obj({{"name", kLeaf}, {"children", kLeaf}, {"mesh", kLeaf}, {"skin", kLeaf}, {"matrix", kLeaf},
-                           {"translation", kLeaf}, {"rotation", kLeaf}, {"scale", kLeaf}}))},
-        {"meshes", arr(obj({{"name", kLeaf}, {"primitives", arr(primitive)}}))},
+                           {"translation", kLeaf}, {"rotation", kLeaf}, {"scale", kLeaf}, {"weights", kLeaf}}))},
+        {"meshes", arr(obj({{"name", kLeaf}, {"primitives", arr(primitive)}, {"weights", kLeaf}}))},
         {"skins", arr(obj({{"joints", kLeaf}, {"inverseBindMatrices", kLeaf}, {"skeleton", kLeaf}}))},
         {"accessors", arr(obj({{"bufferView", kLeaf}, {"byteOffset", kLeaf}, {"componentType", kLeaf},
                                {"normalized", kLeaf}, {"count", kLeaf}, {"type", kLeaf},

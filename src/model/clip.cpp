@@ -82,6 +82,30 @@ void validate_track(Track<T>& track, const std::string& item, SharedKeys& shared
 template <class T>
 size_t keys(const Track<T>& t) { return t.key_count(); }
 
+void validate_weights_track(const JointTracks& tracks, const std::string& item, SharedKeys& shared) {
+  const Track<float>& track = tracks.weights;
+  if (track.empty()) {
+    if (!track.values.empty()) throw Error(item, "has values but no key times");
+    return;
+  }
+  if (tracks.weight_count == 0) throw Error(item, "has keys but no weights per key");
+  const size_t per_key = (track.interpolation == Interpolation::CubicSpline ? 3 : 1) * size_t(tracks.weight_count);
+  if (track.values.size() / per_key != track.times.size() || track.values.size() % per_key != 0) {
+    throw Error(item, std::to_string(track.values.size()) + " values for " + std::to_string(track.times.size()) +
+                          " keys (" + interpolation_name(track.interpolation) + " with " +
+                          std::to_string(tracks.weight_count) + " weights needs " + std::to_string(per_key) +
+                          " per key)");
+  }
+  Track<glm::vec3> times_only;  // the shared time checks of validate_track
+  times_only.times = track.times;
+  times_only.interpolation = Interpolation::Step;
+  times_only.values = KeyArray<glm::vec3>(track.times.size());
+  validate_track(times_only, item, shared);
+  for (size_t v = 0; v < track.values.size(); ++v) {
+    if (!std::isfinite(track.values[v])) throw Error(item + ": key " + std::to_string(v / per_key), "value is not finite");
+  }
+}
+
 }  // namespace
 
 const char* interpolation_name(Interpolation interpolation) {
@@ -96,14 +120,14 @@ const char* interpolation_name(Interpolation interpolation) {
 size_t Clip::track_count() const {
   size_t count = 0;
   for (const JointTracks& j : joints) {
-    count += !j.translation.empty() + !j.rotation.empty() + !j.scale.empty();
+    count += !j.translation.empty() + !j.rotation.empty() + !j.scale.empty() + !j.weights.empty();
   }
   return count;
 }
 
 size_t Clip::key_count() const {
   size_t count = 0;
-  for (const JointTracks& j : joints) count += keys(j.translation) + keys(j.rotation) + keys(j.scale);
+  for (const JointTracks& j : joints) count += keys(j.translation) + keys(j.rotation) + keys(j.scale) + keys(j.weights);
   return count;
 }
 
@@ -122,7 +146,9 @@ void validate_clip(Clip& clip, const Skeleton& skeleton) {
     validate_track(tracks.translation, joint + ": translation track", shared);
     validate_track(tracks.rotation, joint + ": rotation track", shared);
     validate_track(tracks.scale, joint + ": scale track", shared);
-    for (const KeyArray<float>* times : {&tracks.translation.times, &tracks.rotation.times, &tracks.scale.times}) {
+    validate_weights_track(tracks, joint + ": weights track", shared);
+    for (const KeyArray<float>* times :
+         {&tracks.translation.times, &tracks.rotation.times, &tracks.scale.times, &tracks.weights.times}) {
       if (!times->empty()) duration = std::max(duration, times->back());
     }
   }

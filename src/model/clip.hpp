@@ -37,6 +37,11 @@ struct JointTracks {
   Track<glm::vec3> translation;
   Track<glm::quat> rotation;
   Track<glm::vec3> scale;
+  // Morph target weights of the joint's (glTF node's) mesh (SPEC 14): weight_count values per
+  // key, key-major (CubicSpline: per key the weight_count in-tangents, values, out-tangents, in
+  // glTF's layout).
+  Track<float> weights;
+  uint32_t weight_count = 0;
 };
 
 struct Clip {

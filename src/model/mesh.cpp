@@ -19,6 +19,40 @@ bool finite(const glm::vec<N, float>& v) {
 
 std::string mesh_item(const SkinnedMesh& m) { return "mesh '" + m.name + "'"; }
 
+void validate_morph_targets(const SkinnedMesh& mesh, const std::string& item, size_t skeleton_joint_count) {
+  const size_t n = mesh.vertex_count();
+  if (mesh.morph_weights.size() != mesh.morph_targets.size()) {
+    throw Error(item, std::to_string(mesh.morph_weights.size()) + " default morph weights for " +
+                          std::to_string(mesh.morph_targets.size()) + " morph targets");
+  }
+  if (mesh.morph_joint >= 0 ? size_t(mesh.morph_joint) >= skeleton_joint_count : mesh.morph_joint != -1) {
+    throw Error(item, "morph joint " + std::to_string(mesh.morph_joint) + " out of range [0, " +
+                          std::to_string(skeleton_joint_count) + ")");
+  }
+  for (size_t k = 0; k < mesh.morph_targets.size(); ++k) {
+    const MorphTarget& t = mesh.morph_targets[k];
+    const std::string target = item + ": morph target " + std::to_string(k);
+    if (!std::isfinite(mesh.morph_weights[k])) throw Error(target, "default weight is not finite");
+    const size_t m = t.vertices.size();
+    if (t.positions.size() != m || (!t.normals.empty() && t.normals.size() != m) ||
+        (!t.tangents.empty() && t.tangents.size() != m)) {
+      throw Error(target, "delta arrays do not match its " + std::to_string(m) + " vertices");
+    }
+    if (!t.normals.empty() && mesh.normals.empty()) throw Error(target, "has normal deltas but the mesh has no normals");
+    if (!t.tangents.empty() && mesh.tangents.empty()) throw Error(target, "has tangent deltas but the mesh has no tangents");
+    for (size_t e = 0; e < m; ++e) {
+      if (t.vertices[e] >= n || (e > 0 && t.vertices[e] <= t.vertices[e - 1])) {
+        throw Error(target, "vertex " + std::to_string(t.vertices[e]) + " at " + std::to_string(e) +
+                                " is out of range or not ascending");
+      }
+      if (!finite(t.positions[e]) || (!t.normals.empty() && !finite(t.normals[e])) ||
+          (!t.tangents.empty() && !finite(t.tangents[e]))) {
+        throw Error(target + ": vertex " + std::to_string(t.vertices[e]), "delta is not finite");
+      }
+    }
+  }
+}
+
 }  // namespace
 
 MeshValidation validate_mesh(SkinnedMesh& mesh, size_t skeleton_joint_count) {
@@ -62,6 +96,8 @@ MeshValidation validate_mesh(SkinnedMesh& mesh, size_t skeleton_joint_count) {
     }
   }
 
+  validate_morph_targets(mesh, item, skeleton_joint_count);
+
   MeshValidation result;
   for (size_t v = 0; v < n; ++v) {
     const std::string vertex = item + ": vertex " + std::to_string(v);
@@ -90,7 +126,19 @@ MeshValidation validate_mesh(SkinnedMesh& mesh, size_t skeleton_joint_count) {
   return result;
 }
 
+size_t SkinnedMesh::morph_entries() const {
+  size_t n = 0;
+  for (const MorphTarget& t : morph_targets) n += t.vertices.size();
+  return n;
+}
+
 void remap_mesh(SkinnedMesh& mesh, const std::vector<int32_t>& old_to_new) {
+  if (mesh.morph_joint >= 0) {
+    if (size_t(mesh.morph_joint) >= old_to_new.size()) {
+      throw Error(mesh_item(mesh), "morph joint " + std::to_string(mesh.morph_joint) + " out of range for the joint remap");
+    }
+    mesh.morph_joint = old_to_new[size_t(mesh.morph_joint)];
+  }
   for (int32_t& joint : mesh.skin_joints) {
     if (joint < 0 || size_t(joint) >= old_to_new.size()) {
       throw Error(mesh_item(mesh), "skin joint " + std::to_string(joint) + " out of range for the joint remap");

@@ -7,6 +7,7 @@ add_executable(vkskin_io_tests
   quantization_test.cpp
   interpolation_test.cpp
   compressed_import_test.cpp
+  morph_import_test.cpp
   gltf_writer_test.cpp
 )
 target_link_libraries(vkskin_io_tests PRIVATE vkskin_io vkskin_cpu GTest::gtest_main nlohmann_json::nlohmann_json)

@@ -26,6 +26,11 @@ size_t keys(const Clip& c) {
   for (const auto& j : c.joints) k += j.translation.key_count() + j.rotation.key_count() + j.scale.key_count();
   return k;
 }
+size_t weight_keys(const Clip& c) {
+  size_t k = 0;
+  for (const auto& j : c.joints) k += j.weights.key_count();
+  return k;
+}
 size_t tracks(const Clip& c) {
   size_t k = 0;
   for (const auto& j : c.joints) k += !j.translation.empty() + !j.rotation.empty() + !j.scale.empty();
@@ -57,7 +62,7 @@ TEST(Gltf, AllSampleModelsLoad) {
       ADD_FAILURE() << e.what();
     }
   }
-  EXPECT_EQ(loaded, 28u);
+  EXPECT_EQ(loaded, 30u);
 }
 
 struct Counts {
@@ -88,6 +93,9 @@ TEST(Gltf, CountsMatchTheFiles) {
       {"Animation_Skin_07.glb", 6, 1, 5, 10, 4, false, {}, {}},
       {"Animation_Skin_08.glb", 6, 1, 4, 12, 4, false, {3}, {9}},
       {"Animation_Skin_09.glb", 5, 1, 4, 13, 4, false, {}, {}},
+      // Morph-only (SPEC 14): one influence, the node itself; the weights channel is not a T/R/S track.
+      {"AnimatedMorphCube.glb", 1, 1, 1, 24, 1, true, {0}, {0}},
+      {"MorphPrimitivesTest.glb", 2, 2, 1, 21, 1, true, {}, {}},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.file);
@@ -102,7 +110,9 @@ TEST(Gltf, CountsMatchTheFiles) {
     for (size_t k = 0; k < a.clips.size(); ++k) {
       EXPECT_EQ(tracks(a.clips[k]), c.channels[k]);
       EXPECT_EQ(keys(a.clips[k]), c.keys[k]);
-      EXPECT_EQ(a.clips[k].key_count(), c.keys[k]);
+      EXPECT_EQ(a.clips[k].key_count(), c.keys[k] + weight_keys(a.clips[k]));
+      // AnimatedMorphCube's one weights channel: 127 keys.
+      EXPECT_EQ(weight_keys(a.clips[k]), c.file == std::string("AnimatedMorphCube.glb") ? 127u : 0u);
     }
     EXPECT_TRUE(a.warnings.empty()) << (a.warnings.empty() ? "" : a.warnings[0]);
   }
@@ -370,11 +380,13 @@ TEST(Gltf, DataUriAndGlbGiveTheSameAsset) {
   EXPECT_NEAR(v.positions[2].y, 1.5, 1e-6);
 }
 
-TEST(Gltf, MorphWeightsChannelWarns) {
+// A weights channel on a node without morph targets is dropped with a warning (SPEC 14 files:
+// morph_import_test.cpp).
+TEST(Gltf, MorphWeightsChannelWithoutTargetsWarns) {
   const Asset a = load_model(corpus_path("morph_weights.gltf"));
   ASSERT_EQ(a.warnings.size(), 1u);
   EXPECT_NE(a.warnings[0].find("morph_weights.gltf: animation 0 channel 1"), std::string::npos) << a.warnings[0];
-  EXPECT_NE(a.warnings[0].find("unsupported"), std::string::npos) << a.warnings[0];
+  EXPECT_NE(a.warnings[0].find("which has no morph targets; ignored"), std::string::npos) << a.warnings[0];
   EXPECT_EQ(tracks(a.clips[0]), 1u);
 }
 

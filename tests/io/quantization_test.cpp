@@ -11,20 +11,6 @@ using namespace vkskin::io::test;
 
 namespace {
 
-std::string base64(const std::vector<uint8_t>& b) {
-  static const char* abc = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  for (size_t i = 0; i < b.size(); i += 3) {
-    const uint32_t v = (uint32_t(b[i]) << 16) | (i + 1 < b.size() ? uint32_t(b[i + 1]) << 8 : 0) |
-                       (i + 2 < b.size() ? uint32_t(b[i + 2]) : 0);
-    out += abc[(v >> 18) & 63];
-    out += abc[(v >> 12) & 63];
-    out += i + 1 < b.size() ? abc[(v >> 6) & 63] : '=';
-    out += i + 2 < b.size() ? abc[v & 63] : '=';
-  }
-  return out;
-}
-
 struct Attr {
   std::string name;
   int component;

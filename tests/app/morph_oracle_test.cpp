@@ -1,0 +1,88 @@
+// SPDX-License-Identifier: MIT
+// `vkskin eval` on morph-target files (SPEC 14) against the independent float64 results in
+// data/oracle/morph (its README): AnimatedMorphCube (a LINEAR weights channel, 6 times) and
+// MorphPrimitivesTest (two primitives, mesh weights, no animation). Node worlds, positions,
+// normals and morph_weights, with the oracle's tolerances (SPEC 6). Built twice: MorphOracle runs
+// --backend cpu (no device, label cpu), MorphOracleGpu (VKSKIN_MORPH_GPU) --backend gpu.
+#include "oracle_data.hpp"
+
+#include <cmath>
+#include <cstdio>
+
+using namespace vkskin::cli_test;
+
+namespace {
+
+#ifdef VKSKIN_MORPH_GPU
+#define MORPH_ORACLE MorphOracleGpu
+constexpr const char* kBackend = " --backend gpu";
+#else
+#define MORPH_ORACLE MorphOracle
+constexpr const char* kBackend = " --backend cpu";
+#endif
+
+double len(const float* p) { return std::sqrt(double(p[0]) * p[0] + double(p[1]) * p[1] + double(p[2]) * p[2]); }
+
+void check_model(const std::string& name, size_t expected_cases) {
+  const nlohmann::json manifest = nlohmann::json::parse(read_text(oracle("morph/" + name + "/manifest.json")));
+  const std::vector<float> data = read_floats(oracle("morph/" + name + "/data.bin"));
+  const size_t nodes = manifest.at("node_count");
+  const nlohmann::json& prims = manifest.at("primitives");
+  ASSERT_EQ(manifest.at("cases").size(), expected_cases);
+  for (const nlohmann::json& c : manifest.at("cases")) {
+    char time[64];
+    std::snprintf(time, sizeof time, "%.17g", c.at("time").get<double>());
+    SCOPED_TRACE(name + " t=" + time);
+    std::string args = "eval " + model(name + ".glb") + kBackend + " --time " + time;
+    if (!c.at("animation").is_null()) args += " --clip " + std::to_string(c.at("animation").get<int>());
+    const CliRun run = run_vkskin(args);
+    ASSERT_EQ(run.status, 0) << run.err;
+    const nlohmann::json j = nlohmann::json::parse(run.out);
+
+    ASSERT_EQ(j.at("nodes").size(), nodes);
+    const float* world = record(data, c.at("node_world"), nodes * 16);
+    const double node_limit = 1e-5 * (1.0 + c.at("largest_translation").get<double>());
+    for (size_t n = 0; n < nodes; ++n) {
+      for (size_t e = 0; e < 16; ++e) {
+        EXPECT_NEAR(j["nodes"][n]["world"][e].get<double>(), world[n * 16 + e], node_limit) << "node " << n << " element " << e;
+      }
+    }
+
+    ASSERT_EQ(j.at("primitives").size(), prims.size());
+    for (size_t p = 0; p < prims.size(); ++p) {
+      const nlohmann::json& got = j["primitives"][p];
+      const nlohmann::json& want = prims[p];
+      EXPECT_EQ(got.at("node"), want.at("node"));
+      EXPECT_EQ(got.at("mesh"), want.at("mesh"));
+      EXPECT_EQ(got.at("primitive"), want.at("primitive"));
+      EXPECT_EQ(got.at("skin"), want.at("skin"));  // null: morph-only
+      const size_t count = want.at("vertex_count");
+      ASSERT_EQ(got.at("vertex_count").get<size_t>(), count);
+      const nlohmann::json& weights = c.at("morph_weights")[p];
+      ASSERT_EQ(got.at("morph_weights").size(), weights.size());
+      for (size_t k = 0; k < weights.size(); ++k) {
+        EXPECT_NEAR(got["morph_weights"][k].get<double>(), weights[k].get<double>(), 1e-5) << "weight " << k;
+      }
+      const double diag = want.at("size_bbox_diag");
+      const float* pos = record(data, c.at("positions")[p], count * 3);
+      const float* nrm = record(data, c.at("normals")[p], count * 3);
+      double worst = 0.0;
+      for (size_t v = 0; v < count; ++v) {
+        const double limit = 2e-5 * diag + 4e-7 * len(pos + 3 * v);
+        for (size_t a = 0; a < 3; ++a) {
+          const double e = std::abs(got["positions"][3 * v + a].get<double>() - pos[3 * v + a]);
+          EXPECT_LE(e, limit) << "primitive " << p << " vertex " << v;  // fails on NaN too
+          worst = std::max(worst, e / diag);
+          EXPECT_NEAR(got["normals"][3 * v + a].get<double>(), nrm[3 * v + a], 1e-4) << "primitive " << p << " vertex " << v;
+        }
+      }
+      std::printf("%s t=%s primitive %zu: worst position error %.3g x size\n", name.c_str(), time, p, worst);
+    }
+  }
+}
+
+TEST(MORPH_ORACLE, AnimatedMorphCubeWeightsChannel) { check_model("AnimatedMorphCube", 6); }
+
+TEST(MORPH_ORACLE, MorphPrimitivesTestMeshWeights) { check_model("MorphPrimitivesTest", 1); }
+
+}  // namespace
