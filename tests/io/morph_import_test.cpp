@@ -156,22 +156,77 @@ TEST(MorphImport, CubicSplineWeightsChannelMatchesItsClosedForm) {
             (std::vector<double>{0.25, 0.5, 1.0}));
 }
 
+std::string load_error_of(const std::string& json) {
+  try {
+    (void)load(json);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "NO ERROR";
+}
+
+std::string replaced(std::string s, const std::string& from, const std::string& to) {
+  const size_t at = s.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  return at == std::string::npos ? s : s.replace(at, from.size(), to);
+}
+
+// SPEC 8: counts are checked before anything is read, and the message names the item.
 TEST(MorphImport, BadTargetsAreErrorsNamingThem) {
-  std::string f = morph_file();
-  // Mesh weights of the wrong length.
-  std::string bad = f;
-  bad.replace(bad.find(R"("weights":[1,1,1])"), 17, R"("weights":[1,1])");
-  EXPECT_THROW(
-      {
-        try {
-          (void)load(bad);
-        } catch (const Error& e) {
-          EXPECT_NE(std::string(e.what()).find("mesh 0: weights has 2 entries for 3 morph targets"), std::string::npos)
-              << e.what();
-          throw;
-        }
-      },
-      Error);
+  const std::string f = morph_file();
+  EXPECT_NE(load_error_of(replaced(f, R"("weights":[1,1,1])", R"("weights":[1,1])"))
+                .find("morph.gltf: mesh 0: weights has 2 entries for 3 morph targets"),
+            std::string::npos);
+  EXPECT_NE(load_error_of(replaced(f, R"("weights":[0.25,0.5,1])", R"("weights":[0.25])"))
+                .find("node 0: weights has 1 entries for 3 morph targets"),
+            std::string::npos);
+  // The sparse target's accessor with 5 elements for 4 vertices.
+  EXPECT_NE(load_error_of(replaced(f, R"("componentType":5126,"count":4,"type":"VEC3","sparse")",
+                                   R"("componentType":5126,"count":5,"type":"VEC3","sparse")"))
+                .find("morph.gltf: mesh 0 primitive 0 target 1: POSITION accessor 4 has 5 elements, POSITION has 4"),
+            std::string::npos);
+  // 15 weights output values for 2 CUBICSPLINE keys of 3 weights (18 needed).
+  EXPECT_NE(load_error_of(replaced(f, R"("count":18)", R"("count":15)")).find("has 15 elements for 2 keys of 3 morph weights"),
+            std::string::npos);
+}
+
+}  // namespace
+
+namespace {
+
+// World positions of primitive 0 at clip 0's time t, morphed (or not) then placed (CPU reference).
+std::vector<glm::dvec3> morphed_world(const Asset& a, double t, bool morph) {
+  const SkinnedMesh& m = a.meshes[a.primitives[0].mesh_index];
+  const std::vector<glm::dmat4> world = cpu::compose(a.skeleton, cpu::sample_clip(a.skeleton, &a.clips[0], t, WrapMode::Clamp));
+  std::vector<double> w = cpu::sample_morph_weights(m, &a.clips[0], t);
+  if (!morph) w.assign(w.size(), 0.0);
+  return cpu::skin_morphed(m, cpu::skinning_matrices(m, world), w, false).positions;
+}
+
+// EXT_meshopt_compression + KHR_mesh_quantization targets (gltfpack -c, tests/io/compressed): each
+// decoded vertex lies near an original one. Bound: 14-bit positions and 8-bit weights over a
+// 346-unit cube (scale 100) give a few 1e-3 (measured 1.5e-3 and 3.5e-3); 0.02 is used, and the
+// morph moves vertices by far more than that at these times, so a dropped target fails.
+TEST(MorphImport, MeshoptQuantizedTargetsDecodeAsTheOriginal) {
+  const Asset original = load_model(model_path("AnimatedMorphCube.glb"));
+  const Asset packed = load_model(std::filesystem::path(VKSKIN_COMPRESSED_DIR) / "AnimatedMorphCube_meshopt.glb");
+  ASSERT_EQ(packed.meshes.size(), 1u);
+  EXPECT_EQ(packed.meshes[0].morph_targets.size(), 2u);
+  for (double t : {1.25, 2.5}) {
+    SCOPED_TRACE(t);
+    const std::vector<glm::dvec3> want = morphed_world(original, t, true), got = morphed_world(packed, t, true);
+    const std::vector<glm::dvec3> unmorphed = morphed_world(original, t, false);
+    ASSERT_EQ(got.size(), want.size());
+    double worst = 0.0, morph_effect = 0.0;
+    for (size_t v = 0; v < got.size(); ++v) {
+      double nearest = 1e300;
+      for (const glm::dvec3& p : want) nearest = std::min(nearest, glm::distance(got[v], p));
+      worst = std::max(worst, nearest);
+      morph_effect = std::max(morph_effect, glm::distance(want[v], unmorphed[v]));
+    }
+    EXPECT_LE(worst, 0.02);
+    EXPECT_GT(morph_effect, 0.2);
+  }
 }
 
 }  // namespace

@@ -55,6 +55,8 @@ $PACK -i "$TMP/Fox.glb" -o "$HERE/Fox_meshopt.glb" -c
 # meshopt on float data (no KHR_mesh_quantization): decoded values equal the original's exactly
 $PACK -i "$TMP/RiggedFigure.glb" -o "$HERE/RiggedFigure_meshopt_noq.glb" -c -noq
 $PACK -i "$TMP/SimpleSkin.gltf" -o "$HERE/SimpleSkin_meshopt_noq.glb" -c -noq
+# morph targets (SPEC 14): quantized deltas and weights in meshopt views (draco_transcoder refuses targets)
+$PACK -i "$MODELS/AnimatedMorphCube.glb" -o "$HERE/AnimatedMorphCube_meshopt.glb" -c
 
 # Draco with the transcoder's default quantization (positions 11 bits, normals 8, weights 8)
 for name in RiggedFigure CesiumMan Fox; do
