@@ -7,6 +7,7 @@
 // that skin one mesh every frame check it once (CheckedMesh) instead of per call.
 #pragma once
 
+#include "cpu/morph.hpp"
 #include "model/clip.hpp"
 #include "model/mesh.hpp"
 #include "model/skeleton.hpp"
@@ -69,14 +70,19 @@ class CheckedMesh {
   explicit CheckedMesh(const SkinnedMesh& mesh);  // throws Error as skin_linear_blend would
   const SkinnedMesh& mesh() const { return *mesh_; }
 
-  SkinnedVertices linear_blend(const std::vector<glm::dmat4>& joint_matrices) const;
-  SkinnedVertices dual_quaternion(const std::vector<glm::dmat4>& joint_matrices) const;
+  // `morphed` (SPEC 14): bind attributes after morphing, in place of the mesh's; nullptr: the mesh's.
+  SkinnedVertices linear_blend(const std::vector<glm::dmat4>& joint_matrices,
+                               const MorphedVertices* morphed = nullptr) const;
+  SkinnedVertices dual_quaternion(const std::vector<glm::dmat4>& joint_matrices,
+                                  const MorphedVertices* morphed = nullptr) const;
 
  private:
   struct Prechecked {};
   CheckedMesh(const SkinnedMesh& mesh, Prechecked);
   friend SkinnedVertices skin_linear_blend(const SkinnedMesh&, const std::vector<glm::dmat4>&);
   friend SkinnedVertices skin_dual_quaternion(const SkinnedMesh&, const std::vector<glm::dmat4>&);
+  friend SkinnedVertices skin_morphed(const SkinnedMesh&, const std::vector<glm::dmat4>&, std::span<const double>,
+                                      bool);
 
   const SkinnedMesh* mesh_;
   size_t joints_needed_ = 0;                            // 1 + the largest joint index
@@ -113,5 +119,10 @@ inline constexpr double kCanonicalSignComponent = 1e-4;
 // = normalize(inverse(M_n)^T n), tangent = normalize(M_n t); a vertex with no regular influence
 // or a singular M_n takes the fallback of skin_linear_blend.
 SkinnedVertices skin_dual_quaternion(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices);
+
+// SPEC 14 then SPEC 3: morph_vertices with `weights` (skipped when all are 0), then the chosen
+// skinning of the morphed bind positions, normals and tangents.
+SkinnedVertices skin_morphed(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices,
+                             std::span<const double> weights, bool dual_quaternion);
 
 }  // namespace vkskin::cpu
