@@ -214,6 +214,8 @@ void check_parent(const Skeleton& skeleton, size_t j) {
   }
 }
 
+}  // namespace
+
 // world[j] = parent_world * local[j], with compose()'s checks of joint j.
 glm::dmat4 compose_joint(const glm::dmat4& parent_world, size_t j, const glm::dvec3& translation, const glm::dquat& q,
                          const glm::dvec3& scale) {
@@ -226,8 +228,6 @@ glm::dmat4 compose_joint(const glm::dmat4& parent_world, size_t j, const glm::dv
   if (!fits_float(world)) throw Error(joint(), "world matrix overflows float32");
   return world;
 }
-
-}  // namespace
 
 LocalPose rest_pose(const Skeleton& skeleton) {
   check_rest(skeleton);

@@ -48,6 +48,12 @@ LocalPose rest_pose(const Skeleton& skeleton);
 std::vector<glm::dmat4> compose(const Skeleton& skeleton, const LocalPose& pose,
                                 const glm::dmat4& root = glm::dmat4(1.0));
 
+// One joint of compose(): parent_world * T R S with the rotation normalized, and compose()'s checks
+// (non-finite local pose, zero quaternion, float32 overflow) as Error("joint J", ...). IK
+// (cpu/ik.hpp) recomposes a corrected subtree with it, bit for bit as compose() would.
+glm::dmat4 compose_joint(const glm::dmat4& parent_world, size_t j, const glm::dvec3& translation, const glm::dquat& q,
+                         const glm::dvec3& scale);
+
 // joint_matrix[k] = world[skin_joints[k]] * inverse_bind[k] (SPEC section 3).
 std::vector<glm::dmat4> skinning_matrices(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& world);
 

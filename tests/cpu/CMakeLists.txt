@@ -6,3 +6,7 @@ add_executable(vkskin_bounds_tests bounds_test.cpp)
 target_link_libraries(vkskin_bounds_tests PRIVATE vkskin_cpu vkskin_io GTest::gtest_main)
 target_compile_definitions(vkskin_bounds_tests PRIVATE VKSKIN_MODELS_DIR="${VKSKIN_MODELS_DIR}")
 gtest_discover_tests(vkskin_bounds_tests PROPERTIES LABELS cpu)
+# Inverse kinematics (SPEC 13): the solvers and the request checks, against closed forms.
+add_executable(vkskin_ik_tests ik_test.cpp)
+target_link_libraries(vkskin_ik_tests PRIVATE vkskin_cpu GTest::gtest_main)
+gtest_discover_tests(vkskin_ik_tests PROPERTIES LABELS cpu)

@@ -1,0 +1,105 @@
+// SPDX-License-Identifier: MIT
+#include "model/ik.hpp"
+
+#include "model/error.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+namespace vkskin {
+namespace {
+
+std::string num(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.9g", x);
+  return b;
+}
+
+std::string vec_text(const glm::dvec3& v) { return "[" + num(v.x) + ", " + num(v.y) + ", " + num(v.z) + "]"; }
+
+bool finite(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+
+void check_finite(const glm::dvec3& v, const char* field) {
+  if (!finite(v)) throw Error(field, "is not finite");
+}
+
+void check_non_zero(const glm::dvec3& v, const char* field) {
+  check_finite(v, field);
+  if (glm::length(v) == 0.0) throw Error(field, "is the zero vector");
+}
+
+void check_unit(const glm::dvec3& v, const char* field) {
+  check_non_zero(v, field);
+  const double len = glm::length(v);
+  if (std::abs(len - 1.0) > kIkUnitTolerance) {
+    throw Error(field, vec_text(v) + " has length " + num(len) + ", not 1 (within 1e-3)");
+  }
+}
+
+void check_joint(uint32_t joint, const Skeleton& skeleton, const char* field) {
+  if (joint >= skeleton.joint_count()) {
+    throw Error(field, "joint " + std::to_string(joint) + " does not exist (the skeleton has " +
+                           std::to_string(skeleton.joint_count()) + ")");
+  }
+}
+
+std::string joint_label(const Skeleton& skeleton, uint32_t joint) {
+  return joint < skeleton.names.size() ? "'" + skeleton.names[joint] + "'" : std::to_string(joint);
+}
+
+}  // namespace
+
+const char* ik_type_name(IkType type) { return type == IkType::Aim ? "aim" : "two_bone"; }
+
+bool is_descendant(const Skeleton& skeleton, uint32_t joint, uint32_t ancestor) {
+  // Parents precede children (validate_skeleton), so the walk up ends within joint_count steps.
+  if (joint >= skeleton.joint_count()) return false;
+  for (int32_t p = skeleton.parents[joint]; p >= 0; p = skeleton.parents[size_t(p)]) {
+    if (uint32_t(p) == ancestor) return true;
+    if (p >= int32_t(skeleton.joint_count())) return false;
+  }
+  return false;
+}
+
+void validate_ik_request(const IkRequest& r, const Skeleton& skeleton) {
+  if (r.type != IkType::TwoBone && r.type != IkType::Aim) throw Error("type", "is not two_bone or aim");
+  check_finite(r.target, "target");
+  check_non_zero(r.pole, "pole");
+  if (!std::isfinite(r.weight) || r.weight < 0.0 || r.weight > 1.0) {
+    throw Error("weight", num(r.weight) + " is not a finite number in [0, 1]");
+  }
+  if (!std::isfinite(r.twist)) throw Error("twist", "is not finite");
+  if (r.type == IkType::Aim) {
+    check_joint(r.joint, skeleton, "joint");
+    check_unit(r.forward, "forward");
+    check_non_zero(r.up, "up");
+    check_finite(r.offset, "offset");
+    return;
+  }
+  check_joint(r.start, skeleton, "start");
+  check_joint(r.mid, skeleton, "mid");
+  check_joint(r.end, skeleton, "end");
+  if (!is_descendant(skeleton, r.mid, r.start)) {
+    throw Error("mid", "joint " + joint_label(skeleton, r.mid) + " is not a descendant of start " +
+                           joint_label(skeleton, r.start));
+  }
+  if (!is_descendant(skeleton, r.end, r.mid)) {
+    throw Error("end", "joint " + joint_label(skeleton, r.end) + " is not a descendant of mid " +
+                           joint_label(skeleton, r.mid));
+  }
+  if (r.has_mid_axis) check_unit(r.mid_axis, "mid_axis");
+  if (!std::isfinite(r.soften)) throw Error("soften", "is not finite");
+}
+
+void validate_ik_requests(std::span<const IkRequest> requests, const Skeleton& skeleton) {
+  for (size_t k = 0; k < requests.size(); ++k) {
+    try {
+      validate_ik_request(requests[k], skeleton);
+    } catch (const Error& e) {
+      throw Error("ik request " + std::to_string(k) + ": " + e.item(), e.problem());
+    }
+  }
+}
+
+}  // namespace vkskin
