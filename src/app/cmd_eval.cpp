@@ -14,7 +14,9 @@
 #include "app/layers_cli.hpp"
 #include "app/output.hpp"
 
+#include "cpu/ik.hpp"
 #include "cpu/layers.hpp"
+#include "io/ik_file.hpp"
 #include "model/error.hpp"
 
 #include <nlohmann/json.hpp>
@@ -80,11 +82,19 @@ void write_clip_fields(JsonWriter& w, const io::Asset& asset, std::optional<size
   }
 }
 
+// What eval adds to a plain clip's pose: the layer stack it came from, the IK outcome.
+struct PoseExtras {
+  const ResolvedLayers* layers = nullptr;
+  const std::vector<bool>* ik_reached = nullptr;
+};
+
 // SPEC section 4, compact, keys in this order, a final newline (what dump_json printed). With
-// `layers`, the "layers" echo of the stack (SPEC 9) replaces "clip" and "clip_name".
+// `layers`, the "layers" echo of the stack (SPEC 9) replaces "clip" and "clip_name"; with IK,
+// "ik": [{"reached": bool}] follows "primitives" (SPEC 13).
 template <class Pose>
 void write_eval_json(JsonWriter& w, const io::Asset& asset, std::optional<size_t> clip, double time, Backend backend,
-                     const Pose& pose, const ResolvedLayers* layers) {
+                     const Pose& pose, PoseExtras extras) {
+  const ResolvedLayers* layers = extras.layers;
   w.raw("{\"model\":");
   w.string(asset.file_name);
   if (layers != nullptr) {
@@ -120,7 +130,16 @@ void write_eval_json(JsonWriter& w, const io::Asset& asset, std::optional<size_t
     const PrimitiveResult& r = pose.primitives()[sp.mesh_index];
     write_primitive(w, sp, r.positions, r.normals, p == 0);
   }
-  w.raw("]}\n");
+  w.raw("]");
+  if (extras.ik_reached != nullptr) {
+    w.raw(",\"ik\":[");
+    for (size_t k = 0; k < extras.ik_reached->size(); ++k) {
+      w.raw(k > 0 ? "," : "");
+      w.raw((*extras.ik_reached)[k] ? "{\"reached\":true}" : "{\"reached\":false}");
+    }
+    w.raw("]");
+  }
+  w.raw("}\n");
   w.flush();
 }
 
@@ -152,40 +171,71 @@ struct AssetPoseView {
 
 template <class Pose>
 void check_and_write(const io::Asset& asset, const std::string& file, std::optional<size_t> clip, double time,
-                     Backend backend, const Pose& pose, OutputFile* out, const ResolvedLayers* layers = nullptr) {
+                     Backend backend, const Pose& pose, OutputFile* out, PoseExtras extras = {}) {
   // Everything is checked before the first byte goes out: stdout cannot be taken back.
   if (!std::isfinite(time)) throw Error(file + ": --time", "is not finite");
   check_pose(asset, file, pose);
   JsonWriter writer(out);
-  write_eval_json(writer, asset, clip, time, backend, pose, layers);
+  write_eval_json(writer, asset, clip, time, backend, pose, extras);
 }
 
-// eval --layer: a layer stack (SPEC 9) on either backend, written as eval_json writes a clip.
-int run_eval_layers(const EvalArgs& args, const std::string& file) {
+// eval --layer and/or --ik: a layer stack (SPEC 9) or a clip, then IK requests (SPEC 13), on
+// either backend, written as a plain clip's pose is.
+int run_eval_posed(const EvalArgs& args, const std::string& file) {
   try {
     std::optional<OutputFile> out;
-    if (args.out) out.emplace(*args.out, std::vector<std::string>{args.file});
+    std::vector<std::string> inputs{args.file};
+    if (args.ik) inputs.push_back(*args.ik);
+    if (args.out) out.emplace(*args.out, inputs);
     io::Asset asset = io::load_model(args.file);
     print_warnings(asset);
-    const ResolvedLayers layers = resolve_layers(asset, args.layers, args.time);
+    std::optional<ResolvedLayers> layers;
+    std::optional<size_t> clip;
+    if (!args.layers.empty()) {
+      layers = resolve_layers(asset, args.layers, args.time);
+    } else {
+      clip = resolve_clip(asset, args.clip);
+    }
+    // IK errors name the IK file, not the model.
+    const std::string ik_file = args.ik ? file_label(*args.ik) : std::string();
+    std::vector<IkRequest> ik;
+    if (args.ik) {
+      try {
+        ik = io::load_ik_requests(*args.ik, asset);
+      } catch (const Error& e) {
+        return report_error(e.what());
+      }
+    }
+    std::vector<bool> reached;
+    const PoseExtras extras{layers ? &*layers : nullptr, args.ik ? &reached : nullptr};
+    OutputFile* const to = out ? &*out : nullptr;
     if (args.backend == Backend::Gpu) {
+      if (args.ik) throw Error("--ik", "runs on --backend cpu only in this version");
       GpuStreamedPose pose;
       {
         GpuSession session(args.device, asset.file_name);
         const GpuAsset uploaded = upload_asset(session.evaluator(), asset);
-        const std::vector<gpu::Layer> records = upload_layer_stack(session.evaluator(), uploaded, layers.stack, layers.masks);
+        const std::vector<gpu::Layer> records = upload_layer_stack(session.evaluator(), uploaded, layers->stack, layers->masks);
         pose = evaluate_gpu_layers_streamed(session.evaluator(), uploaded, asset, records, args.dual_quaternion);
         session.check_validation(asset.file_name);
       }
-      check_and_write(asset, file, std::nullopt, args.time, args.backend, GpuPoseView{asset, pose},
-                      out ? &*out : nullptr, &layers);
+      check_and_write(asset, file, clip, args.time, args.backend, GpuPoseView{asset, pose}, to, extras);
       if (out) out->commit();
       return 0;
     }
-    const cpu::LocalPose local = cpu::sample_layer_stack(asset.skeleton, asset.clips, layers.masks, layers.stack);
+    cpu::LocalPose local =
+        layers ? cpu::sample_layer_stack(asset.skeleton, asset.clips, layers->masks, layers->stack)
+               : cpu::sample_clip(asset.skeleton, clip ? &asset.clips[*clip] : nullptr, args.time, WrapMode::Clamp);
+    if (args.ik) {
+      std::vector<glm::dmat4> world = cpu::compose(asset.skeleton, local);
+      try {
+        reached = cpu::apply_ik(asset.skeleton, local, world, ik);
+      } catch (const Error& e) {
+        return report_error(ik_file + ": " + e.what());
+      }
+    }
     const AssetPose pose = evaluate_cpu_pose(asset, local, args.dual_quaternion);
-    check_and_write(asset, file, std::nullopt, args.time, args.backend, AssetPoseView{pose}, out ? &*out : nullptr,
-                    &layers);
+    check_and_write(asset, file, clip, args.time, args.backend, AssetPoseView{pose}, to, extras);
     if (out) out->commit();
     return 0;
   } catch (...) {
@@ -199,7 +249,7 @@ int run_eval(const EvalArgs& args) {
   const std::string file = file_label(args.file);
   if (is_scene_file(args.file)) return run_eval_scene(args);
   if (args.frame || args.agents) return report_error(file + ": --frame/--agents: only for a scene file (.json)");
-  if (!args.layers.empty()) return run_eval_layers(args, file);
+  if (!args.layers.empty() || args.ik) return run_eval_posed(args, file);
   try {
     // Created first: a bad --out fails before any work, and the temporary file it holds is
     // removed when anything below fails.

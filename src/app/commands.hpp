@@ -33,6 +33,7 @@ struct EvalArgs {
   std::string file;
   std::optional<std::string> clip;
   std::vector<std::string> layers;  // --layer SPEC..., a layer stack (SPEC 9) instead of --clip
+  std::optional<std::string> ik;    // --ik FILE.json: IK requests (SPEC 13) applied to the pose
   double time = 0.0;
   Backend backend = Backend::Gpu;
   std::optional<std::string> out;  // none: stdout

@@ -66,6 +66,9 @@ int run(int argc, char** argv) {
                    "--backend cpu only in this version; the GPU backend comes later")
       ->allow_extra_args(false)
       ->excludes(clip_opt);
+  eval_cmd->add_option("--ik", eval.ik,
+                       "IK requests (SPEC 13, docs/ik.md): {\"ik\": [{\"type\": \"two_bone\"|\"aim\", ...}]}, applied "
+                       "in order to the pose (of --clip or the --layer stack); the output adds \"ik\": [{\"reached\"}]");
   eval_cmd->add_option("--time", numbers.time, "Time in seconds (clamped to the clip); required except for a scene")
       ->allow_extra_args(false);
   eval_cmd->add_option("--frame", numbers.eval_frame, "Scene frame (FILE a .json scene, SPEC 10): time = frame / fps");

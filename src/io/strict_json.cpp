@@ -1,4 +1,4 @@
-#include "scene/json.hpp"
+#include "io/strict_json.hpp"
 
 #include "model/error.hpp"
 #include "model/text.hpp"
@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-namespace vkskin::scene::detail {
+namespace vkskin::io {
 
 namespace {
 
@@ -119,4 +119,4 @@ nlohmann::json parse_strict_json(std::string_view text, const std::string& file_
   return root;
 }
 
-}  // namespace vkskin::scene::detail
+}  // namespace vkskin::io

@@ -4,7 +4,6 @@ add_library(vkskin_scene STATIC
   path.cpp
   motion.cpp
   locomotion.cpp
-  json.cpp
   parse.cpp
   parse_character.cpp
   crowd.cpp

@@ -1,7 +1,7 @@
 // The `vkskin-scene/1` parser: the document, agents (path, speed, layers), crowd and camera.
 // Characters and models: parse_character.cpp.
 #include "scene/crowd.hpp"
-#include "scene/json.hpp"
+#include "io/strict_json.hpp"
 #include "scene/parse_detail.hpp"
 
 #include <fstream>
@@ -206,7 +206,7 @@ Scene parse_scene(std::string_view text, const std::string& file_name, const std
     r.fail("", "scene file is " + std::to_string(text.size()) + " bytes, more than the limit of " +
                    std::to_string(kMaxSceneFileBytes));
   }
-  const json doc = detail::parse_strict_json(text, r.file);
+  const json doc = io::parse_strict_json(text, r.file);
   r.object(doc, "", {"format", "fps", "characters", "agents", "crowd", "camera"});
   Scene scene;
   scene.file_name = file_name;

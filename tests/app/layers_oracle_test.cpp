@@ -68,54 +68,9 @@ TEST(LAYERS_ORACLE, FoxStacksMatchTheIndependentReference) {
       EXPECT_EQ(layers[k].at("mask"), want.at("mask_joint"));
     }
 
-    ASSERT_EQ(j.at("nodes").size(), nodes);
-    const float* world = record(data, c.at("node_world"), nodes * 16);
-    double matrix_error = 0.0, translation_error = 0.0;
-    for (size_t n = 0; n < nodes; ++n) {
-      const nlohmann::json& m = j["nodes"][n]["world"];
-      // The node's own scale: its largest expected column length.
-      double scale = 0.0;
-      for (size_t col = 0; col < 3; ++col) {
-        double len2 = 0.0;
-        for (size_t row = 0; row < 3; ++row) len2 += double(world[n * 16 + 4 * col + row]) * world[n * 16 + 4 * col + row];
-        scale = std::max(scale, std::sqrt(len2));
-      }
-      double d3 = 0.0, dt = 0.0;
-      for (size_t col = 0; col < 4; ++col) {
-        for (size_t row = 0; row < 4; ++row) {
-          const double d = std::abs(m[4 * col + row].get<double>() - world[n * 16 + 4 * col + row]);
-          (col < 3 && row < 3 ? d3 : dt) = std::max(col < 3 && row < 3 ? d3 : dt, d);
-        }
-      }
-      matrix_error = std::max(matrix_error, d3 / std::max(scale, 1e-30));
-      translation_error = std::max(translation_error, dt / diag);
-    }
-    const nlohmann::json& prims = j.at("primitives");
-    ASSERT_EQ(prims.size(), c.at("positions").size());
-    double position_error = 0.0;
-    for (size_t p = 0; p < prims.size(); ++p) {
-      const size_t count = prims[p].at("positions").size();
-      const float* pos = record(data, c.at("positions")[p], count);
-      for (size_t v = 0; v < count / 3; ++v) {
-        double d2 = 0.0;
-        for (size_t k = 0; k < 3; ++k) {
-          const double d = prims[p]["positions"][3 * v + k].get<double>() - pos[3 * v + k];
-          d2 += d * d;
-        }
-        position_error = std::max(position_error, std::sqrt(d2) / diag);
-      }
-      // Fox has no NORMAL: the oracle records null and so does eval.
-      if (c.at("normals")[p].is_null()) {
-        EXPECT_TRUE(prims[p].at("normals").is_null());
-      } else {
-        const float* nrm = record(data, c.at("normals")[p], count);
-        double normal_error = 0.0;
-        for (size_t k = 0; k < count; ++k) {
-          normal_error = std::max(normal_error, std::abs(prims[p]["normals"][k].get<double>() - nrm[k]));
-        }
-        EXPECT_LE(normal_error, 1e-4);
-      }
-    }
+    const CaseErrors e = compare_case(j, c, data, nodes, diag);
+    const double matrix_error = e.matrix, translation_error = e.translation, position_error = e.position;
+    EXPECT_LE(e.normal, 1e-4);
     std::printf("[ layers ] %-28s 3x3 %.2e  translation %.2e  positions %.2e (relative)\n", name.c_str(), matrix_error,
                 translation_error, position_error);
     EXPECT_LE(matrix_error, kMatrixLimit);
