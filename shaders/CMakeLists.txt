@@ -1,6 +1,6 @@
 # Compute shaders: GLSL 4.50 compiled to SPIR-V (Vulkan 1.2) at build time and embedded as
 # uint32_t arrays in the library target vkskin_shaders (no shader files at run time).
-set(VKSKIN_SHADERS sample pose compose compose_levels skin_matrices skin baseline_skin loop_probe agents cull)
+set(VKSKIN_SHADERS sample pose compose compose_levels skin_matrices skin baseline_skin loop_probe agents cull ik)
 # The snapshot renderer's shaders (src/render): FILE.STAGE is embedded as FILE_STAGE.
 list(APPEND VKSKIN_SHADERS render_bounds)
 set(VKSKIN_GRAPHICS_SHADERS render.vert render.frag grid.vert grid.frag)

@@ -101,6 +101,23 @@ layout(set = 0, binding = 24) uniform usamplerBuffer cull_list;
 layout(set = 0, binding = 25) uniform usamplerBuffer cull_segments;
 layout(set = 0, binding = 26) uniform usamplerBuffer cull_order;
 #define NO_SEGMENT 0xffffffffu
+// IK requests (SPEC 13; GpuIk in records.hpp): written by the host, `result` by ik.comp.
+struct IkRec {
+  uint type;  // IK_AIM | IK_HAS_MID_AXIS (ik.glsl)
+  uint start, mid, end;  // evaluator joint order; aim: all three the aimed joint
+  uint list_base, list_count;  // the subtree in ik_lists
+  uint result;  // IK_REACHED | IK_STRAIGHT
+  uint pad;
+  vec4 target;  // w = weight
+  vec4 pole;    // w = soften
+  vec4 axis;    // mid_axis (two_bone) or forward (aim)
+  vec4 up;
+  vec4 offset;
+  vec4 twist;   // (sin(t / 2), cos(t / 2), t != 0, 0)
+};
+layout(std430, set = 0, binding = 27) buffer IkRequests { IkRec iks[]; };
+// Per instance (first IkRec, count), then every request's subtree: joint | tag << IK_TAG_SHIFT.
+layout(std430, set = 0, binding = 28) readonly buffer IkLists { uint ik_lists[]; };
 
 layout(push_constant) uniform Push {
   uint first_instance;  // this pass's instances: [first_instance, first_instance + instance_count)

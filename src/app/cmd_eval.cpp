@@ -210,13 +210,19 @@ int run_eval_posed(const EvalArgs& args, const std::string& file) {
     const PoseExtras extras{layers ? &*layers : nullptr, args.ik ? &reached : nullptr};
     OutputFile* const to = out ? &*out : nullptr;
     if (args.backend == Backend::Gpu) {
-      if (args.ik) throw Error("--ik", "runs on --backend cpu only in this version");
       GpuStreamedPose pose;
       {
         GpuSession session(args.device, asset.file_name);
         const GpuAsset uploaded = upload_asset(session.evaluator(), asset);
-        const std::vector<gpu::Layer> records = upload_layer_stack(session.evaluator(), uploaded, layers->stack, layers->masks);
-        pose = evaluate_gpu_layers_streamed(session.evaluator(), uploaded, asset, records, args.dual_quaternion);
+        const std::vector<gpu::Layer> records =
+            layers ? upload_layer_stack(session.evaluator(), uploaded, layers->stack, layers->masks) : std::vector<gpu::Layer>{};
+        try {
+          pose = evaluate_gpu_ik_streamed(session.evaluator(), uploaded, asset, clip, args.time, records, ik,
+                                          args.dual_quaternion, reached);
+        } catch (const Error& e) {
+          if (e.item().rfind("ik request ", 0) == 0) return report_error(ik_file + ": " + e.what());
+          throw;
+        }
         session.check_validation(asset.file_name);
       }
       check_and_write(asset, file, clip, args.time, args.backend, GpuPoseView{asset, pose}, to, extras);

@@ -80,7 +80,8 @@ struct ConformArgs {
   std::optional<std::string> clip;
   std::vector<std::string> layers;  // --layer SPEC...: that stack (SPEC 9) at the clip's conformance times
   std::optional<std::string> layers_mode;  // --layers random: random stacks
-  uint32_t seed = 1;                       // --seed of --layers random
+  uint32_t seed = 1;                       // --seed of --layers random (and of --ik random)
+  std::optional<std::string> ik;           // --ik FILE.json | random: IK requests (SPEC 13) on every clip case
   bool dual_quaternion = false;
   DeviceArgs device;
 };

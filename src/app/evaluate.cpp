@@ -105,12 +105,13 @@ namespace {
 
 void run_gpu_frame(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
                    std::optional<size_t> clip, double time, bool dual_quaternion,
-                   std::span<const gpu::Layer> layers = {}) {
+                   std::span<const gpu::Layer> layers = {}, std::span<const IkRequest> ik = {}) {
   gpu::Instance instance;
   instance.skeleton = uploaded.skeleton;
   instance.clip = clip ? uploaded.clips[*clip] : gpu::kNoClip;
   instance.time = float(time);
   instance.layer_count = uint32_t(layers.size());
+  instance.ik_count = uint32_t(ik.size());
   std::vector<gpu::Instance> instances;
   for (uint32_t mesh : uploaded.meshes) {
     instance.mesh = mesh;
@@ -120,7 +121,7 @@ void run_gpu_frame(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io
   gpu::FrameOptions options;
   options.skinning = dual_quaternion ? gpu::SkinningMethod::DualQuaternion : gpu::SkinningMethod::LinearBlend;
   options.skin_vertices = !uploaded.meshes.empty();
-  const gpu::Status status = evaluator.evaluate(instances, layers, options);
+  const gpu::Status status = evaluator.evaluate(instances, layers, ik, options);
   if (!status) throw Error(asset.file_name + ": gpu", gpu::describe(status));
 }
 
@@ -177,6 +178,25 @@ std::vector<gpu::Layer> upload_layer_stack(gpu::Evaluator& evaluator, const GpuA
 GpuStreamedPose evaluate_gpu_layers_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
                                              std::span<const gpu::Layer> layers, bool dual_quaternion) {
   run_gpu_frame(evaluator, uploaded, asset, std::nullopt, 0.0, dual_quaternion, layers);
+  GpuStreamedPose out;
+  out.joint_world = evaluator.joint_world(0);
+  out.primitives = read_gpu_primitives(evaluator, asset, 0);
+  return out;
+}
+
+GpuStreamedPose evaluate_gpu_ik_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                                         std::optional<size_t> clip, double time, std::span<const gpu::Layer> layers,
+                                         std::span<const IkRequest> ik, bool dual_quaternion, std::vector<bool>& reached) {
+  run_gpu_frame(evaluator, uploaded, asset, clip, time, dual_quaternion, layers, ik);
+  reached.clear();
+  for (uint32_t k = 0; k < ik.size(); ++k) {
+    const gpu::Evaluator::IkOutcome outcome = evaluator.ik_outcome(0, k);
+    if (outcome.straight_chain) {
+      throw Error("ik request " + std::to_string(k) + ": mid_axis",
+                  "omitted, and the chain is straight in this pose (no bend to take the hinge from)");
+    }
+    reached.push_back(outcome.reached);
+  }
   GpuStreamedPose out;
   out.joint_world = evaluator.joint_world(0);
   out.primitives = read_gpu_primitives(evaluator, asset, 0);

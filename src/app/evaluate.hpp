@@ -87,6 +87,13 @@ std::vector<gpu::Layer> upload_layer_stack(gpu::Evaluator& evaluator, const GpuA
 GpuStreamedPose evaluate_gpu_layers_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
                                              std::span<const gpu::Layer> layers, bool dual_quaternion = false);
 
+// IK (SPEC 13) on the GPU: a clip's pose (`layers` empty) or a layer stack's, with `ik` applied on
+// every instance; `reached` per request. A straight chain without mid_axis throws
+// Error("ik request K: mid_axis", ...) as cpu::apply_ik does.
+GpuStreamedPose evaluate_gpu_ik_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                                         std::optional<size_t> clip, double time, std::span<const gpu::Layer> layers,
+                                         std::span<const IkRequest> ik, bool dual_quaternion, std::vector<bool>& reached);
+
 AssetPose evaluate_gpu_layers(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
                               std::span<const gpu::Layer> layers, bool dual_quaternion = false);
 

@@ -117,6 +117,10 @@ int run(int argc, char** argv) {
   conform_cmd->add_option("--layer", conform.layers, "A layer stack (SPEC 9), as eval's --layer, repeatable")->excludes("--clip");
   conform_cmd->add_option("--layers", conform.layers_mode, "random: random layer stacks (SPEC 9) instead of clips")
       ->check(CLI::IsMember({"random"}))->excludes("--clip")->excludes("--layer");
+  conform_cmd->add_option("--ik", conform.ik,
+                          "IK requests (SPEC 13) on every clip case: FILE.json (eval's --ik format), or random: "
+                          "reachable and unreachable two_bone targets on every chain and aims, seeded by --seed")
+      ->excludes("--layer")->excludes("--layers");
   conform_cmd->add_option("--seed", numbers.seed, "Seed of --layers random (default 1)");
   add_device_options(conform_cmd, conform.device);
 

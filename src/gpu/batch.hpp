@@ -5,6 +5,7 @@
 
 #include "cpu/bounds.hpp"
 #include "model/clip.hpp"
+#include "model/ik.hpp"
 #include "model/layers.hpp"
 
 #include <glm/glm.hpp>
@@ -34,6 +35,10 @@ struct Instance {
   // not used. At most kMaxInstanceLayers. Instances may share layer records.
   uint32_t layer_first = 0;
   uint32_t layer_count = 0;
+  // IK requests (SPEC 13): requests [ik_first, ik_first + ik_count) of the span given to
+  // Evaluator::evaluate, applied in order after composition. Joints in the caller's order.
+  uint32_t ik_first = 0;
+  uint32_t ik_count = 0;
 };
 
 // One layer of an instance's stack (SPEC 9), the GPU's counterpart of vkskin::Layer: ids are the
@@ -117,6 +122,8 @@ enum class StatusCode : uint8_t {
   UnknownMask,         // a layer's mask id (Status::layer)
   UnknownReference,    // a layer's reference id (Status::layer)
   NoResidentBatch,     // evaluate_resident without a prepared resident batch (or after evaluate())
+  BadIk,               // an IK request: a range outside the request span, or a request that fails
+                       // validate_ik_request for the instance's skeleton; Status::layer names it
 };
 
 // Loop iterations one GPU thread may run in one dispatch, all loops of the kernel together.

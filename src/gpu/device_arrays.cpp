@@ -109,8 +109,24 @@ void FrameBuffers::create_layer_buffer(vk::Context& ctx, uint32_t layers) {
   cap_layers = layers;
 }
 
+void FrameBuffers::create_ik_buffers(vk::Context& ctx, uint32_t records, uint32_t list_words) {
+  if (records > cap_ik) {
+    vk::Buffer grown(ctx, uint64_t(records) * sizeof(GpuIk), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::HostMapped);
+    std::memset(grown.mapped(), 0, grown.size());
+    ik_buffer = std::move(grown);
+    cap_ik = records;
+  }
+  if (list_words > cap_ik_list) {
+    vk::Buffer grown(ctx, uint64_t(list_words) * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::HostMapped);
+    std::memset(grown.mapped(), 0, grown.size());
+    ik_list_buffer = std::move(grown);
+    cap_ik_list = list_words;
+  }
+}
+
 uint64_t FrameBuffers::bytes() const {
-  uint64_t total = instance_buffer.size() + chunk_buffer.size() + layer_buffer.size();
+  uint64_t total = instance_buffer.size() + chunk_buffer.size() + layer_buffer.size() + ik_buffer.size() +
+                   ik_list_buffer.size();
   for (const vk::Buffer& b : frame) total += b.size();
   return total;
 }

@@ -50,6 +50,10 @@ struct FrameBuffers {
   vk::Buffer instance_buffer, chunk_buffer;
   vk::Buffer layer_buffer;  // GpuLayer records (host-mapped, storage), cap_layers of them
   uint32_t cap_layers = 0;
+  // IK (SPEC 13): GpuIk records, and per instance (ik_base, ik_count) followed by the subtree
+  // lists, both host-mapped storage, grown on demand.
+  vk::Buffer ik_buffer, ik_list_buffer;
+  uint32_t cap_ik = 0, cap_ik_list = 0;
   vk::Buffer status_buffer;  // GpuFrameStatus, host-mapped: zeroed before a submit, read after the fence
   vk::UniqueBufferView chunk_view;  // the chunk table is read per lane, so through texels
   vk::Buffer frame[kFrameBufferCount];
@@ -61,11 +65,14 @@ struct FrameBuffers {
   void create_frame_buffer(vk::Context& ctx, uint32_t b, uint64_t bytes);
   void create_table_buffers(vk::Context& ctx, uint32_t instances);
   void create_layer_buffer(vk::Context& ctx, uint32_t layers);
+  void create_ik_buffers(vk::Context& ctx, uint32_t records, uint32_t list_words);
   uint64_t bytes() const;  // tables and frame buffers
 
   GpuInstance* records() const { return static_cast<GpuInstance*>(instance_buffer.mapped()); }
   GpuChunk* chunks() const { return static_cast<GpuChunk*>(chunk_buffer.mapped()); }
   GpuLayer* layers() const { return static_cast<GpuLayer*>(layer_buffer.mapped()); }
+  GpuIk* iks() const { return static_cast<GpuIk*>(ik_buffer.mapped()); }
+  uint32_t* ik_lists() const { return static_cast<uint32_t*>(ik_list_buffer.mapped()); }
   void reset_status() const;
   // The kernels' verdict (coherent memory, made visible by the frame's last barrier and the
   // fence): true when every value was finite; else `instance` is the one to blame.

@@ -45,6 +45,125 @@ struct Evaluator::Impl final : ArraySink {
   // with every mesh's joint spheres; whether the last frame culled.
   FrameCuller cull;
   bool frame_culled = false;
+  // IK (SPEC 13) of the last frame: per instance its first GpuIk record and request count;
+  // scratch marking a request's subtree (0 outside, 1 below start, 2 below mid).
+  std::vector<uint32_t> ik_record_first, ik_record_count;
+  std::vector<uint8_t> ik_inside;
+
+  // Sizes, checks and writes the IK tables of a batch (after write_tables), growing the buffers
+  // and creating ik.comp on first use; sets plan.ik_slots.
+  Status write_ik(std::span<const Instance> in, std::span<const IkRequest> ik) {
+    plan.ik_slots = 0;
+    ik_record_first.assign(in.size(), 0);
+    ik_record_count.assign(in.size(), 0);
+    uint64_t records = 0, words = 2 * uint64_t(in.size());
+    for (uint32_t i = 0; i < in.size(); ++i) {
+      const Instance& x = in[i];
+      if (x.ik_count == 0) continue;
+      if (uint64_t(x.ik_first) + x.ik_count > ik.size()) return fail_ik(i, x.ik_first);
+      const SkeletonRec& rec = assets.skeleton_recs[x.skeleton];
+      const Skeleton& sk = assets.skeletons[x.skeleton];
+      for (uint32_t k = 0; k < x.ik_count; ++k) {
+        const IkRequest& given = ik[x.ik_first + k];
+        const size_t n_joints = sk.joint_count();
+        const bool in_range = given.type == IkType::Aim ? given.joint < n_joints
+                                                        : given.start < n_joints && given.mid < n_joints && given.end < n_joints;
+        const IkRequest mapped = map_request(given, rec.old_to_new);
+        if (!in_range || !ik_request_valid(mapped, sk)) {
+          return fail_ik(i, x.ik_first + k);
+        }
+        const uint32_t n = mark_subtree(sk, mapped);
+        if (uint64_t(n) + kLoopOverhead > kLoopBudget) return fail(StatusCode::LoopLimit, i);
+        words += n;
+      }
+      ik_record_first[i] = uint32_t(records);
+      ik_record_count[i] = x.ik_count;
+      records += x.ik_count;
+      plan.ik_slots = std::max(plan.ik_slots, x.ik_count);
+    }
+    if (records == 0) return {};
+    if (records > UINT32_MAX / 2 || words > UINT32_MAX / 2) return fail(StatusCode::BatchTooLarge);
+    try {
+      const VkPipeline created = pipelines.create_ik_pipeline();
+      if (created != VK_NULL_HANDLE && opt.warm_pipelines) {
+        const VkPipeline one[1] = {created};
+        recorder.warm_up(one);
+      }
+      if (records > frames.cap_ik || words > frames.cap_ik_list) {
+        frames.create_ik_buffers(ctx, uint32_t(std::max<uint64_t>(records, 2ull * frames.cap_ik)),
+                                 uint32_t(std::max<uint64_t>(words, 2ull * frames.cap_ik_list)));
+        write_all_sets();
+      }
+    } catch (const VulkanError& e) {
+      return from_vk(e.result());
+    } catch (const std::bad_alloc&) {
+      return fail(StatusCode::OutOfDeviceMemory, UINT32_MAX, VK_ERROR_OUT_OF_HOST_MEMORY);
+    }
+    GpuIk* out = frames.iks();
+    uint32_t* lists = frames.ik_lists();
+    uint32_t cursor = 2 * uint32_t(in.size());
+    for (uint32_t i = 0; i < in.size(); ++i) {
+      lists[2 * i] = ik_record_first[i];
+      lists[2 * i + 1] = ik_record_count[i];
+      const Instance& x = in[i];
+      const Skeleton& sk = assets.skeletons[x.skeleton];
+      for (uint32_t k = 0; k < x.ik_count; ++k) {
+        const IkRequest r = map_request(ik[x.ik_first + k], assets.skeleton_recs[x.skeleton].old_to_new);
+        GpuIk& g = out[ik_record_first[i] + k];
+        g = {};
+        const bool aim = r.type == IkType::Aim;
+        g.type = (aim ? kIkAim : 0u) | (r.has_mid_axis ? kIkHasMidAxis : 0u);
+        g.start = aim ? r.joint : r.start;
+        g.mid = aim ? r.joint : r.mid;
+        g.end = aim ? r.joint : r.end;
+        g.target = glm::vec4(glm::vec3(r.target), float(r.weight));
+        g.pole = glm::vec4(glm::vec3(r.pole), float(r.soften));
+        g.axis = glm::vec4(glm::vec3(aim ? r.forward : r.mid_axis), 0.0f);
+        g.up = glm::vec4(glm::vec3(r.up), 0.0f);
+        g.offset = glm::vec4(glm::vec3(r.offset), 0.0f);
+        g.twist = glm::vec4(float(std::sin(0.5 * r.twist)), float(std::cos(0.5 * r.twist)), r.twist != 0.0 ? 1.0f : 0.0f, 0.0f);
+        g.list_base = cursor;
+        mark_subtree(sk, r);
+        const uint32_t top = g.start;
+        for (uint32_t j = top; j < sk.joint_count(); ++j) {
+          if (ik_inside[j] == 0) continue;
+          const uint32_t tag = j == top ? 1u : (!aim && j == r.mid) ? 2u : ik_inside[j] == 2 ? 0u : 3u;
+          lists[cursor++] = j | (tag << kIkTagShift);
+        }
+        g.list_count = cursor - g.list_base;
+      }
+    }
+    return {};
+  }
+
+  // ik_inside: 1 for the joints below the request's top joint (itself included), 2 below mid (two_bone).
+  uint32_t mark_subtree(const Skeleton& sk, const IkRequest& r) {
+    const uint32_t top = r.type == IkType::Aim ? r.joint : r.start;
+    ik_inside.assign(sk.joint_count(), 0);
+    uint32_t n = 0;
+    for (uint32_t j = top; j < sk.joint_count(); ++j) {
+      const int32_t p = sk.parents[j];
+      if (j != top && (p < 0 || ik_inside[size_t(p)] == 0)) continue;
+      ik_inside[j] = (r.type == IkType::TwoBone && (j == r.mid || (j != top && ik_inside[size_t(p)] == 2))) ? 2 : 1;
+      ++n;
+    }
+    return n;
+  }
+
+  static IkRequest map_request(IkRequest r, const std::vector<int32_t>& old_to_new) {
+    const auto map = [&old_to_new](uint32_t j) { return j < old_to_new.size() ? uint32_t(old_to_new[j]) : j; };
+    r.start = map(r.start);
+    r.mid = map(r.mid);
+    r.end = map(r.end);
+    r.joint = map(r.joint);
+    return r;
+  }
+
+  static Status fail_ik(uint32_t instance, uint32_t request) {
+    Status s = fail(StatusCode::BadIk, instance);
+    s.layer = request;
+    return s;
+  }
 
   // Where write_tables put each stack layer (frame_plan.cpp: a layered instance has its own
   // records from GpuInstance::layer_base, normal layers first, then the additive ones, each kind in
@@ -256,6 +375,7 @@ Evaluator::Evaluator(vk::Context& ctx, EvaluatorOptions options) : ctx_(ctx), im
   m.sync(m.assets.arrays);
   m.create_table_buffers(1);
   m.frames.create_layer_buffer(ctx, 1);
+  m.frames.create_ik_buffers(ctx, 1, 2);
   m.frames.create_status(ctx);
   for (uint32_t b = 0; b < kFrameBufferCount; ++b) m.frames.create_frame_buffer(ctx, b, 16);
   m.write_all_sets();
@@ -313,6 +433,11 @@ Status Evaluator::evaluate(std::span<const Instance> instances, const FrameOptio
 }
 
 Status Evaluator::evaluate(std::span<const Instance> instances, std::span<const Layer> layers, const FrameOptions& options) {
+  return evaluate(instances, layers, {}, options);
+}
+
+Status Evaluator::evaluate(std::span<const Instance> instances, std::span<const Layer> layers,
+                           std::span<const IkRequest> ik, const FrameOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   Impl& m = *impl_;
   // LOD reuses the last frame's joints only when it succeeded with the same layout (checked below).
@@ -333,6 +458,8 @@ Status Evaluator::evaluate(std::span<const Instance> instances, std::span<const 
   if (!s.ok()) return s;
   m.plan.lod_reuse = options.lod.enabled && last_ok && std::equal(last_totals, last_totals + kFrameBufferCount, m.plan.totals);
   m.plan.write_tables(m.assets, instances, layers, options, m.frames.records(), m.frames.chunks(), m.frames.layers());
+  s = m.write_ik(instances, ik);
+  if (!s.ok()) return s;
   m.descriptors.write_pass_sets(ctx_.device(), m.frames, m.plan.passes);
   m.frame_culled = frame_culls(options);
   if (m.frame_culled) {
@@ -382,6 +509,8 @@ Status Evaluator::prepare_resident(std::span<const Instance> instances, std::spa
   if (!s.ok()) return s;
   m.plan.lod_reuse = false;  // a resident batch does not run LOD
   m.plan.write_tables(m.assets, instances, layers, options, m.frames.records(), m.frames.chunks(), m.frames.layers());
+  m.plan.ik_slots = 0;
+  m.ik_record_count.assign(instances.size(), 0);
   m.descriptors.write_pass_sets(ctx_.device(), m.frames, m.plan.passes);
   m.frame_culled = frame_culls(options);
   if (m.frame_culled) {
@@ -576,6 +705,15 @@ LayerReference Evaluator::reference(uint32_t id) const {
   if (id >= impl_->assets.reference_recs.size()) throw Error("reference " + std::to_string(id), "unknown id");
   const ReferenceRec& r = impl_->assets.reference_recs[id];
   return {r.clip, r.time};
+}
+
+Evaluator::IkOutcome Evaluator::ik_outcome(uint32_t instance, uint32_t request) const {
+  const Impl& m = *impl_;
+  if (!m.frame_ok || instance >= m.ik_record_count.size() || request >= m.ik_record_count[instance]) {
+    throw Error("ik outcome", "no such request in the last frame");
+  }
+  const uint32_t r = m.frames.iks()[m.ik_record_first[instance] + request].result;
+  return {(r & kIkReached) != 0, (r & kIkStraight) != 0};
 }
 
 const std::vector<int32_t>& Evaluator::joint_order(uint32_t id) const {

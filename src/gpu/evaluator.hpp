@@ -148,6 +148,19 @@ class Evaluator {
   // and the layer (Status::layer). The first batch with a stack creates the layered pose pipeline.
   // (No default for options: evaluate(instances, {}) stays the single-clip call.)
   Status evaluate(std::span<const Instance> instances, std::span<const Layer> layers, const FrameOptions& options);
+  // The same with IK (SPEC 13, docs/ik.md): an instance with ik_count > 0 applies requests
+  // [ik_first, ik_first + ik_count) of `ik` (joints in the caller's order) in order after
+  // composition, in the pose stage (ik.comp). BadIk names the instance and the request
+  // (Status::layer); a request whose subtree needs more loop iterations than kLoopBudget is
+  // LoopLimit. Not for resident batches in this version.
+  Status evaluate(std::span<const Instance> instances, std::span<const Layer> layers, std::span<const IkRequest> ik,
+                  const FrameOptions& options);
+  // What request `request` of `instance` gave in the last frame: reached (SPEC 13), and
+  // straight_chain when it had no mid_axis on a straight chain (no correction; an error for eval).
+  struct IkOutcome {
+    bool reached = false, straight_chain = false;
+  };
+  IkOutcome ik_outcome(uint32_t instance, uint32_t request) const;  // throws Error on misuse
   const FrameTimings& timings() const { return timings_; }
 
   // A resident batch (README, "Agent stage"): planned, checked and its tables written once, then

@@ -101,6 +101,7 @@ class FramePlan {
   std::vector<SkinRun> runs;
   uint64_t totals[kFrameBufferCount] = {};  // bytes of each frame buffer the batch needs
   uint32_t layer_records = 0;  // GpuLayer records of the batch's layered instances
+  uint32_t ik_slots = 0;  // IK (SPEC 13): the most requests of one instance; one ik.comp dispatch per slot
   // Culled frames (write_tables): the segments, and per list_base + rank the instance.
   std::vector<CullSegmentPlan> segments;
   std::vector<uint32_t> cull_order;

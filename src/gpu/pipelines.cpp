@@ -13,14 +13,15 @@ void Descriptors::create(VkDevice device, uint64_t max_binding_range) {
   VkDescriptorSetLayoutBinding bindings[kBindingCount];
   for (uint32_t b = 0; b < kBindingCount; ++b) {
     const bool storage = b == kInstances || b == kLocalsOut || b == kWorldOut || b == kSkinmatOut ||
-                         b == kVerticesOut || b == kFrameStatus || b == kLayers;
+                         b == kVerticesOut || b == kFrameStatus || b == kLayers || b == kIkRequests ||
+                         b == kIkLists;
     bindings[b] = {b, storage ? VK_DESCRIPTOR_TYPE_STORAGE_BUFFER : VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 1,
                    VK_SHADER_STAGE_COMPUTE_BIT, nullptr};
   }
   layout = vk::make_compute_layout(device, bindings, sizeof(Push));
   const VkDescriptorSetLayout set_layout = layout.set_layout.get();
 
-  const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 7 * kMaxPasses},
+  const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 9 * kMaxPasses},
                                          {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 20 * kMaxPasses}};
   VkDescriptorPoolCreateInfo dpci{};
   dpci.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
@@ -72,6 +73,8 @@ void Descriptors::write_all_sets(VkDevice device, const AssetArrays& a, const Fr
   infos[kInstances] = {f.instance_buffer.get(), 0, VK_WHOLE_SIZE};
   infos[kFrameStatus] = {f.status_buffer.get(), 0, VK_WHOLE_SIZE};
   infos[kLayers] = {f.layer_buffer.get(), 0, VK_WHOLE_SIZE};
+  infos[kIkRequests] = {f.ik_buffer.get(), 0, VK_WHOLE_SIZE};
+  infos[kIkLists] = {f.ik_list_buffer.get(), 0, VK_WHOLE_SIZE};
   infos[kLocalsOut] = storage_info(f.frame[kLocals], 0, max_range);
   infos[kWorldOut] = storage_info(f.frame[kWorld], 0, max_range);
   infos[kSkinmatOut] = storage_info(f.frame[kSkinmat], 0, max_range);
@@ -153,6 +156,12 @@ VkPipeline Pipelines::create_layered_pipeline() {
   if (p) return VK_NULL_HANDLE;
   p = make_pipeline(compose == ComposeScheme::InstancePerLane ? shaders::pose : shaders::sample, 0, 0, true);
   return p.get();
+}
+
+VkPipeline Pipelines::create_ik_pipeline() {
+  if (p_ik) return VK_NULL_HANDLE;
+  p_ik = make_pipeline(shaders::ik, 0);
+  return p_ik.get();
 }
 
 VkPipeline Pipelines::layered_pipeline() const {

@@ -46,6 +46,7 @@ struct Pipelines {
   vk::UniquePipeline p_pose, p_sample, p_compose, p_compose_levels, p_skinmat[2];
   // The pose / sample kernel with layer stacks (LAYERED = true), used for passes that have any.
   vk::UniquePipeline p_pose_layered, p_sample_layered;
+  vk::UniquePipeline p_ik;  // ik.comp, created on the first batch with IK requests
   // Skinning pipelines per method and mesh layout, created when a mesh first needs one.
   vk::UniquePipeline p_skin[2][kSkinVariants];
 
@@ -57,6 +58,7 @@ struct Pipelines {
   // (~9 ms on lavapipe, not paid by programs without layers); returns it when it was created now.
   VkPipeline create_layered_pipeline();
   VkPipeline layered_pipeline() const;
+  VkPipeline create_ik_pipeline();  // as create_layered_pipeline
   std::vector<VkPipeline> frame_pipelines() const;  // all but the skinning ones, for warm-up
 
  private:

@@ -136,6 +136,19 @@ VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo, const F
       }
     }
   }
+  // IK (SPEC 13) after composition: one dispatch per request slot, in order, each lane one
+  // instance's request (its loop is the request's subtree, bounded by kLoopBudget on the host).
+  if (plan.ik_slots > 0) {
+    for (uint32_t p = 0; p < passes.size(); ++p) {
+      bind(pl.p_ik.get(), p);
+      for (uint32_t r = 0; r < plan.ik_slots; ++r) {
+        compute_barrier();
+        push(passes[p].first, passes[p].count, 0, 0, r, 1);
+        vkCmdDispatch(commands.cmd, (passes[p].count + wg - 1) / wg, 1, 1);
+      }
+    }
+    compute_barrier();
+  }
   const uint32_t method = fo.skinning == SkinningMethod::DualQuaternion ? 1 : 0;
   const bool culled = cull != nullptr && cull->culler != nullptr && frame_culls(fo);
   const Culler* culler = culled ? cull->culler : nullptr;

@@ -13,7 +13,7 @@ enum Binding : uint32_t {
   kInstances, kParents, kRest, kTracks, kTimes, kValues, kLocalsOut, kLocalsIn, kWorldOut, kWorldIn,
   kSkinJoints, kInverseBinds, kSkinmatOut, kSkinmatIn, kVertices, kInfluenceJoints, kInfluenceWeights,
   kVerticesOut, kChunks, kLevels, kFrameStatus, kLayers, kMasks, kReferencePoses,
-  kCullList, kCullSegments, kCullOrder, kBindingCount
+  kCullList, kCullSegments, kCullOrder, kIkRequests, kIkLists, kBindingCount
 };
 
 // The four per-instance frame buffers written through storage bindings.
@@ -74,6 +74,27 @@ struct GpuLayer {
 };
 static_assert(sizeof(GpuLayer) == 32);
 
+// One IK request of one instance (IkRec of shaders/common.glsl, std430, 128 bytes), written by
+// the host per frame, its `result` by ik.comp (host-mapped, read after the fence). Joints in the
+// evaluator's order; vectors as SPEC 13 has them (double rounded once); twist as its half-angle
+// sine and cosine, computed on the host (no trigonometry in the kernel, shaders/ik.glsl).
+struct GpuIk {
+  uint32_t type;  // kIkAim | kIkHasMidAxis
+  uint32_t start, mid, end;  // aim: start = the joint
+  uint32_t list_base, list_count;  // the subtree in the IK list buffer (joint | tag << 24)
+  uint32_t result;  // kIkReached | kIkStraight
+  uint32_t pad;
+  glm::vec4 target;  // w = weight
+  glm::vec4 pole;    // w = soften
+  glm::vec4 axis;    // mid_axis (two_bone) or forward (aim)
+  glm::vec4 up;
+  glm::vec4 offset;
+  glm::vec4 twist;   // (sin(t / 2), cos(t / 2), t != 0, 0)
+};
+static_assert(sizeof(GpuIk) == 128);
+constexpr uint32_t kIkAim = 1, kIkHasMidAxis = 2;  // IK_AIM, IK_HAS_MID_AXIS of shaders/ik.glsl
+constexpr uint32_t kIkReached = 1, kIkStraight = 2;  // IK_REACHED, IK_STRAIGHT
+constexpr uint32_t kIkTagShift = 24;  // IK_TAG_*: 0 below mid, 1 start, 2 mid, 3 below start only
 struct GpuChunk {
   uint32_t vertex_base, vertex_count, influence_base, influence_groups;
   uint32_t skinmat_r, skinmat_step, vertex_w, vertex_step;

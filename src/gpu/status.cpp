@@ -38,6 +38,8 @@ const char* Status::message() const {
              "or not finite, an unknown mode or wrap, or a reference on a normal layer";
     case StatusCode::UnknownMask: return "unknown mask id";
     case StatusCode::UnknownReference: return "unknown reference pose id";
+    case StatusCode::BadIk:
+      return "bad IK request: a range outside the requests, or a request that is not valid for the instance's skeleton";
     case StatusCode::NoResidentBatch: return "no resident batch prepared (prepare_resident, not followed by evaluate)";
   }
   return "unknown status";

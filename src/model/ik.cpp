@@ -92,6 +92,15 @@ void validate_ik_request(const IkRequest& r, const Skeleton& skeleton) {
   if (!std::isfinite(r.soften)) throw Error("soften", "is not finite");
 }
 
+bool ik_request_valid(const IkRequest& request, const Skeleton& skeleton) noexcept {
+  try {
+    validate_ik_request(request, skeleton);
+    return true;
+  } catch (...) {
+    return false;
+  }
+}
+
 void validate_ik_requests(std::span<const IkRequest> requests, const Skeleton& skeleton) {
   for (size_t k = 0; k < requests.size(); ++k) {
     try {

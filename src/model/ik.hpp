@@ -51,6 +51,10 @@ void validate_ik_request(const IkRequest& request, const Skeleton& skeleton);
 // Each request as validate_ik_request; the item names it: "ik request K: FIELD".
 void validate_ik_requests(std::span<const IkRequest> requests, const Skeleton& skeleton);
 
+// validate_ik_request as a predicate, for the GPU evaluator's per-frame check (a message is built
+// only for a bad request).
+bool ik_request_valid(const IkRequest& request, const Skeleton& skeleton) noexcept;
+
 // True when `joint` lies strictly below `ancestor` in the skeleton.
 bool is_descendant(const Skeleton& skeleton, uint32_t joint, uint32_t ancestor);
 

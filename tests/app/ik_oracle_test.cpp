@@ -1,23 +1,35 @@
 // SPDX-License-Identifier: MIT
 // `vkskin eval --ik FILE.json` (SPEC 13) against the independent float64 results in data/oracle/ik
 // (see data/oracle/README.md): node world matrices, skinned positions and `reached` of Fox.glb for
-// 14 request files (15 requests), on --backend cpu (no device, label cpu).
+// 14 request files (15 requests). Built twice: IkOracle runs --backend cpu (no device, label cpu),
+// IkOracleGpu (VKSKIN_IK_GPU) --backend gpu.
 #include "oracle_data.hpp"
 
 #include <cstdio>
+#include <fstream>
 
 using namespace vkskin::cli_test;
 
 namespace {
 
+#ifdef VKSKIN_IK_GPU
+#define IK_ORACLE IkOracleGpu
+constexpr const char* kBackend = " --backend gpu --validate";  // any validation message fails
+// SPEC 6's scale for float32: 1e-5 for matrices, 2e-5 x model size for positions.
+constexpr double kMatrixLimit = 1e-5;
+constexpr double kTranslationLimit = 1e-5;
+constexpr double kPositionLimit = 2e-5;
+#else
+#define IK_ORACLE IkOracle
 constexpr const char* kBackend = " --backend cpu";
 // About 10x the worst case this test measured over the 14 cases (docs/ik.md): 5.6e-8 (3x3),
 // 1.9e-8 and 3.0e-8 x model size (translations, positions), the float32 rounding of the data.
 constexpr double kMatrixLimit = 6e-7;
 constexpr double kTranslationLimit = 2e-7;
 constexpr double kPositionLimit = 3e-7;
+#endif
 
-TEST(IkOracle, FoxRequestsMatchTheIndependentReference) {
+TEST(IK_ORACLE, FoxRequestsMatchTheIndependentReference) {
   const nlohmann::json manifest = nlohmann::json::parse(read_text(oracle("ik/Fox/manifest.json")));
   const std::vector<float> data = read_floats(oracle("ik/Fox/data.bin"));
   const size_t nodes = manifest.at("node_count");
@@ -52,5 +64,37 @@ TEST(IkOracle, FoxRequestsMatchTheIndependentReference) {
   std::printf("[ ik ] worst: 3x3 %.2e  translation %.2e  positions %.2e\n", worst.matrix, worst.translation,
               worst.position);
 }
+
+#ifdef VKSKIN_IK_GPU
+// conform --ik random (SPEC 13): random reachable and unreachable two_bone targets and aims on a
+// glTF and a BVH, GPU within SPEC 6 of the CPU reference and the same `reached` everywhere.
+TEST(IkOracleGpu, ConformIkRandom) {
+  for (const char* args : {"Fox.glb --clip Walk --ik random --seed 3 --validate", "test_mocapbank.bvh --ik random --seed 4 --validate"}) {
+    SCOPED_TRACE(args);
+    const std::string text = args;
+    const size_t space = text.find(' ');
+    const CliRun run = run_vkskin("conform " + model(text.substr(0, space)) + text.substr(space));
+    EXPECT_EQ(run.status, 0) << run.out << run.err;
+    EXPECT_NE(run.out.find("reached differs in 0\n"), std::string::npos) << run.out;
+  }
+}
+
+// The GPU reports a straight chain without mid_axis as the CPU does.
+TEST(IkOracleGpu, StraightChainIsTheSameError) {
+  const std::filesystem::path dir = scratch_dir();
+  {
+    std::ofstream(dir / "line.gltf") << R"({"asset": {"version": "2.0"}, "nodes": [
+      {"name": "a", "children": [1]}, {"name": "b", "translation": [0, 1, 0], "children": [2]},
+      {"name": "c", "translation": [0, 1, 0]}]})";
+    std::ofstream(dir / "req.json") << R"({"ik": [{"type": "two_bone", "start": "a", "mid": "b", "end": "c", "target": [1, 1, 0]}]})";
+  }
+  for (const char* backend : {" --backend gpu --validate", " --backend cpu"}) {
+    const CliRun run = run_vkskin("eval " + quote(dir / "line.gltf") + " --time 0 --ik " + quote(dir / "req.json") + backend);
+    EXPECT_NE(run.status, 0);
+    EXPECT_EQ(run.err, "error: req.json: ik request 0: mid_axis: omitted, and the chain is straight in this pose (no bend "
+                       "to take the hinge from)\n");
+  }
+}
+#endif
 
 }  // namespace

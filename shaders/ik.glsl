@@ -1,0 +1,171 @@
+// SPDX-License-Identifier: MIT
+// SPEC 13's solvers in float, mirroring src/cpu/ik.cpp name for name (docs/ik.md). No
+// trigonometric function is called: Mesa lowers acos / atan to low-degree polynomials (1e-5..1e-3
+// rad on lavapipe, quat.glsl), so every angle is carried as a half-angle quaternion built from
+// its cosine and sine: the same rotations, exact to float rounding.
+#ifndef VKSKIN_IK_GLSL
+#define VKSKIN_IK_GLSL
+
+#include "quat.glsl"
+
+#define IK_AIM 1u            // IkRec::type bit 0: aim (else two_bone)
+#define IK_HAS_MID_AXIS 2u   // two_bone: mid_axis given
+#define IK_REACHED 1u        // IkRec::result bits
+#define IK_STRAIGHT 2u       // two_bone without mid_axis on a straight chain (an error on the host)
+#define IK_TAG_SHIFT 24u     // ik_lists entry: joint | tag << 24
+#define IK_TAG_BELOW_MID 0u  // a joint below mid: moves with mid
+#define IK_TAG_START 1u      // the start (aim: the aimed joint)
+#define IK_TAG_MID 2u
+#define IK_TAG_BELOW_START 3u  // a joint below start, not below mid: moves with start
+
+const vec4 IK_IDENTITY = vec4(0.0, 0.0, 0.0, 1.0);
+
+mat4 affine_inverse(mat4 m) {
+  mat3 inv = inverse(mat3(m));
+  return mat4(vec4(inv[0], 0.0), vec4(inv[1], 0.0), vec4(inv[2], 0.0), vec4(-(inv * m[3].xyz), 1.0));
+}
+
+vec3 transform_point(mat4 m, vec3 p) { return mat3(m) * p + m[3].xyz; }
+
+bool ik_singular(mat4 m) {
+  mat3 m3 = mat3(m);
+  return is_singular(m3, determinant(m3));
+}
+
+// Rotation by angle theta = acos(c) (c in [-1, 1], theta in [0, pi]) about a unit axis, times
+// `sign` (+-1) for -theta: half-angle cosine and sine from c.
+vec4 axis_acos(vec3 unit_axis, float c, float sign) {
+  return vec4(unit_axis * (sign * sqrt(max(0.0, 0.5 * (1.0 - c)))), sqrt(max(0.0, 0.5 * (1.0 + c))));
+}
+
+// The rotation about `unit_axis` by atan2(s, c) (s >= 0): the half angle from (s, 1 + c) or,
+// past 90 degrees where 1 + c cancels, from (1 - c, s).
+vec4 axis_atan2(vec3 unit_axis, float s, float c) {
+  vec2 h = c >= 0.0 ? vec2(s, 1.0 + c) : vec2(1.0 - c, s);
+  h = normalize(h);
+  return vec4(unit_axis * h.x, h.y);
+}
+
+vec4 shortest_arc(vec3 u, vec3 v) {
+  float norms = sqrt(dot(u, u) * dot(v, v));
+  if (!(norms > 0.0)) return IK_IDENTITY;
+  float real = norms + dot(u, v);
+  if (real < 1e-6 * norms) {
+    vec3 t = abs(u.x) > abs(u.z) ? vec3(-u.y, u.x, 0.0) : vec3(0.0, -u.z, u.y);
+    return normalize(vec4(t, 0.0));
+  }
+  return normalize(vec4(cross(u, v), real));
+}
+
+// The rotation about unit_axis turning plane normal n onto r (SPEC 13 step 3).
+vec4 plane_rotation(vec3 unit_axis, vec3 n, vec3 r) {
+  vec3 nn = normalize(n), rn = normalize(r);
+  return axis_atan2(unit_axis, length(cross(nn, rn)), dot(nn, rn));
+}
+
+vec4 weighted(vec4 c, float weight) {
+  if (c.w < 0.0) c = -c;
+  if (weight >= 1.0) return c;
+  float w = max(weight, 0.0);
+  return normalize(vec4(w * c.xyz, (1.0 - w) + w * c.w));
+}
+
+// twist: (sin(t / 2), cos(t / 2)) from the host (double), z = 1 when the twist is not 0.
+vec4 twist_about(vec3 unit_axis, vec4 twist) { return vec4(unit_axis * twist.x, twist.y); }
+
+// solve_two_bone of src/cpu/ik.cpp on float world matrices.
+void solve_two_bone(mat4 start_world, mat4 mid_world, mat4 end_world, uint type, vec3 given_axis, vec4 target_weight,
+                    vec4 pole_soften, vec4 twist, out vec4 c_start, out vec4 c_mid, out uint result) {
+  c_start = IK_IDENTITY;
+  c_mid = IK_IDENTITY;
+  result = 0u;
+  float weight = target_weight.w;
+  if (!(weight > 0.0) || ik_singular(start_world) || ik_singular(mid_world)) return;
+  mat4 inv_start = affine_inverse(start_world);
+  mat4 inv_mid = affine_inverse(mid_world);
+  vec3 start_mid_ms = -transform_point(inv_mid, start_world[3].xyz);
+  vec3 mid_end_ms = transform_point(inv_mid, end_world[3].xyz);
+  vec3 mid_axis = given_axis;
+  if ((type & IK_HAS_MID_AXIS) == 0u) {
+    vec3 axis = cross(mid_end_ms, start_mid_ms);
+    float len = length(axis);
+    if (!(len > 1e-4 * length(start_mid_ms) * length(mid_end_ms))) {
+      result = IK_STRAIGHT;
+      return;
+    }
+    mid_axis = axis / len;
+  }
+  vec3 start_mid_ss = transform_point(inv_start, mid_world[3].xyz);
+  vec3 start_end_ss = transform_point(inv_start, end_world[3].xyz);
+  float l1 = length(start_mid_ss);
+  float l2 = length(start_end_ss - start_mid_ss);
+  if (!(l1 > 0.0) || !(l2 > 0.0)) return;
+
+  vec3 target_ss = transform_point(inv_start, target_weight.xyz);
+  float d = length(target_ss);
+  float da = (l1 + l2) * clamp(pole_soften.w, 0.0, 1.0);
+  float ds = l1 + l2 - da;
+  float d_soft = d;
+  if (d > da && d > 0.0 && ds > 0.0) {
+    float a = (d - da) / ds;
+    float a3 = (a + 3.0) * (a + 3.0);
+    d_soft = da + ds - ds * 81.0 / (a3 * a3);
+    target_ss *= d_soft / d;
+  }
+  if (weight >= 1.0 && d <= da && d > abs(l1 - l2)) result = IK_REACHED;
+
+  float cos_new = clamp((l1 * l1 + l2 * l2 - d_soft * d_soft) / (2.0 * l1 * l2), -1.0, 1.0);
+  float d_old = length(start_end_ss);
+  float cos_old = clamp((l1 * l1 + l2 * l2 - d_old * d_old) / (2.0 * l1 * l2), -1.0, 1.0);
+  float bent = dot(cross(start_mid_ms, mid_axis), mid_end_ms) < 0.0 ? -1.0 : 1.0;
+  c_mid = quat_mul(axis_acos(mid_axis, cos_new, 1.0), quat_conjugate(axis_acos(mid_axis, cos_old, bent)));
+
+  mat3 to_start = mat3(inv_start) * mat3(mid_world);
+  vec3 mid_end_ss_new = to_start * quat_rotate(c_mid, mid_end_ms);
+  vec4 r1 = shortest_arc(start_mid_ss + mid_end_ss_new, target_ss);
+  c_start = r1;
+  float t_len = length(target_ss);
+  if (t_len > 0.0) {
+    vec3 axis = target_ss / t_len;
+    vec3 pole_ss = mat3(inv_start) * pole_soften.xyz;
+    vec3 ref_normal = cross(target_ss, pole_ss);
+    if (length(ref_normal) > 0.0) {
+      vec3 chain_normal = quat_rotate(r1, to_start * mid_axis);
+      vec3 turn_axis = dot(chain_normal, pole_ss) < 0.0 ? -axis : axis;
+      c_start = quat_mul(plane_rotation(turn_axis, chain_normal, ref_normal), c_start);
+    }
+    if (twist.z != 0.0) c_start = quat_mul(twist_about(axis, twist), c_start);
+  }
+  c_start = weighted(c_start, weight);
+  c_mid = weighted(c_mid, weight);
+}
+
+// solve_aim of src/cpu/ik.cpp.
+void solve_aim(mat4 joint_world, vec3 forward_in, vec3 up_in, vec3 offset, vec4 target_weight, vec3 pole, vec4 twist,
+               out vec4 c, out uint result) {
+  c = IK_IDENTITY;
+  result = 0u;
+  if (ik_singular(joint_world)) return;
+  mat4 inv = affine_inverse(joint_world);
+  vec3 t = transform_point(inv, target_weight.xyz);
+  float t2 = dot(t, t);
+  float along = dot(forward_in, offset);
+  float across2 = dot(offset, offset) - along * along;
+  if (across2 > t2 || !(t2 > 0.0)) return;
+  result = IK_REACHED;
+  vec3 forward = offset + forward_in * (sqrt(t2 - across2) - along);
+  vec4 r1 = shortest_arc(forward, t);
+  c = r1;
+  vec3 axis = t / sqrt(t2);
+  vec3 up = quat_rotate(r1, up_in);
+  vec3 joint_normal = cross(up, t);
+  vec3 ref_normal = cross(mat3(inv) * pole, t);
+  if (length(joint_normal) > 0.0 && length(ref_normal) > 0.0) {
+    vec3 turn_axis = dot(ref_normal, up) < 0.0 ? -axis : axis;
+    c = quat_mul(plane_rotation(turn_axis, joint_normal, ref_normal), c);
+  }
+  if (twist.z != 0.0) c = quat_mul(twist_about(axis, twist), c);
+  c = weighted(c, target_weight.w);
+}
+
+#endif
