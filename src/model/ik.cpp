@@ -2,6 +2,7 @@
 #include "model/ik.hpp"
 
 #include "model/error.hpp"
+#include "model/text.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -10,13 +11,9 @@
 namespace vkskin {
 namespace {
 
-std::string num(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.9g", x);
-  return b;
+std::string vec_text(const glm::dvec3& v) {
+  return "[" + number_text(v.x) + ", " + number_text(v.y) + ", " + number_text(v.z) + "]";
 }
-
-std::string vec_text(const glm::dvec3& v) { return "[" + num(v.x) + ", " + num(v.y) + ", " + num(v.z) + "]"; }
 
 bool finite(const glm::dvec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
@@ -33,7 +30,7 @@ void check_unit(const glm::dvec3& v, const char* field) {
   check_non_zero(v, field);
   const double len = glm::length(v);
   if (std::abs(len - 1.0) > kIkUnitTolerance) {
-    throw Error(field, vec_text(v) + " has length " + num(len) + ", not 1 (within 1e-3)");
+    throw Error(field, vec_text(v) + " has length " + number_text(len) + ", not 1 (within 1e-3)");
   }
 }
 
@@ -67,7 +64,7 @@ void validate_ik_request(const IkRequest& r, const Skeleton& skeleton) {
   check_finite(r.target, "target");
   check_non_zero(r.pole, "pole");
   if (!std::isfinite(r.weight) || r.weight < 0.0 || r.weight > 1.0) {
-    throw Error("weight", num(r.weight) + " is not a finite number in [0, 1]");
+    throw Error("weight", number_text(r.weight) + " is not a finite number in [0, 1]");
   }
   if (!std::isfinite(r.twist)) throw Error("twist", "is not finite");
   if (r.type == IkType::Aim) {

@@ -1,6 +1,7 @@
 #include "model/layers.hpp"
 
 #include "model/error.hpp"
+#include "model/text.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -10,12 +11,6 @@
 
 namespace vkskin {
 namespace {
-
-std::string num(double x) {
-  char b[32];
-  std::snprintf(b, sizeof b, "%.9g", x);
-  return b;
-}
 
 bool in_unit_range(double w) { return std::isfinite(w) && w >= 0.0 && w <= 1.0; }
 
@@ -68,7 +63,7 @@ JointMask build_joint_mask(const Skeleton& skeleton, const std::vector<MaskEntry
     const std::string item = "mask entry " + quoted(entry.joint);
     if (entry.joint.empty()) throw Error("mask entry " + std::to_string(e), "empty joint name");
     if (!in_unit_range(entry.weight)) {
-      throw Error(item, "weight " + num(entry.weight) + " is not a finite number in [0, 1]");
+      throw Error(item, "weight " + number_text(entry.weight) + " is not a finite number in [0, 1]");
     }
     int64_t found = -1;
     for (size_t j = 0; j < n; ++j) {
@@ -130,16 +125,16 @@ LayerReference layer_reference(const Layer& layer, std::span<const Clip> clips) 
 void validate_layer(const Layer& layer, const Skeleton& skeleton, std::span<const Clip> clips,
                     std::span<const JointMask> masks) {
   check_clip(layer.clip, skeleton, clips, "clip");
-  if (!std::isfinite(layer.time)) throw Error("time", num(layer.time) + " is not finite");
-  if (!std::isfinite(layer.speed)) throw Error("speed", num(layer.speed) + " is not finite");
+  if (!std::isfinite(layer.time)) throw Error("time", number_text(layer.time) + " is not finite");
+  if (!std::isfinite(layer.speed)) throw Error("speed", number_text(layer.speed) + " is not finite");
   if (!std::isfinite(layer.time * layer.speed)) {
-    throw Error("time * speed", num(layer.time) + " * " + num(layer.speed) + " is not finite");
+    throw Error("time * speed", number_text(layer.time) + " * " + number_text(layer.speed) + " is not finite");
   }
   if (layer.wrap != WrapMode::Clamp && layer.wrap != WrapMode::Loop) {
     throw Error("wrap", "unknown wrap mode " + std::to_string(int(layer.wrap)));
   }
   if (!in_unit_range(layer.weight)) {
-    throw Error("weight", num(layer.weight) + " is not a finite number in [0, 1]");
+    throw Error("weight", number_text(layer.weight) + " is not a finite number in [0, 1]");
   }
   if (layer.mode != LayerMode::Normal && layer.mode != LayerMode::Additive) {
     throw Error("mode", "unknown layer mode " + std::to_string(int(layer.mode)));
@@ -156,7 +151,7 @@ void validate_layer(const Layer& layer, const Skeleton& skeleton, std::span<cons
     for (size_t j = 0; j < mask.weights.size(); ++j) {
       if (!in_unit_range(mask.weights[j])) {
         throw Error(item + ": joint " + std::to_string(j),
-                    "weight " + num(mask.weights[j]) + " is not a finite number in [0, 1]");
+                    "weight " + number_text(mask.weights[j]) + " is not a finite number in [0, 1]");
       }
     }
   }
@@ -164,7 +159,7 @@ void validate_layer(const Layer& layer, const Skeleton& skeleton, std::span<cons
     if (layer.mode != LayerMode::Additive) throw Error("reference", "only an additive layer has a reference");
     check_clip(layer.reference->clip, skeleton, clips, "reference clip");
     if (!std::isfinite(layer.reference->time)) {
-      throw Error("reference time", num(layer.reference->time) + " is not finite");
+      throw Error("reference time", number_text(layer.reference->time) + " is not finite");
     }
   }
 }

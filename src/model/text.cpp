@@ -1,5 +1,7 @@
 #include "model/text.hpp"
 
+#include <cstdio>
+
 namespace vkskin {
 
 size_t utf8_sequence_length(std::string_view text, size_t i) {
@@ -67,5 +69,11 @@ std::string printable(std::string_view text, size_t max_chars) { return escape(t
 
 // Backslashes are kept: the parts of a message quoted from files are already printable().
 std::string message_line(std::string_view text) { return escape(text, kMaxMessageChars, false); }
+
+std::string number_text(double x) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.9g", x);
+  return b;
+}
 
 }  // namespace vkskin

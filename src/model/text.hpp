@@ -24,4 +24,7 @@ std::string printable(std::string_view text, size_t max_chars = kMaxQuotedChars)
 // kept, since quoted parts are already printable()), cut at kMaxMessageChars.
 std::string message_line(std::string_view text);
 
+// A number in a message: %.9g (SPEC 4's 9 significant digits).
+std::string number_text(double x);
+
 }  // namespace vkskin
