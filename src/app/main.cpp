@@ -65,6 +65,9 @@ int run(int argc, char** argv) {
                    "(TIME defaults to --time, WEIGHT to 1; ~MASKJOINT: that joint's subtree only); either backend")
       ->allow_extra_args(false)
       ->excludes(clip_opt);
+  eval_cmd->add_option("--ik", eval.ik,
+                       "IK requests (SPEC 13, docs/ik.md): {\"ik\": [{\"type\": \"two_bone\"|\"aim\", ...}]}, applied "
+                       "in order to the pose (of --clip or the --layer stack); the output adds \"ik\": [{\"reached\"}]");
   eval_cmd->add_option("--time", numbers.time, "Time in seconds (clamped to the clip); required except for a scene")
       ->allow_extra_args(false);
   eval_cmd->add_option("--frame", numbers.eval_frame, "Scene frame (FILE a .json scene, SPEC 10): time = frame / fps");
@@ -113,6 +116,10 @@ int run(int argc, char** argv) {
   conform_cmd->add_option("--layer", conform.layers, "A layer stack (SPEC 9), as eval's --layer, repeatable")->excludes("--clip");
   conform_cmd->add_option("--layers", conform.layers_mode, "random: random layer stacks (SPEC 9) instead of clips")
       ->check(CLI::IsMember({"random"}))->excludes("--clip")->excludes("--layer");
+  conform_cmd->add_option("--ik", conform.ik,
+                          "IK requests (SPEC 13) on every clip case: FILE.json (eval's --ik format), or random: "
+                          "reachable and unreachable two_bone targets on every chain and aims, seeded by --seed")
+      ->excludes("--layer")->excludes("--layers");
   conform_cmd->add_option("--seed", numbers.seed, "Seed of --layers random (default 1)");
   add_device_options(conform_cmd, conform.device);
 

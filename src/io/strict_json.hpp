@@ -137,4 +137,10 @@ Json parse_strict_json(std::string_view text, const std::string& item, size_t ma
   return root;
 }
 
+// Scene and IK request files: at most kMaxJsonDepth levels.
+inline constexpr size_t kMaxJsonDepth = 16;
+inline nlohmann::json parse_strict_json(std::string_view text, const std::string& file_name) {
+  return parse_strict_json<nlohmann::json>(text, file_name, kMaxJsonDepth);
+}
+
 }  // namespace vkskin::io

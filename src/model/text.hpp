@@ -33,4 +33,7 @@ inline std::string quoted_name(std::string_view name) {
 // kept, since quoted parts are already printable()), cut at kMaxMessageChars.
 std::string message_line(std::string_view text);
 
+// A number in a message: %.9g (SPEC 4's 9 significant digits).
+std::string number_text(double x);
+
 }  // namespace vkskin
