@@ -437,7 +437,10 @@ TEST(Gltf, EqualConsecutiveKeyTimesAreAStep) {
   ASSERT_EQ(track.key_count(), 12u);
   const auto key = [&](size_t k) { return glm::dquat(track.values[k]); };
   const auto rotation_at = [&](double t) { return cpu::sample_clip(a.skeleton, &a.clips[0], t, WrapMode::Clamp).rotation[joint]; };
-  const auto near = [](const glm::dquat& x, const glm::dquat& y) { return std::abs(std::abs(glm::dot(x, y)) - 1.0) < 1e-9; };
+  // Keys are float (normalized in double, rounded once): equal rotations within 1e-6.
+  const auto near = [](const glm::dquat& x, const glm::dquat& y) {
+    return std::abs(std::abs(glm::dot(glm::normalize(x), glm::normalize(y))) - 1.0) < 1e-6;
+  };
   EXPECT_TRUE(near(rotation_at(0.5), key(2)));  // the later key holds at the repeated time
   EXPECT_TRUE(near(rotation_at(1.0), glm::slerp(key(2), key(3), 0.5)));
   EXPECT_TRUE(near(rotation_at(0.25), glm::slerp(key(0), key(1), 0.5)));

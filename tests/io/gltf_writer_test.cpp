@@ -234,8 +234,8 @@ TEST(GltfWriter, MergeRefusesMixedMissingAndOverlappingShards) {
   const Synthetic s2 = make_synthetic("CesiumMan.glb", agents, 1, frames);
   EXPECT_EQ(merge_bake_glbs(std::vector<std::string>{b, a}, std::vector<std::string>{"b", "a"}).size(),
             write_bake_glb(make_input(s, 0, 4, 0, frames)).size());
-  expect_merge_error({a}, "agents 2..4 are in no shard");
-  expect_merge_error({b}, "agents 0..2 are in no shard");
+  expect_merge_error({a}, "agents [2, 4) of 4 are in no shard");
+  expect_merge_error({b}, "agents [0, 2) are in no shard");
   expect_merge_error({a, overlap, b}, "overlap");
   expect_merge_error({a, a, b}, "overlap");
   expect_merge_error({a, write_bake_glb(other)}, "another bake");
