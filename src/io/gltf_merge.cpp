@@ -84,8 +84,8 @@ std::string range_text(uint64_t a, uint64_t b) { return "[" + std::to_string(a) 
 void check_properties(const Json& array, const char* what, std::initializer_list<const char*> allowed, const Reader& r) {
   for (size_t i = 0; i < array.size(); ++i) {
     if (!array[i].is_object()) r.fail(std::string(what) + " " + std::to_string(i), "is not an object");
-    for (const auto& [key, value] : array[i].items()) {
-      (void)value;
+    for (auto it = array[i].begin(); it != array[i].end(); ++it) {
+      const std::string& key = it.key();  // a named copy: clang 14 cannot capture a structured binding
       if (std::find_if(allowed.begin(), allowed.end(), [&](const char* a) { return key == a; }) == allowed.end()) {
         r.fail(std::string(what) + " " + std::to_string(i), "has \"" + printable(key) + "\", which vkskin bake never writes");
       }
