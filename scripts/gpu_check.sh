@@ -16,7 +16,7 @@
 #   --no-build          use the existing build as it is
 #   --tests REGEX       only the gpu tests matching REGEX (ctest -R); default all of them
 #   --jobs N            ctest jobs (default 2)
-#   --quick             the alternatives with --frames 2 --warmup 1 and W1,W2 only
+#   --quick             every bench run with --frames 1 --warmup 0 --workloads W2 (a smoke test)
 #   BENCH ARGS          passed to every bench run (e.g. --workloads W1,W2 --frames 30)
 #
 # The device: VKSKIN_DEVICE when set, else the first discrete GPU, else the first integrated one
@@ -116,7 +116,7 @@ for scheme in lane-two-pass workgroup; do alternatives+=("compose=$scheme|--comp
 for chunk in 1 2 4 8; do alternatives+=("chunk_instances=$chunk|--chunk-instances $chunk"); done
 alternatives+=("dqs|--dqs")
 quick_args=()
-[ "$quick" = 1 ] && quick_args=(--frames 2 --warmup 1 --workloads W1,W2)
+[ "$quick" = 1 ] && quick_args=(--frames 1 --warmup 0 --workloads W2)
 i=0
 for alt in "${alternatives[@]}"; do
   name=${alt%%|*}
