@@ -153,6 +153,8 @@ TEST_F(SceneGpu, LateFramesOfAnHourConform) {
   }
   // Frames past SPEC 10's limit are refused.
   EXPECT_THROW(gpu.run_frame(scene::kMaxFrame + 1), Error);
+}
+
 // SPEC 6's 4e-7 |p| term (issue 20, class 8): a crowd 1 km from the origin, where float32 world
 // positions are good to about 6e-5 m, conforms on the GPU; Fox at scale 0.02 alone would allow
 // only 2e-5 x its 3 m diagonal.
