@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "scene/json.hpp"
 
 #include "model/error.hpp"
