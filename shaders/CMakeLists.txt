@@ -54,4 +54,7 @@ add_custom_command(
   VERBATIM)
 
 add_library(vkskin_shaders STATIC "${gen_dir}/embedded.cpp" "${gen_dir}/embedded.hpp")
-target_include_directories(vkskin_shaders PUBLIC "${CMAKE_CURRENT_BINARY_DIR}/include")
+# Always static and linked privately: in a BUILD_SHARED_LIBS build each vkskin library that needs
+# the SPIR-V carries a copy with hidden symbols, so nothing of it is exported from the .so files.
+set_target_properties(vkskin_shaders PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+target_include_directories(vkskin_shaders PUBLIC "$<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>")

@@ -7,6 +7,7 @@
 
 #include "model/error.hpp"
 #include "model/text.hpp"
+#include "vkskin/version.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -17,6 +18,7 @@
 
 using namespace vkskin::app;
 using vkskin::Error;
+using vkskin::ErrorCode;
 
 namespace {
 
@@ -49,7 +51,7 @@ const std::map<std::string, Backend> kBackends = {{"cpu", Backend::Cpu}, {"gpu",
 int run(int argc, char** argv) {
   CLI::App app{"vkskin: skeletal animation and skinning on Vulkan compute, with a CPU reference"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "vkskin 0.1.0");
+  app.set_version_flag("--version", std::string("vkskin ") + vkskin::kVersion);
   NumberTexts numbers;
 
   InfoArgs info;
@@ -205,7 +207,7 @@ int run(int argc, char** argv) {
     parse_frame_range(*numbers.snapshot_frames, snapshot.frames->first, snapshot.frames->second);
     if (snapshot.frames->second - snapshot.frames->first > kMaxSnapshotFrames) {
       throw Error("command line: --frames", "'" + *numbers.snapshot_frames + "': at most " +
-                                                std::to_string(kMaxSnapshotFrames) + " pictures per command");
+                                                std::to_string(kMaxSnapshotFrames) + " pictures per command", ErrorCode::Limit);
     }
   }
   if (numbers.snapshot_size) parse_size(*numbers.snapshot_size, snapshot.width, snapshot.height);
