@@ -25,8 +25,8 @@ constexpr uint64_t kMaxShardBytes = uint64_t(4) << 30;
 std::string read_shard(const std::string& path) {
   const std::string label = file_label(path);
   struct stat st {};
-  if (::stat(path.c_str(), &st) != 0) throw Error(label, std::string("cannot read: ") + std::strerror(errno));
-  if (!S_ISREG(st.st_mode)) throw Error(label, "is not a regular file");
+  if (::stat(path.c_str(), &st) != 0) throw Error(label, std::string("cannot read: ") + std::strerror(errno), ErrorCode::Io);
+  if (!S_ISREG(st.st_mode)) throw Error(label, "is not a regular file", ErrorCode::Io);
   if (uint64_t(st.st_size) > kMaxShardBytes) throw Error(label, "is larger than a GLB can be (4 GiB)");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(label, "cannot be opened");

@@ -35,7 +35,7 @@ double number(std::string_view text, const char* what) {
   try {
     return parse_time(text, what);
   } catch (const Error& e) {
-    throw Error("", std::string(what) + " " + e.problem());
+    throw Error("", std::string(what) + " " + e.problem(), e.code());
   }
 }
 
@@ -103,7 +103,7 @@ LayerSpec parse_layer_spec(std::string_view text) {
     }
     return spec;
   } catch (const Error& e) {
-    throw Error(item_of(text), e.problem());
+    throw Error(item_of(text), e.problem(), e.code());
   }
 }
 
@@ -111,7 +111,7 @@ ResolvedLayers resolve_layers(const io::Asset& asset, const std::vector<std::str
   ResolvedLayers out;
   if (texts.size() > kMaxLayers) {
     throw Error("--layer", std::to_string(texts.size()) + " layers; at most " + std::to_string(kMaxLayers) +
-                               " are supported");
+                               " are supported", ErrorCode::Limit);
   }
   for (const std::string& text : texts) {
     LayerSpec spec = parse_layer_spec(text);
@@ -125,14 +125,14 @@ ResolvedLayers resolve_layers(const io::Asset& asset, const std::vector<std::str
         try {
           out.masks.push_back(build_joint_mask(asset.skeleton, {{*spec.mask_joint, 1.0f}}));
         } catch (const Error& e) {
-          throw Error("", "MASKJOINT '" + printable(*spec.mask_joint) + "': " + e.problem());
+          throw Error("", "MASKJOINT '" + printable(*spec.mask_joint) + "': " + e.problem(), e.code());
         }
         layer.mask = uint32_t(out.masks.size() - 1);
       }
       validate_layer(layer, asset.skeleton, asset.clips, out.masks);
       out.stack.layers.push_back(layer);
     } catch (const Error& e) {
-      throw Error(item_of(text), e.item().empty() ? e.problem() : e.item() + ": " + e.problem());
+      throw Error(item_of(text), e.item().empty() ? e.problem() : e.item() + ": " + e.problem(), e.code());
     }
     out.specs.push_back(std::move(spec));
   }

@@ -107,7 +107,7 @@ cpu::Frustum scene_frustum(const scene::Scene& s, std::optional<double> fov_y_de
   try {
     return cpu::make_frustum(c);
   } catch (const Error& e) {
-    throw Error(s.file_name + ": camera", e.problem());
+    throw Error(s.file_name + ": camera", e.problem(), e.code());
   }
 }
 

@@ -52,7 +52,7 @@ LocalPose sample_layer_stack(const Skeleton& skeleton, std::span<const Clip> cli
         references[k] = sample_clip(skeleton, &clips[ref.clip], ref.time, WrapMode::Clamp);
       }
     } catch (const Error& e) {
-      throw Error("layer " + std::to_string(k) + ": " + e.item(), e.problem());
+      throw Error("layer " + std::to_string(k) + ": " + e.item(), e.problem(), e.code());
     }
   }
 

@@ -198,7 +198,7 @@ JointLocal sample_joint(const Skeleton& skeleton, const Clip* clip, size_t j, do
     if (!tracks.rotation.empty()) local.rotation = sample_track(tracks.rotation, local_t);
     if (!tracks.scale.empty()) local.scale = sample_track(tracks.scale, local_t);
   } catch (const Error& e) {
-    throw Error("clip '" + clip->name + "': joint " + std::to_string(j) + ": " + e.item(), e.problem());
+    throw Error("clip '" + clip->name + "': joint " + std::to_string(j) + ": " + e.item(), e.problem(), e.code());
   }
   return local;
 }

@@ -91,7 +91,7 @@ void check_scene(const AgentScene& s, const ResidentTables& tables) {
     const uint64_t layers = ch.clip_speed.size() + (ch.has_idle ? 1 : 0) + in.own_layers.size();
     if (layers > kMaxInstanceLayers) {
       throw Error(item, std::to_string(layers) + " layers (locomotion clips + idle + own layers), the GPU stack holds " +
-                            std::to_string(kMaxInstanceLayers));
+                            std::to_string(kMaxInstanceLayers), ErrorCode::Limit);
     }
     if (in.layer_records.size() != layers * in.instance_count) {
       throw Error(item, "needs one layer record per instance and stack layer");

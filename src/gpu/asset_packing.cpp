@@ -281,7 +281,7 @@ PreparedMesh PackedAssets::prepare_mesh(uint32_t skeleton, const SkinnedMesh& in
   rec.out_stride = rec.vertex_stride;
   if (rec.influence_groups > kMaxInfluenceGroups) {
     throw Error("mesh '" + input.name + "'", std::to_string(mesh.influences_per_vertex) + " influences per vertex; the GPU path supports " +
-                                                 std::to_string(4 * kMaxInfluenceGroups));
+                                                 std::to_string(4 * kMaxInfluenceGroups), ErrorCode::Limit);
   }
   rec.variant = skin_variant(rec.influence_groups, rec.attributes);
   return out;

@@ -68,7 +68,7 @@ struct ConformanceOptions {
   uint32_t instance_stride = 1;  // compare every k-th instance (the GPU still evaluates all)
 };
 
-struct ConformanceReport {
+struct [[nodiscard]] ConformanceReport {
   Status status;  // of the GPU frame; nothing is compared when it failed
   QuantityError joints;     // joint world matrices: tol 1e-5 * (1 + largest |translation| of the pose)
   QuantityError positions;  // skinned positions (largest component): tol 2e-5 * bind-pose bbox diagonal
@@ -79,11 +79,11 @@ struct ConformanceReport {
   std::string format() const;  // one line per quantity: max, mean, worst item, verdict
 };
 
-ConformanceReport run_conformance(Evaluator& evaluator, std::span<const Instance> instances,
+[[nodiscard]] ConformanceReport run_conformance(Evaluator& evaluator, std::span<const Instance> instances,
                                   const ConformanceOptions& options = {});
 // The same for instances with layer stacks (Instance::layer_first / layer_count into `layers`),
 // held to cpu::sample_layer_stack.
-ConformanceReport run_conformance(Evaluator& evaluator, std::span<const Instance> instances,
+[[nodiscard]] ConformanceReport run_conformance(Evaluator& evaluator, std::span<const Instance> instances,
                                   std::span<const Layer> layers, const ConformanceOptions& options);
 
 // The CPU reference's local pose of an instance as the evaluator was asked for it, from the

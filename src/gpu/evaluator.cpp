@@ -229,7 +229,7 @@ Evaluator::Evaluator(vk::Context& ctx, EvaluatorOptions options) : ctx_(ctx), im
   Impl& m = *impl_;
   if (options.workgroup_size == 0 || options.workgroup_size > ctx.properties().limits.maxComputeWorkGroupSize[0] ||
       options.workgroup_size > ctx.properties().limits.maxComputeWorkGroupInvocations) {
-    throw Error("EvaluatorOptions", "workgroup_size " + std::to_string(options.workgroup_size) + " unsupported");
+    throw Error("EvaluatorOptions", "workgroup_size " + std::to_string(options.workgroup_size) + " unsupported", ErrorCode::Unsupported);
   }
   const VkPhysicalDeviceLimits& limits = ctx.properties().limits;
   PlanLimits& pl = m.limits;

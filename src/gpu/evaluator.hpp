@@ -46,13 +46,14 @@ struct EvaluatorOptions {
   bool warm_pipelines = true;  // run every pipeline once at construction (lavapipe JIT-compiles then)
 };
 
-struct Status {
+// [[nodiscard]]: a frame's Status says whether its outputs exist; dropping it hides a failure.
+struct [[nodiscard]] Status {
   StatusCode code = StatusCode::Ok;
   uint32_t instance = std::numeric_limits<uint32_t>::max();  // offending instance, when one is to blame
   VkResult result = VK_SUCCESS;
   uint32_t layer = std::numeric_limits<uint32_t>::max();  // offending layer (index into the layer span)
 
-  bool ok() const { return code == StatusCode::Ok; }
+  [[nodiscard]] bool ok() const { return code == StatusCode::Ok; }
   explicit operator bool() const { return ok(); }
   const char* message() const;  // static text, no allocation
 };
@@ -143,12 +144,12 @@ class Evaluator {
   void reserve(uint32_t instances, uint64_t joints, uint64_t skin_joints, uint64_t vertices, bool tangents = false);
 
   // Evaluates one frame and waits for it. No exceptions; no allocation in steady state.
-  Status evaluate(std::span<const Instance> instances, const FrameOptions& options = {});
+  [[nodiscard]] Status evaluate(std::span<const Instance> instances, const FrameOptions& options = {});
   // The same with layer stacks: an instance with layer_count > 0 blends layers
   // [layer_first, layer_first + layer_count) of `layers` (SPEC 9). Layer errors name the instance
   // and the layer (Status::layer). The first batch with a stack creates the layered pose pipeline.
   // (No default for options: evaluate(instances, {}) stays the single-clip call.)
-  Status evaluate(std::span<const Instance> instances, std::span<const Layer> layers, const FrameOptions& options);
+  [[nodiscard]] Status evaluate(std::span<const Instance> instances, std::span<const Layer> layers, const FrameOptions& options);
   const FrameTimings& timings() const { return timings_; }
 
   // A resident batch (README, "Agent stage"): planned, checked and its tables written once, then
@@ -156,12 +157,12 @@ class Evaluator {
   // (optional) is recorded ahead of the pose stage and may rewrite the tables on the device. Any
   // evaluate() call ends the resident batch (its tables are overwritten); evaluate_resident then
   // returns NoResidentBatch. Same Status rules as evaluate().
-  Status prepare_resident(std::span<const Instance> instances, std::span<const Layer> layers, const FrameOptions& options);
-  Status evaluate_resident(FrameStage* before_pose = nullptr);
+  [[nodiscard]] Status prepare_resident(std::span<const Instance> instances, std::span<const Layer> layers, const FrameOptions& options);
+  [[nodiscard]] Status evaluate_resident(FrameStage* before_pose = nullptr);
   ResidentTables resident_tables() const;  // empty when there is no resident batch
   // Turns culling of the resident batch's frames on with `frustum` (copied), or off (nullptr),
   // from the next evaluate_resident; the last frame's outputs count as gone (frame_ok false).
-  Status set_resident_culling(const cpu::Frustum* frustum);
+  [[nodiscard]] Status set_resident_culling(const cpu::Frustum* frustum);
   // The GpuLayer record (index into ResidentTables::layers) that layer `layer` of instance
   // `instance`'s stack was written to (each layered instance has its own records, ordered as the
   // pose kernel reads them); UINT32_MAX when the instance runs as a single clip or out of range.

@@ -33,7 +33,7 @@ class Recorder {
   VkResult record(const FramePlan& plan, const FrameOptions& fo, const FrameStage* before_pose = nullptr,
                   const FrameCull* cull = nullptr);
   // Submits the recorded command buffer and waits; marks the device lost on loss or timeout.
-  Status submit_and_wait();
+  [[nodiscard]] Status submit_and_wait();
   // Runs pipelines once on empty work so that lavapipe's JIT happens now, not in a frame.
   void warm_up(std::span<const VkPipeline> pipelines);
   void read_timings(FrameTimings& t) const;

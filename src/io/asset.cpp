@@ -18,26 +18,26 @@ std::vector<uint8_t> read_file(const std::filesystem::path& path, const std::str
   std::error_code ec;
   const auto status = std::filesystem::status(path, ec);
   if (ec || !std::filesystem::exists(status)) {
-    throw Error(at(file_name, item), "cannot open '" + printable(path.string()) + "': no such file");
+    throw Error(at(file_name, item), "cannot open '" + printable(path.string()) + "': no such file", ErrorCode::Io);
   }
   if (!std::filesystem::is_regular_file(status)) {
-    throw Error(at(file_name, item), "'" + printable(path.string()) + "' is not a regular file");
+    throw Error(at(file_name, item), "'" + printable(path.string()) + "' is not a regular file", ErrorCode::Io);
   }
   const uintmax_t size = std::filesystem::file_size(path, ec);
   if (ec) {
-    throw Error(at(file_name, item), "cannot read the size of '" + printable(path.string()) + "': " + ec.message());
+    throw Error(at(file_name, item), "cannot read the size of '" + printable(path.string()) + "': " + ec.message(), ErrorCode::Io);
   }
   if (size > kMaxFileBytes) {
     throw Error(at(file_name, item), "file is " + std::to_string(size) + " bytes, more than the limit of " +
-                                         std::to_string(kMaxFileBytes));
+                                         std::to_string(kMaxFileBytes), ErrorCode::Limit);
   }
   std::ifstream in(path, std::ios::binary);
   if (!in) {
-    throw Error(at(file_name, item), "cannot open '" + printable(path.string()) + "'");
+    throw Error(at(file_name, item), "cannot open '" + printable(path.string()) + "'", ErrorCode::Io);
   }
   std::vector<uint8_t> bytes(static_cast<size_t>(size));
   if (size > 0 && !in.read(reinterpret_cast<char*>(bytes.data()), static_cast<std::streamsize>(size))) {
-    throw Error(at(file_name, item), "cannot read '" + printable(path.string()) + "'");
+    throw Error(at(file_name, item), "cannot read '" + printable(path.string()) + "'", ErrorCode::Io);
   }
   return bytes;
 }
@@ -47,7 +47,7 @@ void rethrow_with_file(const Error& e, const std::string& file, const std::strin
   if (!e.item().empty()) {
     item = item.empty() ? e.item() : item + ": " + e.item();
   }
-  throw Error(at(file, item), e.problem());
+  throw Error(at(file, item), e.problem(), e.code());
 }
 
 }  // namespace detail
@@ -61,7 +61,7 @@ Asset load_model(const std::filesystem::path& path) {
   if (ext == ".bvh") {
     return load_bvh(path);
   }
-  throw Error(path.filename().string(), "unknown model format '" + printable(ext) + "' (expected .gltf, .glb or .bvh)");
+  throw Error(path.filename().string(), "unknown model format '" + printable(ext) + "' (expected .gltf, .glb or .bvh)", ErrorCode::Unsupported);
 }
 
 }  // namespace vkskin::io

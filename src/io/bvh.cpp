@@ -47,8 +47,8 @@ class Parser {
   Asset run();
 
  private:
-  [[noreturn]] void fail(size_t line, const std::string& problem) const {
-    throw Error(at(file_, "line " + std::to_string(line)), problem);
+  [[noreturn]] void fail(size_t line, const std::string& problem, ErrorCode code = ErrorCode::Format) const {
+    throw Error(at(file_, "line " + std::to_string(line)), problem, code);
   }
 
   void skip_space() {
@@ -164,7 +164,7 @@ void Parser::parse_end_site(size_t line) {
 
 void Parser::parse_joint(int32_t parent, int depth) {
   if (depth > kMaxDepth) {
-    fail(line_, "joints nested deeper than " + std::to_string(kMaxDepth) + " levels");
+    fail(line_, "joints nested deeper than " + std::to_string(kMaxDepth) + " levels", ErrorCode::Limit);
   }
   size_t name_line = 0;
   bool brace = false;

@@ -46,7 +46,8 @@ void Importer::check_extensions() {
       continue;
     }
     fail("extensionsRequired", "extension \"" + printable(ext) +
-                                   "\" is required but not supported (it may change geometry or animation)");
+                                   "\" is required but not supported (it may change geometry or animation)",
+         ErrorCode::Unsupported);
   }
 }
 
@@ -458,7 +459,7 @@ namespace fs = std::filesystem;
 Asset parse(const uint8_t* data, size_t size, const std::string& file, const fs::path& base_dir, bool binary) {
   if (size > detail::kMaxFileBytes) {
     throw Error(at(file, "file"), "is " + std::to_string(size) + " bytes, more than the limit of " +
-                                      std::to_string(detail::kMaxFileBytes));
+                                      std::to_string(detail::kMaxFileBytes), ErrorCode::Limit);
   }
   fs::path base;
   if (!base_dir.empty()) {

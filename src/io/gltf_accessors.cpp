@@ -68,7 +68,9 @@ std::string component_text(int ct) {
 Accessors::Accessors(const Document& doc, const BufferSet& buffers, const std::string& file, uint64_t total_bytes)
     : doc_(doc), buffers_(buffers), file_(file), total_bytes_(total_bytes) {}
 
-void Accessors::fail(const std::string& item, const std::string& problem) const { throw Error(at(file_, item), problem); }
+void Accessors::fail(const std::string& item, const std::string& problem, ErrorCode code) const {
+  throw Error(at(file_, item), problem, code);
+}
 
 void Accessors::add_decoded(uint64_t bytes, const std::string& item) {
   if (!checked_add(total_bytes_, bytes, total_bytes_) || total_bytes_ > detail::kMaxTotalBytes) {
@@ -239,7 +241,7 @@ const AccessorDoc& Accessors::checked(int64_t index, const std::string& use, con
                    " is not valid for " + use);
   }
   if ((a.type == Type::Mat2 || a.type == Type::Mat3) && a.component != kFloat) {
-    fail(item, "matrix accessors with integer components are not supported");
+    fail(item, "matrix accessors with integer components are not supported", ErrorCode::Unsupported);
   }
   return a;
 }

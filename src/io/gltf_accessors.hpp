@@ -5,6 +5,7 @@
 #pragma once
 
 #include "io/gltf_doc.hpp"
+#include "model/error.hpp"
 
 #include <map>
 
@@ -47,7 +48,7 @@ class Accessors {
   void add_decoded(uint64_t bytes, const std::string& item);
 
  private:
-  [[noreturn]] void fail(const std::string& item, const std::string& problem) const;
+  [[noreturn]] void fail(const std::string& item, const std::string& problem, ErrorCode code = ErrorCode::Format) const;
   void check_view(int64_t view, const std::string& item) const;
   // Checks that count elements at byte_offset fit the view; returns the stride.
   uint64_t check_range(const std::string& item, int64_t view, uint64_t byte_offset, uint64_t count, int component,

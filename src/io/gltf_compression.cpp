@@ -226,7 +226,7 @@ void precheck_draco(std::span<const uint8_t> bits, const std::string& item) {
   if (major < 1 || major > draco::kDracoMeshBitstreamVersionMajor ||
       (major == draco::kDracoMeshBitstreamVersionMajor && minor > draco::kDracoMeshBitstreamVersionMinor))
     throw Error(item, ext + ": unsupported Draco bitstream version " + std::to_string(major) + "." +
-                          std::to_string(minor));
+                          std::to_string(minor), ErrorCode::Unsupported);
   const uint16_t v = version(major, minor);
 
   if (v >= version(1, 3) && (flags & METADATA_FLAG_MASK)) {

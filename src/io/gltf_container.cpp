@@ -100,10 +100,10 @@ fs::path resolve_uri(const std::string& uri, const fs::path& base_dir, const std
   }
   std::error_code ec;
   const fs::path full = fs::weakly_canonical(base_dir / rel, ec);
-  if (ec || !fs::exists(full, ec)) throw Error(at(file, item), quoted + ": file not found next to the model");
+  if (ec || !fs::exists(full, ec)) throw Error(at(file, item), quoted + ": file not found next to the model", ErrorCode::Io);
   const auto [end, _] = std::mismatch(base_dir.begin(), base_dir.end(), full.begin(), full.end());
   if (end != base_dir.end()) throw Error(at(file, item), quoted + " resolves outside the model's folder");
-  if (!fs::is_regular_file(full, ec)) throw Error(at(file, item), quoted + " is not a regular file");
+  if (!fs::is_regular_file(full, ec)) throw Error(at(file, item), quoted + " is not a regular file", ErrorCode::Io);
   return full;
 }
 
@@ -116,7 +116,7 @@ GlbChunks split_glb(const uint8_t* data, size_t size, const std::string& file) {
   if (std::memcmp(data, "glTF", 4) != 0) throw Error(at(file, "GLB header"), "wrong magic (expected \"glTF\")");
   const uint32_t version = read_u32(data + 4);
   if (version != 2) {
-    throw Error(at(file, "GLB header"), "unsupported container version " + std::to_string(version) + " (expected 2)");
+    throw Error(at(file, "GLB header"), "unsupported container version " + std::to_string(version) + " (expected 2)", ErrorCode::Unsupported);
   }
   const uint64_t length = read_u32(data + 8);
   if (length > size) {
@@ -191,7 +191,7 @@ BufferSet load_buffers(const Document& doc, const GlbChunks* glb, const fs::path
         set.bytes_read += data->size();
         if (set.bytes_read > detail::kMaxTotalBytes) {
           throw Error(at(file, item), "the buffers' files add up to more than the limit of " +
-                                          std::to_string(detail::kMaxTotalBytes) + " bytes");
+                                          std::to_string(detail::kMaxTotalBytes) + " bytes", ErrorCode::Limit);
         }
         set.owned.push_back(std::move(data));
         it = files.emplace(full, set.owned.size() - 1).first;

@@ -41,8 +41,9 @@ class Importer {
   Asset run(Document&& names_source);
 
  private:
-  [[noreturn]] void fail(const std::string& item, const std::string& problem) const {
-    throw Error(detail::at(file_, item), problem);
+  [[noreturn]] void fail(const std::string& item, const std::string& problem,
+                         ErrorCode code = ErrorCode::Format) const {
+    throw Error(detail::at(file_, item), problem, code);
   }
   void warn(const std::string& item, const std::string& problem) {
     asset_.warnings.push_back(detail::at(file_, item) + ": " + problem);

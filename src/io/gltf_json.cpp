@@ -138,7 +138,7 @@ class Handler {
   bool operator()(int depth, json::parse_event_t event, json& parsed) {
     using E = json::parse_event_t;
     if (depth > kMaxJsonDepth + 1 || ((event == E::object_start || event == E::array_start) && depth > kMaxJsonDepth)) {
-      throw Error(at(file_, "JSON"), "nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+      throw Error(at(file_, "JSON"), "nested deeper than " + std::to_string(kMaxJsonDepth) + " levels", ErrorCode::Limit);
     }
     const size_t d = size_t(depth);
     if (sch_.size() <= d + 1) {

@@ -174,13 +174,13 @@ void validate_layer_stack(const LayerStack& stack, const Skeleton& skeleton, std
                           std::span<const JointMask> masks) {
   if (stack.layers.size() > kMaxLayers) {
     throw Error("layer stack", std::to_string(stack.layers.size()) + " layers; at most " +
-                                   std::to_string(kMaxLayers) + " are supported");
+                                   std::to_string(kMaxLayers) + " are supported", ErrorCode::Limit);
   }
   for (size_t k = 0; k < stack.layers.size(); ++k) {
     try {
       validate_layer(stack.layers[k], skeleton, clips, masks);
     } catch (const Error& e) {
-      throw Error("layer " + std::to_string(k) + ": " + e.item(), e.problem());
+      throw Error("layer " + std::to_string(k) + ": " + e.item(), e.problem(), e.code());
     }
   }
 }

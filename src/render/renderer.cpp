@@ -93,7 +93,7 @@ void SnapshotRequest::validate(const vk::Context& ctx, size_t mesh_count) const 
   if (width == 0 || height == 0 || width > limit.x || height > limit.y) {
     throw Error("snapshot", "size " + std::to_string(width) + "x" + std::to_string(height) +
                                 " is outside 1x1.." + std::to_string(limit.x) + "x" + std::to_string(limit.y) +
-                                " (the device's image limits)");
+                                " (the device's image limits)", ErrorCode::Limit);
   }
   // Colour and depth per sample, the resolved picture and its host copy: at most half the
   // device-local heap, so a large --size is an error, not an allocation the system cannot back.

@@ -86,7 +86,7 @@ Character make_character(const Scene& scene, const CharacterSpec& spec) {
 
 Scene make_w5_scene(size_t count) {
   if (count < 1 || count > kMaxAgents) {
-    throw Error("W5", "agent count must be in 1.." + std::to_string(kMaxAgents) + ", got " + std::to_string(count));
+    throw Error("W5", "agent count must be in 1.." + std::to_string(kMaxAgents) + ", got " + std::to_string(count), ErrorCode::Limit);
   }
   vkskin::Character w1 = make_w1_character();
   io::Asset asset;

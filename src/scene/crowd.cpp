@@ -40,7 +40,7 @@ void generate_crowd(const CrowdSpec& crowd, std::vector<Agent>& agents) {
       a.path = build_path(std::move(spec));
       a.motion = make_motion_profile(a.speed, a.end, a.start, a.path.length);
     } catch (const Error& e) {
-      throw Error("crowd: agent " + std::to_string(i) + ": " + e.item(), e.problem());
+      throw Error("crowd: agent " + std::to_string(i) + ": " + e.item(), e.problem(), e.code());
     }
     agents.push_back(std::move(a));
   }
