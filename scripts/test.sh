@@ -7,9 +7,10 @@ cd "$(dirname "$0")/.."
 bash scripts/build.sh
 echo "== tests (Release, GPU tests on the Vulkan device with validation)"
 ctest --test-dir build --output-on-failure -j2 --timeout 600
-echo "== CPU tests under AddressSanitizer + UndefinedBehaviorSanitizer"
 launcher=()
 command -v ccache >/dev/null 2>&1 && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+bash scripts/test_package.sh "${launcher[@]}"
+echo "== CPU tests under AddressSanitizer + UndefinedBehaviorSanitizer"
 cmake -S . -B build-asan "${launcher[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DVKSKIN_GPU=OFF -DVKSKIN_BENCH=OFF \
   -DVKSKIN_SANITIZE=ON > build-asan.log 2>&1 || { cat build-asan.log; exit 1; }
 cmake --build build-asan -j"$(nproc)" >> build-asan.log 2>&1 || { tail -n 60 build-asan.log; exit 1; }

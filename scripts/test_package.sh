@@ -1,0 +1,67 @@
+#!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
+# vkskin as a package (docs/library.md), after scripts/build.sh: installs build/ into a temporary
+# prefix, then
+#   - builds examples/embed against it with find_package(vkskin) and runs it on CesiumMan.glb,
+#   - builds the same source with pkg-config (vkskin.pc) and runs it,
+#   - compiles every installed header alone against the package (tests/package),
+#   - runs the installed tool's --version,
+#   - builds examples/embed with add_subdirectory of this source tree, CLI11 and GoogleTest made
+#     unfindable (a subproject must not need them), and runs it on the built-in W1 character.
+# Extra arguments go to every cmake configure (scripts/test.sh passes the ccache launcher). The
+# consumer builds live under build-package/ (inside the worktree, so ccache's base_dir applies).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+root="$PWD"
+echo "== install into a temporary prefix; examples/embed and the headers against it"
+prefix="$(mktemp -d)"
+trap 'rm -rf "$prefix"' EXIT
+work="$root/build-package"
+log="$work/package.log"
+mkdir -p "$work"
+: > "$log"
+step() {  # step DESCRIPTION COMMAND...: runs it into the log, shows the log's end when it fails
+  local what="$1"
+  shift
+  echo "-- $what"
+  "$@" >> "$log" 2>&1 || { tail -n 60 "$log"; echo "test_package: failed: $what" >&2; exit 1; }
+}
+config=(-DCMAKE_BUILD_TYPE=Release "$@")
+
+step "cmake --install build --prefix $prefix" cmake --install build --prefix "$prefix"
+for private in gpu/records.hpp gpu/status.hpp io/detail.hpp scene/json.hpp; do
+  if [ -e "$prefix/include/vkskin/$private" ]; then
+    echo "test_package: private header $private was installed" >&2
+    exit 1
+  fi
+done
+
+version="$("$prefix/bin/vkskin" --version)"
+expected="vkskin $(sed -n 's/^project(vkskin VERSION \([0-9.]*\).*/\1/p' CMakeLists.txt)"
+[ "$version" = "$expected" ] || { echo "test_package: vkskin --version printed '$version', expected '$expected'" >&2; exit 1; }
+echo "-- installed tool: $version"
+
+rm -rf "$work/installed"
+step "examples/embed with find_package(vkskin)" \
+  cmake -S examples/embed -B "$work/installed" -DCMAKE_PREFIX_PATH="$prefix" "${config[@]}"
+step "build" cmake --build "$work/installed" -j"$(nproc)"
+"$work/installed/embed" data/models/CesiumMan.glb
+
+pc_flags="$(PKG_CONFIG_PATH="$prefix/lib/pkgconfig" pkg-config --cflags --libs vkskin)"
+step "examples/embed with pkg-config" \
+  c++ -std=c++20 -O1 examples/embed/main.cpp -o "$work/embed_pkgconfig" $pc_flags
+"$work/embed_pkgconfig" data/models/CesiumMan.glb
+
+rm -rf "$work/headers"
+step "every installed header alone (tests/package)" \
+  cmake -S tests/package -B "$work/headers" -DCMAKE_PREFIX_PATH="$prefix" "${config[@]}"
+step "build" cmake --build "$work/headers" -j"$(nproc)"
+
+# The subproject's own build folder sits at build/'s depth, so that ccache (base_dir) finds the
+# objects of the main build; VKSKIN_WARNINGS=ON gives it the same compile lines.
+rm -rf "$work/subdir" "$root/build-subproject"
+step "examples/embed with add_subdirectory (no CLI11, no GoogleTest)" \
+  cmake -S examples/embed -B "$work/subdir" -DVKSKIN_SOURCE_DIR="$root" -DVKSKIN_BINARY_DIR="$root/build-subproject" \
+  -DVKSKIN_WARNINGS=ON -DCMAKE_DISABLE_FIND_PACKAGE_CLI11=ON -DCMAKE_DISABLE_FIND_PACKAGE_GTest=ON "${config[@]}"
+step "build" cmake --build "$work/subdir" -j"$(nproc)"
+"$work/subdir/embed"
