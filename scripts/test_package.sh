@@ -6,8 +6,9 @@
 #   - builds the same source with pkg-config (vkskin.pc) and runs it,
 #   - compiles every installed header alone against the package (tests/package),
 #   - runs the installed tool's --version,
-#   - builds examples/embed with add_subdirectory of this source tree, CLI11 and GoogleTest made
-#     unfindable (a subproject must not need them), and runs it on the built-in W1 character.
+#   - configures examples/embed with add_subdirectory of this source tree, CLI11 and GoogleTest
+#     made unfindable (a subproject must not need them), and with ccache (or
+#     VKSKIN_PACKAGE_SUBDIR_BUILD=1) builds it and runs it on the built-in W1 character.
 # Extra arguments go to every cmake configure (scripts/test.sh passes the ccache launcher). The
 # consumer builds live under build-package/ (inside the worktree, so ccache's base_dir applies).
 set -euo pipefail
@@ -63,5 +64,11 @@ rm -rf "$work/subdir" "$root/build-subproject"
 step "examples/embed with add_subdirectory (no CLI11, no GoogleTest)" \
   cmake -S examples/embed -B "$work/subdir" -DVKSKIN_SOURCE_DIR="$root" -DVKSKIN_BINARY_DIR="$root/build-subproject" \
   -DVKSKIN_WARNINGS=ON -DCMAKE_DISABLE_FIND_PACKAGE_CLI11=ON -DCMAKE_DISABLE_FIND_PACKAGE_GTest=ON "${config[@]}"
-step "build" cmake --build "$work/subdir" -j"$(nproc)"
-"$work/subdir/embed"
+# Building it compiles every library once more: cheap with ccache (hits from build/), minutes on a
+# slow machine without it, so there only the configure step runs unless asked for.
+if [[ " $* " == *ccache* || "${VKSKIN_PACKAGE_SUBDIR_BUILD:-0}" == 1 ]]; then
+  step "build" cmake --build "$work/subdir" -j"$(nproc)"
+  "$work/subdir/embed"
+else
+  echo "-- add_subdirectory build skipped: no ccache (VKSKIN_PACKAGE_SUBDIR_BUILD=1 builds it anyway)"
+fi

@@ -9,6 +9,7 @@ add_executable(vkskin_io_tests
   interpolation_test.cpp
   compressed_import_test.cpp
   gltf_writer_test.cpp
+  error_code_test.cpp
 )
 target_link_libraries(vkskin_io_tests PRIVATE vkskin_io vkskin_cpu GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(vkskin_io_tests PRIVATE
