@@ -31,8 +31,12 @@ install(FILES "${PROJECT_BINARY_DIR}/generated/vkskin/version.hpp" DESTINATION "
 # The libraries find each other, and the tool finds them, where they were installed.
 set(installed_targets ${VKSKIN_LIBRARIES} vkskin_cpu_bundle)
 if(VKSKIN_GPU)
-  # The embedded SPIR-V (static, no headers): a static vkskin_gpu / vkskin_render links it.
-  list(APPEND installed_targets vkskin_shaders vkskin_bundle)
+  list(APPEND installed_targets vkskin_bundle)
+  # The embedded SPIR-V (static, no headers): a static vkskin_gpu / vkskin_render links it; the
+  # shared ones carry it inside.
+  if(NOT BUILD_SHARED_LIBS)
+    list(APPEND installed_targets vkskin_shaders)
+  endif()
 endif()
 set_target_properties(${VKSKIN_LIBRARIES} PROPERTIES INSTALL_RPATH "$ORIGIN")
 install(TARGETS ${installed_targets} EXPORT vkskinTargets
@@ -70,7 +74,7 @@ install(FILES "${PROJECT_BINARY_DIR}/vkskinConfig.cmake" "${PROJECT_BINARY_DIR}/
 set(pc_libs)
 foreach(lib vkskin_render vkskin_gpu vkskin_shaders vkskin_gpu_plan vkskin_vk vkskin_scene vkskin_io vkskin_cpu
             vkskin_model vkskin_math)
-  if(TARGET ${lib} AND (NOT lib STREQUAL "vkskin_shaders" OR NOT BUILD_SHARED_LIBS))
+  if(lib IN_LIST installed_targets)
     string(APPEND pc_libs " -l${lib}")
   endif()
 endforeach()
