@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // libFuzzer entry point for the scene parser (vkskin-scene/1, SPEC 10): parses the input as a
 // scene file in data/scenes (so that "../models/Fox.glb" resolves to a real model), then
 // evaluates the first agents at a few frames on the CPU reference. Any crash, sanitizer report,

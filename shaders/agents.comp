@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #version 450
 // The agent stage (SPEC 10 on the device; src/gpu/agents.hpp, README "Agent stage"): one agent
 // per lane. Frame mode (step_count == 0): the agent's motion at scene time t (closed form), its

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #version 450
 // The ground: one square on the y = 0 plane, four vertices made from gl_VertexIndex (a triangle
 // strip; no vertex buffer).

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // vkskin conform: GPU vs CPU reference on a file (or W1), per-quantity errors (SPEC section 6).
 #include "app/commands.hpp"
 #include "app/common.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "app/common.hpp"
 
 #include "app/output.hpp"

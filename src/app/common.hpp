@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // Shared pieces of the vkskin commands: diagnostics, loading, JSON output rules.
 #pragma once
 

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "app/compare.hpp"
 
 #include "model/mesh.hpp"

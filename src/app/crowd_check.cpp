@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "app/crowd_check.hpp"
 
 #include "model/error.hpp"

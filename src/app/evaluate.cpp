@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "app/evaluate.hpp"
 
 #include "cpu/reference.hpp"

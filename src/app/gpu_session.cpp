@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "app/gpu_session.hpp"
 
 #include "model/error.hpp"

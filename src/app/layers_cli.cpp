@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "app/layers_cli.hpp"
 
 #include "app/common.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // vkskin: command-line front end (CLI11). See README "Command line".
 #include "app/commands.hpp"
 #include "app/common.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "app/output.hpp"
 
 #include "model/error.hpp"

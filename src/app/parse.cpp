@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "app/parse.hpp"
 
 #include "model/error.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "app/scene_eval.hpp"
 
 #include "gpu/conformance.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // Median / min / max of repeated measurements (every figure vkskin reports is one of these).
 #pragma once
 

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "app/workload_w5.hpp"
 
 #include "app/scene_eval.hpp"

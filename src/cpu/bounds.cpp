@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "cpu/bounds.hpp"
 
 #include "cpu/reference.hpp"

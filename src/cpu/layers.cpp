@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "cpu/layers.hpp"
 
 #include "math/quat.hpp"

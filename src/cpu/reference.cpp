@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "cpu/reference.hpp"
 #include "cpu/joint_worlds.hpp"
 

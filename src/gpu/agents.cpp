@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "gpu/agents.hpp"
 
 #include "model/error.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "gpu/asset_packing.hpp"
 
 #include "cpu/reference.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "gpu/baseline_skinner.hpp"
 
 #include "gpu/evaluator.hpp"

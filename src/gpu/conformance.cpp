@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "gpu/conformance.hpp"
 
 #include "cpu/layers.hpp"

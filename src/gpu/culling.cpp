@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "gpu/culling.hpp"
 
 #include "gpu/batch.hpp"

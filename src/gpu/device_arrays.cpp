@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "gpu/device_arrays.hpp"
 
 #include "gpu/frame_plan.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "gpu/frame_plan.hpp"
 
 #include "cpu/reference.hpp"

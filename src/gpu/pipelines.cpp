@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "gpu/pipelines.hpp"
 
 #include "shaders/embedded.hpp"

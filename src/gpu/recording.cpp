@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "gpu/recording.hpp"
 
 #include "gpu/status.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "gpu/status.hpp"
 
 #include "vk/error.hpp"

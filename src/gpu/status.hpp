@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // Status construction shared by the evaluator's parts (evaluator-internal).
 #pragma once
 

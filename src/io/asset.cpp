@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "io/asset.hpp"
 
 #include "io/detail.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // Internal helpers shared by the importers (not installed, not part of the API).
 #pragma once
 

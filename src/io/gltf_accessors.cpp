@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "io/gltf_accessors.hpp"
 
 #include "io/detail.hpp"

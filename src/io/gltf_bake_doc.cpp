@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "io/gltf_bake_doc.hpp"
 
 #include <utility>

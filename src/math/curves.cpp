@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "math/curves.hpp"
 
 #include <limits>

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "math/rotation.hpp"
 
 #include <glm/gtc/matrix_access.hpp>

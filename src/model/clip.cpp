@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "model/clip.hpp"
 
 #include "model/error.hpp"

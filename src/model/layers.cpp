@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "model/layers.hpp"
 
 #include "model/error.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "model/mesh.hpp"
 
 #include "model/error.hpp"

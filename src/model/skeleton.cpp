@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "model/skeleton.hpp"
 
 #include "model/error.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "model/text.hpp"
 
 namespace vkskin {

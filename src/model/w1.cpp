@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "model/w1.hpp"
 
 #include <glm/gtc/matrix_transform.hpp>

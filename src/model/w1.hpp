@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // The built-in character of workload W1 (SPEC section 5), generated deterministically.
 #pragma once
 

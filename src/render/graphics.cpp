@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "render/graphics.hpp"
 
 #include "vk/error.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // Graphics pipelines of the snapshot renderer (internal to src/render): the skinned-mesh pipeline
 // per vertex stride, and the ground grid.
 #pragma once

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "render/png.hpp"
 
 #include "model/error.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "render/renderer.hpp"
 
 #include "render/graphics.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "render/targets.hpp"
 
 #include "vk/error.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "scene/build.hpp"
 
 #include "model/error.hpp"

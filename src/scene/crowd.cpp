@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "scene/crowd.hpp"
 
 #include "model/error.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "scene/evaluate.hpp"
 
 #include "cpu/layers.hpp"

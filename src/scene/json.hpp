@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // Strict JSON for scene files: nlohmann-json's SAX parser building a DOM that refuses duplicate
 // keys, nesting deeper than kMaxJsonDepth, and documents whose estimated DOM size exceeds SPEC 8's
 // 16 x the file size + 64 MiB. Internal to vkskin_scene.

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "scene/locomotion.hpp"
 
 #include "cpu/reference.hpp"

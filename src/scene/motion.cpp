@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "scene/motion.hpp"
 
 #include "model/error.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "scene/path.hpp"
 
 #include "math/curves.hpp"

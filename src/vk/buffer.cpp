@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "vk/buffer.hpp"
 
 #include "vk/commands.hpp"

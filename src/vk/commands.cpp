@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "vk/commands.hpp"
 
 #include "vk/error.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "vk/context.hpp"
 
 #include <algorithm>

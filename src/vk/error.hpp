@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // Vulkan failures: vkskin::VulkanError carries the VkResult (see model/error.hpp for the policy).
 #pragma once
 

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "vk/pipeline.hpp"
 
 #include "vk/error.hpp"

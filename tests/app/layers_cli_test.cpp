@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // `vkskin eval --layer SPEC` (SPEC 9): syntax, the echo, and one error line per bad input.
 #include "cli.hpp"
 

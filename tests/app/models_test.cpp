@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // Every sample model and BVH file goes through info, eval on both backends and conform.
 #include "cli.hpp"
 

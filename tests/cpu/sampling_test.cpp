@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "cpu/reference.hpp"
 #include "model/w1.hpp"
 

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // The agent stage (gpu/agents.hpp, shaders/agents.comp) on its own plain inputs: closed-form motion
 // on a straight line, the blend weights, the float phase recurrence against the double one over
 // 10,000 frames, loop-budget blocks of advance(), input checks, and the resident batch rules.

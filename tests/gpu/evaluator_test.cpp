@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // Bad input to the evaluator API: each case is a clear Status (per frame) or vkskin::Error (assets).
 #include "test_util.hpp"
 

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // Shared fixtures and random asset generators for the GPU tests.
 #pragma once
 

@@ -1,4 +1,3 @@
-# SPDX-License-Identifier: MIT
 add_executable(vkskin_io_tests
   gltf_test.cpp
   bvh_test.cpp

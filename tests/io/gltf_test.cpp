@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // glTF import: counts from the files' own JSON, hand-checked poses, bind pose, special cases.
 #include "test_util.hpp"
 

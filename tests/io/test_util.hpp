@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // Shared helpers for the importer tests.
 #pragma once
 

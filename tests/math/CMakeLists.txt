@@ -1,4 +1,3 @@
-# SPDX-License-Identifier: MIT
 add_executable(vkskin_math_tests
   test_quat.cpp
   test_rotation.cpp

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 #include "math/quat.hpp"
 #include "math/rotation.hpp"
 #include "test_util.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // Helpers shared by the math tests; they deliberately avoid the library's own conversions.
 #pragma once
 

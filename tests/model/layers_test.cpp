@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // SPEC 9 joint masks: subtree entries, deeper overrides, errors.
 #include "model/error.hpp"
 #include "model/layers.hpp"

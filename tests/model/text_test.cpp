@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // File text in diagnostics (SPEC section 8): what printable() and message_line() let through.
 #include "model/text.hpp"
 

@@ -1,4 +1,3 @@
-# SPDX-License-Identifier: MIT
 add_executable(vkskin_scene_tests
   path_test.cpp
   motion_test.cpp

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // Scenes built in code: make_character's checks and SPEC 12's W5 crowd.
 #include "scene/build.hpp"
 #include "scene/evaluate.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // Paths and arc length (SPEC 10) against closed forms and an independent integration.
 #include "math/curves.hpp"
 #include "model/error.hpp"

@@ -1,4 +1,3 @@
-// SPDX-License-Identifier: MIT
 // Helpers of the scene tests: files, the oracle's float32 records, scenes written on the fly.
 #pragma once
 
