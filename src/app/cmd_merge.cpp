@@ -25,8 +25,8 @@ constexpr uint64_t kMaxShardsBytes = 4 * io::kMaxBakeFileBytes;
 uint64_t shard_size(const std::string& path) {
   const std::string label = file_label(path);
   struct stat st {};
-  if (::stat(path.c_str(), &st) != 0) throw Error(label, std::string("cannot read: ") + std::strerror(errno));
-  if (!S_ISREG(st.st_mode)) throw Error(label, "is not a regular file");
+  if (::stat(path.c_str(), &st) != 0) throw Error(label, std::string("cannot read: ") + std::strerror(errno), ErrorCode::Io);
+  if (!S_ISREG(st.st_mode)) throw Error(label, "is not a regular file", ErrorCode::Io);
   if (uint64_t(st.st_size) > io::kMaxBakeFileBytes) {
     throw Error(label, "is larger than a vkskin bake can be (" + std::to_string(io::kMaxBakeFileBytes >> 20) + " MiB)");
   }

@@ -56,7 +56,7 @@ void generate_crowd(const CrowdSpec& crowd, std::vector<Agent>& agents) {
       a.path = build_path(std::move(spec));
       a.motion = make_motion_profile(a.speed, a.end, a.start, a.path.length);
     } catch (const Error& e) {
-      throw Error("crowd: agent " + std::to_string(i) + ": " + e.item(), e.problem());
+      throw Error("crowd: agent " + std::to_string(i) + ": " + e.item(), e.problem(), e.code());
     }
     tables += path_bytes(a.path);
     const uint64_t projected = slots + tables / (i + 1) * crowd.count;
