@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Per-stage benchmarks (Google Benchmark): the CPU reference's sample, compose and linear blend
 // skinning on a few W1 instances, and on the Vulkan device the W1 frame, the W2 pose-only frame,
 // W1's skin stage alone and the conventional baseline skin kernel.

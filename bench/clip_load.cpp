@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Times loading many clips into one evaluator (SPEC 8: K clips must cost O(total keys)): the W1
 // skeleton and K variants of the W1 clip (64 joints x 3 tracks x 61 keys, values perturbed per
 // clip so that nothing is shared). Usage: vkskin_clip_load K [K...]; prints seconds per K.

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # SPEC 8 import cost: generates the inputs of tests/io/corpus/make_cost_inputs.py and prints, for
 # `vkskin info` and `vkskin eval --backend cpu` of each, the file size, peak RSS, wall time and
 # the first line of stderr.   bench/import_cost.sh [VKSKIN=build/src/app/vkskin] [DIR=/tmp/vkskin-cost]

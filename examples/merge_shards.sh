@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: MIT
 # Joins the shards of one bake (any order) into the file the unsharded bake writes, byte for
 # byte: OUT (the shard folder) -> MERGED. Run once after every shard task has succeeded.
 #SBATCH --job-name=vkskin-merge

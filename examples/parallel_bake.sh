@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: MIT
 # Bake a scene on one machine with GNU parallel: SHARDS shards (default: one per core), JOBS at
 # a time, then merged into MERGED. VKSKIN, SCENE, OUT and FRAMES (optional, A:B) as in
 # slurm_bake.sbatch.

@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: MIT
 # Bake a scene as a Slurm array job: task I of the array bakes shard I of N (N = the array's size),
 # then one dependent job merges the shards (examples/README.md):
 #   jobid=$(sbatch --parsable examples/slurm_bake.sbatch)

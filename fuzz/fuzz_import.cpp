@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // libFuzzer entry point: feeds the input to the glTF (JSON or GLB) or BVH importer, by content,
 // then evaluates whatever loaded (rest pose and mid-clip, skinning). Any crash, sanitizer report,
 // leak or exception other than vkskin::Error is a bug. In-memory glTF has no folder, so external

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // libFuzzer entry point for the scene parser (vkskin-scene/1, SPEC 10): parses the input as a
 // scene file in data/scenes (so that "../models/Fox.glb" resolves to a real model), then
 // evaluates the first agents at a few frames (up to the end of the first hour at 30 fps) on the CPU

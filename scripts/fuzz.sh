@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # Builds a libFuzzer target with clang (ASan + UBSan) and runs it for N seconds.
 #   scripts/fuzz.sh [SECONDS=60] [JOBS=1] [TARGET=import|scene|merge]
 # TARGET scene fuzzes the scene parser (SPEC 10) with data/scenes and the oracle scene as seeds,

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # Installs the Debian 12 packages vkskin needs (as root), only when some are missing.
 set -euo pipefail
 packages=(

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: MIT
 # The whole test suite: build, every ctest test (GPU tests run on lavapipe with the Khronos
 # validation layer, whose messages fail them), then the CPU tests again under ASan + UBSan.
 set -euo pipefail

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Compute shaders: GLSL 4.50 compiled to SPIR-V (Vulkan 1.2) at build time and embedded as
 # uint32_t arrays in the library target vkskin_shaders (no shader files at run time).
 set(VKSKIN_SHADERS sample pose compose compose_levels skin_matrices skin baseline_skin loop_probe agents cull ik)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #version 450
 // The agent stage (SPEC 10 on the device; src/gpu/agents.hpp, README "Agent stage"): one agent
 // per lane. The host gives each agent's motion and phase of the frame (binding 12, computed in

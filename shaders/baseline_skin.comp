@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #version 450
 // The conventional skinning kernel, kept only as the yardstick for bench's
 // skin_speedup_vs_baseline (SPEC section 7): one thread per (vertex, instance), 64 threads per

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Fails the build when glslangValidator did not actually write a SPIR-V module to SPV.
 if(NOT EXISTS "${SPV}")
   message(FATAL_ERROR "SPIR-V output missing: ${SPV}")

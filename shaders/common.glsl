@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The one descriptor set layout every vkskin compute shader shares (src/gpu/layout.hpp mirrors
 // the structs). Per-lane reads go through texel buffers: on lavapipe they are branch-free gathers
 // while non-uniform storage-buffer reads become per-lane loops (shared/LAVAPIPE.md).

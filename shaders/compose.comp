@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Stage 2a: local -> world. One instance per lane walking joints in parent-before-child order;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #version 450
 // Frustum culling of skinned instances (README, "Culling and LOD"; the CPU reference is
 // cpu::linear_blend_bounds + cpu::bounds_in_frustum). One lane per instance maps its mesh's joint

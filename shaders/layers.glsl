@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Layer stacks (SPEC 9) for the pose stage: pose.comp (InstancePerLane) and sample.comp (the
 // two-pass schemes) blend an instance's layers per joint exactly as cpu::sample_layer_stack does.
 // Compiled in only where the pipeline's LAYERED specialization constant is true, so that batches

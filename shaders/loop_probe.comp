@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #version 450
 // Measures how a driver bounds shader loops (tests/gpu/loop_budget_test.cpp). gallivm (lavapipe)
 // documents one iteration counter "shared between every loop" of a shader: this kernel checks

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Stages 1 and 2a fused (ComposeScheme::InstancePerLane, the default): one instance per lane

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Quaternion and dual-quaternion math shared by the compute shaders. Names and formulas mirror
 // src/math/quat.hpp and src/cpu/reference.cpp so that both backends answer the same.
 // Quaternions are vec4(x, y, z, w), Hamilton product, rotating column vectors (SPEC 1).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Push constants shared by the snapshot shaders (render.vert/.frag, grid.vert/.frag); mirrored by
 // render::DrawPush / GridPush in src/render/renderer.cpp.
 #ifndef VKSKIN_RENDER_GLSL

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #version 450
 // Skinned vertices straight from the evaluator's output buffer, bound as a vertex buffer at the
 // instance's vertex_range() offset with its stride: vec4 position, then vec4 normal when the mesh

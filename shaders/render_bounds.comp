@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #version 450
 // World-space bounds of skinned vertices for the snapshot camera, on the device (the vertices are
 // never read back): one thread per vertex, atomicMin/Max on floats mapped to order-preserving

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Stage 1 (the two-pass schemes): sample every joint's T, R, S into locals. One instance per lane

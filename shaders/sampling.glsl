@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Clip sampling shared by sample.comp and pose.comp: key lookup over each track's own times (a
 // rate guess where the keys are near uniform), step / lerp / shortest-arc slerp / cubic Hermite,
 // exactly as cpu::sample_track. Needs common.glsl and quat.glsl.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Stage 3: skinning. One thread per vertex looping over the up to 16 instances of its chunk: the

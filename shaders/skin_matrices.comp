@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #version 450
 #extension GL_GOOGLE_include_directive : require
 // Stage 2b: per instance and skin joint, J = world(skin joint) * inverse_bind, prepared for the

@@ -1,4 +1,5 @@
 #!/usr/bin/env node
+// SPDX-License-Identifier: MIT
 // Runs the Khronos glTF Validator (tools/node_modules/gltf-validator, pinned in package.json) on
 // one .gltf/.glb file: prints the issue counts and every message, one per line, and exits 1 when
 // the report has errors, 2 when the file cannot be read or validated at all, else 0.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Bake a scene as a Kubernetes Indexed Job: pod I (JOB_COMPLETION_INDEX) bakes shard I of
 # SHARDS (= completions) into the shared volume; afterwards run examples/merge_shards.sh once
 # (e.g. as a second Job on the same volume). The image holds vkskin and the scene with its models

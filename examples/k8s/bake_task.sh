@@ -1,4 +1,5 @@
 #!/bin/bash
+# SPDX-License-Identifier: MIT
 # The container command of bake-job.yaml: shard JOB_COMPLETION_INDEX (set by Kubernetes in an
 # Indexed Job) of SHARDS. VKSKIN, SCENE, OUT and FRAMES (optional, A:B) as in slurm_bake.sbatch.
 set -euo pipefail

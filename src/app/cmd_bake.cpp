@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // vkskin bake: a scene's agents over frames [A, B) written as one glTF 2.0 binary (SPEC 11,
 // README "Baked files"), from the scene library's CPU reference (double precision, rounded to the
 // file's float32 once).

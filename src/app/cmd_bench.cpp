@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // vkskin bench: the SPEC section 5 workloads W1, W2 and W3 on the GPU with medians/min/max per
 // stage, the CPU reference's time for the same work, the conventional baseline kernel's skin time
 // on W1 and the cold start of a fresh process (SPEC section 7 keys).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // vkskin conform: GPU vs CPU reference on a file (or W1), per-quantity errors (SPEC section 6).
 #include "app/commands.hpp"
 #include "app/common.hpp"

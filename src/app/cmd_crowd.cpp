@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // vkskin crowd: the crowd batch (W1 by default, or a file's character), frame after frame, with
 // throughput and a GPU-vs-CPU check of the last frame.
 #include "app/commands.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // vkskin eval: one pose of a file, exactly SPEC section 4.
 //
 // The JSON is streamed: every number of the pose is checked first (SPEC section 8: a non-finite

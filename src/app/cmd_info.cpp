@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // vkskin info: what a file holds, after reading and validating all of it (SPEC section 8).
 #include "app/commands.hpp"
 #include "app/common.hpp"

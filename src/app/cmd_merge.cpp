@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // vkskin merge: shard files of one bake joined into the file the unsharded bake writes, byte for
 // byte (SPEC 11; io/gltf_writer.hpp checks that the shards belong together and tile the agents).
 #include "app/commands.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // vkskin scene (SPEC 10): a scene from frame 0 on either backend, with the stage times, foot
 // slide and the GPU-vs-CPU check; and `vkskin eval SCENE.json --frame N`, one frame as JSON.
 #include "app/commands.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // vkskin snapshot: one pose of a model drawn headless to a PNG (SPEC 11, README "Snapshots").
 //
 // The evaluator skins one instance per skinned primitive; the renderer draws each straight from

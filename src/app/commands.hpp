@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The vkskin subcommands. Each returns the process exit status; errors are printed by
 // report_error (one line, SPEC section 8). main() has parsed every number strictly (app/parse.hpp)
 // and closes stdout, checking it, after a command succeeded.

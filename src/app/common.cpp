@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "app/common.hpp"
 
 #include "app/output.hpp"

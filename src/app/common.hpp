@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Shared pieces of the vkskin commands: diagnostics, loading, JSON output rules.
 #pragma once
 

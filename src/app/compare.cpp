@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "app/compare.hpp"
 
 #include "model/mesh.hpp"

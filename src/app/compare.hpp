@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // GPU-vs-CPU error report per quantity (SPEC section 6), shared by `conform` and `crowd`. The
 // comparison itself is the library's (gpu/conformance.hpp), so the commands and
 // gpu::run_conformance fail the same results: a NaN or Inf on either side fails.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "app/crowd_check.hpp"
 
 #include "model/error.hpp"

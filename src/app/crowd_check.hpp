@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The crowd command's GPU-vs-CPU check and its vertex output.
 #pragma once
 

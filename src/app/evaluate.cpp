@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "app/evaluate.hpp"
 
 #include "cpu/reference.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // One asset evaluated at one time on either backend, in file order (what `eval` and `conform`
 // report). Both backends answer from the same validated Asset.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "app/gpu_session.hpp"
 
 #include "model/error.hpp"

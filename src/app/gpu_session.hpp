@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A Vulkan context and evaluator for one command, with the CLI's error wording.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The streamed compact JSON writer of `eval` (SPEC 4 and the scene form of SPEC 10): numbers and
 // strings come out byte for byte as nlohmann's dump() prints them, without building a DOM.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "app/layers_cli.hpp"
 
 #include "app/common.hpp"

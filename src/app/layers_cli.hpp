@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `vkskin eval --layer SPEC` (SPEC section 9): the layer syntax, its resolution against a file's
 // clips and joints, and the "layers" echo of the output. Kept apart from cmd_eval.cpp so that the
 // command itself only chooses between a single clip and a stack.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // vkskin: command-line front end (CLI11). See README "Command line".
 #include "app/commands.hpp"
 #include "app/common.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "app/parse.hpp"
 
 #include "model/error.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Strict number parsing for the command line (SPEC section 8): the whole text is one decimal
 // number, or it is an error naming the option. CLI11's own conversions accept "", "0x10" and
 // "nan", so every numeric option is taken as text and read here.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The progress bar of the frame loops (crowd, scene): on stderr, and only when it is a terminal.
 #pragma once
 

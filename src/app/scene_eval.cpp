@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "app/scene_eval.hpp"
 
 #include "gpu/conformance.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Scenes (SPEC 10) on both backends for the commands: the adapter from scene::Scene (the double
 // precision CPU reference in src/scene) to the GPU's plain agent inputs (gpu/agents.hpp) and its
 // resident batch, one agent's frame as `eval` reports it, and the GPU-vs-CPU check of a scene.

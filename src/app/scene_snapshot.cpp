@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // vkskin snapshot SCENE.json (SPEC 11, README "Snapshots"): frames of a scene drawn headless.
 //
 // Per frame, one layered GPU instance per agent and skinned mesh: the agent's world and its SPEC 9

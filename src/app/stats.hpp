@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Median / min / max of repeated measurements (every figure vkskin reports is one of these).
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "app/workload_w4.hpp"
 
 #include "model/w1.hpp"

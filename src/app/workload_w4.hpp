@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Workload W4 (SPEC 12): W2's crowd with a stack of 4 layers per instance, as GPU layer records
 // and as the CPU reference's LayerStack (bench times both).
 #pragma once

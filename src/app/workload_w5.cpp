@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "app/workload_w5.hpp"
 
 #include "app/scene_eval.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Workload W5 (SPEC 12): the 10,000-agent crowd scene (scene::make_w5_scene) resident on the GPU,
 // measured in one run with frustum culling under the scene's camera, without culling, and under
 // a narrow camera (fov 15 degrees), frames interleaved so that all three see the same load.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "cpu/bounds.hpp"
 
 #include "cpu/reference.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Conservative bounds of skinned instances and frustum culling, in double (README, "Culling and
 // LOD", has the proofs). The GPU cull kernel (shaders/cull.comp) computes the same linear blend
 // bounds in float and is held to visible_instances() by tests/gpu/culling_test.cpp.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // compose() for a consumer that reads world matrices one joint at a time (vkskin eval, SPEC 8:
 // memory bounded by the file's size). Neither the whole LocalPose nor the whole world array is
 // held: only the world matrices of joints that are some joint's parent (or that `keep` marks) are

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "cpu/layers.hpp"
 #include "model/text.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Layered poses on the CPU reference (SPEC section 9): a stack of up to 8 clips blended per joint,
 // in double precision, written as literally as the SPEC states it. The GPU path will be held to it.
 #pragma once

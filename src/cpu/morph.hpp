@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // SPEC 14 on the CPU reference: morph target weights (sampled, defaulted, layered) and the morph
 // applied before skinning, in double precision.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "cpu/reference.hpp"
 #include "model/text.hpp"
 #include "cpu/joint_worlds.hpp"

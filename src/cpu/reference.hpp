@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The CPU reference evaluator: plain loops in double precision, written to be read and trusted.
 // The GPU path (src/gpu) is held to it by the conformance tests (SPEC section 6).
 //

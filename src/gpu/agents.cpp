@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "gpu/agents.hpp"
 
 #include "model/error.hpp"

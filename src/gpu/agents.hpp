@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The GPU agent stage (SPEC 10 on the device; README, "Agent stage"): agents moving along paths,
 // their state (distance, speed, heading, blend weights) resident in device memory and computed by
 // shaders/agents.comp, recorded before the pose stage in the evaluator's own submit

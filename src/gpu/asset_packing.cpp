@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "gpu/asset_packing.hpp"
 #include "model/text.hpp"
 

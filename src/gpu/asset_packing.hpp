@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // CPU-side packing of validated skeletons, clips and meshes into the arrays the shaders read
 // (shaders/common.glsl), with key-array dedup and the per-asset records the frame planner uses.
 // No Vulkan: the device copies of these arrays are device_arrays.hpp's.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "gpu/baseline_skinner.hpp"
 #include "model/text.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The conventional GPU skinning kernel (shaders/baseline_skin.comp), kept as the yardstick that
 // `vkskin bench` measures the production skin stage against (SPEC section 7,
 // skin_speedup_vs_baseline). It skins one mesh for a batch of instances from skinning matrices the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // What a GPU frame is asked to do: the instances of a batch, the frame options, the evaluator's
 // compose schemes and status codes. No Vulkan types (the host-side frame planner uses them too);
 // gpu/evaluator.hpp includes this header and is the one to include.

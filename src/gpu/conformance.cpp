@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "gpu/conformance.hpp"
 
 #include "cpu/layers.hpp"

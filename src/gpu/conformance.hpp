@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // GPU-vs-CPU conformance: evaluates a batch on the GPU, recomputes it with the double-precision
 // CPU reference from the evaluator's own validated assets, and reports the error per quantity
 // against SPEC section 6.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "gpu/culling.hpp"
 #include "model/text.hpp"
 

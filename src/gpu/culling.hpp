@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // GPU frustum culling of skinned instances (shaders/cull.comp; README, "Culling and LOD"): from the
 // joint world matrices the evaluator's pose stage leaves on the device and per-mesh joint spheres
 // (model/bounds.hpp), each instance's conservative linear blend box is tested against a frustum

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "gpu/device_arrays.hpp"
 
 #include "gpu/frame_plan.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The evaluator's device buffers: the append-only asset arrays (device copies of
 // asset_packing.hpp's HostArrays, read as texel buffers) and the per-frame buffers (instance and
 // chunk tables, the frame status word, the four per-instance output buffers).

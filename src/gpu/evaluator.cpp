@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The GPU evaluator's public API and the orchestration of its parts (README, "How a GPU frame
 // runs", maps the files): assets are packed (asset_packing) and uploaded (device_arrays); a frame
 // is planned (frame_plan), its buffers grown and descriptor sets written (pipelines), recorded and

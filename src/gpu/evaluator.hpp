@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The GPU evaluator: samples clips, composes hierarchies and skins meshes for a batch of instances
 // with Vulkan compute, answering what the CPU reference (src/cpu/reference.hpp) answers.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "gpu/frame_plan.hpp"
 
 #include "cpu/reference.hpp"

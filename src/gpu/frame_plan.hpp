@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Host-side planning of a GPU frame from the batch and the device limits: validation of the
 // instances, passes (storage-range splits), output placements, skinning chunks and their
 // dispatch runs, loop-budget dispatch blocks, and the instance and chunk tables the shaders read.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "gpu/pipelines.hpp"
 
 #include "shaders/embedded.hpp"

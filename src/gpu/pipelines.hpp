@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The evaluator's descriptor layout and sets (one set per pass, bindings of shaders/common.glsl)
 // and its compute pipelines: the compose scheme's kernels, skin_matrices per skinning method, and
 // skin per method and mesh layout (created when a mesh first needs one).

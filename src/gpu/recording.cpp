@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "gpu/recording.hpp"
 
 #include "gpu/status.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Command recording and submission of a GPU frame: the planned passes' dispatches (in loop-budget
 // blocks) with their barriers and timestamps, submit and wait, pipeline warm-up, GPU timings.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // GPU record layouts and binding numbers that mirror shaders/common.glsl (evaluator-internal).
 // Host-side only: no Vulkan types, so that asset packing and frame planning build without Vulkan.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "gpu/status.hpp"
 
 #include "vk/error.hpp"

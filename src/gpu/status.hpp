@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Status construction shared by the evaluator's parts (evaluator-internal).
 #pragma once
 

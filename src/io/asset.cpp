@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "io/asset.hpp"
 
 #include "io/detail.hpp"

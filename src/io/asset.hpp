@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Importers: glTF 2.0 (.gltf / .glb; own strict JSON and GLB layer on nlohmann-json) and BVH
 // motion capture.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // BVH importer: HIERARCHY (ROOT / JOINT / End Site, OFFSET, CHANNELS) and MOTION.
 //
 // A joint's local transform is T(OFFSET + position channels) * R(c1) * R(c2) * R(c3), with the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // glTF 2.0 importer: builds the Asset from the lean document (gltf_json.cpp), the loaded buffers
 // (gltf_container.cpp) and the checked accessors (gltf_accessors.cpp); animations are in
 // gltf_clips.cpp. Each skinned (mesh, primitive, skin) is decoded and validated once however many

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "io/gltf_accessors.hpp"
 
 #include "io/detail.hpp"

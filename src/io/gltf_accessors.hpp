@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Accessor and bufferView reading for the glTF importer: every byte range is computed with
 // overflow checks and checked before anything is allocated; compressed views (meshopt) are
 // decoded once, on first use, and their size is bounded before decoding.

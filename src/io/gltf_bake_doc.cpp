@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "io/gltf_bake_doc.hpp"
 
 #include "model/error.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The in-memory form of a baked .glb (internal to src/io: the bake writer builds it, the merge
 // rebuilds it from shards) and its one encoder, so both give the same bytes for the same content.
 #pragma once

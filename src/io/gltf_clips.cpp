@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // glTF animations: one Clip per animation. Each sampler's keys are decoded once (by input,
 // output, interpolation and path kind) and assigned to every channel and animation using them.
 #include "io/gltf_importer.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // meshoptimizer and Draco behind the two decoder entry points. Both libraries are C++ code that
 // may throw (std::bad_alloc above all) or abort on contract violations (meshoptimizer asserts on
 // bad strides), so every documented precondition is checked here first and every exception is

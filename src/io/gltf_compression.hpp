@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Decoders for glTF's compressed-geometry extensions (internal to the glTF importer):
 //  - EXT_meshopt_compression / KHR_meshopt_compression: a compressed bufferView decodes into the
 //    bytes of the plain bufferView it replaces (meshoptimizer's decoders, Debian libmeshoptimizer);

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // glTF containers: the GLB chunk layout, data: URIs (base64) and external buffer files.
 // Buffers that name the same file (after %XX decoding and normalization) or the GLB BIN chunk
 // share one copy of its bytes, so a file cannot multiply its size by aliasing (SPEC section 8).

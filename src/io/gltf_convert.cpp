@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Element converters of the strict glTF JSON layer. Every type is checked: an index must be a
 // JSON integer in 0..2^31-1 (1.0, 0.5, -7 and 2^32+1 are errors, not truncated or dropped),
 // offsets/lengths/counts integers in 0..2^64-1.

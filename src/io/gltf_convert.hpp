@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Conversion of the glTF JSON's top-level elements into the lean structs of gltf_doc.hpp, one
 // element at a time (gltf_json.cpp calls it from its parser callback). Internal.
 #pragma once

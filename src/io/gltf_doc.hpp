@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The glTF document as the importer needs it: lean structs converted from the JSON while it is
 // parsed (gltf_json.cpp), so no DOM of the whole file is ever held, and the loaded buffers
 // (gltf_container.cpp). Internal to the glTF importer.

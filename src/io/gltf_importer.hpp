@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The glTF importer proper (internal): builds an Asset from the lean document, the loaded
 // buffers and the checked accessors. gltf.cpp: nodes, skins, meshes, validation; gltf_clips.cpp:
 // animations.

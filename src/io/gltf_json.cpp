@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Strict JSON layer of the glTF importer. nlohmann parses with a callback that
 //  - keeps only the properties the importer uses (a small schema below): extras, unknown
 //    properties and unused extensions are dropped as they are read, so they cost no memory;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // merge_bake_glbs (io/gltf_writer.hpp): shards parsed back into a bake_doc::Doc, checked, their
 // agent sections appended with shifted indices, encoded by the writer's own encoder.
 //

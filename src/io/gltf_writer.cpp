@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "io/gltf_writer.hpp"
 
 #include "io/detail.hpp"

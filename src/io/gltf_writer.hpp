@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Baked glTF 2.0 binaries (SPEC 11): characters played by agents, written as one .glb whose
 // bytes depend only on the input (no time stamps, sorted JSON keys, fixed object order, 4-byte
 // aligned chunks and views), and the merge of agent-range shards into the file an unsharded bake

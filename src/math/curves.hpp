@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Curves: glTF keyframe sampling (STEP / LINEAR / CUBICSPLINE), Catmull-Rom segments and splines,
 // ease timing curves (including a CSS-style cubic-bezier timing function), and arc-length
 // reparameterization of a 3D path for constant-speed motion.

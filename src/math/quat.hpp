@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Quaternion core used by every layer: construction in storage order, Hamilton algebra, shortest-arc
 // slerp / nlerp, log / exp / pow, cubic Hermite, and TRS matrices. Templates serve float (GPU-side
 // data) and double (reference). All functions are header-only.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "math/rotation.hpp"
 
 #include <glm/gtc/matrix_access.hpp>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Rotation representations and conversions: 3x3 rotation matrix, unit quaternion, axis-angle and
 // Euler / fixed angles in all 12 orders; rotation checks, Gram-Schmidt, polar decomposition and TRS
 // decomposition of an affine 4x4.

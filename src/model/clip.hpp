@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Keyframe clips: per-joint translation / rotation / scale tracks with their own key times.
 #pragma once
 

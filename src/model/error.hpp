@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The error policy of vkskin (see README "Errors"):
 // - Loading, importing and validation (once per asset) throw vkskin::Error, whose message names
 //   the item and the problem; the CLI adds the file name: "error: <file>: <item>: <problem>".

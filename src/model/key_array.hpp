@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // KeyArray<T>: the key times or values of a Track, shared copy-on-write. A glTF file may point
 // 1,200 channels at one sampler; copying the keys per channel cost 2.3 GB on a 2 MB file (SPEC
 // section 8 counts an aliased key array once). Copying a KeyArray is O(1) and shares the storage;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "model/layers.hpp"
 
 #include "model/error.hpp"

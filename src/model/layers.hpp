@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Layered poses (SPEC section 9): joint masks and layer stacks, as plain data in the style of
 // ozz-animation's jobs — the evaluator (cpu::sample_layer_stack, later the GPU) takes a stack, the
 // skeleton, its clips and its masks, and keeps no state between calls. validate_layer_stack() is

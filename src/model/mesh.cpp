@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "model/mesh.hpp"
 #include "model/text.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Skinned meshes: vertices with any number of joint influences, and the skin's joint list.
 #pragma once
 

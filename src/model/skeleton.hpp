@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A transformation hierarchy: joints (or glTF nodes) with parents and rest local transforms.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Text that came from a file (names, extension strings, paths) or from a user, made safe to print
 // in one diagnostic line (SPEC section 8): no file can forge an `error:` line or flood a terminal.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "model/w1.hpp"
 
 #include <glm/gtc/matrix_transform.hpp>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The built-in character of workload W1 (SPEC section 5), generated deterministically.
 #pragma once
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Snapshot renderer (SPEC 11): a Vulkan graphics pipeline drawing the evaluator's skinned output
 # buffers headless, and the PNG encoder.
 add_library(vkskin_render

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Cameras for snapshots (no Vulkan): a look-at camera with a vertical field of view, the default
 // framing of a bounding box, and the view-projection matrix the render shaders use (Vulkan clip
 // space: depth 0..1, +y down, so that image row 0 is the top of the picture).

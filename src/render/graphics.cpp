@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "render/graphics.hpp"
 
 #include "vk/error.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Graphics pipelines of the snapshot renderer (internal to src/render): the skinned-mesh pipeline
 // per vertex stride, and the ground grid.
 #pragma once

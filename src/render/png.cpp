@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "render/png.hpp"
 
 #include "model/error.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // PNG encoding of a picture (stb_image_write, Debian libstb-dev): 8-bit RGBA, row 0 = top. The
 // encoder has no time stamp or other varying field, so equal pixels give equal bytes.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "render/renderer.hpp"
 
 #include "render/graphics.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Headless pictures of skinned results (SPEC 11): a Vulkan graphics pipeline on the evaluator's
 // device draws N instances, each a mesh's index buffer over skinned vertices that stay where the
 // evaluator wrote them (gpu::Evaluator::vertex_range, bound as a vertex buffer: no readback), into

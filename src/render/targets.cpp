@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "render/targets.hpp"
 
 #include "vk/error.hpp"

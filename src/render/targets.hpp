@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The offscreen target of a snapshot: multisampled colour + depth images, the single-sample
 // colour image they resolve into, the render pass and framebuffer over them, and the host-mapped
 // buffer the picture is copied to. Internal to src/render.

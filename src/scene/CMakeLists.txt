@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # Scenes (SPEC 10): paths, speed profiles, locomotion, the scene file parser and the CPU reference
 # of a scene. Loads its models through io; nothing below depends on it.
 add_library(vkskin_scene

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Scenes built in code rather than read from a file (a workload, a test, a tool): the same checks
 // and derived data as the parser (which uses make_character itself).
 //

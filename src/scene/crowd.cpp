@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "scene/crowd.hpp"
 
 #include "model/error.hpp"

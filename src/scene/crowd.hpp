@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The `crowd` generator of a scene (SPEC 10): `count` agents with random paths and cruise speeds
 // from `seed`, the same crowd for the same seed on every platform (README, "Scenes").
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "scene/evaluate.hpp"
 
 #include "cpu/layers.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The CPU reference of a scene (SPEC 10), in double precision.
 //
 // A frame of an agent is computed in three steps, each a plain function of plain data:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "scene/locomotion.hpp"
 
 #include "cpu/reference.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Locomotion (SPEC 10): the 1D blend space over clips sorted by speed, the shared phase and its
 // per-frame recurrence, `auto` root speeds from the feet, and the foot slide metric.
 #pragma once

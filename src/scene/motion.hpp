@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Motion along a path (SPEC 10): speed profiles with closed-form distance, end modes, heading and
 // the agent's world transform. Plain data and free functions; nothing here keeps state.
 //

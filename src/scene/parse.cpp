@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The `vkskin-scene/1` parser: the document, agents (path, speed, layers), crowd and camera.
 // Characters and models: parse_character.cpp.
 #include "scene/crowd.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Characters of a scene file: the model (path rules of SPEC 10), forward axis, scale, the
 // locomotion blend space (with `auto` speeds) and the feet.
 #include "scene/build.hpp"

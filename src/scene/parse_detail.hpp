@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Field readers of the scene parser: each checks one JSON value and throws vkskin::Error whose
 // item is "<file>: <where>" (SPEC 8). Internal to vkskin_scene.
 #pragma once

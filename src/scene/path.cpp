@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "scene/path.hpp"
 
 #include "math/curves.hpp"

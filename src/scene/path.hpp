@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Paths of a scene (SPEC 10) and their arc-length reparameterization, as plain data.
 //
 // Every path type becomes a list of cubic Bezier segments (control points b0..b3, parameter u in

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A scene (SPEC 10): characters (a model with its locomotion blend space) and agents moving along
 // paths, as plain data after loading. load_scene() reads and checks a `vkskin-scene/1` file,
 // loads every model it names (once per file) and resolves every name to an index; from then on

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "vk/buffer.hpp"
 
 #include "vk/commands.hpp"

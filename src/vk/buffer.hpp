@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Buffers with their own memory: device-local (filled through a staging buffer unless the memory
 // is also host-visible, as on lavapipe and other unified-memory devices) or host-visible and
 // persistently mapped (per-frame tables, readback).

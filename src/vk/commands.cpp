@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "vk/commands.hpp"
 
 #include "vk/error.hpp"

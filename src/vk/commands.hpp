@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // What every submitter here needs: a command pool with one primary command buffer and a fence,
 // a timestamp query pool, and timestamps converted to milliseconds.
 #pragma once

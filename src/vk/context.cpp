@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "vk/context.hpp"
 
 #include <algorithm>

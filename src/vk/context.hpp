@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // A headless Vulkan context: instance, one physical device, a logical device with one compute
 // queue; no window system. Either created here (with device selection and optional validation)
 // or adopted from handles the caller owns (bring-your-own-device).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Vulkan failures: vkskin::VulkanError carries the VkResult (see model/error.hpp for the policy).
 #pragma once
 

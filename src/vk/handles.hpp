@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Thin RAII over the Vulkan C API: one owner per handle, move-only. vulkan_raii.hpp is avoided on
 // purpose (it costs seconds and hundreds of MB per translation unit).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "vk/pipeline.hpp"
 
 #include "vk/error.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Compute pipeline creation shared by the evaluator and the baseline kernel: one descriptor set
 // layout plus push constants, and pipelines from embedded SPIR-V with uint32 specialization
 // constants (constant_id = index).

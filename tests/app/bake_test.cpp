@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `vkskin bake` (SPEC 11) end to end: a baked scene read back by `vkskin eval FILE.glb --time k /
 // fps` gives, for every agent, the scene library's double reference of frame k (node worlds =
 // agent world x joint worlds, skinned positions) within SPEC 6; the Khronos validator finds no

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // vkskin bench: the SPEC section 7 key structure and the figures' internal consistency (rates
 // against the times they come from, medians within min..max). No timing thresholds.
 #include "cli.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The one SPEC 6 checker (gpu/conformance.hpp) that gpu::run_conformance, `vkskin conform` and
 // `crowd --check` share: a NaN or an Inf in any quantity, on either side, fails, and no report
 // then prints PASS or a non-finite number.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Runs the vkskin executable as a user would and captures what it prints.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The command line as a user meets it: help, errors (SPEC section 8), eval's JSON shape
 // (SPEC section 4), crowd's summary and output file.
 #include "cli.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `vkskin eval --layer SPEC` (SPEC 9): syntax, the echo, and one error line per bad input.
 #include "cli.hpp"
 

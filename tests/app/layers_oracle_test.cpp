@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `vkskin eval --layer ...` (SPEC 9) against the independent float64 results in
 // data/oracle/layers (see data/oracle/README.md): node world matrices and skinned positions of
 // Fox.glb for 15 layer stacks, and the "layers" echo of each. Built twice: LayersOracle runs

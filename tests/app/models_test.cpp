@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Every sample model and BVH file goes through info, eval on both backends and conform.
 #include "cli.hpp"
 

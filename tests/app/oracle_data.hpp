@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Reading the expected results in data/oracle (see its README): a manifest's
 // {"offset": BYTES, "count": FLOATS} records point into a float32 little-endian .bin.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `vkskin eval` on both backends against the independent three.js results in data/oracle
 // (see its README): node world matrices, skinned positions and normals, BVH joint positions.
 #include "oracle_data.hpp"

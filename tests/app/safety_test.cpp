@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // SPEC section 8 as an attacker or an unlucky user meets it: output files that are not regular
 // files, the input as output, long names, signals, full disks and closed pipes, text from a file
 // that tries to forge diagnostics, lenient numbers, non-finite results.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `vkskin eval SCENE.json --frame N` (SPEC 10) on both backends against the independent float64
 // results in data/oracle/scenes (every sampled frame, every agent), and the command-line rules of
 // `eval` on scenes and of `vkskin scene` (--agents ranges, --out, --json keys).

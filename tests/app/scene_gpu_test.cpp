@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The GPU agent stage over whole scenes against the CPU reference of src/scene (double): agent
 // state (distance, speed, world, phase, weights) frame after frame, then poses and skinned
 // vertices within SPEC 6; the arc-length accuracy of the GPU's u(d); the capacity refusal.

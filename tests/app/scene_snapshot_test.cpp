@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `vkskin snapshot SCENE.json` (SPEC 11) on lavapipe with the validation layer: the drawn area
 // equals the projection of the scene library's reference vertices of every agent (the scene's
 // camera, its fov 50; projected here with GLM's own look-at and perspective, not the renderer's

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Conservative animated bounds and frustum culling (cpu/bounds.hpp) against the CPU reference's
 // skinned vertices: random poses with shear and mirrors, closed-form frustum cases, and a camera
 // sweep over a grid of posed characters with zero false culls.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // SPEC 9 layered poses on the CPU reference, against values worked out by hand.
 #include "cpu/layers.hpp"
 #include "model/error.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The reference checks what it is given (sizes, indices, finiteness) and refuses outputs that
 // float32 cannot hold (SPEC section 3): a vkskin::Error naming the item, never a wild read or a NaN.
 #include "cpu/joint_worlds.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // SPEC section 3: degenerate (singular J3) and mirrored (det J3 < 0) joints, worked by hand.
 #include "cpu/reference.hpp"
 

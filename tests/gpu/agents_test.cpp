@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The agent stage (gpu/agents.hpp, shaders/agents.comp) on its own plain inputs: the host's motion
 // placed on a straight line, the heading, the blend weights, the phase and layer times passed
 // through, input checks, and the resident batch rules.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Asset loading cost (SPEC 8: a file with K clips costs O(total keys)): uploads are append-only
 // with doubling capacity, and key arrays equal in content are stored once, evaluator-wide.
 #include "test_util.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The conventional baseline skinning kernel (bench's yardstick) against the CPU reference within
 // SPEC section 6, including W1's 164 MB output split over storage bindings.
 #include "test_util.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // GPU vs CPU reference (SPEC 6) on W1, randomized assets, mixed batches and split batches.
 #include "test_util.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Context creation, device selection, validation counting, missing drivers, adopted handles.
 #include "cpu/reference.hpp"
 #include "test_util.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The GPU cull kernel (gpu/culling.hpp, shaders/cull.comp) against the CPU reference's visible set
 // (cpu::linear_blend_bounds + cpu::visible_instances) on the evaluator's world matrices.
 #include "cpu/bounds.hpp"

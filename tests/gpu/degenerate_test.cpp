@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Degenerate, mirrored and overflowing joints (SPEC 3): mirrored joints in dual quaternion
 // skinning against the CPU reference; zero- and flat-scale joints never give NaN and match the
 // CPU reference, which is the one definition of SPEC 3's rule (its hand-worked checks are in

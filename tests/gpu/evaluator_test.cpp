@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Bad input to the evaluator API: each case is a clear Status (per frame) or vkskin::Error (assets);
 // fence timeouts.
 #include "test_util.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Culling inside the evaluator's frame (FrameOptions::cull; README, "Culling and LOD"): the GPU's
 // visible set against the CPU reference's (cpu::linear_blend_bounds + cpu::visible_instances on
 // the same joint matrices), zero false culls (every vertex of a culled instance, skinned by the

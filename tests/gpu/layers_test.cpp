@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Layer stacks on the GPU (SPEC 9) against cpu::sample_layer_stack: bit-exact single-clip stacks,
 // randomized stacks over mixed skeletons (W1, Fox.glb, shuffled random forests) with LBS and DQS
 // under every compose scheme, and the loop budget of many layered joints.

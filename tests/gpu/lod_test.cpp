@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Animation LOD by distance (FrameOptions::lod; README, "Culling and LOD"): which instances update
 // in which frame, their joints and vertices bit for bit those of their last update, and the error
 // against the exact frame on the W1 clip held to the README's bound: the largest vertex speed of

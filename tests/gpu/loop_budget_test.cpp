@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // How the device bounds shader loops, measured (shaders/loop_probe.comp). lavapipe's gallivm keeps
 // ONE iteration counter per lane group for every loop of a kernel and silently ends loops once
 // 65,535 iterations have run in total: nested or consecutive loops do not get more. The

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Inputs that need more shader loop iterations per GPU thread than lavapipe's silent bound of
 // 65,535 (shared/LAVAPIPE.md; loop_budget_test.cpp): skeletons at 16,384 / 16,385 joints (the
 // first joint lost without a clip), thousands of joints with 512 non-uniform keys per track,

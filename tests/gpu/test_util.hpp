@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Shared fixtures and random asset generators for the GPU tests.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The full W1 and W2 workloads (SPEC 5) through the evaluator, held to the CPU reference on
 // instances spread over the batch. W1's 164 MB of vertex output crosses one 128 MiB storage
 // binding, so this is also the split-batch test at real size. Timings live in `vkskin bench`.

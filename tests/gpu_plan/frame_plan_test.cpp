@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The GPU frame planner (src/gpu/frame_plan.hpp) on packed assets, without a device: pass splits,
 // placements, skinning chunks and runs, loop-budget dispatch blocks (README, "Loop bound") and the
 // batch checks evaluate() reports.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The frame planner's side of layer stacks (SPEC 9), without a device: validation naming the
 // instance and the layer, the loop budget of layered joints, the layer records the pose stage
 // reads, masks remapped to the evaluator's joint order and reference poses sampled at upload.

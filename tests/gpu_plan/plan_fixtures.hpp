@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Fixtures the frame planner's tests share: packing without a device, and a clip whose tracks
 // all carry `keys` non-uniform keys (so that its joints cost the generic sampler's key search).
 #pragma once

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 add_executable(vkskin_io_tests
   gltf_test.cpp
   bvh_test.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // BVH import: sample files (joint and frame counts) and hand-checked poses on tiny files.
 #include "test_util.hpp"
 

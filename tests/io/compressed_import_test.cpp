@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // End to end: io::load_gltf on each file of tests/io/compressed against the uncompressed original
 // in data/models, through the decoders of io/gltf_compression.hpp (EXT_meshopt_compression,
 // KHR_mesh_quantization, KHR_draco_mesh_compression).

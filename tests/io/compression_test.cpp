@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The compressed-geometry decoders (io/gltf_compression.hpp) on their own, without the importer:
 //  - Real files (tests/io/compressed, made by make_compressed.sh): the test reads the GLB JSON and
 //    BIN chunk itself, decodes each compressed bufferView / Draco primitive and compares POSITION,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // glTF import: counts from the files' own JSON, hand-checked poses, bind pose, special cases.
 #include "test_util.hpp"
 

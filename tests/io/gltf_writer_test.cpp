@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The bake writer (io/gltf_writer.hpp) on synthetic input: a model played by several agents, each
 // with its own motion, its clip sampled by the CPU reference. The written file is read back with
 // io::load_gltf and evaluated by the CPU reference at k / fps: it must give the source's world

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // InterpolationTest.glb: sampled values of its STEP / LINEAR / CUBICSPLINE animations at several
 // times, against values computed here from the file's keys with the glTF 2.0 formulas (Appendix
 // C): the keys are copied from the file (float32), the interpolation is written out by hand.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Every malformed input gives a vkskin::Error whose message names the file and the item (SPEC
 // section 8), never a crash. The files are in tests/io/corpus (make_corpus.py writes the glTF ones;
 // crash-*/ fuzz findings are kept there too and must load or fail cleanly).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Importer + CPU reference against the independent three.js oracle in data/oracle (see its README):
 // node world matrices, skinned positions and normals of CesiumMan and RiggedFigure, and BVH joint
 // positions of test_mocapbank.

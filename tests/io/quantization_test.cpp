@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // KHR_mesh_quantization and quantized weights: every attribute type the extension allows is
 // dequantized with the glTF formulas (signed normalized: max(c / (2^(n-1) - 1), -1), unsigned:
 // c / (2^n - 1), not normalized: the integer value), checked against hand-computed values.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The strict glTF importer: every offset, length and count is overflow-checked; indices must be
 // JSON integers in range (no truncation, no silent drop); conflicting properties, unknown
 // required extensions and compressed data whose decoded size is absurd are errors naming the

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 add_executable(vkskin_math_tests
   test_quat.cpp
   test_rotation.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "math/rotation.hpp"
 #include "test_util.hpp"
 

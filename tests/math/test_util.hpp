@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Helpers shared by the math tests; they deliberately avoid the library's own conversions.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "model/clip.hpp"
 #include "model/error.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // SPEC 9 joint masks: subtree entries, deeper overrides, errors.
 #include "model/error.hpp"
 #include "model/layers.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 #include "model/error.hpp"
 #include "model/skeleton.hpp"
 

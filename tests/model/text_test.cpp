@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // File text in diagnostics (SPEC section 8): what printable() and message_line() let through.
 #include "model/text.hpp"
 

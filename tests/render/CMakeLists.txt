@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 # tests/app/cli.hpp's scratch folders, under this build tree.
 add_compile_definitions(VKSKIN_TEST_SCRATCH="${CMAKE_CURRENT_BINARY_DIR}/scratch")
 

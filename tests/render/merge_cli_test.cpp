@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `vkskin merge` as a user runs it: shards written by the library's bake writer, merged by the
 // command into the bytes of the unsharded bake; refused shard sets are one error line and leave
 // no file. (No device needed.)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The snapshot renderer against independent expectations: the picture of the GPU-skinned
 // vertices against the picture of the CPU reference's vertices drawn by the same pipeline, the
 // drawn area against the projection of the reference vertices, same input -> same bytes, the

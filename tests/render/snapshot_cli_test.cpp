@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // `vkskin snapshot` as a user runs it: same command -> same bytes, a PNG of the requested size,
 // and the error cases (one SPEC 8 line, no file left behind).
 #include "app/cli.hpp"

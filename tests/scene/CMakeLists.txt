@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 add_executable(vkskin_scene_tests
   path_test.cpp
   motion_test.cpp

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Scenes built in code: make_character's checks and SPEC 12's W5 crowd.
 #include "scene/build.hpp"
 #include "scene/evaluate.hpp"

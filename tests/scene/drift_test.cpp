@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // How far a float32 phase recurrence (what a GPU agent stage would run) drifts from the double
 // reference over 10,000 frames (README, "Scenes": the figure printed here).
 #include "scene/evaluate.hpp"

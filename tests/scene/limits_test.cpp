@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // SPEC 10's limits (scene/limits.hpp): each violation is an error naming the field; the phase at a
 // late frame without replaying every earlier one (PhaseSchedule), equal to the replay; `auto`
 // speeds measured once per (model, clip, feet, forward).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Locomotion (SPEC 10): blend weights, phase rate and recurrence, agent layers in the stack,
 // `auto` root speed on hand-made clips, foot slide statistics.
 #include "cpu/layers.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Speed profiles, end modes and the agent transform (SPEC 10), by hand and against integrals.
 #include "model/error.hpp"
 #include "scene/motion.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The CPU reference of a scene against the independent float64 results in data/oracle/scenes
 // (SPEC 10; see data/oracle/README.md): 4 Fox agents over every path type and ramp, stop and
 // loop, locomotion below / between / above the clip speeds; per sampled frame and agent the agent

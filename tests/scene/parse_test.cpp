@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // The `vkskin-scene/1` parser: what it accepts (the data/scenes files, defaults, the crowd
 // generator) and one test per class of bad input, each checking the message.
 #include "scene/crowd.hpp"

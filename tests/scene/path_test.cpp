@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Paths and arc length (SPEC 10) against closed forms and an independent integration.
 #include "math/curves.hpp"
 #include "model/error.hpp"

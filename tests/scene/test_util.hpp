@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: MIT
 // Helpers of the scene tests: files, the oracle's float32 records, scenes written on the fly.
 #pragma once
 

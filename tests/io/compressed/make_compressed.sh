@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: MIT
 # Regenerates the compressed test models in this folder from data/models with Debian's tools:
 # gltfpack 0.18 (package gltfpack: EXT_meshopt_compression, KHR_mesh_quantization) and
 # draco_transcoder 1.5.5 (package draco: KHR_draco_mesh_compression). Textures are stripped first

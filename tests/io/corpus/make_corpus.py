@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
 """Writes the hand-made glTF/GLB regression files of tests/io/corpus (run from any folder).
 
 base: 2 joints (node 1 root, node 2 child at +1 y), skinned node 0 with a 3-vertex triangle,

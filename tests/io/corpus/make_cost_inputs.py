@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: MIT
 """Writes the SPEC 8 cost inputs (bench/import_cost.sh measures them) into OUT_DIR.
 
 Each file is small or valid but once cost far more memory or time than its size:
