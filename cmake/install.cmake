@@ -11,11 +11,11 @@ include(CMakePackageConfigHelpers)
 set(VKSKIN_PUBLIC_HEADERS
   math/quat.hpp math/rotation.hpp math/curves.hpp
   model/error.hpp model/key_array.hpp model/skeleton.hpp model/clip.hpp model/mesh.hpp
-  model/layers.hpp model/bounds.hpp model/w1.hpp
-  cpu/reference.hpp cpu/layers.hpp cpu/bounds.hpp cpu/joint_worlds.hpp
-  io/asset.hpp io/gltf_writer.hpp
+  model/layers.hpp model/bounds.hpp model/w1.hpp model/ik.hpp
+  cpu/reference.hpp cpu/layers.hpp cpu/bounds.hpp cpu/joint_worlds.hpp cpu/morph.hpp cpu/ik.hpp
+  io/asset.hpp io/gltf_writer.hpp io/ik_file.hpp
   scene/scene.hpp scene/path.hpp scene/motion.hpp scene/locomotion.hpp scene/evaluate.hpp
-  scene/crowd.hpp scene/build.hpp)
+  scene/crowd.hpp scene/build.hpp scene/limits.hpp)
 if(VKSKIN_GPU)
   list(APPEND VKSKIN_PUBLIC_HEADERS
     vk/error.hpp vk/context.hpp vk/handles.hpp vk/buffer.hpp
