@@ -329,7 +329,7 @@ void Importer::build_primitive(int node_index, int mesh_index, int prim_index, i
 
   // Every JOINTS_n / WEIGHTS_n set, n = 0, 1, ... without gaps.
   size_t sets = 0;
-  while (skinned && attr("JOINTS_" + std::to_string(sets)) >= 0 || attr("WEIGHTS_" + std::to_string(sets)) >= 0) {
+  while (skinned && (attr("JOINTS_" + std::to_string(sets)) >= 0 || attr("WEIGHTS_" + std::to_string(sets)) >= 0)) {
     const std::string js = "JOINTS_" + std::to_string(sets);
     const std::string ws = "WEIGHTS_" + std::to_string(sets);
     if (attr(js) < 0 || attr(ws) < 0) {
