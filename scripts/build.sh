@@ -3,6 +3,9 @@
 # Configures and builds vkskin (Release) into build/. Extra arguments go to cmake's configure step.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# ccache (when installed) keys paths relative to the checkout, so every clone and worktree,
+# and the add_subdirectory consumer build of scripts/test_package.sh, share its entries.
+export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$PWD}"
 bash scripts/setup.sh
 # ccache, where installed, makes rebuilds and extra worktrees cheap; the build does not need it.
 launcher=()

@@ -4,6 +4,9 @@
 # validation layer, whose messages fail them), then the CPU tests again under ASan + UBSan.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# ccache (when installed) keys paths relative to the checkout, so every clone and worktree,
+# and the add_subdirectory consumer build of scripts/test_package.sh, share its entries.
+export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$PWD}"
 bash scripts/build.sh
 echo "== tests (Release, GPU tests on the Vulkan device with validation)"
 ctest --test-dir build --output-on-failure -j2 --timeout 600
