@@ -93,6 +93,13 @@ if(VKSKIN_TESTS)
   # Every project source carries its SPDX license line (scripts/spdx.sh adds missing ones).
   add_test(NAME spdx_headers COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/spdx.sh" --check)
   set_tests_properties(spdx_headers PROPERTIES LABELS cpu)
+  # No public header includes a private one; the CLI, examples and Python module use only the public API.
+  add_test(NAME public_includes COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/check_includes.sh")
+  # The README's examples are the files the package checks build and run.
+  add_test(NAME readme_examples COMMAND python3 "${PROJECT_SOURCE_DIR}/scripts/readme_examples.py" --check)
+  # The API reference (Doxygen) of the public headers builds without a warning.
+  add_test(NAME api_docs COMMAND bash "${PROJECT_SOURCE_DIR}/scripts/docs.sh" "${PROJECT_BINARY_DIR}/docs")
+  set_tests_properties(public_includes readme_examples api_docs PROPERTIES LABELS cpu)
   foreach(layer math model cpu io scene gpu_plan)
     if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/tests/${layer}/CMakeLists.txt")
       add_subdirectory(tests/${layer})

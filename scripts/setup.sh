@@ -10,6 +10,7 @@ packages=(
   clang libclang-rt-14-dev
   libdraco-dev libmeshoptimizer-dev draco gltfpack
   parallel  # examples/parallel_bake.sh (the bake tests run it)
+  doxygen  # scripts/docs.sh (the API reference)
 )
 missing=()
 for p in "${packages[@]}"; do

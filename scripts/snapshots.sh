@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: MIT
-# Regenerates the pictures the README shows (docs/*.png) with `vkskin snapshot`. The bytes depend
+# Regenerates the pictures the README and docs/ show (docs/*.png) with `vkskin snapshot`. The bytes depend
 # only on the input and the Vulkan driver (lavapipe here), so a rerun on the same platform leaves
 # git clean.
 set -euo pipefail

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 #version 450
-// The agent stage (SPEC 10 on the device; src/gpu/agents.hpp, README "Agent stage"): one agent
+// The agent stage (SPEC 10 on the device; src/gpu/agents.hpp, docs/scenes.md "Agent stage"): one agent
 // per lane. The host gives each agent's motion and phase of the frame (binding 12, computed in
 // double: the phase is a recurrence over every earlier frame, which float32 cannot carry through
 // an hour of scene time); here its place on the path (arc-length table, then Newton on the

@@ -95,7 +95,7 @@ layout(std430, set = 0, binding = 20) buffer FrameStatus {
 layout(std430, set = 0, binding = 21) readonly buffer Layers { LayerRec layers[]; };
 layout(set = 0, binding = 22) uniform samplerBuffer masks;
 layout(set = 0, binding = 23) uniform samplerBuffer reference_poses;
-// Culled frames (README, "Culling and LOD"), written by cull.comp: per cull segment (a pass's
+// Culled frames (docs/gpu.md, "Culling and LOD"), written by cull.comp: per cull segment (a pass's
 // skinned instances of one mesh, ranked in chunk order) the visible ranks from the segment's
 // list_base (chunk texel 2.y of its first chunk), in no particular order; per segment 2 texels,
 // texel 0 = {visible count, skin_matrices' indirect dispatch}; and the instance of each rank.
@@ -103,7 +103,7 @@ layout(set = 0, binding = 24) uniform usamplerBuffer cull_list;
 layout(set = 0, binding = 25) uniform usamplerBuffer cull_segments;
 layout(set = 0, binding = 26) uniform usamplerBuffer cull_order;
 #define NO_SEGMENT 0xffffffffu
-// The skinning redo list (README, "Singular joints"): skin.comp's first dispatch computes only the
+// The skinning redo list (docs/conventions.md, "Singular joints"): skin.comp's first dispatch computes only the
 // regular formula and appends each vertex row it could not finish that way (SPEC 3's fallback
 // cases) to its region; the second dispatch, indirect over the region, redoes those rows with the
 // full formula. Per region a header of 4 words at flag_header: {x, y, z} a

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 #version 450
-// Frustum culling of skinned instances (README, "Culling and LOD"; the CPU reference is
+// Frustum culling of skinned instances (docs/gpu.md, "Culling and LOD"; the CPU reference is
 // cpu::linear_blend_bounds + cpu::bounds_in_frustum). One lane per instance maps its mesh's joint
 // spheres (joint space) by the joint world matrices the pose stage wrote, keeps their box, and in
 // the dispatch that reaches its last joint grows the box (weight slack, float padding), tests it
@@ -28,7 +28,7 @@ layout(std430, set = 0, binding = 6) buffer Visible {
   uint pad0, pad1, pad2;
   uint visible[];                           // instance indices, in no particular order
 };
-// Evaluator frames (README, "Culling and LOD"): per instance 1 = visible (host-mapped, read after
+// Evaluator frames (docs/gpu.md, "Culling and LOD"): per instance 1 = visible (host-mapped, read after
 // the fence); per segment {visible count, skin_matrices' VkDispatchIndirectCommand}, {skin's
 // VkDispatchIndirectCommand, 0}; the segment's static {list_base, vertex workgroups}; the visible
 // ranks of each segment from its list_base.

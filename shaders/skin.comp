@@ -8,14 +8,14 @@
 //
 // Each mesh layout is its own pipeline (specialization constants below): with the influence count
 // and attributes known, the loops unroll and the branches vanish, which halved the time on
-// lavapipe compared with run-time loop bounds (README, Performance).
+// lavapipe compared with run-time loop bounds (docs/performance.md).
 //
 // Two dispatches per run: the first computes only the regular formula and appends the vertex rows
 // that need SPEC 3's fallback (no regular normal term, or regular terms that cancel; in dual
 // quaternion skinning a singular influence or blended stretch) to a redo list; the second (REDO),
 // indirect over that list, recomputes those rows with the full formula, which gives the first's
 // result bit for bit wherever the first's applies. lavapipe executes both sides of every branch,
-// so a fallback in the first dispatch would cost every vertex (README, Performance).
+// so a fallback in the first dispatch would cost every vertex (docs/performance.md).
 #include "common.glsl"
 #include "quat.glsl"
 
@@ -62,7 +62,7 @@ mat3 cofactor(mat3 m) { return mat3(cross(m[1], m[2]), cross(m[2], m[0]), cross(
 // and costs 17 more operations per influence, +6% on W1), for tangents the reference's scale, and
 // for the fallback the same |B| scales, max-abs norms throughout.
 // Between the two thresholds a float result's direction is rounding noise anyway: there CPU and
-// GPU may differ (README, "Singular joints"). Comparisons are written so that NaN and Inf count
+// GPU may differ (docs/conventions.md, "Singular joints"). Comparisons are written so that NaN and Inf count
 // as non-zero and reach the frame's non-finite report instead of a substituted bind direction.
 const float FLOAT_ZERO = 1e-5;
 bool counts_as_zero(vec3 v, float scale) { return max_abs(v) <= FLOAT_ZERO * scale; }

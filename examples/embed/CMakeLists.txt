@@ -18,3 +18,7 @@ endif()
 
 add_executable(embed main.cpp)
 target_link_libraries(embed PRIVATE vkskin::vkskin)
+
+# The README's C++ example (scripts/readme_examples.py keeps the README's copy equal to it).
+add_executable(quickstart quickstart.cpp)
+target_link_libraries(quickstart PRIVATE vkskin::vkskin)

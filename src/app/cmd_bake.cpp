@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // vkskin bake: a scene's agents over frames [A, B) written as one glTF 2.0 binary (SPEC 11,
-// README "Baked files"), from the scene library's CPU reference (double precision, rounded to the
+// docs/bake.md "Baked files"), from the scene library's CPU reference (double precision, rounded to the
 // file's float32 once).
 //
 // Per agent: its phase at A (agent_phase_at: O(log A) + ramp frames), then per frame the closed-form
@@ -71,7 +71,7 @@ Transform agent_motion(const scene::AgentFrame& frame, double scale) {
 
 uint64_t default_bake_end(const scene::Scene& scene) {
   // The frame after the last arrival of a `stop` agent; a loop / pingpong agent counts as
-  // arriving after its ramp and one lap of its path at cruise (README "Baked files").
+  // arriving after its ramp and one lap of its path at cruise (docs/bake.md "Baked files").
   double last = 0.0;
   for (const scene::Agent& agent : scene.agents) {
     const scene::MotionProfile& m = agent.motion;
@@ -122,7 +122,7 @@ int run_bake(const BakeArgs& args) {
     const io::AgentRange range = io::shard_agents(args.shard_index, args.shard_count, total);
     // Every agent's keys are held until the file is written (40 bytes a TRS, as in the file), and
     // a bake vkskin could not load again is of no use: refuse up front, before any work, what would
-    // exceed io::kMaxBakeFileBytes rather than run for minutes (SPEC 8; README "Baked files").
+    // exceed io::kMaxBakeFileBytes rather than run for minutes (SPEC 8; docs/bake.md "Baked files").
     uint64_t key_bytes = 0;
     for (const io::Asset& model : scene.models) {
       for (const SkinnedMesh& m : model.meshes) key_bytes += m.vertex_count() * 64 + m.indices.size() * 4;

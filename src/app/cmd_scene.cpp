@@ -249,7 +249,7 @@ int run_scene(const SceneArgs& args) {
     if (args.backend == Backend::Gpu) {
       GpuSession session(args.device, s.file_name);
       device_name = session.context().device_name();
-      // Culling with the scene's camera (README, "Culling and LOD"); the last frame runs unculled
+      // Culling with the scene's camera (docs/gpu.md, "Culling and LOD"); the last frame runs unculled
       // when the check or --out needs every agent's vertices.
       if (culling) frustum = scene_frustum(s);
       GpuScene gpu(session.evaluator(), s, true, frustum ? &*frustum : nullptr);

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
-// vkskin snapshot: one pose of a model drawn headless to a PNG (SPEC 11, README "Snapshots").
+// vkskin snapshot: one pose of a model drawn headless to a PNG (SPEC 11, docs/snapshots.md "Snapshots").
 //
 // The evaluator skins one instance per skinned primitive; the renderer draws each straight from
 // Evaluator::vertex_range (no vertex readback). A scene snapshot is the same call with one
-// DrawItem per agent and primitive (see README: how scenes plug in).
+// DrawItem per agent and primitive (see docs/snapshots.md: how scenes plug in).
 #include "app/commands.hpp"
 #include "app/common.hpp"
 #include "app/evaluate.hpp"

@@ -77,7 +77,7 @@ struct CrowdArgs {
   std::vector<std::string> layers;  // --layer SPEC...: one stack for every character (SPEC 9)
   bool dual_quaternion = false;
   bool json = false;
-  std::optional<std::string> out;  // last frame's skinned vertices (binary, README "crowd --out")
+  std::optional<std::string> out;  // last frame's skinned vertices (binary, docs/cli.md "crowd --out")
   uint32_t check_instances = 8;  // GPU-vs-CPU check on this many instances of the last frame
   DeviceArgs device;
 };
@@ -142,7 +142,7 @@ struct MergeArgs {
 };
 int run_merge(const MergeArgs& args);
 
-// Frames of one bake at most (a bake holds every key in memory; README "Baked files").
+// Frames of one bake at most (a bake holds every key in memory; docs/bake.md "Baked files").
 inline constexpr uint64_t kMaxBakeFrames = uint64_t(1) << 20;
 struct BakeArgs {
   std::string file;  // the scene (.json)
@@ -155,7 +155,7 @@ int run_bake(const BakeArgs& args);
 void parse_frame_range(const std::string& text, uint64_t& begin, uint64_t& end);
 // --shard I/N: N in 1..kMaxAgents, I in 0..N-1.
 void parse_shard(const std::string& text, uint32_t& index, uint32_t& count);
-// One past the scene's last frame: the frame after every agent has arrived (README).
+// One past the scene's last frame: the frame after every agent has arrived (docs/scenes.md).
 uint64_t default_bake_end(const scene::Scene& scene);
 
 }  // namespace vkskin::app

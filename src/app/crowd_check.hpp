@@ -28,7 +28,7 @@ struct CharacterVertices {
   std::vector<glm::vec3> normals;
 };
 void append_vertices(CharacterVertices& character, const cpu::SkinnedVertices& vertices);
-// The `crowd --out` / `scene --out` file (README): "VKSKVTX1", u32 characters, u32 vertices per
+// The `crowd --out` / `scene --out` file (docs/cli.md): "VKSKVTX1", u32 characters, u32 vertices per
 // character, u32 has_normals, u32 reserved, then float32 [character][vertex] position xyz (+ normal
 // xyz). A non-finite value is an error naming "<file>: --out: instance C vertex V".
 std::string vertex_bytes(const std::vector<CharacterVertices>& frame, const std::string& file);

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// vkskin: command-line front end (CLI11). See README "Command line".
+// vkskin: command-line front end (CLI11). See docs/cli.md "Command line".
 #include "app/commands.hpp"
 #include "app/common.hpp"
 #include "app/output.hpp"
@@ -77,7 +77,7 @@ int run(int argc, char** argv) {
   eval_cmd->add_option("--agents", eval.agents, "Scene agents A:B (half-open; default all)");
   eval_cmd->add_option("--backend", eval.backend, "cpu or gpu (default gpu)")
       ->transform(CLI::CheckedTransformer(kBackends, CLI::ignore_case));
-  eval_cmd->add_option("--out", eval.out, "Write the JSON here instead of stdout (a regular file; see README)");
+  eval_cmd->add_option("--out", eval.out, "Write the JSON here instead of stdout (a regular file; see docs/cli.md)");
   eval_cmd->add_flag("--dqs", eval.dual_quaternion, "Dual quaternion skinning instead of linear blend");
   add_device_options(eval_cmd, eval.device);
 
@@ -95,7 +95,7 @@ int run(int argc, char** argv) {
       ->excludes("--clip");
   crowd_cmd->add_flag("--dqs", crowd.dual_quaternion, "Dual quaternion skinning instead of linear blend");
   crowd_cmd->add_flag("--json", crowd.json, "Print the summary as one JSON object");
-  crowd_cmd->add_option("--out", crowd.out, "Write the last frame's skinned vertices (binary, see README)");
+  crowd_cmd->add_option("--out", crowd.out, "Write the last frame's skinned vertices (binary, see docs/cli.md)");
   crowd_cmd->add_option("--check", numbers.check, "Instances of the last frame checked against the CPU reference (default 8, 0 = none)");
   add_device_options(crowd_cmd, crowd.device);
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Output safety (SPEC section 8, README "Output files"): --out writes only regular files, never
+// Output safety (SPEC section 8, docs/formats.md "Output files"): --out writes only regular files, never
 // the input, through a temporary file in the same folder that a signal or a failure removes; a
 // failed write to stdout or --out is an error.
 #pragma once

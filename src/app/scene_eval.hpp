@@ -23,7 +23,7 @@
 
 namespace vkskin::app {
 
-// The scene's camera as a frustum for culling (README, "Culling and LOD"): SPEC 10's eye, target
+// The scene's camera as a frustum for culling (docs/gpu.md, "Culling and LOD"): SPEC 10's eye, target
 // and fov_y_deg, SPEC 12's 1280 x 720 image (aspect 16:9), near 0.1 m and far 10 km (decided
 // here: the file has no clip range). Throws vkskin::Error "<scene>: camera: ..." for a camera
 // make_frustum refuses, or when the scene has no camera. fov_y_deg replaces the camera's.
@@ -108,7 +108,7 @@ std::vector<double> gpu_agent_weights(const scene::Scene& scene, size_t agent, c
 
 // Agent state of the GPU against the CPU reference after the same frames (the scene conformance
 // check): distance, speed and world translation in metres, phase in cycles (circular), weights.
-// Tolerances (README, "Agent stage"): distance 1e-5 (1 + L) m, speed 1e-5 (1 + cruise) m/s,
+// Tolerances (docs/scenes.md, "Agent stage"): distance 1e-5 (1 + L) m, speed 1e-5 (1 + cruise) m/s,
 // world translation 1e-5 (1 + |translation|) m (SPEC 6's joint rule), world 3x3 / scale 1e-5,
 // weights 1e-5, phase phase_tolerance(frames) cycles (the host's double phase rounded to float). worst_ratio is the largest error / tolerance.
 struct AgentStateErrors {

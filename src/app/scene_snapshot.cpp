@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// vkskin snapshot SCENE.json (SPEC 11, README "Snapshots"): frames of a scene drawn headless.
+// vkskin snapshot SCENE.json (SPEC 11, docs/snapshots.md "Snapshots"): frames of a scene drawn headless.
 //
 // Per frame, one layered GPU instance per agent and skinned mesh: the agent's world and its SPEC 9
 // stack from the scene library (agent_layer_stack: two locomotion slots, then the agent's layers)

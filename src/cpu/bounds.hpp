@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Conservative bounds of skinned instances and frustum culling, in double (README, "Culling and
+// Conservative bounds of skinned instances and frustum culling, in double (docs/gpu.md, "Culling and
 // LOD", has the proofs). The GPU cull kernel (shaders/cull.comp) computes the same linear blend
 // bounds in float and is held to visible_instances() by tests/gpu/culling_test.cpp.
 //
@@ -69,7 +69,7 @@ InstanceBounds linear_blend_bounds(const MeshBounds& mesh, const std::vector<glm
 // kMinBlendNorm). The box is the sphere's.
 InstanceBounds dual_quaternion_bounds(const MeshBounds& mesh, const std::vector<glm::dmat4>& joint_matrices);
 
-// Pose-skip mode's bound (README, "Culling and LOD"), before any pose is computed: per joint an
+// Pose-skip mode's bound (docs/gpu.md, "Culling and LOD"), before any pose is computed: per joint an
 // upper bound on its local translation length and on its largest |scale component| over every
 // time of a clip. Rotations never lengthen a chain, so joint j's origin lies within
 // reach_j = reach_parent + A_parent |t_j| of the model origin, A_j = A_parent s_j bounding the

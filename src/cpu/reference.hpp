@@ -104,7 +104,7 @@ class CheckedMesh {
 // resp. 1e-12 |B| |t|, max-abs norm), its normalized bind direction (zero if that is zero).
 SkinnedVertices skin_linear_blend(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices);
 
-// Dual quaternion hemisphere rule (README, "Dual quaternion pivot"): each vertex blends in the
+// Dual quaternion hemisphere rule (docs/conventions.md, "Dual quaternion pivot"): each vertex blends in the
 // hemisphere of its first influence with non-zero weight, flipping a term q when
 // dot(pivot, q) < -kHemisphereTie. Rotations 180 degrees apart (|dot| <= kHemisphereTie) are a
 // tie; SPEC 3's (-Q) makes them exact for joints mirrored along different axes (diag(-1, 1, 1)

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The GPU agent stage (SPEC 10 on the device; README, "Agent stage"): agents moving along paths,
+// The GPU agent stage (SPEC 10 on the device; docs/scenes.md, "Agent stage"): agents moving along paths,
 // their state (distance, speed, heading, blend weights) resident in device memory and computed by
 // shaders/agents.comp, recorded before the pose stage in the evaluator's own submit
 // (Evaluator::prepare_resident / evaluate_resident). Per frame the host gives the frame time and

@@ -57,7 +57,7 @@ struct Layer {
 
 enum class SkinningMethod : uint8_t { LinearBlend, DualQuaternion };
 
-// How poses are sampled and composed (README, Performance, has the figures of each):
+// How poses are sampled and composed (docs/performance.md, has the figures of each):
 //   InstancePerLane        - the default, the measured winner on lavapipe: one kernel, one instance
 //                            per lane sampling and composing its joints in order (pose.comp);
 //   InstancePerLaneTwoPass - the same mapping in two kernels, local poses through memory;
@@ -65,7 +65,7 @@ enum class SkinningMethod : uint8_t { LinearBlend, DualQuaternion };
 //                            hierarchy level per step, thread per joint, barrier between levels.
 enum class ComposeScheme : uint8_t { InstancePerLane, InstancePerLaneTwoPass, WorkgroupPerInstance };
 
-// Animation LOD by distance (README, "Culling and LOD"): an instance whose root (the translation
+// Animation LOD by distance (docs/gpu.md, "Culling and LOD"): an instance whose root (the translation
 // of Instance::world) lies farther than distance_2 from eye updates its pose every 2nd frame,
 // farther than distance_4 every 4th, on the frames where (frame + instance) % period == 0 (so the
 // load is even); on the others its joints keep the values of its last update (and its vertices
@@ -88,7 +88,7 @@ struct FrameOptions {
   // false: pose only (W2) - joint world matrices, no skinning; instances' meshes are ignored.
   // Joint world matrices are always produced (skinning needs them anyway).
   bool skin_vertices = true;
-  // Frustum culling (README, "Culling and LOD"): pose -> cull -> skinning matrices -> skin in one
+  // Frustum culling (docs/gpu.md, "Culling and LOD"): pose -> cull -> skinning matrices -> skin in one
   // command buffer; only instances whose linear blend bound meets `frustum` get skinning matrices
   // and vertices (indirect dispatches, no host readback within the frame). Every instance still
   // gets its pose. Culled instances have no vertex output this frame (Evaluator::vertex_range is
@@ -98,7 +98,7 @@ struct FrameOptions {
   cpu::Frustum frustum{};
   LodOptions lod{};  // per-frame evaluate() only (a resident batch ignores it)
   // Diagnostics (tests): every skinned vertex also takes the second skinning dispatch, the one
-  // that redoes SPEC 3's fallback cases; the output must not change (README, "Singular joints").
+  // that redoes SPEC 3's fallback cases; the output must not change (docs/conventions.md, "Singular joints").
   bool redo_all_vertices = false;
 };
 
@@ -128,6 +128,8 @@ enum class StatusCode : uint8_t {
   NoResidentBatch,     // evaluate_resident without a prepared resident batch (or after evaluate())
   BadIk,               // an IK request: a range outside the request span, or a request that fails
                        // validate_ik_request for the instance's skeleton; Status::layer names it
+  NullCommandBuffer,   // record_frame was given VK_NULL_HANDLE
+  NoRecordedFrame,     // finish_recorded_frame without a record_frame before it
 };
 
 // Loop iterations one GPU thread may run in one dispatch, all loops of the kernel together.

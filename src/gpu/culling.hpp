@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// GPU frustum culling of skinned instances (shaders/cull.comp; README, "Culling and LOD"): from the
+// GPU frustum culling of skinned instances (shaders/cull.comp; docs/gpu.md, "Culling and LOD"): from the
 // joint world matrices the evaluator's pose stage leaves on the device and per-mesh joint spheres
 // (model/bounds.hpp), each instance's conservative linear blend box is tested against a frustum
 // and the visible instances are compacted into a list with a VkDispatchIndirectCommand, so a
@@ -52,7 +52,7 @@ struct CullInstance {
 };
 constexpr uint32_t kNoCullSegment = 0xffffffffu;
 
-// An evaluator frame's cull segment (README, "Culling and LOD"): its ranks are listed from
+// An evaluator frame's cull segment (docs/gpu.md, "Culling and LOD"): its ranks are listed from
 // list_base (segments do not overlap), and its skin dispatch has vertex_groups workgroups in x.
 struct CullSegment {
   uint32_t list_base = 0, vertex_groups = 0;
@@ -167,7 +167,7 @@ class Culler {
   vk::UniqueQueryPool queries_;
 };
 
-// The evaluator's culling state (README, "Culling and LOD"): the Culler, created on the first
+// The evaluator's culling state (docs/gpu.md, "Culling and LOD"): the Culler, created on the first
 // culled frame with every mesh's joint spheres (a mesh without skin joints gets the unbounded
 // record), and its per-frame tables written from the frame plan's placements and segments.
 class FrameCuller {

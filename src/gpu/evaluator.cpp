@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The GPU evaluator's public API and the orchestration of its parts (README, "How a GPU frame
+// The GPU evaluator's public API and the orchestration of its parts (docs/gpu.md, "How a GPU frame
 // runs", maps the files): assets are packed (asset_packing) and uploaded (device_arrays); a frame
 // is planned (frame_plan), its buffers grown and descriptor sets written (pipelines), recorded and
 // submitted (recording), then read back here.
@@ -36,13 +36,14 @@ struct Evaluator::Impl final : ArraySink {
   FramePlan plan;  // of the last frame
   uint32_t frame_instances = 0;  // of the last successful frame
   bool frame_ok = false;
+  uint32_t recorded_instances = 0;  // a record_frame waiting for finish_recorded_frame (0: none)
   // A resident batch (prepare_resident): its plan and tables stay in place until evaluate().
   bool resident = false;
   FrameOptions resident_options;
   uint32_t resident_instances = 0, resident_layers = 0;
   std::vector<uint32_t> resident_layer_first;  // per instance: its entries in resident_layer_index
   std::vector<uint32_t> resident_layer_index;  // per stack layer: the GpuLayer record it landed in
-  // Culled frames (README, "Culling and LOD"): the cull kernel, created on the first culled frame,
+  // Culled frames (docs/gpu.md, "Culling and LOD"): the cull kernel, created on the first culled frame,
   // with every mesh's joint spheres; whether the last frame culled.
   FrameCuller cull;
   bool frame_culled = false;
@@ -511,6 +512,54 @@ Status Evaluator::evaluate(std::span<const Instance> instances, std::span<const 
                            std::span<const IkRequest> ik, const FrameOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   Impl& m = *impl_;
+  Status s = begin_frame(instances, layers, ik, options);
+  if (!s.ok()) return s;
+  const FrameCull cull{m.cull.culler(), &options.frustum};
+  const auto recording = std::chrono::steady_clock::now();
+  const VkResult r = m.recorder.record(m.plan, options, nullptr, m.frame_culled ? &cull : nullptr);
+  if (r != VK_SUCCESS) return from_vk(r);
+  const auto submitting = std::chrono::steady_clock::now();
+  s = m.recorder.submit_and_wait();
+  if (!s.ok()) return s;
+  s = end_frame(uint32_t(instances.size()));
+  const auto done = std::chrono::steady_clock::now();
+  const auto ms = [](auto from, auto to) { return std::chrono::duration<double, std::milli>(to - from).count(); };
+  timings_.upload_ms = ms(start, recording);
+  timings_.record_ms = ms(recording, submitting);
+  timings_.submit_wait_ms = ms(submitting, done);
+  timings_.wall_ms = ms(start, done);
+  return s;
+}
+
+Status Evaluator::record_frame(VkCommandBuffer cmd, std::span<const Instance> instances, std::span<const Layer> layers,
+                               std::span<const IkRequest> ik, const FrameOptions& options) {
+  Impl& m = *impl_;
+  m.recorded_instances = 0;
+  m.recorded_instances = 0;
+  if (cmd == VK_NULL_HANDLE) return fail(StatusCode::NullCommandBuffer);
+  Status s = begin_frame(instances, layers, ik, options);
+  if (!s.ok()) return s;
+  const FrameCull cull{m.cull.culler(), &options.frustum};
+  m.recorder.record_into(cmd, m.plan, options, nullptr, m.frame_culled ? &cull : nullptr);
+  m.recorder.reset_status();
+  m.recorded_instances = uint32_t(instances.size());
+  return {};
+}
+
+Status Evaluator::finish_recorded_frame() {
+  Impl& m = *impl_;
+  if (m.recorded_instances == 0) return fail(StatusCode::NoRecordedFrame);
+  const uint32_t count = m.recorded_instances;
+  m.recorded_instances = 0;
+  if (ctx_.device_lost()) return fail(StatusCode::DeviceLost, UINT32_MAX, VK_ERROR_DEVICE_LOST);
+  timings_.upload_ms = timings_.record_ms = timings_.submit_wait_ms = timings_.wall_ms = 0.0;
+  return end_frame(count);
+}
+
+// Everything of a frame before its commands: checks, plan, buffers, tables, descriptor sets.
+Status Evaluator::begin_frame(std::span<const Instance> instances, std::span<const Layer> layers,
+                              std::span<const IkRequest> ik, const FrameOptions& options) {
+  Impl& m = *impl_;
   // LOD reuses the last frame's joints only when it succeeded with the same layout (checked below).
   const bool last_ok = m.frame_ok && !m.resident && m.frame_instances == instances.size();
   uint64_t last_totals[kFrameBufferCount];
@@ -541,30 +590,23 @@ Status Evaluator::evaluate(std::span<const Instance> instances, std::span<const 
     s = m.prepare_cull(uint32_t(instances.size()));
     if (!s.ok()) return s;
   }
-  const FrameCull cull{m.cull.culler(), &options.frustum};
-  const auto recording = std::chrono::steady_clock::now();
-  const VkResult r = m.recorder.record(m.plan, options, nullptr, m.frame_culled ? &cull : nullptr);
-  if (r != VK_SUCCESS) return from_vk(r);
-  const auto submitting = std::chrono::steady_clock::now();
-  s = m.recorder.submit_and_wait();
-  if (!s.ok()) return s;
+  return {};
+}
+
+// Everything of a frame after its fence: the status words' checks, timings, the frame's outputs.
+Status Evaluator::end_frame(uint32_t instance_count) {
+  Impl& m = *impl_;
   uint32_t blamed = UINT32_MAX;
   if (!m.frames.status_finite(blamed)) return fail(StatusCode::NonFiniteResult, blamed);
-  const auto done = std::chrono::steady_clock::now();
   m.recorder.read_timings(timings_);
   timings_.redone_rows = m.frames.status_redone();
-  const auto ms = [](auto from, auto to) { return std::chrono::duration<double, std::milli>(to - from).count(); };
-  timings_.upload_ms = ms(start, recording);
-  timings_.record_ms = ms(recording, submitting);
-  timings_.submit_wait_ms = ms(submitting, done);
-  timings_.wall_ms = ms(start, done);
   timings_.passes = uint32_t(m.plan.passes.size());
-  timings_.instances = uint32_t(instances.size());
+  timings_.instances = instance_count;
   timings_.joints = 0;
-  for (size_t i = 0; i < instances.size(); ++i) timings_.joints += m.plan.placements[i].joints;
-  m.count_visible(timings_, uint32_t(instances.size()));
+  for (uint32_t i = 0; i < instance_count; ++i) timings_.joints += m.plan.placements[i].joints;
+  m.count_visible(timings_, instance_count);
   timings_.lod_skipped = m.plan.lod_skipped;
-  m.frame_instances = uint32_t(instances.size());
+  m.frame_instances = instance_count;
   m.frame_ok = true;
   return {};
 }
@@ -679,16 +721,20 @@ ResidentTables Evaluator::resident_tables() const {
 
 OutputRange Evaluator::joint_world_range(uint32_t instance) const {
   const Impl& m = *impl_;
-  if (!m.frame_ok || instance >= m.frame_instances) throw Error("instance " + std::to_string(instance), "not in the last successful frame");
+  // A recorded frame's ranges are known before it runs (the caller binds them in the same buffer).
+  const bool recorded = instance < m.recorded_instances;
+  if (!recorded && (!m.frame_ok || instance >= m.frame_instances)) throw Error("instance " + std::to_string(instance), "not in the last successful frame");
   const Placement& p = m.plan.placements[instance];
   return {m.frames.frame[kWorld].get(), p.offset[kWorld], 64ull * p.joints, 64, p.joints};
 }
 
 OutputRange Evaluator::vertex_range(uint32_t instance) const {
   const Impl& m = *impl_;
-  if (!m.frame_ok || instance >= m.frame_instances) throw Error("instance " + std::to_string(instance), "not in the last successful frame");
+  // A recorded frame's visibility is not known yet: a culled instance's range keeps old vertices.
+  const bool recorded = instance < m.recorded_instances;
+  if (!recorded && (!m.frame_ok || instance >= m.frame_instances)) throw Error("instance " + std::to_string(instance), "not in the last successful frame");
   const Placement& p = m.plan.placements[instance];
-  if (!p.skinned || culled(instance)) return {m.frames.frame[kVertexOut].get(), 0, 0, 0, 0};
+  if (!p.skinned || (!recorded && culled(instance))) return {m.frames.frame[kVertexOut].get(), 0, 0, 0, 0};
   return {m.frames.frame[kVertexOut].get(), p.offset[kVertexOut], uint64_t(p.out_stride) * p.vertices, p.out_stride, p.vertices};
 }
 

@@ -137,7 +137,7 @@ class Evaluator {
   uint32_t add_skeleton(const Skeleton& skeleton);
   uint32_t add_clip(uint32_t skeleton, const Clip& clip);
   uint32_t add_mesh(uint32_t skeleton, const SkinnedMesh& mesh);
-  // Layer stacks (SPEC 9; README, "Layered poses"). A mask is given in the caller's joint order,
+  // Layer stacks (SPEC 9; docs/layers.md, "Layered poses"). A mask is given in the caller's joint order,
   // built for the skeleton as the caller gave it (build_joint_mask: its fingerprint must match);
   // it is stored once in the evaluator's joint order. A reference pose is `clip` sampled once by
   // the CPU reference in double at `time` (clamped) and stored as float T, R, S per joint; every
@@ -163,6 +163,21 @@ class Evaluator {
   // LoopLimit. Not for resident batches in this version.
   [[nodiscard]] Status evaluate(std::span<const Instance> instances, std::span<const Layer> layers, std::span<const IkRequest> ik,
                   const FrameOptions& options);
+  // Engine integration (docs/library.md, "Frames in your command buffer"): the same frame as
+  // evaluate(), recorded into `cmd`, a primary command buffer of the caller in the recording state
+  // on a queue family with compute (the Context's device). Nothing is submitted: the caller submits
+  // `cmd` with its own semaphores and fence, and after that fence calls finish_recorded_frame(),
+  // which checks the frame (NonFiniteResult) and makes its outputs readable. The recorded commands
+  // end with a barrier from the compute writes to later compute-shader and transfer reads; to draw
+  // the outputs as vertex buffers in the same buffer, record a VkMemoryBarrier from
+  // COMPUTE_SHADER / SHADER_WRITE to VERTEX_INPUT / VERTEX_ATTRIBUTE_READ after it. One frame in
+  // flight per evaluator: its tables live in the evaluator's buffers, so do not call evaluate,
+  // record_frame or prepare_resident again before that fence signalled. vertex_range() and
+  // joint_world_range() answer as soon as record_frame returned (the buffers the commands write).
+  [[nodiscard]] Status record_frame(VkCommandBuffer cmd, std::span<const Instance> instances,
+                                    std::span<const Layer> layers = {}, std::span<const IkRequest> ik = {},
+                                    const FrameOptions& options = {});
+  [[nodiscard]] Status finish_recorded_frame();
   // What request `request` of `instance` gave in the last frame: reached (SPEC 13), and
   // straight_chain when it had no mid_axis on a straight chain (no correction; an error for eval).
   struct IkOutcome {
@@ -171,7 +186,7 @@ class Evaluator {
   [[nodiscard]] IkOutcome ik_outcome(uint32_t instance, uint32_t request) const;  // throws Error on misuse
   const FrameTimings& timings() const { return timings_; }
 
-  // A resident batch (README, "Agent stage"): planned, checked and its tables written once, then
+  // A resident batch (docs/scenes.md, "Agent stage"): planned, checked and its tables written once, then
   // run frame after frame by evaluate_resident without re-uploading anything; `before_pose`
   // (optional) is recorded ahead of the pose stage and may rewrite the tables on the device. Any
   // evaluate() call ends the resident batch (its tables are overwritten); evaluate_resident then
@@ -229,6 +244,9 @@ class Evaluator {
 
  private:
   struct Impl;
+  Status begin_frame(std::span<const Instance> instances, std::span<const Layer> layers, std::span<const IkRequest> ik,
+                     const FrameOptions& options);
+  Status end_frame(uint32_t instance_count);
   vk::Context& ctx_;
   std::unique_ptr<Impl> impl_;
   FrameTimings timings_;

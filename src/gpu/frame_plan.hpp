@@ -75,7 +75,7 @@ struct Placement {
   uint32_t mesh;           // the instance's mesh (kNoMesh when not skinned)
 };
 
-// A culled frame's segment (README, "Culling and LOD"): the skinned instances of one mesh in one
+// A culled frame's segment (docs/gpu.md, "Culling and LOD"): the skinned instances of one mesh in one
 // pass, in chunk order from the chunk `chunk` (rank r at its places + r * step), at most
 // kMaxGroups chunks of instances, so that the indirect skin dispatch's rows stay within the limit.
 struct CullSegmentPlan {

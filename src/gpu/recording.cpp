@@ -19,7 +19,7 @@ Status Recorder::submit_and_wait() {
   si.commandBufferCount = 1;
   si.pCommandBuffers = &commands.cmd;
   VkFence f = commands.fence.get();
-  frames.reset_status();
+  reset_status();
   VkResult r = vkQueueSubmit(ctx.queue(), 1, &si, f);
   if (r != VK_SUCCESS) {
     if (r == VK_ERROR_DEVICE_LOST) ctx.mark_device_lost();
@@ -37,7 +37,7 @@ void Recorder::compute_barrier() const {
   mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
   mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
   mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
-  vkCmdPipelineBarrier(commands.cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb,
+  vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb,
                        0, nullptr, 0, nullptr);
 }
 
@@ -49,7 +49,7 @@ void Recorder::push(uint32_t first, uint32_t count, uint32_t group_base, uint32_
 }
 
 void Recorder::push(const Push& p) const {
-  vkCmdPushConstants(commands.cmd, descriptors.layout.pipeline_layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(p), &p);
+  vkCmdPushConstants(cmd_, descriptors.layout.pipeline_layout.get(), VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(p), &p);
 }
 
 void Recorder::record_skin(const FramePlan& plan, const FrameOptions& fo, const Culler* culler) const {
@@ -68,7 +68,7 @@ void Recorder::record_skin(const FramePlan& plan, const FrameOptions& fo, const 
         p.flag_header = seg.flag_header;
         p.flag_base = seg.flag_base;
         dispatch(p, seg.pass, seg.variant, [&] {
-          vkCmdDispatchIndirect(commands.cmd, culler->segment_buffer(), s * Culler::kSegmentBytes + Culler::kSkinRecord);
+          vkCmdDispatchIndirect(cmd_, culler->segment_buffer(), s * Culler::kSegmentBytes + Culler::kSkinRecord);
         });
       }
       return;
@@ -81,7 +81,7 @@ void Recorder::record_skin(const FramePlan& plan, const FrameOptions& fo, const 
         Push p{pass.first, pass.count, run.chunk_first, run.chunk_count, 0, 0};
         p.flag_header = run.flag_header;
         p.flag_base = run.flag_base;
-        dispatch(p, pi, run.variant, [&] { vkCmdDispatch(commands.cmd, (run.max_vertices + wg - 1) / wg, run.chunk_count, 1); });
+        dispatch(p, pi, run.variant, [&] { vkCmdDispatch(cmd_, (run.max_vertices + wg - 1) / wg, run.chunk_count, 1); });
       }
     }
   };
@@ -97,46 +97,47 @@ void Recorder::record_skin(const FramePlan& plan, const FrameOptions& fo, const 
   mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
   mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
   mb.dstAccessMask = VK_ACCESS_INDIRECT_COMMAND_READ_BIT | VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
-  vkCmdPipelineBarrier(commands.cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+  vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
                        VK_PIPELINE_STAGE_DRAW_INDIRECT_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0, nullptr,
                        0, nullptr);
   const VkBuffer flags = frames.flag_buffer.get();
   each_dispatch([&](Push& p, uint32_t pass, uint32_t variant, auto&&) {
     bind(pl.redo_pipeline(method, variant), pass);
     push(p);
-    vkCmdDispatchIndirect(commands.cmd, flags, passes[pass].flag_offset + 4ull * p.flag_header);
+    vkCmdDispatchIndirect(cmd_, flags, passes[pass].flag_offset + 4ull * p.flag_header);
   });
 }
 
 void Recorder::bind(VkPipeline pipeline, uint32_t set) const {
-  vkCmdBindPipeline(commands.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
-  vkCmdBindDescriptorSets(commands.cmd, VK_PIPELINE_BIND_POINT_COMPUTE, descriptors.layout.pipeline_layout.get(), 0, 1,
+  vkCmdBindPipeline(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, pipeline);
+  vkCmdBindDescriptorSets(cmd_, VK_PIPELINE_BIND_POINT_COMPUTE, descriptors.layout.pipeline_layout.get(), 0, 1,
                           &descriptors.sets[set], 0, nullptr);
 }
 
+void Recorder::reset_status() const { frames.reset_status(); }
+
 void Recorder::warm_up(std::span<const VkPipeline> list) {
-  vk_check(vkResetCommandBuffer(commands.cmd, 0), "vkResetCommandBuffer");
+  cmd_ = commands.cmd;
+  vk_check(vkResetCommandBuffer(cmd_, 0), "vkResetCommandBuffer");
   VkCommandBufferBeginInfo bi{};
   bi.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;
   bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-  vk_check(vkBeginCommandBuffer(commands.cmd, &bi), "vkBeginCommandBuffer");
+  vk_check(vkBeginCommandBuffer(cmd_, &bi), "vkBeginCommandBuffer");
   for (VkPipeline p : list) {
     bind(p, 0);
     push(0, 0, 0, 0);
-    vkCmdDispatch(commands.cmd, 1, 1, 1);
+    vkCmdDispatch(cmd_, 1, 1, 1);
   }
-  vk_check(vkEndCommandBuffer(commands.cmd), "vkEndCommandBuffer");
+  vk_check(vkEndCommandBuffer(cmd_), "vkEndCommandBuffer");
   const Status s = submit_and_wait();
   if (!s.ok()) throw VulkanError("pipeline warm-up", s.result == VK_SUCCESS ? VK_ERROR_UNKNOWN : s.result);
 }
 
 void Recorder::timestamp(uint32_t query, VkPipelineStageFlagBits stage) const {
-  if (queries) vkCmdWriteTimestamp(commands.cmd, stage, queries.get(), query);
+  if (queries) vkCmdWriteTimestamp(cmd_, stage, queries.get(), query);
 }
 
 VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo, const FrameStage* before_pose, const FrameCull* cull) {
-  const std::vector<Pass>& passes = plan.passes;
-  const Pipelines& pl = pipelines;
   VkResult r = vkResetCommandBuffer(commands.cmd, 0);
   if (r != VK_SUCCESS) return r;
   VkCommandBufferBeginInfo bi{};
@@ -144,25 +145,34 @@ VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo, const F
   bi.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
   r = vkBeginCommandBuffer(commands.cmd, &bi);
   if (r != VK_SUCCESS) return r;
-  if (queries) vkCmdResetQueryPool(commands.cmd, queries.get(), 0, kQueries);
+  record_into(commands.cmd, plan, fo, before_pose, cull);
+  return vkEndCommandBuffer(commands.cmd);
+}
+
+void Recorder::record_into(VkCommandBuffer cmd, const FramePlan& plan, const FrameOptions& fo,
+                           const FrameStage* before_pose, const FrameCull* cull) {
+  cmd_ = cmd;
+  const std::vector<Pass>& passes = plan.passes;
+  const Pipelines& pl = pipelines;
+  if (queries) vkCmdResetQueryPool(cmd_, queries.get(), 0, kQueries);
   const uint32_t wg = opt.workgroup_size;
   timestamp(0, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT);
   if (fo.skin_vertices) {
     // The redo regions' headers start empty (skin.comp's appends fill them).
     for (const Pass& pass : passes) {
       if (pass.flag_header_bytes != 0) {
-        vkCmdFillBuffer(commands.cmd, frames.flag_buffer.get(), pass.flag_offset, pass.flag_header_bytes, 0);
+        vkCmdFillBuffer(cmd_, frames.flag_buffer.get(), pass.flag_offset, pass.flag_header_bytes, 0);
       }
     }
     VkMemoryBarrier mb{};
     mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
     mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
     mb.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT;
-    vkCmdPipelineBarrier(commands.cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0,
+    vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0,
                          nullptr, 0, nullptr);
   }
   if (before_pose != nullptr) {
-    before_pose->record(commands.cmd);
+    before_pose->record(cmd_);
     compute_barrier();
   }
   timestamp(4, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT);
@@ -177,7 +187,7 @@ VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo, const F
     for (uint32_t j = 0; j < pass.max_joints; j += block) {
       if (j > 0 && fused) compute_barrier();
       push(pass.first, pass.count, 0, 0, j, block);
-      vkCmdDispatch(commands.cmd, (pass.count + wg - 1) / wg, 1, 1);
+      vkCmdDispatch(cmd_, (pass.count + wg - 1) / wg, 1, 1);
     }
   }
   compute_barrier();
@@ -190,7 +200,7 @@ VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo, const F
       for (uint32_t j = 0; j < pass.max_joints; j += block) {
         if (j > 0) compute_barrier();
         push(pass.first, pass.count, 0, 0, j, block);
-        vkCmdDispatch(commands.cmd, (pass.count + wg - 1) / wg, 1, 1);
+        vkCmdDispatch(cmd_, (pass.count + wg - 1) / wg, 1, 1);
       }
     } else {
       const uint32_t block = level_block(pass);
@@ -200,7 +210,7 @@ VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo, const F
         for (uint32_t g = 0; g < pass.count; g += kMaxGroups) {
           const uint32_t n = std::min(kMaxGroups, pass.count - g);
           push(pass.first, pass.count, g, n, l, block);
-          vkCmdDispatch(commands.cmd, n, 1, 1);
+          vkCmdDispatch(cmd_, n, 1, 1);
         }
       }
     }
@@ -213,7 +223,7 @@ VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo, const F
       for (uint32_t r = 0; r < plan.ik_slots; ++r) {
         compute_barrier();
         push(passes[p].first, passes[p].count, 0, 0, r, 1);
-        vkCmdDispatch(commands.cmd, (passes[p].count + wg - 1) / wg, 1, 1);
+        vkCmdDispatch(cmd_, (passes[p].count + wg - 1) / wg, 1, 1);
       }
     }
     compute_barrier();
@@ -225,7 +235,7 @@ VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo, const F
   timestamp(5, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT);
   if (culled) {
     compute_barrier();
-    culler->record(commands.cmd, *cull->frustum);
+    culler->record(cmd_, *cull->frustum);
   }
   timestamp(6, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT);
   if (fo.skin_vertices && culled) {
@@ -238,7 +248,7 @@ VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo, const F
       bind(pl.p_skinmat[method].get(), seg.pass);
       for (uint32_t k = 0; k < pass.max_skin; k += block) {
         push(pass.first, pass.count, seg.chunk, 0, k, block, s);
-        vkCmdDispatchIndirect(commands.cmd, culler->segment_buffer(), s * Culler::kSegmentBytes + Culler::kSkinMatrixRecord);
+        vkCmdDispatchIndirect(cmd_, culler->segment_buffer(), s * Culler::kSegmentBytes + Culler::kSkinMatrixRecord);
       }
     }
   } else if (fo.skin_vertices) {
@@ -250,7 +260,7 @@ VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo, const F
       bind(pl.p_skinmat[method].get(), p);
       for (uint32_t k = 0; k < passes[p].max_skin; k += block) {
         push(passes[p].first, passes[p].count, 0, 0, k, block);
-        vkCmdDispatch(commands.cmd, (passes[p].count + wg - 1) / wg, 1, 1);
+        vkCmdDispatch(cmd_, (passes[p].count + wg - 1) / wg, 1, 1);
       }
     }
   }
@@ -262,11 +272,10 @@ VkResult Recorder::record(const FramePlan& plan, const FrameOptions& fo, const F
   mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
   mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
   mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT | VK_ACCESS_SHADER_READ_BIT;
-  vkCmdPipelineBarrier(commands.cmd, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+  vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
                        VK_PIPELINE_STAGE_HOST_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
                        0, 1, &mb, 0, nullptr, 0, nullptr);
   timestamp(3, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT);
-  return vkEndCommandBuffer(commands.cmd);
 }
 
 void Recorder::read_timings(FrameTimings& t) const {

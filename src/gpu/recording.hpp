@@ -14,7 +14,7 @@
 
 namespace vkskin::gpu {
 
-// A culled frame's cull (README, "Culling and LOD"), recorded after the world matrices are final.
+// A culled frame's cull (docs/gpu.md, "Culling and LOD"), recorded after the world matrices are final.
 struct FrameCull {
   const Culler* culler = nullptr;
   const cpu::Frustum* frustum = nullptr;
@@ -32,6 +32,12 @@ class Recorder {
   // visible entries of plan.segments.
   VkResult record(const FramePlan& plan, const FrameOptions& fo, const FrameStage* before_pose = nullptr,
                   const FrameCull* cull = nullptr);
+  // The same frame into a caller's command buffer, already recording (Evaluator::record_frame):
+  // no begin, end or submit; the outputs end with a barrier to compute and transfer reads.
+  void record_into(VkCommandBuffer cmd, const FramePlan& plan, const FrameOptions& fo,
+                   const FrameStage* before_pose = nullptr, const FrameCull* cull = nullptr);
+  // Resets the frame's status words on the host: before every submit of a recorded frame.
+  void reset_status() const;
   // Submits the recorded command buffer and waits; marks the device lost on loss or timeout.
   [[nodiscard]] Status submit_and_wait();
   // Runs pipelines once on empty work so that lavapipe's JIT happens now, not in a frame.
@@ -47,6 +53,7 @@ class Recorder {
   const Pipelines& pipelines;
   const FrameBuffers& frames;
   vk::CommandSlot commands;
+  VkCommandBuffer cmd_ = VK_NULL_HANDLE;  // the buffer being recorded: commands.cmd or the caller's
   vk::UniqueQueryPool queries;
   bool culled_ = false;  // the recorded frame culls
 

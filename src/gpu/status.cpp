@@ -42,6 +42,8 @@ const char* Status::message() const {
     case StatusCode::BadIk:
       return "bad IK request: a range outside the requests, or a request that is not valid for the instance's skeleton";
     case StatusCode::NoResidentBatch: return "no resident batch prepared (prepare_resident, not followed by evaluate)";
+    case StatusCode::NullCommandBuffer: return "record_frame: the command buffer is VK_NULL_HANDLE";
+    case StatusCode::NoRecordedFrame: return "finish_recorded_frame without a frame recorded by record_frame";
   }
   return "unknown status";
 }

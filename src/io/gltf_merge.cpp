@@ -2,7 +2,7 @@
 // merge_bake_glbs (io/gltf_writer.hpp): shards parsed back into a bake_doc::Doc, checked, their
 // agent sections appended with shifted indices, encoded by the writer's own encoder.
 //
-// A shard is trusted for nothing it says (README "Baked files"): before anything of it is used it
+// A shard is trusted for nothing it says (docs/bake.md "Baked files"): before anything of it is used it
 // must load as glTF with the importer's own checks and bounds (node graph, indices, accessor
 // ranges, SPEC 8's depth and memory), be the exact canonical JSON the writer prints, and agree
 // with what its asset.extras.vkskin_bake claims (agent and frame counts, the character section's

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Per-mesh data for conservative animated bounds (README, "Culling and LOD"): per skin joint a
+// Per-mesh data for conservative animated bounds (docs/gpu.md, "Culling and LOD"): per skin joint a
 // sphere around the vertices it moves, in that joint's own space, so that a posed instance's
 // bounds follow from its joint world matrices alone (cpu/bounds.hpp, shaders/cull.comp).
 #pragma once

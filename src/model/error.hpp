@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// The error policy of vkskin (see README "Errors"):
+// The error policy of vkskin (see docs/cli.md "Errors"):
 // - Loading, importing and validation (once per asset) throw vkskin::Error, whose message names
 //   the item and the problem; the CLI adds the file name: "error: <file>: <item>: <problem>".
 // - Vulkan failures throw vkskin::VulkanError (src/vk) carrying the VkResult.

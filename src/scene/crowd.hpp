@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // The `crowd` generator of a scene (SPEC 10): `count` agents with random paths and cruise speeds
-// from `seed`, the same crowd for the same seed on every platform (README, "Scenes").
+// from `seed`, the same crowd for the same seed on every platform (docs/scenes.md, "Scenes").
 //
 // One SplitMix64 stream (Steele, Lea & Flood 2014) seeded with `seed`; a uniform number in [0, 1)
 // is the top 53 bits of a draw times 2^-53. Agent by agent, in order, the draws are: phase, then

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // SPEC 10's limits on what a scene may say ("Limits"): anything outside is an error naming the
 // field. Inside them both backends conform for the first hour of scene time, and one frame costs
-// O(agents asked for) + O(log frames) + the agent's ramp frames (README, "Limits").
+// O(agents asked for) + O(log frames) + the agent's ramp frames (docs/limits.md, "Limits").
 #pragma once
 
 #include <cstddef>

@@ -4,7 +4,7 @@
 // loads every model it names (once per file) and resolves every name to an index; from then on
 // nothing is looked up by name and nothing can fail by name.
 //
-// File format decisions beyond SPEC 10 (README, "Scenes"): every object is closed (an unknown
+// File format decisions beyond SPEC 10 (docs/scenes.md, "Scenes"): every object is closed (an unknown
 // key is an error) and keys appear once; required: `format`, `fps`, `characters` (at least one),
 // and `agents` and/or `crowd` (at least one agent in all); a character's `model` and `locomotion`;
 // an agent's `character`, `path` and `speed` (with `cruise`); a path's `type` and `points`.

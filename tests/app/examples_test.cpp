@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// examples/ (README "Baked files"): the Slurm array job, the Kubernetes Indexed Job and the GNU
+// examples/ (docs/bake.md "Baked files"): the Slurm array job, the Kubernetes Indexed Job and the GNU
 // parallel script, each run with its launcher replaced by a loop that sets the index variable the
 // launcher would (GNU parallel runs for real when installed), then merged: byte for byte the
 // unsharded bake. The shard count comes from the launcher's own file (#SBATCH --array,

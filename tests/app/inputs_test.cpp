@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Every file a command reads is an input that --out may not replace (SPEC 8, README "Output
+// Every file a command reads is an input that --out may not replace (SPEC 8, docs/formats.md "Output
 // files"): the models a scene loads, a .gltf's external buffers and images, the scene itself,
 // however the path is spelled (../, ./, hard links). `--out -` is stdout for every command.
 // (No device needed: each refusal comes before any evaluation.)

@@ -14,7 +14,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Measured with this test's own report (README, "Layered poses"): the worst case over the 15 stacks
+// Measured with this test's own report (docs/layers.md, "Layered poses"): the worst case over the 15 stacks
 // was 6.3e-8 relative (3x3 parts, single_full_weight), 2.1e-8 x model size (translations,
 // additive_masked_spine) and 2.8e-8 x model size (positions, additive_masked_spine): the float32
 // rounding of the expected data. The limits are about 10x that, far inside the oracle's tolerances

@@ -189,7 +189,7 @@ TEST(Safety, OutWritesOnlyRegularFiles) {
     // stdout of the command is a regular file here: /proc/self/fd/1 is refused as stdout itself.
     const CliRun eval = run_vkskin("eval " + model("RiggedSimple.glb") + " --time 0 --backend cpu --out " + path);
     expect_one_error(eval, out.substr(0, out.find('/')));
-    // The output names itself (README "Output files"): `error: PATH: --out: PROBLEM`.
+    // The output names itself (docs/formats.md "Output files"): `error: PATH: --out: PROBLEM`.
     EXPECT_EQ(eval.err.rfind("error: " + (dir / out).string() + ": --out: ", 0), 0u) << eval.err;
     expect_one_error(run_vkskin("crowd --instances 1 --frames 1 --backend cpu --out " + path),
                      out.substr(0, out.find('/')));

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-// Culling inside the evaluator's frame (FrameOptions::cull; README, "Culling and LOD"): the GPU's
+// Culling inside the evaluator's frame (FrameOptions::cull; docs/gpu.md, "Culling and LOD"): the GPU's
 // visible set against the CPU reference's (cpu::linear_blend_bounds + cpu::visible_instances on
 // the same joint matrices), zero false culls (every vertex of a culled instance, skinned by the
 // unculled frame, is outside the frustum), visible outputs bit for bit those of the unculled

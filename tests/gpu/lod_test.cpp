@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-// Animation LOD by distance (FrameOptions::lod; README, "Culling and LOD"): which instances update
+// Animation LOD by distance (FrameOptions::lod; docs/gpu.md, "Culling and LOD"): which instances update
 // in which frame, their joints and vertices bit for bit those of their last update, and the error
-// against the exact frame on the W1 clip held to the README's bound: the largest vertex speed of
+// against the exact frame on the W1 clip held to docs/gpu.md's bound (Culling and LOD): the largest vertex speed of
 // the clip (CPU reference) times the lag.
 #include "cpu/reference.hpp"
 #include "test_util.hpp"
@@ -92,7 +92,7 @@ TEST_F(Lod, UpdatesStaggeredAndErrorWithinTheBound) {
       EXPECT_LT(lag, p);
       double error = 0.0;
       for (size_t v = 0; v < got.size(); ++v) error = std::max(error, double(glm::length(got[v] - exact[k][i][v])));
-      // README: at most the largest vertex speed times the lag (plus float rounding).
+      // docs/gpu.md: at most the largest vertex speed times the lag (plus float rounding).
       const double bound = vmax * lag / kFps + float_slack;
       EXPECT_LE(error, bound) << "frame " << k << " instance " << i << " lag " << lag;
       worst_error = std::max(worst_error, error);

@@ -3,7 +3,7 @@
 // ONE iteration counter per lane group for every loop of a kernel and silently ends loops once
 // 65,535 iterations have run in total: nested or consecutive loops do not get more. The
 // evaluator's kernels are therefore split into dispatches whose total loop iterations per lane
-// stay under gpu::kLoopBudget (README, "Loop bound"). This test prints what the device does and
+// stay under gpu::kLoopBudget (docs/limits.md, "Loop bound"). This test prints what the device does and
 // checks the one fact the design relies on: a lane may run kLoopBudget iterations in all.
 #include "test_util.hpp"
 

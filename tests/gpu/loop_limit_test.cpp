@@ -164,7 +164,7 @@ TEST_F(LoopLimit, ThousandsOfJointsWith512NonUniformKeysEveryScheme) {
 
 // Layer stacks multiply the loop work per joint: 8 layers of a clip with 512 non-uniform keys per
 // track (own times: three binary searches per layer and joint) on 3,000 joints run in many
-// dispatch blocks (README, "Loop bound"); every joint must still match the CPU reference, on
+// dispatch blocks (docs/limits.md, "Loop bound"); every joint must still match the CPU reference, on
 // every compose scheme. Without the layered cost in the plan the fused kernel's single block
 // would need ~1.5 M iterations per lane and end early.
 TEST_F(LoopLimit, EightLayersOfSearchingClipsOnThousandsOfJointsEveryScheme) {

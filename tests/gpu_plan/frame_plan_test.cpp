@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // The GPU frame planner (src/gpu/frame_plan.hpp) on packed assets, without a device: pass splits,
-// placements, skinning chunks and runs, loop-budget dispatch blocks (README, "Loop bound") and the
+// placements, skinning chunks and runs, loop-budget dispatch blocks (docs/limits.md, "Loop bound") and the
 // batch checks evaluate() reports.
 #include "gpu/asset_packing.hpp"
 #include "gpu/frame_plan.hpp"

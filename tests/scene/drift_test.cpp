@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // How far a float32 phase recurrence (what a GPU agent stage would run) drifts from the double
-// reference over 10,000 frames (README, "Scenes": the figure printed here).
+// reference over 10,000 frames (docs/scenes.md, "Scenes": the figure printed here).
 #include "scene/evaluate.hpp"
 #include "test_util.hpp"
 
@@ -104,7 +104,7 @@ namespace {
 // (b) t as two floats t_hi + t_lo (the agent stage's former push constants), tau = (t_hi - start)
 // + t_lo, then float arithmetic; (c) an integer frame and a float offset: tau = float(n - n0) *
 // dt + (n0 dt - start) with n0 the agent's start frame; (d) the host's double distance rounded to
-// float once (what the agent stage takes now). Printed for the README; the test holds (d) to
+// float once (what the agent stage takes now). Printed for docs/scenes.md; the test holds (d) to
 // SPEC 6's 2.9e-5 m of this scene and shows (a)-(c) do not.
 TEST(SceneDrift, TimeRepresentationsAtTheEndOfTheHour) {
   const Scene s = load_scene(scenes_dir() / "fox_paths.json");

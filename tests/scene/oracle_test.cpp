@@ -15,7 +15,7 @@ using namespace vkskin::scene_test;
 namespace {
 
 // The oracle README's tolerances: positions 1e-4 x model size x agent scale, 3x3 parts 1e-4
-// relative to the node's own scale. What this reference achieves is printed (README, "Scenes"):
+// relative to the node's own scale. What this reference achieves is printed (docs/scenes.md, "Scenes"):
 // the limits below are about 10x the worst measured error, still far inside the oracle's.
 constexpr double kOracleTolerance = 1e-4;
 constexpr double kMatrixLimit = 1e-6;       // 3x3 part, relative to the node's own scale
