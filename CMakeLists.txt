@@ -29,6 +29,9 @@ option(VKSKIN_INSTALL "Generate the install rules and the vkskin CMake package" 
 option(VKSKIN_WARNINGS "Compile vkskin's own targets with -Wall -Wextra -Wpedantic" ${PROJECT_IS_TOP_LEVEL})
 option(VKSKIN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(VKSKIN_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+# The vkskin Python module (python/, docs/python.md): ON at top level when pybind11 and a Python 3
+# with numpy are found (cmake/python.cmake); it needs VKSKIN_GPU.
+include(cmake/python.cmake)
 if(VKSKIN_TOOL AND NOT VKSKIN_GPU)
   message(STATUS "vkskin: VKSKIN_GPU=OFF, the vkskin tool is not built")
   set(VKSKIN_TOOL OFF)
@@ -77,9 +80,12 @@ add_subdirectory(src/gpu)
 if(VKSKIN_GPU)
   add_subdirectory(src/render)
 endif()
-# The tool, and the scene adapter library that tests/app uses without it.
-if(VKSKIN_GPU AND (VKSKIN_TOOL OR VKSKIN_TESTS))
+# The tool, and the scene adapter library that tests/app and the Python module use without it.
+if(VKSKIN_GPU AND (VKSKIN_TOOL OR VKSKIN_TESTS OR VKSKIN_PYTHON))
   add_subdirectory(src/app)
+endif()
+if(VKSKIN_PYTHON)
+  add_subdirectory(python)
 endif()
 
 # vkskin::vkskin (every library) and vkskin::cpu (the Vulkan-free ones), in the build tree for
