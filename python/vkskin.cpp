@@ -399,6 +399,13 @@ py::array_t<uint8_t> image_array(render::Picture&& picture) {
                               owner);
 }
 
+// Pipelines JIT-compile at their first dispatch instead of all at construction: a script uses few.
+gpu::EvaluatorOptions evaluator_options() {
+  gpu::EvaluatorOptions options;
+  options.warm_pipelines = false;
+  return options;
+}
+
 gpu::FrameOptions frame_options(bool dual_quaternion, bool skin) {
   gpu::FrameOptions options;
   options.skinning = dual_quaternion ? gpu::SkinningMethod::DualQuaternion : gpu::SkinningMethod::LinearBlend;
@@ -417,7 +424,7 @@ class Gpu {
     options.validation = parse_validation(validation);
     options.application_name = "vkskin-python";
     context_ = std::make_unique<vk::Context>(options);
-    evaluator_ = std::make_unique<gpu::Evaluator>(*context_);
+    evaluator_ = std::make_unique<gpu::Evaluator>(*context_, evaluator_options());
   }
 
   const vk::Context& context() const { return *context_; }
@@ -550,7 +557,7 @@ class Gpu {
     run.scene = scene.scene;
     run.first = first;
     run.end = end;
-    run.evaluator = std::make_unique<gpu::Evaluator>(*context_);
+    run.evaluator = std::make_unique<gpu::Evaluator>(*context_, evaluator_options());
     try {
       run.run = std::make_unique<glue::GpuScene>(*run.evaluator, *scene.scene, true, nullptr, first, end);
     } catch (...) {
@@ -619,6 +626,7 @@ py::list model_primitives(const io::Asset& asset) {
     d["mesh_index"] = p.mesh_index;
     d["vertex_count"] = asset.meshes.at(p.mesh_index).vertex_count();
     d["has_normals"] = !asset.meshes.at(p.mesh_index).normals.empty();
+    d["bbox_diagonal"] = bbox_diagonal(asset.meshes.at(p.mesh_index));  // SPEC 6's position scale
     out.append(d);
   }
   return out;

@@ -1,0 +1,129 @@
+# SPDX-License-Identifier: MIT
+# Scenes, snapshots and the quickstart example: scene frames against the tool's `eval SCENE
+# --frame N` JSON (CPU and GPU) and against each other; pictures byte for byte against
+# `vkskin snapshot`, and the numpy image against the pixels of that PNG.
+import os
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import vkskin
+from conftest import MODELS, SCENES, SOURCE_DIR, decode_png, matrix, run_tool, tool_json
+
+SCENE = SCENES / "fox_paths.json"
+FRAME = 40
+AGENTS = (1, 3)
+
+
+def compare_agents(frame, doc, rtol):
+    assert frame.frame == doc["frame"] == FRAME and frame.time == pytest.approx(doc["time"], rel=1e-12)
+    assert [a.agent for a in frame.agents] == [a["agent"] for a in doc["agents"]] == list(range(*AGENTS))
+    for got, want in zip(frame.agents, doc["agents"]):
+        np.testing.assert_allclose(got.world, matrix(want["world"]), rtol=rtol, atol=1e-12)
+        for key in ("distance", "speed", "phase"):
+            assert getattr(got, key) == pytest.approx(want[key], rel=rtol, abs=1e-12), key
+        assert got.weight_names == list(want["weights"].keys())
+        np.testing.assert_allclose(got.weights, list(want["weights"].values()), rtol=rtol, atol=1e-12)
+        np.testing.assert_allclose(got.node_world, np.stack([matrix(n["world"]) for n in want["nodes"]]),
+                                   rtol=rtol, atol=1e-12)
+        assert len(got.positions) == len(want["primitives"])
+        for k, entry in enumerate(want["primitives"]):
+            np.testing.assert_allclose(got.positions[k], np.array(entry["positions"]).reshape(-1, 3), rtol=rtol, atol=1e-12)
+            if entry["normals"] is None:
+                assert got.normals[k] is None
+            else:
+                np.testing.assert_allclose(got.normals[k], np.array(entry["normals"]).reshape(-1, 3), rtol=rtol, atol=1e-12)
+
+
+def tool_scene(backend):
+    args = ["eval", SCENE, "--frame", FRAME, "--agents", f"{AGENTS[0]}:{AGENTS[1]}", "--backend", backend]
+    return tool_json(*args, *(["--validate"] if backend == "gpu" else []))
+
+
+def test_scene_cpu_equals_tool_json():
+    scene = vkskin.load_scene(SCENE)
+    assert scene.agent_count == 4 and scene.fps == 30 and set(scene.agent_models) == {"Fox.glb"}
+    compare_agents(vkskin.evaluate_scene_cpu(scene, FRAME, agents=AGENTS), tool_scene("cpu"), rtol=1e-8)
+
+
+def test_scene_gpu_equals_tool_json_and_cpu(gpu):
+    scene = vkskin.load_scene(SCENE)
+    frame = gpu.evaluate_scene(scene, FRAME, agents=AGENTS)
+    compare_agents(frame, tool_scene("gpu"), rtol=1e-7)
+    cpu = vkskin.evaluate_scene_cpu(scene, FRAME, agents=AGENTS)
+    model = vkskin.load_model(MODELS / "Fox.glb")
+    for g, c in zip(frame.agents, cpu.agents):
+        assert g.distance == pytest.approx(c.distance, abs=1e-5 * (1 + c.distance))
+        assert g.speed > 0.1 and g.speed == pytest.approx(c.speed, abs=1e-5 * (1 + c.speed))
+        assert np.abs(g.weights - c.weights).max() <= 1e-5
+        scale = np.linalg.norm(c.world[:3, 0])  # the character's scale
+        assert np.abs(g.node_world - c.node_world).max() <= 1e-5 * (1 + np.abs(c.node_world[:, :3, 3]).max())
+        for k, prim in enumerate(model.primitives):
+            tolerance = 2e-5 * prim["bbox_diagonal"] * scale + 4e-7 * np.linalg.norm(c.positions[k], axis=1, keepdims=True)
+            assert np.all(np.abs(g.positions[k] - c.positions[k]) <= tolerance)
+    # Frames out of order run too (GpuScene reaches any frame), and agree with the tool again.
+    gpu.evaluate_scene(scene, 3, agents=AGENTS)
+    compare_agents(gpu.evaluate_scene(scene, FRAME, agents=AGENTS), tool_scene("gpu"), rtol=1e-7)
+
+
+def test_scene_errors():
+    scene = vkskin.load_scene(SCENE)
+    with pytest.raises(vkskin.Error) as err:
+        vkskin.evaluate_scene_cpu(scene, 0, agents=(3, 9))
+    assert err.value.code == "invalid_argument"
+    with pytest.raises(vkskin.Error) as err:
+        vkskin.evaluate_scene_cpu(scene, 1 << 40)
+    assert "fox_paths.json" in str(err.value)
+
+
+def test_model_snapshot_equals_tool_png(gpu, tmp_path):
+    model = vkskin.load_model(MODELS / "CesiumMan.glb")
+    out = tmp_path / "py.png"
+    image = gpu.snapshot(model, time=0.5, size=(160, 120), out=out)
+    run_tool("snapshot", MODELS / "CesiumMan.glb", "--time", "0.5", "--size", "160x120", "--out", tmp_path / "tool.png",
+             "--validate")
+    assert out.read_bytes() == (tmp_path / "tool.png").read_bytes()
+    assert image.shape == (120, 160, 4) and image.dtype == np.uint8
+    assert np.array_equal(image, decode_png(out.read_bytes()))
+    # The character is in the picture: pixels differ from the background's colour.
+    assert (np.abs(image[..., :3].astype(int) - image[0, 0, :3]).sum(axis=2) > 60).sum() > 200
+    camera = gpu.snapshot(model, time=0.5, size=(160, 120), camera=((0, 1, 6), (0, 1, 0)))
+    assert not np.array_equal(camera, image)
+
+
+def test_scene_snapshot_matches_tool_png(gpu, tmp_path):
+    """The module draws a scene from the GPU agent stage (as `vkskin scene` runs it), the tool's
+    snapshot from layered instances posed by the CPU's agent frames: equal up to float rounding,
+    i.e. a few edge pixels (docs/python.md)."""
+    scene = vkskin.load_scene(SCENE)
+    image = gpu.snapshot_scene(scene, FRAME, size=(160, 96), out=tmp_path / "py.png")
+    run_tool("snapshot", SCENE, "--frame", FRAME, "--size", "160x96", "--out", tmp_path / "tool.png", "--validate")
+    assert np.array_equal(image, decode_png((tmp_path / "py.png").read_bytes()))
+    tool = decode_png((tmp_path / "tool.png").read_bytes())
+    differ = np.abs(image.astype(int) - tool).max(axis=2) > 0
+    assert differ.sum() <= 0.001 * differ.size, differ.sum()
+    agents = (np.abs(tool[..., :3].astype(int) - tool[0, 0, :3]).sum(axis=2) > 60).sum()
+    assert agents > 100  # the foxes are in the picture
+
+
+def test_quickstart_runs_as_written(tmp_path):
+    """examples/python/quickstart.py, the README's Python example, exactly as it is, from a folder
+    where its relative model path resolves (data/ is a link to the checkout's)."""
+    example = SOURCE_DIR / "examples" / "python" / "quickstart.py"
+    (tmp_path / "data").symlink_to(SOURCE_DIR / "data")
+    run = subprocess.run([sys.executable, str(example)], cwd=tmp_path, capture_output=True, text=True, timeout=120,
+                         env={**os.environ, "VK_INSTANCE_LAYERS": "VK_LAYER_KHRONOS_validation"})
+    assert run.returncode == 0, run.stderr
+    assert "Validation" not in run.stderr and "VUID" not in run.stdout + run.stderr
+    lines = run.stdout.strip().splitlines()
+    assert len(lines) == 2, run.stdout
+    assert lines[0].startswith("CesiumMan.glb: 8 instances x 3273 vertices, GPU vs CPU max error ")
+    error = float(lines[0].rsplit(" ", 2)[1])
+    assert 0 < error < 1e-4
+    png = tmp_path / "CesiumMan.png"
+    assert lines[1] == "wrote CesiumMan.png (720 x 1280 x 4)"
+    header = png.read_bytes()[:24]  # signature, then IHDR: width, height
+    assert header[:8] == b"\x89PNG\r\n\x1a\n" and header[16:24] == (1280).to_bytes(4, "big") + (720).to_bytes(4, "big")
