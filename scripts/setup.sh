@@ -10,6 +10,7 @@ packages=(
   clang libclang-rt-14-dev
   libdraco-dev libmeshoptimizer-dev draco gltfpack
   parallel  # examples/parallel_bake.sh (the bake tests run it)
+  pybind11-dev python3-dev python3-numpy python3-pytest  # the Python module (python/, docs/python.md)
 )
 missing=()
 for p in "${packages[@]}"; do

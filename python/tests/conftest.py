@@ -2,6 +2,7 @@
 # Shared pieces of the vkskin module's tests: where the sources, models and the vkskin tool are,
 # one validated GPU for the session (any validation message fails the test that caused it), and
 # the tool's JSON and pictures to compare with.
+import functools
 import json
 import os
 import pathlib
@@ -41,8 +42,14 @@ def tool_error(*args):
     return line[len("error: "):]
 
 
-def tool_json(*args):
+@functools.lru_cache(maxsize=None)
+def _tool_json(args):
     return json.loads(run_tool(*args))
+
+
+def tool_json(*args):
+    """The tool's JSON output; each distinct command runs once per session."""
+    return _tool_json(tuple(map(str, args)))
 
 
 def matrix(world16):

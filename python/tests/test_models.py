@@ -54,7 +54,8 @@ def test_cpu_equals_tool_json(file, clip, tool_clip, time):
     compare_with_json(model, pose, tool_eval(file, tool_clip, time, "cpu"), rtol=1e-8)
 
 
-@pytest.mark.parametrize("file,clip,tool_clip,time", CASES)
+# RiggedSimple on the CPU only: each tool run with validation costs a Vulkan instance.
+@pytest.mark.parametrize("file,clip,tool_clip,time", [c for c in CASES if c[0] != "RiggedSimple.glb"])
 def test_gpu_equals_tool_json(gpu, file, clip, tool_clip, time):
     model = vkskin.load_model(MODELS / file)
     pose = gpu.evaluate(model, time=time, clip=clip)

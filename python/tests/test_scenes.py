@@ -15,12 +15,12 @@ from conftest import MODELS, SCENES, SOURCE_DIR, decode_png, matrix, run_tool, t
 
 SCENE = SCENES / "fox_paths.json"
 FRAME = 40
-AGENTS = (1, 3)
+AGENTS = (1, 3)  # the CPU test's range; the GPU tests run every agent (one GpuScene for all of them)
 
 
-def compare_agents(frame, doc, rtol):
+def compare_agents(frame, doc, rtol, agents):
     assert frame.frame == doc["frame"] == FRAME and frame.time == pytest.approx(doc["time"], rel=1e-12)
-    assert [a.agent for a in frame.agents] == [a["agent"] for a in doc["agents"]] == list(range(*AGENTS))
+    assert [a.agent for a in frame.agents] == [a["agent"] for a in doc["agents"]] == list(agents)
     for got, want in zip(frame.agents, doc["agents"]):
         np.testing.assert_allclose(got.world, matrix(want["world"]), rtol=rtol, atol=1e-12)
         for key in ("distance", "speed", "phase"):
@@ -39,21 +39,22 @@ def compare_agents(frame, doc, rtol):
 
 
 def tool_scene(backend):
-    args = ["eval", SCENE, "--frame", FRAME, "--agents", f"{AGENTS[0]}:{AGENTS[1]}", "--backend", backend]
-    return tool_json(*args, *(["--validate"] if backend == "gpu" else []))
+    if backend == "gpu":
+        return tool_json("eval", SCENE, "--frame", FRAME, "--backend", "gpu", "--validate")
+    return tool_json("eval", SCENE, "--frame", FRAME, "--agents", f"{AGENTS[0]}:{AGENTS[1]}", "--backend", "cpu")
 
 
 def test_scene_cpu_equals_tool_json():
     scene = vkskin.load_scene(SCENE)
     assert scene.agent_count == 4 and scene.fps == 30 and set(scene.agent_models) == {"Fox.glb"}
-    compare_agents(vkskin.evaluate_scene_cpu(scene, FRAME, agents=AGENTS), tool_scene("cpu"), rtol=1e-8)
+    compare_agents(vkskin.evaluate_scene_cpu(scene, FRAME, agents=AGENTS), tool_scene("cpu"), 1e-8, range(*AGENTS))
 
 
 def test_scene_gpu_equals_tool_json_and_cpu(gpu):
     scene = vkskin.load_scene(SCENE)
-    frame = gpu.evaluate_scene(scene, FRAME, agents=AGENTS)
-    compare_agents(frame, tool_scene("gpu"), rtol=1e-7)
-    cpu = vkskin.evaluate_scene_cpu(scene, FRAME, agents=AGENTS)
+    frame = gpu.evaluate_scene(scene, FRAME)
+    compare_agents(frame, tool_scene("gpu"), 1e-7, range(4))
+    cpu = vkskin.evaluate_scene_cpu(scene, FRAME)
     model = vkskin.load_model(MODELS / "Fox.glb")
     for g, c in zip(frame.agents, cpu.agents):
         assert g.distance == pytest.approx(c.distance, abs=1e-5 * (1 + c.distance))
@@ -65,8 +66,13 @@ def test_scene_gpu_equals_tool_json_and_cpu(gpu):
             tolerance = 2e-5 * prim["bbox_diagonal"] * scale + 4e-7 * np.linalg.norm(c.positions[k], axis=1, keepdims=True)
             assert np.all(np.abs(g.positions[k] - c.positions[k]) <= tolerance)
     # Frames out of order run too (GpuScene reaches any frame), and agree with the tool again.
-    gpu.evaluate_scene(scene, 3, agents=AGENTS)
-    compare_agents(gpu.evaluate_scene(scene, FRAME, agents=AGENTS), tool_scene("gpu"), rtol=1e-7)
+    gpu.evaluate_scene(scene, 3)
+    compare_agents(gpu.evaluate_scene(scene, FRAME), tool_scene("gpu"), 1e-7, range(4))
+    # A range of agents runs on its own GpuScene; the same numbers.
+    part = gpu.evaluate_scene(scene, FRAME, agents=(2, 4))
+    assert [a.agent for a in part.agents] == [2, 3]
+    for a, b in zip(part.agents, frame.agents[2:]):
+        np.testing.assert_allclose(a.positions[0], b.positions[0], rtol=0, atol=1e-6)
 
 
 def test_scene_errors():
