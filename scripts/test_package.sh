@@ -6,6 +6,8 @@
 #   - builds the same source with pkg-config (vkskin.pc) and runs it,
 #   - compiles every installed header alone against the package (tests/package),
 #   - runs the installed tool's --version,
+#   - runs examples/python/quickstart.py against the installed Python module (PYTHONPATH set to
+#     the prefix's site-packages folder only), when the build has VKSKIN_PYTHON on,
 #   - configures examples/embed with add_subdirectory of this source tree, CLI11 and GoogleTest
 #     made unfindable (a subproject must not need them), and with ccache (or
 #     VKSKIN_PACKAGE_SUBDIR_BUILD=1) builds it and runs it on the built-in W1 character.
@@ -52,6 +54,26 @@ pc_flags="$(PKG_CONFIG_PATH="$prefix/lib/pkgconfig" pkg-config --cflags --libs v
 step "examples/embed with pkg-config" \
   c++ -std=c++20 -O1 examples/embed/main.cpp -o "$work/embed_pkgconfig" $pc_flags
 "$work/embed_pkgconfig" data/models/CesiumMan.glb
+
+# The Python module as installed: only the prefix on PYTHONPATH, the example run as written from a
+# folder where its relative path data/models/... resolves.
+python_on="$(sed -n 's/^VKSKIN_PYTHON:BOOL=//p' build/CMakeCache.txt)"
+if [ "$python_on" = ON ]; then
+  python_exe="$(sed -n 's/^Python3_EXECUTABLE:[A-Z]*=//p' build/CMakeCache.txt)"
+  python_dir="$prefix/$(sed -n 's/^VKSKIN_PYTHON_INSTALL_DIR:[A-Z]*=//p' build/CMakeCache.txt)"
+  rm -rf "$work/python"
+  mkdir -p "$work/python"
+  ln -s "$root/data" "$work/python/data"
+  module="$(cd "$work/python" && PYTHONPATH="$python_dir" "$python_exe" -c 'import vkskin; print(vkskin.__file__)')"
+  case "$module" in
+    "$python_dir"/*) echo "-- installed Python module: ${module#"$prefix"/}" ;;
+    *) echo "test_package: the Python example would import $module, not the installed module" >&2; exit 1 ;;
+  esac
+  (cd "$work/python" && PYTHONPATH="$python_dir" PYTHONDONTWRITEBYTECODE=1 "$python_exe" "$root/examples/python/quickstart.py")
+  [ -s "$work/python/CesiumMan.png" ] || { echo "test_package: quickstart.py wrote no CesiumMan.png" >&2; exit 1; }
+else
+  echo "-- Python module not built (VKSKIN_PYTHON=OFF): quickstart.py not run"
+fi
 
 rm -rf "$work/headers"
 step "every installed header alone (tests/package)" \
