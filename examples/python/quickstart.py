@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: MIT
 import numpy as np
 import vkskin
 
@@ -7,6 +8,5 @@ cpu = vkskin.evaluate_cpu(model, time=times)     # the double-precision CPU refe
 gpu = vkskin.Gpu()                               # Vulkan compute on the first device
 pose = gpu.evaluate(model, time=times)           # node_world (8, 22, 4, 4), positions[0] (8, 3273, 3)
 error = np.abs(pose.positions[0] - cpu.positions[0]).max()
-print(f"{model.file_name}: {len(times)} instances x {pose.positions[0].shape[1]} vertices, GPU vs CPU max error {error:.2e} m")
-image = gpu.snapshot(model, time=1.0, out="CesiumMan.png")  # also returned: H x W x 4 uint8
-print(f"wrote CesiumMan.png ({' x '.join(map(str, image.shape))})")
+print(f"{model.file_name}: {len(times)} instances, GPU vs CPU max position error {error:.2e} m")
+image = gpu.snapshot(model, time=1.0, out="CesiumMan.png")  # and an H x W x 4 uint8 array

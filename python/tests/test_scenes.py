@@ -125,11 +125,10 @@ def test_quickstart_runs_as_written(tmp_path):
     assert run.returncode == 0, run.stderr
     assert "Validation" not in run.stderr and "VUID" not in run.stdout + run.stderr
     lines = run.stdout.strip().splitlines()
-    assert len(lines) == 2, run.stdout
-    assert lines[0].startswith("CesiumMan.glb: 8 instances x 3273 vertices, GPU vs CPU max error ")
+    assert len(lines) == 1 and lines[0].startswith("CesiumMan.glb: 8 instances, GPU vs CPU max position error "), lines
     error = float(lines[0].rsplit(" ", 2)[1])
-    assert 0 < error < 1e-4
+    diagonal = vkskin.load_model(MODELS / "CesiumMan.glb").primitives[0]["bbox_diagonal"]
+    assert 0 < error <= 2e-5 * diagonal + 4e-7 * 2.0  # SPEC 6 (CesiumMan stays within 2 m of the origin)
     png = tmp_path / "CesiumMan.png"
-    assert lines[1] == "wrote CesiumMan.png (720 x 1280 x 4)"
     header = png.read_bytes()[:24]  # signature, then IHDR: width, height
     assert header[:8] == b"\x89PNG\r\n\x1a\n" and header[16:24] == (1280).to_bytes(4, "big") + (720).to_bytes(4, "big")
