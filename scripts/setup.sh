@@ -11,6 +11,7 @@ packages=(
   libdraco-dev libmeshoptimizer-dev draco gltfpack
   parallel  # examples/parallel_bake.sh (the bake tests run it)
   doxygen  # scripts/docs.sh (the API reference)
+  pybind11-dev python3-dev python3-numpy python3-pytest  # the Python module (python/, docs/python.md)
 )
 missing=()
 for p in "${packages[@]}"; do
