@@ -746,6 +746,8 @@ bool Evaluator::culled(uint32_t instance) const {
 
 std::vector<glm::mat4> Evaluator::joint_world(uint32_t instance) const {
   const Impl& m = *impl_;
+  // Readback needs a finished frame (a recorded one only after finish_recorded_frame).
+  if (!m.frame_ok) throw Error("instance " + std::to_string(instance), "not in the last successful frame");
   const OutputRange range = joint_world_range(instance);
   std::vector<glm::mat4> gpu(range.count);
   vk::download(ctx_, m.frames.frame[kWorld], range.offset, gpu.data(), range.size);
@@ -757,6 +759,7 @@ std::vector<glm::mat4> Evaluator::joint_world(uint32_t instance) const {
 
 void Evaluator::read_joints(std::span<const JointRef> refs, std::span<glm::mat4> out) const {
   const Impl& m = *impl_;
+  if (!m.frame_ok) throw Error("read_joints", "no finished frame");
   if (out.size() != refs.size()) throw Error("read_joints", "output span of the wrong size");
   if (refs.empty()) return;
   uint64_t lo = UINT64_MAX, hi = 0;
@@ -777,6 +780,8 @@ void Evaluator::read_joints(std::span<const JointRef> refs, std::span<glm::mat4>
 
 SkinnedOutput Evaluator::skinned_vertices(uint32_t instance) const {
   const Impl& m = *impl_;
+  // Readback needs a finished frame (a recorded one only after finish_recorded_frame).
+  if (!m.frame_ok) throw Error("instance " + std::to_string(instance), "not in the last successful frame");
   const OutputRange range = vertex_range(instance);
   SkinnedOutput out;
   if (range.count == 0) return out;

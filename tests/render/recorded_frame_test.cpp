@@ -150,6 +150,7 @@ TEST_F(RecordedFrameTest, FrameAndDrawInOneCommandBufferEqualEvaluate) {
 
   // Before the fence the frame is not finished: no readback.
   EXPECT_THROW((void)ev.skinned_vertices(0), Error);
+  EXPECT_THROW((void)ev.joint_world(0), Error);
   VkSubmitInfo submit{};
   submit.sType = VK_STRUCTURE_TYPE_SUBMIT_INFO;
   submit.commandBufferCount = 1;
