@@ -55,14 +55,29 @@ void main() {
   mat4 ws = load_world(ww + start * 4u);
   vec4 c_start, c_mid = IK_IDENTITY;
   uint result;
-  mat4 wm = ws;
+  mat4 wm = ws, we = ws;
   if ((type & IK_AIM) != 0u) {
-    solve_aim(ws, iks[k].axis.xyz, iks[k].up.xyz, iks[k].offset.xyz, iks[k].target, iks[k].pole.xyz, iks[k].twist,
+    vec4 target = iks[k].target;
+    if ((type & IK_TARGET_INSTANCE) != 0u) target.xyz = instances[iks[k].pad].world[3].xyz;
+    solve_aim(ws, iks[k].axis.xyz, iks[k].up.xyz, iks[k].offset.xyz, target, iks[k].pole.xyz, iks[k].twist,
               c_start, result);
+    if ((type & IK_LIMIT) != 0u) c_start = limited(c_start, vec2(iks[k].pole.w, iks[k].offset.w));
   } else {
     wm = load_world(ww + mid * 4u);
-    mat4 we = load_world(ww + iks[k].end * 4u);
-    solve_two_bone(ws, wm, we, type, iks[k].axis.xyz, iks[k].target, iks[k].pole, iks[k].twist, c_start, c_mid, result);
+    we = load_world(ww + iks[k].end * 4u);
+    vec4 target = iks[k].target, pole = iks[k].pole;
+    if ((type & IK_FOOT_LOCK) != 0u) {
+      // Scenes: the lock steps once per frame here, on the unlocked pose (ik.glsl step_foot_lock).
+      vec4 params = iks[k].up;
+      uint flags = uint(params.w);
+      float model_y = transform_point(affine_inverse(root), we[3].xyz).y;
+      step_foot_lock(ws[3].xyz, wm[3].xyz, we[3].xyz, model_y, params, target, flags);
+      iks[k].target = target;
+      iks[k].up.w = float(flags);
+      iks[k].offset = vec4(we[3].xyz, 0.0);
+      pole = vec4(lock_pole(ws[3].xyz, wm[3].xyz, we[3].xyz, mat3(wm), iks[k].axis.xyz), pole.w);
+    }
+    solve_two_bone(ws, wm, we, type, iks[k].axis.xyz, target, pole, iks[k].twist, c_start, c_mid, result);
   }
   iks[k].result = result;
   // An identity correction leaves the pose bit for bit (weight 0 is the input pose).
@@ -71,6 +86,8 @@ void main() {
   mat4 move_start = ws_new * affine_inverse(ws);
   mat4 wm_new = corrected(move_start * wm, local_scale(joint_base, ww, root, mid, wm), c_mid);
   mat4 move_mid = wm_new * affine_inverse(wm);
+  // IK_KEEP_END: the end's new origin with its old rotation (its local rotation recomputed).
+  vec3 end_shift = transform_point(move_mid, we[3].xyz) - we[3].xyz;
   uvec4 exponents = uvec4(0u);
   uint base = iks[k].list_base, n = iks[k].list_count;
   for (uint e = 0u; e < n; ++e) {
@@ -78,7 +95,13 @@ void main() {
     uint j = entry & ((1u << IK_TAG_SHIFT) - 1u);
     uint tag = entry >> IK_TAG_SHIFT;
     uint o = ww + j * 4u;
-    mat4 w = tag == IK_TAG_START ? ws_new : (tag == IK_TAG_MID ? wm_new : (tag == IK_TAG_BELOW_MID ? move_mid : move_start) * load_world(o));
+    mat4 w;
+    if (tag == IK_TAG_END) {
+      w = load_world(o);
+      w[3].xyz += end_shift;
+    } else {
+      w = tag == IK_TAG_START ? ws_new : (tag == IK_TAG_MID ? wm_new : (tag == IK_TAG_BELOW_MID ? move_mid : move_start) * load_world(o));
+    }
     store_world(o, w, exponents);
   }
   if (has_non_finite(exponents)) report_non_finite(STATUS_WORLD, i);

@@ -10,6 +10,10 @@
 
 #define IK_AIM 1u            // IkRec::type bit 0: aim (else two_bone)
 #define IK_HAS_MID_AXIS 2u   // two_bone: mid_axis given
+#define IK_FOOT_LOCK 4u      // two_bone driven by the lock state in its record (scenes, step_foot_lock)
+#define IK_KEEP_END 8u       // two_bone: the end keeps its world rotation (IK_TAG_END)
+#define IK_TARGET_INSTANCE 16u  // aim: target = instances[pad].world translation
+#define IK_LIMIT 32u         // aim: largest turn, (cos, sin) of its half in (pole.w, offset.w)
 #define IK_REACHED 1u        // IkRec::result bits
 #define IK_STRAIGHT 2u       // two_bone without mid_axis on a straight chain (an error on the host)
 #define IK_TAG_SHIFT 24u     // ik_lists entry: joint | tag << 24
@@ -17,6 +21,7 @@
 #define IK_TAG_START 1u      // the start (aim: the aimed joint)
 #define IK_TAG_MID 2u
 #define IK_TAG_BELOW_START 3u  // a joint below start, not below mid: moves with start
+#define IK_TAG_END 4u        // IK_KEEP_END: the end and below move by the end's translation only
 
 const vec4 IK_IDENTITY = vec4(0.0, 0.0, 0.0, 1.0);
 
@@ -166,6 +171,45 @@ void solve_aim(mat4 joint_world, vec3 forward_in, vec3 up_in, vec3 offset, vec4 
   }
   if (twist.z != 0.0) c = quat_mul(twist_about(axis, twist), c);
   c = weighted(c, target_weight.w);
+}
+
+// scene::limited of src/cpu/ik.cpp: a turn larger than the limit (c.w < cos of its half; c.w >= 0)
+// becomes the same axis turned by the limit.
+vec4 limited(vec4 c, vec2 half_limit) {
+  float s = length(c.xyz);
+  if (!(c.w < half_limit.x) || !(s > 0.0)) return c;
+  return vec4(c.xyz * (half_limit.y / s), half_limit.x);
+}
+
+// scene::step_foot_locks of src/scene/foot_lock.cpp for one leg: the lock state (P, weight) and
+// flags (1 locked, 2 planted) stepped by one frame from the unlocked hip, knee and ankle.
+void step_foot_lock(vec3 hip, vec3 knee, vec3 ankle, float model_y, vec4 params, inout vec4 target_weight,
+                    inout uint flags) {
+  bool planted = model_y <= params.x;
+  float limit = params.z * (distance(hip, knee) + distance(knee, ankle));
+  if ((flags & 1u) != 0u) {
+    if (!planted || distance(target_weight.xyz, hip) > limit) {
+      flags &= ~1u;
+      target_weight.w = max(0.0, target_weight.w - params.y);
+    }
+  } else if (planted && (flags & 2u) == 0u) {
+    flags |= 1u;
+    target_weight = vec4(ankle, 1.0);
+  } else {
+    target_weight.w = max(0.0, target_weight.w - params.y);
+  }
+  flags = planted ? (flags | 2u) : (flags & ~2u);
+}
+
+// The lock's pole: the knee's direction from the hip-ankle line; a straight leg: the direction
+// its hinge (mid_axis in knee space) bends it to.
+vec3 lock_pole(vec3 hip, vec3 knee, vec3 ankle, mat3 knee_world, vec3 mid_axis) {
+  vec3 line = ankle - hip;
+  float len = length(line);
+  vec3 pole = knee - hip;
+  if (len > 0.0) pole -= line * (dot(pole, line) / (len * len));
+  if (!(length(pole) > 1e-6 * distance(hip, knee)) && len > 0.0) pole = cross(knee_world * mid_axis, line);
+  return length(pole) > 0.0 ? pole : vec3(0.0, 1.0, 0.0);
 }
 
 #endif

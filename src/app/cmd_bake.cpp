@@ -16,6 +16,7 @@
 #include "io/gltf_writer.hpp"
 #include "model/error.hpp"
 #include "model/text.hpp"
+#include "scene/foot_lock.hpp"
 #include "scene/evaluate.hpp"
 #include "scene/scene.hpp"
 
@@ -151,9 +152,10 @@ int run_bake(const BakeArgs& args) {
       const scene::PhaseSchedule schedule = scene::phase_schedule(scene, a);
       double phase = scene::agent_phase_at(scene, a, begin, schedule);
       double cruise_phase = begin > schedule.cruise ? scene::agent_phase_at(scene, a, schedule.cruise, schedule) : phase;
+      std::vector<scene::FootLockState> locks = scene::foot_locks_before(scene, a, begin);
       for (uint64_t f = begin; f < end; ++f) {
         const scene::AgentFrame frame = scene::agent_frame(scene, a, f, phase);
-        const scene::AgentPose pose = scene::evaluate_agent_pose(scene, frame, false);
+        const scene::AgentPose pose = scene::evaluate_agent_pose_ik(scene, frame, locks, false);
         baked.motion.push_back(agent_motion(frame, character.scale));
         for (size_t j = 0; j < joints; ++j) {
           baked.joints.push_back(to_transform(pose.local.translation[j], pose.local.rotation[j], pose.local.scale[j]));

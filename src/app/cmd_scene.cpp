@@ -12,11 +12,14 @@
 #include "app/scene_eval.hpp"
 #include "app/stats.hpp"
 
+#include "cpu/ik.hpp"
 #include "cpu/layers.hpp"
 #include "model/error.hpp"
 #include "model/text.hpp"
+#include "scene/foot_lock.hpp"
 #include "scene/locomotion.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <chrono>
 #include <cmath>
@@ -132,7 +135,20 @@ void write_scene_json(JsonWriter& w, const scene::Scene& s, uint64_t frame, cons
       const PrimitiveResult& pr = r.primitives[p];
       write_primitive(w, sp, pr.positions, pr.normals, pr.morph_weights, p == 0);
     }
-    w.raw("]}");
+    w.raw(']');
+    if (ch.foot_lock) {
+      // SPEC 13: each locked leg's foot (its ankle) after this frame's step.
+      w.raw(",\"feet\":[");
+      for (size_t f = 0; f < r.feet.size(); ++f) {
+        w.raw(f > 0 ? ",{\"joint\":" : "{\"joint\":");
+        w.string(asset.skeleton.names[r.feet[f].joint]);
+        w.raw(r.feet[f].locked ? ",\"locked\":true,\"weight\":" : ",\"locked\":false,\"weight\":");
+        w.number(r.feet[f].weight);
+        w.raw('}');
+      }
+      w.raw(']');
+    }
+    w.raw('}');
   }
   w.raw("]}\n");
   w.flush();
@@ -143,6 +159,10 @@ nlohmann::ordered_json summary_json(const Summary& s) { return {{"median", s.med
 // The feet of every agent, frame after frame, and the agents' speeds (SPEC 10 foot slide).
 struct FootTrack {
   std::vector<std::vector<glm::dvec3>> feet;  // per (agent, foot) in agent order: [frame]
+  // The same before IK (scenes with foot locking only; empty otherwise): SPEC 10's measure
+  // without locking, from the same run.
+  std::vector<std::vector<glm::dvec3>> unlocked;
+  std::vector<int32_t> foot_leg;  // per (agent, foot): its leg in the character's foot_lock, or -1
   std::vector<std::vector<double>> speed;     // per agent: [frame]
   std::vector<uint32_t> foot_agent, foot_joint;  // per (agent, foot): the agent and the skeleton joint
 };
@@ -150,24 +170,39 @@ struct FootTrack {
 FootTrack make_foot_track(const scene::Scene& s, uint32_t frames) {
   FootTrack t;
   t.speed.resize(s.agents.size());
+  const bool locking = std::any_of(s.characters.begin(), s.characters.end(), [](const scene::Character& c) { return c.foot_lock.has_value(); });
   for (size_t a = 0; a < s.agents.size(); ++a) {
     t.speed[a].reserve(frames);
-    for (uint32_t j : s.characters[s.agents[a].character].feet) {
+    const scene::Character& ch = s.characters[s.agents[a].character];
+    for (uint32_t j : ch.feet) {
       t.foot_agent.push_back(uint32_t(a));
       t.foot_joint.push_back(j);
       t.feet.emplace_back().reserve(frames);
+      if (locking) t.unlocked.emplace_back().reserve(frames);
+      int32_t leg = -1;
+      for (size_t k = 0; ch.foot_lock && k < ch.foot_lock->legs.size(); ++k) {
+        if (ch.foot_lock->legs[k].ankle == j) leg = int32_t(k);
+      }
+      t.foot_leg.push_back(leg);
     }
   }
   return t;
 }
 
-scene::FootSlide foot_slide(const scene::Scene& s, const FootTrack& t) {
+scene::FootSlide foot_slide(const scene::Scene& s, const FootTrack& t, bool unlocked = false) {
   scene::FootSlideSamples samples;
-  for (size_t f = 0; f < t.feet.size(); ++f) {
+  const auto& track = unlocked ? t.unlocked : t.feet;
+  for (size_t f = 0; f < track.size(); ++f) {
     const scene::Character& ch = s.characters[s.agents[t.foot_agent[f]].character];
-    scene::collect_foot_slide(t.feet[f], t.speed[t.foot_agent[f]], s.fps, scene::plant_tolerance(ch), samples);
+    scene::collect_foot_slide(track[f], t.speed[t.foot_agent[f]], s.fps, scene::plant_tolerance(ch), samples);
   }
   return scene::summarize_foot_slide(samples);
+}
+
+nlohmann::ordered_json foot_slide_json(const scene::FootSlide& slide) {
+  return {{"median_mps", slide.median_mps},         {"p95_mps", slide.p95_mps},
+          {"median_fraction", slide.median_fraction}, {"p95_fraction", slide.p95_fraction},
+          {"samples", slide.samples},                 {"fraction_samples", slide.fraction_samples}};
 }
 
 size_t uniform_vertices(const scene::Scene& s, const std::string& file) {
@@ -210,7 +245,7 @@ int run_eval_scene(const EvalArgs& args) {
       GpuScene gpu(session.evaluator(), s, true, nullptr, range.first, range.end);
       gpu.run_frame(*args.frame);
       const std::vector<gpu::AgentState> states = gpu.states();
-      for (size_t a = range.first; a < range.end; ++a) results.push_back(gpu_scene_agent(s, gpu, states[a - range.first], a));
+      for (size_t a = range.first; a < range.end; ++a) results.push_back(gpu_scene_agent(s, gpu, states[a - gpu.agent_first()], a));
       session.check_validation(s.file_name);
     } else {
       for (size_t a = range.first; a < range.end; ++a) results.push_back(cpu_scene_agent(s, a, *args.frame));
@@ -283,6 +318,12 @@ int run_scene(const SceneArgs& args) {
           session.evaluator().read_joints(refs, foot_world);
           const std::vector<gpu::AgentState> states = gpu.states();
           for (size_t f = 0; f < refs.size(); ++f) feet.feet[f].push_back(glm::dvec3(foot_world[f][3]));
+          for (size_t f = 0; f < feet.unlocked.size(); ++f) {
+            // A locked leg's ankle before IK is in its lock record; any other foot is not moved by a lock.
+            const int32_t leg = feet.foot_leg[f];
+            feet.unlocked[f].push_back(leg < 0 ? feet.feet[f].back()
+                                               : glm::dvec3(session.evaluator().resident_foot_lock(refs[f].instance, uint32_t(leg)).unlocked_end));
+          }
           for (size_t a = 0; a < s.agents.size(); ++a) feet.speed[a].push_back(states[a].speed);
         }
         progress.update(frame + 1);
@@ -306,6 +347,10 @@ int run_scene(const SceneArgs& args) {
     } else {
       scene::SceneCursor cursor = scene::start_scene(s);
       LayerStack stack;
+      std::vector<std::vector<scene::FootLockState>> locks(s.agents.size());
+      for (size_t a = 0; a < s.agents.size(); ++a) locks[a] = scene::initial_foot_locks(s, a);
+      std::vector<IkRequest> requests;
+      std::vector<glm::dmat4> unlocked;
       for (uint32_t frame = 0; frame < frames; ++frame) {
         double agents = 0, pose = 0, skin = 0;
         const auto frame_start = Clock::now();
@@ -319,8 +364,12 @@ int run_scene(const SceneArgs& args) {
           scene::agent_layer_stack(s, af, stack);
           agents += ms_since(t0);
           t0 = Clock::now();
-          const cpu::LocalPose local = cpu::sample_layer_stack(asset.skeleton, asset.clips, ch.masks, stack);
-          const std::vector<glm::dmat4> world = cpu::compose(asset.skeleton, local, af.world);
+          cpu::LocalPose local = cpu::sample_layer_stack(asset.skeleton, asset.clips, ch.masks, stack);
+          std::vector<glm::dmat4> world = cpu::compose(asset.skeleton, local, af.world);
+          if (!feet.unlocked.empty()) unlocked = world;
+          requests.clear();
+          scene::step_foot_locks(s, af, world, locks[a], requests);
+          if (!requests.empty()) cpu::apply_ik(asset.skeleton, local, world, requests, af.world);
           pose += ms_since(t0);
           t0 = Clock::now();
           CharacterVertices cv;
@@ -330,7 +379,10 @@ int run_scene(const SceneArgs& args) {
           }
           skin += ms_since(t0);
           if (keep) last_frame.push_back(std::move(cv));
-          for (uint32_t j : ch.feet) feet.feet[foot++].push_back(glm::dvec3(world[j][3]));
+          for (uint32_t j : ch.feet) {
+            if (!feet.unlocked.empty()) feet.unlocked[foot].push_back(glm::dvec3(unlocked[j][3]));
+            feet.feet[foot++].push_back(glm::dvec3(world[j][3]));
+          }
           feet.speed[a].push_back(af.motion.speed);
         }
         const auto t0 = Clock::now();
@@ -378,9 +430,8 @@ int run_scene(const SceneArgs& args) {
       j["visible_agents"] = summary_json(visible);
       j["agents_per_s"] = summary_json(agents_per_s);
       j["skinned_vertices_per_s"] = summary_json(vertices_per_s);
-      j["foot_slide"] = {{"median_mps", slide.median_mps},       {"p95_mps", slide.p95_mps},
-                         {"median_fraction", slide.median_fraction}, {"p95_fraction", slide.p95_fraction},
-                         {"samples", slide.samples},               {"fraction_samples", slide.fraction_samples}};
+      j["foot_slide"] = foot_slide_json(slide);
+      if (!feet.unlocked.empty()) j["foot_slide_unlocked"] = foot_slide_json(foot_slide(s, feet, true));
       if (check) {
         j["check"] = check->to_json();
         j["agent_state"] = {{"agents", state_errors.agents},         {"frame", frames - 1},
@@ -410,6 +461,12 @@ int run_scene(const SceneArgs& args) {
       std::fprintf(report, "foot slide (%zu planted samples): median %.4f m/s, p95 %.4f m/s; of the agent's speed: median %.4f, "
                   "p95 %.4f\n",
                   slide.samples, slide.median_mps, slide.p95_mps, slide.median_fraction, slide.p95_fraction);
+      if (!feet.unlocked.empty()) {
+        const scene::FootSlide u = foot_slide(s, feet, true);
+        std::fprintf(report, "foot slide without locking, same run (%zu planted samples): median %.4f m/s, p95 %.4f m/s; of the "
+                    "agent's speed: median %.4f, p95 %.4f\n",
+                    u.samples, u.median_mps, u.p95_mps, u.median_fraction, u.p95_fraction);
+      }
       if (check) {
         std::fprintf(report, "agent state after %u frames (%zu agents): distance %.2e m, speed %.2e m/s, world %.2e m / %.2e, "
                     "phase %.2e (limit %.2e), weights %.2e  %s\n",

@@ -3,6 +3,7 @@
 
 #include "gpu/conformance.hpp"
 #include "model/error.hpp"
+#include "scene/foot_lock.hpp"
 #include "scene/locomotion.hpp"
 
 #include <algorithm>
@@ -115,6 +116,13 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin, 
                    size_t agent_first, size_t agent_end)
     : evaluator_(evaluator), scene_(s), first_(agent_first), end_(std::min(agent_end, s.agents.size())) {
   if (first_ >= end_) throw Error(s.file_name + ": agents", "the GPU scene needs at least one agent of the range");
+  // An agent looking at another needs that one's instances in the batch (its world, each frame).
+  for (size_t a = first_, end = end_; a < end; ++a) {
+    const std::optional<scene::LookAt>& l = s.agents[a].look_at;
+    if (!l || !l->agent) continue;
+    first_ = std::min(first_, size_t(*l->agent));
+    end_ = std::max(end_, size_t(*l->agent) + 1);
+  }
   const std::string name = s.file_name;
   // Models once, clips on first use, masks per character.
   std::vector<GpuAsset> models;
@@ -214,11 +222,60 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin, 
     in.instance_count = uint32_t(count);
     as.agents.push_back(std::move(in));
   }
+  // SPEC 13 (docs/ik.md, "Scenes"): per instance its legs' foot locks, then the look-at.
+  std::vector<IkRequest> ik;
+  std::vector<gpu::IkDrive> drives;
+  for (size_t a = first_; a < end_; ++a) {
+    const scene::Agent& agent = s.agents[a];
+    const scene::Character& ch = s.characters[agent.character];
+    std::vector<IkRequest> requests;
+    std::vector<gpu::IkDrive> agent_drives;
+    if (ch.foot_lock) {
+      const double fall = ch.foot_lock->release > 0.0 ? 1.0 / (ch.foot_lock->release * s.fps) : 2.0;
+      for (const scene::LockLeg& leg : ch.foot_lock->legs) {
+        IkRequest r;
+        r.start = leg.hip;
+        r.mid = leg.knee;
+        r.end = leg.ankle;
+        r.has_mid_axis = true;
+        r.mid_axis = leg.mid_axis;
+        r.weight = 0.0;  // unlocked before frame 0
+        r.keep_end_rotation = true;
+        requests.push_back(r);
+        gpu::IkDrive d;
+        d.kind = gpu::IkDrive::Kind::FootLock;
+
+        d.fall = float(fall);
+        d.reach = float(ch.foot_lock->reach);
+        agent_drives.push_back(d);
+      }
+    }
+    // Its target point, or a placeholder the device replaces with the target agent's position.
+    scene::AgentFrame still;
+    still.agent = a;
+    if (std::optional<IkRequest> look = scene::look_at_request(s, still)) {
+      requests.push_back(*look);
+      gpu::IkDrive d;
+      if (agent.look_at->agent) {
+        d.kind = gpu::IkDrive::Kind::TargetInstance;
+        d.target_instance = first_instance_[*agent.look_at->agent - first_];
+      }
+      agent_drives.push_back(d);
+    }
+    const gpu::AgentInput& in = as.agents[a - first_];
+    for (uint32_t k = 0; k < in.instance_count; ++k) {
+      gpu::Instance& inst = instances[in.instance_first + k];
+      inst.ik_first = uint32_t(ik.size());
+      inst.ik_count = uint32_t(requests.size());
+      ik.insert(ik.end(), requests.begin(), requests.end());
+      drives.insert(drives.end(), agent_drives.begin(), agent_drives.end());
+    }
+  }
   gpu::FrameOptions options;
   options.skin_vertices = skin && vertices_ > 0;
   options.cull = cull != nullptr;
   if (cull != nullptr) options.frustum = *cull;
-  const gpu::Status status = evaluator.prepare_resident(instances, layers, options);
+  const gpu::Status status = evaluator.prepare_resident(instances, layers, ik, drives, options);
   if (!status) throw Error(name + ": gpu batch", gpu::describe(status));
   // Where each instance's copy of its stack was written.
   for (size_t a = first_; a < end_; ++a) {
@@ -265,6 +322,21 @@ void GpuScene::run_frame(uint64_t frame) {
       const scene::PhaseSchedule& p = schedule_[a - first_];
       phase_[a - first_] = scene::agent_phase_at(scene_, a, frame, p);
       if (frame > p.cruise) cruise_phase_[a - first_] = scene::agent_phase_at(scene_, a, p.cruise, p);
+      // The foot locks' device state is seeded from the reference at a jump (O(frame): a lock
+      // has history); from then on the device steps it.
+      const std::vector<scene::FootLockState> locks = scene::foot_locks_before(scene_, a, frame);
+      const size_t instances = std::max<size_t>(1, scene_.models[scene_.characters[scene_.agents[a].character].model].meshes.size());
+      for (size_t k = 0; k < instances; ++k) {
+        for (size_t leg = 0; leg < locks.size(); ++leg) {
+          const scene::FootLockState& c = locks[leg];
+          gpu::FootLockState g;
+          g.locked = c.locked;
+          g.planted = c.planted;
+          g.target = glm::vec3(c.target);
+          g.weight = float(c.weight);
+          evaluator_.set_resident_foot_lock(first_instance_[a - first_] + uint32_t(k), uint32_t(leg), g);
+        }
+      }
     }
   }
   const double t = scene::frame_time(scene_, frame);
@@ -280,6 +352,18 @@ void GpuScene::run_frame(uint64_t frame) {
     g.direction = float(m.direction);
     g.phase = float(phase_[a - first_]);
     if (g.phase >= 1.0f) g.phase = 0.0f;  // a phase just below 1 may round up to 1 in float
+    if (ch.foot_lock) {
+      // The frame's plant heights (the blend's weights are the host's closed form of the speed).
+      weights_.resize(scene::weight_count(ch));
+      scene::blend_weights(ch.locomotion, scene::locomotion_blend(ch.locomotion, m.speed), weights_);
+      const size_t instances = std::max<size_t>(1, asset.meshes.size());
+      for (size_t leg = 0; leg < ch.foot_lock->legs.size(); ++leg) {
+        const float y = float(scene::plant_height(ch, ch.foot_lock->legs[leg], weights_));
+        for (size_t i = 0; i < instances; ++i) {
+          evaluator_.set_resident_plant_height(first_instance_[a - first_] + uint32_t(i), uint32_t(leg), y);
+        }
+      }
+    }
     size_t k = 0;
     if (ch.locomotion.idle) g.later_times[k++] = local_time(t, 1.0, WrapMode::Loop, ch.locomotion.idle->duration);
     for (const Layer& l : agent.layers) {
@@ -301,6 +385,16 @@ AssetPose GpuScene::read_pose(size_t agent) const {
   return read_gpu_pose(evaluator_, asset, first_instance_[agent - first_]);
 }
 
+std::vector<gpu::FootLockState> GpuScene::foot_locks(size_t agent) const {
+  std::vector<gpu::FootLockState> out;
+  const scene::Character& ch = scene_.characters[scene_.agents[agent].character];
+  if (!ch.foot_lock) return out;
+  for (size_t leg = 0; leg < ch.foot_lock->legs.size(); ++leg) {
+    out.push_back(evaluator_.resident_foot_lock(first_instance_[agent - first_], uint32_t(leg)));
+  }
+  return out;
+}
+
 SceneAgentResult cpu_scene_agent(const scene::Scene& s, size_t agent, uint64_t frame) {
   const scene::AgentFrame af = scene::agent_frame(s, agent, frame, scene::agent_phase_at(s, agent, frame));
   const scene::Character& ch = s.characters[s.agents[agent].character];
@@ -313,9 +407,15 @@ SceneAgentResult cpu_scene_agent(const scene::Scene& s, size_t agent, uint64_t f
   r.phase = af.phase;
   r.weights.resize(scene::weight_count(ch));
   scene::agent_weights(s, af, r.weights);
-  scene::AgentPose pose = scene::evaluate_agent_pose(s, af);
+  std::vector<scene::FootLockState> locks = scene::foot_locks_before(s, agent, frame);
+  scene::AgentPose pose = scene::evaluate_agent_pose_ik(s, af, locks, true);
   r.node_world = std::move(pose.node_world);
   r.primitives = mesh_to_primitives(asset, by_mesh(asset, pose.primitives));
+  if (ch.foot_lock) {
+    for (size_t leg = 0; leg < locks.size(); ++leg) {
+      r.feet.push_back({ch.foot_lock->legs[leg].ankle, locks[leg].locked, locks[leg].weight});
+    }
+  }
   return r;
 }
 
@@ -349,6 +449,11 @@ SceneAgentResult gpu_scene_agent(const scene::Scene& s, const GpuScene& gpu, con
   AssetPose pose = gpu.read_pose(agent);
   r.node_world = std::move(pose.node_world);
   r.primitives = mesh_to_primitives(asset, pose.primitives);
+  const scene::Character& ch = s.characters[s.agents[agent].character];
+  const std::vector<gpu::FootLockState> locks = gpu.foot_locks(agent);
+  for (size_t leg = 0; leg < locks.size(); ++leg) {
+    r.feet.push_back({ch.foot_lock->legs[leg].ankle, locks[leg].locked, double(locks[leg].weight)});
+  }
   return r;
 }
 
@@ -416,7 +521,8 @@ ConformanceReport check_scene_agents(const scene::Scene& s, const GpuScene& gpu,
     // The reference frame at the reference phase: the GPU's is the host's, rounded to float.
     const scene::AgentFrame af = scene::agent_frame(s, a, frame, scene::agent_phase_at(s, a, frame));
     if (state_errors != nullptr) compare_agent_state(s, a, states[a - gpu.agent_first()], af, *state_errors);
-    scene::AgentPose pose = scene::evaluate_agent_pose(s, af);
+    std::vector<scene::FootLockState> locks = scene::foot_locks_before(s, a, frame);
+    scene::AgentPose pose = scene::evaluate_agent_pose_ik(s, af, locks, true);
     AssetPose cpu_pose{std::move(pose.node_world), by_mesh(asset, pose.primitives)};
     compare_pose(asset, gpu.read_pose(a), cpu_pose, "agent " + std::to_string(a), report, ch.scale);
   }

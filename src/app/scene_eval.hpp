@@ -46,7 +46,8 @@ class GpuScene {
   // Throws vkskin::Error "<scene>: agents: N agents need X MiB ...: at most M fit" when the crowd
   // does not fit the device (checked before anything is allocated), else as the evaluator does.
   // cull: frustum culling of every frame (FrameOptions::cull), e.g. scene_frustum(scene).
-  // [agent_first, agent_end): the agents uploaded and run (eval --agents A:B runs only those).
+  // [agent_first, agent_end): the agents uploaded and run (eval --agents A:B runs only those),
+  // widened to every agent one of them looks at (agent_first() / agent_end() say what ran).
   GpuScene(gpu::Evaluator& evaluator, const scene::Scene& scene, bool skin = true, const cpu::Frustum* cull = nullptr,
            size_t agent_first = 0, size_t agent_end = SIZE_MAX);
   ~GpuScene();
@@ -67,6 +68,8 @@ class GpuScene {
   uint32_t first_instance(size_t agent) const { return first_instance_[agent - first_]; }
   // Agent `agent`'s node worlds and primitives (Asset::meshes order) of the last frame.
   AssetPose read_pose(size_t agent) const;
+  // Agent `agent`'s foot locks after the last frame (one per leg of its character's foot_lock).
+  std::vector<gpu::FootLockState> foot_locks(size_t agent) const;
   uint64_t vertices_per_frame() const { return vertices_; }
   uint64_t joints_per_frame() const { return joints_; }
   const gpu::Evaluator& evaluator() const { return evaluator_; }
@@ -82,6 +85,7 @@ class GpuScene {
   std::vector<scene::PhaseSchedule> schedule_;
   std::vector<double> phase_, cruise_phase_;
   std::vector<gpu::AgentFrameMotion> motion_;  // what the stage gets per frame
+  std::vector<double> weights_;                // scratch: one agent's blend weights
   uint64_t vertices_ = 0, joints_ = 0;
 };
 
@@ -93,9 +97,15 @@ struct SceneAgentResult {
   std::vector<double> weights;  // scene::weight_count order: locomotion clips (sorted), then idle
   std::vector<glm::dmat4> node_world;
   std::vector<PrimitiveResult> primitives;
+  struct Foot {
+    uint32_t joint = 0;  // the leg's ankle (skeleton joint)
+    bool locked = false;
+    double weight = 0.0;
+  };
+  std::vector<Foot> feet;  // SPEC 13: per leg of the character's foot_lock
 };
 
-// The CPU reference (double; the phase replayed from frame 0).
+// The CPU reference (double; the phase, and the foot locks, replayed from frame 0).
 SceneAgentResult cpu_scene_agent(const scene::Scene& scene, size_t agent, uint64_t frame);
 // The GPU's agent after gpu.run_frame(frame): state and pose read back.
 SceneAgentResult gpu_scene_agent(const scene::Scene& scene, const GpuScene& gpu, const gpu::AgentState& state,

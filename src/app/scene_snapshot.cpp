@@ -12,11 +12,13 @@
 #include "app/evaluate.hpp"
 #include "app/gpu_session.hpp"
 #include "app/output.hpp"
+#include "cpu/layers.hpp"
 
 #include "model/error.hpp"
 #include "render/png.hpp"
 #include "render/renderer.hpp"
 #include "scene/evaluate.hpp"
+#include "scene/foot_lock.hpp"
 #include "scene/scene.hpp"
 
 #include <cstdio>
@@ -146,6 +148,14 @@ int run_scene_snapshot(const SnapshotArgs& args) {
     }
 
     scene::SceneCursor cursor = scene::cursor_at(scene, begin);
+    // Foot locks and look-ats (SPEC 13): the lock state is stepped here on the reference's
+    // unlocked pose and the frame's requests go to the evaluator as fixed requests.
+    const bool ik_on = scene::scene_has_ik(scene);
+    std::vector<std::vector<scene::FootLockState>> locks(scene.agents.size());
+    if (ik_on) {
+      for (size_t a = 0; a < scene.agents.size(); ++a) locks[a] = scene::foot_locks_before(scene, a, begin);
+    }
+    std::vector<IkRequest> ik, agent_ik;
     std::vector<gpu::Instance> instances;
     std::vector<gpu::Layer> layers;
     std::vector<uint32_t> instance_agent, instance_mesh;
@@ -156,11 +166,20 @@ int run_scene_snapshot(const SnapshotArgs& args) {
       layers.clear();
       instance_agent.clear();
       instance_mesh.clear();
+      ik.clear();
       for (size_t a = 0; a < scene.agents.size(); ++a) {
         const scene::AgentFrame frame = scene::agent_frame(scene, a, f, cursor.phase[a]);
         scene::agent_layer_stack(scene, frame, stack);
         const uint32_t character = scene.agents[a].character;
         const uint32_t model = scene.characters[character].model;
+        agent_ik.clear();
+        if (ik_on) {
+          const scene::Character& ch = scene.characters[character];
+          const io::Asset& asset = scene.models[model];
+          const std::vector<glm::dmat4> world = cpu::compose(
+              asset.skeleton, cpu::sample_layer_stack(asset.skeleton, asset.clips, ch.masks, stack), frame.world);
+          scene::step_foot_locks(scene, frame, world, locks[a], agent_ik);
+        }
         const uint32_t first = uint32_t(layers.size());
         append_records(up, model, character, stack, layers);
         for (size_t m = 0; m < scene.models[model].meshes.size(); ++m) {
@@ -170,12 +189,15 @@ int run_scene_snapshot(const SnapshotArgs& args) {
           instance.world = glm::mat4(frame.world);
           instance.layer_first = first;
           instance.layer_count = uint32_t(stack.layers.size());
+          instance.ik_first = uint32_t(ik.size());
+          instance.ik_count = uint32_t(agent_ik.size());
+          ik.insert(ik.end(), agent_ik.begin(), agent_ik.end());
           instances.push_back(instance);
           instance_agent.push_back(uint32_t(a));
           instance_mesh.push_back(uint32_t(m));
         }
       }
-      const gpu::Status status = evaluator.evaluate(instances, layers, options);
+      const gpu::Status status = evaluator.evaluate(instances, layers, ik, options);
       if (!status) throw Error(scene.file_name + ": frame " + std::to_string(f) + ": gpu", gpu::describe(status));
       items.clear();
       for (size_t i = 0; i < instances.size(); ++i) {

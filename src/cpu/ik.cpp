@@ -157,6 +157,16 @@ AimCorrection solve_aim(const IkRequest& r, const glm::dmat4& joint_world) {
 
 namespace {
 
+// SPEC 13 look-at: a correction turning more than `max_angle` becomes slerp(identity, c,
+// max_angle / angle), the same axis turned by max_angle (c has w >= 0 here).
+glm::dquat limited(const glm::dquat& c, double max_angle) {
+  const double s = std::sqrt(c.x * c.x + c.y * c.y + c.z * c.z);
+  const double angle = 2.0 * std::atan2(s, c.w);
+  if (!(angle > max_angle) || !(s > 0.0)) return c;
+  const double k = std::sin(0.5 * max_angle) / s;
+  return glm::dquat(std::cos(0.5 * max_angle), c.x * k, c.y * k, c.z * k);
+}
+
 void correct(glm::dquat& rotation, const glm::dquat& c) {
   // An identity correction leaves the joint bit for bit (weight 0 gives the input pose).
   if (c == kIdentity) return;
@@ -190,15 +200,26 @@ std::vector<bool> apply_ik(const Skeleton& skeleton, LocalPose& pose, std::vecto
     try {
       if (r.type == IkType::TwoBone) {
         const TwoBoneCorrection c = solve_two_bone(r, world[r.start], world[r.mid], world[r.end]);
+        const int32_t end_parent = skeleton.parents[r.end];
+        const glm::dmat3 parent_old = end_parent >= 0 ? glm::dmat3(world[size_t(end_parent)]) : glm::dmat3(root);
         correct(pose.rotation[r.mid], c.mid);
         correct(pose.rotation[r.start], c.start);
         reached.push_back(c.reached);
+        recompose_subtree(skeleton, pose, world, r.start, root);
+        if (r.keep_end_rotation && (c.start != kIdentity || c.mid != kIdentity)) {
+          // The end's world rotation as animated: r_new = (P_new^-1 P_old) r_old, P its parent's
+          // world 3x3 (a rotation times a uniform scale moved rigidly, so the product is a rotation).
+          const glm::dmat3 parent_new = end_parent >= 0 ? glm::dmat3(world[size_t(end_parent)]) : glm::dmat3(root);
+          const glm::dquat turn = glm::quat_cast(glm::inverse(parent_new) * parent_old);
+          pose.rotation[r.end] = quat_normalize(quat_mul(turn, pose.rotation[r.end]));
+          recompose_subtree(skeleton, pose, world, r.end, root);
+        }
       } else {
         const AimCorrection c = solve_aim(r, world[r.joint]);
-        correct(pose.rotation[r.joint], c.joint);
+        correct(pose.rotation[r.joint], limited(c.joint, r.max_angle));
         reached.push_back(c.reached);
+        recompose_subtree(skeleton, pose, world, r.joint, root);
       }
-      recompose_subtree(skeleton, pose, world, ik_top_joint(r), root);
     } catch (const Error& e) {
       throw Error("ik request " + std::to_string(k) + ": " + e.item(), e.problem());
     }

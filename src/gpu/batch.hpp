@@ -42,6 +42,31 @@ struct Instance {
   uint32_t ik_count = 0;
 };
 
+// How a resident batch's IK request is driven on the device, frame after frame (SPEC 13 scenes,
+// docs/ik.md "Scenes"); parallel to the request span given to prepare_resident.
+//  - FootLock (a two_bone request): ik.comp steps the lock state kept in the request's record
+//    before solving: planted when the end joint's y in the instance's root space (inverse of
+//    Instance::world) is <= plant_y (set_resident_plant_height per frame); a lock starts on landing (P = the end's position, weight 1),
+//    is released when the foot lifts or |P - start| > reach (l1 + l2), its weight then falling by
+//    `fall` per frame; the pole is the mid joint's offset from the start-end line. The request's
+//    target and weight are the initial state (weight 0: unlocked).
+//  - TargetInstance (an aim request): the target is instance `target_instance`'s world
+//    translation of the same frame (after the stage before the pose stage wrote it).
+struct IkDrive {
+  enum class Kind : uint8_t { Fixed = 0, FootLock = 1, TargetInstance = 2 };
+  Kind kind = Kind::Fixed;
+  float plant_y = 0.0f, fall = 1.0f, reach = 1.0f;
+  uint32_t target_instance = 0;
+};
+
+// A foot lock's state in a resident batch (Evaluator::resident_foot_lock); also what its frame saw.
+struct FootLockState {
+  bool locked = false, planted = false;
+  glm::vec3 target{0.0f};       // P
+  float weight = 0.0f;
+  glm::vec3 unlocked_end{0.0f};  // the end joint's world position before IK, last frame
+};
+
 // One layer of an instance's stack (SPEC 9), the GPU's counterpart of vkskin::Layer: ids are the
 // evaluator's (add_clip, add_mask, add_reference_pose), all of the instance's skeleton.
 struct Layer {

@@ -53,7 +53,8 @@ struct Evaluator::Impl final : ArraySink {
 
   // Sizes, checks and writes the IK tables of a batch (after write_tables), growing the buffers
   // and creating ik.comp on first use; sets plan.ik_slots.
-  Status write_ik(std::span<const Instance> in, std::span<const IkRequest> ik) {
+  Status write_ik(std::span<const Instance> in, std::span<const IkRequest> ik, std::span<const IkDrive> drives = {}) {
+    if (!drives.empty() && drives.size() != ik.size()) return fail(StatusCode::BadIk);
     plan.ik_slots = 0;
     ik_record_first.assign(in.size(), 0);
     ik_record_count.assign(in.size(), 0);
@@ -113,7 +114,8 @@ struct Evaluator::Impl final : ArraySink {
         GpuIk& g = out[ik_record_first[i] + k];
         g = {};
         const bool aim = r.type == IkType::Aim;
-        g.type = (aim ? kIkAim : 0u) | (r.has_mid_axis ? kIkHasMidAxis : 0u);
+        g.type = (aim ? kIkAim : 0u) | (r.has_mid_axis ? kIkHasMidAxis : 0u) |
+                 (!aim && r.keep_end_rotation ? kIkKeepEnd : 0u);
         g.start = aim ? r.joint : r.start;
         g.mid = aim ? r.joint : r.mid;
         g.end = aim ? r.joint : r.end;
@@ -123,12 +125,25 @@ struct Evaluator::Impl final : ArraySink {
         g.up = glm::vec4(glm::vec3(r.up), 0.0f);
         g.offset = glm::vec4(glm::vec3(r.offset), 0.0f);
         g.twist = glm::vec4(float(std::sin(0.5 * r.twist)), float(std::cos(0.5 * r.twist)), r.twist != 0.0 ? 1.0f : 0.0f, 0.0f);
+        if (aim && r.max_angle < 3.141592653589793) {
+          g.type |= kIkLimit;
+          g.pole.w = float(std::cos(0.5 * r.max_angle));
+          g.offset.w = float(std::sin(0.5 * r.max_angle));
+        }
+        const IkDrive drive = drives.empty() ? IkDrive{} : drives[x.ik_first + k];
+        if (drive.kind == IkDrive::Kind::FootLock && !aim) {
+          g.type |= kIkFootLock;
+          g.up = glm::vec4(drive.plant_y, drive.fall, drive.reach, 0.0f);
+        } else if (drive.kind == IkDrive::Kind::TargetInstance && aim && drive.target_instance < in.size()) {
+          g.type |= kIkTargetInstance;
+          g.pad = drive.target_instance;
+        }
         g.list_base = cursor;
         mark_subtree(sk, r);
         const uint32_t top = g.start;
         for (uint32_t j = top; j < sk.joint_count(); ++j) {
           if (ik_inside[j] == 0) continue;
-          const uint32_t tag = j == top ? 1u : (!aim && j == r.mid) ? 2u : ik_inside[j] == 2 ? 0u : 3u;
+          const uint32_t tag = j == top ? 1u : (!aim && j == r.mid) ? 2u : ik_inside[j] == 3 ? 4u : ik_inside[j] == 2 ? 0u : 3u;
           lists[cursor++] = j | (tag << kIkTagShift);
         }
         g.list_count = cursor - g.list_base;
@@ -137,7 +152,8 @@ struct Evaluator::Impl final : ArraySink {
     return {};
   }
 
-  // ik_inside: 1 for the joints below the request's top joint (itself included), 2 below mid (two_bone).
+  // ik_inside: 1 for the joints below the request's top joint (itself included), 2 below mid
+  // (two_bone), 3 the end and below when it keeps its rotation.
   uint32_t mark_subtree(const Skeleton& sk, const IkRequest& r) {
     const uint32_t top = r.type == IkType::Aim ? r.joint : r.start;
     ik_inside.assign(sk.joint_count(), 0);
@@ -145,7 +161,12 @@ struct Evaluator::Impl final : ArraySink {
     for (uint32_t j = top; j < sk.joint_count(); ++j) {
       const int32_t p = sk.parents[j];
       if (j != top && (p < 0 || ik_inside[size_t(p)] == 0)) continue;
-      ik_inside[j] = (r.type == IkType::TwoBone && (j == r.mid || (j != top && ik_inside[size_t(p)] == 2))) ? 2 : 1;
+      const bool two_bone = r.type == IkType::TwoBone;
+      if (two_bone && r.keep_end_rotation && (j == r.end || (j != top && ik_inside[size_t(p)] == 3))) {
+        ik_inside[j] = 3;  // the end keeps its world rotation: it and its subtree move by translation
+      } else {
+        ik_inside[j] = (two_bone && (j == r.mid || (j != top && ik_inside[size_t(p)] == 2))) ? 2 : 1;
+      }
       ++n;
     }
     return n;
@@ -571,6 +592,12 @@ Status Evaluator::evaluate(std::span<const Instance> instances, std::span<const 
 
 Status Evaluator::prepare_resident(std::span<const Instance> instances, std::span<const Layer> layers,
                                    const FrameOptions& options) {
+  return prepare_resident(instances, layers, {}, {}, options);
+}
+
+Status Evaluator::prepare_resident(std::span<const Instance> instances, std::span<const Layer> layers,
+                                   std::span<const IkRequest> ik, std::span<const IkDrive> drives,
+                                   const FrameOptions& options) {
   Impl& m = *impl_;
   m.frame_ok = false;
   m.resident = false;
@@ -589,8 +616,8 @@ Status Evaluator::prepare_resident(std::span<const Instance> instances, std::spa
   m.plan.write_tables(m.assets, instances, layers, options, m.frames.records(), m.frames.chunks(), m.frames.layers());
   s = m.ensure_plan_flags();
   if (!s.ok()) return s;
-  m.plan.ik_slots = 0;
-  m.ik_record_count.assign(instances.size(), 0);
+  s = m.write_ik(instances, ik, drives);
+  if (!s.ok()) return s;
   m.descriptors.write_pass_sets(ctx_.device(), m.frames, m.plan.passes);
   m.frame_culled = frame_culls(options);
   if (m.frame_culled) {
@@ -788,6 +815,36 @@ LayerReference Evaluator::reference(uint32_t id) const {
   if (id >= impl_->assets.reference_recs.size()) throw Error("reference " + std::to_string(id), "unknown id");
   const ReferenceRec& r = impl_->assets.reference_recs[id];
   return {r.clip, r.time};
+}
+
+FootLockState Evaluator::resident_foot_lock(uint32_t instance, uint32_t request) const {
+  const Impl& m = *impl_;
+  if (!m.resident || instance >= m.ik_record_count.size() || request >= m.ik_record_count[instance]) {
+    throw Error("foot lock", "no such request in the resident batch");
+  }
+  const GpuIk& g = m.frames.iks()[m.ik_record_first[instance] + request];
+  if ((g.type & kIkFootLock) == 0) throw Error("foot lock", "the request is not a foot lock");
+  const uint32_t flags = uint32_t(g.up.w);
+  return {(flags & 1u) != 0, (flags & 2u) != 0, glm::vec3(g.target), g.target.w, glm::vec3(g.offset)};
+}
+
+void Evaluator::set_resident_foot_lock(uint32_t instance, uint32_t request, const FootLockState& state) {
+  Impl& m = *impl_;
+  if (!m.resident || instance >= m.ik_record_count.size() || request >= m.ik_record_count[instance]) {
+    throw Error("foot lock", "no such request in the resident batch");
+  }
+  GpuIk& g = m.frames.iks()[m.ik_record_first[instance] + request];
+  if ((g.type & kIkFootLock) == 0) throw Error("foot lock", "the request is not a foot lock");
+  g.target = glm::vec4(state.target, state.weight);
+  g.up.w = float((state.locked ? 1u : 0u) | (state.planted ? 2u : 0u));
+}
+
+void Evaluator::set_resident_plant_height(uint32_t instance, uint32_t request, float plant_y) {
+  Impl& m = *impl_;
+  if (!m.resident || instance >= m.ik_record_count.size() || request >= m.ik_record_count[instance]) {
+    throw Error("foot lock", "no such request in the resident batch");
+  }
+  m.frames.iks()[m.ik_record_first[instance] + request].up.x = plant_y;
 }
 
 Evaluator::IkOutcome Evaluator::ik_outcome(uint32_t instance, uint32_t request) const {

@@ -160,7 +160,7 @@ class Evaluator {
   // [ik_first, ik_first + ik_count) of `ik` (joints in the caller's order) in order after
   // composition, in the pose stage (ik.comp). BadIk names the instance and the request
   // (Status::layer); a request whose subtree needs more loop iterations than kLoopBudget is
-  // LoopLimit. Not for resident batches in this version.
+  // LoopLimit. Resident batches take theirs in prepare_resident.
   [[nodiscard]] Status evaluate(std::span<const Instance> instances, std::span<const Layer> layers, std::span<const IkRequest> ik,
                   const FrameOptions& options);
   // What request `request` of `instance` gave in the last frame: reached (SPEC 13), and
@@ -177,7 +177,18 @@ class Evaluator {
   // evaluate() call ends the resident batch (its tables are overwritten); evaluate_resident then
   // returns NoResidentBatch. Same Status rules as evaluate().
   [[nodiscard]] Status prepare_resident(std::span<const Instance> instances, std::span<const Layer> layers, const FrameOptions& options);
+  // The same with IK requests driven on the device (IkDrive, parallel to `ik`; empty: all Fixed):
+  // the records stay resident, so a foot lock's state carries from frame to frame.
+  [[nodiscard]] Status prepare_resident(std::span<const Instance> instances, std::span<const Layer> layers,
+                                        std::span<const IkRequest> ik, std::span<const IkDrive> drives,
+                                        const FrameOptions& options);
   [[nodiscard]] Status evaluate_resident(FrameStage* before_pose = nullptr);
+  // A resident foot lock's state (request `request` of `instance`), read after a frame or set
+  // between frames (a jump to another frame seeds it from the reference). Throw Error on misuse.
+  FootLockState resident_foot_lock(uint32_t instance, uint32_t request) const;
+  void set_resident_foot_lock(uint32_t instance, uint32_t request, const FootLockState& state);
+  // The frame's plant height (IkDrive::plant_y) of a resident foot lock, between frames.
+  void set_resident_plant_height(uint32_t instance, uint32_t request, float plant_y);
   ResidentTables resident_tables() const;  // empty when there is no resident batch
   // Turns culling of the resident batch's frames on with `frustum` (copied), or off (nullptr),
   // from the next evaluate_resident; the last frame's outputs count as gone (frame_ok false).

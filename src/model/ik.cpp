@@ -72,6 +72,9 @@ void validate_ik_request(const IkRequest& r, const Skeleton& skeleton) {
     check_unit(r.forward, "forward");
     check_non_zero(r.up, "up");
     check_finite(r.offset, "offset");
+    if (!(r.max_angle >= 0.0 && r.max_angle <= 3.141592653589793)) {
+      throw Error("limit", number_text(r.max_angle) + " rad is not in [0, pi]");
+    }
     return;
   }
   check_joint(r.start, skeleton, "start");

@@ -42,6 +42,11 @@ struct IkRequest {
   double weight = 1.0;  // [0, 1]
   double soften = 1.0;  // two_bone; clamped to [0, 1] by the solver
   double twist = 0.0;   // radians about the start->target (aim: joint->target) axis
+  // Scenes (SPEC 13 foot locking / look-at; not in request files):
+  // two_bone: the end joint keeps its world rotation (its local rotation recomputed);
+  bool keep_end_rotation = false;
+  // aim: a correction turning more than this (radians, [0, pi]) is scaled down to it.
+  double max_angle = 3.141592653589793;
 };
 
 // Throws vkskin::Error(field, problem): joints out of range or repeated, mid not a descendant of

@@ -10,6 +10,7 @@ add_library(vkskin_scene
   crowd.cpp
   evaluate.cpp
   build.cpp
+  foot_lock.cpp
 )
 target_link_libraries(vkskin_scene
   PUBLIC vkskin_io vkskin_cpu vkskin_model vkskin_math

@@ -188,6 +188,14 @@ AgentPose evaluate_agent_pose(const Scene& scene, const AgentFrame& frame, bool 
   AgentPose pose;
   pose.local = cpu::sample_layer_stack(asset.skeleton, asset.clips, ch.masks, stack);
   pose.joint_world = cpu::compose(asset.skeleton, pose.local, frame.world);
+  finish_agent_pose(scene, frame, pose, skin);
+  return pose;
+}
+
+void finish_agent_pose(const Scene& scene, const AgentFrame& frame, AgentPose& pose, bool skin) {
+  const io::Asset& asset = scene.models[scene.characters[scene.agents[frame.agent].character].model];
+  pose.node_world.clear();
+  pose.primitives.clear();
   pose.node_world.reserve(asset.joint_of_node.size());
   for (int32_t j : asset.joint_of_node) pose.node_world.push_back(pose.joint_world.at(size_t(j)));
   if (skin) {
@@ -196,7 +204,6 @@ AgentPose evaluate_agent_pose(const Scene& scene, const AgentFrame& frame, bool 
       pose.primitives.push_back(cpu::skin_linear_blend(mesh, cpu::skinning_matrices(mesh, pose.joint_world)));
     }
   }
-  return pose;
 }
 
 }  // namespace vkskin::scene

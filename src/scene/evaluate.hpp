@@ -102,7 +102,10 @@ struct AgentPose {
 
 // Step 3 in full (allocates; this is the reference, not the fast path). skin = false leaves
 // `primitives` empty (the joint worlds are what foot slide and baking need).
+// Without IK: foot_lock.hpp's evaluate_agent_pose_ik adds foot locking and look-at.
 AgentPose evaluate_agent_pose(const Scene& scene, const AgentFrame& frame, bool skin = true);
+// node_world and (skin) primitives from pose.joint_world.
+void finish_agent_pose(const Scene& scene, const AgentFrame& frame, AgentPose& pose, bool skin);
 
 // Foot slide of a run (SPEC 10): per agent and foot f, the world positions
 // joint_world[character.feet[f]] of evaluate_agent_pose over the frames and the agent's speeds go

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT
 // The `vkskin-scene/1` parser: the document, agents (path, speed, layers), crowd and camera.
 // Characters and models: parse_character.cpp.
+#include "model/ik.hpp"
 #include "scene/crowd.hpp"
 #include "io/strict_json.hpp"
 #include "scene/parse_detail.hpp"
@@ -128,9 +129,58 @@ Layer parse_layer(const Reader& r, const json& v, const std::string& where, cons
   return l;
 }
 
+// SPEC 13: {target: [x, y, z] | {agent: k}, joint, forward, up, offset, weight, limit_deg}; the
+// vectors and weight pass model/ik's checks of an aim request. An agent target is checked once
+// every agent exists (check_look_at_targets).
+LookAt parse_look_at(const Reader& r, const json& v, const std::string& where, const io::Asset& asset) {
+  r.object(v, where, {"target", "joint", "forward", "up", "offset", "weight", "limit_deg"});
+  LookAt l;
+  const json& target = r.require(v, where, "target");
+  const std::string tw = member(where, "target");
+  if (target.is_object()) {
+    r.object(target, tw, {"agent"});
+    l.agent = uint32_t(r.integer(r.require(target, tw, "agent"), member(tw, "agent"), 0, kMaxAgents - 1));
+  } else {
+    l.point = r.vec3(target, tw);
+  }
+  l.joint = detail::find_joint(r, r.string(r.require(v, where, "joint"), member(where, "joint")), member(where, "joint"), asset);
+  if (const json* x = Reader::find(v, "forward")) l.forward = r.vec3(*x, member(where, "forward"));
+  if (const json* x = Reader::find(v, "up")) l.up = r.vec3(*x, member(where, "up"));
+  if (const json* x = Reader::find(v, "offset")) l.offset = r.vec3(*x, member(where, "offset"));
+  if (const json* x = Reader::find(v, "weight")) l.weight = r.number(*x, member(where, "weight"));
+  if (const json* x = Reader::find(v, "limit_deg")) l.limit_deg = r.number_in(*x, member(where, "limit_deg"), 0.0, 180.0);
+  IkRequest aim;
+  aim.type = IkType::Aim;
+  aim.joint = l.joint;
+  aim.target = l.point;
+  aim.forward = l.forward;
+  aim.up = l.up;
+  aim.offset = l.offset;
+  aim.weight = l.weight;
+  try {
+    validate_ik_request(aim, asset.skeleton);
+  } catch (const Error& e) {
+    r.fail(member(where, e.item()), e.problem());
+  }
+  return l;
+}
+
+void check_look_at_targets(const Reader& r, const Scene& scene) {
+  for (size_t i = 0; i < scene.crowd_first; ++i) {
+    const std::optional<LookAt>& l = scene.agents[i].look_at;
+    if (!l || !l->agent) continue;
+    const std::string item = indexed("agents", i) + ".look_at.target.agent";
+    if (*l->agent >= scene.agents.size()) {
+      r.fail(item, "agent " + std::to_string(*l->agent) + " does not exist (the scene has " +
+                       std::to_string(scene.agents.size()) + " agents)");
+    }
+    if (*l->agent == i) r.fail(item, "an agent cannot look at itself");
+  }
+}
+
 Agent parse_agent(const Reader& r, const json& v, const std::string& where, Scene& scene,
                   std::vector<std::map<std::vector<float>, uint32_t>>& masks) {
-  r.object(v, where, {"character", "start", "phase", "end", "path", "speed", "layers"});
+  r.object(v, where, {"character", "start", "phase", "end", "path", "speed", "layers", "look_at"});
   Agent a;
   a.character = find_character(r, r.require(v, where, "character"), member(where, "character"), scene);
   Character& ch = scene.characters[a.character];
@@ -164,6 +214,7 @@ Agent parse_agent(const Reader& r, const json& v, const std::string& where, Scen
       a.layers.push_back(parse_layer(r, (*layers)[k], indexed(lw, k), asset, ch, masks[a.character]));
     }
   }
+  if (const json* look = Reader::find(v, "look_at")) a.look_at = parse_look_at(r, *look, member(where, "look_at"), asset);
   return a;
 }
 
@@ -267,6 +318,7 @@ Scene parse_scene(std::string_view text, const std::string& file_name, const std
     }
   }
   if (scene.agents.empty()) r.fail("agents", "the scene has no agent");
+  check_look_at_targets(r, scene);
   if (const json* cam = Reader::find(doc, "camera")) scene.camera = parse_camera(r, *cam);
   return scene;
 }

@@ -2,6 +2,7 @@
 // Characters of a scene file: the model (path rules of SPEC 10), forward axis, scale, the
 // locomotion blend space (with `auto` speeds) and the feet.
 #include "scene/build.hpp"
+#include "scene/foot_lock.hpp"
 #include "scene/parse_detail.hpp"
 
 #include <algorithm>
@@ -103,9 +104,40 @@ uint32_t load_model_once(const Reader& r, const std::string& rel, const std::str
   return uint32_t(scene.models.size() - 1);
 }
 
+// SPEC 13: `true` (the defaults), `false` (off) or {legs: [[hip, knee, ankle], ...], release, reach}.
+std::optional<FootLock> parse_foot_lock(const Reader& r, const json& v, const std::string& where, const io::Asset& asset,
+                                        const Character& ch) {
+  std::vector<std::array<uint32_t, 3>> legs;
+  double release = 0.15, reach = 0.98;
+  if (v.is_boolean()) {
+    if (!v.get<bool>()) return std::nullopt;
+  } else {
+    r.object(v, where, {"legs", "release", "reach"});
+    if (const json* l = Reader::find(v, "legs")) {
+      const std::string lw = member(where, "legs");
+      if (!l->is_array() || l->empty() || l->size() > 16) r.fail(lw, "must be an array of 1 to 16 [hip, knee, ankle] joint names");
+      for (size_t k = 0; k < l->size(); ++k) {
+        const std::string kw = indexed(lw, k);
+        const json& leg = (*l)[k];
+        if (!leg.is_array() || leg.size() != 3) r.fail(kw, "must be [hip, knee, ankle] (3 joint names)");
+        std::array<uint32_t, 3> j{};
+        for (size_t e = 0; e < 3; ++e) j[e] = find_joint(r, r.string(leg[e], indexed(kw, e)), indexed(kw, e), asset);
+        legs.push_back(j);
+      }
+    }
+    if (const json* x = Reader::find(v, "release")) release = r.duration(*x, member(where, "release"));
+    if (const json* x = Reader::find(v, "reach")) reach = r.number_in(*x, member(where, "reach"), 1e-3, 1.0);
+  }
+  try {
+    return make_foot_lock(asset, ch, legs, release, reach);
+  } catch (const Error& e) {
+    r.fail(member(where, e.item()), e.problem());
+  }
+}
+
 Character parse_character(const Reader& r, const std::string& name, const json& v, const std::string& where,
                           const std::filesystem::path& base_dir, Scene& scene, AutoSpeedCache& cache) {
-  r.object(v, where, {"model", "forward", "scale", "locomotion", "idle", "feet"});
+  r.object(v, where, {"model", "forward", "scale", "locomotion", "idle", "feet", "foot_lock"});
   CharacterSpec spec;
   spec.name = name;
   const std::string model_where = member(where, "model");
@@ -140,11 +172,14 @@ Character parse_character(const Reader& r, const std::string& name, const json& 
   if (const json* idle = Reader::find(v, "idle"); idle && !idle->is_null()) {
     spec.idle = find_clip(r, *idle, member(where, "idle"), asset);
   }
+  Character ch;
   try {
-    return make_character(scene, spec, &cache);
+    ch = make_character(scene, spec, &cache);
   } catch (const Error& e) {
     r.fail(member(where, e.item()), e.problem());
   }
+  if (const json* lock = Reader::find(v, "foot_lock")) ch.foot_lock = parse_foot_lock(r, *lock, member(where, "foot_lock"), asset, ch);
+  return ch;
 }
 
 }  // namespace

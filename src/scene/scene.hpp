@@ -17,6 +17,7 @@
 
 #include "io/asset.hpp"
 #include "model/layers.hpp"
+#include "scene/ik_spec.hpp"
 #include "scene/limits.hpp"
 #include "scene/locomotion.hpp"
 #include "scene/motion.hpp"
@@ -49,6 +50,7 @@ struct Character {
   std::vector<uint32_t> feet;    // skeleton joints
   double height = 0.0;           // character_height() of the skeleton, model units
   std::vector<JointMask> masks;  // the masks its agents' layers use (Layer::mask indexes this)
+  std::optional<FootLock> foot_lock;  // SPEC 13 (scene/foot_lock.hpp); off by default
 };
 
 struct Agent {
@@ -60,6 +62,7 @@ struct Agent {
   SpeedSpec speed;
   MotionProfile motion;       // the speed resolved against the path
   std::vector<Layer> layers;  // agent layers (clip / mask indices into the character's model / masks)
+  std::optional<LookAt> look_at;  // SPEC 13 (scene/foot_lock.hpp)
 };
 
 struct Camera {
