@@ -94,11 +94,12 @@ void solve_two_bone(mat4 start_world, mat4 mid_world, mat4 end_world, uint type,
   if ((type & IK_HAS_MID_AXIS) == 0u) {
     vec3 axis = cross(mid_end_ms, start_mid_ms);
     float len = length(axis);
-    if (!(len > 1e-4 * length(start_mid_ms) * length(mid_end_ms))) {
+    if (len > 1e-4 * length(start_mid_ms) * length(mid_end_ms)) {
+      mid_axis = axis / len;
+    } else if ((type & IK_FOOT_LOCK) == 0u) {
       result = IK_STRAIGHT;
       return;
-    }
-    mid_axis = axis / len;
+    }  // a straight locked leg bends about its rest hinge (given_axis)
   }
   vec3 start_mid_ss = transform_point(inv_start, mid_world[3].xyz);
   vec3 start_end_ss = transform_point(inv_start, end_world[3].xyz);

@@ -237,7 +237,7 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin, 
         r.start = leg.hip;
         r.mid = leg.knee;
         r.end = leg.ankle;
-        r.has_mid_axis = true;
+        r.has_mid_axis = false;  // the pose's bend; mid_axis (the rest bend) where the leg is straight
         r.mid_axis = leg.mid_axis;
         r.weight = 0.0;  // unlocked before frame 0
         r.keep_end_rotation = true;

@@ -3,7 +3,9 @@
 
 #include "app/scene_eval.hpp"
 #include "app/stats.hpp"
+#include "model/error.hpp"
 #include "scene/build.hpp"
+#include "scene/foot_lock.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -64,6 +66,72 @@ nlohmann::ordered_json mode_json(const W5Series& s) {
   return j;
 }
 
+// W5 with foot locking on both legs (thigh, calf, foot; W1 is built straight, so the knee's
+// hinge is given: +X) and a look-at on every agent (the head at the next agent, 80 degrees).
+scene::Scene make_w5_ik_scene(uint32_t agents) {
+  scene::Scene s = scene::make_w5_scene(agents);
+  scene::Character& ch = s.characters[0];
+  const io::Asset& asset = s.models[0];
+  const auto joint = [&asset](const char* name) {
+    for (size_t j = 0; j < asset.skeleton.names.size(); ++j) {
+      if (asset.skeleton.names[j] == name) return uint32_t(j);
+    }
+    throw Error("W5", std::string("W1 has no joint ") + name);
+  };
+  const glm::dvec3 hinges[2] = {{1.0, 0.0, 0.0}, {1.0, 0.0, 0.0}};
+  ch.foot_lock = scene::make_foot_lock(
+      asset, ch, {{joint("thigh_l"), joint("calf_l"), joint("foot_l")}, {joint("thigh_r"), joint("calf_r"), joint("foot_r")}},
+      0.15, 0.98, hinges);
+  for (size_t a = 0; a < s.agents.size(); ++a) {
+    scene::LookAt l;
+    l.joint = joint("head");
+    l.forward = {0.0, 0.0, 1.0};
+    l.agent = uint32_t((a + 1) % s.agents.size());
+    s.agents[a].look_at = l;
+  }
+  return s;
+}
+
+// SPEC 13's bench: the pose stage (sample + compose + IK, GPU timestamps) of W5 with foot
+// locking and a look-at on every agent against plain W5, the same frames in the same run
+// (alternating, culled with the scene camera), run frame after frame as a scene runs.
+nlohmann::ordered_json run_w5_ik(vk::Context& ctx, const BenchArgs& args, uint32_t agents) {
+  const scene::Scene plain = scene::make_w5_scene(agents), locked = make_w5_ik_scene(agents);
+  const cpu::Frustum wide = scene_frustum(plain);
+  gpu::EvaluatorOptions eo;
+  eo.compose = args.compose;
+  gpu::Evaluator ev_plain(ctx, eo), ev_locked(ctx, eo);
+  GpuScene g_plain(ev_plain, plain, true, &wide), g_locked(ev_locked, locked, true, &wide);
+  std::vector<double> pose_plain, pose_locked, frame_plain, frame_locked;
+  const uint64_t first = 90;  // 3 s in: most agents walk
+  size_t locked_legs = 0;
+  for (uint32_t k = 0; k < args.warmup + args.frames; ++k) {
+    g_plain.run_frame(first + k);
+    g_locked.run_frame(first + k);
+    if (k < args.warmup) continue;
+    pose_plain.push_back(ev_plain.timings().pose_stage_ms);
+    pose_locked.push_back(ev_locked.timings().pose_stage_ms);
+    frame_plain.push_back(ev_plain.timings().wall_ms);
+    frame_locked.push_back(ev_locked.timings().wall_ms);
+  }
+  for (size_t a = 0; a < locked.agents.size(); ++a) {
+    for (const gpu::FootLockState& f : g_locked.foot_locks(a)) locked_legs += f.locked ? 1 : 0;
+  }
+  const double without = summarize(pose_plain).median, with = summarize(pose_locked).median;
+  nlohmann::ordered_json j;
+  j["agents"] = agents;
+  j["requests_per_agent"] = 3;
+  j["frames"] = {first, first + args.warmup + args.frames};
+  j["pose_stage_ms"] = summary_json(summarize(pose_locked));
+  j["pose_stage_ms_no_ik"] = summary_json(summarize(pose_plain));
+  j["frame_ms"] = summary_json(summarize(frame_locked));
+  j["frame_ms_no_ik"] = summary_json(summarize(frame_plain));
+  j["ik_stage_ms"] = with - without;
+  j["ik_fraction_of_pose"] = without > 0.0 ? (with - without) / without : 0.0;
+  j["locked_legs_last_frame"] = locked_legs;
+  return j;
+}
+
 }  // namespace
 
 void print_w5(const nlohmann::ordered_json& j) {
@@ -87,6 +155,13 @@ void print_w5(const nlohmann::ordered_json& j) {
   mode("culled", j["culled"]);
   mode("no culling", j["no_culling"]);
   mode("narrow camera", j["narrow_camera"]);
+  if (j.contains("ik")) {
+    const nlohmann::ordered_json& k = j["ik"];
+    std::printf("W5   IK: foot locks on 2 legs + a look-at per agent: pose stage %.3f ms against %.3f ms without IK, the same "
+                "frames: IK %.3f ms = %.1f%% of the pose stage\n",
+                double(k["pose_stage_ms"]["median"]), double(k["pose_stage_ms_no_ik"]["median"]), double(k["ik_stage_ms"]),
+                100.0 * double(k["ik_fraction_of_pose"]));
+  }
   std::printf("W5   culling pays when frame <= (visible/N + 0.1) x no-culling frame = %.3f ms: measured %.3f ms, %s\n",
               double(j["culling_target_ms"]), double(j["frame_ms"]["median"]), bool(j["culling_pays"]) ? "met" : "not met");
 }
@@ -155,6 +230,7 @@ nlohmann::ordered_json run_w5(vk::Context& ctx, const BenchArgs& args, uint32_t 
   nj["visible_fraction"] = narrow_visible / n;
   nj["culling_target_ms"] = (narrow_visible / n + 0.1) * without.median;
   j["narrow_camera"] = nj;
+  j["ik"] = run_w5_ik(ctx, args, agents);  // SPEC 13: the IK stage against W5 without IK
   return j;
 }
 

@@ -67,6 +67,7 @@ std::string describe(const Status& status);  // message plus instance and VkResu
 struct FrameTimings {
   bool gpu_valid = false;  // false when the queue has no timestamps
   double sample_ms = 0.0, compose_ms = 0.0, skin_ms = 0.0, gpu_total_ms = 0.0;
+  double pose_stage_ms = 0.0;  // sample + compose + IK (the pose stage proper, without skinning matrices)
   double wall_ms = 0.0;    // host time of evaluate(): checks, table upload, recording, submit, wait
   double upload_ms = 0.0;  // host: validating the batch and writing the instance/chunk tables
   double record_ms = 0.0;  // host: recording the command buffer

@@ -281,6 +281,7 @@ void Recorder::read_timings(FrameTimings& t) const {
   t.pre_stage_ms = ms(0, 4);
   t.sample_ms = ms(4, 1);
   t.compose_ms = ms(1, 5) + ms(6, 2);
+  t.pose_stage_ms = ms(4, 5);
   t.cull_ms = culled_ ? ms(5, 6) : 0.0;
   t.skin_ms = ms(2, 3);
   t.gpu_total_ms = ms(0, 3);

@@ -35,7 +35,7 @@ double lowest_y(const io::Asset& asset, const Clip& clip, uint32_t ankle) {
 }  // namespace
 
 FootLock make_foot_lock(const io::Asset& asset, const Character& ch, const std::vector<std::array<uint32_t, 3>>& given,
-                        double release, double reach) {
+                        double release, double reach, std::span<const glm::dvec3> hinges) {
   const Skeleton& sk = asset.skeleton;
   std::vector<std::array<uint32_t, 3>> legs = given;
   if (legs.empty()) {
@@ -79,7 +79,7 @@ FootLock make_foot_lock(const io::Asset& asset, const Character& ch, const std::
     leg.knee = knee;
     leg.ankle = ankle;
     try {
-      leg.mid_axis = cpu::default_mid_axis(rest[hip], rest[knee], rest[ankle]);
+      leg.mid_axis = k < hinges.size() ? hinges[k] : cpu::default_mid_axis(rest[hip], rest[knee], rest[ankle]);
     } catch (const Error&) {
       throw Error(leg_item(k), "is straight in the rest pose, so the knee has no hinge to bend about");
     }
@@ -164,8 +164,14 @@ void step_foot_locks(const Scene& scene, const AgentFrame& frame, std::span<cons
       r.mid = leg.knee;
       r.end = leg.ankle;
       r.target = s.target;
-      r.has_mid_axis = true;
-      r.mid_axis = leg.mid_axis;
+      // The hinge: the leg's bend in this pose (exact for any knee), the rest bend where it is straight.
+      try {
+        r.mid_axis = cpu::default_mid_axis(world[leg.hip], world[leg.knee], world[leg.ankle]);
+        r.has_mid_axis = false;
+      } catch (const Error&) {
+        r.mid_axis = leg.mid_axis;
+        r.has_mid_axis = true;
+      }
       r.weight = s.weight;
       r.soften = 1.0;
       r.keep_end_rotation = true;

@@ -35,8 +35,10 @@ namespace vkskin::scene {
 // Legs given by joint index ([hip, knee, ankle]); empty: each foot with its parent and grandparent.
 // Checks the chains (Error item "legs[k]" / "legs[k][j]"), takes each knee's rest-pose hinge and
 // measures plant_y from the character's locomotion clips.
+// `hinges` (optional, one per leg, unit, in the knee's space) replaces the rest-pose bend (a
+// skeleton built straight, as W1's).
 FootLock make_foot_lock(const io::Asset& asset, const Character& character, const std::vector<std::array<uint32_t, 3>>& legs,
-                        double release, double reach);
+                        double release, double reach, std::span<const glm::dvec3> hinges = {});
 
 // The model-space y at or below which the leg's ankle counts as planted, at blend weights
 // `weights` (scene::agent_weights order).

@@ -4,6 +4,7 @@
 // vertices within SPEC 6; the arc-length accuracy of the GPU's u(d); the capacity refusal.
 #include "app/scene_eval.hpp"
 #include "scene/evaluate.hpp"
+#include "scene/foot_lock.hpp"
 #include "vk/context.hpp"
 
 #include "model/error.hpp"
@@ -44,8 +45,30 @@ void check_whole_scene(SceneGpu& t, const scene::Scene& s, uint64_t frames, uint
   app::GpuScene gpu(*t.evaluator, s);
   scene::SceneCursor cursor = scene::start_scene(s);
   app::AgentStateErrors state;
+  // SPEC 13: the foot locks stepped on the device against the reference's, every frame.
+  std::vector<std::vector<scene::FootLockState>> locks(s.agents.size());
+  for (size_t a = 0; a < s.agents.size(); ++a) locks[a] = scene::initial_foot_locks(s, a);
+  size_t lock_checks = 0, locked = 0;
+  double lock_target = 0.0, lock_weight = 0.0;
   for (uint64_t f = 0; f < frames; ++f) {
     gpu.run_frame(f);
+    for (size_t a = 0; a < s.agents.size(); ++a) {
+      if (locks[a].empty()) continue;
+      const scene::AgentFrame af = scene::agent_frame(s, a, f, cursor.phase[a]);
+      scene::evaluate_agent_pose_ik(s, af, locks[a], false);
+      const std::vector<gpu::FootLockState> g = gpu.foot_locks(a);
+      ASSERT_EQ(g.size(), locks[a].size());
+      for (size_t k = 0; k < g.size(); ++k) {
+        EXPECT_EQ(g[k].locked, locks[a][k].locked) << "frame " << f << " agent " << a << " leg " << k;
+        EXPECT_EQ(g[k].planted, locks[a][k].planted) << "frame " << f << " agent " << a << " leg " << k;
+        lock_weight = std::max(lock_weight, std::abs(double(g[k].weight) - locks[a][k].weight));
+        if (locks[a][k].weight > 0.0) {
+          lock_target = std::max(lock_target, glm::distance(glm::dvec3(g[k].target), locks[a][k].target));
+        }
+        locked += locks[a][k].locked ? 1 : 0;
+        ++lock_checks;
+      }
+    }
     if (f % every == 0 || f + 1 == frames) {
       const std::vector<gpu::AgentState> st = gpu.states();
       for (size_t a = 0; a < s.agents.size(); ++a) {
@@ -65,6 +88,12 @@ void check_whole_scene(SceneGpu& t, const scene::Scene& s, uint64_t frames, uint
     scene::step_scene(s, cursor);
   }
   EXPECT_TRUE(state.pass()) << state.worst << " ratio " << state.worst_ratio;
+  EXPECT_LE(lock_weight, 1e-5);
+  EXPECT_LE(lock_target, 1e-5 * 20.0);  // SPEC 6's translation rule (1 + |p|, p within 20 m here)
+  if (lock_checks > 0) {
+    std::printf("[ %s foot locks ] %zu leg frames (%zu locked): weight %.2e, target %.2e m worst\n", s.file_name.c_str(),
+                lock_checks, locked, lock_weight, lock_target);
+  }
   std::printf("[ %s on the GPU, %lu frames ] agent state worst: distance %.2e m, speed %.2e m/s, world %.2e m / "
               "%.2e, phase %.2e cycles (limit at the end %.2e), weights %.2e; %.2f x limit (%s)\n",
               s.file_name.c_str(), frames, state.distance, state.speed, state.translation, state.rotation, state.phase,

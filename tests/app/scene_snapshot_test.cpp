@@ -7,6 +7,7 @@
 #include "cli.hpp"
 
 #include "scene/evaluate.hpp"
+#include "scene/foot_lock.hpp"
 #include "scene/scene.hpp"
 
 #define STB_IMAGE_IMPLEMENTATION
@@ -55,7 +56,8 @@ Box drawn_box(const fs::path& png, int& width, int& height) {
 
 std::vector<glm::dvec3> reference_vertices(const scene::Scene& scene, size_t agent, uint64_t k) {
   const scene::AgentFrame frame = scene::agent_frame(scene, agent, k, scene::agent_phase_at(scene, agent, k));
-  const scene::AgentPose pose = scene::evaluate_agent_pose(scene, frame, true);
+  std::vector<scene::FootLockState> locks = scene::foot_locks_before(scene, agent, k);
+  const scene::AgentPose pose = scene::evaluate_agent_pose_ik(scene, frame, locks, true);
   std::vector<glm::dvec3> out;
   for (const auto& prim : pose.primitives) out.insert(out.end(), prim.positions.begin(), prim.positions.end());
   return out;

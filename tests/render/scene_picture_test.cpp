@@ -12,6 +12,7 @@
 
 #include "render/renderer.hpp"
 #include "scene/evaluate.hpp"
+#include "scene/foot_lock.hpp"
 #include "scene/scene.hpp"
 #include "vk/buffer.hpp"
 
@@ -74,7 +75,9 @@ size_t differing_pixels(const Rgba& a, const Rgba& b, int threshold) {
 std::vector<scene::AgentPose> reference_agents(const scene::Scene& scene, uint64_t frame) {
   std::vector<scene::AgentPose> out;
   for (size_t a = 0; a < scene.agents.size(); ++a) {
-    out.push_back(scene::evaluate_agent_pose(scene, scene::agent_frame(scene, a, frame, scene::agent_phase_at(scene, a, frame))));
+    std::vector<scene::FootLockState> locks = scene::foot_locks_before(scene, a, frame);
+    out.push_back(scene::evaluate_agent_pose_ik(scene, scene::agent_frame(scene, a, frame, scene::agent_phase_at(scene, a, frame)),
+                                                locks, true));
   }
   return out;
 }

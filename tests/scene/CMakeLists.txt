@@ -8,6 +8,7 @@ add_executable(vkskin_scene_tests
   drift_test.cpp
   build_test.cpp
   limits_test.cpp
+  foot_lock_test.cpp
 )
 target_link_libraries(vkskin_scene_tests PRIVATE vkskin_scene GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(vkskin_scene_tests PRIVATE
