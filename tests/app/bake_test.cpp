@@ -8,6 +8,7 @@
 
 #include "io/asset.hpp"
 #include "model/mesh.hpp"
+#include "scene/foot_lock.hpp"
 #include "scene/evaluate.hpp"
 #include "scene/scene.hpp"
 
@@ -70,7 +71,8 @@ TEST(Bake, EvalOfTheBakedFileEqualsTheSceneReference) {
     for (size_t a = 0; a < scene.agents.size(); ++a) {
       SCOPED_TRACE("agent " + std::to_string(a) + ", frame " + std::to_string(k));
       const scene::AgentFrame frame = scene::agent_frame(scene, a, k, scene::agent_phase_at(scene, a, k));
-      const scene::AgentPose pose = scene::evaluate_agent_pose(scene, frame, true);
+      std::vector<scene::FootLockState> locks = scene::foot_locks_before(scene, a, k);  // SPEC 13's locks are baked
+      const scene::AgentPose pose = scene::evaluate_agent_pose_ik(scene, frame, locks, true);
       const double node_tol = 1e-5 * (1.0 + largest_translation(pose.node_world));
       // The agent node carries the agent's world; its copy of node n follows at 1 + joint(n).
       auto node_error = [&](size_t baked_node, const glm::dmat4& expected) {

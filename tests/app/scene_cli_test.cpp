@@ -261,3 +261,65 @@ TEST(SceneCommand, Errors) {
 }
 
 }  // namespace
+
+namespace vkskin::cli_test {
+namespace {
+
+std::string fox_paths() { return quote(fs::path(VKSKIN_SCENES_DIR) / "fox_paths.json"); }
+
+}  // namespace
+
+// SPEC 13: eval SCENE --frame N reports each locked foot (joint, locked, weight) on both
+// backends, the GPU's device-stepped state equal to the reference's; frame 46 has one leg
+// locked and one releasing in fox_paths' agent 0.
+TEST(SceneFootLock, EvalReportsTheFeetOnBothBackends) {
+  const CliRun cpu = run_vkskin("eval " + fox_paths() + " --frame 46 --backend cpu");
+  const CliRun gpu = run_vkskin("eval " + fox_paths() + " --frame 46 --backend gpu");
+  ASSERT_EQ(cpu.status, 0) << cpu.err;
+  ASSERT_EQ(gpu.status, 0) << gpu.err;
+  const nlohmann::json c = nlohmann::json::parse(cpu.out), g = nlohmann::json::parse(gpu.out);
+  ASSERT_EQ(c.at("agents").size(), 4u);
+  size_t locked = 0, fading = 0;
+  for (size_t a = 0; a < 4; ++a) {
+    const nlohmann::json& cf = c["agents"][a].at("feet");
+    const nlohmann::json& gf = g["agents"][a].at("feet");
+    ASSERT_EQ(cf.size(), 2u);
+    ASSERT_EQ(gf.size(), 2u);
+    EXPECT_EQ(cf[0].at("joint"), "b_LeftFoot02_018");
+    EXPECT_EQ(cf[1].at("joint"), "b_RightFoot02_022");
+    for (size_t f = 0; f < 2; ++f) {
+      EXPECT_EQ(cf[f].at("locked"), gf[f].at("locked")) << a << " " << f;
+      EXPECT_NEAR(cf[f].at("weight").get<double>(), gf[f].at("weight").get<double>(), 1e-5) << a << " " << f;
+      const double w = cf[f]["weight"].get<double>();
+      locked += cf[f]["locked"].get<bool>() ? 1 : 0;
+      fading += !cf[f]["locked"].get<bool>() && w > 0.0 && w < 1.0 ? 1 : 0;
+    }
+  }
+  EXPECT_GT(locked, 0u);
+  EXPECT_GT(fading, 0u);
+  // A scene without foot_lock has no "feet".
+  const CliRun plain = run_vkskin("eval " + oracle_scene() + " --frame 3 --backend cpu --agents 0:1");
+  ASSERT_EQ(plain.status, 0) << plain.err;
+  EXPECT_FALSE(nlohmann::json::parse(plain.out)["agents"][0].contains("feet"));
+}
+
+// vkskin scene reports SPEC 10's foot slide with and without locking from the same run, and the
+// locked median is SPEC 13's target.
+TEST(SceneFootLock, SceneReportsFootSlideWithAndWithoutLocking) {
+  for (const char* backend : {"cpu", "gpu"}) {
+    const CliRun run = run_vkskin("scene " + fox_paths() + " --frames 90 --check 0 --json --backend " + backend);
+    ASSERT_EQ(run.status, 0) << run.err;
+    const nlohmann::json j = nlohmann::json::parse(run.out);
+    const nlohmann::json& locked = j.at("foot_slide");
+    const nlohmann::json& unlocked = j.at("foot_slide_unlocked");
+    EXPECT_GT(locked.at("samples").get<int>(), 50) << backend;
+    EXPECT_GT(unlocked.at("samples").get<int>(), 50) << backend;
+    EXPECT_LE(locked.at("median_fraction").get<double>(), 0.01) << backend;
+    EXPECT_GT(unlocked.at("median_fraction").get<double>(), 0.2) << backend;
+    std::printf("[ %s ] foot slide median fraction %.4f locked, %.4f unlocked; p95 %.3f, %.3f\n", backend,
+                locked["median_fraction"].get<double>(), unlocked["median_fraction"].get<double>(),
+                locked["p95_fraction"].get<double>(), unlocked["p95_fraction"].get<double>());
+  }
+}
+
+}  // namespace vkskin::cli_test
