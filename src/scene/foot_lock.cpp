@@ -110,20 +110,26 @@ bool scene_has_ik(const Scene& scene) {
   return false;
 }
 
-std::optional<IkRequest> look_at_request(const Scene& scene, const AgentFrame& frame) {
-  const Agent& a = scene.agents[frame.agent];
-  if (!a.look_at) return std::nullopt;
-  const LookAt& l = *a.look_at;
+IkRequest look_at_aim(const LookAt& l) {
   IkRequest r;
   r.type = IkType::Aim;
   r.joint = l.joint;
+  r.target = l.point;
   r.forward = l.forward;
   r.up = l.up;
   r.offset = l.offset;
   r.weight = l.weight;
-  r.max_angle = l.limit_deg * (3.141592653589793 / 180.0);
+  r.max_angle = std::min(3.141592653589793, l.limit_deg * (3.141592653589793 / 180.0));
+  return r;
+}
+
+std::optional<IkRequest> look_at_request(const Scene& scene, const AgentFrame& frame) {
+  const Agent& a = scene.agents[frame.agent];
+  if (!a.look_at) return std::nullopt;
+  const LookAt& l = *a.look_at;
+  IkRequest r = look_at_aim(l);
   // Another agent's position at this frame (its world translation: no phase needed).
-  r.target = l.agent ? agent_frame(scene, *l.agent, frame.frame, 0.0).position : l.point;
+  if (l.agent) r.target = agent_frame(scene, *l.agent, frame.frame, 0.0).position;
   return r;
 }
 
@@ -192,14 +198,8 @@ void step_foot_locks(const Scene& scene, const AgentFrame& frame, std::span<cons
 
 AgentPose evaluate_agent_pose_ik(const Scene& scene, const AgentFrame& frame, std::span<FootLockState> state, bool skin,
                                  std::vector<glm::dmat4>* unlocked_world) {
-  const Agent& a = scene.agents[frame.agent];
-  const Character& ch = scene.characters[a.character];
-  const io::Asset& asset = scene.models[ch.model];
-  LayerStack stack;
-  agent_layer_stack(scene, frame, stack);
-  AgentPose pose;
-  pose.local = cpu::sample_layer_stack(asset.skeleton, asset.clips, ch.masks, stack);
-  pose.joint_world = cpu::compose(asset.skeleton, pose.local, frame.world);
+  const io::Asset& asset = scene.models[scene.characters[scene.agents[frame.agent].character].model];
+  AgentPose pose = evaluate_agent_pose(scene, frame, false);
   if (unlocked_world != nullptr) *unlocked_world = pose.joint_world;
   std::vector<IkRequest> requests;
   step_foot_locks(scene, frame, pose.joint_world, state, requests);

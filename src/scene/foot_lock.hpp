@@ -58,6 +58,8 @@ std::vector<FootLockState> initial_foot_locks(const Scene& scene, size_t agent);
 // applied) and appends the frame's requests (legs of weight > 0, then the look-at) to `out`.
 void step_foot_locks(const Scene& scene, const AgentFrame& frame, std::span<const glm::dmat4> world,
                      std::span<FootLockState> state, std::vector<IkRequest>& out);
+// A look-at's aim request (target its point), as its checks and the frames use it.
+IkRequest look_at_aim(const LookAt& look_at);
 // The look-at request of the frame (none when the agent has none).
 std::optional<IkRequest> look_at_request(const Scene& scene, const AgentFrame& frame);
 

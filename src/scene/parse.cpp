@@ -3,6 +3,7 @@
 // Characters and models: parse_character.cpp.
 #include "model/ik.hpp"
 #include "scene/crowd.hpp"
+#include "scene/foot_lock.hpp"
 #include "io/strict_json.hpp"
 #include "scene/parse_detail.hpp"
 
@@ -149,16 +150,8 @@ LookAt parse_look_at(const Reader& r, const json& v, const std::string& where, c
   if (const json* x = Reader::find(v, "offset")) l.offset = r.vec3(*x, member(where, "offset"));
   if (const json* x = Reader::find(v, "weight")) l.weight = r.number(*x, member(where, "weight"));
   if (const json* x = Reader::find(v, "limit_deg")) l.limit_deg = r.number_in(*x, member(where, "limit_deg"), 0.0, 180.0);
-  IkRequest aim;
-  aim.type = IkType::Aim;
-  aim.joint = l.joint;
-  aim.target = l.point;
-  aim.forward = l.forward;
-  aim.up = l.up;
-  aim.offset = l.offset;
-  aim.weight = l.weight;
   try {
-    validate_ik_request(aim, asset.skeleton);
+    validate_ik_request(look_at_aim(l), asset.skeleton);
   } catch (const Error& e) {
     r.fail(member(where, e.item()), e.problem());
   }
