@@ -18,6 +18,7 @@
 // so a fallback in the first dispatch would cost every vertex (README, Performance).
 #include "common.glsl"
 #include "quat.glsl"
+#include "morph.glsl"
 
 layout(constant_id = 1) const uint DUAL_QUATERNION = 0;
 // Texels of 4 influence slots per vertex; 0 = read from the chunk table (meshes beyond 16 slots).
@@ -29,6 +30,9 @@ layout(constant_id = 4) const bool HAS_TANGENTS = false;
 layout(constant_id = 6) const bool CULLED = false;
 // The second dispatch: one thread per redo-list entry (culled or not, from pc.segment).
 layout(constant_id = 7) const bool REDO = false;
+// Morph targets (morph.glsl): only chunks of a mesh with targets whose instances have a non-zero
+// weight; meshes without targets and all-zero instances keep the pipelines without it.
+layout(constant_id = 8) const bool MORPH = false;
 const uint SKINMAT_TEXELS = DUAL_QUATERNION != 0u ? SKINMAT_TEXELS_DQ : SKINMAT_TEXELS_LB;
 const uint VERTEX_TEXELS = 1u + (HAS_NORMALS ? 1u : 0u) + (HAS_TANGENTS ? 1u : 0u);
 const uint MAX_GROUPS = INFLUENCE_GROUPS == 0u ? 64u : INFLUENCE_GROUPS;
@@ -130,9 +134,16 @@ void main() {
   }
 
   uint vb = mesh.x + v * VERTEX_TEXELS;
-  vec4 position = vec4(texelFetch(vertices, int(vb)).xyz, 1.0);
-  vec3 normal = HAS_NORMALS ? texelFetch(vertices, int(vb + 1u)).xyz : vec3(0.0);
-  vec4 tangent = HAS_TANGENTS ? texelFetch(vertices, int(vb + (HAS_NORMALS ? 2u : 1u))) : vec4(0.0);
+  vec4 bind_position = vec4(texelFetch(vertices, int(vb)).xyz, 1.0);
+  vec3 bind_normal = HAS_NORMALS ? texelFetch(vertices, int(vb + 1u)).xyz : vec3(0.0);
+  vec4 bind_tangent = HAS_TANGENTS ? texelFetch(vertices, int(vb + (HAS_NORMALS ? 2u : 1u))) : vec4(0.0);
+  uvec2 morph_entries = uvec2(0u);  // MORPH: the vertex's first entry texel and entry count
+  if (MORPH) {
+    uint header = morph_header(mesh.x, vertex_count, VERTEX_TEXELS, v);
+    vec4 range = texelFetch(vertices, int(header));
+    morph_entries = uvec2(morph_header(mesh.x, vertex_count, VERTEX_TEXELS, vertex_count) + uint(range.x) * VERTEX_TEXELS,
+                          uint(range.y));
+  }
   // Loaded once for all instances (a dynamic group count reloads them per instance).
   uvec4 joints0 = texelFetch(influence_joints, int(ibase));
   vec4 weights0 = texelFetch(influence_weights, int(ibase));
@@ -146,6 +157,13 @@ void main() {
     // Culled: the k-th visible entry's rank in its segment, which places it as k places an instance.
     uint rank = culled ? texelFetch(cull_list, int(extra.y + slot + k)).x : k;
     uint base = places.x + rank * places.y;
+    vec4 position = bind_position;
+    vec3 normal = bind_normal;
+    vec4 tangent = bind_tangent;
+    if (MORPH) {
+      morph_vertex(morph_entries.x, morph_entries.y, extra.z + rank * extra.w, VERTEX_TEXELS, HAS_NORMALS, HAS_TANGENTS,
+                   position, normal, tangent);
+    }
     vec3 p = vec3(0.0), n = vec3(0.0), t = vec3(0.0);
     vec4 real = vec4(0.0), dual = vec4(0.0), pivot = vec4(0.0);
     vec4 b0 = vec4(0.0), b1 = vec4(0.0), b2 = vec4(0.0);

@@ -208,14 +208,15 @@ int run_conform(const ConformArgs& args) {
     for (size_t k = 0; k < stacks.size(); ++k) {
       const ResolvedLayers& s = stacks[k];
       const std::vector<gpu::Layer> records = upload_layer_stack(session.evaluator(), uploaded, s.stack, s.masks);
-      const AssetPose gpu = evaluate_gpu_layers(session.evaluator(), uploaded, asset, records, args.dual_quaternion);
-      // The reference blends the float weights and times the GPU was given.
+      // The reference blends the float weights and times the GPU was given; morph weights are
+      // the stack's (SPEC 14 with SPEC 9) on both backends.
       LayerStack exact = s.stack;
       for (Layer& l : exact.layers) {
         l.weight = double(float(l.weight));
         l.time = double(float(l.time));
       }
       const MorphWeights weights = layer_morph_weights(asset, s.masks, exact);
+      const AssetPose gpu = evaluate_gpu_layers(session.evaluator(), uploaded, asset, records, weights, args.dual_quaternion);
       const AssetPose cpu = evaluate_cpu_pose(asset, cpu::sample_layer_stack(asset.skeleton, asset.clips, s.masks, exact),
                                               args.dual_quaternion, glm::dmat4(1.0), &weights);
       compare_pose(asset, gpu, cpu, "stack " + std::to_string(k) + " (" + std::to_string(s.stack.layers.size()) + " layers)",
@@ -246,9 +247,10 @@ int run_conform(const ConformArgs& args) {
         for (IkRequest& r : requests) r = as_float(r);
         const std::vector<bool> cpu_reached = cpu::apply_ik(asset.skeleton, local, world, requests);
         std::vector<bool> gpu_reached;
+        const MorphWeights weights = clip_morph_weights(asset, clip, time);
         AssetPose gpu = to_asset_pose(asset, evaluate_gpu_ik_streamed(session.evaluator(), uploaded, asset, clip, time, {},
-                                                                      requests, args.dual_quaternion, gpu_reached));
-        const AssetPose cpu = evaluate_cpu_pose(asset, local, args.dual_quaternion);
+                                                                      weights, requests, args.dual_quaternion, gpu_reached));
+        const AssetPose cpu = evaluate_cpu_pose(asset, local, args.dual_quaternion, glm::dmat4(1.0), &weights);
         ik_requests += requests.size();
         for (size_t k = 0; k < requests.size(); ++k) ik_reached_mismatch += cpu_reached[k] != gpu_reached[k] ? 1 : 0;
         compare_pose(asset, gpu, cpu, std::string(label) + " ik " + std::to_string(requests.size()), report);

@@ -223,8 +223,10 @@ int run_eval_posed(const EvalArgs& args, const std::string& file) {
         const GpuAsset uploaded = upload_asset(session.evaluator(), asset);
         const std::vector<gpu::Layer> records =
             layers ? upload_layer_stack(session.evaluator(), uploaded, layers->stack, layers->masks) : std::vector<gpu::Layer>{};
+        const MorphWeights weights = layers ? layer_morph_weights(asset, layers->masks, layers->stack)
+                                            : clip_morph_weights(asset, clip, args.time);
         try {
-          pose = evaluate_gpu_ik_streamed(session.evaluator(), uploaded, asset, clip, args.time, records, ik,
+          pose = evaluate_gpu_ik_streamed(session.evaluator(), uploaded, asset, clip, args.time, records, weights, ik,
                                           args.dual_quaternion, reached);
         } catch (const Error& e) {
           if (e.item().rfind("ik request ", 0) == 0) return report_error(ik_file + ": " + e.what());

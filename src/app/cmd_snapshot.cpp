@@ -11,6 +11,7 @@
 #include "app/output.hpp"
 #include "app/parse.hpp"
 
+#include "cpu/morph.hpp"
 #include "model/error.hpp"
 #include "model/text.hpp"
 #include "render/png.hpp"
@@ -83,10 +84,16 @@ int run_snapshot(const SnapshotArgs& args) {
     const GpuAsset uploaded = upload_asset(evaluator, asset);
     render::Renderer renderer(session.context());
 
+    // Morph targets (SPEC 14) at the clip's weights, as eval samples them.
+    std::vector<float> morph_weights;
     std::vector<gpu::Instance> instances;
     std::vector<uint32_t> render_mesh;
     for (size_t m = 0; m < asset.meshes.size(); ++m) {
       gpu::Instance instance;
+      instance.morph_first = uint32_t(morph_weights.size());
+      for (double w : cpu::sample_morph_weights(asset.meshes[m], clip ? &asset.clips[*clip] : nullptr, args.time)) {
+        morph_weights.push_back(float(w));
+      }
       instance.skeleton = uploaded.skeleton;
       instance.clip = clip ? uploaded.clips[*clip] : gpu::kNoClip;
       instance.mesh = uploaded.meshes[m];
@@ -96,6 +103,7 @@ int run_snapshot(const SnapshotArgs& args) {
     }
     gpu::FrameOptions options;
     options.skinning = args.dual_quaternion ? gpu::SkinningMethod::DualQuaternion : gpu::SkinningMethod::LinearBlend;
+    options.morph_weights = morph_weights;
     const gpu::Status status = evaluator.evaluate(instances, options);
     if (!status) throw Error(asset.file_name + ": gpu", gpu::describe(status));
 

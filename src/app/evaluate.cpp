@@ -126,9 +126,18 @@ GpuAsset upload_asset(gpu::Evaluator& evaluator, const io::Asset& asset) {
 
 namespace {
 
+// The instances' morph weights (SPEC 14), mesh after mesh: `weights` rounded to float.
+std::vector<float> flat_morph_weights(const MorphWeights& weights) {
+  std::vector<float> out;
+  for (const std::vector<double>& w : weights) out.insert(out.end(), w.begin(), w.end());
+  return out;
+}
+
+// morph_weights: per mesh, as clip_morph_weights / layer_morph_weights give them.
 void run_gpu_frame(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
-                   std::optional<size_t> clip, double time, bool dual_quaternion,
+                   std::optional<size_t> clip, double time, bool dual_quaternion, const MorphWeights& morph_weights,
                    std::span<const gpu::Layer> layers = {}, std::span<const IkRequest> ik = {}) {
+  const std::vector<float> weights = flat_morph_weights(morph_weights);
   gpu::Instance instance;
   instance.skeleton = uploaded.skeleton;
   instance.clip = clip ? uploaded.clips[*clip] : gpu::kNoClip;
@@ -136,24 +145,29 @@ void run_gpu_frame(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io
   instance.layer_count = uint32_t(layers.size());
   instance.ik_count = uint32_t(ik.size());
   std::vector<gpu::Instance> instances;
-  for (uint32_t mesh : uploaded.meshes) {
-    instance.mesh = mesh;
+  uint32_t morph_first = 0;
+  for (size_t m = 0; m < uploaded.meshes.size(); ++m) {
+    instance.mesh = uploaded.meshes[m];
+    instance.morph_first = morph_first;
+    morph_first += uint32_t(morph_weights.at(m).size());
     instances.push_back(instance);
   }
   if (instances.empty()) instances.push_back(instance);  // pose only
   gpu::FrameOptions options;
   options.skinning = dual_quaternion ? gpu::SkinningMethod::DualQuaternion : gpu::SkinningMethod::LinearBlend;
   options.skin_vertices = !uploaded.meshes.empty();
+  options.morph_weights = weights;
   const gpu::Status status = evaluator.evaluate(instances, layers, ik, options);
   if (!status) throw Error(asset.file_name + ": gpu", gpu::describe(status));
 }
 
 std::vector<PrimitiveResult> read_gpu_primitives(const gpu::Evaluator& evaluator, const io::Asset& asset,
-                                                 uint32_t first) {
+                                                 uint32_t first, const MorphWeights* morph_weights) {
   std::vector<PrimitiveResult> out;
   for (size_t m = 0; m < asset.meshes.size(); ++m) {
     const gpu::SkinnedOutput skinned = evaluator.skinned_vertices(first + uint32_t(m));
     PrimitiveResult result;
+    result.morph_weights = morph_weights ? morph_weights->at(m) : cpu::sample_morph_weights(asset.meshes[m], nullptr, 0.0);
     for (const glm::vec3& p : skinned.positions) result.positions.emplace_back(p);
     for (const glm::vec3& n : skinned.normals) result.normals.emplace_back(n);
     out.push_back(std::move(result));
@@ -165,16 +179,18 @@ std::vector<PrimitiveResult> read_gpu_primitives(const gpu::Evaluator& evaluator
 
 AssetPose evaluate_gpu(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
                        std::optional<size_t> clip, double time, bool dual_quaternion) {
-  run_gpu_frame(evaluator, uploaded, asset, clip, time, dual_quaternion);
-  return read_gpu_pose(evaluator, asset, 0);
+  const MorphWeights weights = clip_morph_weights(asset, clip, time);
+  run_gpu_frame(evaluator, uploaded, asset, clip, time, dual_quaternion, weights);
+  return read_gpu_pose(evaluator, asset, 0, &weights);
 }
 
 GpuStreamedPose evaluate_gpu_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
                                       std::optional<size_t> clip, double time, bool dual_quaternion) {
-  run_gpu_frame(evaluator, uploaded, asset, clip, time, dual_quaternion);
+  const MorphWeights weights = clip_morph_weights(asset, clip, time);
+  run_gpu_frame(evaluator, uploaded, asset, clip, time, dual_quaternion, weights);
   GpuStreamedPose out;
   out.joint_world = evaluator.joint_world(0);
-  out.primitives = read_gpu_primitives(evaluator, asset, 0);
+  out.primitives = read_gpu_primitives(evaluator, asset, 0, &weights);
   return out;
 }
 
@@ -199,18 +215,20 @@ std::vector<gpu::Layer> upload_layer_stack(gpu::Evaluator& evaluator, const GpuA
 }
 
 GpuStreamedPose evaluate_gpu_layers_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
-                                             std::span<const gpu::Layer> layers, bool dual_quaternion) {
-  run_gpu_frame(evaluator, uploaded, asset, std::nullopt, 0.0, dual_quaternion, layers);
+                                             std::span<const gpu::Layer> layers, const MorphWeights& morph_weights,
+                                             bool dual_quaternion) {
+  run_gpu_frame(evaluator, uploaded, asset, std::nullopt, 0.0, dual_quaternion, morph_weights, layers);
   GpuStreamedPose out;
   out.joint_world = evaluator.joint_world(0);
-  out.primitives = read_gpu_primitives(evaluator, asset, 0);
+  out.primitives = read_gpu_primitives(evaluator, asset, 0, &morph_weights);
   return out;
 }
 
 GpuStreamedPose evaluate_gpu_ik_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
                                          std::optional<size_t> clip, double time, std::span<const gpu::Layer> layers,
-                                         std::span<const IkRequest> ik, bool dual_quaternion, std::vector<bool>& reached) {
-  run_gpu_frame(evaluator, uploaded, asset, clip, time, dual_quaternion, layers, ik);
+                                         const MorphWeights& morph_weights, std::span<const IkRequest> ik,
+                                         bool dual_quaternion, std::vector<bool>& reached) {
+  run_gpu_frame(evaluator, uploaded, asset, clip, time, dual_quaternion, morph_weights, layers, ik);
   reached.clear();
   for (uint32_t k = 0; k < ik.size(); ++k) {
     const gpu::Evaluator::IkOutcome outcome = evaluator.ik_outcome(0, k);
@@ -222,21 +240,22 @@ GpuStreamedPose evaluate_gpu_ik_streamed(gpu::Evaluator& evaluator, const GpuAss
   }
   GpuStreamedPose out;
   out.joint_world = evaluator.joint_world(0);
-  out.primitives = read_gpu_primitives(evaluator, asset, 0);
+  out.primitives = read_gpu_primitives(evaluator, asset, 0, &morph_weights);
   return out;
 }
 
 AssetPose evaluate_gpu_layers(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
-                              std::span<const gpu::Layer> layers, bool dual_quaternion) {
-  run_gpu_frame(evaluator, uploaded, asset, std::nullopt, 0.0, dual_quaternion, layers);
-  return read_gpu_pose(evaluator, asset, 0);
+                              std::span<const gpu::Layer> layers, const MorphWeights& morph_weights, bool dual_quaternion) {
+  run_gpu_frame(evaluator, uploaded, asset, std::nullopt, 0.0, dual_quaternion, morph_weights, layers);
+  return read_gpu_pose(evaluator, asset, 0, &morph_weights);
 }
 
-AssetPose read_gpu_pose(const gpu::Evaluator& evaluator, const io::Asset& asset, uint32_t first) {
+AssetPose read_gpu_pose(const gpu::Evaluator& evaluator, const io::Asset& asset, uint32_t first,
+                        const MorphWeights* morph_weights) {
   AssetPose out;
   const std::vector<glm::mat4> world = evaluator.joint_world(first);
   for (int32_t joint : asset.joint_of_node) out.node_world.push_back(glm::dmat4(world[joint]));
-  out.primitives = read_gpu_primitives(evaluator, asset, first);
+  out.primitives = read_gpu_primitives(evaluator, asset, first, morph_weights);
   return out;
 }
 

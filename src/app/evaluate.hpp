@@ -93,21 +93,27 @@ std::vector<gpu::Layer> upload_layer_stack(gpu::Evaluator& evaluator, const GpuA
                                            const std::vector<JointMask>& masks);
 // A layered pose on the GPU as evaluate_gpu_streamed gives a clip's: every instance (one per
 // skinned primitive) blends the same records.
+// morph_weights: the stack's (layer_morph_weights), per mesh.
 GpuStreamedPose evaluate_gpu_layers_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
-                                             std::span<const gpu::Layer> layers, bool dual_quaternion = false);
+                                             std::span<const gpu::Layer> layers, const MorphWeights& morph_weights,
+                                             bool dual_quaternion = false);
 
 // IK (SPEC 13) on the GPU: a clip's pose (`layers` empty) or a layer stack's, with `ik` applied on
 // every instance; `reached` per request. A straight chain without mid_axis throws
 // Error("ik request K: mid_axis", ...) as cpu::apply_ik does.
 GpuStreamedPose evaluate_gpu_ik_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
                                          std::optional<size_t> clip, double time, std::span<const gpu::Layer> layers,
-                                         std::span<const IkRequest> ik, bool dual_quaternion, std::vector<bool>& reached);
+                                         const MorphWeights& morph_weights, std::span<const IkRequest> ik,
+                                         bool dual_quaternion, std::vector<bool>& reached);
 
 AssetPose evaluate_gpu_layers(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
-                              std::span<const gpu::Layer> layers, bool dual_quaternion = false);
+                              std::span<const gpu::Layer> layers, const MorphWeights& morph_weights,
+                              bool dual_quaternion = false);
 
 // Reads back one character of the last GPU frame: instances first .. first + meshes - 1 hold its
 // skinned primitives in Asset::meshes order (instance `first` alone when it has no mesh).
-AssetPose read_gpu_pose(const gpu::Evaluator& evaluator, const io::Asset& asset, uint32_t first);
+// morph_weights: what the frame used, per mesh (the effective weights printed); null: the defaults.
+AssetPose read_gpu_pose(const gpu::Evaluator& evaluator, const io::Asset& asset, uint32_t first,
+                        const MorphWeights* morph_weights = nullptr);
 
 }  // namespace vkskin::app

@@ -264,13 +264,70 @@ uint32_t PackedAssets::add_reference_pose(uint32_t clip, double time, ArraySink&
   return uint32_t(reference_recs.size() - 1);
 }
 
+namespace {
+
+// The skinning kernel's limits on a mesh's targets (docs/morph.md): entries per vertex (its loop
+// runs once per instance of a chunk, within gallivm's silent iteration limit), and entry and
+// target indices exact in the float texels that carry them.
+void check_morph_limits(const SkinnedMesh& mesh, MeshRec& rec) {
+  const size_t targets = mesh.morph_targets.size();
+  if (targets == 0) return;
+  const std::string item = "mesh " + quoted_name(mesh.name);
+  constexpr uint64_t kExactFloat = uint64_t(1) << 24;
+  if (targets >= kExactFloat) throw Error(item, std::to_string(targets) + " morph targets; the GPU path supports fewer than 2^24", ErrorCode::Limit);
+  std::vector<uint32_t> per_vertex(mesh.vertex_count(), 0);
+  uint64_t entries = 0;
+  for (const MorphTarget& t : mesh.morph_targets) {
+    for (uint32_t v : t.vertices) ++per_vertex[v];
+    entries += t.vertices.size();
+  }
+  for (size_t v = 0; v < per_vertex.size(); ++v) {
+    if (per_vertex[v] > kMaxMorphEntries) {
+      throw Error(item + ": vertex " + std::to_string(v),
+                  "moved by " + std::to_string(per_vertex[v]) + " morph targets; the GPU path supports " +
+                      std::to_string(kMaxMorphEntries) + " per vertex (use --backend cpu)",
+                  ErrorCode::Limit);
+    }
+  }
+  if (entries >= kExactFloat) {
+    throw Error(item, std::to_string(entries) + " (target, vertex) morph entries; the GPU path supports fewer than 2^24",
+                ErrorCode::Limit);
+  }
+  rec.morph_targets = uint32_t(targets);
+  rec.morph_entries = uint32_t(entries);
+}
+
+// A mesh's morph targets by vertex (morph.glsl's layout): one header texel per vertex, then per
+// vertex its entries in target order, `stride` texels each.
+void append_morph_targets(const SkinnedMesh& mesh, uint32_t stride, std::vector<glm::vec4>& out) {
+  const size_t n = mesh.vertex_count();
+  std::vector<uint32_t> first(n + 1, 0);
+  for (const MorphTarget& t : mesh.morph_targets) {
+    for (uint32_t v : t.vertices) ++first[v + 1];
+  }
+  for (size_t v = 0; v < n; ++v) first[v + 1] += first[v];
+  for (size_t v = 0; v < n; ++v) out.push_back(glm::vec4(float(first[v]), float(first[v + 1] - first[v]), 0.0f, 0.0f));
+  const size_t entry_base = out.size();
+  out.resize(entry_base + size_t(first[n]) * stride, glm::vec4(0.0f));
+  const bool normals = !mesh.normals.empty(), tangents = !mesh.tangents.empty();
+  std::vector<uint32_t> fill(first.begin(), first.end() - 1);
+  // Targets in ascending order, so each vertex's entries are too.
+  for (size_t k = 0; k < mesh.morph_targets.size(); ++k) {
+    const MorphTarget& t = mesh.morph_targets[k];
+    for (size_t e = 0; e < t.vertices.size(); ++e) {
+      glm::vec4* at = &out[entry_base + size_t(fill[t.vertices[e]]++) * stride];
+      at[0] = glm::vec4(t.positions[e], float(k));
+      if (normals && !t.normals.empty()) at[1] = glm::vec4(t.normals[e], 0.0f);
+      if (tangents && !t.tangents.empty()) at[normals ? 2 : 1] = glm::vec4(t.tangents[e], 0.0f);
+    }
+  }
+}
+
+}  // namespace
+
 PreparedMesh PackedAssets::prepare_mesh(uint32_t skeleton, const SkinnedMesh& input) const {
   if (skeleton >= skeletons.size()) throw Error("mesh " + quoted_name(input.name), "unknown skeleton id " + std::to_string(skeleton));
   const Skeleton& s = skeletons[skeleton];
-  // Not silently skinned without its targets (SPEC 8: never a wrong result without an error).
-  if (!input.morph_targets.empty()) {
-    throw Error("mesh '" + input.name + "'", "has morph targets, which the GPU backend does not apply yet; use --backend cpu");
-  }
   PreparedMesh out{input, MeshRec{}};
   SkinnedMesh& mesh = out.mesh;
   validate_mesh(mesh, s.joint_count());
@@ -289,6 +346,7 @@ PreparedMesh PackedAssets::prepare_mesh(uint32_t skeleton, const SkinnedMesh& in
                                                  std::to_string(4 * kMaxInfluenceGroups), ErrorCode::Limit);
   }
   rec.variant = skin_variant(rec.influence_groups, rec.attributes);
+  check_morph_limits(mesh, rec);
   return out;
 }
 
@@ -328,6 +386,7 @@ uint32_t PackedAssets::add_mesh(PreparedMesh prepared, ArraySink& sink) {
         influence_weights.push_back(w);
       }
     }
+    if (rec.morph_targets != 0) append_morph_targets(mesh, rec.vertex_stride, vertices);
   }, sink);
   mesh_recs.push_back(rec);
   meshes.push_back(std::move(prepared.mesh));

@@ -51,7 +51,10 @@ struct ReferenceRec {
 struct MeshRec {
   uint32_t skeleton, vertex_base, vertex_count, vertex_stride, attributes;
   uint32_t influence_base, influence_groups, skin_base, skin_count, out_stride;
-  uint32_t variant;  // skin pipeline variant (records.hpp's skin_variant)
+  uint32_t variant;  // skin pipeline variant (records.hpp's skin_variant), without MORPH
+  // Morph targets (docs/morph.md): their count (0: none) and the (target, vertex) entries stored
+  // after the mesh's vertices, behind one header texel per vertex.
+  uint32_t morph_targets = 0, morph_entries = 0;
 };
 
 // The packed arrays, one per texel-buffer binding of shaders/common.glsl, appended to in place.

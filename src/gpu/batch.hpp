@@ -13,6 +13,7 @@
 
 #include <cstdint>
 #include <limits>
+#include <span>
 
 namespace vkskin::gpu {
 
@@ -22,6 +23,8 @@ constexpr uint32_t kNoMask = std::numeric_limits<uint32_t>::max();  // a layer w
 // An additive layer without an explicit reference: its own clip at its first key time (SPEC 9).
 constexpr uint32_t kNoReference = std::numeric_limits<uint32_t>::max();
 constexpr uint32_t kMaxInstanceLayers = uint32_t(kMaxLayers);  // 8
+// An instance without its own morph weights: its mesh's default weights (SPEC 14).
+constexpr uint32_t kDefaultMorphWeights = std::numeric_limits<uint32_t>::max();
 
 struct Instance {
   uint32_t skeleton = 0;
@@ -40,6 +43,11 @@ struct Instance {
   // Evaluator::evaluate, applied in order after composition. Joints in the caller's order.
   uint32_t ik_first = 0;
   uint32_t ik_count = 0;
+  // Morph target weights (SPEC 14; docs/morph.md): weights [morph_first, morph_first + T) of
+  // FrameOptions::morph_weights, T the mesh's target count; kDefaultMorphWeights: the mesh's
+  // defaults. A clip's `weights` channel is sampled by the caller (cpu::sample_morph_weights, or
+  // cpu::sample_layer_morph_weights for a stack), so both backends use the same weights.
+  uint32_t morph_first = kDefaultMorphWeights;
 };
 
 // One layer of an instance's stack (SPEC 9), the GPU's counterpart of vkskin::Layer: ids are the
@@ -100,6 +108,8 @@ struct FrameOptions {
   // Diagnostics (tests): every skinned vertex also takes the second skinning dispatch, the one
   // that redoes SPEC 3's fallback cases; the output must not change (README, "Singular joints").
   bool redo_all_vertices = false;
+  // The morph weights instances refer to (Instance::morph_first), finite. Read during evaluate().
+  std::span<const float> morph_weights{};
 };
 
 enum class StatusCode : uint8_t {
@@ -128,6 +138,8 @@ enum class StatusCode : uint8_t {
   NoResidentBatch,     // evaluate_resident without a prepared resident batch (or after evaluate())
   BadIk,               // an IK request: a range outside the request span, or a request that fails
                        // validate_ik_request for the instance's skeleton; Status::layer names it
+  BadMorphWeights,     // an instance's morph weight range lies outside FrameOptions::morph_weights, or
+                       // a weight is not finite
 };
 
 // Loop iterations one GPU thread may run in one dispatch, all loops of the kernel together.

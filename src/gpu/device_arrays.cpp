@@ -88,18 +88,19 @@ void FrameBuffers::create_frame_buffer(vk::Context& ctx, uint32_t b, uint64_t by
   cap_bytes[b] = frame[b].size();
 }
 
-void FrameBuffers::create_table_buffers(vk::Context& ctx, uint32_t instances) {
+void FrameBuffers::create_table_buffers(vk::Context& ctx, uint32_t instances, uint64_t morph_texels) {
   instance_buffer = vk::Buffer();
   chunk_buffer = vk::Buffer();
   instance_buffer = vk::Buffer(ctx, uint64_t(instances) * sizeof(GpuInstance), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
                                vk::MemoryUse::HostMapped);
   chunk_view.reset();
-  chunk_buffer = vk::Buffer(ctx, uint64_t(instances) * sizeof(GpuChunk), VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
+  chunk_buffer = vk::Buffer(ctx, uint64_t(instances) * sizeof(GpuChunk) + 16 * morph_texels, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
                             vk::MemoryUse::HostMapped);
   chunk_view = vk::make_texel_view(ctx, chunk_buffer, VK_FORMAT_R32G32B32A32_UINT, chunk_buffer.size());
   std::memset(instance_buffer.mapped(), 0, instance_buffer.size());
   std::memset(chunk_buffer.mapped(), 0, chunk_buffer.size());
   cap_instances = instances;
+  cap_morph_texels = morph_texels;
 }
 
 void FrameBuffers::create_layer_buffer(vk::Context& ctx, uint32_t layers) {

@@ -63,11 +63,12 @@ struct FrameBuffers {
   vk::Buffer frame[kFrameBufferCount];
   vk::UniqueBufferView frame_view[3];  // locals, world, skinmat read back as texels
   uint32_t cap_instances = 0;
+  uint64_t cap_morph_texels = 0;  // chunk-table texels for morph weights, after 3 x cap_instances of chunks
   uint64_t cap_bytes[kFrameBufferCount] = {};
 
   void create_status(vk::Context& ctx);  // throws when there is no host-visible coherent memory
   void create_frame_buffer(vk::Context& ctx, uint32_t b, uint64_t bytes);
-  void create_table_buffers(vk::Context& ctx, uint32_t instances);
+  void create_table_buffers(vk::Context& ctx, uint32_t instances, uint64_t morph_texels = 0);
   void create_layer_buffer(vk::Context& ctx, uint32_t layers);
   void create_flag_buffer(vk::Context& ctx, uint64_t bytes);
   void create_ik_buffers(vk::Context& ctx, uint32_t records, uint32_t list_words);
@@ -75,6 +76,9 @@ struct FrameBuffers {
 
   GpuInstance* records() const { return static_cast<GpuInstance*>(instance_buffer.mapped()); }
   GpuChunk* chunks() const { return static_cast<GpuChunk*>(chunk_buffer.mapped()); }
+  // The morph weights' region of the chunk table and its first texel.
+  uint32_t morph_texel_base() const { return 3 * cap_instances; }
+  glm::uvec4* morph_weights() const { return static_cast<glm::uvec4*>(chunk_buffer.mapped()) + morph_texel_base(); }
   GpuLayer* layers() const { return static_cast<GpuLayer*>(layer_buffer.mapped()); }
   GpuIk* iks() const { return static_cast<GpuIk*>(ik_buffer.mapped()); }
   uint32_t* ik_lists() const { return static_cast<uint32_t*>(ik_list_buffer.mapped()); }

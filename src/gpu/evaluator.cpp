@@ -245,17 +245,21 @@ struct Evaluator::Impl final : ArraySink {
     }
   }
 
-  void create_table_buffers(uint32_t instances) {
-    frames.create_table_buffers(ctx, instances);
+  void create_table_buffers(uint32_t instances, uint64_t morph_texels = 0) {
+    frames.create_table_buffers(ctx, instances, morph_texels);
     plan.size_scratch(instances);
   }
 
   // Creates (and warms) the skinning pipelines of a mesh layout: the linear blend ones now, the
   // others (dual quaternion, culled) when a frame first needs them (ensure_frame_pipelines).
-  void ensure_skin_pipelines(uint32_t variant) {
+  // A mesh with morph targets gets both its layout's pipelines and their MORPH variants.
+  void ensure_skin_pipelines(uint32_t variant, bool morph) {
     std::vector<VkPipeline> created;
-    for (SkinKind kind : {kSkinLinear, kRedoLinear}) {
-      if (VkPipeline p = pipelines.create_skin_pipeline(kind, variant)) created.push_back(p);
+    for (uint32_t v : {variant, variant + kMorphVariant}) {
+      if (v != variant && !morph) continue;
+      for (SkinKind kind : {kSkinLinear, kRedoLinear}) {
+        if (VkPipeline p = pipelines.create_skin_pipeline(kind, v)) created.push_back(p);
+      }
     }
     if (opt.warm_pipelines && !created.empty()) recorder.warm_up(created);
   }
@@ -351,9 +355,11 @@ struct Evaluator::Impl final : ArraySink {
   }
 
   // Grows the frame buffers (allocation happens only here).
-  Status ensure_capacity(uint32_t instances, const uint64_t totals[kFrameBufferCount]) {
-    bool grow = instances > frames.cap_instances;
-    uint64_t need = arrays.bytes() + uint64_t(std::max(instances, frames.cap_instances)) * (sizeof(GpuInstance) + sizeof(GpuChunk));
+  Status ensure_capacity(uint32_t instances, const uint64_t totals[kFrameBufferCount], uint64_t morph_texels = 0) {
+    const bool grow_tables = instances > frames.cap_instances || morph_texels > frames.cap_morph_texels;
+    bool grow = grow_tables;
+    uint64_t need = arrays.bytes() + uint64_t(std::max(instances, frames.cap_instances)) * (sizeof(GpuInstance) + sizeof(GpuChunk)) +
+                    16 * std::max(morph_texels, frames.cap_morph_texels);
     for (uint32_t b = 0; b < kFrameBufferCount; ++b) {
       grow = grow || totals[b] > frames.cap_bytes[b];
       need += std::max(totals[b], frames.cap_bytes[b]);
@@ -366,7 +372,10 @@ struct Evaluator::Impl final : ArraySink {
     }
     Status status;
     try {
-      if (instances > frames.cap_instances) create_table_buffers(instances);
+      if (grow_tables) {
+        create_table_buffers(std::max(instances, frames.cap_instances),
+                             std::max(morph_texels, morph_texels > frames.cap_morph_texels ? 2 * frames.cap_morph_texels : frames.cap_morph_texels));
+      }
       for (uint32_t b = 0; b < kFrameBufferCount; ++b) {
         if (totals[b] > frames.cap_bytes[b]) {
           if (b == kWorld && cull.culler() != nullptr) {
@@ -463,7 +472,7 @@ uint32_t Evaluator::add_mesh(uint32_t skeleton, const SkinnedMesh& input) {
   Impl& m = *impl_;
   return m.add_asset([&] {
     PreparedMesh prepared = m.assets.prepare_mesh(skeleton, input);
-    m.ensure_skin_pipelines(prepared.rec.variant);
+    m.ensure_skin_pipelines(prepared.rec.variant, prepared.rec.morph_targets != 0);
     const uint32_t id = m.assets.add_mesh(std::move(prepared), m);
     m.plan.set_mesh_count(m.assets.meshes.size());
     return id;
@@ -523,14 +532,15 @@ Status Evaluator::evaluate(std::span<const Instance> instances, std::span<const 
   if (layers.size() > UINT32_MAX / 2) return fail(StatusCode::BatchTooLarge);
   Status s = m.plan_frame(instances, layers, options);
   if (!s.ok()) return s;
-  s = m.ensure_capacity(uint32_t(instances.size()), m.plan.totals);
+  s = m.ensure_capacity(uint32_t(instances.size()), m.plan.totals, m.plan.morph_texels);
   if (!s.ok()) return s;
   s = m.ensure_layers(m.plan.layer_records);
   if (!s.ok()) return s;
   s = m.ensure_frame_pipelines(options);
   if (!s.ok()) return s;
   m.plan.lod_reuse = options.lod.enabled && last_ok && std::equal(last_totals, last_totals + kFrameBufferCount, m.plan.totals);
-  m.plan.write_tables(m.assets, instances, layers, options, m.frames.records(), m.frames.chunks(), m.frames.layers());
+  m.plan.write_tables(m.assets, instances, layers, options, m.frames.records(), m.frames.chunks(), m.frames.layers(),
+                      m.frames.morph_weights(), m.frames.morph_texel_base());
   s = m.ensure_plan_flags();
   if (!s.ok()) return s;
   s = m.write_ik(instances, ik);
@@ -579,14 +589,15 @@ Status Evaluator::prepare_resident(std::span<const Instance> instances, std::spa
   if (instances.size() > UINT32_MAX / 2 || layers.size() > UINT32_MAX / 2) return fail(StatusCode::BatchTooLarge);
   Status s = m.plan_frame(instances, layers, options);
   if (!s.ok()) return s;
-  s = m.ensure_capacity(uint32_t(instances.size()), m.plan.totals);
+  s = m.ensure_capacity(uint32_t(instances.size()), m.plan.totals, m.plan.morph_texels);
   if (!s.ok()) return s;
   s = m.ensure_layers(m.plan.layer_records);
   if (!s.ok()) return s;
   s = m.ensure_frame_pipelines(options);
   if (!s.ok()) return s;
   m.plan.lod_reuse = false;  // a resident batch does not run LOD
-  m.plan.write_tables(m.assets, instances, layers, options, m.frames.records(), m.frames.chunks(), m.frames.layers());
+  m.plan.write_tables(m.assets, instances, layers, options, m.frames.records(), m.frames.chunks(), m.frames.layers(),
+                      m.frames.morph_weights(), m.frames.morph_texel_base());
   s = m.ensure_plan_flags();
   if (!s.ok()) return s;
   m.plan.ik_slots = 0;

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <new>
 
 namespace vkskin::gpu {
@@ -18,6 +19,15 @@ bool finite(const glm::mat4& m) {
 }
 
 PlanStatus fail(StatusCode code, uint32_t instance = UINT32_MAX) { return {code, instance, false}; }
+
+// The morph weights an instance of a mesh with targets uses: its range of fo.morph_weights, or
+// the mesh's defaults; null when the range lies outside the span.
+const float* instance_morph_weights(const PackedAssets& assets, const Instance& inst, const FrameOptions& fo) {
+  const uint32_t targets = assets.mesh_recs[inst.mesh].morph_targets;
+  if (inst.morph_first == kDefaultMorphWeights) return assets.meshes[inst.mesh].morph_weights.data();
+  if (inst.morph_first > fo.morph_weights.size() || targets > fo.morph_weights.size() - inst.morph_first) return nullptr;
+  return fo.morph_weights.data() + inst.morph_first;
+}
 PlanStatus fail_layer(StatusCode code, uint32_t instance, uint32_t layer) { return {code, instance, false, layer}; }
 
 // One layer of instance i's stack against the assets (SPEC 9's errors).
@@ -149,6 +159,7 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
   }
   passes.clear();
   layer_records = 0;
+  morph_texels = 0;
   this->align = align;
   uint64_t cursor[kFrameBufferCount] = {};
   Pass pass;
@@ -205,8 +216,18 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
     p.segment = kNoSegment;
     p.rank = 0;
     p.mesh = skinned ? inst.mesh : kNoMesh;
+    p.morphed = false;
     if (skinned) {
       const MeshRec& m = assets.mesh_recs[inst.mesh];
+      if (m.morph_targets != 0) {
+        const float* w = instance_morph_weights(assets, inst, fo);
+        if (w == nullptr) return fail(StatusCode::BadMorphWeights, i);
+        for (uint32_t k = 0; k < m.morph_targets; ++k) {
+          if (!std::isfinite(w[k])) return fail(StatusCode::BadMorphWeights, i);
+          p.morphed = p.morphed || w[k] != 0.0f;
+        }
+        if (p.morphed) morph_texels += m.morph_targets;
+      }
       size[kSkinmat] = align_up(16ull * kSkinmatTexels[method] * m.skin_count, align);
       size[kVertexOut] = align_up(16ull * m.out_stride * m.vertex_count, align);
       p.vertices = m.vertex_count;
@@ -256,6 +277,10 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
   for (uint32_t b = 0; b < 3; ++b) {
     if (totals[b] / 16 > limits.max_texel_elements) return fail(StatusCode::BatchTooLarge);
   }
+  // The chunk table: at most one chunk (3 texels) per instance, then the morph weights.
+  if (3ull * in.size() + morph_texels > std::min<uint64_t>(limits.max_texel_elements, UINT32_MAX / 2)) {
+    return fail(StatusCode::BatchTooLarge);
+  }
   return {};
 }
 
@@ -264,8 +289,12 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
 // are re-placed in chunk order, so that a chunk's instances lie at a constant stride: the
 // skinning kernel then computes their places instead of reading them per lane.
 void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instance> in, std::span<const Layer> layers,
-                             const FrameOptions& fo, GpuInstance* records, GpuChunk* chunks, GpuLayer* layer_records) {
+                             const FrameOptions& fo, GpuInstance* records, GpuChunk* chunks, GpuLayer* layer_records,
+                             glm::uvec4* morph_weights, uint32_t morph_texel_base) {
   uint32_t chunk_count = 0;
+  uint32_t morph_cursor = 0;  // texels of morph_weights written
+  // Skinned instances are sorted by mesh and, within it, unmorphed before morphed (Placement::morphed).
+  const auto sort_key = [&](uint32_t i) { return 2 * in[i].mesh + (placements[i].morphed ? 1u : 0u); };
   uint32_t layer_cursor = 0;
   runs.clear();
   segments.clear();
@@ -281,7 +310,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
       // Counting sort of the pass's skinned instances by mesh.
       std::fill(mesh_cursor.begin(), mesh_cursor.end(), 0u);
       for (uint32_t i = pass.first; i < pass.first + pass.count; ++i) {
-        if (placements[i].skinned) ++mesh_cursor[in[i].mesh];
+        if (placements[i].skinned) ++mesh_cursor[sort_key(i)];
       }
       uint32_t sum = 0;
       for (uint32_t& c : mesh_cursor) {
@@ -290,12 +319,15 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
         sum += n;
       }
       for (uint32_t i = pass.first; i < pass.first + pass.count; ++i) {
-        if (placements[i].skinned) order[mesh_cursor[in[i].mesh]++] = i;
+        if (placements[i].skinned) order[mesh_cursor[sort_key(i)]++] = i;
       }
       uint64_t skinmat_at = pass.base[kSkinmat], vertex_at = pass.base[kVertexOut];
       for (uint32_t k = 0; k < sum;) {
         const uint32_t mesh = in[order[k]].mesh;
+        const uint32_t key = sort_key(order[k]);
+        const bool morphed = placements[order[k]].morphed;
         const MeshRec& m = assets.mesh_recs[mesh];
+        const uint32_t variant = m.variant + (morphed ? kMorphVariant : 0u);
         const uint64_t skinmat_size = placements[order[k]].size[kSkinmat];
         const uint64_t vertex_size = placements[order[k]].size[kVertexOut];
         GpuChunk& c = chunks[chunk_count];
@@ -308,15 +340,29 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
         c.skinmat_step = uint32_t(skinmat_size / 16);
         c.vertex_w = uint32_t((vertex_at - pass.base[kVertexOut]) / 16);
         c.vertex_step = uint32_t(vertex_size / 16);
+        if (morphed) {
+          c.morph_weights = morph_texel_base + morph_cursor;
+          c.morph_targets = m.morph_targets;
+        }
         // A culled frame's segment starts at a chunk: a new pass or mesh, or a full segment.
         if (cull && (segments.empty() || segments.back().pass != uint32_t(&pass - passes.data()) ||
-                     in[cull_order[segments.back().list_base]].mesh != mesh ||
+                     in[cull_order[segments.back().list_base]].mesh != mesh || segments.back().variant != variant ||
                      segments.back().count >= kMaxGroups * kChunkInstances)) {
-          segments.push_back({uint32_t(&pass - passes.data()), chunk_count, listed, 0, m.vertex_count, m.variant});
+          segments.push_back({uint32_t(&pass - passes.data()), chunk_count, listed, 0, m.vertex_count, variant});
           c.list_base = listed;
         }
-        while (k < sum && c.count < chunk_instances && in[order[k]].mesh == mesh) {
+        while (k < sum && c.count < chunk_instances && sort_key(order[k]) == key) {
           Placement& p = placements[order[k]];
+          if (morphed) {
+            // Rank r's weights at c.morph_weights + r * targets, in a culled segment too (its
+            // chunks' instances are consecutive ranks).
+            const float* w = instance_morph_weights(assets, in[order[k]], fo);
+            for (uint32_t t = 0; t < m.morph_targets; ++t) {
+              uint32_t bits = 0;
+              std::memcpy(&bits, &w[t], 4);
+              morph_weights[morph_cursor++] = glm::uvec4(bits, 0u, 0u, 0u);
+            }
+          }
           if (cull) {
             CullSegmentPlan& seg = segments.back();
             p.segment = uint32_t(segments.size() - 1);
@@ -330,12 +376,12 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
           ++c.count;
           ++k;
         }
-        if (runs.size() > pass.run_first && runs.back().variant == m.variant && runs.back().chunk_count < kMaxGroups) {
+        if (runs.size() > pass.run_first && runs.back().variant == variant && runs.back().chunk_count < kMaxGroups) {
           SkinRun& run = runs.back();
           ++run.chunk_count;
           run.max_vertices = std::max(run.max_vertices, m.vertex_count);
         } else {
-          runs.push_back({chunk_count, 1, m.vertex_count, m.variant});
+          runs.push_back({chunk_count, 1, m.vertex_count, variant});
         }
         ++chunk_count;
       }

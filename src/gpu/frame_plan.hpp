@@ -73,6 +73,9 @@ struct Placement {
   bool skinned;
   uint32_t segment, rank;  // culled frames: the instance's cull segment (kNoSegment: none) and rank
   uint32_t mesh;           // the instance's mesh (kNoMesh when not skinned)
+  // Skinned with morph targets: its mesh has targets and one of its weights is non-zero (an
+  // instance whose weights are all 0 is skinned by the pipelines without MORPH).
+  bool morphed;
 };
 
 // A culled frame's segment (README, "Culling and LOD"): the skinned instances of one mesh in one
@@ -122,10 +125,12 @@ class FramePlan {
   bool lod_reuse = false;
   uint32_t lod_skipped = 0;
   uint32_t chunk_instances = kChunkInstances;  // plan()'s PlanLimits::chunk_instances, for write_tables
+  // Chunk-table texels of the morphed instances' weights (one per target), after the chunks.
+  uint64_t morph_texels = 0;
 
   FramePlan() { passes.reserve(kMaxPasses); }
   void size_scratch(uint32_t instances);  // scratch for batches of `instances`
-  void set_mesh_count(size_t meshes) { mesh_cursor.resize(meshes); }
+  void set_mesh_count(size_t meshes) { mesh_cursor.resize(2 * meshes); }  // per mesh: unmorphed, morphed
 
   // Sweep 1: validates the batch and places every instance's outputs, splitting into passes so
   // that no storage binding exceeds limits.max_range. `asset_bytes`: device bytes the assets hold.
@@ -139,9 +144,11 @@ class FramePlan {
   // Sweep 2: skinning chunks and runs, their redo regions, then the instance records (after a
   // successful plan);
   // `records` and `chunks` hold at least in.size() entries, `layer_records` this->layer_records:
-  // each layered instance gets its own records, normal layers first.
+  // each layered instance gets its own records, normal layers first. Morphed instances' weights go
+  // to `morph_weights` (this->morph_texels texels), which is chunk-table texel `morph_texel_base`.
   void write_tables(const PackedAssets& assets, std::span<const Instance> in, std::span<const Layer> layers,
-                    const FrameOptions& fo, GpuInstance* records, GpuChunk* chunks, GpuLayer* layer_records);
+                    const FrameOptions& fo, GpuInstance* records, GpuChunk* chunks, GpuLayer* layer_records,
+                    glm::uvec4* morph_weights = nullptr, uint32_t morph_texel_base = 0);
   void write_tables(const PackedAssets& assets, std::span<const Instance> in, const FrameOptions& fo,
                     GpuInstance* records, GpuChunk* chunks) {
     write_tables(assets, in, {}, fo, records, chunks, nullptr);

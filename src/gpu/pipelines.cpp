@@ -128,9 +128,10 @@ vk::UniquePipeline Pipelines::make_pipeline(std::span<const uint32_t> code, uint
                                             bool layered, bool culled, bool redo) {
   // constant_id 0 workgroup size, 1 skinning method, 2-4 skin.comp's mesh layout, 5 LAYERED of
   // pose.comp / sample.comp (layer stacks; false compiles the single-clip kernel alone), 6 CULLED
-  // and 7 REDO of skin.comp.
-  const uint32_t constants[8] = {workgroup_size, method, variant / 4, variant & 1u, (variant >> 1) & 1u,
-                                 layered ? 1u : 0u, culled ? 1u : 0u, redo ? 1u : 0u};
+  // and 7 REDO of skin.comp, 8 its MORPH (variants from kMorphVariant on).
+  const uint32_t layout = variant % kMorphVariant;
+  const uint32_t constants[9] = {workgroup_size, method, layout / 4, layout & 1u, (layout >> 1) & 1u,
+                                 layered ? 1u : 0u, culled ? 1u : 0u, redo ? 1u : 0u, variant >= kMorphVariant ? 1u : 0u};
   return vk::make_compute_pipeline(device, pipeline_layout, code, constants);
 }
 

@@ -24,7 +24,13 @@ enum FrameBuffer : uint32_t { kLocals, kWorld, kSkinmat, kVertexOut, kFrameBuffe
 constexpr uint32_t kSkinmatTexels[2] = {3, 5};
 constexpr uint32_t kMaxInfluenceGroups = 64;  // skin.comp's bound on texels of 4 slots per vertex
 constexpr uint32_t kStaticGroupVariants = 4;  // 1..4 texels (up to 16 slots) get unrolled pipelines
-constexpr uint32_t kSkinVariants = (kStaticGroupVariants + 1) * 4;
+// Mesh layouts without morph targets; the same layouts with skin.comp's MORPH constant follow them.
+constexpr uint32_t kMorphVariant = (kStaticGroupVariants + 1) * 4;
+constexpr uint32_t kSkinVariants = 2 * kMorphVariant;
+// Morph entries (target, deltas) of one vertex the skinning kernel accepts: its entry loop runs
+// once per instance of a chunk, so 16 x (kMaxMorphEntries + slack) stays inside kLoopBudget
+// (docs/morph.md). A mesh with a vertex moved by more targets is refused at upload.
+constexpr uint32_t kMaxMorphEntries = 2048;
 constexpr uint32_t kInstanceDenseClip = 1;  // INSTANCE_DENSE_CLIP of shaders/common.glsl
 constexpr uint32_t kLayerDenseClip = 1;     // LAYER_DENSE_CLIP of shaders/common.glsl (= kInstanceDenseClip)
 constexpr uint32_t kLayerAdditive = 2;      // LAYER_ADDITIVE
@@ -40,8 +46,9 @@ constexpr uint32_t kInstanceDenseLinear = 16;
 
 // Variant index of a mesh layout (skin.comp's specialization constants 2-4): influence texels
 // 1..kStaticGroupVariants unrolled, 0 = dynamic; attributes bit 0 normals, bit 1 tangents.
-constexpr uint32_t skin_variant(uint32_t groups, uint32_t attributes) {
-  return (groups <= kStaticGroupVariants ? groups : 0) * 4 + attributes;
+// morph: skin.comp's MORPH variant (the mesh has targets and the chunk's instances a non-zero weight).
+constexpr uint32_t skin_variant(uint32_t groups, uint32_t attributes, bool morph = false) {
+  return (groups <= kStaticGroupVariants ? groups : 0) * 4 + attributes + (morph ? kMorphVariant : 0);
 }
 
 // The skinning pipelines of a mesh layout (skin.comp's constants 1, 6, 7): the first dispatch per
@@ -110,7 +117,9 @@ struct GpuChunk {
   uint32_t skinmat_r, skinmat_step, vertex_w, vertex_step;
   uint32_t count;
   uint32_t list_base;  // a cull segment's first chunk: the segment's first entry in the cull list / order
-  uint32_t pad[2];
+  // MORPH chunks (docs/morph.md): the chunk-table texel of rank 0's first morph weight (one texel
+  // per weight, x = float bits; rank r's at + r * morph_targets), and the mesh's target count.
+  uint32_t morph_weights, morph_targets;
 };
 static_assert(sizeof(GpuChunk) == 48);
 

@@ -42,6 +42,7 @@ const char* Status::message() const {
     case StatusCode::BadIk:
       return "bad IK request: a range outside the requests, or a request that is not valid for the instance's skeleton";
     case StatusCode::NoResidentBatch: return "no resident batch prepared (prepare_resident, not followed by evaluate)";
+    case StatusCode::BadMorphWeights: return "morph weights outside FrameOptions::morph_weights, or not finite";
   }
   return "unknown status";
 }

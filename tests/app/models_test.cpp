@@ -32,14 +32,6 @@ TEST_P(EveryModel, InfoEvalOnBothBackendsAndConform) {
   EXPECT_NE(info.out.find("hierarchy: "), std::string::npos);
 
   const CliRun cpu = run_vkskin("eval " + quoted + " --time 0.37 --backend cpu");
-  if (info.out.find(" morph targets, ") != std::string::npos) {
-    // The GPU backend refuses morph targets for now (docs/morph.md); morph_oracle_test checks the CPU.
-    ASSERT_EQ(cpu.status, 0) << cpu.err;
-    const CliRun refused = run_vkskin("eval " + quoted + " --time 0.37 --backend gpu");
-    EXPECT_NE(refused.status, 0);
-    EXPECT_NE(refused.err.find("has morph targets, which the GPU backend does not apply yet"), std::string::npos) << refused.err;
-    GTEST_SKIP() << "GPU morph targets are not implemented yet";
-  }
   const CliRun gpu = run_vkskin("eval " + quoted + " --time 0.37 --backend gpu --validate");
   ASSERT_EQ(cpu.status, 0) << cpu.err;
   ASSERT_EQ(gpu.status, 0) << gpu.err;
@@ -58,6 +50,8 @@ TEST_P(EveryModel, InfoEvalOnBothBackendsAndConform) {
     }
   }
   EXPECT_LE(node_error, 1e-5 * (1.0 + largest_translation));  // SPEC section 6
+  // Both backends print the same effective morph weights (SPEC 14; [] without targets).
+  for (size_t p = 0; p < c["primitives"].size(); ++p) EXPECT_EQ(c["primitives"][p]["morph_weights"], g["primitives"][p]["morph_weights"]);
 
   const CliRun conform = run_vkskin("conform " + quoted + " --validate");
   EXPECT_EQ(conform.status, 0) << conform.out << conform.err;

@@ -15,7 +15,7 @@ namespace {
 
 #ifdef VKSKIN_MORPH_GPU
 #define MORPH_ORACLE MorphOracleGpu
-constexpr const char* kBackend = " --backend gpu";
+constexpr const char* kBackend = " --backend gpu --validate";
 #else
 #define MORPH_ORACLE MorphOracle
 constexpr const char* kBackend = " --backend cpu";

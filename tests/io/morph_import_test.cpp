@@ -57,7 +57,9 @@ Asset load(const std::string& json) {
 //   T2 normalized SHORT POSITION: v2 (32767, 0, -32767) = (1, 0, -1).
 // Node 0 (translation 10, 0, 0) has weights [0.25, 0.5, 1]; node 1 none: the mesh's [1, 1, 1].
 // Animation 0: CUBICSPLINE weights of node 1, keys at 0 and 2 s.
-std::string morph_file() {
+// stray_weights: the primitive also has a WEIGHTS_0 without JOINTS_0 (and no skin), which a
+// morph-only primitive ignores (commit 7228f67).
+std::string morph_file(bool stray_weights = false) {
   Builder b;
   const int pos = b.floats({0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1}, "VEC3", 4);
   const int nrm = b.floats({0, 0, 1, 0, 0, 1, 0, 0, 1, 0, 0, 1}, "VEC3", 4);
@@ -75,9 +77,12 @@ std::string morph_file() {
   const int times = b.floats({0, 2}, "SCALAR", 2);
   // Per key: 3 in-tangents, 3 values, 3 out-tangents.
   const int values = b.floats({0, 0, 0, 0, 0, 0, 0.5f, 0, 0,  -1, 0, 0, 1, 0.4f, 0.2f, 0, 0, 0}, "SCALAR", 18);
+  const std::string stray =
+      stray_weights ? R"(,"WEIGHTS_0":)" + std::to_string(b.floats({1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0}, "VEC4", 4))
+                    : std::string();
   return b.json(R"("nodes":[{"mesh":0,"translation":[10,0,0],"weights":[0.25,0.5,1]},{"mesh":0}],
     "meshes":[{"weights":[1,1,1],"primitives":[{"attributes":{"POSITION":)" + std::to_string(pos) + R"(,"NORMAL":)" +
-                std::to_string(nrm) + R"(},"targets":[{"POSITION":)" + std::to_string(t0p) + R"(,"NORMAL":)" +
+                std::to_string(nrm) + stray + R"(},"targets":[{"POSITION":)" + std::to_string(t0p) + R"(,"NORMAL":)" +
                 std::to_string(t0n) + R"(},{"POSITION":)" + std::to_string(t1p) + R"(},{"POSITION":)" + std::to_string(t2p) +
                 R"(}]}]}],
     "animations":[{"channels":[{"sampler":0,"target":{"node":1,"path":"weights"}}],
@@ -135,6 +140,22 @@ TEST(MorphImport, MorphOnlyPrimitiveIsMorphedThenPlacedByItsNode) {
   const glm::dvec3 n = glm::normalize(glm::dvec3(0.25, 0, 0.75));
   for (int c = 0; c < 3; ++c) EXPECT_NEAR(v.normals[0][c], n[c], 1e-12);
   EXPECT_NEAR(v.normals[1].z, 1.0, 1e-12);
+}
+
+TEST(MorphImport, MorphOnlyPrimitiveWithStrayWeightsWithoutJointsLoads) {
+  const std::string f = morph_file(true);
+  ASSERT_NE(f.find("WEIGHTS_0"), std::string::npos);
+  const Asset a = load(f);
+  const Asset plain = load(morph_file());
+  ASSERT_EQ(a.primitives.size(), 2u);
+  EXPECT_EQ(a.primitives[0].skin, -1);
+  const SkinnedMesh& m = a.meshes[a.primitives[0].mesh_index];
+  const SkinnedMesh& p = plain.meshes[plain.primitives[0].mesh_index];
+  // Placed by its node alone (one influence), the stray weights unread.
+  EXPECT_EQ(m.influences_per_vertex, p.influences_per_vertex);
+  EXPECT_EQ(m.joint_indices, p.joint_indices);
+  EXPECT_EQ(m.weights, p.weights);
+  EXPECT_EQ(m.morph_targets.size(), 3u);
 }
 
 TEST(MorphImport, CubicSplineWeightsChannelMatchesItsClosedForm) {
