@@ -24,8 +24,10 @@
 #include "app/stats.hpp"
 #include "app/workload_w4.hpp"
 #include "app/workload_w5.hpp"
+#include "app/workload_w6.hpp"
 
 #include "cpu/layers.hpp"
+#include "cpu/morph.hpp"
 #include "cpu/reference.hpp"
 #include "gpu/baseline_skinner.hpp"
 #include "model/error.hpp"
@@ -67,9 +69,14 @@ double ms_since(Clock::time_point start) {
 
 nlohmann::ordered_json summary_json(const Summary& s) { return {{"median", s.median}, {"min", s.min}, {"max", s.max}}; }
 
-enum class Workload { W1, W2, W3, W4, W5 };
+enum class Workload { W1, W2, W3, W4, W5, W6 };
 const char* name_of(Workload w) {
-  return w == Workload::W1 ? "W1" : w == Workload::W2 ? "W2" : w == Workload::W3 ? "W3" : w == Workload::W4 ? "W4" : "W5";
+  return w == Workload::W1   ? "W1"
+         : w == Workload::W2 ? "W2"
+         : w == Workload::W3 ? "W3"
+         : w == Workload::W4 ? "W4"
+         : w == Workload::W5 ? "W5"
+                             : "W6";
 }
 
 // "W1,W3" -> {W1, W3} in canonical order; anything else is a command-line error.
@@ -89,7 +96,8 @@ std::vector<Workload> parse_workloads(const std::string& list) {
     if (item == "W3") w = Workload::W3;
     if (item == "W4") w = Workload::W4;
     if (item == "W5") w = Workload::W5;
-    if (!w) throw Error("command line: --workloads", "'" + item + "': unknown workload (W1, W2, W3, W4, W5)");
+    if (item == "W6") w = Workload::W6;
+    if (!w) throw Error("command line: --workloads", "'" + item + "': unknown workload (W1, W2, W3, W4, W5, W6)");
     if (std::find(out.begin(), out.end(), *w) == out.end()) out.push_back(*w);
     start = end + 1;
   }
@@ -116,6 +124,12 @@ struct WorkloadResult {
   double baseline_max_position_difference = 0.0;  // vs the production output, kChecked instances
 };
 
+// W1's asset with W6's morph targets on every mesh (SPEC 14).
+io::Asset w6_asset(io::Asset asset) {
+  for (SkinnedMesh& m : asset.meshes) m = w6_mesh(m);
+  return asset;
+}
+
 // Skinning matrices of every character's mesh `mesh` at frame `frame`, from the CPU reference.
 std::vector<glm::mat4> reference_palettes(const io::Asset& asset, const Clip* clip, size_t mesh, uint32_t characters,
                                           uint32_t frame) {
@@ -131,9 +145,11 @@ std::vector<glm::mat4> reference_palettes(const io::Asset& asset, const Clip* cl
 }
 
 // The CPU reference's time for one whole frame, scaled from kCpuInstancesTimed characters; with
-// `layers`, W4's stacks (cpu::sample_layer_stack).
+// `layers`, W4's stacks (cpu::sample_layer_stack); with `morph`, W6's weights (morph, then skin).
 std::vector<double> time_cpu_reference(const io::Asset& asset, const Clip* clip, uint32_t characters, bool skin,
-                                       uint32_t frame, bool layers = false) {
+                                       uint32_t frame, bool layers = false, bool morph = false) {
+  std::vector<float> morph_weights;
+  if (morph) w6_weights(characters, frame, clip ? clip->duration : 0.0, morph_weights);
   const std::vector<JointMask> masks = layers ? w4_masks(asset.skeleton) : std::vector<JointMask>{};
   const uint32_t timed = std::min(kCpuInstancesTimed, characters);
   // The meshes' input checks run once, as at an upload; each frame checks what it computes.
@@ -155,6 +171,13 @@ std::vector<double> time_cpu_reference(const io::Asset& asset, const Clip* clip,
       sink += world.size();
       if (!skin) continue;
       for (const cpu::CheckedMesh& m : meshes) {
+        if (morph) {
+          const std::vector<double> w(morph_weights.begin() + size_t(c) * kW6Targets,
+                                      morph_weights.begin() + size_t(c + 1) * kW6Targets);
+          const cpu::MorphedVertices morphed = cpu::morph_vertices(m.mesh(), w);
+          sink += m.linear_blend(cpu::skinning_matrices(m.mesh(), world), &morphed).positions.size();
+          continue;
+        }
         sink += m.linear_blend(cpu::skinning_matrices(m.mesh(), world)).positions.size();
       }
     }
@@ -195,8 +218,10 @@ WorkloadResult run_workload(vk::Context& ctx, Workload workload, const io::Asset
       inst.clip = clip_index ? uploaded.clips[*clip_index] : gpu::kNoClip;
       inst.mesh = r.skinned ? uploaded.meshes[m] : gpu::kNoMesh;
       inst.world = w1_instance_world(c, characters);
+      if (workload == Workload::W6) inst.morph_first = c * kW6Targets;
     }
   }
+  std::vector<float> morph_weights;  // W6: per character kW6Targets, rewritten each frame
   // W4: a stack of 4 layer records per character (instance c: records 4c .. 4c + 3).
   std::vector<gpu::Layer> layers;
   uint32_t mask_ids[2] = {};
@@ -229,6 +254,10 @@ WorkloadResult run_workload(vk::Context& ctx, Workload workload, const io::Asset
       for (size_t m = 0; m < per_character; ++m) instances[c * per_character + m].time = t;
     }
     if (layered) w4_records(uploaded.clips[*clip_index], mask_ids, characters, frame, clip->duration, layers);
+    if (workload == Workload::W6) {
+      w6_weights(characters, frame, clip ? clip->duration : 0.0, morph_weights);
+      options.morph_weights = morph_weights;
+    }
     const gpu::Status status = evaluator.evaluate(instances, layers, options);
     if (!status) throw Error(std::string(name_of(workload)) + ": gpu frame " + std::to_string(frame), gpu::describe(status));
     const double baseline_ms = baseline ? baseline->run() : 0.0;
@@ -265,7 +294,7 @@ WorkloadResult run_workload(vk::Context& ctx, Workload workload, const io::Asset
                                              std::to_string(r.baseline_max_position_difference));
     }
   }
-  r.cpu_frame = time_cpu_reference(asset, clip, characters, r.skinned, last_frame, layered);
+  r.cpu_frame = time_cpu_reference(asset, clip, characters, r.skinned, last_frame, layered, workload == Workload::W6);
   return r;
 }
 
@@ -400,6 +429,38 @@ void add_w4_ratio(nlohmann::ordered_json& workloads, const std::vector<WorkloadR
   }
 }
 
+// SPEC 14: W6's frame and skin stage against W1's in the same run (medians); nullopt without W1.
+struct W6Ratio {
+  double frame = 0.0, skin = 0.0;
+};
+std::optional<W6Ratio> w6_ratio_to_w1(const std::vector<WorkloadResult>& results) {
+  const WorkloadResult *w1 = nullptr, *w6 = nullptr;
+  for (const WorkloadResult& r : results) {
+    if (r.workload == Workload::W1) w1 = &r;
+    if (r.workload == Workload::W6) w6 = &r;
+  }
+  if (!w1 || !w6) return std::nullopt;
+  const auto ratio = [](const std::vector<double>& a, const std::vector<double>& b) {
+    const double d = summarize(b).median;
+    return d > 0.0 ? summarize(a).median / d : 0.0;
+  };
+  return W6Ratio{ratio(w6->gpu.frame, w1->gpu.frame), ratio(w6->gpu.skin, w1->gpu.skin)};
+}
+
+void add_w6_ratio(nlohmann::ordered_json& workloads, const std::vector<WorkloadResult>& results) {
+  if (!workloads.contains("W6")) return;
+  nlohmann::ordered_json& w6 = workloads["W6"];
+  w6["morph_targets"] = kW6Targets;
+  w6["nonzero_targets_per_instance"] = kW6ActiveTargets;
+  if (const std::optional<W6Ratio> r = w6_ratio_to_w1(results)) {
+    w6["frame_ratio_to_W1"] = r->frame;
+    w6["skin_ratio_to_W1"] = r->skin;
+  } else {
+    w6["frame_ratio_to_W1"] = nullptr;  // W1 not run
+    w6["skin_ratio_to_W1"] = nullptr;
+  }
+}
+
 void print_table(const std::string& device, const BenchArgs& args, const ColdStart& cs,
                  const std::vector<WorkloadResult>& results) {
   std::printf("vkskin bench on %s: %u measured frames after %u warm-up frames; medians, min, max over the frames\n",
@@ -452,6 +513,12 @@ void print_table(const std::string& device, const BenchArgs& args, const ColdSta
     if (r.workload == Workload::W4) {
       if (const std::optional<double> ratio = w4_ratio_to_w2(results)) value(w, "time per joint / W2's, same run", *ratio, "x");
     }
+    if (r.workload == Workload::W6) {
+      if (const std::optional<W6Ratio> ratio = w6_ratio_to_w1(results)) {
+        value(w, "skin stage / W1's, same run", ratio->skin, "x");
+        value(w, "frame / W1's, same run", ratio->frame, "x");
+      }
+    }
   }
 }
 
@@ -481,8 +548,9 @@ int run_bench(const BenchArgs& args) {
       } else if (w == Workload::W3) {
         results.push_back(run_workload(ctx, w, *w3, kW3Instances, args));
       } else {
-        const io::Asset asset = load_asset_or_w1("");
-        results.push_back(run_workload(ctx, w, asset, w == Workload::W1 ? kW1Instances : kW2Instances, args));  // W2, W4: 10,000
+        const io::Asset asset = w == Workload::W6 ? w6_asset(load_asset_or_w1("")) : load_asset_or_w1("");
+        const bool w1_count = w == Workload::W1 || w == Workload::W6;
+        results.push_back(run_workload(ctx, w, asset, w1_count ? kW1Instances : kW2Instances, args));  // W2, W4: 10,000
       }
     }
     session.check_validation("bench");
@@ -502,6 +570,7 @@ int run_bench(const BenchArgs& args) {
       j["workloads"] = nlohmann::ordered_json::object();
       for (const WorkloadResult& r : results) j["workloads"][name_of(r.workload)] = workload_json(r);
       add_w4_ratio(j["workloads"], results);
+      add_w6_ratio(j["workloads"], results);
       if (w5) j["workloads"]["W5"] = *w5;
       write_stdout(dump_json(j, "bench", 2));
     } else {

@@ -99,7 +99,7 @@ struct BenchArgs {
   bool json = false;
   uint32_t frames = 7;   // measured frames per workload
   uint32_t warmup = 2;   // frames run first and discarded
-  std::string workloads = "W1,W2,W3,W4";  // W5 (the scene crowd, SPEC 12) on request
+  std::string workloads = "W1,W2,W3,W4,W6";  // W5 (the scene crowd, SPEC 12) on request
   std::string w3_model;  // empty: data/models/CesiumMan.glb of the source tree
   gpu::ComposeScheme compose = gpu::ComposeScheme::InstancePerLane;  // --compose, to compare schemes
   uint32_t chunk_instances = 16;  // --chunk-instances: gpu::EvaluatorOptions::chunk_instances

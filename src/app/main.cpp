@@ -127,11 +127,11 @@ int run(int argc, char** argv) {
   add_device_options(conform_cmd, conform.device);
 
   BenchArgs bench;
-  CLI::App* bench_cmd = app.add_subcommand("bench", "Benchmark workloads W1, W2, W3, W4, W5 (SPEC sections 5, 7 and 12)");
+  CLI::App* bench_cmd = app.add_subcommand("bench", "Benchmark workloads W1, W2, W3, W4, W5, W6 (SPEC sections 5, 7, 12 and 14)");
   bench_cmd->add_flag("--json", bench.json, "Print one JSON object (SPEC section 7) instead of the table");
   bench_cmd->add_option("--frames", numbers.bench_frames, "Measured frames per workload, 1 to 10000 (default 7)");
   bench_cmd->add_option("--warmup", numbers.warmup, "Warm-up frames per workload, discarded, 0 to 10000 (default 2)");
-  bench_cmd->add_option("--workloads", bench.workloads, "Comma-separated subset of W1,W2,W3,W4,W5 (default W1,W2,W3,W4; W5, the 10,000-agent scene with culling, takes minutes on lavapipe)");
+  bench_cmd->add_option("--workloads", bench.workloads, "Comma-separated subset of W1,W2,W3,W4,W5,W6 (default W1,W2,W3,W4,W6; W5, the 10,000-agent scene with culling, takes minutes on lavapipe)");
   bench_cmd->add_option("--w3-model", bench.w3_model, "Model of W3 (default: data/models/CesiumMan.glb)");
   const std::map<std::string, vkskin::gpu::ComposeScheme> schemes = {{"lane", vkskin::gpu::ComposeScheme::InstancePerLane},
                                                              {"lane-two-pass", vkskin::gpu::ComposeScheme::InstancePerLaneTwoPass},

@@ -122,4 +122,23 @@ TEST(Bench, W4LayeredCrowdAgainstW2) {
   EXPECT_TRUE(alone.at("workloads").at("W4").at("ratio_to_W2").is_null());
 }
 
+// SPEC 14's W6: W1 with 32 morph targets (8 non-zero per instance), its ratios to W1 in the same run.
+TEST(Bench, W6MorphedCrowdAgainstW1) {
+  const CliRun run = run_vkskin("bench --json --frames 1 --warmup 0 --workloads W6,W1 --validate");
+  ASSERT_EQ(run.status, 0) << run.err;
+  const nlohmann::json j = nlohmann::json::parse(run.out);
+  const nlohmann::json& w6 = j.at("workloads").at("W6");
+  const nlohmann::json& w1 = j.at("workloads").at("W1");
+  EXPECT_EQ(w6.at("instances"), 1024);
+  EXPECT_EQ(w6.at("vertices_per_instance"), w1.at("vertices_per_instance"));
+  EXPECT_EQ(w6.at("skinning"), "linear_blend");
+  EXPECT_EQ(w6.at("morph_targets"), 32);
+  EXPECT_EQ(w6.at("nonzero_targets_per_instance"), 8);
+  EXPECT_GT(w6.at("frame_ms").at("median").get<double>(), 0.0);
+  EXPECT_GT(w6.at("stage_ms").at("skin").at("median").get<double>(), 0.0);
+  const double skin_ratio = w6.at("skin_ratio_to_W1").get<double>();
+  EXPECT_NEAR(skin_ratio, w6["stage_ms"]["skin"]["median"].get<double>() / w1["stage_ms"]["skin"]["median"].get<double>(), 1e-9);
+  EXPECT_GT(w6.at("frame_ratio_to_W1").get<double>(), 0.0);
+}
+
 }  // namespace
