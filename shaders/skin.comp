@@ -137,13 +137,8 @@ void main() {
   vec4 bind_position = vec4(texelFetch(vertices, int(vb)).xyz, 1.0);
   vec3 bind_normal = HAS_NORMALS ? texelFetch(vertices, int(vb + 1u)).xyz : vec3(0.0);
   vec4 bind_tangent = HAS_TANGENTS ? texelFetch(vertices, int(vb + (HAS_NORMALS ? 2u : 1u))) : vec4(0.0);
-  uvec2 morph_entries = uvec2(0u);  // MORPH: the vertex's first entry texel and entry count
-  if (MORPH) {
-    uint header = morph_header(mesh.x, vertex_count, VERTEX_TEXELS, v);
-    vec4 range = texelFetch(vertices, int(header));
-    morph_entries = uvec2(morph_header(mesh.x, vertex_count, VERTEX_TEXELS, vertex_count) + uint(range.x) * VERTEX_TEXELS,
-                          uint(range.y));
-  }
+  MorphEntries morph_entries;  // MORPH: the vertex's targets, read once for the chunk's instances
+  if (MORPH) morph_entries = morph_load(mesh.x, vertex_count, VERTEX_TEXELS, v, HAS_NORMALS, HAS_TANGENTS);
   // Loaded once for all instances (a dynamic group count reloads them per instance).
   uvec4 joints0 = texelFetch(influence_joints, int(ibase));
   vec4 weights0 = texelFetch(influence_weights, int(ibase));
@@ -161,8 +156,7 @@ void main() {
     vec3 normal = bind_normal;
     vec4 tangent = bind_tangent;
     if (MORPH) {
-      morph_vertex(morph_entries.x, morph_entries.y, extra.z + rank * extra.w, VERTEX_TEXELS, HAS_NORMALS, HAS_TANGENTS,
-                   position, normal, tangent);
+      morph_vertex(morph_entries, extra.z + rank * extra.w, VERTEX_TEXELS, HAS_NORMALS, HAS_TANGENTS, position, normal, tangent);
     }
     vec3 p = vec3(0.0), n = vec3(0.0), t = vec3(0.0);
     vec4 real = vec4(0.0), dual = vec4(0.0), pivot = vec4(0.0);
