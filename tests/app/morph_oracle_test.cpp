@@ -85,4 +85,25 @@ TEST(MORPH_ORACLE, AnimatedMorphCubeWeightsChannel) { check_model("AnimatedMorph
 
 TEST(MORPH_ORACLE, MorphPrimitivesTestMeshWeights) { check_model("MorphPrimitivesTest", 1); }
 
+#ifdef VKSKIN_MORPH_GPU
+// snapshot draws the morphed mesh: AnimatedMorphCube animates its weights only (no node moves),
+// so its pictures at t = 0 (weights 0) and t = 2 (0.81, 0.19) differ by the morph alone; two
+// pictures at t = 0 are the same bytes.
+TEST(MORPH_ORACLE, SnapshotDrawsTheMorphedMesh) {
+  const std::filesystem::path dir = scratch_dir();
+  std::string pictures[3];
+  const char* times[3] = {"0", "0", "2"};
+  for (int k = 0; k < 3; ++k) {
+    const std::filesystem::path png = dir / ("cube" + std::to_string(k) + ".png");
+    const CliRun run = run_vkskin("snapshot " + model("AnimatedMorphCube.glb") + " --size 160x90 --validate --time " +
+                                  times[k] + " --out " + quote(png));
+    ASSERT_EQ(run.status, 0) << run.err;
+    pictures[k] = read_text(png);
+    ASSERT_GT(pictures[k].size(), 100u);
+  }
+  EXPECT_EQ(pictures[0], pictures[1]);
+  EXPECT_NE(pictures[0], pictures[2]);
+}
+#endif
+
 }  // namespace
