@@ -85,6 +85,36 @@ TEST(MORPH_ORACLE, AnimatedMorphCubeWeightsChannel) { check_model("AnimatedMorph
 
 TEST(MORPH_ORACLE, MorphPrimitivesTestMeshWeights) { check_model("MorphPrimitivesTest", 1); }
 
+// eval --layer (SPEC 14 with SPEC 9): weights blend like translations. A normal layer of weight
+// 0.5 at t = 0.5 (the defaults, 0, fill the rest) plus an additive layer of weight 0.25 at t = 3
+// against the clip's first key: w = 0.5 w(0.5) + 0.25 (w(3) - w(first)), the single-clip weights
+// from eval itself; both backends' positions within SPEC 6 of each other.
+TEST(MORPH_ORACLE, LayeredWeightsBlendLikeTranslations) {
+  const auto eval = [](const std::string& args) {
+    const CliRun run = run_vkskin("eval " + model("AnimatedMorphCube.glb") + kBackend + " " + args);
+    EXPECT_EQ(run.status, 0) << run.err;
+    return nlohmann::json::parse(run.out.empty() ? "{}" : run.out);
+  };
+  const auto weights = [](const nlohmann::json& j) { return j.at("primitives")[0].at("morph_weights"); };
+  const nlohmann::json w05 = weights(eval("--time 0.5")), w3 = weights(eval("--time 3")), w0 = weights(eval("--time -1"));
+  const nlohmann::json layered = eval("--time 0 --layer '0@0.5*0.5' --layer '0@3*0.25+additive'");
+  const nlohmann::json got = weights(layered);
+  ASSERT_EQ(got.size(), 2u);
+  for (size_t k = 0; k < 2; ++k) {
+    const double want = 0.5 * w05[k].get<double>() + 0.25 * (w3[k].get<double>() - w0[k].get<double>());
+    EXPECT_NEAR(got[k].get<double>(), want, 1e-6) << "weight " << k;
+  }
+  EXPECT_GT(got[0].get<double>(), 0.1);
+  const CliRun cpu = run_vkskin("eval " + model("AnimatedMorphCube.glb") +
+                                " --backend cpu --time 0 --layer '0@0.5*0.5' --layer '0@3*0.25+additive'");
+  ASSERT_EQ(cpu.status, 0) << cpu.err;
+  const nlohmann::json reference = nlohmann::json::parse(cpu.out);
+  const nlohmann::json& a = reference["primitives"][0]["positions"];
+  const nlohmann::json& b = layered["primitives"][0]["positions"];
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_NEAR(a[i].get<double>(), b[i].get<double>(), 1e-5) << i;
+}
+
 #ifdef VKSKIN_MORPH_GPU
 // snapshot draws the morphed mesh: AnimatedMorphCube animates its weights only (no node moves),
 // so its pictures at t = 0 (weights 0) and t = 2 (0.81, 0.19) differ by the morph alone; two
