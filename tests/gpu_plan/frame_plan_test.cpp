@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -331,6 +332,75 @@ TEST_F(FramePlanTest, InstanceRecordsCarryClipTimeAndWorld) {
   EXPECT_LT(records[1].time, assets.clip_recs[c].duration);
   EXPECT_EQ(records[1].world, i.world);
   EXPECT_EQ(records[1].joint_count, 3u);
+}
+
+// Morph targets (docs/morph.md): within a mesh with targets, instances whose weights are all 0
+// come first in chunks without MORPH, the others in MORPH chunks whose weights are laid out rank
+// after rank from the chunk's texel; the mesh's vertices are followed by the CSR headers and entries.
+TEST_F(FramePlanTest, MorphChunksSplitZeroWeightsAndLayOutWeightsByRank) {
+  const uint32_t s = assets.add_skeleton(chain(2), sink);
+  SkinnedMesh m = mesh(4, 1);
+  MorphTarget a, b;
+  a.vertices = {0, 2};
+  a.positions = {glm::vec3(1, 0, 0), glm::vec3(2, 0, 0)};
+  b.vertices = {2};
+  b.positions = {glm::vec3(0, 3, 0)};
+  m.morph_targets = {a, b};
+  m.morph_weights = {0.0f, 0.0f};
+  const uint32_t id = add_mesh(s, m);
+  const MeshRec& rec = assets.mesh_recs[id];
+  EXPECT_EQ(rec.morph_targets, 2u);
+  EXPECT_EQ(rec.morph_entries, 3u);
+  // Headers (first, count): v0 (0, 1), v1 (1, 0), v2 (1, 2), v3 (3, 0); entries in target order.
+  const glm::vec4* h = &assets.arrays.vertices[rec.vertex_base + 4 * rec.vertex_stride];
+  EXPECT_EQ(h[0], glm::vec4(0, 1, 0, 0));
+  EXPECT_EQ(h[1], glm::vec4(1, 0, 0, 0));
+  EXPECT_EQ(h[2], glm::vec4(1, 2, 0, 0));
+  EXPECT_EQ(h[3], glm::vec4(3, 0, 0, 0));
+  EXPECT_EQ(h[4], glm::vec4(1, 0, 0, 0));  // v0: target 0
+  EXPECT_EQ(h[5], glm::vec4(2, 0, 0, 0));  // v2: target 0, then target 1
+  EXPECT_EQ(h[6], glm::vec4(0, 3, 0, 1));
+  EXPECT_EQ(assets.arrays.vertices.size(), size_t(rec.vertex_base + 4 * rec.vertex_stride + 4 + 3));
+
+  // Instances 0, 2: all zero; 1, 3: non-zero; 4: the mesh's defaults (zero).
+  const std::vector<float> weights = {0, 0, 0.5f, 0, 0, 0, 0.25f, -1};
+  std::vector<Instance> in(5);
+  for (uint32_t i = 0; i < 5; ++i) {
+    in[i].skeleton = s;
+    in[i].mesh = id;
+    in[i].morph_first = i < 4 ? 2 * i : kDefaultMorphWeights;
+  }
+  FrameOptions fo;
+  fo.morph_weights = weights;
+  ASSERT_TRUE(run(lavapipe_like(), in, fo).ok());
+  EXPECT_EQ(plan.morph_texels, 4u);
+  std::vector<GpuInstance> records(5);
+  std::vector<GpuChunk> chunks(5);
+  std::vector<glm::uvec4> texels(plan.morph_texels, glm::uvec4(7));
+  plan.write_tables(assets, in, {}, fo, records.data(), chunks.data(), nullptr, texels.data(), 100);
+  ASSERT_EQ(plan.runs.size(), 2u);
+  EXPECT_EQ(plan.runs[0].variant, rec.variant);
+  EXPECT_EQ(plan.runs[1].variant, rec.variant + kMorphVariant);
+  EXPECT_EQ(chunks[0].count, 3u);
+  EXPECT_EQ(chunks[0].morph_targets, 0u);
+  EXPECT_EQ(chunks[1].count, 2u);
+  EXPECT_EQ(chunks[1].morph_weights, 100u);
+  EXPECT_EQ(chunks[1].morph_targets, 2u);
+  // Ranks 0, 1 of the MORPH chunk are instances 1 and 3.
+  const float want[4] = {0.5f, 0, 0.25f, -1};
+  for (int k = 0; k < 4; ++k) EXPECT_EQ(texels[k].x, std::bit_cast<uint32_t>(want[k])) << k;
+  EXPECT_EQ(plan.placements[1].offset[kVertexOut] + plan.placements[1].size[kVertexOut], plan.placements[3].offset[kVertexOut]);
+  // The cull segments split there too.
+  ASSERT_EQ(plan.segments.size(), 2u);
+  EXPECT_EQ(plan.segments[1].variant, rec.variant + kMorphVariant);
+
+  // A weight range past the span and a NaN weight are refused.
+  in[3].morph_first = 7;
+  EXPECT_EQ(run(lavapipe_like(), in, fo).code, StatusCode::BadMorphWeights);
+  const std::vector<float> nan = {std::nanf(""), 0};
+  in[3].morph_first = 0;
+  fo.morph_weights = nan;
+  EXPECT_EQ(run(lavapipe_like(), in, fo).code, StatusCode::BadMorphWeights);
 }
 
 }  // namespace
