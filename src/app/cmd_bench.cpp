@@ -405,13 +405,17 @@ nlohmann::ordered_json workload_json(const WorkloadResult& r) {
   return j;
 }
 
+// The run's result of workload w, null when it did not run.
+const WorkloadResult* find_result(const std::vector<WorkloadResult>& results, Workload w) {
+  for (const WorkloadResult& r : results) {
+    if (r.workload == w) return &r;
+  }
+  return nullptr;
+}
+
 // SPEC 12: W4's time per joint against W2's in the same run (both 10,000 x 64 joints).
 std::optional<double> w4_ratio_to_w2(const std::vector<WorkloadResult>& results) {
-  const WorkloadResult *w2 = nullptr, *w4 = nullptr;
-  for (const WorkloadResult& r : results) {
-    if (r.workload == Workload::W2) w2 = &r;
-    if (r.workload == Workload::W4) w4 = &r;
-  }
+  const WorkloadResult *w2 = find_result(results, Workload::W2), *w4 = find_result(results, Workload::W4);
   if (!w2 || !w4) return std::nullopt;
   const double per_joint_w2 = summarize(w2->gpu.frame).median / (double(w2->joints_per_instance) * w2->characters);
   const double per_joint_w4 = summarize(w4->gpu.frame).median / (double(w4->joints_per_instance) * w4->characters);
@@ -434,11 +438,7 @@ struct W6Ratio {
   double frame = 0.0, skin = 0.0;
 };
 std::optional<W6Ratio> w6_ratio_to_w1(const std::vector<WorkloadResult>& results) {
-  const WorkloadResult *w1 = nullptr, *w6 = nullptr;
-  for (const WorkloadResult& r : results) {
-    if (r.workload == Workload::W1) w1 = &r;
-    if (r.workload == Workload::W6) w6 = &r;
-  }
+  const WorkloadResult *w1 = find_result(results, Workload::W1), *w6 = find_result(results, Workload::W6);
   if (!w1 || !w6) return std::nullopt;
   const auto ratio = [](const std::vector<double>& a, const std::vector<double>& b) {
     const double d = summarize(b).median;
