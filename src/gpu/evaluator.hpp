@@ -12,7 +12,9 @@
 //             local -> world (root = Instance::world), one instance per lane;
 //   compose - local -> world when a separate kernel does it, then the mesh's skinning matrices
 //             world * inverse_bind prepared for the skinning method;
-//   skin    - world-space positions, normals, tangents (one thread per vertex, up to 16 instances).
+//   skin    - world-space positions, normals, tangents (one thread per vertex, up to 16 instances),
+//             morph targets applied first in the same pass (SPEC 14, docs/morph.md: weights per
+//             instance from FrameOptions::morph_weights / Instance::morph_first).
 // Batches whose per-instance outputs exceed maxStorageBufferRange are split into passes
 // automatically; an instance's outputs never straddle two passes.
 #pragma once
