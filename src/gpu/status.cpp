@@ -44,6 +44,7 @@ const char* Status::message() const {
     case StatusCode::NoResidentBatch: return "no resident batch prepared (prepare_resident, not followed by evaluate)";
     case StatusCode::NullCommandBuffer: return "record_frame: the command buffer is VK_NULL_HANDLE";
     case StatusCode::NoRecordedFrame: return "finish_recorded_frame without a frame recorded by record_frame";
+    case StatusCode::BadMorphWeights: return "morph weights outside FrameOptions::morph_weights, or not finite";
   }
   return "unknown status";
 }
