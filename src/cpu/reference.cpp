@@ -509,7 +509,8 @@ glm::dmat3 blend_j3(const SkinnedMesh& mesh, const JointParts& parts, size_t v) 
 
 }  // namespace
 
-CheckedMesh::CheckedMesh(const SkinnedMesh& mesh, Prechecked) : mesh_(&mesh) {
+CheckedMesh::CheckedMesh(const SkinnedMesh& mesh, Prechecked p) : mesh_(&mesh), frame_checked_(true) {
+  if (!p.bind_lengths) return;
   normal_length_.reserve(mesh.normals.size());
   for (const glm::vec3& n : mesh.normals) normal_length_.push_back(glm::length(glm::dvec3(n)));
   tangent_length_.reserve(mesh.tangents.size());
@@ -525,6 +526,7 @@ const SkinnedMesh& with_arrays_checked(const SkinnedMesh& mesh) {
 
 CheckedMesh::CheckedMesh(const SkinnedMesh& mesh) : CheckedMesh(with_arrays_checked(mesh), Prechecked{}) {
   joints_needed_ = check_vertices(mesh, SIZE_MAX);
+  frame_checked_ = false;
 }
 
 SkinnedVertices skin_linear_blend(const SkinnedMesh& mesh, const std::vector<glm::dmat4>& joint_matrices) {
@@ -535,7 +537,7 @@ SkinnedVertices skin_linear_blend(const SkinnedMesh& mesh, const std::vector<glm
 SkinnedVertices CheckedMesh::linear_blend(const std::vector<glm::dmat4>& joint_matrices,
                                           const MorphedVertices* morphed) const {
   const SkinnedMesh& mesh = *mesh_;
-  check_frame(mesh, joints_needed_, joint_matrices);
+  if (!frame_checked_) check_frame(mesh, joints_needed_, joint_matrices);
   const BindSource bind(mesh, morphed);
   // SPEC section 3: each regular joint's normal matrix is inverse(J3)^T; singular joints (zero or
   // flat scale) move positions but add nothing to normals or tangents.
@@ -612,7 +614,7 @@ SkinnedVertices skin_dual_quaternion(const SkinnedMesh& mesh, const std::vector<
 SkinnedVertices CheckedMesh::dual_quaternion(const std::vector<glm::dmat4>& joint_matrices,
                                              const MorphedVertices* morphed) const {
   const SkinnedMesh& mesh = *mesh_;
-  check_frame(mesh, joints_needed_, joint_matrices);
+  if (!frame_checked_) check_frame(mesh, joints_needed_, joint_matrices);
   const BindSource bind(mesh, morphed);
   // Split each joint matrix M = [R * S | t] by polar decomposition: the rigid part is blended as
   // dual quaternions, the stretch S linearly (Kavan, Collins, Zara, O'Sullivan 2007, section 4).
@@ -713,7 +715,7 @@ SkinnedVertices skin_morphed(const SkinnedMesh& mesh, const std::vector<glm::dma
   if (any_morph_weight(weights)) morphed = morph_vertices(mesh, weights);
   const MorphedVertices* m = morphed ? &*morphed : nullptr;
   check_mesh(mesh, joint_matrices);
-  const CheckedMesh checked(mesh, CheckedMesh::Prechecked{});
+  const CheckedMesh checked(mesh, CheckedMesh::Prechecked{.bind_lengths = m == nullptr});
   return dual_quaternion ? checked.dual_quaternion(joint_matrices, m) : checked.linear_blend(joint_matrices, m);
 }
 

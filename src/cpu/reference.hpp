@@ -84,7 +84,11 @@ class CheckedMesh {
                                   const MorphedVertices* morphed = nullptr) const;
 
  private:
-  struct Prechecked {};
+  // The one-shot skin_* functions: they have checked the mesh and this call's joint matrices
+  // (check_mesh) already, and a morphed call does not need the mesh's own bind lengths.
+  struct Prechecked {
+    bool bind_lengths = true;
+  };
   CheckedMesh(const SkinnedMesh& mesh, Prechecked);
   friend SkinnedVertices skin_linear_blend(const SkinnedMesh&, const std::vector<glm::dmat4>&);
   friend SkinnedVertices skin_dual_quaternion(const SkinnedMesh&, const std::vector<glm::dmat4>&);
@@ -93,6 +97,7 @@ class CheckedMesh {
 
   const SkinnedMesh* mesh_;
   size_t joints_needed_ = 0;                            // 1 + the largest joint index
+  bool frame_checked_ = false;                          // one-shot: the joint matrices too
   std::vector<double> normal_length_, tangent_length_;  // per vertex (empty without them)
 };
 
