@@ -163,6 +163,6 @@ void report_non_finite(uint flag, uint instance) {
 // Texels per skin joint in skinmat: linear blend, the 3 rows of J = world * inverse_bind; dual
 // quaternion, real, dual and the 3 columns of the polar stretch.
 #define SKINMAT_TEXELS_LB 3u
-#define SKINMAT_TEXELS_DQ 5u
+#define SKINMAT_TEXELS_DQ 4u
 
 #endif

@@ -34,6 +34,11 @@ const uint VERTEX_TEXELS = 1u + (HAS_NORMALS ? 1u : 0u) + (HAS_TANGENTS ? 1u : 0
 const uint MAX_GROUPS = INFLUENCE_GROUPS == 0u ? 64u : INFLUENCE_GROUPS;
 
 vec4 skinmat(uint i) { return texelFetch(skinmat_in, int(i)); }
+// A dual quaternion joint's symmetric stretch from its 2 texels (skin_matrices.comp): the
+// diagonal in d.xyz, the elements above it in u.xyz.
+mat3 stretch_from_texels(vec4 d, vec4 u) {
+  return mat3(vec3(d.x, u.x, u.y), vec3(u.x, d.y, u.z), vec3(u.y, u.z, d.z));
+}
 
 // normalize(v), or `fallback` where v is zero (SPEC 3: the bind-pose normal); scaled first so that
 // a large v (a nearly singular joint's 1/det) does not overflow the squared length. A NaN or Inf
@@ -79,6 +84,16 @@ bool fallback_is_zero(vec3 f, float b_max, bool squared, vec3 bind) {
 vec3 finish_direction(vec3 regular, float scale, vec3 fallback, float b_max, bool squared, vec3 bind) {
   if (!counts_as_zero(regular, scale)) return regular;
   return fallback_is_zero(fallback, b_max, squared, bind) ? vec3(0.0) : fallback;
+}
+
+// The first dispatch's test for a singular blended stretch s3 (symmetric): true wherever
+// is_singular(s3, det) is, so that the second dispatch, which applies is_singular itself, sees
+// every such vertex. Multiplies where is_singular divides three times (an overflow to Inf only
+// flags more) and reads the 6 distinct elements; the 0.1% margin covers the rounding difference.
+bool may_be_singular(mat3 s3, float det) {
+  vec3 a = max(abs(vec3(s3[0][0], s3[1][1], s3[2][2])), abs(vec3(s3[0][1], s3[0][2], s3[1][2])));
+  float scale = max(1.0, max(max(a.x, a.y), a.z));
+  return abs(det) <= 1.001e-12 * (scale * scale * scale);
 }
 
 // Appends vertex v of row `row` to this dispatch's redo region; the appends that open a workgroup
@@ -201,7 +216,7 @@ void main() {
           real += ws * r;
           dual += ws * skinmat(m + 1u);
           vec4 st0 = skinmat(m + 2u);
-          mat3 stretch = mat3(st0.xyz, skinmat(m + 3u).xyz, skinmat(m + 4u).xyz);
+          mat3 stretch = stretch_from_texels(st0, skinmat(m + 3u));
           s3 += w * stretch;
           // skin_matrices.comp marks singular joints in the first stretch column's w.
           if (HAS_NORMALS || HAS_TANGENTS) any_singular = any_singular || (w != 0.0 && st0.w != 0.0);
@@ -226,9 +241,10 @@ void main() {
       }
     }
     if (DUAL_QUATERNION != 0u) {
-      float norm = length(real);
-      real /= norm;
-      dual /= norm;
+      // One division instead of 8 (each a separate divide on lavapipe); within an ulp of real / norm.
+      float inv_norm = 1.0 / length(real);
+      real *= inv_norm;
+      dual *= inv_norm;
       vec3 translation = 2.0 * quat_mul(dual, quat_conjugate(real)).xyz;
       mat3 rotation = mat3_cast(real);
       p = rotation * (s3 * position.xyz) + translation;
@@ -236,9 +252,13 @@ void main() {
         // As cpu::skin_dual_quaternion: M_n = R_n S_n, the blend of the regular influences; with
         // none singular that is the blend above, M_n = R S, whose normal inverse(M_n)^T n points
         // along R cofactor(S) n * sign(det S) (finite where S is large) and tangent R S t.
-        vec3 cof_n = vec3(dot(cross(s3[1], s3[2]), normal), dot(cross(s3[2], s3[0]), normal),
-                          dot(cross(s3[0], s3[1]), normal));
-        float det_s = determinant(s3);
+        // s3 is symmetric, so is its cofactor: 6 distinct elements, and det(s3) from the first column.
+        vec3 c0 = cross(s3[1], s3[2]);
+        float c11 = s3[2].z * s3[0].x - s3[2].x * s3[0].z;
+        float c12 = s3[2].x * s3[0].y - s3[2].y * s3[0].x;
+        float c22 = s3[0].x * s3[1].y - s3[0].y * s3[1].x;
+        vec3 cof_n = vec3(dot(c0, normal), dot(vec3(c0.y, c11, c12), normal), dot(vec3(c0.z, c12, c22), normal));
+        float det_s = dot(s3[0], c0);
         n = rotation * cof_n * (det_s < 0.0 ? -1.0 : 1.0);
         t = rotation * (s3 * tangent.xyz);
         // Rare, the second dispatch's: a singular influence (R_n, S_n of the regular ones, pivot
@@ -247,7 +267,7 @@ void main() {
         // J3_i = R_i S_i, then the bind direction. (lavapipe runs this block for every lane,
         // taken or not, even behind a subgroupAny test: in the first dispatch it doubled the
         // dual quaternion skin stage. See README.)
-        bool rare = any_singular || is_singular(s3, det_s);
+        bool rare = any_singular || (REDO ? is_singular(s3, det_s) : may_be_singular(s3, det_s));
         redo = rare;
         if (REDO) {
           uint rare_groups = rare ? groups : 0u;
@@ -261,7 +281,7 @@ void main() {
               float w = weights[s];
               uint m = base + joints[s] * SKINMAT_TEXELS;
               vec4 r = skinmat(m), st0 = skinmat(m + 2u);
-              mat3 stretch = mat3(st0.xyz, skinmat(m + 3u).xyz, skinmat(m + 4u).xyz);
+              mat3 stretch = stretch_from_texels(st0, skinmat(m + 3u));
               b += w * (mat3_cast(r) * stretch);
               bool regular = w != 0.0 && st0.w == 0.0;
               bool take = regular && !have_regular_pivot;

@@ -70,11 +70,12 @@ void main() {
       dual_quat_from_rigid(canonical_sign(quat_from_rotation_matrix(rotation)), m[3].xyz, real, dual);
       skinmat_out[o] = real;
       skinmat_out[o + 1u] = dual;
-      // w = 1 marks a singular joint (SPEC 3), which skin.comp leaves out of normals.
+      // The stretch is exactly symmetric (polar_decompose), so its 6 distinct elements take 2
+      // texels instead of 3: one gather less per influence in skin.comp (stretch_from_texels).
+      // The first texel's w = 1 marks a singular joint (SPEC 3), which skin.comp leaves out of normals.
       mat3 m3 = mat3(m);
-      skinmat_out[o + 2u] = vec4(stretch[0], is_singular(m3, determinant(m3)) ? 1.0 : 0.0);
-      skinmat_out[o + 3u] = vec4(stretch[1], 0.0);
-      skinmat_out[o + 4u] = vec4(stretch[2], 0.0);
+      skinmat_out[o + 2u] = vec4(stretch[0][0], stretch[1][1], stretch[2][2], is_singular(m3, determinant(m3)) ? 1.0 : 0.0);
+      skinmat_out[o + 3u] = vec4(stretch[0][1], stretch[0][2], stretch[1][2], 0.0);
     }
   }
   if (has_non_finite(exponents)) report_non_finite(STATUS_SKINMAT, i);

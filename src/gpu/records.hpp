@@ -21,7 +21,7 @@ enum Binding : uint32_t {
 enum FrameBuffer : uint32_t { kLocals, kWorld, kSkinmat, kVertexOut, kFrameBufferCount };
 
 // Texels per skin joint in skinmat (SKINMAT_TEXELS_LB / _DQ of shaders/common.glsl).
-constexpr uint32_t kSkinmatTexels[2] = {3, 5};
+constexpr uint32_t kSkinmatTexels[2] = {3, 4};
 constexpr uint32_t kMaxInfluenceGroups = 64;  // skin.comp's bound on texels of 4 slots per vertex
 constexpr uint32_t kStaticGroupVariants = 4;  // 1..4 texels (up to 16 slots) get unrolled pipelines
 constexpr uint32_t kSkinVariants = (kStaticGroupVariants + 1) * 4;

@@ -307,9 +307,9 @@ TEST_F(FramePlanTest, ChunksGroupAPassesSkinnedInstancesByMesh) {
   plan.write_tables(assets, in, FrameOptions{SkinningMethod::LinearBlend, false}, records.data(), chunks.data());
   EXPECT_TRUE(plan.runs.empty());
   EXPECT_EQ(plan.totals[kVertexOut], 0u);
-  // Dual quaternions take 5 texels a skin joint.
+  // Dual quaternions take 4 texels a skin joint.
   ASSERT_TRUE(run(lavapipe_like(), in, FrameOptions{SkinningMethod::DualQuaternion, true}).ok());
-  EXPECT_EQ(plan.placements[0].size[kSkinmat], 4u * 5 * 16);
+  EXPECT_EQ(plan.placements[0].size[kSkinmat], 4u * 4 * 16);
 }
 
 TEST_F(FramePlanTest, InstanceRecordsCarryClipTimeAndWorld) {
