@@ -66,6 +66,9 @@ set(VKSKIN_MODELS_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data/models")
 set(VKSKIN_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared")
 
 # Layers, each depending only on those before it.
+# The private headers ("gpu/records.hpp"): seen by vkskin's own libraries, tool, tests and
+# benchmarks (this directory and below), never by a consumer's targets.
+include_directories("${PROJECT_SOURCE_DIR}/src")
 add_subdirectory(src/math)
 add_subdirectory(src/model)
 add_subdirectory(src/cpu)
@@ -78,10 +81,11 @@ endif()
 # src/gpu's host-side planner (vkskin_gpu_plan) builds without Vulkan too; the rest needs it.
 add_subdirectory(src/gpu)
 if(VKSKIN_GPU)
+  add_subdirectory(src/runtime)
   add_subdirectory(src/render)
 endif()
-# The tool, and the scene adapter library that tests/app and the Python module use without it.
-if(VKSKIN_GPU AND (VKSKIN_TOOL OR VKSKIN_TESTS OR VKSKIN_PYTHON))
+# The tool: a user of the public headers (scripts/check_includes.sh).
+if(VKSKIN_GPU AND VKSKIN_TOOL)
   add_subdirectory(src/app)
 endif()
 if(VKSKIN_PYTHON)

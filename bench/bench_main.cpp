@@ -7,12 +7,12 @@
 // report GPU timestamps (FrameTimings, BaselineSkinner::run), so a counter "joints/s" or
 // "vertices/s" is the items processed divided by the reported time, never by the host's CPU time.
 // The GPU objects are created on the first GPU benchmark only (a CPU-only filter needs no device).
-#include "cpu/reference.hpp"
-#include "gpu/baseline_skinner.hpp"
-#include "gpu/evaluator.hpp"
-#include "model/error.hpp"
-#include "model/w1.hpp"
-#include "vk/context.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/gpu/baseline_skinner.hpp"
+#include "vkskin/gpu/evaluator.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/w1.hpp"
+#include "vkskin/vk/context.hpp"
 
 #include <benchmark/benchmark.h>
 

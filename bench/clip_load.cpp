@@ -3,8 +3,8 @@
 // skeleton and K variants of the W1 clip (64 joints x 3 tracks x 61 keys, values perturbed per
 // clip so that nothing is shared). Usage: vkskin_clip_load K [K...]; prints seconds per K.
 // Built against the library of any revision with the same API, it compares before and after.
-#include "gpu/evaluator.hpp"
-#include "model/w1.hpp"
+#include "vkskin/gpu/evaluator.hpp"
+#include "vkskin/model/w1.hpp"
 
 #include <chrono>
 #include <cstdio>

@@ -1,31 +1,20 @@
 # SPDX-License-Identifier: MIT
-# cmake --install: the libraries, the public headers (under include/vkskin/, with their paths under
-# src/), vkskin/version.hpp, the vkskin tool, the CMake package (vkskinConfig.cmake, version file,
+# cmake --install: the libraries, the public headers (include/vkskin/), vkskin/version.hpp, the vkskin tool, the CMake package (vkskinConfig.cmake, version file,
 # targets) and vkskin.pc. docs/library.md says how a project uses them.
 include(CMakePackageConfigHelpers)
 
-# The public API: what a user's code includes, and what those headers include. Every other header
-# (gpu/records.hpp, io/detail.hpp, app/*, ...) stays private to its library. scripts/test.sh
-# compiles each installed header alone against the installed package, which fails when one of
-# them includes a header that is not in this list.
-set(VKSKIN_PUBLIC_HEADERS
-  math/quat.hpp math/rotation.hpp math/curves.hpp
-  model/error.hpp model/key_array.hpp model/skeleton.hpp model/clip.hpp model/mesh.hpp
-  model/layers.hpp model/bounds.hpp model/w1.hpp model/ik.hpp
-  cpu/reference.hpp cpu/layers.hpp cpu/bounds.hpp cpu/joint_worlds.hpp cpu/morph.hpp cpu/ik.hpp
-  io/asset.hpp io/gltf_writer.hpp io/ik_file.hpp
-  scene/scene.hpp scene/path.hpp scene/motion.hpp scene/locomotion.hpp scene/evaluate.hpp
-  scene/crowd.hpp scene/build.hpp scene/limits.hpp)
-if(VKSKIN_GPU)
-  list(APPEND VKSKIN_PUBLIC_HEADERS
-    vk/error.hpp vk/context.hpp vk/handles.hpp vk/buffer.hpp
-    gpu/batch.hpp gpu/evaluator.hpp gpu/agents.hpp gpu/conformance.hpp
-    render/camera.hpp render/renderer.hpp render/png.hpp)
+# The public API is include/vkskin/ (what a user's code includes, and what those headers include);
+# every header under src/ (gpu/records.hpp, io/detail.hpp, app/*, ...) stays private to its
+# library. scripts/check_includes.sh keeps the boundary; scripts/test_package.sh compiles each
+# installed header alone against the installed package.
+set(excluded)
+if(NOT VKSKIN_GPU)
+  foreach(layer vk gpu runtime render)
+    list(APPEND excluded PATTERN "${layer}" EXCLUDE)
+  endforeach()
 endif()
-foreach(header ${VKSKIN_PUBLIC_HEADERS})
-  get_filename_component(dir "${header}" DIRECTORY)
-  install(FILES "${PROJECT_SOURCE_DIR}/src/${header}" DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}/vkskin/${dir}")
-endforeach()
+install(DIRECTORY "${PROJECT_SOURCE_DIR}/include/vkskin" DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}"
+  FILES_MATCHING PATTERN "*.hpp" ${excluded})
 install(FILES "${PROJECT_BINARY_DIR}/generated/vkskin/version.hpp" DESTINATION "${CMAKE_INSTALL_INCLUDEDIR}/vkskin")
 
 # The libraries find each other, and the tool finds them, where they were installed.
@@ -72,13 +61,13 @@ install(FILES "${PROJECT_BINARY_DIR}/vkskinConfig.cmake" "${PROJECT_BINARY_DIR}/
 
 # vkskin.pc: the same libraries in link order (a library before those it uses).
 set(pc_libs)
-foreach(lib vkskin_render vkskin_gpu vkskin_shaders vkskin_gpu_plan vkskin_vk vkskin_scene vkskin_io vkskin_cpu
+foreach(lib vkskin_render vkskin_runtime vkskin_gpu vkskin_shaders vkskin_gpu_plan vkskin_vk vkskin_scene vkskin_io vkskin_cpu
             vkskin_model vkskin_math)
   if(lib IN_LIST installed_targets)
     string(APPEND pc_libs " -l${lib}")
   endif()
 endforeach()
-set(VKSKIN_PC_REQUIRES "glm")
+set(VKSKIN_PC_REQUIRES "glm nlohmann_json")
 if(VKSKIN_GPU)
   string(APPEND VKSKIN_PC_REQUIRES " vulkan")
 endif()

@@ -3,9 +3,9 @@
 // then evaluates whatever loaded (rest pose and mid-clip, skinning). Any crash, sanitizer report,
 // leak or exception other than vkskin::Error is a bug. In-memory glTF has no folder, so external
 // URIs are refused and the fuzzer never touches the file system.
-#include "cpu/reference.hpp"
-#include "io/asset.hpp"
-#include "model/error.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/io/asset.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <cstddef>
 #include <cstdint>

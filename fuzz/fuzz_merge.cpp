@@ -7,10 +7,10 @@
 //
 // Seeds: VKSKIN_FUZZ_WRITE_SEEDS=DIR makes LLVMFuzzerInitialize write the genuine shards there
 // and exit (scripts/fuzz.sh does this before fuzzing).
-#include "cpu/reference.hpp"
-#include "io/asset.hpp"
-#include "io/gltf_writer.hpp"
-#include "model/error.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/io/asset.hpp"
+#include "vkskin/io/gltf_writer.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <cstddef>
 #include <cstdint>

@@ -3,9 +3,9 @@
 // scene file in data/scenes (so that "../models/Fox.glb" resolves to a real model), then
 // evaluates the first agents at a few frames (up to the end of the first hour at 30 fps) on the CPU
 // reference. Any crash, sanitizer report, leak, hang or exception other than vkskin::Error is a bug.
-#include "model/error.hpp"
-#include "scene/evaluate.hpp"
-#include "scene/scene.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/scene/evaluate.hpp"
+#include "vkskin/scene/scene.hpp"
 
 #include <algorithm>
 #include <cstddef>

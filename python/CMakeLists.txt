@@ -10,8 +10,7 @@ set_target_properties(vkskin_python PROPERTIES
   VISIBILITY_INLINES_HIDDEN ON
   # A shared vkskin (BUILD_SHARED_LIBS) is found from <prefix>/lib/pythonX.Y/site-packages.
   INSTALL_RPATH "$ORIGIN/../..")
-target_link_libraries(vkskin_python PRIVATE vkskin_app_scene vkskin_render vkskin_gpu vkskin_scene vkskin_io vkskin_cpu)
-target_include_directories(vkskin_python PRIVATE "${PROJECT_SOURCE_DIR}/src" "${PROJECT_BINARY_DIR}/generated")
+target_link_libraries(vkskin_python PRIVATE vkskin_runtime vkskin_render vkskin_gpu vkskin_scene vkskin_io vkskin_cpu)
 # Only the module's init function is exported, not the static libraries' symbols.
 target_link_options(vkskin_python PRIVATE "LINKER:--exclude-libs,ALL")
 if(VKSKIN_INSTALL)

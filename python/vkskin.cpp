@@ -4,21 +4,20 @@
 // module fills with one memcpy per instance block (no Python objects per element).
 //
 // The asset -> evaluator glue (upload_asset, evaluate_cpu, read_gpu_pose, GpuScene,
-// cpu_scene_agent, gpu_scene_agent) still lives in src/app (vkskin_app_scene, no CLI code); it is
-// reached only through the `glue` namespace below, so that moving it into the library changes
-// these few lines.
-#include "app/evaluate.hpp"
-#include "app/scene_eval.hpp"
+// cpu_scene_agent, gpu_scene_agent) is the library's runtime layer (vkskin/runtime/), named in
+// the `glue` namespace below.
+#include "vkskin/runtime/evaluate.hpp"
+#include "vkskin/runtime/scene_gpu.hpp"
 
-#include "gpu/evaluator.hpp"
-#include "io/asset.hpp"
-#include "model/error.hpp"
-#include "render/png.hpp"
-#include "render/renderer.hpp"
-#include "scene/evaluate.hpp"
-#include "scene/scene.hpp"
-#include "vk/context.hpp"
-#include "vk/error.hpp"
+#include "vkskin/gpu/evaluator.hpp"
+#include "vkskin/io/asset.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/render/png.hpp"
+#include "vkskin/render/renderer.hpp"
+#include "vkskin/scene/evaluate.hpp"
+#include "vkskin/scene/scene.hpp"
+#include "vkskin/vk/context.hpp"
+#include "vkskin/vk/error.hpp"
 #include "vkskin/version.hpp"
 
 #include <pybind11/numpy.h>
@@ -43,15 +42,15 @@ namespace py = pybind11;
 
 namespace vkskin::python {
 namespace glue {
-using app::AssetPose;
-using app::cpu_scene_agent;
-using app::evaluate_cpu;
-using app::GpuAsset;
-using app::GpuScene;
-using app::gpu_scene_agent;
-using app::read_gpu_pose;
-using app::SceneAgentResult;
-using app::upload_asset;
+using vkskin::AssetPose;
+using vkskin::cpu_scene_agent;
+using vkskin::evaluate_cpu;
+using vkskin::GpuAsset;
+using vkskin::GpuScene;
+using vkskin::gpu_scene_agent;
+using vkskin::read_gpu_pose;
+using vkskin::SceneAgentResult;
+using vkskin::upload_asset;
 }  // namespace glue
 
 namespace {
@@ -233,7 +232,7 @@ Pose to_pose(const io::Asset& asset, const std::vector<glue::AssetPose>& poses) 
     const bool has_normals = !asset.meshes[m].normals.empty();
     py::array_t<double> p = vector_array(n, v), nr = has_normals ? vector_array(n, v) : py::array_t<double>();
     for (size_t i = 0; i < n; ++i) {
-      const app::PrimitiveResult& r = poses[i].primitives.at(m);
+      const vkskin::PrimitiveResult& r = poses[i].primitives.at(m);
       const std::string item = asset.file_name + ": instance " + std::to_string(i) + ": mesh " + std::to_string(m);
       if (r.positions.size() != v || (has_normals && r.normals.size() != v)) throw Error(item, "internal: vertex count");
       require_finite(r.positions, item + ": positions");
@@ -306,7 +305,7 @@ AgentResult to_agent(const scene::Scene& s, glue::SceneAgentResult&& r) {
   require_finite(r.node_world, item + ": node world");
   out.node_world = adopt_matrices(std::move(r.node_world));
   for (size_t p = 0; p < r.primitives.size(); ++p) {
-    app::PrimitiveResult& prim = r.primitives[p];
+    vkskin::PrimitiveResult& prim = r.primitives[p];
     const std::string where = item + ": primitive " + std::to_string(p);
     require_finite(prim.positions, where + ": positions");
     require_finite(prim.normals, where + ": normals");

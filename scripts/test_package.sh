@@ -2,7 +2,8 @@
 # SPDX-License-Identifier: MIT
 # vkskin as a package (docs/library.md), after scripts/build.sh: installs build/ into a temporary
 # prefix, then
-#   - builds examples/embed against it with find_package(vkskin) and runs it on CesiumMan.glb,
+#   - builds examples/embed against it with find_package(vkskin) and runs it on CesiumMan.glb, and
+#     the README's C++ example (quickstart) as written,
 #   - builds the same source with pkg-config (vkskin.pc) and runs it,
 #   - compiles every installed header alone against the package (tests/package),
 #   - runs the installed tool's --version,
@@ -49,6 +50,8 @@ step "examples/embed with find_package(vkskin)" \
   cmake -S examples/embed -B "$work/installed" -DCMAKE_PREFIX_PATH="$prefix" "${config[@]}"
 step "build" cmake --build "$work/installed" -j"$(nproc)"
 "$work/installed/embed" data/models/CesiumMan.glb
+echo "-- the README's C++ example (examples/embed/quickstart.cpp), as built against the package"
+"$work/installed/quickstart"
 
 pc_flags="$(PKG_CONFIG_PATH="$prefix/lib/pkgconfig" pkg-config --cflags --libs vkskin)"
 step "examples/embed with pkg-config" \

@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: MIT
 // vkskin embedded in another program: one pose of a model (a glTF/BVH file, or the built-in W1
 // character) on the CPU reference and on the GPU evaluator, compared by SPEC 6's position rule.
-#include <cpu/reference.hpp>
-#include <gpu/conformance.hpp>
-#include <io/asset.hpp>
-#include <model/w1.hpp>
+#include <vkskin/cpu/reference.hpp>
+#include <vkskin/gpu/conformance.hpp>
+#include <vkskin/io/asset.hpp>
+#include <vkskin/model/w1.hpp>
 #include <vkskin/version.hpp>
 
 #include <cstdio>

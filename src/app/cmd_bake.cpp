@@ -13,12 +13,12 @@
 #include "app/output.hpp"
 #include "app/parse.hpp"
 
-#include "io/gltf_writer.hpp"
-#include "model/error.hpp"
-#include "model/text.hpp"
-#include "scene/foot_lock.hpp"
-#include "scene/evaluate.hpp"
-#include "scene/scene.hpp"
+#include "vkskin/io/gltf_writer.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/text.hpp"
+#include "vkskin/scene/foot_lock.hpp"
+#include "vkskin/scene/evaluate.hpp"
+#include "vkskin/scene/scene.hpp"
 
 #include <glm/gtc/quaternion.hpp>
 

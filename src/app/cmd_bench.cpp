@@ -18,7 +18,7 @@
 //   MESA_SHADER_CACHE_DISABLE=true.
 #include "app/commands.hpp"
 #include "app/common.hpp"
-#include "app/evaluate.hpp"
+#include "vkskin/runtime/evaluate.hpp"
 #include "app/gpu_session.hpp"
 #include "app/output.hpp"
 #include "app/stats.hpp"
@@ -26,12 +26,12 @@
 #include "app/workload_w5.hpp"
 #include "app/workload_w6.hpp"
 
-#include "cpu/layers.hpp"
-#include "cpu/morph.hpp"
-#include "cpu/reference.hpp"
-#include "gpu/baseline_skinner.hpp"
-#include "model/error.hpp"
-#include "model/text.hpp"
+#include "vkskin/cpu/layers.hpp"
+#include "vkskin/cpu/morph.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/gpu/baseline_skinner.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <nlohmann/json.hpp>
 

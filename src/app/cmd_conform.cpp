@@ -2,14 +2,14 @@
 // vkskin conform: GPU vs CPU reference on a file (or W1), per-quantity errors (SPEC section 6).
 #include "app/commands.hpp"
 #include "app/common.hpp"
-#include "app/compare.hpp"
+#include "vkskin/runtime/compare.hpp"
 #include "app/gpu_session.hpp"
 #include "app/layers_cli.hpp"
-#include "cpu/ik.hpp"
-#include "cpu/layers.hpp"
-#include "io/ik_file.hpp"
+#include "vkskin/cpu/ik.hpp"
+#include "vkskin/cpu/layers.hpp"
+#include "vkskin/io/ik_file.hpp"
 
-#include "model/text.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <algorithm>
 #include <cstdio>

@@ -10,10 +10,10 @@
 #include "app/progress.hpp"
 #include "app/stats.hpp"
 
-#include "cpu/layers.hpp"
-#include "cpu/reference.hpp"
-#include "model/error.hpp"
-#include "model/text.hpp"
+#include "vkskin/cpu/layers.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <nlohmann/json.hpp>
 

@@ -9,16 +9,16 @@
 // the DOM or the whole text: a pose costs what the evaluator holds, not ~30x its numbers.
 #include "app/commands.hpp"
 #include "app/common.hpp"
-#include "app/evaluate.hpp"
+#include "vkskin/runtime/evaluate.hpp"
 #include "app/gpu_session.hpp"
 #include "app/json_writer.hpp"
 #include "app/layers_cli.hpp"
 #include "app/output.hpp"
 
-#include "cpu/ik.hpp"
-#include "cpu/layers.hpp"
-#include "io/ik_file.hpp"
-#include "model/error.hpp"
+#include "vkskin/cpu/ik.hpp"
+#include "vkskin/cpu/layers.hpp"
+#include "vkskin/io/ik_file.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <nlohmann/json.hpp>
 

@@ -3,7 +3,7 @@
 #include "app/commands.hpp"
 #include "app/common.hpp"
 
-#include "model/text.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <cstdio>
 #include <set>

@@ -5,8 +5,8 @@
 #include "app/common.hpp"
 #include "app/output.hpp"
 
-#include "io/gltf_writer.hpp"
-#include "model/error.hpp"
+#include "vkskin/io/gltf_writer.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <sys/stat.h>
 

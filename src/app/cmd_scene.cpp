@@ -9,15 +9,15 @@
 #include "app/output.hpp"
 #include "app/parse.hpp"
 #include "app/progress.hpp"
-#include "app/scene_eval.hpp"
+#include "vkskin/runtime/scene_gpu.hpp"
 #include "app/stats.hpp"
 
-#include "cpu/ik.hpp"
-#include "cpu/layers.hpp"
-#include "model/error.hpp"
-#include "model/text.hpp"
-#include "scene/foot_lock.hpp"
-#include "scene/locomotion.hpp"
+#include "vkskin/cpu/ik.hpp"
+#include "vkskin/cpu/layers.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/text.hpp"
+#include "vkskin/scene/foot_lock.hpp"
+#include "vkskin/scene/locomotion.hpp"
 
 #include <algorithm>
 #include <cctype>

@@ -6,16 +6,16 @@
 // DrawItem per agent and primitive (see docs/snapshots.md: how scenes plug in).
 #include "app/commands.hpp"
 #include "app/common.hpp"
-#include "app/evaluate.hpp"
+#include "vkskin/runtime/evaluate.hpp"
 #include "app/gpu_session.hpp"
 #include "app/output.hpp"
 #include "app/parse.hpp"
 
-#include "cpu/morph.hpp"
-#include "model/error.hpp"
-#include "model/text.hpp"
-#include "render/png.hpp"
-#include "render/renderer.hpp"
+#include "vkskin/cpu/morph.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/text.hpp"
+#include "vkskin/render/png.hpp"
+#include "vkskin/render/renderer.hpp"
 
 #include <filesystem>
 #include <string_view>

@@ -4,7 +4,7 @@
 // and closes stdout, checking it, after a command succeeded.
 #pragma once
 
-#include "gpu/evaluator.hpp"
+#include "vkskin/gpu/evaluator.hpp"
 
 #include <cstdint>
 #include <optional>

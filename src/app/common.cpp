@@ -3,10 +3,10 @@
 
 #include "app/output.hpp"
 
-#include "io/strict_json.hpp"
-#include "model/error.hpp"
-#include "model/text.hpp"
-#include "vk/error.hpp"
+#include "vkskin/io/strict_json.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/text.hpp"
+#include "vkskin/vk/error.hpp"
 
 #include <charconv>
 #include <cmath>

@@ -2,8 +2,8 @@
 // Shared pieces of the vkskin commands: diagnostics, loading, JSON output rules.
 #pragma once
 
-#include "io/asset.hpp"
-#include "model/w1.hpp"
+#include "vkskin/io/asset.hpp"
+#include "vkskin/model/w1.hpp"
 
 #include <nlohmann/json.hpp>
 

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "app/crowd_check.hpp"
 
-#include "model/error.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <cmath>
 #include <string>

@@ -2,9 +2,9 @@
 // The crowd command's GPU-vs-CPU check and its vertex output.
 #pragma once
 
-#include "app/compare.hpp"
-#include "cpu/reference.hpp"
-#include "gpu/evaluator.hpp"
+#include "vkskin/runtime/compare.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/gpu/evaluator.hpp"
 
 #include <functional>
 #include <optional>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "app/gpu_session.hpp"
 
-#include "model/error.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <cstdio>
 

@@ -3,8 +3,8 @@
 #pragma once
 
 #include "app/commands.hpp"
-#include "gpu/evaluator.hpp"
-#include "vk/context.hpp"
+#include "vkskin/gpu/evaluator.hpp"
+#include "vkskin/vk/context.hpp"
 
 #include <memory>
 #include <string>

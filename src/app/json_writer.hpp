@@ -5,7 +5,7 @@
 
 #include "app/common.hpp"
 #include "app/output.hpp"
-#include "io/asset.hpp"
+#include "vkskin/io/asset.hpp"
 
 #include <nlohmann/json.hpp>
 

@@ -3,8 +3,8 @@
 
 #include "app/common.hpp"
 #include "app/parse.hpp"
-#include "model/error.hpp"
-#include "model/text.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <charconv>
 

@@ -4,8 +4,8 @@
 // command itself only chooses between a single clip and a stack.
 #pragma once
 
-#include "io/asset.hpp"
-#include "model/layers.hpp"
+#include "vkskin/io/asset.hpp"
+#include "vkskin/model/layers.hpp"
 
 #include <nlohmann/json.hpp>
 

@@ -5,8 +5,8 @@
 #include "app/output.hpp"
 #include "app/parse.hpp"
 
-#include "model/error.hpp"
-#include "model/text.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/text.hpp"
 #include "vkskin/version.hpp"
 
 #include <CLI/CLI.hpp>

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "app/output.hpp"
 
-#include "model/error.hpp"
-#include "model/text.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <fcntl.h>
 #include <signal.h>

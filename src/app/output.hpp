@@ -4,8 +4,8 @@
 // failed write to stdout or --out is an error.
 #pragma once
 
-#include "io/asset.hpp"
-#include "model/error.hpp"
+#include "vkskin/io/asset.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <cstdio>
 #include <string>

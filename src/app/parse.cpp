@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "app/parse.hpp"
 
-#include "model/error.hpp"
-#include "model/text.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <cfloat>
 #include <charconv>

@@ -4,7 +4,7 @@
 // "nan", so every numeric option is taken as text and read here.
 #pragma once
 
-#include "model/error.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <cstdint>
 #include <string>

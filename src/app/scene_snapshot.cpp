@@ -9,17 +9,17 @@
 // per agent) and advance frame by frame (step_scene): --frames A:B costs O(agents x (B - A)).
 #include "app/commands.hpp"
 #include "app/common.hpp"
-#include "app/evaluate.hpp"
+#include "vkskin/runtime/evaluate.hpp"
 #include "app/gpu_session.hpp"
 #include "app/output.hpp"
-#include "cpu/layers.hpp"
+#include "vkskin/cpu/layers.hpp"
 
-#include "model/error.hpp"
-#include "render/png.hpp"
-#include "render/renderer.hpp"
-#include "scene/evaluate.hpp"
-#include "scene/foot_lock.hpp"
-#include "scene/scene.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/render/png.hpp"
+#include "vkskin/render/renderer.hpp"
+#include "vkskin/scene/evaluate.hpp"
+#include "vkskin/scene/foot_lock.hpp"
+#include "vkskin/scene/scene.hpp"
 
 #include <cstdio>
 #include <filesystem>

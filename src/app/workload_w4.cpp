@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "app/workload_w4.hpp"
 
-#include "model/w1.hpp"
+#include "vkskin/model/w1.hpp"
 
 #include <cmath>
 

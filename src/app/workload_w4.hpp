@@ -3,8 +3,8 @@
 // and as the CPU reference's LayerStack (bench times both).
 #pragma once
 
-#include "gpu/evaluator.hpp"
-#include "model/layers.hpp"
+#include "vkskin/gpu/evaluator.hpp"
+#include "vkskin/model/layers.hpp"
 
 #include <cstdint>
 #include <vector>

@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: MIT
 #include "app/workload_w5.hpp"
 
-#include "app/scene_eval.hpp"
+#include "vkskin/runtime/scene_gpu.hpp"
 #include "app/stats.hpp"
-#include "model/error.hpp"
-#include "scene/build.hpp"
-#include "scene/foot_lock.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/scene/build.hpp"
+#include "vkskin/scene/foot_lock.hpp"
 
 #include <chrono>
 #include <cmath>

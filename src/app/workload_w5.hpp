@@ -5,7 +5,7 @@
 #pragma once
 
 #include "app/commands.hpp"
-#include "vk/context.hpp"
+#include "vkskin/vk/context.hpp"
 
 #include <nlohmann/json.hpp>
 

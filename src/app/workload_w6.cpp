@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "app/workload_w6.hpp"
 
-#include "model/w1.hpp"
+#include "vkskin/model/w1.hpp"
 
 #include <algorithm>
 #include <cmath>

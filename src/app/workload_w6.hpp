@@ -3,7 +3,7 @@
 // the vertices, 8 of them non-zero per instance with weights varying by instance and time.
 #pragma once
 
-#include "model/mesh.hpp"
+#include "vkskin/model/mesh.hpp"
 
 #include <cstdint>
 #include <vector>

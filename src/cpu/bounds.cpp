@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
-#include "cpu/bounds.hpp"
+#include "vkskin/cpu/bounds.hpp"
 
-#include "cpu/reference.hpp"
-#include "math/rotation.hpp"
-#include "model/error.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/math/rotation.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <algorithm>
 #include <cmath>

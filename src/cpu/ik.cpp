@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-#include "cpu/ik.hpp"
+#include "vkskin/cpu/ik.hpp"
 
-#include "math/quat.hpp"
-#include "model/error.hpp"
+#include "vkskin/math/quat.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
-#include "cpu/layers.hpp"
-#include "model/text.hpp"
+#include "vkskin/cpu/layers.hpp"
+#include "vkskin/model/text.hpp"
 
-#include "math/quat.hpp"
-#include "model/error.hpp"
+#include "vkskin/math/quat.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <cmath>
 #include <string>

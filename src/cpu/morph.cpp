@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: MIT
-#include "cpu/morph.hpp"
+#include "vkskin/cpu/morph.hpp"
 
-#include "cpu/reference.hpp"
-#include "math/quat.hpp"
-#include "model/error.hpp"
-#include "model/text.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/math/quat.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <algorithm>
 #include <cmath>

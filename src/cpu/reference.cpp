@@ -1,11 +1,11 @@
 // SPDX-License-Identifier: MIT
-#include "cpu/reference.hpp"
-#include "model/text.hpp"
-#include "cpu/joint_worlds.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/model/text.hpp"
+#include "vkskin/cpu/joint_worlds.hpp"
 
-#include "math/quat.hpp"
-#include "math/rotation.hpp"
-#include "model/error.hpp"
+#include "vkskin/math/quat.hpp"
+#include "vkskin/math/rotation.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <algorithm>
 #include <cmath>

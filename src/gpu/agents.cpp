@@ -1,12 +1,12 @@
 // SPDX-License-Identifier: MIT
-#include "gpu/agents.hpp"
+#include "vkskin/gpu/agents.hpp"
 
-#include "model/error.hpp"
+#include "vkskin/model/error.hpp"
 #include "shaders/embedded.hpp"
-#include "vk/buffer.hpp"
-#include "vk/commands.hpp"
-#include "vk/error.hpp"
-#include "vk/pipeline.hpp"
+#include "vkskin/vk/buffer.hpp"
+#include "vkskin/vk/commands.hpp"
+#include "vkskin/vk/error.hpp"
+#include "vkskin/vk/pipeline.hpp"
 
 #include <algorithm>
 #include <cmath>

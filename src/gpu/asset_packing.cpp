@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: MIT
 #include "gpu/asset_packing.hpp"
-#include "model/text.hpp"
+#include "vkskin/model/text.hpp"
 
-#include "cpu/reference.hpp"
+#include "vkskin/cpu/reference.hpp"
 #include "gpu/records.hpp"
-#include "model/error.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -4,10 +4,10 @@
 // No Vulkan: the device copies of these arrays are device_arrays.hpp's.
 #pragma once
 
-#include "model/clip.hpp"
-#include "model/layers.hpp"
-#include "model/mesh.hpp"
-#include "model/skeleton.hpp"
+#include "vkskin/model/clip.hpp"
+#include "vkskin/model/layers.hpp"
+#include "vkskin/model/mesh.hpp"
+#include "vkskin/model/skeleton.hpp"
 
 #include <glm/glm.hpp>
 

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
-#include "gpu/baseline_skinner.hpp"
-#include "model/text.hpp"
+#include "vkskin/gpu/baseline_skinner.hpp"
+#include "vkskin/model/text.hpp"
 
-#include "gpu/evaluator.hpp"
-#include "model/error.hpp"
+#include "vkskin/gpu/evaluator.hpp"
+#include "vkskin/model/error.hpp"
 #include "shaders/embedded.hpp"
 
 #include <algorithm>

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
-#include "gpu/conformance.hpp"
+#include "vkskin/gpu/conformance.hpp"
 
-#include "cpu/layers.hpp"
-#include "cpu/reference.hpp"
-#include "model/error.hpp"
+#include "vkskin/cpu/layers.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <algorithm>
 #include <cmath>

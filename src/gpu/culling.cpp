@@ -1,12 +1,12 @@
 // SPDX-License-Identifier: MIT
 #include "gpu/culling.hpp"
-#include "model/text.hpp"
+#include "vkskin/model/text.hpp"
 
-#include "gpu/batch.hpp"
-#include "model/bounds.hpp"
-#include "model/error.hpp"
+#include "vkskin/gpu/batch.hpp"
+#include "vkskin/model/bounds.hpp"
+#include "vkskin/model/error.hpp"
 #include "shaders/embedded.hpp"
-#include "vk/error.hpp"
+#include "vkskin/vk/error.hpp"
 
 #include <algorithm>
 #include <bit>

@@ -16,15 +16,15 @@
 // record() neither throws nor allocates.
 #pragma once
 
-#include "cpu/bounds.hpp"
+#include "vkskin/cpu/bounds.hpp"
 #include "gpu/asset_packing.hpp"
 #include "gpu/frame_plan.hpp"
-#include "model/mesh.hpp"
-#include "vk/buffer.hpp"
-#include "vk/commands.hpp"
-#include "vk/context.hpp"
-#include "vk/handles.hpp"
-#include "vk/pipeline.hpp"
+#include "vkskin/model/mesh.hpp"
+#include "vkskin/vk/buffer.hpp"
+#include "vkskin/vk/commands.hpp"
+#include "vkskin/vk/context.hpp"
+#include "vkskin/vk/handles.hpp"
+#include "vkskin/vk/pipeline.hpp"
 
 #include <cstdint>
 #include <memory>

@@ -2,8 +2,8 @@
 #include "gpu/device_arrays.hpp"
 
 #include "gpu/frame_plan.hpp"
-#include "model/error.hpp"
-#include "vk/error.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/vk/error.hpp"
 
 #include <algorithm>
 #include <cstring>

@@ -6,9 +6,9 @@
 
 #include "gpu/asset_packing.hpp"
 #include "gpu/records.hpp"
-#include "vk/buffer.hpp"
-#include "vk/context.hpp"
-#include "vk/handles.hpp"
+#include "vkskin/vk/buffer.hpp"
+#include "vkskin/vk/context.hpp"
+#include "vkskin/vk/handles.hpp"
 
 #include <array>
 #include <cstdint>

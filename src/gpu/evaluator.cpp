@@ -3,7 +3,7 @@
 // runs", maps the files): assets are packed (asset_packing) and uploaded (device_arrays); a frame
 // is planned (frame_plan), its buffers grown and descriptor sets written (pipelines), recorded and
 // submitted (recording), then read back here.
-#include "gpu/evaluator.hpp"
+#include "vkskin/gpu/evaluator.hpp"
 
 #include "gpu/asset_packing.hpp"
 #include "gpu/culling.hpp"
@@ -12,7 +12,7 @@
 #include "gpu/pipelines.hpp"
 #include "gpu/recording.hpp"
 #include "gpu/status.hpp"
-#include "vk/error.hpp"
+#include "vkskin/vk/error.hpp"
 
 #include <algorithm>
 #include <chrono>

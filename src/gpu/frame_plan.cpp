@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "gpu/frame_plan.hpp"
 
-#include "cpu/reference.hpp"
+#include "vkskin/cpu/reference.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -6,7 +6,7 @@
 #pragma once
 
 #include "gpu/asset_packing.hpp"
-#include "gpu/batch.hpp"
+#include "vkskin/gpu/batch.hpp"
 #include "gpu/records.hpp"
 
 #include <cstdint>

@@ -2,7 +2,7 @@
 #include "gpu/pipelines.hpp"
 
 #include "shaders/embedded.hpp"
-#include "vk/error.hpp"
+#include "vkskin/vk/error.hpp"
 
 #include <algorithm>
 #include <iterator>

@@ -4,12 +4,12 @@
 // skin per method and mesh layout (created when a mesh first needs one).
 #pragma once
 
-#include "gpu/batch.hpp"
+#include "vkskin/gpu/batch.hpp"
 #include "gpu/device_arrays.hpp"
 #include "gpu/frame_plan.hpp"
 #include "gpu/records.hpp"
-#include "vk/handles.hpp"
-#include "vk/pipeline.hpp"
+#include "vkskin/vk/handles.hpp"
+#include "vkskin/vk/pipeline.hpp"
 
 #include <cstdint>
 #include <span>

@@ -2,7 +2,7 @@
 #include "gpu/recording.hpp"
 
 #include "gpu/status.hpp"
-#include "vk/error.hpp"
+#include "vkskin/vk/error.hpp"
 
 #include <algorithm>
 

@@ -5,10 +5,10 @@
 
 #include "gpu/culling.hpp"
 #include "gpu/device_arrays.hpp"
-#include "gpu/evaluator.hpp"
+#include "vkskin/gpu/evaluator.hpp"
 #include "gpu/frame_plan.hpp"
 #include "gpu/pipelines.hpp"
-#include "vk/commands.hpp"
+#include "vkskin/vk/commands.hpp"
 
 #include <span>
 

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "gpu/status.hpp"
 
-#include "vk/error.hpp"
+#include "vkskin/vk/error.hpp"
 
 namespace vkskin::gpu {
 

@@ -2,7 +2,7 @@
 // Status construction shared by the evaluator's parts (evaluator-internal).
 #pragma once
 
-#include "gpu/evaluator.hpp"
+#include "vkskin/gpu/evaluator.hpp"
 
 namespace vkskin::gpu {
 

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-#include "io/asset.hpp"
+#include "vkskin/io/asset.hpp"
 
 #include "io/detail.hpp"
-#include "model/text.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <sys/stat.h>
 

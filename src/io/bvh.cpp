@@ -6,8 +6,8 @@
 // file order (End Sites excluded); the Clip has one LINEAR rotation track per joint with rotation
 // channels and one LINEAR translation track per joint with position channels, key k at
 // k * Frame Time. Joints without channels keep their rest transform (T(OFFSET), no rotation).
-#include "io/asset.hpp"
-#include "model/text.hpp"
+#include "vkskin/io/asset.hpp"
+#include "vkskin/model/text.hpp"
 
 #include "io/detail.hpp"
 

@@ -2,7 +2,7 @@
 // Internal helpers shared by the importers (not installed, not part of the API).
 #pragma once
 
-#include "model/error.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <cstdint>
 #include <filesystem>

@@ -7,8 +7,8 @@
 
 #include "io/detail.hpp"
 #include "io/gltf_compression.hpp"
-#include "math/quat.hpp"
-#include "model/text.hpp"
+#include "vkskin/math/quat.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <algorithm>
 #include <cmath>

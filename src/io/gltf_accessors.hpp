@@ -5,7 +5,7 @@
 #pragma once
 
 #include "io/gltf_doc.hpp"
-#include "model/error.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <map>
 

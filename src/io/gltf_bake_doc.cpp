@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "io/gltf_bake_doc.hpp"
 
-#include "model/error.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <utility>
 

@@ -3,8 +3,8 @@
 // output, interpolation and path kind) and assigned to every channel and animation using them.
 #include "io/gltf_importer.hpp"
 
-#include "math/quat.hpp"
-#include "model/text.hpp"
+#include "vkskin/math/quat.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <algorithm>
 #include <cmath>

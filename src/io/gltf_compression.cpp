@@ -5,7 +5,7 @@
 // turned into a vkskin::Error naming the item.
 #include "io/gltf_compression.hpp"
 
-#include "model/text.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <draco/compression/decode.h>
 #include <draco/core/decoder_buffer.h>

@@ -8,7 +8,7 @@
 // file name. Output sizes are checked by the caller against the file's real size before decoding.
 #pragma once
 
-#include "model/error.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <cstddef>
 #include <cstdint>

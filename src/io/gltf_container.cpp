@@ -4,7 +4,7 @@
 // share one copy of its bytes, so a file cannot multiply its size by aliasing (SPEC section 8).
 #include "io/detail.hpp"
 #include "io/gltf_doc.hpp"
-#include "model/text.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <algorithm>
 #include <cstring>

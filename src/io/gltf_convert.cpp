@@ -5,9 +5,9 @@
 #include "io/gltf_convert.hpp"
 
 #include "io/detail.hpp"
-#include "math/quat.hpp"
-#include "math/rotation.hpp"
-#include "model/text.hpp"
+#include "vkskin/math/quat.hpp"
+#include "vkskin/math/rotation.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -8,9 +8,9 @@
 // truncated), and every byte offset / length / count fits uint64.
 #pragma once
 
-#include "io/asset.hpp"
-#include "model/clip.hpp"
-#include "model/skeleton.hpp"
+#include "vkskin/io/asset.hpp"
+#include "vkskin/model/clip.hpp"
+#include "vkskin/model/skeleton.hpp"
 
 #include <cstddef>
 #include <cstdint>

@@ -4,7 +4,7 @@
 // animations.
 #pragma once
 
-#include "io/asset.hpp"
+#include "vkskin/io/asset.hpp"
 #include "io/detail.hpp"
 #include "io/gltf_accessors.hpp"
 #include "io/gltf_doc.hpp"

@@ -9,8 +9,8 @@
 #include "io/detail.hpp"
 #include "io/gltf_convert.hpp"
 #include "io/gltf_doc.hpp"
-#include "io/strict_json.hpp"
-#include "model/text.hpp"
+#include "vkskin/io/strict_json.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <nlohmann/json.hpp>
 

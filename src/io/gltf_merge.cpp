@@ -8,13 +8,13 @@
 // with what its asset.extras.vkskin_bake claims (agent and frame counts, the character section's
 // meshes, accessors, views and bytes, each reference on its side of the section). The merged
 // file is loaded again before it is returned, so merge never writes a file vkskin cannot read.
-#include "io/asset.hpp"
+#include "vkskin/io/asset.hpp"
 #include "io/detail.hpp"
 #include "io/gltf_bake_doc.hpp"
-#include "io/gltf_writer.hpp"
-#include "io/strict_json.hpp"
-#include "model/error.hpp"
-#include "model/text.hpp"
+#include "vkskin/io/gltf_writer.hpp"
+#include "vkskin/io/strict_json.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <algorithm>
 #include <cmath>

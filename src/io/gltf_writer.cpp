@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
-#include "io/gltf_writer.hpp"
+#include "vkskin/io/gltf_writer.hpp"
 
 #include "io/detail.hpp"
 #include "io/gltf_bake_doc.hpp"
-#include "model/error.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <nlohmann/json.hpp>
 

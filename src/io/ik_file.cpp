@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
-#include "io/ik_file.hpp"
+#include "vkskin/io/ik_file.hpp"
 
-#include "io/strict_json.hpp"
-#include "model/error.hpp"
-#include "model/text.hpp"
+#include "vkskin/io/strict_json.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <cmath>
 #include <fstream>

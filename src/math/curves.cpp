@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "math/curves.hpp"
+#include "vkskin/math/curves.hpp"
 
 #include <limits>
 #include <stdexcept>

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "math/rotation.hpp"
+#include "vkskin/math/rotation.hpp"
 
 #include <glm/gtc/matrix_access.hpp>
 

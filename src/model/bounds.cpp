@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-#include "model/bounds.hpp"
-#include "model/text.hpp"
+#include "vkskin/model/bounds.hpp"
+#include "vkskin/model/text.hpp"
 
-#include "model/error.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <algorithm>
 #include <cmath>

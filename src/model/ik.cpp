@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-#include "model/ik.hpp"
+#include "vkskin/model/ik.hpp"
 
-#include "model/error.hpp"
-#include "model/text.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <cmath>
 #include <cstdio>

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-#include "model/layers.hpp"
+#include "vkskin/model/layers.hpp"
 
-#include "model/error.hpp"
-#include "model/text.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-#include "model/mesh.hpp"
-#include "model/text.hpp"
+#include "vkskin/model/mesh.hpp"
+#include "vkskin/model/text.hpp"
 
-#include "model/error.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: MIT
-#include "model/skeleton.hpp"
-#include "model/text.hpp"
+#include "vkskin/model/skeleton.hpp"
+#include "vkskin/model/text.hpp"
 
-#include "model/error.hpp"
+#include "vkskin/model/error.hpp"
 
-#include "math/quat.hpp"
+#include "vkskin/math/quat.hpp"
 
 #include <cmath>
 #include <string>

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "model/text.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <cstdio>
 

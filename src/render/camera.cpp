@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-#include "render/camera.hpp"
+#include "vkskin/render/camera.hpp"
 
-#include "model/error.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <glm/gtc/matrix_transform.hpp>
 

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 #include "render/graphics.hpp"
 
-#include "vk/error.hpp"
+#include "vkskin/vk/error.hpp"
 
 #include <array>
 #include <vector>

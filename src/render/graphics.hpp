@@ -3,7 +3,7 @@
 // per vertex stride, and the ground grid.
 #pragma once
 
-#include "vk/handles.hpp"
+#include "vkskin/vk/handles.hpp"
 
 #include <cstdint>
 #include <span>

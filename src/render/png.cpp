@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-#include "render/png.hpp"
+#include "vkskin/render/png.hpp"
 
-#include "model/error.hpp"
+#include "vkskin/model/error.hpp"
 
 #define STB_IMAGE_WRITE_IMPLEMENTATION
 #define STB_IMAGE_WRITE_STATIC

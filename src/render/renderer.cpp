@@ -1,12 +1,12 @@
 // SPDX-License-Identifier: MIT
-#include "render/renderer.hpp"
+#include "vkskin/render/renderer.hpp"
 
 #include "render/graphics.hpp"
 #include "render/targets.hpp"
 #include "shaders/embedded.hpp"
-#include "vk/commands.hpp"
-#include "vk/error.hpp"
-#include "vk/pipeline.hpp"
+#include "vkskin/vk/commands.hpp"
+#include "vkskin/vk/error.hpp"
+#include "vkskin/vk/pipeline.hpp"
 
 #include <glm/gtc/type_ptr.hpp>
 

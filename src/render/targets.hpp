@@ -4,9 +4,9 @@
 // buffer the picture is copied to. Internal to src/render.
 #pragma once
 
-#include "vk/buffer.hpp"
-#include "vk/context.hpp"
-#include "vk/handles.hpp"
+#include "vkskin/vk/buffer.hpp"
+#include "vkskin/vk/context.hpp"
+#include "vkskin/vk/handles.hpp"
 
 #include <cstdint>
 

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
-#include "scene/build.hpp"
+#include "vkskin/scene/build.hpp"
 
-#include "model/error.hpp"
-#include "model/text.hpp"
-#include "model/w1.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/text.hpp"
+#include "vkskin/model/w1.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-#include "scene/crowd.hpp"
+#include "vkskin/scene/crowd.hpp"
 
-#include "model/error.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <string>
 

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-#include "scene/evaluate.hpp"
+#include "vkskin/scene/evaluate.hpp"
 
-#include "cpu/layers.hpp"
-#include "model/error.hpp"
+#include "vkskin/cpu/layers.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <algorithm>
 #include <cmath>

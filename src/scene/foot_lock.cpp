@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: MIT
-#include "scene/foot_lock.hpp"
+#include "vkskin/scene/foot_lock.hpp"
 
-#include "cpu/ik.hpp"
-#include "cpu/layers.hpp"
-#include "model/error.hpp"
-#include "model/text.hpp"
+#include "vkskin/cpu/ik.hpp"
+#include "vkskin/cpu/layers.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <algorithm>
 #include <cmath>

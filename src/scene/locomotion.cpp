@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
-#include "scene/locomotion.hpp"
+#include "vkskin/scene/locomotion.hpp"
 
-#include "cpu/reference.hpp"
-#include "model/error.hpp"
-#include "model/text.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
-#include "scene/motion.hpp"
+#include "vkskin/scene/motion.hpp"
 
-#include "model/error.hpp"
-#include "scene/limits.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/scene/limits.hpp"
 
 #include <algorithm>
 #include <cmath>

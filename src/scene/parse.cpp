@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: MIT
 // The `vkskin-scene/1` parser: the document, agents (path, speed, layers), crowd and camera.
 // Characters and models: parse_character.cpp.
-#include "model/ik.hpp"
-#include "scene/crowd.hpp"
-#include "scene/foot_lock.hpp"
-#include "io/strict_json.hpp"
+#include "vkskin/model/ik.hpp"
+#include "vkskin/scene/crowd.hpp"
+#include "vkskin/scene/foot_lock.hpp"
+#include "vkskin/io/strict_json.hpp"
 #include "scene/parse_detail.hpp"
 
 #include <cmath>

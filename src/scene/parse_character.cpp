@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 // Characters of a scene file: the model (path rules of SPEC 10), forward axis, scale, the
 // locomotion blend space (with `auto` speeds) and the feet.
-#include "scene/build.hpp"
-#include "scene/foot_lock.hpp"
+#include "vkskin/scene/build.hpp"
+#include "vkskin/scene/foot_lock.hpp"
 #include "scene/parse_detail.hpp"
 
 #include <algorithm>

@@ -3,9 +3,9 @@
 // item is "<file>: <where>" (SPEC 8). Internal to vkskin_scene.
 #pragma once
 
-#include "model/error.hpp"
-#include "model/text.hpp"
-#include "scene/scene.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/text.hpp"
+#include "vkskin/scene/scene.hpp"
 
 #include <nlohmann/json.hpp>
 

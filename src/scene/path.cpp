@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
-#include "scene/path.hpp"
+#include "vkskin/scene/path.hpp"
 
-#include "math/curves.hpp"
-#include "model/error.hpp"
-#include "scene/limits.hpp"
+#include "vkskin/math/curves.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/scene/limits.hpp"
 
 #include <algorithm>
 #include <cmath>

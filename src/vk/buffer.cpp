@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-#include "vk/buffer.hpp"
+#include "vkskin/vk/buffer.hpp"
 
-#include "vk/commands.hpp"
+#include "vkskin/vk/commands.hpp"
 
 #if defined(__linux__)
 #include <sys/mman.h>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-#include "vk/commands.hpp"
+#include "vkskin/vk/commands.hpp"
 
-#include "vk/error.hpp"
+#include "vkskin/vk/error.hpp"
 
 namespace vkskin::vk {
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "vk/context.hpp"
+#include "vkskin/vk/context.hpp"
 
 #include <algorithm>
 #include <cctype>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-#include "vk/pipeline.hpp"
+#include "vkskin/vk/pipeline.hpp"
 
-#include "vk/error.hpp"
+#include "vkskin/vk/error.hpp"
 
 #include <vector>
 

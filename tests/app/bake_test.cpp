@@ -6,11 +6,11 @@
 // --frames are one error line and leave no file.
 #include "cli.hpp"
 
-#include "io/asset.hpp"
-#include "model/mesh.hpp"
-#include "scene/foot_lock.hpp"
-#include "scene/evaluate.hpp"
-#include "scene/scene.hpp"
+#include "vkskin/io/asset.hpp"
+#include "vkskin/model/mesh.hpp"
+#include "vkskin/scene/foot_lock.hpp"
+#include "vkskin/scene/evaluate.hpp"
+#include "vkskin/scene/scene.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -2,8 +2,8 @@
 // The one SPEC 6 checker (gpu/conformance.hpp) that gpu::run_conformance, `vkskin conform` and
 // `crowd --check` share: a NaN or an Inf in any quantity, on either side, fails, and no report
 // then prints PASS or a non-finite number.
-#include "app/compare.hpp"
-#include "gpu/conformance.hpp"
+#include "vkskin/runtime/compare.hpp"
+#include "vkskin/gpu/conformance.hpp"
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
@@ -33,21 +33,21 @@ io::Asset small_asset() {
   return asset;
 }
 
-app::AssetPose small_pose() {
-  app::AssetPose pose;
+vkskin::AssetPose small_pose() {
+  vkskin::AssetPose pose;
   pose.node_world = {glm::dmat4(1.0), glm::translate(glm::dmat4(1.0), glm::dvec3(1, 2, 3))};
   pose.primitives.push_back({{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}}});
   return pose;
 }
 
 // Puts `value` into one component of the quantity, on the pose given.
-void inject(app::AssetPose& pose, Quantity q, double value) {
+void inject(vkskin::AssetPose& pose, Quantity q, double value) {
   if (q == Quantity::Joints) pose.node_world[1][3][1] = value;
   if (q == Quantity::Positions) pose.primitives[0].positions[2].y = value;
   if (q == Quantity::Normals) pose.primitives[0].normals[1].z = value;
 }
 
-std::string printed(const app::ConformanceReport& report) {
+std::string printed(const vkskin::ConformanceReport& report) {
   std::FILE* f = std::tmpfile();
   report.print(f);
   std::rewind(f);
@@ -59,8 +59,8 @@ std::string printed(const app::ConformanceReport& report) {
 
 TEST(Checker, CleanPosesPass) {
   const io::Asset asset = small_asset();
-  app::ConformanceReport report;
-  app::compare_pose(asset, small_pose(), small_pose(), "case", report);
+  vkskin::ConformanceReport report;
+  vkskin::compare_pose(asset, small_pose(), small_pose(), "case", report);
   EXPECT_TRUE(report.pass());
   EXPECT_TRUE(report.finite());
   EXPECT_NE(printed(report).find("result: PASS"), std::string::npos);
@@ -72,10 +72,10 @@ TEST(Checker, NonFiniteInAnyQuantityOnEitherSideFails) {
     for (Side side : {Side::Result, Side::Reference}) {
       for (double bad : kBad) {
         SCOPED_TRACE(std::string(name(q)) + (side == Side::Result ? " result " : " reference ") + std::to_string(bad));
-        app::AssetPose gpu = small_pose(), cpu = small_pose();
+        vkskin::AssetPose gpu = small_pose(), cpu = small_pose();
         inject(side == Side::Result ? gpu : cpu, q, bad);
-        app::ConformanceReport report;
-        app::compare_pose(asset, gpu, cpu, "case", report);
+        vkskin::ConformanceReport report;
+        vkskin::compare_pose(asset, gpu, cpu, "case", report);
         EXPECT_FALSE(report.pass());
         EXPECT_FALSE(report.finite());
         EXPECT_NE(report.non_finite_problem().find("not finite"), std::string::npos);
@@ -89,8 +89,8 @@ TEST(Checker, NonFiniteInAnyQuantityOnEitherSideFails) {
         EXPECT_GE(e.non_finite, 1u);  // a non-finite reference translation fails every joint
         // The same value on both sides fails too: inf - inf is NaN, NaN == NaN is false.
         inject(side == Side::Result ? cpu : gpu, q, bad);
-        app::ConformanceReport both;
-        app::compare_pose(asset, gpu, cpu, "case", both);
+        vkskin::ConformanceReport both;
+        vkskin::compare_pose(asset, gpu, cpu, "case", both);
         EXPECT_FALSE(both.pass());
       }
     }

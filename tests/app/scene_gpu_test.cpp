@@ -2,12 +2,12 @@
 // The GPU agent stage over whole scenes against the CPU reference of src/scene (double): agent
 // state (distance, speed, world, phase, weights) frame after frame, then poses and skinned
 // vertices within SPEC 6; the arc-length accuracy of the GPU's u(d); the capacity refusal.
-#include "app/scene_eval.hpp"
-#include "scene/evaluate.hpp"
-#include "scene/foot_lock.hpp"
-#include "vk/context.hpp"
+#include "vkskin/runtime/scene_gpu.hpp"
+#include "vkskin/scene/evaluate.hpp"
+#include "vkskin/scene/foot_lock.hpp"
+#include "vkskin/vk/context.hpp"
 
-#include "model/error.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <gtest/gtest.h>
 
@@ -42,9 +42,9 @@ class SceneGpu : public ::testing::Test {
 // Every agent's state every `every` frames over `frames` frames, and the poses of all agents at
 // a few of them.
 void check_whole_scene(SceneGpu& t, const scene::Scene& s, uint64_t frames, uint64_t every, double& worst_locate) {
-  app::GpuScene gpu(*t.evaluator, s);
+  vkskin::GpuScene gpu(*t.evaluator, s);
   scene::SceneCursor cursor = scene::start_scene(s);
-  app::AgentStateErrors state;
+  vkskin::AgentStateErrors state;
   // SPEC 13: the foot locks stepped on the device against the reference's, every frame.
   std::vector<std::vector<scene::FootLockState>> locks(s.agents.size());
   for (size_t a = 0; a < s.agents.size(); ++a) locks[a] = scene::initial_foot_locks(s, a);
@@ -73,14 +73,14 @@ void check_whole_scene(SceneGpu& t, const scene::Scene& s, uint64_t frames, uint
       const std::vector<gpu::AgentState> st = gpu.states();
       for (size_t a = 0; a < s.agents.size(); ++a) {
         const scene::AgentFrame af = scene::agent_frame(s, a, f, cursor.phase[a]);
-        app::compare_agent_state(s, a, st[a], af, state);
+        vkskin::compare_agent_state(s, a, st[a], af, state);
         // SPEC 10's arc-length rule, on the GPU's own (segment, u), measured by the CPU's table.
         const scene::Path& path = s.agents[a].path;
         const double len = scene::length_to(path, {st[a].segment, double(st[a].u)});
         worst_locate = std::max(worst_locate, std::abs(len - af.motion.distance) / path.length);
       }
       if (f % (4 * every) == 0) {
-        const app::ConformanceReport poses = app::check_scene_agents(s, gpu, f, uint32_t(s.agents.size()));
+        const vkskin::ConformanceReport poses = vkskin::check_scene_agents(s, gpu, f, uint32_t(s.agents.size()));
         EXPECT_TRUE(poses.pass()) << "frame " << f;
         if (!poses.pass()) poses.print(stdout);
       }
@@ -97,7 +97,7 @@ void check_whole_scene(SceneGpu& t, const scene::Scene& s, uint64_t frames, uint
   std::printf("[ %s on the GPU, %lu frames ] agent state worst: distance %.2e m, speed %.2e m/s, world %.2e m / "
               "%.2e, phase %.2e cycles (limit at the end %.2e), weights %.2e; %.2f x limit (%s)\n",
               s.file_name.c_str(), frames, state.distance, state.speed, state.translation, state.rotation, state.phase,
-              app::phase_tolerance(frames), state.weight, state.worst_ratio, state.worst.c_str());
+              vkskin::phase_tolerance(frames), state.weight, state.worst_ratio, state.worst.c_str());
 }
 
 TEST_F(SceneGpu, OracleSceneMatchesTheCpuReferenceFrameAfterFrame) {
@@ -120,21 +120,21 @@ TEST_F(SceneGpu, ExampleScenesMatchTheCpuReference) {
 TEST_F(SceneGpu, PlazaCrowdAgentStateAndPoses) {
   const scene::Scene s = scene::load_scene(example("plaza.json"));
   ASSERT_EQ(s.agents.size(), 2000u);
-  app::GpuScene gpu(*evaluator, s);
+  vkskin::GpuScene gpu(*evaluator, s);
   const uint64_t frame = 75;
   gpu.run_frame(frame);  // the phases there from the host's closed form, then the frame
   scene::SceneCursor cursor = scene::start_scene(s);
   while (cursor.frame < frame) scene::step_scene(s, cursor);
   const std::vector<gpu::AgentState> st = gpu.states();
-  app::AgentStateErrors state;
+  vkskin::AgentStateErrors state;
   for (size_t a = 0; a < s.agents.size(); ++a) {
-    app::compare_agent_state(s, a, st[a], scene::agent_frame(s, a, frame, cursor.phase[a]), state);
+    vkskin::compare_agent_state(s, a, st[a], scene::agent_frame(s, a, frame, cursor.phase[a]), state);
   }
   EXPECT_EQ(state.agents, 2000u);
   EXPECT_TRUE(state.pass()) << state.worst << " ratio " << state.worst_ratio;
   std::printf("[ plaza, 2000 agents, frame %lu ] distance %.2e m, world %.2e m, phase %.2e, weights %.2e\n", frame,
               state.distance, state.translation, state.phase, state.weight);
-  const app::ConformanceReport poses = app::check_scene_agents(s, gpu, frame, 9);
+  const vkskin::ConformanceReport poses = vkskin::check_scene_agents(s, gpu, frame, 9);
   poses.print(stdout);
   EXPECT_TRUE(poses.pass());
   EXPECT_EQ(poses.cases, 9u);
@@ -144,11 +144,11 @@ TEST_F(SceneGpu, PlazaCrowdAgentStateAndPoses) {
 // the other do, and the poses follow.
 TEST_F(SceneGpu, SkippingAheadMatchesRunningEveryFrame) {
   const scene::Scene s = scene::load_scene(example("fox_paths.json"));
-  app::GpuScene stepped(*evaluator, s);
+  vkskin::GpuScene stepped(*evaluator, s);
   for (uint64_t f = 0; f <= 120; ++f) stepped.run_frame(f);
   const std::vector<gpu::AgentState> a = stepped.states();
   gpu::Evaluator other(*ctx);
-  app::GpuScene skipped(other, s);
+  vkskin::GpuScene skipped(other, s);
   skipped.run_frame(120);
   const std::vector<gpu::AgentState> b = skipped.states();
   for (size_t k = 0; k < a.size(); ++k) {
@@ -168,12 +168,12 @@ TEST_F(SceneGpu, SkippingAheadMatchesRunningEveryFrame) {
 TEST_F(SceneGpu, LateFramesOfAnHourConform) {
   const scene::Scene s = scene::load_scene(example("fox_paths.json"));
   ASSERT_EQ(s.fps, 30.0);
-  app::GpuScene gpu(*evaluator, s);
+  vkskin::GpuScene gpu(*evaluator, s);
   for (uint64_t frame : {30000u, 107999u}) {
     gpu.run_frame(frame);
-    app::AgentStateErrors state;
-    const app::ConformanceReport poses =
-        app::check_scene_agents(s, gpu, frame, uint32_t(s.agents.size()), &state);
+    vkskin::AgentStateErrors state;
+    const vkskin::ConformanceReport poses =
+        vkskin::check_scene_agents(s, gpu, frame, uint32_t(s.agents.size()), &state);
     std::printf("[ %s frame %lu ] agent state %.2f x limit (%s), poses:\n", s.file_name.c_str(), frame,
                 state.worst_ratio, state.worst.c_str());
     poses.print(stdout);
@@ -196,10 +196,10 @@ TEST_F(SceneGpu, CrowdOneKilometreOutConforms) {
       {"character": "fox", "path": {"type": "catmull-rom", "points": [[-700, 0, 700], [-690, 0, 705], [-680, 0, 700]]},
        "speed": {"cruise": 1.5, "ease_in": 1.0}}]})";
   const scene::Scene s = scene::parse_scene(text, "far.json", VKSKIN_MODELS_DIR);
-  app::GpuScene gpu(*evaluator, s);
+  vkskin::GpuScene gpu(*evaluator, s);
   for (uint64_t f : {0u, 45u, 90u}) {
     gpu.run_frame(f);
-    const app::ConformanceReport report = app::check_scene_agents(s, gpu, f, 2);
+    const vkskin::ConformanceReport report = vkskin::check_scene_agents(s, gpu, f, 2);
     EXPECT_TRUE(report.pass()) << "frame " << f << ": positions worst " << report.positions.worst_error << " of "
                                << report.positions.worst_tolerance;
     EXPECT_GT(report.positions.count, 1000u);
@@ -223,7 +223,7 @@ TEST_F(SceneGpu, AgentLayersOutOfKernelOrder) {
          "path": {"type": "catmull-rom", "points": [[0, 0, 3], [3, 0, 5], [6, 0, 3]]},
          "speed": {"cruise": 0.7, "ease_in": 0.5}}]})";
   const scene::Scene s = scene::parse_scene(text, "order.json", VKSKIN_MODELS_DIR);
-  app::GpuScene gpu(*evaluator, s);
+  vkskin::GpuScene gpu(*evaluator, s);
   // Agent 0: Walk, Run, Survey (idle) normal; Survey additive, Run normal, Walk additive: the
   // normal own layer is written before both additive ones.
   const uint32_t base = evaluator->resident_layer_record(0, 0);
@@ -233,7 +233,7 @@ TEST_F(SceneGpu, AgentLayersOutOfKernelOrder) {
   for (uint64_t f = 0; f < 200; ++f) {
     gpu.run_frame(f);
     if (f % 20 != 0) continue;
-    const app::ConformanceReport poses = app::check_scene_agents(s, gpu, f, 2);
+    const vkskin::ConformanceReport poses = vkskin::check_scene_agents(s, gpu, f, 2);
     EXPECT_TRUE(poses.pass()) << "frame " << f;
     if (!poses.pass()) poses.print(stdout);
   }
@@ -243,7 +243,7 @@ TEST_F(SceneGpu, AgentLayersOutOfKernelOrder) {
 // against the CPU reference's joint worlds at the GPU's phase, then the summaries of both.
 TEST_F(SceneGpu, FeetForFootSlideMatchTheReference) {
   const scene::Scene s = scene::load_scene(oracle_scene());
-  app::GpuScene gpu(*evaluator, s);
+  vkskin::GpuScene gpu(*evaluator, s);
   std::vector<gpu::Evaluator::JointRef> refs;
   std::vector<size_t> agent_of;
   for (size_t a = 0; a < s.agents.size(); ++a) {
@@ -288,10 +288,10 @@ TEST_F(SceneGpu, FeetForFootSlideMatchTheReference) {
 }
 
 TEST(SceneCapacity, AgentsThatFit) {
-  EXPECT_EQ(app::agents_that_fit({10, 10, 10}, 25), 2u);
-  EXPECT_EQ(app::agents_that_fit({10, 10, 10}, 30), 3u);
-  EXPECT_EQ(app::agents_that_fit({10, 10, 10}, 9), 0u);
-  EXPECT_EQ(app::agents_that_fit({}, 0), 0u);
+  EXPECT_EQ(vkskin::agents_that_fit({10, 10, 10}, 25), 2u);
+  EXPECT_EQ(vkskin::agents_that_fit({10, 10, 10}, 30), 3u);
+  EXPECT_EQ(vkskin::agents_that_fit({10, 10, 10}, 9), 0u);
+  EXPECT_EQ(vkskin::agents_that_fit({}, 0), 0u);
 }
 
 // A crowd beyond the device is refused before anything is allocated, saying how many fit.
@@ -304,7 +304,7 @@ TEST_F(SceneGpu, CrowdBeyondTheDeviceIsRefusedUpFront) {
                     "cruise": [1, 2], "count": 1}})";
   const scene::Scene one = scene::parse_scene(base, "one.json", VKSKIN_MODELS_DIR);
   const uint64_t align = ctx->properties().limits.minStorageBufferOffsetAlignment;
-  const uint64_t per_agent = app::agent_device_bytes(one, 0, align, true);
+  const uint64_t per_agent = vkskin::agent_device_bytes(one, 0, align, true);
   ASSERT_GT(per_agent, 1728u * 16u);  // Fox's 1728 positions at least
   const double count = 1.25 * heap / double(per_agent);
   if (count > double(scene::kMaxAgents)) GTEST_SKIP() << "the device holds every crowd a scene may have";
@@ -313,7 +313,7 @@ TEST_F(SceneGpu, CrowdBeyondTheDeviceIsRefusedUpFront) {
   const scene::Scene big = scene::parse_scene(text, "big.json", VKSKIN_MODELS_DIR);
   const uint64_t before = evaluator->device_memory_bytes();
   try {
-    app::GpuScene gpu(*evaluator, big);
+    vkskin::GpuScene gpu(*evaluator, big);
     ADD_FAILURE() << "a crowd of " << big.agents.size() << " agents was accepted";
   } catch (const Error& e) {
     const std::string m = e.what();

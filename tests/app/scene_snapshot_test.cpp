@@ -6,9 +6,9 @@
 // each the picture --frame of that frame gives; failures leave no file.
 #include "cli.hpp"
 
-#include "scene/evaluate.hpp"
-#include "scene/foot_lock.hpp"
-#include "scene/scene.hpp"
+#include "vkskin/scene/evaluate.hpp"
+#include "vkskin/scene/foot_lock.hpp"
+#include "vkskin/scene/scene.hpp"
 
 #define STB_IMAGE_IMPLEMENTATION
 #include <stb/stb_image.h>

@@ -2,12 +2,12 @@
 // Conservative animated bounds and frustum culling (cpu/bounds.hpp) against the CPU reference's
 // skinned vertices: random poses with shear and mirrors, closed-form frustum cases, and a camera
 // sweep over a grid of posed characters with zero false culls.
-#include "cpu/bounds.hpp"
-#include "cpu/reference.hpp"
-#include "io/asset.hpp"
-#include "math/rotation.hpp"
-#include "model/error.hpp"
-#include "model/w1.hpp"
+#include "vkskin/cpu/bounds.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/io/asset.hpp"
+#include "vkskin/math/rotation.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/w1.hpp"
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Closed forms worked by hand for the sampling and skinning rules that simple inputs cannot tell
 // apart: tangent scaling and roles, STEP edges, more than four influences, the DQS pivot.
-#include "cpu/reference.hpp"
+#include "vkskin/cpu/reference.hpp"
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>

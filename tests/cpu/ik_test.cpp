@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 // SPEC 13 two_bone and aim on the CPU reference, against closed forms worked out by hand, and the
 // request checks of model/ik.hpp.
-#include "cpu/ik.hpp"
-#include "model/error.hpp"
+#include "vkskin/cpu/ik.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // SPEC 9 layered poses on the CPU reference, against values worked out by hand.
-#include "cpu/layers.hpp"
-#include "model/error.hpp"
+#include "vkskin/cpu/layers.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <glm/gtc/quaternion.hpp>
 #include <gtest/gtest.h>

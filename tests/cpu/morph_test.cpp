@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
 // SPEC 14 on the CPU reference: morph then skin, weight sampling and layering, against values
 // worked out by hand.
-#include "cpu/morph.hpp"
-#include "cpu/reference.hpp"
-#include "model/error.hpp"
+#include "vkskin/cpu/morph.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>

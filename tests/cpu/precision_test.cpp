@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
 // SPEC section 3: rotation keys are normalized in double and rounded once. A float q * (1 / len)
 // rounds twice; a x100 scaled rig 13 levels deep turns that into 1e-3 errors in world matrices.
-#include "cpu/reference.hpp"
-#include "model/clip.hpp"
-#include "model/skeleton.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/model/clip.hpp"
+#include "vkskin/model/skeleton.hpp"
 
 #include <gtest/gtest.h>
 

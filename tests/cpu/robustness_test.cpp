@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: MIT
 // The reference checks what it is given (sizes, indices, finiteness) and refuses outputs that
 // float32 cannot hold (SPEC section 3): a vkskin::Error naming the item, never a wild read or a NaN.
-#include "cpu/joint_worlds.hpp"
-#include "cpu/reference.hpp"
-#include "model/error.hpp"
-#include "model/w1.hpp"
+#include "vkskin/cpu/joint_worlds.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/w1.hpp"
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-#include "cpu/reference.hpp"
-#include "model/w1.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/model/w1.hpp"
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>

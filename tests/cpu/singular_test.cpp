@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // SPEC section 3: degenerate (singular J3) and mirrored (det J3 < 0) joints, worked by hand.
-#include "cpu/reference.hpp"
+#include "vkskin/cpu/reference.hpp"
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>

@@ -2,10 +2,10 @@
 // The agent stage (gpu/agents.hpp, shaders/agents.comp) on its own plain inputs: the host's motion
 // placed on a straight line, the heading, the blend weights, the phase and layer times passed
 // through, input checks, and the resident batch rules.
-#include "gpu/agents.hpp"
+#include "vkskin/gpu/agents.hpp"
 #include "test_util.hpp"
 
-#include "model/error.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <cmath>
 

@@ -3,8 +3,8 @@
 // SPEC section 6, including W1's 164 MB output split over storage bindings.
 #include "test_util.hpp"
 
-#include "cpu/reference.hpp"
-#include "gpu/baseline_skinner.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/gpu/baseline_skinner.hpp"
 
 #include <cmath>
 

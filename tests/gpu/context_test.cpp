@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // Context creation, device selection, validation counting, missing drivers, adopted handles.
-#include "cpu/reference.hpp"
+#include "vkskin/cpu/reference.hpp"
 #include "test_util.hpp"
 
 #include <cstdlib>

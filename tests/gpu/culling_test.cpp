@@ -1,10 +1,10 @@
 // SPDX-License-Identifier: MIT
 // The GPU cull kernel (gpu/culling.hpp, shaders/cull.comp) against the CPU reference's visible set
 // (cpu::linear_blend_bounds + cpu::visible_instances) on the evaluator's world matrices.
-#include "cpu/bounds.hpp"
+#include "vkskin/cpu/bounds.hpp"
 #include "gpu/culling.hpp"
-#include "model/bounds.hpp"
-#include "model/error.hpp"
+#include "vkskin/model/bounds.hpp"
+#include "vkskin/model/error.hpp"
 #include "test_util.hpp"
 
 #include <algorithm>

@@ -5,7 +5,7 @@
 // tests/cpu/singular_test.cpp); non-finite results are an error, never a result.
 #include "test_util.hpp"
 
-#include "cpu/reference.hpp"
+#include "vkskin/cpu/reference.hpp"
 
 #include <glm/gtc/matrix_inverse.hpp>
 

@@ -2,10 +2,10 @@
 // Bad input to the evaluator API: each case is a clear Status (per frame) or vkskin::Error (assets);
 // fence timeouts.
 #include "test_util.hpp"
-#include "vk/buffer.hpp"
-#include "vk/commands.hpp"
+#include "vkskin/vk/buffer.hpp"
+#include "vkskin/vk/commands.hpp"
 
-#include "model/error.hpp"
+#include "vkskin/model/error.hpp"
 
 namespace vkskin::test {
 namespace {

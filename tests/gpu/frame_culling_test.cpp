@@ -4,8 +4,8 @@
 // the same joint matrices), zero false culls (every vertex of a culled instance, skinned by the
 // unculled frame, is outside the frustum), visible outputs bit for bit those of the unculled
 // frame, dual quaternion frames never culled, the resident path, passes and mixed batches.
-#include "cpu/bounds.hpp"
-#include "model/bounds.hpp"
+#include "vkskin/cpu/bounds.hpp"
+#include "vkskin/model/bounds.hpp"
 #include "test_util.hpp"
 
 #include <algorithm>

@@ -2,7 +2,7 @@
 // Layer stacks on the GPU (SPEC 9) against cpu::sample_layer_stack: bit-exact single-clip stacks,
 // randomized stacks over mixed skeletons (W1, Fox.glb, shuffled random forests) with LBS and DQS
 // under every compose scheme, and the loop budget of many layered joints.
-#include "io/asset.hpp"
+#include "vkskin/io/asset.hpp"
 #include "test_util.hpp"
 
 #include <cstring>

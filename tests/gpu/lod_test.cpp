@@ -3,7 +3,7 @@
 // in which frame, their joints and vertices bit for bit those of their last update, and the error
 // against the exact frame on the W1 clip held to docs/gpu.md's bound (Culling and LOD): the largest vertex speed of
 // the clip (CPU reference) times the lag.
-#include "cpu/reference.hpp"
+#include "vkskin/cpu/reference.hpp"
 #include "test_util.hpp"
 
 #include <algorithm>

@@ -8,8 +8,8 @@
 #include "test_util.hpp"
 
 #include "shaders/embedded.hpp"
-#include "vk/commands.hpp"
-#include "vk/pipeline.hpp"
+#include "vkskin/vk/commands.hpp"
+#include "vkskin/vk/pipeline.hpp"
 
 #include <cstring>
 

@@ -5,7 +5,7 @@
 // every compose scheme, and a 100k-joint BVH skinned. Each is held to the CPU reference (SPEC 6).
 #include "test_util.hpp"
 
-#include "io/asset.hpp"
+#include "vkskin/io/asset.hpp"
 
 #include <sstream>
 

@@ -4,10 +4,10 @@
 // at weight 0.5, two targets summing, a sparse target touching 3 vertices, instances whose weights
 // are all 0 (the unmorphed pipelines, bit for bit the mesh without targets), 64 targets on few
 // vertices with per-instance weights (two chunk rows, culled and redone frames), and the errors.
-#include "cpu/morph.hpp"
-#include "cpu/reference.hpp"
+#include "vkskin/cpu/morph.hpp"
+#include "vkskin/cpu/reference.hpp"
 #include "gpu/records.hpp"
-#include "model/error.hpp"
+#include "vkskin/model/error.hpp"
 #include "test_util.hpp"
 
 #include <cstring>

@@ -6,7 +6,7 @@
 // blend, dual quaternion; normals, tangents, unrolled and run-time influence loops), and regular
 // input lists nothing. Which singular-joint vertices take the second dispatch is checked in
 // degenerate_test.cpp (ZeroAndFlatScaleJointsFollowSpec3).
-#include "cpu/bounds.hpp"
+#include "vkskin/cpu/bounds.hpp"
 #include "test_util.hpp"
 
 #include <cstring>

@@ -2,10 +2,10 @@
 // Shared fixtures and random asset generators for the GPU tests.
 #pragma once
 
-#include "gpu/conformance.hpp"
-#include "gpu/evaluator.hpp"
-#include "model/w1.hpp"
-#include "vk/context.hpp"
+#include "vkskin/gpu/conformance.hpp"
+#include "vkskin/gpu/evaluator.hpp"
+#include "vkskin/model/w1.hpp"
+#include "vkskin/vk/context.hpp"
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>

@@ -5,7 +5,7 @@
 #include "gpu/asset_packing.hpp"
 #include "gpu/frame_plan.hpp"
 #include "plan_fixtures.hpp"
-#include "model/w1.hpp"
+#include "vkskin/model/w1.hpp"
 
 #include <gtest/gtest.h>
 

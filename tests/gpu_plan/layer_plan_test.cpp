@@ -2,12 +2,12 @@
 // The frame planner's side of layer stacks (SPEC 9), without a device: validation naming the
 // instance and the layer, the loop budget of layered joints, the layer records the pose stage
 // reads, masks remapped to the evaluator's joint order and reference poses sampled at upload.
-#include "cpu/reference.hpp"
+#include "vkskin/cpu/reference.hpp"
 #include "gpu/asset_packing.hpp"
 #include "gpu/frame_plan.hpp"
 #include "plan_fixtures.hpp"
-#include "model/error.hpp"
-#include "model/w1.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/w1.hpp"
 
 #include <gtest/gtest.h>
 

@@ -4,8 +4,8 @@
 #pragma once
 
 #include "gpu/asset_packing.hpp"
-#include "model/clip.hpp"
-#include "model/skeleton.hpp"
+#include "vkskin/model/clip.hpp"
+#include "vkskin/model/skeleton.hpp"
 
 #include <cstdint>
 #include <vector>

@@ -2,7 +2,7 @@
 // BVH import: sample files (joint and frame counts) and hand-checked poses on tiny files.
 #include "test_util.hpp"
 
-#include "cpu/reference.hpp"
+#include "vkskin/cpu/reference.hpp"
 
 #include <cmath>
 

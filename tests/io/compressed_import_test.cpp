@@ -17,9 +17,9 @@
 //    every time, derived from the tools' documented error sources (see `bounds` below): position
 //    quantization, 8-bit weights, and for gltfpack its animation resampling, constant-track
 //    collapsing and key quantization. Normals are not compared.
-#include "cpu/reference.hpp"
-#include "io/asset.hpp"
-#include "model/error.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/io/asset.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <gtest/gtest.h>
 

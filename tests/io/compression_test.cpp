@@ -17,7 +17,7 @@
 //  - Error paths: spec violations of mode/filter/stride, wrong output size, truncated and corrupt
 //    bitstreams, Draco point clouds, absurd claimed sizes, unknown unique ids: each a vkskin::Error.
 #include "io/gltf_compression.hpp"
-#include "model/error.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <draco/compression/encode.h>
 #include <draco/mesh/triangle_soup_mesh_builder.h>

@@ -3,8 +3,8 @@
 // invalid argument), set where the importers know it and kept when an error is rethrown with the
 // file and item prefixed. The message texts are the ones malformed_test.cpp checks.
 #include "io/detail.hpp"
-#include "model/layers.hpp"
-#include "model/w1.hpp"
+#include "vkskin/model/layers.hpp"
+#include "vkskin/model/w1.hpp"
 #include "test_util.hpp"
 
 using namespace vkskin;

@@ -2,7 +2,7 @@
 // glTF import: counts from the files' own JSON, hand-checked poses, bind pose, special cases.
 #include "test_util.hpp"
 
-#include "cpu/reference.hpp"
+#include "vkskin/cpu/reference.hpp"
 
 #include <nlohmann/json.hpp>
 

@@ -4,10 +4,10 @@
 // io::load_gltf and evaluated by the CPU reference at k / fps: it must give the source's world
 // matrices and skinned vertices within SPEC 6. Shards merge into the unsharded bytes; bad shard
 // sets are refused; the Khronos validator reports no errors.
-#include "cpu/reference.hpp"
-#include "io/asset.hpp"
-#include "io/gltf_writer.hpp"
-#include "model/error.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/io/asset.hpp"
+#include "vkskin/io/gltf_writer.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>

@@ -4,7 +4,7 @@
 // C): the keys are copied from the file (float32), the interpolation is written out by hand.
 #include "test_util.hpp"
 
-#include "cpu/reference.hpp"
+#include "vkskin/cpu/reference.hpp"
 
 #include <cmath>
 

@@ -5,8 +5,8 @@
 // worked out by hand.
 #include "test_util.hpp"
 
-#include "cpu/morph.hpp"
-#include "cpu/reference.hpp"
+#include "vkskin/cpu/morph.hpp"
+#include "vkskin/cpu/reference.hpp"
 
 #include <cstring>
 

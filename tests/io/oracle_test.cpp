@@ -4,7 +4,7 @@
 // positions of test_mocapbank.
 #include "test_util.hpp"
 
-#include "cpu/reference.hpp"
+#include "vkskin/cpu/reference.hpp"
 
 #include <nlohmann/json.hpp>
 

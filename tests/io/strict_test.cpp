@@ -5,7 +5,7 @@
 // item. Files: tests/io/corpus/strict_*.gltf|glb (make_corpus.py).
 #include "test_util.hpp"
 
-#include "cpu/reference.hpp"
+#include "vkskin/cpu/reference.hpp"
 
 #include <cstring>
 

@@ -2,8 +2,8 @@
 // Shared helpers for the importer tests.
 #pragma once
 
-#include "io/asset.hpp"
-#include "model/error.hpp"
+#include "vkskin/io/asset.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-#include "math/quat.hpp"
-#include "math/rotation.hpp"
+#include "vkskin/math/quat.hpp"
+#include "vkskin/math/rotation.hpp"
 #include "test_util.hpp"
 
 #include <gtest/gtest.h>

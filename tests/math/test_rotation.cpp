@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "math/rotation.hpp"
+#include "vkskin/math/rotation.hpp"
 #include "test_util.hpp"
 
 #include <gtest/gtest.h>

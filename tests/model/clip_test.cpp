@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-#include "model/clip.hpp"
-#include "model/error.hpp"
+#include "vkskin/model/clip.hpp"
+#include "vkskin/model/error.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
-#include "model/clip.hpp"
-#include "model/error.hpp"
-#include "model/skeleton.hpp"
+#include "vkskin/model/clip.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/skeleton.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // SPEC 9 joint masks: subtree entries, deeper overrides, errors.
-#include "model/error.hpp"
-#include "model/layers.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/layers.hpp"
 
 #include <gtest/gtest.h>
 

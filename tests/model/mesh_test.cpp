@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-#include "model/error.hpp"
-#include "model/mesh.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/mesh.hpp"
 
 #include <gtest/gtest.h>
 

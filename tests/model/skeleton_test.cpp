@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
-#include "model/error.hpp"
-#include "model/skeleton.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/model/skeleton.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: MIT
 // File text in diagnostics (SPEC section 8): what printable() and message_line() let through.
-#include "model/text.hpp"
+#include "vkskin/model/text.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT
-#include "model/w1.hpp"
+#include "vkskin/model/w1.hpp"
 
 #include <gtest/gtest.h>
 

@@ -4,10 +4,10 @@
 // no file. (No device needed.)
 #include "app/cli.hpp"
 
-#include "cpu/reference.hpp"
-#include "io/asset.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/io/asset.hpp"
 #include "io/gltf_bake_doc.hpp"
-#include "io/gltf_writer.hpp"
+#include "vkskin/io/gltf_writer.hpp"
 
 #include <gtest/gtest.h>
 

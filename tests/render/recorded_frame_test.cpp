@@ -6,13 +6,13 @@
 // layer must stay silent (GpuTest fails on any message).
 #include "gpu/test_util.hpp"
 
-#include "model/w1.hpp"
-#include "render/camera.hpp"
+#include "vkskin/model/w1.hpp"
+#include "vkskin/render/camera.hpp"
 #include "render/graphics.hpp"
 #include "render/targets.hpp"
 #include "shaders/embedded.hpp"
-#include "vk/commands.hpp"
-#include "vk/error.hpp"
+#include "vkskin/vk/commands.hpp"
+#include "vkskin/vk/error.hpp"
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>

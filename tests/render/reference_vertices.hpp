@@ -3,9 +3,9 @@
 // then vec4 normal when there are normals), so that the renderer draws them as it draws the GPU's.
 #pragma once
 
-#include "cpu/reference.hpp"
-#include "gpu/evaluator.hpp"
-#include "vk/buffer.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/gpu/evaluator.hpp"
+#include "vkskin/vk/buffer.hpp"
 
 #include <glm/glm.hpp>
 

@@ -6,11 +6,11 @@
 #include "gpu/test_util.hpp"
 #include "render/reference_vertices.hpp"
 
-#include "cpu/reference.hpp"
-#include "io/asset.hpp"
-#include "render/png.hpp"
-#include "render/renderer.hpp"
-#include "vk/buffer.hpp"
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/io/asset.hpp"
+#include "vkskin/render/png.hpp"
+#include "vkskin/render/renderer.hpp"
+#include "vkskin/vk/buffer.hpp"
 
 #include <gtest/gtest.h>
 

@@ -10,11 +10,11 @@
 #include "gpu/test_util.hpp"
 #include "render/reference_vertices.hpp"
 
-#include "render/renderer.hpp"
-#include "scene/evaluate.hpp"
-#include "scene/foot_lock.hpp"
-#include "scene/scene.hpp"
-#include "vk/buffer.hpp"
+#include "vkskin/render/renderer.hpp"
+#include "vkskin/scene/evaluate.hpp"
+#include "vkskin/scene/foot_lock.hpp"
+#include "vkskin/scene/scene.hpp"
+#include "vkskin/vk/buffer.hpp"
 
 #define STB_IMAGE_IMPLEMENTATION
 #include <stb/stb_image.h>

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Scenes built in code: make_character's checks and SPEC 12's W5 crowd.
-#include "scene/build.hpp"
-#include "scene/evaluate.hpp"
+#include "vkskin/scene/build.hpp"
+#include "vkskin/scene/evaluate.hpp"
 #include "test_util.hpp"
 
 #include <cmath>

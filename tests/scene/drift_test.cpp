@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // How far a float32 phase recurrence (what a GPU agent stage would run) drifts from the double
 // reference over 10,000 frames (docs/scenes.md, "Scenes": the figure printed here).
-#include "scene/evaluate.hpp"
+#include "vkskin/scene/evaluate.hpp"
 #include "test_util.hpp"
 
 #include <algorithm>

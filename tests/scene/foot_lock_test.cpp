@@ -4,10 +4,10 @@
 // fall, the ankle's world rotation and the leg's bone lengths kept), the state reached at any
 // frame without stepping (foot_locks_before) equal to the stepped one, the look-at following
 // another agent within its limit, and the parse errors.
-#include "scene/foot_lock.hpp"
+#include "vkskin/scene/foot_lock.hpp"
 #include "test_util.hpp"
 
-#include "cpu/layers.hpp"
+#include "vkskin/cpu/layers.hpp"
 
 #include <gtest/gtest.h>
 

@@ -2,8 +2,8 @@
 // SPEC 10's limits (scene/limits.hpp): each violation is an error naming the field; the phase at a
 // late frame without replaying every earlier one (PhaseSchedule), equal to the replay; `auto`
 // speeds measured once per (model, clip, feet, forward).
-#include "scene/build.hpp"
-#include "scene/evaluate.hpp"
+#include "vkskin/scene/build.hpp"
+#include "vkskin/scene/evaluate.hpp"
 #include "test_util.hpp"
 
 #include <cmath>

@@ -1,9 +1,9 @@
 // SPDX-License-Identifier: MIT
 // Locomotion (SPEC 10): blend weights, phase rate and recurrence, agent layers in the stack,
 // `auto` root speed on hand-made clips, foot slide statistics.
-#include "cpu/layers.hpp"
-#include "model/error.hpp"
-#include "scene/evaluate.hpp"
+#include "vkskin/cpu/layers.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/scene/evaluate.hpp"
 #include "test_util.hpp"
 
 #include <cmath>

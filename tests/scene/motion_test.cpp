@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT
 // Speed profiles, end modes and the agent transform (SPEC 10), by hand and against integrals.
-#include "model/error.hpp"
-#include "scene/motion.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/scene/motion.hpp"
 
 #include <gtest/gtest.h>
 

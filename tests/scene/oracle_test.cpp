@@ -3,7 +3,7 @@
 // (SPEC 10; see data/oracle/README.md): 4 Fox agents over every path type and ramp, stop and
 // loop, locomotion below / between / above the clip speeds; per sampled frame and agent the agent
 // world, distance, speed, phase, weights, node worlds and skinned positions.
-#include "scene/evaluate.hpp"
+#include "vkskin/scene/evaluate.hpp"
 #include "test_util.hpp"
 
 #include <cmath>

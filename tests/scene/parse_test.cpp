@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 // The `vkskin-scene/1` parser: what it accepts (the data/scenes files, defaults, the crowd
 // generator) and one test per class of bad input, each checking the message.
-#include "scene/crowd.hpp"
-#include "scene/evaluate.hpp"
+#include "vkskin/scene/crowd.hpp"
+#include "vkskin/scene/evaluate.hpp"
 #include "test_util.hpp"
 
 #include <cmath>

@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT
 // Paths and arc length (SPEC 10) against closed forms and an independent integration.
-#include "math/curves.hpp"
-#include "model/error.hpp"
-#include "scene/path.hpp"
+#include "vkskin/math/curves.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/scene/path.hpp"
 
 #include <gtest/gtest.h>
 

@@ -2,8 +2,8 @@
 // Helpers of the scene tests: files, the oracle's float32 records, scenes written on the fly.
 #pragma once
 
-#include "model/error.hpp"
-#include "scene/scene.hpp"
+#include "vkskin/model/error.hpp"
+#include "vkskin/scene/scene.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

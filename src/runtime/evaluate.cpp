@@ -1,0 +1,262 @@
+// SPDX-License-Identifier: MIT
+#include "vkskin/runtime/evaluate.hpp"
+
+#include "vkskin/cpu/reference.hpp"
+#include "vkskin/model/error.hpp"
+
+#include <utility>
+
+namespace vkskin {
+namespace {
+
+// result[n] = world[joint_of_node[n]]. joint_of_node is a permutation (every joint is one node):
+// then the matrices are moved in place, cycle by cycle, instead of copied (128 bytes a node; a
+// file of 10^6 nodes would hold both). Anything else is copied as before.
+std::vector<glm::dmat4> to_node_order(std::vector<glm::dmat4> world, const std::vector<int32_t>& joint_of_node) {
+  const size_t n = joint_of_node.size();
+  std::vector<bool> seen(n, false);
+  bool permutation = world.size() == n;
+  for (size_t k = 0; permutation && k < n; ++k) {
+    const int32_t j = joint_of_node[k];
+    permutation = j >= 0 && size_t(j) < n && !seen[size_t(j)];
+    if (permutation) seen[size_t(j)] = true;
+  }
+  if (!permutation) {
+    std::vector<glm::dmat4> out;
+    out.reserve(n);
+    for (int32_t joint : joint_of_node) out.push_back(world.at(size_t(joint)));
+    return out;
+  }
+  // seen[k] now means "slot k still holds joint k's matrix" until its cycle is moved.
+  for (size_t start = 0; start < n; ++start) {
+    if (!seen[start]) continue;
+    const glm::dmat4 first = world[start];
+    size_t k = start;
+    while (size_t(joint_of_node[k]) != start) {
+      const size_t from = size_t(joint_of_node[k]);
+      world[k] = world[from];
+      seen[k] = false;
+      k = from;
+    }
+    world[k] = first;
+    seen[k] = false;
+  }
+  return world;
+}
+
+// Mesh m's primitive: morphed with weights[m] (SPEC 14), then skinned.
+template <class Worlds>
+PrimitiveResult morph_and_skin(const SkinnedMesh& mesh, const Worlds& world, std::vector<double> weights,
+                               bool dual_quaternion) {
+  const std::vector<glm::dmat4> joints = cpu::skinning_matrices(mesh, world);
+  cpu::SkinnedVertices v = cpu::skin_morphed(mesh, joints, weights, dual_quaternion);
+  return {std::move(v.positions), std::move(v.normals), std::move(weights)};
+}
+
+}  // namespace
+
+MorphWeights clip_morph_weights(const io::Asset& asset, std::optional<size_t> clip, double time) {
+  const Clip* c = clip ? &asset.clips.at(*clip) : nullptr;
+  MorphWeights out;
+  for (const SkinnedMesh& mesh : asset.meshes) out.push_back(cpu::sample_morph_weights(mesh, c, time));
+  return out;
+}
+
+MorphWeights layer_morph_weights(const io::Asset& asset, std::span<const JointMask> masks, const LayerStack& stack) {
+  MorphWeights out;
+  for (const SkinnedMesh& mesh : asset.meshes) {
+    out.push_back(cpu::sample_layer_morph_weights(mesh, asset.skeleton, asset.clips, masks, stack));
+  }
+  return out;
+}
+
+AssetPose evaluate_cpu(const io::Asset& asset, std::optional<size_t> clip, double time, bool dual_quaternion,
+                       const glm::dmat4& root) {
+  const Clip* c = clip ? &asset.clips[*clip] : nullptr;
+  const MorphWeights weights = clip_morph_weights(asset, clip, time);
+  return evaluate_cpu_pose(asset, cpu::sample_clip(asset.skeleton, c, time, WrapMode::Clamp), dual_quaternion, root,
+                           &weights);
+}
+
+AssetPose evaluate_cpu_pose(const io::Asset& asset, const cpu::LocalPose& pose, bool dual_quaternion,
+                            const glm::dmat4& root, const MorphWeights* morph_weights) {
+  const std::vector<glm::dmat4> world = cpu::compose(asset.skeleton, pose, root);
+  AssetPose out;
+  for (size_t m = 0; m < asset.meshes.size(); ++m) {
+    const SkinnedMesh& mesh = asset.meshes[m];
+    std::vector<double> weights = morph_weights ? morph_weights->at(m) : cpu::sample_morph_weights(mesh, nullptr, 0.0);
+    out.primitives.push_back(morph_and_skin(mesh, world, std::move(weights), dual_quaternion));
+  }
+  out.node_world = to_node_order(std::move(world), asset.joint_of_node);
+  return out;
+}
+
+StreamedPose evaluate_cpu_streamed(const io::Asset& asset, std::optional<size_t> clip, double time,
+                                   bool dual_quaternion) {
+  const Clip* c = clip ? &asset.clips[*clip] : nullptr;
+  std::vector<bool> skin_joints(asset.skeleton.joint_count(), false);
+  for (const SkinnedMesh& mesh : asset.meshes) {
+    for (int32_t j : mesh.skin_joints) {
+      if (j >= 0 && size_t(j) < skin_joints.size()) skin_joints[size_t(j)] = true;
+    }
+  }
+  StreamedPose out{cpu::JointWorlds(asset.skeleton, c, time, WrapMode::Clamp, skin_joints), {}};
+  for (const SkinnedMesh& mesh : asset.meshes) {
+    out.primitives.push_back(morph_and_skin(mesh, out.joints, cpu::sample_morph_weights(mesh, c, time), dual_quaternion));
+  }
+  return out;
+}
+
+GpuClips::GpuClips(gpu::Evaluator& evaluator, const io::Asset& asset, uint32_t skeleton)
+    : evaluator_(&evaluator), asset_(&asset), skeleton_(skeleton), ids_(asset.clips.size(), gpu::kNoClip) {}
+
+uint32_t GpuClips::operator[](size_t clip) const {
+  if (clip >= ids_.size()) throw Error("clip " + std::to_string(clip), "no such clip");
+  if (ids_[clip] == gpu::kNoClip) ids_[clip] = evaluator_->add_clip(skeleton_, asset_->clips[clip]);
+  return ids_[clip];
+}
+
+GpuAsset upload_asset(gpu::Evaluator& evaluator, const io::Asset& asset) {
+  GpuAsset uploaded;
+  uploaded.skeleton = evaluator.add_skeleton(asset.skeleton);
+  uploaded.clips = GpuClips(evaluator, asset, uploaded.skeleton);
+  for (const SkinnedMesh& mesh : asset.meshes) uploaded.meshes.push_back(evaluator.add_mesh(uploaded.skeleton, mesh));
+  return uploaded;
+}
+
+namespace {
+
+// The instances' morph weights (SPEC 14), mesh after mesh: `weights` rounded to float.
+std::vector<float> flat_morph_weights(const MorphWeights& weights) {
+  std::vector<float> out;
+  for (const std::vector<double>& w : weights) out.insert(out.end(), w.begin(), w.end());
+  return out;
+}
+
+// morph_weights: per mesh, as clip_morph_weights / layer_morph_weights give them.
+void run_gpu_frame(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                   std::optional<size_t> clip, double time, bool dual_quaternion, const MorphWeights& morph_weights,
+                   std::span<const gpu::Layer> layers = {}, std::span<const IkRequest> ik = {}) {
+  const std::vector<float> weights = flat_morph_weights(morph_weights);
+  gpu::Instance instance;
+  instance.skeleton = uploaded.skeleton;
+  instance.clip = clip ? uploaded.clips[*clip] : gpu::kNoClip;
+  instance.time = float(time);
+  instance.layer_count = uint32_t(layers.size());
+  instance.ik_count = uint32_t(ik.size());
+  std::vector<gpu::Instance> instances;
+  uint32_t morph_first = 0;
+  for (size_t m = 0; m < uploaded.meshes.size(); ++m) {
+    instance.mesh = uploaded.meshes[m];
+    instance.morph_first = morph_first;
+    morph_first += uint32_t(morph_weights.at(m).size());
+    instances.push_back(instance);
+  }
+  if (instances.empty()) instances.push_back(instance);  // pose only
+  gpu::FrameOptions options;
+  options.skinning = dual_quaternion ? gpu::SkinningMethod::DualQuaternion : gpu::SkinningMethod::LinearBlend;
+  options.skin_vertices = !uploaded.meshes.empty();
+  options.morph_weights = weights;
+  const gpu::Status status = evaluator.evaluate(instances, layers, ik, options);
+  if (!status) throw Error(asset.file_name + ": gpu", gpu::describe(status));
+}
+
+std::vector<PrimitiveResult> read_gpu_primitives(const gpu::Evaluator& evaluator, const io::Asset& asset,
+                                                 uint32_t first, const MorphWeights* morph_weights) {
+  std::vector<PrimitiveResult> out;
+  for (size_t m = 0; m < asset.meshes.size(); ++m) {
+    const gpu::SkinnedOutput skinned = evaluator.skinned_vertices(first + uint32_t(m));
+    PrimitiveResult result;
+    result.morph_weights = morph_weights ? morph_weights->at(m) : cpu::sample_morph_weights(asset.meshes[m], nullptr, 0.0);
+    for (const glm::vec3& p : skinned.positions) result.positions.emplace_back(p);
+    for (const glm::vec3& n : skinned.normals) result.normals.emplace_back(n);
+    out.push_back(std::move(result));
+  }
+  return out;
+}
+
+}  // namespace
+
+AssetPose evaluate_gpu(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                       std::optional<size_t> clip, double time, bool dual_quaternion) {
+  const MorphWeights weights = clip_morph_weights(asset, clip, time);
+  run_gpu_frame(evaluator, uploaded, asset, clip, time, dual_quaternion, weights);
+  return read_gpu_pose(evaluator, asset, 0, &weights);
+}
+
+GpuStreamedPose evaluate_gpu_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                                      std::optional<size_t> clip, double time, bool dual_quaternion) {
+  const MorphWeights weights = clip_morph_weights(asset, clip, time);
+  run_gpu_frame(evaluator, uploaded, asset, clip, time, dual_quaternion, weights);
+  GpuStreamedPose out;
+  out.joint_world = evaluator.joint_world(0);
+  out.primitives = read_gpu_primitives(evaluator, asset, 0, &weights);
+  return out;
+}
+
+std::vector<gpu::Layer> upload_layer_stack(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const LayerStack& stack,
+                                           const std::vector<JointMask>& masks) {
+  std::vector<uint32_t> mask_ids;
+  for (const JointMask& m : masks) mask_ids.push_back(evaluator.add_mask(uploaded.skeleton, m));
+  std::vector<gpu::Layer> out;
+  for (const Layer& l : stack.layers) {
+    gpu::Layer g;
+    g.clip = uploaded.clips[l.clip];
+    g.time = float(l.time);
+    g.speed = float(l.speed);
+    g.wrap = l.wrap;
+    g.weight = float(l.weight);
+    g.mode = l.mode;
+    if (l.mask) g.mask = mask_ids.at(*l.mask);
+    if (l.reference) g.reference = evaluator.add_reference_pose(uploaded.clips[l.reference->clip], l.reference->time);
+    out.push_back(g);
+  }
+  return out;
+}
+
+GpuStreamedPose evaluate_gpu_layers_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                                             std::span<const gpu::Layer> layers, const MorphWeights& morph_weights,
+                                             bool dual_quaternion) {
+  run_gpu_frame(evaluator, uploaded, asset, std::nullopt, 0.0, dual_quaternion, morph_weights, layers);
+  GpuStreamedPose out;
+  out.joint_world = evaluator.joint_world(0);
+  out.primitives = read_gpu_primitives(evaluator, asset, 0, &morph_weights);
+  return out;
+}
+
+GpuStreamedPose evaluate_gpu_ik_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                                         std::optional<size_t> clip, double time, std::span<const gpu::Layer> layers,
+                                         const MorphWeights& morph_weights, std::span<const IkRequest> ik,
+                                         bool dual_quaternion, std::vector<bool>& reached) {
+  run_gpu_frame(evaluator, uploaded, asset, clip, time, dual_quaternion, morph_weights, layers, ik);
+  reached.clear();
+  for (uint32_t k = 0; k < ik.size(); ++k) {
+    const gpu::Evaluator::IkOutcome outcome = evaluator.ik_outcome(0, k);
+    if (outcome.straight_chain) {
+      throw Error("ik request " + std::to_string(k) + ": mid_axis",
+                  "omitted, and the chain is straight in this pose (no bend to take the hinge from)");
+    }
+    reached.push_back(outcome.reached);
+  }
+  GpuStreamedPose out;
+  out.joint_world = evaluator.joint_world(0);
+  out.primitives = read_gpu_primitives(evaluator, asset, 0, &morph_weights);
+  return out;
+}
+
+AssetPose evaluate_gpu_layers(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                              std::span<const gpu::Layer> layers, const MorphWeights& morph_weights, bool dual_quaternion) {
+  run_gpu_frame(evaluator, uploaded, asset, std::nullopt, 0.0, dual_quaternion, morph_weights, layers);
+  return read_gpu_pose(evaluator, asset, 0, &morph_weights);
+}
+
+AssetPose read_gpu_pose(const gpu::Evaluator& evaluator, const io::Asset& asset, uint32_t first,
+                        const MorphWeights* morph_weights) {
+  AssetPose out;
+  const std::vector<glm::mat4> world = evaluator.joint_world(first);
+  for (int32_t joint : asset.joint_of_node) out.node_world.push_back(glm::dmat4(world[joint]));
+  out.primitives = read_gpu_primitives(evaluator, asset, first, morph_weights);
+  return out;
+}
+
+}  // namespace vkskin
