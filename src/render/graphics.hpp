@@ -5,10 +5,21 @@
 
 #include "vkskin/vk/handles.hpp"
 
+#include <glm/glm.hpp>
+
 #include <cstdint>
 #include <span>
 
 namespace vkskin::render {
+
+// Mirrors render.vert / render.frag's push constants: the skinned-mesh draw.
+struct DrawPush {
+  glm::mat4 view_proj;
+  glm::vec4 color;
+  glm::vec4 eye;
+  glm::vec4 light_dir;
+};
+static_assert(sizeof(DrawPush) == 112);
 
 struct GraphicsShaders {
   std::span<const uint32_t> vertex;

@@ -22,13 +22,7 @@ namespace vkskin::render {
 
 namespace {
 
-// Mirrors render.vert / render.frag DrawPush and grid.glsl's GridPush.
-struct DrawPush {
-  glm::mat4 view_proj;
-  glm::vec4 color;
-  glm::vec4 eye;
-  glm::vec4 light_dir;
-};
+// Mirrors grid.glsl's GridPush (DrawPush is in render/graphics.hpp).
 struct GridPush {
   glm::vec4 eye;
   glm::vec4 forward;

@@ -23,14 +23,6 @@
 namespace vkskin {
 namespace {
 
-// render.vert / render.frag's push constants (src/render/renderer.cpp's DrawPush).
-struct DrawPush {
-  glm::mat4 view_proj;
-  glm::vec4 color;
-  glm::vec4 eye;
-  glm::vec4 light_dir;
-};
-
 class RecordedFrameTest : public test::GpuTest {
  protected:
   std::vector<gpu::Instance> w1_instances(gpu::Evaluator& ev, const Character& w1) {
@@ -74,7 +66,7 @@ TEST_F(RecordedFrameTest, FrameAndDrawInOneCommandBufferEqualEvaluate) {
   const render::UniqueRenderPass pass = render::make_render_pass(device, format);
   const uint32_t width = 96, height = 64;
   render::RenderTarget target = render::make_render_target(*ctx, pass.get(), format, width, height);
-  const vk::UniquePipelineLayout layout = render::make_push_layout(device, sizeof(DrawPush));
+  const vk::UniquePipelineLayout layout = render::make_push_layout(device, sizeof(render::DrawPush));
 
   vk::CommandSlot slot = vk::make_command_slot(*ctx, VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT);
   VkCommandBufferBeginInfo begin{};
@@ -121,7 +113,7 @@ TEST_F(RecordedFrameTest, FrameAndDrawInOneCommandBufferEqualEvaluate) {
   vkCmdSetScissor(slot.cmd, 0, 1, &scissor);
   vkCmdBindPipeline(slot.cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline.get());
   const render::Camera camera{glm::vec3(1.5f, 1.0f, 6.0f), glm::vec3(1.5f, 0.8f, 0.0f), 40.0f};
-  DrawPush push{};
+  render::DrawPush push{};
   push.view_proj = render::view_projection(camera, width, height, render::DepthRange{0.1f, 50.0f});
   push.color = glm::vec4(0.8f, 0.6f, 0.4f, 1.0f);
   push.eye = glm::vec4(camera.eye, 1.0f);
