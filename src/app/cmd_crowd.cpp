@@ -11,12 +11,14 @@
 #include "app/stats.hpp"
 
 #include "vkskin/cpu/layers.hpp"
+#include "vkskin/cpu/morph.hpp"
 #include "vkskin/cpu/reference.hpp"
 #include "vkskin/model/error.hpp"
 #include "vkskin/model/text.hpp"
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -80,6 +82,15 @@ int run_crowd(const CrowdArgs& args) {
       }
       return s;
     };
+    // Morph weights (SPEC 14) of character c at a frame, per entry of asset.meshes, sampled as the
+    // CPU reference samples them (a layer stack's, or the clip's at the float time the GPU gets).
+    // Only models with targets pay for them.
+    const bool morphed = std::any_of(asset.meshes.begin(), asset.meshes.end(),
+                                     [](const SkinnedMesh& m) { return !m.morph_targets.empty(); });
+    auto character_morph = [&](uint32_t c, uint32_t frame) {
+      return stack ? layer_morph_weights(asset, stack->masks, character_stack(c, frame))
+                   : clip_morph_weights(asset, clip, double(float(time_of(c, frame))));
+    };
 
     FrameRecord rec;
     std::string device_name = "cpu reference (double precision, 1 thread)";
@@ -115,12 +126,37 @@ int run_crowd(const CrowdArgs& args) {
           }
         }
       }
+      // Each character's weights: its meshes' targets one after another (Instance::morph_first).
+      std::vector<float> morph_weights;
+      std::vector<uint32_t> morph_offset(per_character, 0);
+      uint32_t targets_per_character = 0;
+      if (morphed) {
+        for (size_t m = 0; m < asset.meshes.size(); ++m) {
+          morph_offset[m] = targets_per_character;
+          targets_per_character += uint32_t(asset.meshes[m].morph_targets.size());
+        }
+        morph_weights.assign(size_t(crowd.characters) * targets_per_character, 0.0f);
+        for (uint32_t c = 0; c < crowd.characters; ++c) {
+          for (size_t m = 0; m < per_character; ++m) {
+            instances[c * per_character + m].morph_first = c * targets_per_character + morph_offset[m];
+          }
+        }
+      }
       gpu::FrameOptions options;
       options.skinning = args.dual_quaternion ? gpu::SkinningMethod::DualQuaternion : gpu::SkinningMethod::LinearBlend;
       options.skin_vertices = !mesh_ids.empty();
+      options.morph_weights = morph_weights;
       for (uint32_t frame = 0; frame < args.frames; ++frame) {
         for (uint32_t c = 0; c < crowd.characters; ++c) {
           for (size_t m = 0; m < per_character; ++m) instances[c * per_character + m].time = float(time_of(c, frame));
+          if (morphed) {
+            const MorphWeights w = character_morph(c, frame);
+            for (size_t m = 0; m < w.size(); ++m) {
+              for (size_t t = 0; t < w[m].size(); ++t) {
+                morph_weights[size_t(c) * targets_per_character + morph_offset[m] + t] = float(w[m][t]);
+              }
+            }
+          }
           if (!stack) continue;
           const LayerStack s = character_stack(c, frame);
           for (size_t k = 0; k < stack_records.size(); ++k) {
@@ -147,8 +183,10 @@ int run_crowd(const CrowdArgs& args) {
                                            character_stack(uint32_t(c), args.frames - 1));
           };
         }
+        CharacterMorph layered_morph;
+        if (stack && morphed) layered_morph = [&](size_t c) { return character_morph(uint32_t(c), args.frames - 1); };
         check = check_crowd(evaluator, asset, clip, instances, per_character, args.check_instances,
-                            args.dual_quaternion, layered);
+                            args.dual_quaternion, layered, layered_morph);
       }
       if (args.out.has_value()) last_frame = read_crowd_vertices(evaluator, crowd.characters, per_character);
       session.check_validation(asset.file_name);
@@ -170,10 +208,14 @@ int run_crowd(const CrowdArgs& args) {
           compose += ms_since(t0);
           t0 = Clock::now();
           CharacterVertices out;
-          for (const SkinnedMesh& m : asset.meshes) {
+          const MorphWeights weights = morphed ? character_morph(ch, frame) : MorphWeights{};
+          for (size_t mi = 0; mi < asset.meshes.size(); ++mi) {
+            const SkinnedMesh& m = asset.meshes[mi];
             const std::vector<glm::dmat4> joints = cpu::skinning_matrices(m, world);
             const cpu::SkinnedVertices v =
-                args.dual_quaternion ? cpu::skin_dual_quaternion(m, joints) : cpu::skin_linear_blend(m, joints);
+                !m.morph_targets.empty() ? cpu::skin_morphed(m, joints, weights[mi], args.dual_quaternion)
+                : args.dual_quaternion   ? cpu::skin_dual_quaternion(m, joints)
+                                         : cpu::skin_linear_blend(m, joints);
             if (keep) append_vertices(out, v);
           }
           skin += ms_since(t0);

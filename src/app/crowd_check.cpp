@@ -43,7 +43,8 @@ std::string vertex_bytes(const std::vector<CharacterVertices>& frame, const std:
 
 ConformanceReport check_crowd(const gpu::Evaluator& evaluator, const io::Asset& asset, std::optional<size_t> clip,
                               std::span<const gpu::Instance> instances, size_t instances_per_character,
-                              uint32_t count, bool dual_quaternion, const CharacterPose& layered_pose) {
+                              uint32_t count, bool dual_quaternion, const CharacterPose& layered_pose,
+                              const CharacterMorph& layered_morph) {
   ConformanceReport report;
   const size_t characters = instances.size() / instances_per_character;
   count = uint32_t(std::min<size_t>(count, characters));
@@ -53,8 +54,10 @@ ConformanceReport check_crowd(const gpu::Evaluator& evaluator, const io::Asset& 
     const gpu::Instance& instance = instances[first];
     const AssetPose gpu_pose = read_gpu_pose(evaluator, asset, first);
     // The GPU sampled the float time it was given; the reference takes the same value.
+    const MorphWeights morph = layered_morph ? layered_morph(character) : MorphWeights{};
     const AssetPose cpu_pose =
-        layered_pose ? evaluate_cpu_pose(asset, layered_pose(character), dual_quaternion, glm::dmat4(instance.world))
+        layered_pose ? evaluate_cpu_pose(asset, layered_pose(character), dual_quaternion, glm::dmat4(instance.world),
+                                         layered_morph ? &morph : nullptr)
                      : evaluate_cpu(asset, clip, double(instance.time), dual_quaternion, glm::dmat4(instance.world));
     compare_pose(asset, gpu_pose, cpu_pose, "instance " + std::to_string(character), report);
   }

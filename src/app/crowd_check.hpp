@@ -3,6 +3,7 @@
 #pragma once
 
 #include "vkskin/runtime/compare.hpp"
+#include "vkskin/runtime/evaluate.hpp"
 #include "vkskin/cpu/reference.hpp"
 #include "vkskin/gpu/evaluator.hpp"
 
@@ -17,10 +18,13 @@ namespace vkskin::app {
 // Checks `count` characters spread over the crowd (first and last included) of the last GPU
 // frame against the CPU reference at the same times and root transforms; with `layered_pose`, the
 // reference's local pose of a character is that function's (a layer stack's) instead of the clip's.
+// `layered_morph` gives that stack's morph weights (SPEC 14); without it, the clip's or the defaults.
 using CharacterPose = std::function<cpu::LocalPose(size_t character)>;
+using CharacterMorph = std::function<MorphWeights(size_t character)>;
 ConformanceReport check_crowd(const gpu::Evaluator& evaluator, const io::Asset& asset, std::optional<size_t> clip,
                               std::span<const gpu::Instance> instances, size_t instances_per_character,
-                              uint32_t count, bool dual_quaternion, const CharacterPose& layered_pose = {});
+                              uint32_t count, bool dual_quaternion, const CharacterPose& layered_pose = {},
+                              const CharacterMorph& layered_morph = {});
 
 // One character's skinned vertices, its primitives one after another.
 struct CharacterVertices {

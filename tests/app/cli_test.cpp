@@ -4,8 +4,10 @@
 #include "cli.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <fstream>
+#include <vector>
 
 using namespace vkskin::cli_test;
 namespace fs = std::filesystem;
@@ -225,6 +227,30 @@ TEST(Cli, CrowdOutWritesTheDocumentedLayout) {
     EXPECT_EQ(header[2], 1u);
     EXPECT_EQ(bytes.size(), 24u + 3u * 5000u * 24u);
   }
+}
+
+// A model with morph targets (SPEC 14): the GPU crowd morphs with the weights the CPU reference
+// samples (its check passes), and the CPU crowd morphs too (its vertices equal the GPU's).
+TEST(Cli, CrowdOfAMorphedModelOnBothBackends) {
+  std::string bytes[2];
+  const char* backends[2] = {"gpu", "cpu"};
+  for (int b = 0; b < 2; ++b) {
+    const fs::path out = scratch_dir() / (std::string("morph_crowd_") + backends[b] + ".bin");
+    const CliRun run = run_vkskin("crowd " + model("AnimatedMorphCube.glb") + " --instances 5 --frames 2 --validate --backend " +
+                                  backends[b] + " --out '" + out.string() + "'");
+    ASSERT_EQ(run.status, 0) << run.err;
+    if (b == 0) EXPECT_NE(run.out.find("result: PASS"), std::string::npos) << run.out;
+    bytes[b] = read_text(out);
+  }
+  ASSERT_EQ(bytes[0].size(), bytes[1].size());
+  ASSERT_GT(bytes[0].size(), 24u);
+  const size_t floats = (bytes[0].size() - 24) / 4;
+  std::vector<float> gpu(floats), cpu(floats);
+  std::memcpy(gpu.data(), bytes[0].data() + 24, 4 * floats);
+  std::memcpy(cpu.data(), bytes[1].data() + 24, 4 * floats);
+  double worst = 0.0;
+  for (size_t k = 0; k < floats; ++k) worst = std::max(worst, std::abs(double(gpu[k]) - double(cpu[k])) / (1.0 + std::abs(double(cpu[k]))));
+  EXPECT_LT(worst, 1e-5) << "GPU and CPU crowd vertices of a morphed model differ";
 }
 
 TEST(Cli, CrowdOnAFileAndOnTheCpu) {
