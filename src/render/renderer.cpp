@@ -277,23 +277,9 @@ void Renderer::Impl::draw(const SnapshotRequest& request, const glm::mat4& view_
   begin();
   barrier_after_evaluator();
   const glm::vec3 bg = request.background;
-  std::array<VkClearValue, 3> clears{};
-  clears[0].color = {{linear_to_srgb(bg.r), linear_to_srgb(bg.g), linear_to_srgb(bg.b), 1.0f}};
-  clears[1].depthStencil = {1.0f, 0};
-  clears[2].color = clears[0].color;
-  VkRenderPassBeginInfo rb{};
-  rb.sType = VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO;
-  rb.renderPass = pass.get();
-  rb.framebuffer = target.framebuffer.get();
-  rb.renderArea = {{0, 0}, {target.width, target.height}};
-  rb.clearValueCount = format.samples != VK_SAMPLE_COUNT_1_BIT ? 3 : 2;
-  rb.pClearValues = clears.data();
   const VkCommandBuffer cmd = slot.cmd;
-  vkCmdBeginRenderPass(cmd, &rb, VK_SUBPASS_CONTENTS_INLINE);
-  const VkViewport viewport{0.0f, 0.0f, float(target.width), float(target.height), 0.0f, 1.0f};
-  const VkRect2D scissor{{0, 0}, {target.width, target.height}};
-  vkCmdSetViewport(cmd, 0, 1, &viewport);
-  vkCmdSetScissor(cmd, 0, 1, &scissor);
+  begin_target_pass(cmd, pass.get(), format, target,
+                    {{linear_to_srgb(bg.r), linear_to_srgb(bg.g), linear_to_srgb(bg.b), 1.0f}});
 
   if (request.grid) {
     // The camera alone: the ground is fixed in the world (SPEC 11).
@@ -330,16 +316,7 @@ void Renderer::Impl::draw(const SnapshotRequest& request, const glm::mat4& view_
     }
   }
   vkCmdEndRenderPass(cmd);
-
-  VkBufferImageCopy copy{};
-  copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-  copy.imageExtent = {target.width, target.height, 1};
-  vkCmdCopyImageToBuffer(cmd, target.picture(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, target.readback.get(), 1, &copy);
-  VkMemoryBarrier mb{};
-  mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
-  mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-  mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-  vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+  copy_picture_to_readback(cmd, target);
   submit_and_wait();
 }
 

@@ -182,4 +182,36 @@ RenderTarget make_render_target(vk::Context& ctx, VkRenderPass pass, const Targe
   return t;
 }
 
+void begin_target_pass(VkCommandBuffer cmd, VkRenderPass pass, const TargetFormat& format, const RenderTarget& target,
+                       const VkClearColorValue& clear) {
+  std::array<VkClearValue, 3> clears{};
+  clears[0].color = clear;
+  clears[1].depthStencil = {1.0f, 0};
+  clears[2].color = clear;
+  VkRenderPassBeginInfo rb{};
+  rb.sType = VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO;
+  rb.renderPass = pass;
+  rb.framebuffer = target.framebuffer.get();
+  rb.renderArea = {{0, 0}, {target.width, target.height}};
+  rb.clearValueCount = format.samples != VK_SAMPLE_COUNT_1_BIT ? 3 : 2;
+  rb.pClearValues = clears.data();
+  vkCmdBeginRenderPass(cmd, &rb, VK_SUBPASS_CONTENTS_INLINE);
+  const VkViewport viewport{0.0f, 0.0f, float(target.width), float(target.height), 0.0f, 1.0f};
+  const VkRect2D scissor{{0, 0}, {target.width, target.height}};
+  vkCmdSetViewport(cmd, 0, 1, &viewport);
+  vkCmdSetScissor(cmd, 0, 1, &scissor);
+}
+
+void copy_picture_to_readback(VkCommandBuffer cmd, const RenderTarget& target) {
+  VkBufferImageCopy copy{};
+  copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+  copy.imageExtent = {target.width, target.height, 1};
+  vkCmdCopyImageToBuffer(cmd, target.picture(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, target.readback.get(), 1, &copy);
+  VkMemoryBarrier mb{};
+  mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
+  mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
+  mb.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+  vkCmdPipelineBarrier(cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &mb, 0, nullptr, 0, nullptr);
+}
+
 }  // namespace vkskin::render

@@ -49,4 +49,11 @@ struct RenderTarget {
 RenderTarget make_render_target(vk::Context& ctx, VkRenderPass pass, const TargetFormat& format, uint32_t width,
                                 uint32_t height);
 
+// Begins `pass` on the whole target (colour cleared to `clear`, depth to 1) with the viewport and
+// scissor set to it (the pipelines' dynamic state).
+void begin_target_pass(VkCommandBuffer cmd, VkRenderPass pass, const TargetFormat& format, const RenderTarget& target,
+                       const VkClearColorValue& clear);
+// After the pass: copies the picture into target.readback and makes it visible to the host.
+void copy_picture_to_readback(VkCommandBuffer cmd, const RenderTarget& target);
+
 }  // namespace vkskin::render

@@ -97,20 +97,7 @@ TEST_F(RecordedFrameTest, FrameAndDrawInOneCommandBufferEqualEvaluate) {
   desc.specialization = normals_on;
   const vk::UniquePipeline pipeline = render::make_graphics_pipeline(device, desc);
 
-  std::array<VkClearValue, 3> clears{};  // colour 0 0 0 0: a drawn pixel has alpha 1
-  clears[1].depthStencil = {1.0f, 0};
-  VkRenderPassBeginInfo rb{};
-  rb.sType = VK_STRUCTURE_TYPE_RENDER_PASS_BEGIN_INFO;
-  rb.renderPass = pass.get();
-  rb.framebuffer = target.framebuffer.get();
-  rb.renderArea = {{0, 0}, {width, height}};
-  rb.clearValueCount = format.samples != VK_SAMPLE_COUNT_1_BIT ? 3 : 2;
-  rb.pClearValues = clears.data();
-  vkCmdBeginRenderPass(slot.cmd, &rb, VK_SUBPASS_CONTENTS_INLINE);
-  const VkViewport viewport{0.0f, 0.0f, float(width), float(height), 0.0f, 1.0f};
-  const VkRect2D scissor{{0, 0}, {width, height}};
-  vkCmdSetViewport(slot.cmd, 0, 1, &viewport);
-  vkCmdSetScissor(slot.cmd, 0, 1, &scissor);
+  render::begin_target_pass(slot.cmd, pass.get(), format, target, {});  // colour 0 0 0 0: a drawn pixel has alpha 1
   vkCmdBindPipeline(slot.cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline.get());
   const render::Camera camera{glm::vec3(1.5f, 1.0f, 6.0f), glm::vec3(1.5f, 0.8f, 0.0f), 40.0f};
   render::DrawPush push{};
@@ -127,17 +114,7 @@ TEST_F(RecordedFrameTest, FrameAndDrawInOneCommandBufferEqualEvaluate) {
     vkCmdDraw(slot.cmd, range.count - range.count % 3, 1, 0, 0);
   }
   vkCmdEndRenderPass(slot.cmd);
-  VkBufferImageCopy copy{};
-  copy.imageSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
-  copy.imageExtent = {width, height, 1};
-  vkCmdCopyImageToBuffer(slot.cmd, target.picture(), VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, target.readback.get(), 1,
-                         &copy);
-  VkMemoryBarrier to_host{};
-  to_host.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
-  to_host.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
-  to_host.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-  vkCmdPipelineBarrier(slot.cmd, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &to_host, 0, nullptr,
-                       0, nullptr);
+  render::copy_picture_to_readback(slot.cmd, target);
   vk_check(vkEndCommandBuffer(slot.cmd), "vkEndCommandBuffer");
 
   // Before the fence the frame is not finished: no readback.
