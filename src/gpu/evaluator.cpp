@@ -552,19 +552,19 @@ Status Evaluator::evaluate(std::span<const Instance> instances, std::span<const 
   s = m.recorder.submit_and_wait();
   if (!s.ok()) return s;
   s = end_frame(uint32_t(instances.size()));
+  if (!s.ok()) return s;
   const auto done = std::chrono::steady_clock::now();
   const auto ms = [](auto from, auto to) { return std::chrono::duration<double, std::milli>(to - from).count(); };
   timings_.upload_ms = ms(start, recording);
   timings_.record_ms = ms(recording, submitting);
   timings_.submit_wait_ms = ms(submitting, done);
   timings_.wall_ms = ms(start, done);
-  return s;
+  return {};
 }
 
 Status Evaluator::record_frame(VkCommandBuffer cmd, std::span<const Instance> instances, std::span<const Layer> layers,
                                std::span<const IkRequest> ik, const FrameOptions& options) {
   Impl& m = *impl_;
-  m.recorded_instances = 0;
   m.recorded_instances = 0;
   if (cmd == VK_NULL_HANDLE) return fail(StatusCode::NullCommandBuffer);
   Status s = begin_frame(instances, layers, ik, options);
@@ -625,6 +625,7 @@ Status Evaluator::begin_frame(std::span<const Instance> instances, std::span<con
 }
 
 // Everything of a frame after its fence: the status words' checks, timings, the frame's outputs.
+// A resident batch's joints and LOD counts were set once by prepare_resident.
 Status Evaluator::end_frame(uint32_t instance_count) {
   Impl& m = *impl_;
   uint32_t blamed = UINT32_MAX;
@@ -633,10 +634,12 @@ Status Evaluator::end_frame(uint32_t instance_count) {
   timings_.redone_rows = m.frames.status_redone();
   timings_.passes = uint32_t(m.plan.passes.size());
   timings_.instances = instance_count;
-  timings_.joints = 0;
-  for (uint32_t i = 0; i < instance_count; ++i) timings_.joints += m.plan.placements[i].joints;
+  if (!m.resident) {
+    timings_.joints = 0;
+    for (uint32_t i = 0; i < instance_count; ++i) timings_.joints += m.plan.placements[i].joints;
+    timings_.lod_skipped = m.plan.lod_skipped;
+  }
   m.count_visible(timings_, instance_count);
-  timings_.lod_skipped = m.plan.lod_skipped;
   m.frame_instances = instance_count;
   m.frame_ok = true;
   return {};
@@ -710,21 +713,14 @@ Status Evaluator::evaluate_resident(FrameStage* before_pose) {
   Status s = m.recorder.submit_and_wait();
   if (!s.ok()) return s;
   if (before_pose != nullptr) before_pose->frame_done();
-  uint32_t blamed = UINT32_MAX;
-  if (!m.frames.status_finite(blamed)) return fail(StatusCode::NonFiniteResult, blamed);
+  s = end_frame(m.resident_instances);
+  if (!s.ok()) return s;
   const auto done = std::chrono::steady_clock::now();
-  m.recorder.read_timings(timings_);
-  timings_.redone_rows = m.frames.status_redone();
   const auto ms = [](auto from, auto to) { return std::chrono::duration<double, std::milli>(to - from).count(); };
   timings_.upload_ms = 0.0;
   timings_.record_ms = ms(start, submitting);
   timings_.submit_wait_ms = ms(submitting, done);
   timings_.wall_ms = ms(start, done);
-  timings_.passes = uint32_t(m.plan.passes.size());
-  timings_.instances = m.resident_instances;
-  m.count_visible(timings_, m.resident_instances);
-  m.frame_instances = m.resident_instances;
-  m.frame_ok = true;
   return {};
 }
 
