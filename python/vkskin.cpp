@@ -3,9 +3,8 @@
 // reference or the GPU evaluator, run scenes, take snapshots. Results are numpy arrays that the
 // module fills with one memcpy per instance block (no Python objects per element).
 //
-// The asset -> evaluator glue (upload_asset, evaluate_cpu, read_gpu_pose, GpuScene,
-// cpu_scene_agent, gpu_scene_agent) is the library's runtime layer (vkskin/runtime/), named in
-// the `glue` namespace below.
+// Loaded files reach the GPU through the library's runtime layer (vkskin/runtime/: upload_asset,
+// evaluate_cpu, read_gpu_pose, GpuScene, cpu_scene_agent, gpu_scene_agent).
 #include "vkskin/runtime/evaluate.hpp"
 #include "vkskin/runtime/scene_gpu.hpp"
 
@@ -41,17 +40,6 @@
 namespace py = pybind11;
 
 namespace vkskin::python {
-namespace glue {
-using vkskin::AssetPose;
-using vkskin::cpu_scene_agent;
-using vkskin::evaluate_cpu;
-using vkskin::GpuAsset;
-using vkskin::GpuScene;
-using vkskin::gpu_scene_agent;
-using vkskin::read_gpu_pose;
-using vkskin::SceneAgentResult;
-using vkskin::upload_asset;
-}  // namespace glue
 
 namespace {
 
@@ -216,7 +204,7 @@ struct Pose {
   py::list positions, normals;
 };
 
-Pose to_pose(const io::Asset& asset, const std::vector<glue::AssetPose>& poses) {
+Pose to_pose(const io::Asset& asset, const std::vector<AssetPose>& poses) {
   const size_t n = poses.size(), nodes = asset.node_count();
   Pose out{matrix_array(n, nodes), py::list(), py::list()};
   double* world = out.node_world.mutable_data();
@@ -256,10 +244,10 @@ Pose evaluate_cpu(const Model& model, const py::object& time, const py::object& 
                   bool dual_quaternion) {
   const io::Asset& asset = *model.asset;
   const InstanceTable table = make_table(asset, time, clip, world);
-  std::vector<glue::AssetPose> poses;
+  std::vector<AssetPose> poses;
   poses.reserve(table.size());
   for (size_t i = 0; i < table.size(); ++i) {
-    poses.push_back(glue::evaluate_cpu(asset, table.clip[i], table.time[i], dual_quaternion, table.world[i]));
+    poses.push_back(vkskin::evaluate_cpu(asset, table.clip[i], table.time[i], dual_quaternion, table.world[i]));
   }
   return to_pose(asset, poses);
 }
@@ -282,7 +270,7 @@ struct SceneFrame {
   std::vector<AgentResult> agents;
 };
 
-AgentResult to_agent(const scene::Scene& s, glue::SceneAgentResult&& r) {
+AgentResult to_agent(const scene::Scene& s, SceneAgentResult&& r) {
   const scene::Character& ch = s.characters[s.agents[r.agent].character];
   const io::Asset& asset = s.models[ch.model];
   const std::string item = s.file_name + ": agent " + std::to_string(r.agent);
@@ -331,7 +319,7 @@ SceneFrame evaluate_scene_cpu(const Scene& scene, uint64_t frame, const std::opt
   scene::check_frame(s, frame);
   const auto [first, end] = agent_range(s, agents);
   SceneFrame out{frame, scene::frame_time(s, frame), {}};
-  for (size_t a = first; a < end; ++a) out.agents.push_back(to_agent(s, glue::cpu_scene_agent(s, a, frame)));
+  for (size_t a = first; a < end; ++a) out.agents.push_back(to_agent(s, cpu_scene_agent(s, a, frame)));
   return out;
 }
 
@@ -432,9 +420,9 @@ class Gpu {
                 bool dual_quaternion) {
     const io::Asset& asset = *model.asset;
     const size_t per = run_table(model, make_table(asset, time, clip, world), dual_quaternion);
-    std::vector<glue::AssetPose> poses;
+    std::vector<AssetPose> poses;
     const size_t n = last_instances_ / per;
-    for (size_t i = 0; i < n; ++i) poses.push_back(glue::read_gpu_pose(*evaluator_, asset, uint32_t(i * per)));
+    for (size_t i = 0; i < n; ++i) poses.push_back(read_gpu_pose(*evaluator_, asset, uint32_t(i * per)));
     return to_pose(asset, poses);
   }
 
@@ -460,11 +448,11 @@ class Gpu {
   SceneFrame evaluate_scene(const Scene& scene, uint64_t frame, const std::optional<std::pair<size_t, size_t>>& agents) {
     const scene::Scene& s = *scene.scene;
     const auto [first, end] = agent_range(s, agents);
-    glue::GpuScene& run = scene_run(scene, first, end);
+    GpuScene& run = scene_run(scene, first, end);
     run.run_frame(frame);
     const std::vector<gpu::AgentState> states = run.states();
     SceneFrame out{frame, scene::frame_time(s, frame), {}};
-    for (size_t a = first; a < end; ++a) out.agents.push_back(to_agent(s, glue::gpu_scene_agent(s, run, states[a - first], a)));
+    for (size_t a = first; a < end; ++a) out.agents.push_back(to_agent(s, gpu_scene_agent(s, run, states[a - first], a)));
     return out;
   }
 
@@ -475,7 +463,7 @@ class Gpu {
     for (const io::Asset& model : s.models) {
       if (model.meshes.empty()) throw Error(model.file_name, "has no skinned mesh to draw");
     }
-    glue::GpuScene& run = scene_run(scene, 0, s.agents.size());
+    GpuScene& run = scene_run(scene, 0, s.agents.size());
     run.run_frame(frame);
     std::vector<render::DrawItem> items;
     for (size_t a = 0; a < s.agents.size(); ++a) {
@@ -502,7 +490,7 @@ class Gpu {
   // skins one mesh; per = max(1, meshes)). Returns per.
   size_t run_table(const Model& model, const InstanceTable& table, bool dual_quaternion) {
     const io::Asset& asset = *model.asset;
-    const glue::GpuAsset& ids = upload(model);
+    const GpuAsset& ids = upload(model);
     const size_t per = std::max<size_t>(1, ids.meshes.size());
     std::vector<gpu::Instance> instances;
     instances.reserve(table.size() * per);
@@ -524,10 +512,10 @@ class Gpu {
     return per;
   }
 
-  const glue::GpuAsset& upload(const Model& model) {
+  const GpuAsset& upload(const Model& model) {
     auto it = uploads_.find(model.asset.get());
     if (it == uploads_.end()) {
-      it = uploads_.emplace(model.asset.get(), Upload{model.asset, glue::upload_asset(*evaluator_, *model.asset)}).first;
+      it = uploads_.emplace(model.asset.get(), Upload{model.asset, upload_asset(*evaluator_, *model.asset)}).first;
     }
     return it->second.ids;
   }
@@ -548,7 +536,7 @@ class Gpu {
     return *renderer_;
   }
 
-  glue::GpuScene& scene_run(const Scene& scene, size_t first, size_t end) {
+  GpuScene& scene_run(const Scene& scene, size_t first, size_t end) {
     for (SceneRun& run : scenes_) {
       if (run.scene == scene.scene && run.first == first && run.end == end) return *run.run;
     }
@@ -558,7 +546,7 @@ class Gpu {
     run.end = end;
     run.evaluator = std::make_unique<gpu::Evaluator>(*context_, evaluator_options());
     try {
-      run.run = std::make_unique<glue::GpuScene>(*run.evaluator, *scene.scene, true, nullptr, first, end);
+      run.run = std::make_unique<GpuScene>(*run.evaluator, *scene.scene, true, nullptr, first, end);
     } catch (...) {
       scenes_.pop_back();
       throw;
@@ -582,13 +570,13 @@ class Gpu {
 
   struct Upload {
     std::shared_ptr<const io::Asset> asset;
-    glue::GpuAsset ids;
+    GpuAsset ids;
   };
   struct SceneRun {
     std::shared_ptr<const scene::Scene> scene;
     size_t first = 0, end = 0;
     std::unique_ptr<gpu::Evaluator> evaluator;
-    std::unique_ptr<glue::GpuScene> run;  // after its evaluator: destroyed first
+    std::unique_ptr<GpuScene> run;  // after its evaluator: destroyed first
   };
   // Declaration order is destruction order reversed: scene runs, meshes, renderer, evaluator,
   // context last.
