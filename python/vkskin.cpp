@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: MIT
 // The `vkskin` Python module (docs/python.md): load a model, evaluate an instance table on the CPU
-// reference or the GPU evaluator, run scenes, take snapshots. Results are numpy arrays that the
-// module fills with one memcpy per instance block (no Python objects per element).
+// reference or the GPU evaluator (a clip or a layer stack per instance, then IK requests), run
+// scenes, take snapshots. Results are numpy arrays that the module fills with one memcpy per
+// instance block (no Python objects per element). The work itself runs without the GIL; a Gpu
+// serializes its own calls.
 //
 // Loaded files reach the GPU through the library's runtime layer (vkskin/runtime/: upload_asset,
 // evaluate_cpu, read_gpu_pose, GpuScene, cpu_scene_agent, gpu_scene_agent).
@@ -10,7 +12,9 @@
 
 #include "vkskin/gpu/evaluator.hpp"
 #include "vkskin/io/asset.hpp"
+#include "vkskin/io/ik_file.hpp"
 #include "vkskin/model/error.hpp"
+#include "vkskin/model/layers.hpp"
 #include "vkskin/render/png.hpp"
 #include "vkskin/render/renderer.hpp"
 #include "vkskin/scene/evaluate.hpp"
@@ -33,8 +37,11 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 namespace py = pybind11;
@@ -150,6 +157,183 @@ InstanceTable make_table(const io::Asset& asset, const py::object& time, const p
   return t;
 }
 
+// A layer stack (SPEC 9) shared by every instance of a table: per layer a dict with "clip" (index
+// or name, required), "time" (default: the instance's time), "speed", "wrap" ("clamp" | "loop"),
+// "weight", "mode" ("normal" | "additive"), "mask" (a joint name, its subtree at weight 1, or a
+// dict {joint name: weight}, SPEC 9's entries) and "reference" (additive only: {"clip", "time"}).
+// Unknown keys are errors: a misspelt "wieght" must not be ignored.
+struct LayerInput {
+  LayerStack stack;                  // times of the layers without "time" are set per instance
+  std::vector<JointMask> masks;      // Layer::mask indexes these
+  std::vector<bool> time_given;      // parallel to stack.layers
+  LayerStack at(double instance_time) const {
+    LayerStack out = stack;
+    for (size_t k = 0; k < out.layers.size(); ++k) {
+      if (!time_given[k]) out.layers[k].time = instance_time;
+    }
+    return out;
+  }
+};
+
+size_t layer_clip(const io::Asset& asset, const py::handle& value, const std::string& item) {
+  if (py::isinstance<py::str>(value)) {
+    const std::string name = value.cast<std::string>();
+    for (size_t c = 0; c < asset.clips.size(); ++c) {
+      if (asset.clips[c].name == name) return c;
+    }
+    throw invalid(item, "no clip named '" + name + "'");
+  }
+  if (PyIndex_Check(value.ptr()) && !py::isinstance<py::bool_>(value)) {  // int or a numpy integer
+    const long long index = py::reinterpret_borrow<py::object>(value).cast<long long>();
+    if (index < 0 || size_t(index) >= asset.clips.size()) {
+      throw invalid(item, "no clip " + std::to_string(index) + " (the file has " + std::to_string(asset.clips.size()) + ")");
+    }
+    return size_t(index);
+  }
+  throw invalid(item, "expected a clip index or name");
+}
+
+double layer_number(const py::handle& value, const std::string& item) {
+  // int, float or a numpy scalar; not a bool, a string or an array.
+  const bool number = (PyIndex_Check(value.ptr()) || PyFloat_Check(value.ptr()) ||
+                       py::isinstance(value, py::module_::import("numpy").attr("floating"))) &&
+                      !py::isinstance<py::bool_>(value);
+  if (!number) throw invalid(item, "expected a number");
+  const double x = py::reinterpret_borrow<py::object>(value).cast<double>();
+  if (!std::isfinite(x)) throw invalid(item, "is not finite");
+  return x;
+}
+
+std::string layer_text(const py::handle& value, const std::string& item) {
+  if (!py::isinstance<py::str>(value)) throw invalid(item, "expected a string");
+  return value.cast<std::string>();
+}
+
+JointMask layer_mask(const io::Asset& asset, const py::handle& value, const std::string& item) {
+  std::vector<MaskEntry> entries;
+  if (py::isinstance<py::str>(value)) {
+    entries.push_back({value.cast<std::string>(), 1.0f});
+  } else if (py::isinstance<py::dict>(value)) {
+    for (const auto& [joint, weight] : value.cast<py::dict>()) {
+      const std::string name = layer_text(joint, item + ": joint");
+      entries.push_back({name, float(layer_number(weight, item + ": '" + name + "'"))});
+    }
+  } else {
+    throw invalid(item, "expected a joint name or a dict {joint: weight}");
+  }
+  try {
+    return build_joint_mask(asset.skeleton, entries);
+  } catch (const Error& e) {
+    throw Error(item, e.problem(), e.code());
+  }
+}
+
+std::optional<LayerInput> parse_layers(const io::Asset& asset, const py::object& layers) {
+  if (layers.is_none()) return std::nullopt;
+  if (!py::isinstance<py::list>(layers) && !py::isinstance<py::tuple>(layers)) {
+    throw invalid("layers", "expected a list of dicts");
+  }
+  const py::sequence list = layers.cast<py::sequence>();
+  if (list.size() == 0 || list.size() > kMaxLayers) {
+    throw Error("layers", std::to_string(list.size()) + " layers; expected 1 to " + std::to_string(kMaxLayers),
+                list.size() == 0 ? ErrorCode::InvalidArgument : ErrorCode::Limit);
+  }
+  LayerInput out;
+  for (size_t k = 0; k < list.size(); ++k) {
+    const std::string item = asset.file_name + ": layers[" + std::to_string(k) + "]";
+    if (!py::isinstance<py::dict>(list[k])) throw invalid(item, "expected a dict");
+    const py::dict d = list[k].cast<py::dict>();
+    if (!d.contains("clip")) throw invalid(item + ": clip", "is required");
+    Layer layer;
+    bool time_given = false;
+    for (const auto& [key_object, value] : d) {
+      const std::string key = py::isinstance<py::str>(key_object) ? key_object.cast<std::string>() : std::string("?");
+      const std::string field = item + ": " + key;
+      if (key == "clip") {
+        layer.clip = uint32_t(layer_clip(asset, value, field));
+      } else if (key == "time") {
+        layer.time = layer_number(value, field);
+        time_given = true;
+      } else if (key == "speed") {
+        layer.speed = layer_number(value, field);
+      } else if (key == "weight") {
+        layer.weight = layer_number(value, field);
+      } else if (key == "wrap") {
+        const std::string w = layer_text(value, field);
+        if (w != "clamp" && w != "loop") throw invalid(field, "'" + w + "': expected clamp or loop");
+        layer.wrap = w == "loop" ? WrapMode::Loop : WrapMode::Clamp;
+      } else if (key == "mode") {
+        const std::string m = layer_text(value, field);
+        if (m != "normal" && m != "additive") throw invalid(field, "'" + m + "': expected normal or additive");
+        layer.mode = m == "additive" ? LayerMode::Additive : LayerMode::Normal;
+      } else if (key == "mask") {
+        if (value.is_none()) continue;
+        out.masks.push_back(layer_mask(asset, value, field));
+        layer.mask = uint32_t(out.masks.size() - 1);
+      } else if (key == "reference") {
+        if (!py::isinstance<py::dict>(value)) throw invalid(field, "expected a dict {\"clip\", \"time\"}");
+        LayerReference ref;
+        bool has_clip = false;
+        for (const auto& [rk, rv] : value.cast<py::dict>()) {
+          const std::string rkey = py::isinstance<py::str>(rk) ? rk.cast<std::string>() : std::string("?");
+          if (rkey == "clip") {
+            ref.clip = uint32_t(layer_clip(asset, rv, field + ": clip"));
+            has_clip = true;
+          } else if (rkey == "time") {
+            ref.time = layer_number(rv, field + ": time");
+          } else {
+            throw invalid(field + ": " + rkey, "unknown key (expected clip, time)");
+          }
+        }
+        if (!has_clip) throw invalid(field + ": clip", "is required");
+        layer.reference = ref;
+      } else {
+        throw invalid(field, "unknown key (expected clip, time, speed, wrap, weight, mode, mask, reference)");
+      }
+    }
+    try {
+      validate_layer(layer, asset.skeleton, asset.clips, out.masks);
+    } catch (const Error& e) {
+      throw Error(item + (e.item().empty() ? "" : ": " + e.item()), e.problem(), e.code());
+    }
+    out.stack.layers.push_back(layer);
+    out.time_given.push_back(time_given);
+  }
+  return out;
+}
+
+// IK requests (SPEC 13) applied to every instance after its pose: None, the path of a request
+// file, or the file's "ik" list as Python dicts (the same keys; parsed by the same parser).
+struct IkInput {
+  std::vector<IkRequest> requests;
+  std::string label;  // what errors name: the file, or "<model>: ik"
+};
+
+IkInput parse_ik(const io::Asset& asset, const py::object& ik) {
+  IkInput out;
+  if (ik.is_none()) return out;
+  if (py::isinstance<py::str>(ik) || py::isinstance(ik, py::module_::import("os").attr("PathLike"))) {
+    const std::filesystem::path path = ik.cast<std::filesystem::path>();
+    out.label = path.string();
+    out.requests = io::load_ik_requests(path, asset);
+    return out;
+  }
+  if (!py::isinstance<py::list>(ik) && !py::isinstance<py::tuple>(ik)) {
+    throw invalid("ik", "expected None, a request file's path or a list of request dicts");
+  }
+  py::dict document;
+  document["ik"] = ik;
+  std::string text;
+  try {
+    text = py::module_::import("json").attr("dumps")(document, py::arg("allow_nan") = false).cast<std::string>();
+  } catch (const py::error_already_set& e) {
+    throw invalid(asset.file_name + ": ik", std::string("not JSON data: ") + e.what());
+  }
+  out.label = asset.file_name;
+  out.requests = io::parse_ik_requests(text, asset.file_name, asset);
+  return out;
+}
+
 // ---- outputs ---------------------------------------------------------------------------------
 
 // Checks must fail on NaN (a wrong result without an error is the worst bug): every number an
@@ -175,11 +359,6 @@ py::array_t<double> matrix_array(size_t n, size_t k) {
 }
 
 
-// N x V x 3 float64 (V vertices of each of N instances).
-py::array_t<double> vector_array(size_t n, size_t v) {
-  return py::array_t<double>({py::ssize_t(n), py::ssize_t(v), py::ssize_t(3)});
-}
-
 // A vector moved into a capsule that the array owns: no copy at all.
 template <class T>
 py::array_t<double> adopt(std::vector<T>&& values, std::vector<py::ssize_t> shape, std::vector<py::ssize_t> strides) {
@@ -197,59 +376,141 @@ py::array_t<double> adopt_matrices(std::vector<glm::dmat4>&& m) {
 }
 
 // One evaluation of a model (CPU or GPU) for N instances: node_world is N x nodes x 4 x 4 (file
-// node order, SPEC 4); positions[p] / normals[p] (p indexes Model.primitives) are N x V x 3,
-// normals None where the mesh has none. Entries of primitives that share a mesh share its array.
+// node order, SPEC 4); per Model.primitives entry p, positions[p] / normals[p] are N x V x 3,
+// tangents[p] N x V x 4 (w the handedness) and morph_weights[p] N x T (SPEC 14's effective
+// weights), each None where the mesh has no such attribute; ik_reached is N x R bool (None without
+// IK requests). Entries of primitives that share a mesh share its arrays.
 struct Pose {
   py::array_t<double> node_world;
-  py::list positions, normals;
+  py::list positions, normals, tangents, morph_weights;
+  py::object ik_reached = py::none();
 };
 
-Pose to_pose(const io::Asset& asset, const std::vector<AssetPose>& poses) {
+// Results of the instances, computed without the GIL; converted to arrays with it.
+struct Evaluation {
+  std::vector<AssetPose> poses;
+  std::vector<std::vector<bool>> reached;  // per instance, one per IK request (empty without IK)
+};
+
+// Fills an N x V x C float64 array from each instance's vector (one memcpy per instance).
+template <class T>
+py::object per_instance_array(const std::vector<AssetPose>& poses, size_t mesh, size_t count, const std::string& what,
+                              const std::string& item_prefix, std::vector<T> PrimitiveResult::*field) {
+  constexpr size_t c = sizeof(T) / sizeof(double);
+  const size_t n = poses.size();
+  py::array_t<double> out(c == 1 ? std::vector<py::ssize_t>{py::ssize_t(n), py::ssize_t(count)}
+                                 : std::vector<py::ssize_t>{py::ssize_t(n), py::ssize_t(count), py::ssize_t(c)});
+  for (size_t i = 0; i < n; ++i) {
+    const std::vector<T>& values = poses[i].primitives.at(mesh).*field;
+    const std::string item = item_prefix + std::to_string(i) + ": mesh " + std::to_string(mesh) + ": " + what;
+    if (values.size() != count) throw Error(item, "internal: element count");
+    require_finite(values, item);
+    std::memcpy(out.mutable_data() + c * count * i, values.data(), count * sizeof(T));
+  }
+  return out;
+}
+
+Pose to_pose(const io::Asset& asset, const Evaluation& e) {
+  const std::vector<AssetPose>& poses = e.poses;
   const size_t n = poses.size(), nodes = asset.node_count();
-  Pose out{matrix_array(n, nodes), py::list(), py::list()};
+  const std::string prefix = asset.file_name + ": instance ";
+  Pose out{matrix_array(n, nodes), py::list(), py::list(), py::list(), py::list()};
   double* world = out.node_world.mutable_data();
   for (size_t i = 0; i < n; ++i) {
     const std::vector<glm::dmat4>& w = poses[i].node_world;
     if (w.size() != nodes) throw Error(asset.file_name, "internal: node count of a result");
-    require_finite(w, asset.file_name + ": instance " + std::to_string(i) + ": node world");
+    require_finite(w, prefix + std::to_string(i) + ": node world");
     std::memcpy(world + 16 * nodes * i, w.data(), nodes * sizeof(glm::dmat4));
   }
-  std::vector<py::object> positions, normals;
+  std::vector<py::object> positions, normals, tangents, weights;
   for (size_t m = 0; m < asset.meshes.size(); ++m) {
-    const size_t v = asset.meshes[m].vertex_count();
-    const bool has_normals = !asset.meshes[m].normals.empty();
-    py::array_t<double> p = vector_array(n, v), nr = has_normals ? vector_array(n, v) : py::array_t<double>();
-    for (size_t i = 0; i < n; ++i) {
-      const vkskin::PrimitiveResult& r = poses[i].primitives.at(m);
-      const std::string item = asset.file_name + ": instance " + std::to_string(i) + ": mesh " + std::to_string(m);
-      if (r.positions.size() != v || (has_normals && r.normals.size() != v)) throw Error(item, "internal: vertex count");
-      require_finite(r.positions, item + ": positions");
-      std::memcpy(p.mutable_data() + 3 * v * i, r.positions.data(), v * sizeof(glm::dvec3));
-      if (has_normals) {
-        require_finite(r.normals, item + ": normals");
-        std::memcpy(nr.mutable_data() + 3 * v * i, r.normals.data(), v * sizeof(glm::dvec3));
-      }
-    }
-    positions.push_back(p);
-    normals.push_back(has_normals ? py::object(nr) : py::object(py::none()));
+    const SkinnedMesh& mesh = asset.meshes[m];
+    const size_t v = mesh.vertex_count();
+    positions.push_back(per_instance_array(poses, m, v, "positions", prefix, &PrimitiveResult::positions));
+    normals.push_back(mesh.normals.empty() ? py::object(py::none())
+                                           : per_instance_array(poses, m, v, "normals", prefix, &PrimitiveResult::normals));
+    tangents.push_back(mesh.tangents.empty() ? py::object(py::none())
+                                             : per_instance_array(poses, m, v, "tangents", prefix, &PrimitiveResult::tangents));
+    weights.push_back(mesh.morph_targets.empty()
+                          ? py::object(py::none())
+                          : per_instance_array(poses, m, mesh.morph_targets.size(), "morph weights", prefix,
+                                               &PrimitiveResult::morph_weights));
   }
   for (const io::SkinnedPrimitive& prim : asset.primitives) {
     out.positions.append(positions.at(prim.mesh_index));
     out.normals.append(normals.at(prim.mesh_index));
+    out.tangents.append(tangents.at(prim.mesh_index));
+    out.morph_weights.append(weights.at(prim.mesh_index));
+  }
+  if (!e.reached.empty()) {
+    const size_t r = e.reached.front().size();
+    py::array_t<bool> reached({py::ssize_t(n), py::ssize_t(r)});
+    for (size_t i = 0; i < n; ++i) {
+      for (size_t k = 0; k < r; ++k) reached.mutable_at(py::ssize_t(i), py::ssize_t(k)) = e.reached.at(i).at(k);
+    }
+    out.ik_reached = reached;
+  }
+  return out;
+}
+
+// Everything one evaluate call was given, parsed with the GIL held.
+struct PoseRequest {
+  InstanceTable table;
+  std::optional<LayerInput> layers;
+  IkInput ik;
+  bool dual_quaternion = false;
+};
+
+PoseRequest make_request(const io::Asset& asset, const py::object& time, const py::object& clip, const py::object& world,
+                         const py::object& layers, const py::object& ik, bool dual_quaternion) {
+  if (!layers.is_none() && !clip.is_none()) throw invalid("layers", "a layer stack replaces clip: give one of them");
+  PoseRequest r{make_table(asset, time, clip, world), parse_layers(asset, layers), parse_ik(asset, ik), dual_quaternion};
+  return r;
+}
+
+// An IK error names the request file (or the model for requests given as dicts), as the tool does.
+[[noreturn]] void rethrow_ik(const Error& e, const IkInput& ik) {
+  if (e.item().rfind("ik request ", 0) == 0) throw Error(ik.label + ": " + e.item(), e.problem(), e.code());
+  throw e;
+}
+
+Evaluation evaluate_on_cpu(const io::Asset& asset, const PoseRequest& r) {
+  Evaluation out;
+  out.poses.reserve(r.table.size());
+  for (size_t i = 0; i < r.table.size(); ++i) {
+    PoseInput input;
+    input.clip = r.table.clip[i];
+    input.time = r.table.time[i];
+    LayerStack stack;
+    if (r.layers) {
+      stack = r.layers->at(r.table.time[i]);
+      input.layers = &stack;
+      input.masks = r.layers->masks;
+    }
+    input.ik = r.ik.requests;
+    input.dual_quaternion = r.dual_quaternion;
+    input.root = r.table.world[i];
+    std::vector<bool> reached;
+    try {
+      out.poses.push_back(vkskin::evaluate_cpu(asset, input, &reached));
+    } catch (const Error& e) {
+      rethrow_ik(e, r.ik);
+    }
+    if (!r.ik.requests.empty()) out.reached.push_back(std::move(reached));
   }
   return out;
 }
 
 Pose evaluate_cpu(const Model& model, const py::object& time, const py::object& clip, const py::object& world,
-                  bool dual_quaternion) {
+                  const py::object& layers, const py::object& ik, bool dual_quaternion) {
   const io::Asset& asset = *model.asset;
-  const InstanceTable table = make_table(asset, time, clip, world);
-  std::vector<AssetPose> poses;
-  poses.reserve(table.size());
-  for (size_t i = 0; i < table.size(); ++i) {
-    poses.push_back(vkskin::evaluate_cpu(asset, table.clip[i], table.time[i], dual_quaternion, table.world[i]));
+  const PoseRequest request = make_request(asset, time, clip, world, layers, ik, dual_quaternion);
+  Evaluation e;
+  {
+    py::gil_scoped_release unlocked;
+    e = evaluate_on_cpu(asset, request);
   }
-  return to_pose(asset, poses);
+  return to_pose(asset, e);
 }
 
 // ---- scenes ----------------------------------------------------------------------------------
@@ -318,8 +579,13 @@ SceneFrame evaluate_scene_cpu(const Scene& scene, uint64_t frame, const std::opt
   const scene::Scene& s = *scene.scene;
   scene::check_frame(s, frame);
   const auto [first, end] = agent_range(s, agents);
+  std::vector<SceneAgentResult> results;
+  {
+    py::gil_scoped_release unlocked;
+    for (size_t a = first; a < end; ++a) results.push_back(cpu_scene_agent(s, a, frame));
+  }
   SceneFrame out{frame, scene::frame_time(s, frame), {}};
-  for (size_t a = first; a < end; ++a) out.agents.push_back(to_agent(s, cpu_scene_agent(s, a, frame)));
+  for (SceneAgentResult& r : results) out.agents.push_back(to_agent(s, std::move(r)));
   return out;
 }
 
@@ -417,42 +683,64 @@ class Gpu {
   const vk::Context& context() const { return *context_; }
 
   Pose evaluate(const Model& model, const py::object& time, const py::object& clip, const py::object& world,
-                bool dual_quaternion) {
+                const py::object& layers, const py::object& ik, bool dual_quaternion) {
     const io::Asset& asset = *model.asset;
-    const size_t per = run_table(model, make_table(asset, time, clip, world), dual_quaternion);
-    std::vector<AssetPose> poses;
-    const size_t n = last_instances_ / per;
-    for (size_t i = 0; i < n; ++i) poses.push_back(read_gpu_pose(*evaluator_, asset, uint32_t(i * per)));
-    return to_pose(asset, poses);
+    const PoseRequest request = make_request(asset, time, clip, world, layers, ik, dual_quaternion);
+    Evaluation e;
+    {
+      py::gil_scoped_release unlocked;
+      const std::lock_guard<std::mutex> lock(mutex_);
+      const size_t per = run_table(model, request);
+      e.reached = std::move(last_reached_);
+      const size_t n = last_instances_ / per;
+      for (size_t i = 0; i < n; ++i) {
+        e.poses.push_back(read_gpu_pose(*evaluator_, asset, uint32_t(i * per), &last_morph_weights_[i]));
+      }
+    }
+    return to_pose(asset, e);
   }
 
   py::array_t<uint8_t> snapshot(const Model& model, const py::object& time, const py::object& clip,
-                                const py::object& world, std::pair<uint32_t, uint32_t> size, const py::object& camera,
-                                double fov_y_deg, bool grid, const std::optional<std::filesystem::path>& out,
-                                bool dual_quaternion) {
+                                const py::object& world, const py::object& layers, const py::object& ik,
+                                std::pair<uint32_t, uint32_t> size, const py::object& camera, double fov_y_deg,
+                                bool grid, const std::optional<std::filesystem::path>& out, bool dual_quaternion) {
     const io::Asset& asset = *model.asset;
     if (asset.meshes.empty()) throw Error(asset.file_name, "has no skinned mesh to draw");
-    const size_t per = run_table(model, make_table(asset, time, clip, world), dual_quaternion);
-    const std::vector<uint32_t>& meshes = render_meshes(asset);
-    std::vector<render::DrawItem> items;
-    for (size_t k = 0; k < last_instances_; ++k) {
-      render::DrawItem item;
-      item.mesh = meshes[k % per];
-      item.vertices = evaluator_->vertex_range(uint32_t(k));
-      item.has_normals = !asset.meshes[k % per].normals.empty();
-      items.push_back(item);
+    const PoseRequest request = make_request(asset, time, clip, world, layers, ik, dual_quaternion);
+    const CameraArg cam = parse_camera(camera, fov_y_deg);
+    render::Picture picture;
+    {
+      py::gil_scoped_release unlocked;
+      const std::lock_guard<std::mutex> lock(mutex_);
+      const size_t per = run_table(model, request);
+      const std::vector<uint32_t>& meshes = render_meshes(asset);
+      std::vector<render::DrawItem> items;
+      for (size_t k = 0; k < last_instances_; ++k) {
+        render::DrawItem item;
+        item.mesh = meshes[k % per];
+        item.vertices = evaluator_->vertex_range(uint32_t(k));
+        item.has_normals = !asset.meshes[k % per].normals.empty();
+        items.push_back(item);
+      }
+      picture = draw(items, size, cam, grid, out);
     }
-    return draw(items, size, parse_camera(camera, fov_y_deg), grid, out);
+    return image_array(std::move(picture));
   }
 
   SceneFrame evaluate_scene(const Scene& scene, uint64_t frame, const std::optional<std::pair<size_t, size_t>>& agents) {
     const scene::Scene& s = *scene.scene;
     const auto [first, end] = agent_range(s, agents);
-    GpuScene& run = scene_run(scene, first, end);
-    run.run_frame(frame);
-    const std::vector<gpu::AgentState> states = run.states();
+    std::vector<SceneAgentResult> results;
+    {
+      py::gil_scoped_release unlocked;
+      const std::lock_guard<std::mutex> lock(mutex_);
+      GpuScene& run = scene_run(scene, first, end);
+      run.run_frame(frame);
+      const std::vector<gpu::AgentState> states = run.states();
+      for (size_t a = first; a < end; ++a) results.push_back(gpu_scene_agent(s, run, states[a - first], a));
+    }
     SceneFrame out{frame, scene::frame_time(s, frame), {}};
-    for (size_t a = first; a < end; ++a) out.agents.push_back(to_agent(s, gpu_scene_agent(s, run, states[a - first], a)));
+    for (SceneAgentResult& r : results) out.agents.push_back(to_agent(s, std::move(r)));
     return out;
   }
 
@@ -463,53 +751,130 @@ class Gpu {
     for (const io::Asset& model : s.models) {
       if (model.meshes.empty()) throw Error(model.file_name, "has no skinned mesh to draw");
     }
-    GpuScene& run = scene_run(scene, 0, s.agents.size());
-    run.run_frame(frame);
-    std::vector<render::DrawItem> items;
-    for (size_t a = 0; a < s.agents.size(); ++a) {
-      const io::Asset& asset = s.models[s.characters[s.agents[a].character].model];
-      const std::vector<uint32_t>& meshes = render_meshes(asset);
-      for (size_t m = 0; m < asset.meshes.size(); ++m) {
-        render::DrawItem item;
-        item.mesh = meshes[m];
-        item.vertices = run.evaluator().vertex_range(run.first_instance(a) + uint32_t(m));
-        item.has_normals = !asset.meshes[m].normals.empty();
-        item.color = render::agent_color(uint32_t(a));
-        items.push_back(item);
-      }
-    }
     CameraArg cam = parse_camera(camera, fov_y_deg);
     if (!cam.camera && s.camera) {
       cam.camera = render::Camera{glm::vec3(s.camera->eye), glm::vec3(s.camera->target), float(s.camera->fov_y_deg)};
     }
-    return draw(items, size, cam, grid, out);
+    render::Picture picture;
+    {
+      py::gil_scoped_release unlocked;
+      const std::lock_guard<std::mutex> lock(mutex_);
+      GpuScene& run = scene_run(scene, 0, s.agents.size());
+      run.run_frame(frame);
+      std::vector<render::DrawItem> items;
+      for (size_t a = 0; a < s.agents.size(); ++a) {
+        const io::Asset& asset = s.models[s.characters[s.agents[a].character].model];
+        const std::vector<uint32_t>& meshes = render_meshes(asset);
+        for (size_t m = 0; m < asset.meshes.size(); ++m) {
+          render::DrawItem item;
+          item.mesh = meshes[m];
+          item.vertices = run.evaluator().vertex_range(run.first_instance(a) + uint32_t(m));
+          item.has_normals = !asset.meshes[m].normals.empty();
+          item.color = render::agent_color(uint32_t(a));
+          items.push_back(item);
+        }
+      }
+      picture = draw(items, size, cam, grid, out);
+    }
+    return image_array(std::move(picture));
   }
 
  private:
   // Runs the table as one batch: instance i's mesh k is GPU instance i * per + k (an instance
-  // skins one mesh; per = max(1, meshes)). Returns per.
-  size_t run_table(const Model& model, const InstanceTable& table, bool dual_quaternion) {
+  // skins one mesh; per = max(1, meshes)). Each instance gets its own copy of the stack's records
+  // (its time where a layer has none), its morph weights as the CPU reference samples them, and
+  // every IK request. Returns per; last_morph_weights_ / last_reached_ hold what the frame used.
+  size_t run_table(const Model& model, const PoseRequest& r) {
     const io::Asset& asset = *model.asset;
     const GpuAsset& ids = upload(model);
     const size_t per = std::max<size_t>(1, ids.meshes.size());
+    const size_t n = r.table.size();
+    std::vector<gpu::Layer> stack_records;
+    if (r.layers) stack_records = layer_records(model, ids, *r.layers);
     std::vector<gpu::Instance> instances;
-    instances.reserve(table.size() * per);
-    for (size_t i = 0; i < table.size(); ++i) {
+    std::vector<gpu::Layer> records;
+    std::vector<float> weights;
+    instances.reserve(n * per);
+    last_morph_weights_.clear();
+    for (size_t i = 0; i < n; ++i) {
       gpu::Instance instance;
       instance.skeleton = ids.skeleton;
-      instance.clip = table.clip[i] ? ids.clips[*table.clip[i]] : gpu::kNoClip;
-      instance.time = float(table.time[i]);
-      instance.world = glm::mat4(table.world[i]);
+      instance.clip = r.table.clip[i] ? ids.clips[*r.table.clip[i]] : gpu::kNoClip;
+      instance.time = float(r.table.time[i]);
+      instance.world = glm::mat4(r.table.world[i]);
+      instance.ik_count = uint32_t(r.ik.requests.size());
+      if (r.layers) {
+        instance.layer_first = uint32_t(records.size());
+        instance.layer_count = uint32_t(stack_records.size());
+        for (size_t k = 0; k < stack_records.size(); ++k) {
+          gpu::Layer g = stack_records[k];
+          if (!r.layers->time_given[k]) g.time = float(r.table.time[i]);
+          records.push_back(g);
+        }
+        last_morph_weights_.push_back(layer_morph_weights(asset, r.layers->masks, r.layers->at(r.table.time[i])));
+      } else {
+        last_morph_weights_.push_back(clip_morph_weights(asset, r.table.clip[i], r.table.time[i]));
+      }
       for (size_t k = 0; k < per; ++k) {
         instance.mesh = ids.meshes.empty() ? gpu::kNoMesh : ids.meshes[k];
+        instance.morph_first = uint32_t(weights.size());
+        if (!ids.meshes.empty()) {
+          for (double w : last_morph_weights_.back().at(k)) weights.push_back(float(w));
+        }
         instances.push_back(instance);
       }
     }
     last_instances_ = 0;
-    const gpu::Status status = evaluator_->evaluate(instances, frame_options(dual_quaternion, !ids.meshes.empty()));
+    last_reached_.clear();
+    gpu::FrameOptions options = frame_options(r.dual_quaternion, !ids.meshes.empty());
+    options.morph_weights = weights;
+    const gpu::Status status = evaluator_->evaluate(instances, records, r.ik.requests, options);
     if (!status) throw Error(asset.file_name + ": gpu", gpu::describe(status));
     last_instances_ = instances.size();
+    for (size_t i = 0; i < n && !r.ik.requests.empty(); ++i) {
+      std::vector<bool>& reached = last_reached_.emplace_back();
+      for (uint32_t k = 0; k < r.ik.requests.size(); ++k) {
+        const gpu::Evaluator::IkOutcome outcome = evaluator_->ik_outcome(uint32_t(i * per), k);
+        if (outcome.straight_chain) {
+          throw Error(r.ik.label + ": ik request " + std::to_string(k) + ": mid_axis",
+                      "omitted, and the chain is straight in this pose (no bend to take the hinge from)");
+        }
+        reached.push_back(outcome.reached);
+      }
+    }
     return per;
+  }
+
+  // The stack's GPU records; masks and explicit references are uploaded once per distinct value
+  // (a script calling evaluate in a loop must not grow the evaluator).
+  std::vector<gpu::Layer> layer_records(const Model& model, const GpuAsset& ids, const LayerInput& layers) {
+    std::vector<gpu::Layer> out;
+    for (const Layer& l : layers.stack.layers) {
+      gpu::Layer g;
+      g.clip = ids.clips[l.clip];
+      g.time = float(l.time);
+      g.speed = float(l.speed);
+      g.wrap = l.wrap;
+      g.weight = float(l.weight);
+      g.mode = l.mode;
+      if (l.mask) {
+        const std::vector<float>& w = layers.masks.at(*l.mask).weights;
+        auto key = std::make_pair(model.asset.get(), w);
+        auto it = masks_.find(key);
+        if (it == masks_.end()) it = masks_.emplace(key, evaluator_->add_mask(ids.skeleton, layers.masks[*l.mask])).first;
+        g.mask = it->second;
+      }
+      if (l.reference) {
+        const auto key = std::make_tuple(model.asset.get(), l.reference->clip, l.reference->time);
+        auto it = references_.find(key);
+        if (it == references_.end()) {
+          it = references_.emplace(key, evaluator_->add_reference_pose(ids.clips[l.reference->clip], l.reference->time)).first;
+        }
+        g.reference = it->second;
+      }
+      out.push_back(g);
+    }
+    return out;
   }
 
   const GpuAsset& upload(const Model& model) {
@@ -554,7 +919,7 @@ class Gpu {
     return *run.run;
   }
 
-  py::array_t<uint8_t> draw(const std::vector<render::DrawItem>& items, std::pair<uint32_t, uint32_t> size,
+  render::Picture draw(const std::vector<render::DrawItem>& items, std::pair<uint32_t, uint32_t> size,
                             const CameraArg& camera, bool grid, const std::optional<std::filesystem::path>& out) {
     render::SnapshotRequest request;
     request.width = size.first;
@@ -565,7 +930,7 @@ class Gpu {
     request.grid = grid;
     render::Picture picture = renderer().render(request);
     if (out) write_png_file(*out, picture);
-    return image_array(std::move(picture));
+    return picture;
   }
 
   struct Upload {
@@ -586,7 +951,12 @@ class Gpu {
   std::map<const io::Asset*, Upload> uploads_;
   std::map<const io::Asset*, std::vector<uint32_t>> render_meshes_;
   std::vector<SceneRun> scenes_;
+  std::map<std::pair<const io::Asset*, std::vector<float>>, uint32_t> masks_;
+  std::map<std::tuple<const io::Asset*, uint32_t, double>, uint32_t> references_;
   size_t last_instances_ = 0;
+  std::vector<MorphWeights> last_morph_weights_;  // per table instance, per mesh
+  std::vector<std::vector<bool>> last_reached_;   // per table instance (empty without IK)
+  std::mutex mutex_;  // one call at a time: the GIL is released while a call runs
 };
 
 // ---- errors ----------------------------------------------------------------------------------
@@ -677,11 +1047,16 @@ PYBIND11_MODULE(vkskin, m) {
       .def_readonly("node_world", &Pose::node_world)
       .def_readonly("positions", &Pose::positions)
       .def_readonly("normals", &Pose::normals)
+      .def_readonly("tangents", &Pose::tangents)
+      .def_readonly("morph_weights", &Pose::morph_weights)
+      .def_readonly("ik_reached", &Pose::ik_reached)
       .def_property_readonly("instance_count", [](const Pose& p) { return p.node_world.shape(0); });
 
   m.def("evaluate_cpu", &python::evaluate_cpu, py::arg("model"), py::kw_only(), py::arg("time") = 0.0,
-        py::arg("clip") = py::none(), py::arg("world") = py::none(), py::arg("dual_quaternion") = false,
-        "The double-precision CPU reference for an instance table (time, clip, world; scalars broadcast).");
+        py::arg("clip") = py::none(), py::arg("world") = py::none(), py::arg("layers") = py::none(),
+        py::arg("ik") = py::none(), py::arg("dual_quaternion") = false,
+        "The double-precision CPU reference for an instance table (time, clip, world; scalars broadcast), "
+        "optionally a layer stack (layers, instead of clip) and IK requests (ik) applied to every instance.");
 
   py::class_<python::Scene>(m, "Scene", "A loaded vkskin-scene/1 file (vkskin.load_scene)")
       .def_property_readonly("file_name", [](const python::Scene& s) { return s.scene->file_name; })
@@ -724,9 +1099,11 @@ PYBIND11_MODULE(vkskin, m) {
       .def_property_readonly("validation_messages", [](const Gpu& g) { return g.context().validation_message_count(); })
       .def_property_readonly("last_validation_message", [](const Gpu& g) { return g.context().last_validation_message(); })
       .def("evaluate", &Gpu::evaluate, py::arg("model"), py::kw_only(), py::arg("time") = 0.0,
-           py::arg("clip") = py::none(), py::arg("world") = py::none(), py::arg("dual_quaternion") = false)
+           py::arg("clip") = py::none(), py::arg("world") = py::none(), py::arg("layers") = py::none(),
+           py::arg("ik") = py::none(), py::arg("dual_quaternion") = false)
       .def("snapshot", &Gpu::snapshot, py::arg("model"), py::kw_only(), py::arg("time") = 0.0,
-           py::arg("clip") = py::none(), py::arg("world") = py::none(),
+           py::arg("clip") = py::none(), py::arg("world") = py::none(), py::arg("layers") = py::none(),
+           py::arg("ik") = py::none(),
            py::arg("size") = std::pair<uint32_t, uint32_t>(1280, 720), py::arg("camera") = py::none(),
            py::arg("fov_y_deg") = 40.0, py::arg("grid") = true, py::arg("out") = py::none(),
            py::arg("dual_quaternion") = false)

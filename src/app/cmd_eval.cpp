@@ -238,20 +238,22 @@ int run_eval_posed(const EvalArgs& args, const std::string& file) {
       if (out) out->commit();
       return 0;
     }
-    cpu::LocalPose local =
-        layers ? cpu::sample_layer_stack(asset.skeleton, asset.clips, layers->masks, layers->stack)
-               : cpu::sample_clip(asset.skeleton, clip ? &asset.clips[*clip] : nullptr, args.time, WrapMode::Clamp);
-    if (args.ik) {
-      std::vector<glm::dmat4> world = cpu::compose(asset.skeleton, local);
-      try {
-        reached = cpu::apply_ik(asset.skeleton, local, world, ik);
-      } catch (const Error& e) {
-        return report_error(ik_file + ": " + e.what());
-      }
+    PoseInput input;
+    input.clip = clip;
+    input.time = args.time;
+    if (layers) {
+      input.layers = &layers->stack;
+      input.masks = layers->masks;
     }
-    const MorphWeights weights = layers ? layer_morph_weights(asset, layers->masks, layers->stack)
-                                        : clip_morph_weights(asset, clip, args.time);
-    const AssetPose pose = evaluate_cpu_pose(asset, local, args.dual_quaternion, glm::dmat4(1.0), &weights);
+    input.ik = ik;
+    input.dual_quaternion = args.dual_quaternion;
+    AssetPose pose;
+    try {
+      pose = evaluate_cpu(asset, input, &reached);
+    } catch (const Error& e) {
+      if (e.item().rfind("ik request ", 0) == 0) return report_error(ik_file + ": " + e.what());
+      throw;
+    }
     check_and_write(asset, file, clip, args.time, args.backend, AssetPoseView{pose}, to, extras);
     if (out) out->commit();
     return 0;

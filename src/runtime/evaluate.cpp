@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT
 #include "vkskin/runtime/evaluate.hpp"
 
+#include "vkskin/cpu/ik.hpp"
+#include "vkskin/cpu/layers.hpp"
 #include "vkskin/cpu/reference.hpp"
 #include "vkskin/model/error.hpp"
 
@@ -50,7 +52,10 @@ PrimitiveResult morph_and_skin(const SkinnedMesh& mesh, const Worlds& world, std
                                bool dual_quaternion) {
   const std::vector<glm::dmat4> joints = cpu::skinning_matrices(mesh, world);
   cpu::SkinnedVertices v = cpu::skin_morphed(mesh, joints, weights, dual_quaternion);
-  return {std::move(v.positions), std::move(v.normals), std::move(weights)};
+  PrimitiveResult out{std::move(v.positions), std::move(v.normals), std::move(weights), {}};
+  out.tangents.reserve(v.tangents.size());
+  for (size_t i = 0; i < v.tangents.size(); ++i) out.tangents.emplace_back(v.tangents[i], double(mesh.tangents[i].w));
+  return out;
 }
 
 }  // namespace
@@ -76,6 +81,24 @@ AssetPose evaluate_cpu(const io::Asset& asset, std::optional<size_t> clip, doubl
   const MorphWeights weights = clip_morph_weights(asset, clip, time);
   return evaluate_cpu_pose(asset, cpu::sample_clip(asset.skeleton, c, time, WrapMode::Clamp), dual_quaternion, root,
                            &weights);
+}
+
+AssetPose evaluate_cpu(const io::Asset& asset, const PoseInput& input, std::vector<bool>* reached) {
+  const LayerStack* stack = input.layers;
+  cpu::LocalPose local =
+      stack ? cpu::sample_layer_stack(asset.skeleton, asset.clips, input.masks, *stack)
+            : cpu::sample_clip(asset.skeleton, input.clip ? &asset.clips.at(*input.clip) : nullptr, input.time,
+                               WrapMode::Clamp);
+  if (!input.ik.empty()) {
+    std::vector<glm::dmat4> world = cpu::compose(asset.skeleton, local, input.root);
+    std::vector<bool> flags = cpu::apply_ik(asset.skeleton, local, world, input.ik, input.root);
+    if (reached) *reached = std::move(flags);
+  } else if (reached) {
+    reached->clear();
+  }
+  const MorphWeights weights = stack ? layer_morph_weights(asset, input.masks, *stack)
+                                     : clip_morph_weights(asset, input.clip, input.time);
+  return evaluate_cpu_pose(asset, local, input.dual_quaternion, input.root, &weights);
 }
 
 AssetPose evaluate_cpu_pose(const io::Asset& asset, const cpu::LocalPose& pose, bool dual_quaternion,
@@ -170,6 +193,7 @@ std::vector<PrimitiveResult> read_gpu_primitives(const gpu::Evaluator& evaluator
     result.morph_weights = morph_weights ? morph_weights->at(m) : cpu::sample_morph_weights(asset.meshes[m], nullptr, 0.0);
     for (const glm::vec3& p : skinned.positions) result.positions.emplace_back(p);
     for (const glm::vec3& n : skinned.normals) result.normals.emplace_back(n);
+    for (const glm::vec4& t : skinned.tangents) result.tangents.emplace_back(t);
     out.push_back(std::move(result));
   }
   return out;

@@ -20,6 +20,8 @@ struct PrimitiveResult {
   std::vector<glm::dvec3> positions;
   std::vector<glm::dvec3> normals;  ///< empty when the mesh has none
   std::vector<double> morph_weights;  ///< the effective weights (SPEC 14); empty without targets
+  /// Empty when the mesh has none: xyz skinned (unit), w the mesh's handedness.
+  std::vector<glm::dvec4> tangents;
 };
 
 /// Effective morph weights (SPEC 14) per entry of Asset::meshes: a clip's at `time` (clamped, as
@@ -35,6 +37,22 @@ struct AssetPose {
 
 AssetPose evaluate_cpu(const io::Asset& asset, std::optional<size_t> clip, double time, bool dual_quaternion = false,
                        const glm::dmat4& root = glm::dmat4(1.0));
+
+/// What one instance evaluates (as `eval --layer ... --ik ...` does): a clip's pose, or a layer
+/// stack's (SPEC 9) over `masks`, then IK requests in order (SPEC 13), with the morph weights that
+/// go with the clip or the stack (SPEC 14).
+struct PoseInput {
+  std::optional<size_t> clip;           ///< index into Asset::clips; none: the rest pose
+  double time = 0.0;                    ///< seconds, clamped to the clip (the eval rule)
+  const LayerStack* layers = nullptr;   ///< when set, used instead of clip and time
+  std::span<const JointMask> masks;     ///< the stack's masks (Layer::mask indexes them)
+  std::span<const IkRequest> ik;        ///< targets in the world frame (root included)
+  bool dual_quaternion = false;
+  glm::dmat4 root{1.0};                 ///< the instance's world transform
+};
+/// `reached`, when given, gets one flag per IK request. Throws vkskin::Error as
+/// cpu::sample_layer_stack and cpu::apply_ik do ("ik request K: FIELD").
+AssetPose evaluate_cpu(const io::Asset& asset, const PoseInput& input, std::vector<bool>* reached = nullptr);
 
 /// The same from a local pose already sampled (a single clip's, or a layer stack's: SPEC 9), with
 /// the morph weights that go with it (nullptr: the default weights).
