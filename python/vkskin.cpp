@@ -224,7 +224,7 @@ JointMask layer_mask(const io::Asset& asset, const py::handle& value, const std:
   try {
     return build_joint_mask(asset.skeleton, entries);
   } catch (const Error& e) {
-    throw Error(item, e.problem(), e.code());
+    throw invalid(item, e.problem());
   }
 }
 
@@ -293,8 +293,8 @@ std::optional<LayerInput> parse_layers(const io::Asset& asset, const py::object&
     }
     try {
       validate_layer(layer, asset.skeleton, asset.clips, out.masks);
-    } catch (const Error& e) {
-      throw Error(item + (e.item().empty() ? "" : ": " + e.item()), e.problem(), e.code());
+    } catch (const Error& e) {  // an argument, not a file: invalid_argument
+      throw invalid(item + (e.item().empty() ? "" : ": " + e.item()), e.problem());
     }
     out.stack.layers.push_back(layer);
     out.time_given.push_back(time_given);
@@ -327,7 +327,7 @@ IkInput parse_ik(const io::Asset& asset, const py::object& ik) {
   try {
     text = py::module_::import("json").attr("dumps")(document, py::arg("allow_nan") = false).cast<std::string>();
   } catch (const py::error_already_set& e) {
-    throw invalid(asset.file_name + ": ik", std::string("not JSON data: ") + e.what());
+    throw invalid(asset.file_name + ": ik", "not JSON data: " + py::str(e.value()).cast<std::string>());
   }
   out.label = asset.file_name;
   out.requests = io::parse_ik_requests(text, asset.file_name, asset);

@@ -87,6 +87,7 @@ def test_bad_layers_raise(layers, item):
     with pytest.raises(vkskin.Error) as err:
         vkskin.evaluate_cpu(model, time=0.3, layers=layers)
     assert err.value.item.startswith(item), (err.value.item, str(err.value))
+    assert err.value.code == ("limit" if len(layers) == 9 else "invalid_argument")
     with pytest.raises(vkskin.Error):
         vkskin.evaluate_cpu(model, time=0.3, clip="Walk", layers=[{"clip": "Run"}])
 
@@ -142,6 +143,14 @@ def test_bad_ik_raises(ik, item):
     with pytest.raises(vkskin.Error) as err:
         vkskin.evaluate_cpu(model, time=0.3, ik=ik)
     assert err.value.item.startswith(item), (err.value.item, str(err.value))
+    assert "At:" not in str(err.value)  # no Python traceback in the message
+
+
+def test_a_missing_ik_file_is_an_io_error():
+    model = vkskin.load_model(MODELS / "Fox.glb")
+    with pytest.raises(vkskin.Error) as err:
+        vkskin.evaluate_cpu(model, time=0.3, ik=IK_DIR / "no_such_request.json")
+    assert err.value.code == "io" and err.value.item == "no_such_request.json"
 
 
 def test_morph_weights_and_tangents_on_both_backends(gpu):

@@ -135,16 +135,17 @@ std::vector<IkRequest> load_ik_requests(const std::filesystem::path& path, const
   const std::string file = printable(path.filename().string());
   std::error_code ec;
   const auto status = std::filesystem::status(path, ec);
-  if (ec || !std::filesystem::exists(status)) throw Error(file, "cannot open '" + printable(path.string()) + "': no such file");
-  if (!std::filesystem::is_regular_file(status)) throw Error(file, "is not a regular file");
+  if (ec || !std::filesystem::exists(status)) throw Error(file, "cannot open '" + printable(path.string()) + "': no such file", ErrorCode::Io);
+  if (!std::filesystem::is_regular_file(status)) throw Error(file, "is not a regular file", ErrorCode::Io);
   const uintmax_t size = std::filesystem::file_size(path, ec);
-  if (ec) throw Error(file, "cannot read its size: " + ec.message());
+  if (ec) throw Error(file, "cannot read its size: " + ec.message(), ErrorCode::Io);
   if (size > kMaxIkFileBytes) {
-    throw Error(file, std::to_string(size) + " bytes, more than the limit of " + std::to_string(kMaxIkFileBytes));
+    throw Error(file, std::to_string(size) + " bytes, more than the limit of " + std::to_string(kMaxIkFileBytes),
+                ErrorCode::Limit);
   }
   std::ifstream in(path, std::ios::binary);
   std::string text(size_t(size), '\0');
-  if (!in || (size > 0 && !in.read(text.data(), std::streamsize(size)))) throw Error(file, "cannot read the file");
+  if (!in || (size > 0 && !in.read(text.data(), std::streamsize(size)))) throw Error(file, "cannot read the file", ErrorCode::Io);
   return parse_ik_requests(text, path.filename().string(), asset);
 }
 
