@@ -161,9 +161,12 @@ int run_scene_snapshot(const SnapshotArgs& args) {
     std::vector<uint32_t> instance_agent, instance_mesh;
     std::vector<render::DrawItem> items;
     LayerStack stack;
+    std::vector<float> morph_weights;           // SPEC 14: the frame's weights, per morphed instance
+    std::vector<double> mesh_weights, scratch;  // one mesh's, in double
     for (uint64_t f = begin; f < end; ++f) {
       instances.clear();
       layers.clear();
+      morph_weights.clear();
       instance_agent.clear();
       instance_mesh.clear();
       ik.clear();
@@ -191,12 +194,21 @@ int run_scene_snapshot(const SnapshotArgs& args) {
           instance.layer_count = uint32_t(stack.layers.size());
           instance.ik_first = uint32_t(ik.size());
           instance.ik_count = uint32_t(agent_ik.size());
+          if (const size_t n = scene.models[model].meshes[m].morph_targets.size(); n > 0) {
+            // The stack's weights (the scene reference's, rounded to float once).
+            mesh_weights.resize(n);
+            scratch.resize(2 * n);
+            scene::agent_morph_weights(scene, frame, stack, m, mesh_weights, scratch);
+            instance.morph_first = uint32_t(morph_weights.size());
+            morph_weights.insert(morph_weights.end(), mesh_weights.begin(), mesh_weights.end());
+          }
           ik.insert(ik.end(), agent_ik.begin(), agent_ik.end());
           instances.push_back(instance);
           instance_agent.push_back(uint32_t(a));
           instance_mesh.push_back(uint32_t(m));
         }
       }
+      options.morph_weights = morph_weights;
       const gpu::Status status = evaluator.evaluate(instances, layers, ik, options);
       if (!status) throw Error(scene.file_name + ": frame " + std::to_string(f) + ": gpu", gpu::describe(status));
       items.clear();

@@ -16,20 +16,23 @@ namespace {
 std::string mesh_item(const SkinnedMesh& mesh) { return "mesh " + quoted_name(mesh.name); }
 
 // Per weight, SPEC 2 on a glTF weights sampler: key k's weight i is values[k * n + i]; CUBICSPLINE
-// keys hold n in-tangents, n values, n out-tangents.
-std::vector<double> sample_weights_track(const JointTracks& tracks, size_t n, double t, const std::string& item) {
+// keys hold n in-tangents, n values, n out-tangents. Writes out[0, n); the error's item is built
+// only on failure, so that a frame's sampling allocates nothing.
+void sample_weights_track(const JointTracks& tracks, const Clip& clip, const SkinnedMesh& mesh, double t,
+                          std::span<double> out) {
+  const size_t n = out.size();
+  const auto item = [&] { return "clip '" + clip.name + "': " + mesh_item(mesh); };
   const Track<float>& track = tracks.weights;
-  if (!std::isfinite(t)) throw Error(item, "sample time " + std::to_string(t) + " is not finite");
+  if (!std::isfinite(t)) throw Error(item(), "sample time " + std::to_string(t) + " is not finite");
   if (tracks.weight_count != n) {
-    throw Error(item, "weights track has " + std::to_string(tracks.weight_count) + " weights per key for " +
-                          std::to_string(n) + " morph targets");
+    throw Error(item(), "weights track has " + std::to_string(tracks.weight_count) + " weights per key for " +
+                            std::to_string(n) + " morph targets");
   }
   const bool cubic = track.interpolation == Interpolation::CubicSpline;
   const size_t stride = (cubic ? 3 : 1) * n;
   const size_t keys = track.times.size();
-  if (keys == 0 || track.values.size() != keys * stride) throw Error(item, "weights track values do not match its keys");
+  if (keys == 0 || track.values.size() != keys * stride) throw Error(item(), "weights track values do not match its keys");
   const auto value = [&](size_t key, size_t i) { return double(track.values[key * stride + (cubic ? n : 0) + i]); };
-  std::vector<double> out(n);
   const KeyArray<float>& times = track.times;
   size_t k = 0;
   double u = 0.0, dt = 0.0;
@@ -41,7 +44,7 @@ std::vector<double> sample_weights_track(const JointTracks& tracks, size_t n, do
     const auto after = std::upper_bound(times.begin(), times.end(), t, [](double x, float key) { return x < key; });
     k = size_t(after - times.begin()) - 1;
     dt = double(times[k + 1]) - double(times[k]);
-    if (!(dt > 0.0)) throw Error(item + ": key " + std::to_string(k + 1), "time is not after the previous key's");
+    if (!(dt > 0.0)) throw Error(item() + ": key " + std::to_string(k + 1), "time is not after the previous key's");
     u = std::clamp((t - double(times[k])) / dt, 0.0, 1.0);
   }
   for (size_t i = 0; i < n; ++i) {
@@ -56,11 +59,13 @@ std::vector<double> sample_weights_track(const JointTracks& tracks, size_t n, do
       out[i] = hermite(value(k, i), m0 * dt, value(k + 1, i), m1 * dt, u);
     }
   }
-  return out;
 }
 
-std::vector<double> defaults(const SkinnedMesh& mesh) {
-  return std::vector<double>(mesh.morph_weights.begin(), mesh.morph_weights.end());
+void check_size(const SkinnedMesh& mesh, std::span<double> out, size_t expected, const char* what) {
+  if (out.size() != expected) {
+    throw Error(mesh_item(mesh), std::string(what) + " holds " + std::to_string(out.size()) + " weights, " +
+                                     std::to_string(expected) + " needed");
+  }
 }
 
 glm::dvec3 normalized_or_zero(const glm::dvec3& v) {
@@ -70,45 +75,60 @@ glm::dvec3 normalized_or_zero(const glm::dvec3& v) {
 
 }  // namespace
 
-std::vector<double> sample_morph_weights(const SkinnedMesh& mesh, const Clip* clip, double t) {
+void sample_morph_weights(const SkinnedMesh& mesh, const Clip* clip, double t, std::span<double> out) {
   const size_t n = mesh.morph_targets.size();
-  if (n == 0 || clip == nullptr || mesh.morph_joint < 0) return defaults(mesh);
-  if (size_t(mesh.morph_joint) >= clip->joints.size()) {
-    throw Error(mesh_item(mesh), "morph joint " + std::to_string(mesh.morph_joint) + " is not in clip '" + clip->name + "'");
+  check_size(mesh, out, n, "the output");
+  if (n == 0) return;
+  const JointTracks* tracks = nullptr;
+  if (clip != nullptr && mesh.morph_joint >= 0) {
+    if (size_t(mesh.morph_joint) >= clip->joints.size()) {
+      throw Error(mesh_item(mesh), "morph joint " + std::to_string(mesh.morph_joint) + " is not in clip '" + clip->name + "'");
+    }
+    tracks = &clip->joints[size_t(mesh.morph_joint)];
   }
-  const JointTracks& tracks = clip->joints[size_t(mesh.morph_joint)];
-  if (tracks.weights.empty()) return defaults(mesh);
-  return sample_weights_track(tracks, n, t, "clip '" + clip->name + "': " + mesh_item(mesh));
+  if (tracks == nullptr || tracks->weights.empty()) {
+    std::copy(mesh.morph_weights.begin(), mesh.morph_weights.end(), out.begin());
+    return;
+  }
+  sample_weights_track(*tracks, *clip, mesh, t, out);
 }
 
-std::vector<double> sample_layer_morph_weights(const SkinnedMesh& mesh, const Skeleton& skeleton,
-                                               std::span<const Clip> clips, std::span<const JointMask> masks,
-                                               const LayerStack& stack) {
-  validate_layer_stack(stack, skeleton, clips, masks);
+std::vector<double> sample_morph_weights(const SkinnedMesh& mesh, const Clip* clip, double t) {
+  std::vector<double> out(mesh.morph_targets.size());
+  sample_morph_weights(mesh, clip, t, out);
+  return out;
+}
+
+void sample_layer_morph_weights(const SkinnedMesh& mesh, std::span<const Clip> clips, std::span<const JointMask> masks,
+                                const LayerStack& stack, std::span<double> out, std::span<double> scratch) {
   const size_t n = mesh.morph_targets.size();
-  if (n == 0) return {};
-  const auto sample = [&](uint32_t clip, double time, WrapMode wrap) {
+  check_size(mesh, out, n, "the output");
+  check_size(mesh, scratch, 2 * n, "the scratch");
+  if (n == 0) return;
+  const std::span<double> a = scratch.first(n), r = scratch.last(n);
+  const auto sample = [&](uint32_t clip, double time, WrapMode wrap, std::span<double> into) {
     const Clip& c = clips[clip];
-    return sample_morph_weights(mesh, &c, wrap_time(time, c.duration, wrap));
+    sample_morph_weights(mesh, &c, wrap_time(time, c.duration, wrap), into);
   };
   const std::vector<Layer>& layers = stack.layers;
   // One normal layer of weight 1 without mask: its clip's weights as they are (SPEC 9).
   if (layers.size() == 1 && layers[0].mode == LayerMode::Normal && layers[0].weight == 1.0 && !layers[0].mask) {
-    return sample(layers[0].clip, layers[0].time * layers[0].speed, layers[0].wrap);
+    sample(layers[0].clip, layers[0].time * layers[0].speed, layers[0].wrap, out);
+    return;
   }
   const auto layer_weight = [&](const Layer& layer) {
     const double mask = layer.mask && mesh.morph_joint >= 0 ? double(masks[*layer.mask].weights[size_t(mesh.morph_joint)]) : 1.0;
     return layer.weight * mask;
   };
-  std::vector<double> out(n, 0.0);
+  std::fill(out.begin(), out.end(), 0.0);
   double total = 0.0;
   for (const Layer& layer : layers) {
     if (layer.mode != LayerMode::Normal) continue;
     const double w = layer_weight(layer);
     if (w == 0.0) continue;
     total += w;
-    const std::vector<double> s = sample(layer.clip, layer.time * layer.speed, layer.wrap);
-    for (size_t i = 0; i < n; ++i) out[i] += w * s[i];
+    sample(layer.clip, layer.time * layer.speed, layer.wrap, a);
+    for (size_t i = 0; i < n; ++i) out[i] += w * a[i];
   }
   // The default weights are the rest term (SPEC 14), as a joint's rest transform is in SPEC 9.
   if (total < 1.0) {
@@ -121,10 +141,19 @@ std::vector<double> sample_layer_morph_weights(const SkinnedMesh& mesh, const Sk
     const double w = layer_weight(layer);
     if (w == 0.0) continue;
     const LayerReference ref = layer_reference(layer, clips);
-    const std::vector<double> a = sample(layer.clip, layer.time * layer.speed, layer.wrap);
-    const std::vector<double> r = sample(ref.clip, ref.time, WrapMode::Clamp);
+    sample(layer.clip, layer.time * layer.speed, layer.wrap, a);
+    sample(ref.clip, ref.time, WrapMode::Clamp, r);
     for (size_t i = 0; i < n; ++i) out[i] += w * (a[i] - r[i]);
   }
+}
+
+std::vector<double> sample_layer_morph_weights(const SkinnedMesh& mesh, const Skeleton& skeleton,
+                                               std::span<const Clip> clips, std::span<const JointMask> masks,
+                                               const LayerStack& stack) {
+  validate_layer_stack(stack, skeleton, clips, masks);
+  const size_t n = mesh.morph_targets.size();
+  std::vector<double> out(n), scratch(2 * n);
+  sample_layer_morph_weights(mesh, clips, masks, stack, out, scratch);
   return out;
 }
 

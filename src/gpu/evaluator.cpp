@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <new>
 
@@ -41,6 +42,7 @@ struct Evaluator::Impl final : ArraySink {
   bool resident = false;
   FrameOptions resident_options;
   uint32_t resident_instances = 0, resident_layers = 0;
+  size_t resident_morph_weights = 0;  // the size of prepare_resident's FrameOptions::morph_weights
   std::vector<uint32_t> resident_layer_first;  // per instance: its entries in resident_layer_index
   std::vector<uint32_t> resident_layer_index;  // per stack layer: the GpuLayer record it landed in
   // Culled frames (docs/gpu.md, "Culling and LOD"): the cull kernel, created on the first culled frame,
@@ -596,6 +598,7 @@ Status Evaluator::begin_frame(std::span<const Instance> instances, std::span<con
   std::copy(m.plan.totals, m.plan.totals + kFrameBufferCount, last_totals);
   m.frame_ok = false;
   m.resident = false;
+  m.plan.morph_every_target = false;
   if (ctx_.device_lost()) return fail(StatusCode::DeviceLost, UINT32_MAX, VK_ERROR_DEVICE_LOST);
   if (instances.empty()) return fail(StatusCode::EmptyBatch);
   if (instances.size() > UINT32_MAX / 2) return fail(StatusCode::BatchTooLarge);
@@ -659,6 +662,7 @@ Status Evaluator::prepare_resident(std::span<const Instance> instances, std::spa
   if (ctx_.device_lost()) return fail(StatusCode::DeviceLost, UINT32_MAX, VK_ERROR_DEVICE_LOST);
   if (instances.empty()) return fail(StatusCode::EmptyBatch);
   if (instances.size() > UINT32_MAX / 2 || layers.size() > UINT32_MAX / 2) return fail(StatusCode::BatchTooLarge);
+  m.plan.morph_every_target = true;  // set_resident_morph_weights may change any weight later
   Status s = m.plan_frame(instances, layers, options);
   if (!s.ok()) return s;
   s = m.ensure_capacity(uint32_t(instances.size()), m.plan.totals, m.plan.morph_texels);
@@ -690,6 +694,7 @@ Status Evaluator::prepare_resident(std::span<const Instance> instances, std::spa
   m.resident_options = options;
   m.resident_instances = uint32_t(instances.size());
   m.resident_layers = m.plan.layer_records;
+  m.resident_morph_weights = options.morph_weights.size();
   timings_.joints = 0;
   timings_.vertices = 0;
   for (size_t i = 0; i < instances.size(); ++i) {
@@ -734,6 +739,25 @@ Status Evaluator::set_resident_culling(const cpu::Frustum* frustum) {
   if (!frame_culls(m.resident_options)) return {};
   const Status s = m.ensure_frame_pipelines(m.resident_options);
   return s.ok() ? m.prepare_cull(m.resident_instances) : s;
+  return {};
+}
+
+Status Evaluator::set_resident_morph_weights(std::span<const float> weights) {
+  Impl& m = *impl_;
+  if (!m.resident) return fail(StatusCode::NoResidentBatch);
+  if (weights.size() != m.resident_morph_weights) return fail(StatusCode::BadMorphWeights);
+  const std::vector<uint32_t>& sources = m.plan.morph_sources;
+  // All checked before any is written: a refused call leaves the last weights in place.
+  for (uint32_t src : sources) {
+    if (src != UINT32_MAX && !std::isfinite(weights[src])) return fail(StatusCode::BadMorphWeights);
+  }
+  glm::uvec4* texels = m.frames.morph_weights();
+  for (size_t k = 0; k < sources.size(); ++k) {
+    if (sources[k] == UINT32_MAX) continue;
+    uint32_t bits = 0;
+    std::memcpy(&bits, &weights[sources[k]], 4);
+    texels[k].x = bits;
+  }
   return {};
 }
 

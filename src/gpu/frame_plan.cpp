@@ -222,6 +222,7 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
       if (m.morph_targets != 0) {
         const float* w = instance_morph_weights(assets, inst, fo);
         if (w == nullptr) return fail(StatusCode::BadMorphWeights, i);
+        p.morphed = morph_every_target;
         for (uint32_t k = 0; k < m.morph_targets; ++k) {
           if (!std::isfinite(w[k])) return fail(StatusCode::BadMorphWeights, i);
           p.morphed = p.morphed || w[k] != 0.0f;
@@ -293,6 +294,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
                              glm::uvec4* morph_weights, uint32_t morph_texel_base) {
   uint32_t chunk_count = 0;
   uint32_t morph_cursor = 0;  // texels of morph_weights written
+  if (morph_every_target) morph_sources.resize(morph_texels);  // resident batches only: once per batch
   // Skinned instances are sorted by mesh and, within it, unmorphed before morphed (Placement::morphed).
   const auto sort_key = [&](uint32_t i) { return 2 * in[i].mesh + (placements[i].morphed ? 1u : 0u); };
   uint32_t layer_cursor = 0;
@@ -358,6 +360,10 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
             // chunks' instances are consecutive ranks).
             const float* w = instance_morph_weights(assets, in[order[k]], fo);
             for (uint32_t t = 0; t < m.morph_targets; ++t) {
+              if (morph_every_target) {
+                const uint32_t first = in[order[k]].morph_first;
+                morph_sources[morph_cursor] = first == kDefaultMorphWeights ? UINT32_MAX : first + t;
+              }
               uint32_t bits = 0;
               std::memcpy(&bits, &w[t], 4);
               morph_weights[morph_cursor++] = glm::uvec4(bits, 0u, 0u, 0u);

@@ -127,6 +127,12 @@ class FramePlan {
   uint32_t chunk_instances = kChunkInstances;  // plan()'s PlanLimits::chunk_instances, for write_tables
   // Chunk-table texels of the morphed instances' weights (one per target), after the chunks.
   uint64_t morph_texels = 0;
+  // Resident batches (set by the caller before plan): every instance of a mesh with targets is
+  // morphed whatever its weights, so that the weights can change between frames without a new
+  // plan; write_tables then records per weight texel its index into FrameOptions::morph_weights
+  // (morph_sources; UINT32_MAX for the mesh's defaults, which do not change).
+  bool morph_every_target = false;
+  std::vector<uint32_t> morph_sources;
 
   FramePlan() { passes.reserve(kMaxPasses); }
   void size_scratch(uint32_t instances);  // scratch for batches of `instances`

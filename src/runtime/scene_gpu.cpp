@@ -30,14 +30,17 @@ size_t stack_size(const scene::Scene& s, size_t agent) {
 gpu::AgentRamp to_ramp(scene::Ramp r) { return gpu::AgentRamp(uint32_t(r)); }
 gpu::AgentEnd to_end(scene::EndMode e) { return gpu::AgentEnd(uint32_t(e)); }
 
-// cpu::SkinnedVertices per Asset::primitives entry -> PrimitiveResult per Asset::meshes entry.
-std::vector<PrimitiveResult> by_mesh(const io::Asset& asset, const std::vector<cpu::SkinnedVertices>& per_primitive) {
+// The pose's cpu::SkinnedVertices per Asset::primitives entry -> PrimitiveResult per Asset::meshes
+// entry, with the mesh's morph weights.
+std::vector<PrimitiveResult> by_mesh(const io::Asset& asset, const scene::AgentPose& pose) {
+  const std::vector<cpu::SkinnedVertices>& per_primitive = pose.primitives;
   std::vector<PrimitiveResult> out(asset.meshes.size());
   std::vector<bool> done(asset.meshes.size(), false);
   for (size_t p = 0; p < asset.primitives.size() && p < per_primitive.size(); ++p) {
     const size_t m = asset.primitives[p].mesh_index;
     if (m >= out.size() || done[m]) continue;
     out[m] = {per_primitive[p].positions, per_primitive[p].normals, {}};
+    if (m < pose.morph_weights.size()) out[m].morph_weights = pose.morph_weights[m];
     done[m] = true;
   }
   return out;
@@ -82,6 +85,7 @@ uint64_t agent_device_bytes(const scene::Scene& s, size_t agent, uint64_t align,
       bytes += align_up(48ull * m.skin_joints.size(), a);
       const uint64_t stride = 16ull * (1 + (m.normals.empty() ? 0 : 1) + (m.tangents.empty() ? 0 : 1));
       bytes += align_up(stride * m.vertex_count(), a);
+      bytes += 16ull * m.morph_targets.size();  // SPEC 14: one chunk-table texel per weight
     }
   }
   return bytes;
@@ -151,6 +155,7 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin, 
   }
 
   std::vector<gpu::Instance> instances;
+  size_t morph_count = 0, max_targets = 0;  // SPEC 14: every morphed instance's weights, the most of one mesh
   std::vector<gpu::Layer> layers;
   gpu::AgentScene as;
   as.fps = float(s.fps);
@@ -208,11 +213,18 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin, 
     }
     in.instance_first = uint32_t(instances.size());
     first_instance_[a - first_] = in.instance_first;
+    agent_morph_first_.push_back(morph_count);
     const size_t count = std::max<size_t>(1, model.meshes.size());
     for (size_t k = 0; k < count; ++k) {
       gpu::Instance inst;
       inst.skeleton = model.skeleton;
       inst.mesh = model.meshes.empty() ? gpu::kNoMesh : model.meshes[k];
+      if (skin && !model.meshes.empty() && !asset.meshes[k].morph_targets.empty()) {
+        // SPEC 14: the agent's weights of this mesh, rewritten by run_frame before each frame.
+        inst.morph_first = uint32_t(morph_count);
+        morph_count += asset.meshes[k].morph_targets.size();
+        max_targets = std::max(max_targets, asset.meshes[k].morph_targets.size());
+      }
       inst.layer_first = layer_first;
       inst.layer_count = uint32_t(stack_size(s, a));
       instances.push_back(inst);
@@ -271,8 +283,14 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin, 
       drives.insert(drives.end(), agent_drives.begin(), agent_drives.end());
     }
   }
+  if (morph_count > UINT32_MAX / 2) throw Error(name + ": agents", "more than 2^31 morph weights in one batch");
+  morph_weights_.assign(morph_count, 0.0f);
+  morph_out_.resize(max_targets);
+  morph_scratch_.resize(2 * max_targets);
+  stack_.layers.reserve(kMaxLayers + 2);
   gpu::FrameOptions options;
   options.skin_vertices = skin && vertices_ > 0;
+  options.morph_weights = morph_weights_;
   options.cull = cull != nullptr;
   if (cull != nullptr) options.frustum = *cull;
   const gpu::Status status = evaluator.prepare_resident(instances, layers, ik, drives, options);
@@ -370,6 +388,7 @@ void GpuScene::run_frame(uint64_t frame) {
       if (k < g.later_times.size()) g.later_times[k++] = local_time(t, l.speed, l.wrap, asset.clips[l.clip].duration);
     }
   }
+  if (!morph_weights_.empty()) write_morph_weights(frame, t);
   stage_->set_frame(frame, motion_);
   const gpu::Status status = evaluator_.evaluate_resident(stage_.get());
   if (!status) throw Error(scene_.file_name + ": gpu frame " + std::to_string(frame), gpu::describe(status));
@@ -380,9 +399,52 @@ void GpuScene::run_frame(uint64_t frame) {
   next_frame_ = frame + 1;
 }
 
+// SPEC 14: each agent's morph weights of the frame from its CPU reference stack (double, rounded
+// to float once), so both backends morph with the same weights; no allocation.
+void GpuScene::write_morph_weights(uint64_t frame, double t) {
+  size_t at = 0;
+  for (size_t a = first_; a < end_; ++a) {
+    const scene::Agent& agent = scene_.agents[a];
+    const scene::Character& ch = scene_.characters[agent.character];
+    const io::Asset& asset = scene_.models[ch.model];
+    bool any = false;
+    for (const SkinnedMesh& mesh : asset.meshes) any = any || !mesh.morph_targets.empty();
+    if (!any) continue;
+    // What agent_layer_stack reads of the frame: the agent, times, phase and the speed's blend.
+    scene::AgentFrame f;
+    f.agent = a;
+    f.frame = frame;
+    f.time = t;
+    f.phase = phase_[a - first_];
+    f.blend = scene::locomotion_blend(ch.locomotion, scene::sample_motion(agent.motion, t).speed);
+    scene::agent_layer_stack(scene_, f, stack_);
+    for (size_t m = 0; m < asset.meshes.size(); ++m) {
+      const size_t n = asset.meshes[m].morph_targets.size();
+      if (n == 0) continue;
+      const std::span<double> out(morph_out_.data(), n);
+      scene::agent_morph_weights(scene_, f, stack_, m, out, std::span<double>(morph_scratch_.data(), 2 * n));
+      for (size_t k = 0; k < n; ++k) morph_weights_[at++] = float(out[k]);
+    }
+  }
+  const gpu::Status status = evaluator_.set_resident_morph_weights(morph_weights_);
+  if (!status) throw Error(scene_.file_name + ": gpu frame " + std::to_string(frame), gpu::describe(status));
+}
+
 AssetPose GpuScene::read_pose(size_t agent) const {
   const io::Asset& asset = scene_.models[scene_.characters[scene_.agents[agent].character].model];
-  return read_gpu_pose(evaluator_, asset, first_instance_[agent - first_]);
+  // The weights the frame used, per mesh (the defaults' empty lists without targets).
+  MorphWeights weights;
+  size_t at = agent_morph_first_[agent - first_];
+  for (const SkinnedMesh& mesh : asset.meshes) {
+    const size_t n = mesh.morph_targets.size();
+    if (at + n > morph_weights_.size()) {  // not skinned: nothing morphed, the defaults listed
+      weights.emplace_back(mesh.morph_weights.begin(), mesh.morph_weights.end());
+      continue;
+    }
+    weights.emplace_back(morph_weights_.begin() + std::ptrdiff_t(at), morph_weights_.begin() + std::ptrdiff_t(at + n));
+    at += n;
+  }
+  return read_gpu_pose(evaluator_, asset, first_instance_[agent - first_], &weights);
 }
 
 std::vector<gpu::FootLockState> GpuScene::foot_locks(size_t agent) const {
@@ -410,7 +472,7 @@ SceneAgentResult cpu_scene_agent(const scene::Scene& s, size_t agent, uint64_t f
   std::vector<scene::FootLockState> locks = scene::foot_locks_before(s, agent, frame);
   scene::AgentPose pose = scene::evaluate_agent_pose_ik(s, af, locks, true);
   r.node_world = std::move(pose.node_world);
-  r.primitives = mesh_to_primitives(asset, by_mesh(asset, pose.primitives));
+  r.primitives = mesh_to_primitives(asset, by_mesh(asset, pose));
   if (ch.foot_lock) {
     for (size_t leg = 0; leg < locks.size(); ++leg) {
       r.feet.push_back({ch.foot_lock->legs[leg].ankle, locks[leg].locked, locks[leg].weight});
@@ -523,7 +585,7 @@ ConformanceReport check_scene_agents(const scene::Scene& s, const GpuScene& gpu,
     if (state_errors != nullptr) compare_agent_state(s, a, states[a - gpu.agent_first()], af, *state_errors);
     std::vector<scene::FootLockState> locks = scene::foot_locks_before(s, a, frame);
     scene::AgentPose pose = scene::evaluate_agent_pose_ik(s, af, locks, true);
-    AssetPose cpu_pose{std::move(pose.node_world), by_mesh(asset, pose.primitives)};
+    AssetPose cpu_pose{std::move(pose.node_world), by_mesh(asset, pose)};
     compare_pose(asset, gpu.read_pose(a), cpu_pose, "agent " + std::to_string(a), report, ch.scale);
   }
   return report;

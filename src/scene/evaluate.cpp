@@ -2,6 +2,7 @@
 #include "vkskin/scene/evaluate.hpp"
 
 #include "vkskin/cpu/layers.hpp"
+#include "vkskin/cpu/morph.hpp"
 #include "vkskin/model/error.hpp"
 
 #include <algorithm>
@@ -192,17 +193,36 @@ AgentPose evaluate_agent_pose(const Scene& scene, const AgentFrame& frame, bool 
   return pose;
 }
 
+void agent_morph_weights(const Scene& scene, const AgentFrame& frame, const LayerStack& stack, size_t mesh,
+                         std::span<double> out, std::span<double> scratch) {
+  const Character& ch = scene.characters[scene.agents[frame.agent].character];
+  const io::Asset& asset = scene.models[ch.model];
+  cpu::sample_layer_morph_weights(asset.meshes.at(mesh), asset.clips, ch.masks, stack, out, scratch);
+}
+
 void finish_agent_pose(const Scene& scene, const AgentFrame& frame, AgentPose& pose, bool skin) {
-  const io::Asset& asset = scene.models[scene.characters[scene.agents[frame.agent].character].model];
+  const Character& ch = scene.characters[scene.agents[frame.agent].character];
+  const io::Asset& asset = scene.models[ch.model];
   pose.node_world.clear();
   pose.primitives.clear();
+  pose.morph_weights.clear();
   pose.node_world.reserve(asset.joint_of_node.size());
   for (int32_t j : asset.joint_of_node) pose.node_world.push_back(pose.joint_world.at(size_t(j)));
-  if (skin) {
-    for (const io::SkinnedPrimitive& prim : asset.primitives) {
-      const SkinnedMesh& mesh = asset.meshes.at(prim.mesh_index);
-      pose.primitives.push_back(cpu::skin_linear_blend(mesh, cpu::skinning_matrices(mesh, pose.joint_world)));
-    }
+  if (!skin) return;
+  LayerStack stack;
+  agent_layer_stack(scene, frame, stack);
+  validate_layer_stack(stack, asset.skeleton, asset.clips, ch.masks);
+  for (const SkinnedMesh& mesh : asset.meshes) {
+    const size_t n = mesh.morph_targets.size();
+    std::vector<double> weights(n), scratch(2 * n);
+    cpu::sample_layer_morph_weights(mesh, asset.clips, ch.masks, stack, weights, scratch);
+    pose.morph_weights.push_back(std::move(weights));
+  }
+  for (const io::SkinnedPrimitive& prim : asset.primitives) {
+    const SkinnedMesh& mesh = asset.meshes.at(prim.mesh_index);
+    // SPEC 14 then SPEC 3: morphed bind vertices (skipped when every weight is 0), linear blend.
+    pose.primitives.push_back(cpu::skin_morphed(mesh, cpu::skinning_matrices(mesh, pose.joint_world),
+                                                pose.morph_weights.at(prim.mesh_index), false));
   }
 }
 

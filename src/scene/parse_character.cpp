@@ -96,10 +96,6 @@ uint32_t load_model_once(const Reader& r, const std::string& rel, const std::str
     if (scene.model_paths[i] == path) return uint32_t(i);
   }
   scene.models.push_back(io::load_model(path));  // its errors name the model file
-  // Scenes do not morph yet (docs/morph.md): refused rather than drawn without the targets.
-  for (const SkinnedMesh& mesh : scene.models.back().meshes) {
-    if (!mesh.morph_targets.empty()) r.fail(where, "model has morph targets, which scenes do not support yet");
-  }
   scene.model_paths.push_back(path);
   return uint32_t(scene.models.size() - 1);
 }

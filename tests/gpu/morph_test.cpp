@@ -10,6 +10,7 @@
 #include "vkskin/model/error.hpp"
 #include "test_util.hpp"
 
+#include <cmath>
 #include <cstring>
 
 namespace vkskin::test {
@@ -128,6 +129,43 @@ TEST_F(Morph, OneTargetAtHalfWeightAndTwoTargetsSumming) {
     ASSERT_TRUE(ev.evaluate(batch, fo).ok());
     EXPECT_GT(largest_change(ev.skinned_vertices(0), unmorphed), 0.05) << "the morph moved the vertices";
   }
+}
+
+// A resident batch (scenes) morphs every instance of a mesh with targets and takes new weights
+// between frames (set_resident_morph_weights): zero weights at prepare time, then two frames of
+// other weights (instance 1 zero again in the second), each against the CPU reference; the
+// defaults' instance keeps the mesh's; a wrong size or a NaN is refused and changes nothing.
+TEST_F(Morph, ResidentBatchTakesNewWeightsBetweenFrames) {
+  gpu::Evaluator& ev = make_evaluator();
+  SkinnedMesh mesh = random_mesh(*rng, skeleton, 150, 4, true, true);
+  mesh.morph_targets = {dense_target(*rng, mesh, 0.4f), sparse_target(*rng, mesh, {1, 20, 77, 149})};
+  mesh.morph_weights = {0.25f, 0.5f};
+  const uint32_t sid = ev.add_skeleton(skeleton), cid = ev.add_clip(sid, clip), mid = ev.add_mesh(sid, mesh);
+  std::vector<Instance> batch = batch_of(sid, cid, mid, 3);
+  batch[0].morph_first = 0;
+  batch[1].morph_first = 2;  // batch[2] keeps kDefaultMorphWeights
+  std::vector<float> weights(4, 0.0f);
+  gpu::FrameOptions fo;
+  fo.morph_weights = weights;
+  ASSERT_TRUE(ev.prepare_resident(batch, {}, fo).ok());
+  ASSERT_TRUE(ev.evaluate_resident().ok());
+  expect_matches_cpu(mesh, batch, {{0.0, 0.0}, {0.0, 0.0}, {0.25, 0.5}});
+  for (const std::vector<float>& w : {std::vector<float>{0.7f, -0.3f, 0.4f, 1.0f}, std::vector<float>{0.1f, 0.9f, 0.0f, 0.0f}}) {
+    ASSERT_TRUE(ev.set_resident_morph_weights(w).ok());
+    ASSERT_TRUE(ev.evaluate_resident().ok());
+    expect_matches_cpu(mesh, batch, {{w[0], w[1]}, {w[2], w[3]}, {0.25, 0.5}});
+  }
+  const std::vector<float> last = {0.1f, 0.9f, 0.0f, 0.0f};
+  const std::vector<float> short_list = {0.5f, 0.5f, 0.5f};
+  std::vector<float> with_nan = {0.5f, 0.5f, 0.5f, 0.5f};
+  with_nan[3] = std::nanf("");
+  EXPECT_EQ(ev.set_resident_morph_weights(short_list).code, gpu::StatusCode::BadMorphWeights);
+  EXPECT_EQ(ev.set_resident_morph_weights(with_nan).code, gpu::StatusCode::BadMorphWeights);
+  ASSERT_TRUE(ev.evaluate_resident().ok());
+  expect_matches_cpu(mesh, batch, {{last[0], last[1]}, {last[2], last[3]}, {0.25, 0.5}});
+  // evaluate() ends the resident batch.
+  ASSERT_TRUE(ev.evaluate(batch, fo).ok());
+  EXPECT_EQ(ev.set_resident_morph_weights(weights).code, gpu::StatusCode::NoResidentBatch);
 }
 
 TEST_F(Morph, SparseTargetMovesOnlyItsThreeVertices) {

@@ -21,6 +21,9 @@ namespace vkskin::cpu {
 /// (the defaults). Throws vkskin::Error for a track whose weight count is not the target count.
 std::vector<double> sample_morph_weights(const SkinnedMesh& mesh, const Clip* clip, double t);
 
+/// sample_morph_weights into `out` (one entry per target; else throws), allocating nothing.
+void sample_morph_weights(const SkinnedMesh& mesh, const Clip* clip, double t, std::span<double> out);
+
 /// The same for a layer stack (SPEC 14 with SPEC 9): weights blend like translations. Normal layers
 /// w_i = weight_i * mask_i[morph_joint]: W < 1 adds the default weights with 1 - W, W >= 1 divides
 /// by W; then each additive layer adds w * (sample - reference sample). A layer's clip without a
@@ -29,6 +32,12 @@ std::vector<double> sample_morph_weights(const SkinnedMesh& mesh, const Clip* cl
 std::vector<double> sample_layer_morph_weights(const SkinnedMesh& mesh, const Skeleton& skeleton,
                                                std::span<const Clip> clips, std::span<const JointMask> masks,
                                                const LayerStack& stack);
+
+/// sample_layer_morph_weights into `out` (one entry per target) with `scratch` (two per target),
+/// allocating nothing, for a stack validated before (validate_layer_stack; this one does not
+/// check it again): a scene's weights frame after frame.
+void sample_layer_morph_weights(const SkinnedMesh& mesh, std::span<const Clip> clips, std::span<const JointMask> masks,
+                                const LayerStack& stack, std::span<double> out, std::span<double> scratch);
 
 struct MorphedVertices {
   std::vector<glm::dvec3> positions;

@@ -211,6 +211,13 @@ class Evaluator {
   /// Turns culling of the resident batch's frames on with `frustum` (copied), or off (nullptr),
   /// from the next evaluate_resident; the last frame's outputs count as gone (frame_ok false).
   [[nodiscard]] Status set_resident_culling(const cpu::Frustum* frustum);
+  /// New morph weights (SPEC 14) for the resident batch's next frames: the same layout as
+  /// prepare_resident's FrameOptions::morph_weights (same size; instances keep their morph_first),
+  /// written into the batch's host-visible table, nothing allocated. A resident batch morphs every
+  /// instance of a mesh with targets (zero weights included), so any weight may change; instances
+  /// with kDefaultMorphWeights keep the mesh's defaults. BadMorphWeights for another size or a
+  /// non-finite weight (nothing written then); NoResidentBatch without a batch. Call between frames.
+  [[nodiscard]] Status set_resident_morph_weights(std::span<const float> weights);
   /// The GpuLayer record (index into ResidentTables::layers) that layer `layer` of instance
   /// `instance`'s stack was written to (each layered instance has its own records, ordered as the
   /// pose kernel reads them); UINT32_MAX when the instance runs as a single clip or out of range.

@@ -87,6 +87,13 @@ class GpuScene {
   std::vector<gpu::AgentFrameMotion> motion_;  ///< what the stage gets per frame
   std::vector<double> weights_;                ///< scratch: one agent's blend weights
   uint64_t vertices_ = 0, joints_ = 0;
+  /// SPEC 14: the batch's morph weights (FrameOptions::morph_weights), rewritten before each frame
+  /// by write_morph_weights; per agent the first of its meshes' weights (Asset::meshes order).
+  std::vector<float> morph_weights_;
+  std::vector<size_t> agent_morph_first_;
+  std::vector<double> morph_out_, morph_scratch_;  ///< scratch: one mesh's weights
+  LayerStack stack_;                               ///< scratch: one agent's stack
+  void write_morph_weights(uint64_t frame, double t);
 };
 
 /// One agent at one frame as `eval` writes it (SPEC 10): primitives per Asset::primitives entry.

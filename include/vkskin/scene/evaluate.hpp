@@ -98,10 +98,20 @@ struct AgentPose {
   std::vector<glm::dmat4> joint_world;  ///< skeleton order, world space (agent world applied)
   std::vector<glm::dmat4> node_world;   ///< file node order (SPEC 4 "nodes")
   std::vector<cpu::SkinnedVertices> primitives;  ///< per Asset::primitives entry, world space
+  /// SPEC 14: per Asset::meshes entry its effective morph weights (empty without targets), the
+  /// stack's weights channels blended like translations (agent_morph_weights); filled with skin.
+  std::vector<std::vector<double>> morph_weights;
 };
 
-/// Step 3 in full (allocates; this is the reference, not the fast path). skin = false leaves
-/// `primitives` empty (the joint worlds are what foot slide and baking need).
+/// The agent's morph weights of mesh `mesh` (an Asset::meshes index of its model) at the frame:
+/// `stack` is agent_layer_stack(frame), blended by cpu::sample_layer_morph_weights (SPEC 9 / 14:
+/// normal layers weighted with the mesh's defaults as rest term, then the additive ones). `out`
+/// holds one entry per target, `scratch` two; nothing is allocated (the GPU scene's path).
+void agent_morph_weights(const Scene& scene, const AgentFrame& frame, const LayerStack& stack, size_t mesh,
+                         std::span<double> out, std::span<double> scratch);
+
+/// Step 3 in full (allocates; this is the reference, not the fast path): morph (SPEC 14) then
+/// skin, in double. skin = false leaves `primitives` and `morph_weights` empty (the joint worlds are what foot slide and baking need).
 /// Without IK: foot_lock.hpp's evaluate_agent_pose_ik adds foot locking and look-at.
 AgentPose evaluate_agent_pose(const Scene& scene, const AgentFrame& frame, bool skin = true);
 /// node_world and (skin) primitives from pose.joint_world.
