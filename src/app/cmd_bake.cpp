@@ -126,11 +126,14 @@ int run_bake(const BakeArgs& args) {
     // exceed io::kMaxBakeFileBytes rather than run for minutes (SPEC 8; docs/bake.md "Baked files").
     uint64_t key_bytes = 0;
     for (const io::Asset& model : scene.models) {
-      for (const SkinnedMesh& m : model.meshes) key_bytes += m.vertex_count() * 64 + m.indices.size() * 4;
+      for (const SkinnedMesh& m : model.meshes) {
+        key_bytes += m.vertex_count() * (64 + 36 * m.morph_targets.size()) + m.indices.size() * 4;  // dense targets
+      }
     }
     for (uint32_t a = range.begin; a < range.end; ++a) {
       const scene::Character& character = scene.characters[scene.agents[a].character];
-      key_bytes += (end - begin) * (1 + scene.models[character.model].skeleton.joint_count()) * sizeof(Transform);
+      key_bytes += (end - begin) * ((1 + scene.models[character.model].skeleton.joint_count()) * sizeof(Transform) +
+                                    4 * io::morph_weight_count(scene.models[character.model]));
     }
     if (key_bytes > io::kMaxBakeFileBytes) {
       throw Error(file + ": bake", std::to_string(range.end - range.begin) + " agents x " + std::to_string(end - begin) +
@@ -153,12 +156,28 @@ int run_bake(const BakeArgs& args) {
       double phase = scene::agent_phase_at(scene, a, begin, schedule);
       double cruise_phase = begin > schedule.cruise ? scene::agent_phase_at(scene, a, schedule.cruise, schedule) : phase;
       std::vector<scene::FootLockState> locks = scene::foot_locks_before(scene, a, begin);
+      const io::Asset& model = scene.models[character.model];
+      const size_t morph_weights = io::morph_weight_count(model);
+      baked.morph_weights.reserve((end - begin) * morph_weights);
+      LayerStack stack;
+      std::vector<double> weights, scratch;
       for (uint64_t f = begin; f < end; ++f) {
         const scene::AgentFrame frame = scene::agent_frame(scene, a, f, phase);
         const scene::AgentPose pose = scene::evaluate_agent_pose_ik(scene, frame, locks, false);
         baked.motion.push_back(agent_motion(frame, character.scale));
         for (size_t j = 0; j < joints; ++j) {
           baked.joints.push_back(to_transform(pose.local.translation[j], pose.local.rotation[j], pose.local.scale[j]));
+        }
+        if (morph_weights > 0) {
+          // SPEC 14: the stack's weights, as the scene reference morphs with them.
+          scene::agent_layer_stack(scene, frame, stack);
+          for (size_t m = 0; m < model.meshes.size(); ++m) {
+            const size_t n = model.meshes[m].morph_targets.size();
+            weights.resize(n);
+            scratch.resize(2 * n);
+            scene::agent_morph_weights(scene, frame, stack, m, weights, scratch);
+            for (double w : weights) baked.morph_weights.push_back(float(w));
+          }
         }
         phase = scene::next_phase(scene, a, schedule, f, phase, cruise_phase);
       }

@@ -56,7 +56,13 @@ bool finite_transform(const Transform& t) {
 // Per character: which glTF mesh each skinned node gets and the skins an agent copies.
 struct SkinGroup {
   int source_mesh = -1, source_skin = -1;
+  int first_node = -1;         // the node whose primitives the glTF mesh holds
   std::vector<size_t> meshes;  // Asset::meshes entries, one per primitive
+};
+struct SkinnedNode {
+  int32_t joint = 0;  // skeleton joint of the node
+  size_t group = 0;
+  size_t mesh = 0;    // the node's first Asset::meshes entry (its morph weights, SPEC 14)
 };
 struct CharacterLayout {
   std::vector<SkinGroup> groups;       // glTF mesh (character's first + g) per group
@@ -64,7 +70,9 @@ struct CharacterLayout {
   std::vector<int> skins;              // source skin per character skin slot
   std::vector<size_t> skin_mesh;       // an Asset::meshes entry of each skin (its joints and binds)
   std::vector<size_t> inverse_binds;   // accessor per skin slot
-  std::vector<std::pair<int32_t, size_t>> skinned_nodes;  // (skeleton joint, group)
+  std::vector<SkinnedNode> skinned_nodes;
+  std::vector<size_t> morph_offset;    // per Asset::meshes entry: its first weight in a frame of BakeAgent::morph_weights
+  size_t morph_weights = 0;            // morph_weight_count
 };
 
 CharacterLayout plan_character(const Asset& a) {
@@ -77,18 +85,55 @@ CharacterLayout plan_character(const Asset& a) {
     auto it = group_of.find(key);
     if (it == group_of.end()) {
       it = group_of.emplace(key, layout.groups.size()).first;
-      layout.groups.push_back({p.mesh, p.skin, {}});
+      layout.groups.push_back({p.mesh, p.skin, p.node, {}});
     }
     SkinGroup& g = layout.groups[it->second];
-    if (std::find(g.meshes.begin(), g.meshes.end(), p.mesh_index) == g.meshes.end()) g.meshes.push_back(p.mesh_index);
+    // A mesh with targets has its own Asset::meshes entries per node (its weights are the node's):
+    // the glTF mesh holds the first node's, the others share it.
+    if (p.node == g.first_node && std::find(g.meshes.begin(), g.meshes.end(), p.mesh_index) == g.meshes.end()) {
+      g.meshes.push_back(p.mesh_index);
+    }
     if (slot_of.emplace(p.skin, layout.skins.size()).second) {
       layout.skins.push_back(p.skin);
       layout.skin_mesh.push_back(p.mesh_index);
     }
     const int32_t joint = a.joint_of_node.at(size_t(p.node));
-    if (seen_node.emplace(std::make_pair(joint, it->second), true).second) layout.skinned_nodes.emplace_back(joint, it->second);
+    if (seen_node.emplace(std::make_pair(joint, it->second), true).second) {
+      layout.skinned_nodes.push_back({joint, it->second, p.mesh_index});
+    }
+  }
+  for (const SkinnedMesh& m : a.meshes) {
+    layout.morph_offset.push_back(layout.morph_weights);
+    layout.morph_weights += m.morph_targets.size();
   }
   return layout;
+}
+
+// SPEC 14: a primitive's targets, dense float deltas (POSITION with the min / max glTF asks for).
+Json encode_targets(Doc& doc, const SkinnedMesh& m) {
+  Json targets = Json::array();
+  const size_t n = m.vertex_count();
+  for (const MorphTarget& t : m.morph_targets) {
+    Json target = Json::object();
+    const auto dense = [&](const std::vector<glm::vec3>& deltas) {
+      std::vector<float> out(n * 3, 0.0f);
+      for (size_t e = 0; e < t.vertices.size(); ++e) std::memcpy(&out[size_t(t.vertices[e]) * 3], glm::value_ptr(deltas[e]), 12);
+      return out;
+    };
+    const std::vector<float> dp = dense(t.positions);
+    target["POSITION"] = add_array(doc, dp, kFloat, "VEC3", kArrayBuffer);
+    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (size_t i = 0; i < dp.size(); ++i) {
+      lo[i % 3] = std::min(lo[i % 3], dp[i]);
+      hi[i % 3] = std::max(hi[i % 3], dp[i]);
+    }
+    doc.accessors.back()["min"] = vec_json(lo, 3);
+    doc.accessors.back()["max"] = vec_json(hi, 3);
+    if (!t.normals.empty() && !m.normals.empty()) target["NORMAL"] = add_array(doc, dense(t.normals), kFloat, "VEC3", kArrayBuffer);
+    if (!t.tangents.empty() && !m.tangents.empty()) target["TANGENT"] = add_array(doc, dense(t.tangents), kFloat, "VEC3", kArrayBuffer);
+    targets.push_back(std::move(target));
+  }
+  return targets;
 }
 
 // One skinned primitive re-encoded: float attributes, unsigned short joints, weights that sum to
@@ -174,6 +219,7 @@ Json encode_primitive(Doc& doc, const SkinnedMesh& m, const std::string& item) {
     attributes["WEIGHTS_" + std::to_string(s)] = add_array(doc, weights[s], kFloat, "VEC4", kArrayBuffer);
   }
   Json prim = {{"attributes", std::move(attributes)}};
+  if (!m.morph_targets.empty()) prim["targets"] = encode_targets(doc, m);
   if (!m.indices.empty()) {
     if (n <= 65535) {
       const std::vector<uint16_t> idx(m.indices.begin(), m.indices.end());
@@ -193,15 +239,15 @@ std::vector<float> rest_value(const Transform& t, int path) {
   return {t.scale.x, t.scale.y, t.scale.z};
 }
 
-void add_agent_animation(Doc& doc, const BakeAgent& agent, const std::vector<Transform>& rest, size_t frames,
-                         size_t node_base, size_t times_all, size_t times_one) {
+void add_agent_animation(Doc& doc, const BakeAgent& agent, const Asset& character, const CharacterLayout& layout,
+                         size_t frames, size_t node_base, size_t times_all, size_t times_one) {
+  const std::vector<Transform>& rest = character.skeleton.rest;
   const size_t joint_count = rest.size();
   std::string values;
   struct Pending {
     size_t node;
     const char* path;
-    size_t offset, count;
-    bool vec4;
+    size_t offset, keys, width;
   };
   std::vector<Pending> pending;
   std::vector<float> buf;
@@ -226,7 +272,7 @@ void add_agent_animation(Doc& doc, const BakeAgent& agent, const std::vector<Tra
     // A constant channel equal to the node's own TRS is left out: the node keeps it anyway.
     if (constant && std::equal(buf.begin(), buf.begin() + width, rest_value(rest, path).begin())) return;
     const size_t count = constant ? 1 : frames;
-    pending.push_back({node, path == 0 ? "translation" : path == 1 ? "rotation" : "scale", values.size(), count, width == 4});
+    pending.push_back({node, path == 0 ? "translation" : path == 1 ? "rotation" : "scale", values.size(), count, size_t(width)});
     values.append(reinterpret_cast<const char*>(buf.data()), count * size_t(width) * 4);
   };
   for (int path = 0; path < 3; ++path) {
@@ -237,15 +283,38 @@ void add_agent_animation(Doc& doc, const BakeAgent& agent, const std::vector<Tra
       channel(node_base + 1 + j, path, rest[j], [&](size_t f) -> const Transform& { return agent.joints[f * joint_count + j]; });
     }
   }
+  // SPEC 14: each morphed node's weights per frame (glTF: keys x targets scalars), one key when
+  // constant, none when that equals the glTF mesh's default weights.
+  for (const SkinnedNode& sn : layout.skinned_nodes) {
+    const size_t targets = character.meshes[sn.mesh].morph_targets.size();
+    if (targets == 0) continue;
+    const size_t at = layout.morph_offset[sn.mesh];
+    const auto key = [&](size_t f) { return agent.morph_weights.begin() + std::ptrdiff_t(f * layout.morph_weights + at); };
+    bool constant = true;
+    for (size_t f = 1; f < frames && constant; ++f) constant = std::equal(key(f), key(f) + std::ptrdiff_t(targets), key(0));
+    const std::vector<float>& defaults = character.meshes[layout.groups[sn.group].meshes[0]].morph_weights;
+    if (constant && std::equal(key(0), key(0) + std::ptrdiff_t(targets), defaults.begin())) continue;
+    const size_t count = constant ? 1 : frames;
+    pending.push_back({node_base + 1 + size_t(sn.joint), "weights", values.size(), count, targets});
+    for (size_t f = 0; f < count; ++f) values.append(reinterpret_cast<const char*>(&*key(f)), targets * 4);
+  }
   const size_t view = doc.add_view(values.data(), values.size(), 0);
   for (const Pending& p : pending) {
-    const size_t output = doc.add_accessor(view, p.offset, kFloat, p.count, p.vec4 ? "VEC4" : "VEC3");
-    doc.samplers.push_back({{"input", p.count == 1 ? times_one : times_all}, {"interpolation", "LINEAR"}, {"output", output}});
+    const bool weights = std::strcmp(p.path, "weights") == 0;
+    const size_t output = doc.add_accessor(view, p.offset, kFloat, weights ? p.keys * p.width : p.keys,
+                                           weights ? "SCALAR" : p.width == 4 ? "VEC4" : "VEC3");
+    doc.samplers.push_back({{"input", p.keys == 1 ? times_one : times_all}, {"interpolation", "LINEAR"}, {"output", output}});
     doc.channels.push_back({{"sampler", doc.samplers.size() - 1}, {"target", {{"node", p.node}, {"path", p.path}}}});
   }
 }
 
 }  // namespace
+
+size_t morph_weight_count(const Asset& character) {
+  size_t n = 0;
+  for (const SkinnedMesh& m : character.meshes) n += m.morph_targets.size();
+  return n;
+}
 
 AgentRange shard_agents(uint32_t shard, uint32_t shard_count, uint32_t total_agents) {
   if (shard_count == 0 || shard >= shard_count) throw Error("--shard", "shard index must be below the shard count");
@@ -276,6 +345,12 @@ void BakeInput::validate() const {
     for (const Transform& t : agent.joints) {
       if (!finite_transform(t)) throw Error(item, "a joint transform is not finite");
     }
+    if (agent.morph_weights.size() != frames * morph_weight_count(characters[agent.character])) {
+      throw Error(item, "needs one morph weight per frame and target of its character's meshes");
+    }
+    for (float w : agent.morph_weights) {
+      if (!std::isfinite(w)) throw Error(item, "a morph weight is not finite");
+    }
   }
 }
 
@@ -295,6 +370,8 @@ std::string write_bake_glb(const BakeInput& input) {
       }
       Json mesh = {{"primitives", std::move(primitives)}};
       if (!a.meshes[g.meshes[0]].name.empty()) mesh["name"] = a.meshes[g.meshes[0]].name;
+      const std::vector<float>& defaults = a.meshes[g.meshes[0]].morph_weights;
+      if (!defaults.empty()) mesh["weights"] = vec_json(defaults.data(), int(defaults.size()));
       doc.meshes.push_back(std::move(mesh));
     }
     for (size_t mesh_entry : layout.skin_mesh) {
@@ -349,17 +426,17 @@ std::string write_bake_glb(const BakeInput& input) {
         parent["children"].push_back(base + 1 + j);
       }
     }
-    for (const auto& [joint, group] : layout.skinned_nodes) {
-      joint_nodes[size_t(joint)]["mesh"] = layout.first_mesh + group;
-      const int source_skin = layout.groups[group].source_skin;
+    for (const SkinnedNode& sn : layout.skinned_nodes) {
+      joint_nodes[size_t(sn.joint)]["mesh"] = layout.first_mesh + sn.group;
+      const int source_skin = layout.groups[sn.group].source_skin;
       const size_t slot = size_t(std::find(layout.skins.begin(), layout.skins.end(), source_skin) - layout.skins.begin());
-      joint_nodes[size_t(joint)]["skin"] = skin_base + slot;
+      joint_nodes[size_t(sn.joint)]["skin"] = skin_base + slot;
     }
     if (!roots.empty()) agent_node["children"] = std::move(roots);
     doc.nodes.push_back(std::move(agent_node));
     for (Json& n : joint_nodes) doc.nodes.push_back(std::move(n));
     doc.scene_nodes.push_back(base);
-    add_agent_animation(doc, agent, sk.rest, frames, base, times_all, times_one);
+    add_agent_animation(doc, agent, a, layout, frames, base, times_all, times_one);
   }
 
   doc.extras = {{"agents", {input.agent_begin, input.agent_begin + input.agents.size()}},

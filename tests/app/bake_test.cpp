@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 
 namespace vkskin::cli_test {
 namespace {
@@ -106,6 +107,102 @@ TEST(Bake, EvalOfTheBakedFileEqualsTheSceneReference) {
   }
   std::printf("bake round trip: worst node error %.3g, position error %.3g of the SPEC 6 tolerance\n", worst_node,
               worst_position);
+}
+
+// SPEC 14 in bake: a skinned and morphed character (CesiumManMorph: 4 targets, a weights channel)
+// bakes its agents' weights as `weights` channels (and the mesh's defaults); vkskin's own importer
+// reads the file back, and its weights and vertices at frames 2, 5 and 8 are the scene
+// reference's (the walker's weights follow its phase, the other agent's an additive layer too);
+// the file has no validator error and two shards merge into its bytes.
+fs::path write_morph_scene(const fs::path& dir) {
+  const json scene = {
+      {"format", "vkskin-scene/1"}, {"fps", 30},
+      {"characters", {{"man", {{"model", fs::relative(fs::path(VKSKIN_MODELS_DIR) / "CesiumManMorph.glb", dir).string()},
+                               {"forward", {0, 0, 1}}, {"locomotion", {{{"clip", 0}, {"speed", 1.2}}}}}}}},
+      {"agents", {{{"character", "man"}, {"phase", 0.2},
+                   {"path", {{"type", "polyline"}, {"points", {{0, 0, 0}, {0, 0, 6}}}}},
+                   {"speed", {{"cruise", 1.2}, {"ease_in", 0.1}, {"ease_out", 0.5}}}},
+                  {{"character", "man"}, {"phase", 0.7}, {"start", 0.1},
+                   {"path", {{"type", "polyline"}, {"points", {{2, 0, 0}, {2, 0, 6}}}}},
+                   {"speed", {{"cruise", 0.6}, {"ease_in", 0.2}, {"ease_out", 0.5}}},
+                   {"layers", {{{"clip", 0}, {"weight", 0.5}, {"mode", "additive"}, {"speed", 1.5}, {"wrap", "loop"}}}}}}}};
+  const fs::path path = dir / "morph.json";
+  std::ofstream(path) << scene.dump(1);
+  return path;
+}
+
+TEST(Bake, MorphWeightsAreBakedAsWeightsChannels) {
+  const fs::path dir = scratch_dir();
+  const fs::path scene_path = write_morph_scene(dir);
+  const fs::path baked = dir / "baked.glb";
+  const CliRun bake = run_vkskin("bake " + quote(scene_path) + " --frames 2:9 --out " + quote(baked));
+  ASSERT_EQ(bake.status, 0) << bake.err;
+  const scene::Scene scene = scene::load_scene(scene_path);
+  const io::Asset& man = scene.models[0];
+  ASSERT_EQ(man.primitives.size(), 1u);
+  ASSERT_EQ(man.meshes[0].morph_targets.size(), 4u);
+  // The file itself: vkskin's importer finds the targets, the defaults and a weights channel.
+  const io::Asset reread = io::load_model(baked);
+  ASSERT_EQ(reread.primitives.size(), 2u);
+  for (const SkinnedMesh& m : reread.meshes) {
+    EXPECT_EQ(m.morph_targets.size(), 4u);
+    EXPECT_GE(m.morph_joint, 0);
+  }
+  double worst_weight = 0.0, worst_position = 0.0;
+  for (uint64_t k : {2u, 5u, 8u}) {
+    const CliRun eval = run_vkskin("eval " + quote(baked) + " --backend cpu --clip 0 --time " + time_text(double(k) / scene.fps));
+    ASSERT_EQ(eval.status, 0) << eval.err;
+    const json got = json::parse(eval.out);
+    ASSERT_EQ(got["primitives"].size(), 2u);
+    for (size_t a = 0; a < 2; ++a) {
+      SCOPED_TRACE("agent " + std::to_string(a) + ", frame " + std::to_string(k));
+      const scene::AgentFrame frame = scene::agent_frame(scene, a, k, scene::agent_phase_at(scene, a, k));
+      const scene::AgentPose pose = scene::evaluate_agent_pose(scene, frame, true);
+      const std::vector<double>& want = pose.morph_weights.at(0);
+      const json& weights = got["primitives"][a]["morph_weights"];
+      ASSERT_EQ(weights.size(), want.size());
+      for (size_t t = 0; t < want.size(); ++t) {
+        const double e = std::abs(weights[t].get<double>() - want[t]);  // float rounding once
+        EXPECT_LE(e, 1e-6) << "weight " << t;
+        worst_weight = std::max(worst_weight, e);
+      }
+      const json& positions = got["primitives"][a]["positions"];
+      const auto& expected = pose.primitives[0].positions;
+      ASSERT_EQ(positions.size(), 3 * expected.size());
+      const double tol = 2e-5 * bbox_diagonal(man.meshes[0]);
+      for (size_t v = 0; v < expected.size(); ++v) {
+        for (int c = 0; c < 3; ++c) {
+          const double e = std::abs(positions[3 * v + size_t(c)].get<double>() - expected[v][c]);
+          EXPECT_LE(e, tol + 4e-7 * glm::length(expected[v])) << "vertex " << v;
+          worst_position = std::max(worst_position, e / tol);
+        }
+      }
+    }
+    // The frames differ in their weights (a test of frames that all had the defaults would pass).
+    if (k == 8u) {
+      const scene::AgentFrame f2 = scene::agent_frame(scene, 0, 2, scene::agent_phase_at(scene, 0, 2));
+      const scene::AgentFrame f8 = scene::agent_frame(scene, 0, 8, scene::agent_phase_at(scene, 0, 8));
+      EXPECT_NE(scene::evaluate_agent_pose(scene, f2, true).morph_weights[0],
+                scene::evaluate_agent_pose(scene, f8, true).morph_weights[0]);
+    }
+  }
+  std::printf("morph bake round trip: worst weight error %.3g, position error %.3g of the SPEC 6 tolerance\n",
+              worst_weight, worst_position);
+  // Shards merge into the same bytes.
+  std::string shards;
+  for (int i = 1; i >= 0; --i) {
+    const fs::path shard = dir / ("shard_" + std::to_string(i) + ".glb");
+    ASSERT_EQ(run_vkskin("bake " + quote(scene_path) + " --frames 2:9 --shard " + std::to_string(i) + "/2 --out " + quote(shard)).status, 0);
+    shards += ' ';
+    shards += quote(shard);
+  }
+  const CliRun merge = run_vkskin("merge" + shards + " --out " + quote(dir / "merged.glb"));
+  ASSERT_EQ(merge.status, 0) << merge.err;
+  EXPECT_TRUE(read_text(dir / "merged.glb") == read_text(baked));
+  if (fs::exists(VKSKIN_TOOLS_DIR "/node_modules/gltf-validator/package.json")) {
+    const int raw = std::system(("node '" VKSKIN_TOOLS_DIR "/validate_gltf.mjs' " + quote(baked) + " > /dev/null").c_str());
+    EXPECT_EQ(WIFEXITED(raw) ? WEXITSTATUS(raw) : 128, 0);
+  }
 }
 
 TEST(Bake, ShardsMergeIntoTheUnshardedBytes) {

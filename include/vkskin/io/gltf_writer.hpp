@@ -18,8 +18,10 @@
 //  - agent section, per agent in agent order: nodes (the agent node carrying the agent's motion,
 //    then a copy of its character's node tree in skeleton order), one skin per source skin
 //    (joints: the agent's copies), animation samplers + channels (agent node T, R, S, then per
-//    joint T, R, S; LINEAR; a channel whose values are all equal has one key) with one buffer view
-//    holding all of the agent's key values.
+//    joint T, R, S, then the `weights` of each morphed node; LINEAR; a channel whose values are
+//    all equal has one key) with one buffer view holding all of the agent's key values.
+// Morph targets (SPEC 14) are written dense and float (POSITION with min/max, NORMAL, TANGENT as
+// VEC3 deltas) on each primitive, the glTF mesh carrying the default `weights`.
 // Static (unskinned) meshes, materials, cameras and images of the source are not copied.
 #pragma once
 
@@ -42,7 +44,16 @@ struct BakeAgent {
   /// ... and per frame, per joint of the character's skeleton (Asset::skeleton order), the local
   /// transform: joints[frame * joint_count + joint].
   std::vector<Transform> joints;
+  /// SPEC 14: per frame, the effective morph weights of every Asset::meshes entry with targets, in
+  /// Asset::meshes order (each mesh's targets in order): morph_weights[frame * W + ...], W =
+  /// morph_weight_count(character). Written as a `weights` channel on the node of each morphed
+  /// primitive (its first mesh entry's weights). Empty when W = 0.
+  std::vector<float> morph_weights;
 };
+
+/// The morph weights one frame of a BakeAgent holds for `character`: the target counts of its
+/// meshes with targets, summed.
+size_t morph_weight_count(const Asset& character);
 
 struct BakeInput {
   std::span<const Asset> characters;
