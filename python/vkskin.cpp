@@ -522,7 +522,8 @@ struct AgentResult {
   py::array_t<double> world, weights, node_world;
   std::vector<std::string> weight_names;
   double distance = 0.0, speed = 0.0, phase = 0.0;
-  py::list positions, normals;
+  py::list positions, normals, morph_weights;
+  py::list feet;  // SPEC 13: {"joint": name, "locked", "weight"} per leg of the character's foot_lock
 };
 
 struct SceneFrame {
@@ -561,6 +562,21 @@ AgentResult to_agent(const scene::Scene& s, SceneAgentResult&& r) {
     const bool has_normals = !asset.meshes.at(asset.primitives.at(p).mesh_index).normals.empty();
     out.positions.append(adopt_vectors(std::move(prim.positions)));
     out.normals.append(has_normals ? py::object(adopt_vectors(std::move(prim.normals))) : py::object(py::none()));
+    if (prim.morph_weights.empty()) {
+      out.morph_weights.append(py::none());
+    } else {
+      require_finite(prim.morph_weights, where + ": morph weights");
+      const auto t = py::ssize_t(prim.morph_weights.size());
+      out.morph_weights.append(adopt(std::move(prim.morph_weights), {t}, {py::ssize_t(sizeof(double))}));
+    }
+  }
+  for (const SceneAgentResult::Foot& foot : r.feet) {
+    require_finite(foot.weight, item + ": foot weight");
+    py::dict d;
+    d["joint"] = asset.skeleton.names.at(foot.joint);
+    d["locked"] = foot.locked;
+    d["weight"] = foot.weight;
+    out.feet.append(d);
   }
   return out;
 }
@@ -1083,7 +1099,9 @@ PYBIND11_MODULE(vkskin, m) {
       .def_readonly("weight_names", &AgentResult::weight_names)
       .def_readonly("node_world", &AgentResult::node_world)
       .def_readonly("positions", &AgentResult::positions)
-      .def_readonly("normals", &AgentResult::normals);
+      .def_readonly("normals", &AgentResult::normals)
+      .def_readonly("morph_weights", &AgentResult::morph_weights)
+      .def_readonly("feet", &AgentResult::feet);
   py::class_<SceneFrame>(m, "SceneFrame", "A scene frame: every agent asked for")
       .def_readonly("frame", &SceneFrame::frame)
       .def_readonly("time", &SceneFrame::time)

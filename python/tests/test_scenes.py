@@ -2,6 +2,7 @@
 # Scenes, snapshots and the quickstart example: scene frames against the tool's `eval SCENE
 # --frame N` JSON (CPU and GPU) and against each other; pictures byte for byte against
 # `vkskin snapshot`, and the numpy image against the pixels of that PNG.
+import json
 import os
 import pathlib
 import subprocess
@@ -36,6 +37,14 @@ def compare_agents(frame, doc, rtol, agents):
                 assert got.normals[k] is None
             else:
                 np.testing.assert_allclose(got.normals[k], np.array(entry["normals"]).reshape(-1, 3), rtol=rtol, atol=1e-12)
+            if entry.get("morph_weights"):
+                np.testing.assert_allclose(got.morph_weights[k], entry["morph_weights"], rtol=rtol, atol=1e-12)
+            else:
+                assert got.morph_weights[k] is None
+        # SPEC 13's foot locks, legs in order.
+        assert [f["joint"] for f in got.feet] == [f["joint"] for f in want.get("feet", [])]
+        for f, w in zip(got.feet, want.get("feet", [])):
+            assert f["locked"] == w["locked"] and f["weight"] == pytest.approx(w["weight"], rel=rtol, abs=1e-12)
 
 
 def tool_scene(backend):
@@ -73,6 +82,41 @@ def test_scene_gpu_equals_tool_json_and_cpu(gpu):
     assert [a.agent for a in part.agents] == [2, 3]
     for a, b in zip(part.agents, frame.agents[2:]):
         np.testing.assert_allclose(a.positions[0], b.positions[0], rtol=0, atol=1e-6)
+
+
+def write_morph_scene(folder):
+    """Two CesiumManMorph agents walking (its weights channel rides the walk), one with an
+    additive layer: the scene's blend decides the weights."""
+    scene = {
+        "format": "vkskin-scene/1", "fps": 30,
+        "characters": {"man": {"model": os.path.relpath(MODELS / "CesiumManMorph.glb", folder), "forward": [0, 0, 1],
+                               "locomotion": [{"clip": 0, "speed": 1.2}]}},
+        "agents": [
+            {"character": "man", "phase": 0.2, "path": {"type": "polyline", "points": [[0, 0, 0], [0, 0, 6]]},
+             "speed": {"cruise": 1.2, "ease_in": 0.1, "ease_out": 0.5}},
+            {"character": "man", "phase": 0.7, "path": {"type": "polyline", "points": [[2, 0, 0], [2, 0, 6]]},
+             "speed": {"cruise": 0.6, "ease_in": 0.2, "ease_out": 0.5},
+             "layers": [{"clip": 0, "weight": 0.5, "mode": "additive", "speed": 1.5, "wrap": "loop"}]},
+        ],
+    }
+    path = pathlib.Path(folder) / "morph_scene.json"
+    path.write_text(json.dumps(scene))
+    return path
+
+
+def test_morphed_scene_on_both_backends(gpu, tmp_path):
+    path = write_morph_scene(tmp_path)
+    scene = vkskin.load_scene(path)
+    for frame_index in (5, 23):
+        cpu = vkskin.evaluate_scene_cpu(scene, frame_index)
+        doc = json.loads(run_tool("eval", path, "--frame", frame_index, "--backend", "cpu"))
+        for got, want in zip(cpu.agents, doc["agents"]):
+            np.testing.assert_allclose(got.morph_weights[0], want["primitives"][0]["morph_weights"], rtol=1e-12, atol=0)
+        frame = gpu.evaluate_scene(scene, frame_index)
+        for g, c in zip(frame.agents, cpu.agents):
+            assert np.abs(g.morph_weights[0] - c.morph_weights[0]).max() <= 1e-6
+            assert np.abs(g.positions[0] - c.positions[0]).max() <= 1e-4
+        assert np.abs(cpu.agents[0].morph_weights[0] - cpu.agents[1].morph_weights[0]).max() > 1e-3
 
 
 def test_scene_errors():
