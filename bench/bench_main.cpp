@@ -132,7 +132,7 @@ class GpuState {
       clip_ = evaluator_->add_clip(skeleton_, w1_.character.clip);
       mesh_ = evaluator_->add_mesh(skeleton_, w1_.character.mesh);
       w1_batch_ = batch(kW1Instances, mesh_);
-      w2_batch_ = batch(kW2Instances, gpu::kNoMesh);
+      w2_batch_ = batch(kW2Instances, kNoMesh);
       // Grow the frame buffers for both batches now, not inside a timed frame.
       evaluate(w2_batch_, false);
       evaluate(w1_batch_, true);
@@ -168,7 +168,7 @@ class GpuState {
   double vertices_per_instance() const { return double(w1_.character.mesh.vertex_count()); }
 
  private:
-  std::vector<gpu::Instance> batch(uint32_t instances, uint32_t mesh) const {
+  std::vector<gpu::Instance> batch(uint32_t instances, MeshId mesh) const {
     std::vector<gpu::Instance> b(instances);
     for (uint32_t i = 0; i < instances; ++i) {
       b[i].skeleton = skeleton_;
@@ -192,7 +192,10 @@ class GpuState {
   std::unique_ptr<vk::Context> context_;
   std::unique_ptr<gpu::Evaluator> evaluator_;
   std::unique_ptr<gpu::BaselineSkinner> baseline_;
-  uint32_t skeleton_ = 0, clip_ = 0, mesh_ = 0, frame_ = 0;
+  SkeletonId skeleton_;
+  ClipId clip_;
+  MeshId mesh_;
+  uint32_t frame_ = 0;
   std::vector<gpu::Instance> w1_batch_, w2_batch_;
 };
 

@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
     gpu::EvaluatorOptions o;
     o.warm_pipelines = false;
     gpu::Evaluator ev(ctx, o);
-    const uint32_t s = ev.add_skeleton(w1.skeleton);
+    const SkeletonId s = ev.add_skeleton(w1.skeleton);
     Clip c = w1.clip;
     const auto start = std::chrono::steady_clock::now();
     for (int k = 0; k < k_count; ++k) {

@@ -497,11 +497,11 @@ class Gpu {
     for (size_t i = 0; i < table.size(); ++i) {
       gpu::Instance instance;
       instance.skeleton = ids.skeleton;
-      instance.clip = table.clip[i] ? ids.clips[*table.clip[i]] : gpu::kNoClip;
+      instance.clip = table.clip[i] ? ids.clips[*table.clip[i]] : kNoClip;
       instance.time = float(table.time[i]);
       instance.world = glm::mat4(table.world[i]);
       for (size_t k = 0; k < per; ++k) {
-        instance.mesh = ids.meshes.empty() ? gpu::kNoMesh : ids.meshes[k];
+        instance.mesh = ids.meshes.empty() ? kNoMesh : ids.meshes[k];
         instances.push_back(instance);
       }
     }

@@ -215,16 +215,16 @@ WorkloadResult run_workload(vk::Context& ctx, Workload workload, const io::Asset
     for (size_t m = 0; m < per_character; ++m) {
       gpu::Instance& inst = instances[c * per_character + m];
       inst.skeleton = uploaded.skeleton;
-      inst.clip = clip_index ? uploaded.clips[*clip_index] : gpu::kNoClip;
-      inst.mesh = r.skinned ? uploaded.meshes[m] : gpu::kNoMesh;
+      inst.clip = clip_index ? uploaded.clips[*clip_index] : kNoClip;
+      inst.mesh = r.skinned ? uploaded.meshes[m] : kNoMesh;
       inst.world = w1_instance_world(c, characters);
       if (workload == Workload::W6) inst.morph_first = c * kW6Targets;
     }
   }
   std::vector<float> morph_weights;  // W6: per character kW6Targets, rewritten each frame
   // W4: a stack of 4 layer records per character (instance c: records 4c .. 4c + 3).
-  std::vector<gpu::Layer> layers;
-  uint32_t mask_ids[2] = {};
+  std::vector<Layer> layers;
+  MaskId mask_ids[2] = {};
   if (layered) {
     const std::vector<JointMask> masks = w4_masks(asset.skeleton);
     for (int k = 0; k < 2; ++k) mask_ids[k] = evaluator.add_mask(uploaded.skeleton, masks[k]);

@@ -53,8 +53,8 @@ ResolvedLayers random_stack(const io::Asset& asset, std::mt19937& rng) {
   const size_t count = 1 + index(kMaxLayers);
   for (size_t k = 0; k < count; ++k) {
     Layer l;
-    l.clip = uint32_t(index(asset.clips.size()));
-    const double duration = std::max(double(asset.clips[l.clip].duration), 0.1);
+    l.clip = ClipId(uint32_t(index(asset.clips.size())));
+    const double duration = std::max(double(asset.clips[l.clip.value].duration), 0.1);
     const double u = uniform(0.0, 1.0);
     l.weight = u < 0.2 ? 0.0 : u < 0.4 ? 1.0 : uniform(0.05, 1.0);
     l.time = uniform(-0.2, 1.2) * duration;
@@ -70,7 +70,7 @@ ResolvedLayers random_stack(const io::Asset& asset, std::mt19937& rng) {
       }
       try {
         out.masks.push_back(build_joint_mask(asset.skeleton, entries));
-        l.mask = uint32_t(out.masks.size() - 1);
+        l.mask = MaskId(uint32_t(out.masks.size() - 1));
       } catch (const Error&) {
         // an ambiguous joint name: no mask for this layer
       }
@@ -79,7 +79,8 @@ ResolvedLayers random_stack(const io::Asset& asset, std::mt19937& rng) {
       l.mode = LayerMode::Additive;
       if (uniform(0.0, 1.0) < 0.5) {
         const uint32_t rc = uint32_t(index(asset.clips.size()));
-        l.reference = LayerReference{rc, uniform(0.0, 1.0) * asset.clips[rc].duration};
+        out.stack.references.push_back({ClipId(rc), uniform(0.0, 1.0) * asset.clips[rc].duration});
+        l.reference = ReferenceId(uint32_t(out.stack.references.size() - 1));
       }
     }
     out.stack.layers.push_back(l);
@@ -98,7 +99,7 @@ std::vector<ResolvedLayers> stacks_to_check(const ConformArgs& args, const io::A
     return out;
   }
   const ResolvedLayers first = resolve_layers(asset, args.layers, 0.0);
-  for (double t : conformance_times(asset.clips[first.stack.layers[0].clip])) {
+  for (double t : conformance_times(asset.clips[first.stack.layers[0].clip.value])) {
     out.push_back(resolve_layers(asset, args.layers, double(float(t))));
   }
   return out;
@@ -207,7 +208,7 @@ int run_conform(const ConformArgs& args) {
     ConformanceReport report;
     for (size_t k = 0; k < stacks.size(); ++k) {
       const ResolvedLayers& s = stacks[k];
-      const std::vector<gpu::Layer> records = upload_layer_stack(session.evaluator(), uploaded, s.stack, s.masks);
+      const std::vector<Layer> records = upload_layer_stack(session.evaluator(), uploaded, s.stack, s.masks);
       // The reference blends the float weights and times the GPU was given; morph weights are
       // the stack's (SPEC 14 with SPEC 9) on both backends.
       LayerStack exact = s.stack;

@@ -103,19 +103,19 @@ int run_crowd(const CrowdArgs& args) {
       gpu::Evaluator& evaluator = session.evaluator();
       device_name = session.context().device_name();
       const GpuAsset uploaded = upload_asset(evaluator, asset);
-      const std::vector<uint32_t>& mesh_ids = uploaded.meshes;
+      const std::vector<MeshId>& mesh_ids = uploaded.meshes;
       const size_t per_character = std::max<size_t>(1, mesh_ids.size());
       std::vector<gpu::Instance> instances(size_t(crowd.characters) * per_character);
       for (uint32_t c = 0; c < crowd.characters; ++c) {
         for (size_t m = 0; m < per_character; ++m) {
           gpu::Instance& inst = instances[c * per_character + m];
           inst.skeleton = uploaded.skeleton;
-          inst.clip = clip ? uploaded.clips[*clip] : gpu::kNoClip;
-          inst.mesh = mesh_ids.empty() ? gpu::kNoMesh : mesh_ids[m];
+          inst.clip = clip ? uploaded.clips[*clip] : kNoClip;
+          inst.mesh = mesh_ids.empty() ? kNoMesh : mesh_ids[m];
           inst.world = w1_instance_world(c, crowd.characters);
         }
       }
-      std::vector<gpu::Layer> stack_records, layers;
+      std::vector<Layer> stack_records, layers;
       if (stack) {
         stack_records = upload_layer_stack(evaluator, uploaded, stack->stack, stack->masks);
         layers.resize(size_t(crowd.characters) * stack_records.size());
@@ -160,7 +160,7 @@ int run_crowd(const CrowdArgs& args) {
           if (!stack) continue;
           const LayerStack s = character_stack(c, frame);
           for (size_t k = 0; k < stack_records.size(); ++k) {
-            gpu::Layer& l = layers[c * stack_records.size() + k];
+            Layer& l = layers[c * stack_records.size() + k];
             l = stack_records[k];
             l.time = float(s.layers[k].time);
             l.wrap = WrapMode::Loop;

@@ -221,8 +221,8 @@ int run_eval_posed(const EvalArgs& args, const std::string& file) {
       {
         GpuSession session(args.device, asset.file_name);
         const GpuAsset uploaded = upload_asset(session.evaluator(), asset);
-        const std::vector<gpu::Layer> records =
-            layers ? upload_layer_stack(session.evaluator(), uploaded, layers->stack, layers->masks) : std::vector<gpu::Layer>{};
+        const std::vector<Layer> records =
+            layers ? upload_layer_stack(session.evaluator(), uploaded, layers->stack, layers->masks) : std::vector<Layer>{};
         const MorphWeights weights = layers ? layer_morph_weights(asset, layers->masks, layers->stack)
                                             : clip_morph_weights(asset, clip, args.time);
         try {

@@ -95,7 +95,7 @@ int run_snapshot(const SnapshotArgs& args) {
         morph_weights.push_back(float(w));
       }
       instance.skeleton = uploaded.skeleton;
-      instance.clip = clip ? uploaded.clips[*clip] : gpu::kNoClip;
+      instance.clip = clip ? uploaded.clips[*clip] : kNoClip;
       instance.mesh = uploaded.meshes[m];
       instance.time = float(args.time);
       instances.push_back(instance);

@@ -117,7 +117,7 @@ ResolvedLayers resolve_layers(const io::Asset& asset, const std::vector<std::str
     LayerSpec spec = parse_layer_spec(text);
     try {
       Layer layer;
-      layer.clip = resolve_clip_text(asset, spec.clip);
+      layer.clip = ClipId(resolve_clip_text(asset, spec.clip));
       layer.time = spec.time.value_or(default_time);
       layer.weight = spec.weight;
       layer.mode = spec.additive ? LayerMode::Additive : LayerMode::Normal;
@@ -127,9 +127,9 @@ ResolvedLayers resolve_layers(const io::Asset& asset, const std::vector<std::str
         } catch (const Error& e) {
           throw Error("", "MASKJOINT '" + printable(*spec.mask_joint) + "': " + e.problem(), e.code());
         }
-        layer.mask = uint32_t(out.masks.size() - 1);
+        layer.mask = MaskId(uint32_t(out.masks.size() - 1));
       }
-      validate_layer(layer, asset.skeleton, asset.clips, out.masks);
+      validate_layer(layer, asset.skeleton, asset.clips, out.masks, out.stack.references);
       out.stack.layers.push_back(layer);
     } catch (const Error& e) {
       throw Error(item_of(text), e.item().empty() ? e.problem() : e.item() + ": " + e.problem(), e.code());
@@ -144,9 +144,9 @@ nlohmann::ordered_json layers_json(const io::Asset& asset, const ResolvedLayers&
   nlohmann::ordered_json a = nlohmann::ordered_json::array();
   for (size_t k = 0; k < layers.stack.layers.size(); ++k) {
     const Layer& layer = layers.stack.layers[k];
-    const std::string& name = asset.clips[layer.clip].name;
+    const std::string& name = asset.clips[layer.clip.value].name;
     nlohmann::ordered_json o;
-    o["clip"] = layer.clip;
+    o["clip"] = layer.clip.value;
     // An unnamed animation has a null name, as in the glTF JSON.
     o["clip_name"] = name.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(json_text(name));
     o["time"] = layer.time;

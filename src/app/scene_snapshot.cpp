@@ -3,7 +3,7 @@
 //
 // Per frame, one layered GPU instance per agent and skinned mesh: the agent's world and its SPEC 9
 // stack from the scene library (agent_layer_stack: two locomotion slots, then the agent's layers)
-// as gpu::Layer records; masks (per character) and reference poses (per distinct clip and time)
+// as Layer records; masks (per character) and reference poses (per distinct clip and time)
 // are uploaded once. The renderer draws every instance straight from the evaluator's output, one
 // colour per agent (render::agent_color). The phases start at A (cursor_at: O(log A) + ramp frames
 // per agent) and advance frame by frame (step_scene): --frames A:B costs O(agents x (B - A)).
@@ -23,8 +23,6 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <map>
-#include <tuple>
 
 namespace vkskin::app {
 
@@ -59,8 +57,8 @@ std::string picture_path(const SnapshotArgs& args, bool several, uint64_t frame)
 struct SceneUpload {
   std::vector<GpuAsset> models;
   std::vector<std::vector<uint32_t>> render_meshes;  // per model, per Asset::meshes entry
-  std::vector<std::vector<uint32_t>> masks;          // per character, per Character::masks entry
-  std::map<std::tuple<uint32_t, uint32_t, double>, uint32_t> references;  // (model, clip, time)
+  std::vector<std::vector<MaskId>> masks;            // per character, per Character::masks entry
+  std::vector<std::vector<ReferenceId>> references;  // per character, per Character::references entry
 };
 
 SceneUpload upload_scene(const scene::Scene& scene, gpu::Evaluator& evaluator, render::Renderer& renderer) {
@@ -71,35 +69,24 @@ SceneUpload upload_scene(const scene::Scene& scene, gpu::Evaluator& evaluator, r
     for (const SkinnedMesh& mesh : model.meshes) meshes.push_back(renderer.add_mesh(mesh));
   }
   for (const scene::Character& character : scene.characters) {
-    std::vector<uint32_t>& ids = up.masks.emplace_back();
-    for (const JointMask& mask : character.masks) ids.push_back(evaluator.add_mask(up.models[character.model].skeleton, mask));
-  }
-  for (const scene::Agent& agent : scene.agents) {
-    const uint32_t model = scene.characters[agent.character].model;
-    for (const Layer& layer : agent.layers) {
-      if (!layer.reference) continue;
-      const auto key = std::make_tuple(model, layer.reference->clip, layer.reference->time);
-      if (up.references.count(key) == 0) {
-        up.references[key] = evaluator.add_reference_pose(up.models[model].clips[layer.reference->clip], layer.reference->time);
-      }
+    const GpuAsset& model = up.models[character.model];
+    std::vector<MaskId>& ids = up.masks.emplace_back();
+    for (const JointMask& mask : character.masks) ids.push_back(evaluator.add_mask(model.skeleton, mask));
+    std::vector<ReferenceId>& refs = up.references.emplace_back();
+    for (const LayerReference& r : character.references) {
+      refs.push_back(evaluator.add_reference_pose(model.clips[r.clip.value], r.time));
     }
   }
   return up;
 }
 
 void append_records(const SceneUpload& up, uint32_t model, uint32_t character, const LayerStack& stack,
-                    std::vector<gpu::Layer>& out) {
-  for (const Layer& l : stack.layers) {
-    gpu::Layer g;
-    g.clip = up.models[model].clips[l.clip];
-    g.time = float(l.time);
-    g.speed = float(l.speed);
-    g.wrap = l.wrap;
-    g.weight = float(l.weight);
-    g.mode = l.mode;
-    if (l.mask) g.mask = up.masks[character].at(*l.mask);
-    if (l.reference) g.reference = up.references.at(std::make_tuple(model, l.reference->clip, l.reference->time));
-    out.push_back(g);
+                    std::vector<Layer>& out) {
+  for (Layer l : stack.layers) {
+    l.clip = up.models[model].clips[l.clip.value];
+    if (l.mask != kNoMask) l.mask = up.masks[character].at(l.mask.value);
+    if (l.reference != kNoReference) l.reference = up.references[character].at(l.reference.value);
+    out.push_back(l);
   }
 }
 
@@ -157,7 +144,7 @@ int run_scene_snapshot(const SnapshotArgs& args) {
     }
     std::vector<IkRequest> ik, agent_ik;
     std::vector<gpu::Instance> instances;
-    std::vector<gpu::Layer> layers;
+    std::vector<Layer> layers;
     std::vector<uint32_t> instance_agent, instance_mesh;
     std::vector<render::DrawItem> items;
     LayerStack stack;

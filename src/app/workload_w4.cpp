@@ -17,7 +17,7 @@ LayerStack w4_stack(uint32_t character, uint32_t frame, double duration) {
   LayerStack stack;
   auto layer = [&](double offset, double weight) {
     Layer l;
-    l.clip = 0;
+    l.clip = ClipId(0);
     l.time = t + offset;
     l.weight = weight;
     l.wrap = WrapMode::Loop;
@@ -25,26 +25,26 @@ LayerStack w4_stack(uint32_t character, uint32_t frame, double duration) {
   };
   stack.layers = {layer(0.0, a), layer(0.5, 1.0 - a), layer(1.0, 1.0), layer(1.5, 0.25)};
   stack.layers[2].mode = LayerMode::Additive;
-  stack.layers[2].mask = 0;
-  stack.layers[3].mask = 1;
+  stack.layers[2].mask = MaskId(0);
+  stack.layers[3].mask = MaskId(1);
   return stack;
 }
 
-void w4_records(uint32_t clip, const uint32_t mask_ids[2], uint32_t characters, uint32_t frame, double duration,
-                std::vector<gpu::Layer>& out) {
+void w4_records(ClipId clip, const MaskId mask_ids[2], uint32_t characters, uint32_t frame, double duration,
+                std::vector<Layer>& out) {
   for (uint32_t c = 0; c < characters; ++c) {
     const LayerStack stack = w4_stack(c, frame, duration);
     for (uint32_t k = 0; k < kW4LayersPerCharacter; ++k) {
       const Layer& l = stack.layers[k];
-      gpu::Layer& g = out[size_t(c) * kW4LayersPerCharacter + k];
+      Layer& g = out[size_t(c) * kW4LayersPerCharacter + k];
       g.clip = clip;
       g.time = float(l.time);
       g.speed = 1.0f;
       g.wrap = l.wrap;
       g.weight = float(l.weight);
       g.mode = l.mode;
-      g.mask = l.mask ? mask_ids[*l.mask] : gpu::kNoMask;
-      g.reference = gpu::kNoReference;
+      g.mask = l.mask != kNoMask ? mask_ids[l.mask.value] : kNoMask;
+      g.reference = kNoReference;
     }
   }
 }

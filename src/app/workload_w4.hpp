@@ -23,7 +23,7 @@ LayerStack w4_stack(uint32_t character, uint32_t frame, double duration);
 // The same as GPU records, kLayersPerCharacter per character, written into `out` in place (sized
 // by the caller: characters * 4) with the evaluator's clip and mask ids.
 constexpr uint32_t kW4LayersPerCharacter = 4;
-void w4_records(uint32_t clip, const uint32_t mask_ids[2], uint32_t characters, uint32_t frame, double duration,
-                std::vector<gpu::Layer>& out);
+void w4_records(ClipId clip, const MaskId mask_ids[2], uint32_t characters, uint32_t frame, double duration,
+                std::vector<Layer>& out);
 
 }  // namespace vkskin::app

@@ -27,7 +27,7 @@ struct Term {
 };
 
 double layer_weight(const Layer& layer, std::span<const JointMask> masks, size_t joint) {
-  const double mask = layer.mask ? double(masks[*layer.mask].weights[joint]) : 1.0;
+  const double mask = layer.mask != kNoMask ? double(masks[layer.mask.value].weights[joint]) : 1.0;
   return layer.weight * mask;
 }
 
@@ -38,8 +38,8 @@ LocalPose sample_layer_stack(const Skeleton& skeleton, std::span<const Clip> cli
   validate_layer_stack(stack, skeleton, clips, masks);
   const std::vector<Layer>& layers = stack.layers;
   // Today's single clip (SPEC 9: bit for bit).
-  if (layers.size() == 1 && layers[0].mode == LayerMode::Normal && layers[0].weight == 1.0 && !layers[0].mask) {
-    return sample_clip(skeleton, &clips[layers[0].clip], layers[0].time * layers[0].speed, layers[0].wrap);
+  if (layers.size() == 1 && layers[0].mode == LayerMode::Normal && layers[0].weight == 1.0 && layers[0].mask == kNoMask) {
+    return sample_clip(skeleton, &clips[layers[0].clip.value], layers[0].time * layers[0].speed, layers[0].wrap);
   }
 
   const LocalPose rest = rest_pose(skeleton);
@@ -47,10 +47,10 @@ LocalPose sample_layer_stack(const Skeleton& skeleton, std::span<const Clip> cli
   for (size_t k = 0; k < layers.size(); ++k) {
     const Layer& layer = layers[k];
     try {
-      samples[k] = sample_clip(skeleton, &clips[layer.clip], layer.time * layer.speed, layer.wrap);
+      samples[k] = sample_clip(skeleton, &clips[layer.clip.value], layer.time * layer.speed, layer.wrap);
       if (layer.mode == LayerMode::Additive) {
-        const LayerReference ref = layer_reference(layer, clips);
-        references[k] = sample_clip(skeleton, &clips[ref.clip], ref.time, WrapMode::Clamp);
+        const LayerReference ref = layer_reference(layer, stack.references, clips);
+        references[k] = sample_clip(skeleton, &clips[ref.clip.value], ref.time, WrapMode::Clamp);
       }
     } catch (const Error& e) {
       throw Error("layer " + std::to_string(k) + ": " + e.item(), e.problem(), e.code());

@@ -87,17 +87,17 @@ std::vector<double> sample_layer_morph_weights(const SkinnedMesh& mesh, const Sk
   validate_layer_stack(stack, skeleton, clips, masks);
   const size_t n = mesh.morph_targets.size();
   if (n == 0) return {};
-  const auto sample = [&](uint32_t clip, double time, WrapMode wrap) {
-    const Clip& c = clips[clip];
+  const auto sample = [&](ClipId clip, double time, WrapMode wrap) {
+    const Clip& c = clips[clip.value];
     return sample_morph_weights(mesh, &c, wrap_time(time, c.duration, wrap));
   };
   const std::vector<Layer>& layers = stack.layers;
   // One normal layer of weight 1 without mask: its clip's weights as they are (SPEC 9).
-  if (layers.size() == 1 && layers[0].mode == LayerMode::Normal && layers[0].weight == 1.0 && !layers[0].mask) {
+  if (layers.size() == 1 && layers[0].mode == LayerMode::Normal && layers[0].weight == 1.0 && layers[0].mask == kNoMask) {
     return sample(layers[0].clip, layers[0].time * layers[0].speed, layers[0].wrap);
   }
   const auto layer_weight = [&](const Layer& layer) {
-    const double mask = layer.mask && mesh.morph_joint >= 0 ? double(masks[*layer.mask].weights[size_t(mesh.morph_joint)]) : 1.0;
+    const double mask = layer.mask != kNoMask && mesh.morph_joint >= 0 ? double(masks[layer.mask.value].weights[size_t(mesh.morph_joint)]) : 1.0;
     return layer.weight * mask;
   };
   std::vector<double> out(n, 0.0);
@@ -120,7 +120,7 @@ std::vector<double> sample_layer_morph_weights(const SkinnedMesh& mesh, const Sk
     if (layer.mode != LayerMode::Additive) continue;
     const double w = layer_weight(layer);
     if (w == 0.0) continue;
-    const LayerReference ref = layer_reference(layer, clips);
+    const LayerReference ref = layer_reference(layer, stack.references, clips);
     const std::vector<double> a = sample(layer.clip, layer.time * layer.speed, layer.wrap);
     const std::vector<double> r = sample(ref.clip, ref.time, WrapMode::Clamp);
     for (size_t i = 0; i < n; ++i) out[i] += w * (a[i] - r[i]);

@@ -148,35 +148,36 @@ cpu::LocalPose reference_local_pose(const Evaluator& evaluator, const Instance& 
   if (inst.layer_first > layers.size() || inst.layer_count > layers.size() - inst.layer_first) {
     throw Error("instance layers", "outside the layer span");
   }
-  // The stack over local lists of the clips and masks it uses.
+  // The stack over local lists of the clips, masks and references it uses.
   std::vector<Clip> clips;
-  std::vector<uint32_t> clip_ids;
+  std::vector<ClipId> clip_ids;
   std::vector<JointMask> masks;
-  auto local_clip = [&](uint32_t id) {
+  auto local_clip = [&](ClipId id) {
     for (uint32_t k = 0; k < clip_ids.size(); ++k) {
-      if (clip_ids[k] == id) return k;
+      if (clip_ids[k] == id) return ClipId(k);
     }
     clips.push_back(evaluator.clip(id));
     clip_ids.push_back(id);
-    return uint32_t(clips.size() - 1);
+    return ClipId(uint32_t(clips.size() - 1));
   };
   LayerStack stack;
   for (uint32_t k = inst.layer_first; k < inst.layer_first + inst.layer_count; ++k) {
     const Layer& g = layers[k];
-    vkskin::Layer c;
+    Layer c;
     c.clip = local_clip(g.clip);
-    c.time = double(clip_local_time(g.time, g.speed, g.wrap, evaluator.clip(g.clip).duration));
+    c.time = double(clip_local_time(float(g.time), float(g.speed), g.wrap, evaluator.clip(g.clip).duration));
     c.speed = 1.0;
     c.wrap = g.wrap;
-    c.weight = double(g.weight);
+    c.weight = double(float(g.weight));
     c.mode = g.mode;
     if (g.mask != kNoMask) {
       masks.push_back(evaluator.mask(g.mask));
-      c.mask = uint32_t(masks.size() - 1);
+      c.mask = MaskId(uint32_t(masks.size() - 1));
     }
     if (g.reference != kNoReference) {
       const LayerReference r = evaluator.reference(g.reference);
-      c.reference = LayerReference{local_clip(r.clip), r.time};
+      stack.references.push_back({local_clip(r.clip), r.time});
+      c.reference = ReferenceId(uint32_t(stack.references.size() - 1));
     }
     stack.layers.push_back(c);
   }

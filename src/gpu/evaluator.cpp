@@ -64,8 +64,8 @@ struct Evaluator::Impl final : ArraySink {
       const Instance& x = in[i];
       if (x.ik_count == 0) continue;
       if (uint64_t(x.ik_first) + x.ik_count > ik.size()) return fail_ik(i, x.ik_first);
-      const SkeletonRec& rec = assets.skeleton_recs[x.skeleton];
-      const Skeleton& sk = assets.skeletons[x.skeleton];
+      const SkeletonRec& rec = assets.skeleton_recs[x.skeleton.value];
+      const Skeleton& sk = assets.skeletons[x.skeleton.value];
       for (uint32_t k = 0; k < x.ik_count; ++k) {
         const IkRequest& given = ik[x.ik_first + k];
         const size_t n_joints = sk.joint_count();
@@ -109,9 +109,9 @@ struct Evaluator::Impl final : ArraySink {
       lists[2 * i] = ik_record_first[i];
       lists[2 * i + 1] = ik_record_count[i];
       const Instance& x = in[i];
-      const Skeleton& sk = assets.skeletons[x.skeleton];
+      const Skeleton& sk = assets.skeletons[x.skeleton.value];
       for (uint32_t k = 0; k < x.ik_count; ++k) {
-        const IkRequest r = map_request(ik[x.ik_first + k], assets.skeleton_recs[x.skeleton].old_to_new);
+        const IkRequest r = map_request(ik[x.ik_first + k], assets.skeleton_recs[x.skeleton.value].old_to_new);
         GpuIk& g = out[ik_record_first[i] + k];
         g = {};
         const bool aim = r.type == IkType::Aim;
@@ -480,35 +480,35 @@ Evaluator::~Evaluator() {
   if (!ctx_.device_lost()) vkQueueWaitIdle(ctx_.queue());
 }
 
-uint32_t Evaluator::add_skeleton(const Skeleton& input) {
+SkeletonId Evaluator::add_skeleton(const Skeleton& input) {
   Impl& m = *impl_;
-  return m.add_asset([&] { return m.assets.add_skeleton(input, m); });
+  return SkeletonId(m.add_asset([&] { return m.assets.add_skeleton(input, m); }));
 }
 
-uint32_t Evaluator::add_clip(uint32_t skeleton, const Clip& input) {
+ClipId Evaluator::add_clip(SkeletonId skeleton, const Clip& input) {
   Impl& m = *impl_;
-  return m.add_asset([&] { return m.assets.add_clip(skeleton, input, m); });
+  return ClipId(m.add_asset([&] { return m.assets.add_clip(skeleton.value, input, m); }));
 }
 
-uint32_t Evaluator::add_mesh(uint32_t skeleton, const SkinnedMesh& input) {
+MeshId Evaluator::add_mesh(SkeletonId skeleton, const SkinnedMesh& input) {
   Impl& m = *impl_;
-  return m.add_asset([&] {
-    PreparedMesh prepared = m.assets.prepare_mesh(skeleton, input);
+  return MeshId(m.add_asset([&] {
+    PreparedMesh prepared = m.assets.prepare_mesh(skeleton.value, input);
     m.ensure_skin_pipelines(prepared.rec.variant, prepared.rec.morph_targets != 0);
     const uint32_t id = m.assets.add_mesh(std::move(prepared), m);
     m.plan.set_mesh_count(m.assets.meshes.size());
     return id;
-  });
+  }));
 }
 
-uint32_t Evaluator::add_mask(uint32_t skeleton, const JointMask& mask) {
+MaskId Evaluator::add_mask(SkeletonId skeleton, const JointMask& mask) {
   Impl& m = *impl_;
-  return m.add_asset([&] { return m.assets.add_mask(skeleton, mask, m); });
+  return MaskId(m.add_asset([&] { return m.assets.add_mask(skeleton.value, mask, m); }));
 }
 
-uint32_t Evaluator::add_reference_pose(uint32_t clip, double time) {
+ReferenceId Evaluator::add_reference_pose(ClipId clip, double time) {
   Impl& m = *impl_;
-  return m.add_asset([&] { return m.assets.add_reference_pose(clip, time, m); });
+  return ReferenceId(m.add_asset([&] { return m.assets.add_reference_pose(clip.value, time, m); }));
 }
 
 void Evaluator::reserve(uint32_t instances, uint64_t joints, uint64_t skin_joints, uint64_t vertices, bool tangents) {
@@ -839,40 +839,40 @@ size_t Evaluator::skeleton_count() const { return impl_->assets.skeletons.size()
 size_t Evaluator::clip_count() const { return impl_->assets.clips.size(); }
 size_t Evaluator::mesh_count() const { return impl_->assets.meshes.size(); }
 
-const Skeleton& Evaluator::skeleton(uint32_t id) const {
-  if (id >= impl_->assets.skeletons.size()) throw Error("skeleton " + std::to_string(id), "unknown id");
-  return impl_->assets.skeletons[id];
+const Skeleton& Evaluator::skeleton(SkeletonId id) const {
+  if (id.value >= impl_->assets.skeletons.size()) throw Error("skeleton " + std::to_string(id.value), "unknown id");
+  return impl_->assets.skeletons[id.value];
 }
-const Clip& Evaluator::clip(uint32_t id) const {
-  if (id >= impl_->assets.clips.size()) throw Error("clip " + std::to_string(id), "unknown id");
-  return impl_->assets.clips[id];
+const Clip& Evaluator::clip(ClipId id) const {
+  if (id.value >= impl_->assets.clips.size()) throw Error("clip " + std::to_string(id.value), "unknown id");
+  return impl_->assets.clips[id.value];
 }
-const SkinnedMesh& Evaluator::mesh(uint32_t id) const {
-  if (id >= impl_->assets.meshes.size()) throw Error("mesh " + std::to_string(id), "unknown id");
-  return impl_->assets.meshes[id];
+const SkinnedMesh& Evaluator::mesh(MeshId id) const {
+  if (id.value >= impl_->assets.meshes.size()) throw Error("mesh " + std::to_string(id.value), "unknown id");
+  return impl_->assets.meshes[id.value];
 }
-uint32_t Evaluator::clip_skeleton(uint32_t id) const {
+SkeletonId Evaluator::clip_skeleton(ClipId id) const {
   clip(id);
-  return impl_->assets.clip_recs[id].skeleton;
+  return SkeletonId(impl_->assets.clip_recs[id.value].skeleton);
 }
-uint32_t Evaluator::mesh_skeleton(uint32_t id) const {
+SkeletonId Evaluator::mesh_skeleton(MeshId id) const {
   mesh(id);
-  return impl_->assets.mesh_recs[id].skeleton;
+  return SkeletonId(impl_->assets.mesh_recs[id.value].skeleton);
 }
 size_t Evaluator::mask_count() const { return impl_->assets.masks.size(); }
-const JointMask& Evaluator::mask(uint32_t id) const {
-  if (id >= impl_->assets.masks.size()) throw Error("mask " + std::to_string(id), "unknown id");
-  return impl_->assets.masks[id];
+const JointMask& Evaluator::mask(MaskId id) const {
+  if (id.value >= impl_->assets.masks.size()) throw Error("mask " + std::to_string(id.value), "unknown id");
+  return impl_->assets.masks[id.value];
 }
-uint32_t Evaluator::mask_skeleton(uint32_t id) const {
+SkeletonId Evaluator::mask_skeleton(MaskId id) const {
   mask(id);
-  return impl_->assets.mask_recs[id].skeleton;
+  return SkeletonId(impl_->assets.mask_recs[id.value].skeleton);
 }
 size_t Evaluator::reference_count() const { return impl_->assets.reference_recs.size(); }
-LayerReference Evaluator::reference(uint32_t id) const {
-  if (id >= impl_->assets.reference_recs.size()) throw Error("reference " + std::to_string(id), "unknown id");
-  const ReferenceRec& r = impl_->assets.reference_recs[id];
-  return {r.clip, r.time};
+LayerReference Evaluator::reference(ReferenceId id) const {
+  if (id.value >= impl_->assets.reference_recs.size()) throw Error("reference " + std::to_string(id.value), "unknown id");
+  const ReferenceRec& r = impl_->assets.reference_recs[id.value];
+  return {ClipId(r.clip), r.time};
 }
 
 FootLockState Evaluator::resident_foot_lock(uint32_t instance, uint32_t request) const {
@@ -914,9 +914,9 @@ Evaluator::IkOutcome Evaluator::ik_outcome(uint32_t instance, uint32_t request) 
   return {(r & kIkReached) != 0, (r & kIkStraight) != 0};
 }
 
-const std::vector<int32_t>& Evaluator::joint_order(uint32_t id) const {
+const std::vector<int32_t>& Evaluator::joint_order(SkeletonId id) const {
   skeleton(id);
-  return impl_->assets.skeleton_recs[id].old_to_new;
+  return impl_->assets.skeleton_recs[id.value].old_to_new;
 }
 
 uint64_t Evaluator::device_memory_bytes() const { return impl_->arrays.bytes() + impl_->frames.bytes(); }

@@ -23,8 +23,8 @@ PlanStatus fail(StatusCode code, uint32_t instance = UINT32_MAX) { return {code,
 // The morph weights an instance of a mesh with targets uses: its range of fo.morph_weights, or
 // the mesh's defaults; null when the range lies outside the span.
 const float* instance_morph_weights(const PackedAssets& assets, const Instance& inst, const FrameOptions& fo) {
-  const uint32_t targets = assets.mesh_recs[inst.mesh].morph_targets;
-  if (inst.morph_first == kDefaultMorphWeights) return assets.meshes[inst.mesh].morph_weights.data();
+  const uint32_t targets = assets.mesh_recs[inst.mesh.value].morph_targets;
+  if (inst.morph_first == kDefaultMorphWeights) return assets.meshes[inst.mesh.value].morph_weights.data();
   if (inst.morph_first > fo.morph_weights.size() || targets > fo.morph_weights.size() - inst.morph_first) return nullptr;
   return fo.morph_weights.data() + inst.morph_first;
 }
@@ -32,22 +32,24 @@ PlanStatus fail_layer(StatusCode code, uint32_t instance, uint32_t layer) { retu
 
 // One layer of instance i's stack against the assets (SPEC 9's errors).
 PlanStatus check_layer(const PackedAssets& assets, const Layer& l, uint32_t skeleton, uint32_t i, uint32_t index) {
-  if (l.clip >= assets.clips.size()) return fail_layer(StatusCode::UnknownClip, i, index);
-  if (assets.clip_recs[l.clip].skeleton != skeleton) return fail_layer(StatusCode::AssetMismatch, i, index);
+  if (l.clip.value >= assets.clips.size()) return fail_layer(StatusCode::UnknownClip, i, index);
+  if (assets.clip_recs[l.clip.value].skeleton != skeleton) return fail_layer(StatusCode::AssetMismatch, i, index);
   if (l.mode != LayerMode::Normal && l.mode != LayerMode::Additive) return fail_layer(StatusCode::BadLayer, i, index);
   if (l.wrap != WrapMode::Clamp && l.wrap != WrapMode::Loop) return fail_layer(StatusCode::BadLayer, i, index);
-  if (!std::isfinite(l.weight) || l.weight < 0.0f || l.weight > 1.0f) return fail_layer(StatusCode::BadLayer, i, index);
-  if (!std::isfinite(l.time) || !std::isfinite(l.speed) || !std::isfinite(l.time * l.speed)) {
+  // Checked as packed: the layer records hold float time, speed and weight.
+  const float weight = float(l.weight), time = float(l.time), speed = float(l.speed);
+  if (!std::isfinite(weight) || weight < 0.0f || weight > 1.0f) return fail_layer(StatusCode::BadLayer, i, index);
+  if (!std::isfinite(time) || !std::isfinite(speed) || !std::isfinite(time * speed)) {
     return fail_layer(StatusCode::NonFiniteTime, i, index);
   }
   if (l.mask != kNoMask) {
-    if (l.mask >= assets.mask_recs.size()) return fail_layer(StatusCode::UnknownMask, i, index);
-    if (assets.mask_recs[l.mask].skeleton != skeleton) return fail_layer(StatusCode::AssetMismatch, i, index);
+    if (l.mask.value >= assets.mask_recs.size()) return fail_layer(StatusCode::UnknownMask, i, index);
+    if (assets.mask_recs[l.mask.value].skeleton != skeleton) return fail_layer(StatusCode::AssetMismatch, i, index);
   }
   if (l.reference != kNoReference) {
     if (l.mode != LayerMode::Additive) return fail_layer(StatusCode::BadLayer, i, index);
-    if (l.reference >= assets.reference_recs.size()) return fail_layer(StatusCode::UnknownReference, i, index);
-    if (assets.clip_recs[assets.reference_recs[l.reference].clip].skeleton != skeleton) {
+    if (l.reference.value >= assets.reference_recs.size()) return fail_layer(StatusCode::UnknownReference, i, index);
+    if (assets.clip_recs[assets.reference_recs[l.reference.value].clip].skeleton != skeleton) {
       return fail_layer(StatusCode::AssetMismatch, i, index);
     }
   }
@@ -55,14 +57,14 @@ PlanStatus check_layer(const PackedAssets& assets, const Layer& l, uint32_t skel
 }
 
 GpuLayer layer_record(const PackedAssets& assets, const Layer& l) {
-  const ClipRec& c = assets.clip_recs[l.clip];
+  const ClipRec& c = assets.clip_recs[l.clip.value];
   GpuLayer r{};
   r.track_base = c.track_base;
   r.flags = (c.flags & kInstanceDenseClip ? kLayerDenseClip : 0u) | (l.mode == LayerMode::Additive ? kLayerAdditive : 0u);
-  r.time = clip_local_time(l.time, l.speed, l.wrap, c.duration);
-  r.weight = l.weight;
-  r.mask_base = l.mask == kNoMask ? kLayerNoMask : assets.mask_recs[l.mask].base;
-  r.ref_base = l.reference == kNoReference ? c.ref_base : assets.reference_recs[l.reference].base;
+  r.time = clip_local_time(float(l.time), float(l.speed), l.wrap, c.duration);
+  r.weight = float(l.weight);
+  r.mask_base = l.mask == kNoMask ? kLayerNoMask : assets.mask_recs[l.mask.value].base;
+  r.ref_base = l.reference == kNoReference ? c.ref_base : assets.reference_recs[l.reference.value].base;
   return r;
 }
 
@@ -83,7 +85,7 @@ float clip_local_time(const Instance& instance, float duration) noexcept {
 }
 
 bool is_single_clip(const Layer& layer) {
-  return layer.mode == LayerMode::Normal && layer.weight == 1.0f && layer.mask == kNoMask;
+  return layer.mode == LayerMode::Normal && float(layer.weight) == 1.0f && layer.mask == kNoMask;
 }
 
 // Per joint: the two layer loops (normal, additive), each sampled layer's clip cost (key searches
@@ -91,7 +93,7 @@ bool is_single_clip(const Layer& layer) {
 uint32_t layered_joint_cost(const PackedAssets& assets, std::span<const Layer> stack) {
   uint32_t cost = kLoopOverhead + 2 * uint32_t(stack.size());
   for (const Layer& l : stack) {
-    cost += assets.clip_recs[l.clip].joint_cost + (l.mode == LayerMode::Additive ? kSlerpIterations : 0u);
+    cost += assets.clip_recs[l.clip.value].joint_cost + (l.mode == LayerMode::Additive ? kSlerpIterations : 0u);
   }
   return cost;
 }
@@ -99,7 +101,7 @@ uint32_t layered_joint_cost(const PackedAssets& assets, std::span<const Layer> s
 // Before the joint loop: the loop over the layers and one key search per layer.
 uint32_t layered_setup_cost(const PackedAssets& assets, std::span<const Layer> stack) {
   uint32_t cost = kLoopOverhead + uint32_t(stack.size());
-  for (const Layer& l : stack) cost += assets.clip_recs[l.clip].joint_cost;
+  for (const Layer& l : stack) cost += assets.clip_recs[l.clip.value].joint_cost;
   return cost;
 }
 
@@ -165,27 +167,27 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
   Pass pass;
   for (uint32_t i = 0; i < in.size(); ++i) {
     const Instance& inst = in[i];
-    if (inst.skeleton >= assets.skeletons.size()) return fail(StatusCode::UnknownSkeleton, i);
+    if (inst.skeleton.value >= assets.skeletons.size()) return fail(StatusCode::UnknownSkeleton, i);
     if (inst.layer_count > kMaxInstanceLayers || inst.layer_first > layers.size() ||
         inst.layer_count > layers.size() - inst.layer_first) {
       return fail_layer(StatusCode::BadLayer, i, inst.layer_first);
     }
     const std::span<const Layer> stack = layers.subspan(inst.layer_first, inst.layer_count);
     for (uint32_t k = 0; k < stack.size(); ++k) {
-      const PlanStatus s = check_layer(assets, stack[k], inst.skeleton, i, inst.layer_first + k);
+      const PlanStatus s = check_layer(assets, stack[k], inst.skeleton.value, i, inst.layer_first + k);
       if (!s.ok()) return s;
     }
     // A stack of one normal, full, unmasked layer runs as that single clip.
     const bool layered = !stack.empty() && !(stack.size() == 1 && is_single_clip(stack[0]));
     const bool single_layer = stack.size() == 1 && !layered;
-    const uint32_t clip = single_layer ? stack[0].clip : inst.clip;
+    const ClipId clip = single_layer ? stack[0].clip : inst.clip;
     if (stack.empty() && inst.clip != kNoClip) {
-      if (inst.clip >= assets.clips.size()) return fail(StatusCode::UnknownClip, i);
-      if (assets.clip_recs[inst.clip].skeleton != inst.skeleton) return fail(StatusCode::AssetMismatch, i);
+      if (inst.clip.value >= assets.clips.size()) return fail(StatusCode::UnknownClip, i);
+      if (assets.clip_recs[inst.clip.value].skeleton != inst.skeleton.value) return fail(StatusCode::AssetMismatch, i);
     }
     if (inst.mesh != kNoMesh) {
-      if (inst.mesh >= assets.meshes.size()) return fail(StatusCode::UnknownMesh, i);
-      if (assets.mesh_recs[inst.mesh].skeleton != inst.skeleton) return fail(StatusCode::AssetMismatch, i);
+      if (inst.mesh.value >= assets.meshes.size()) return fail(StatusCode::UnknownMesh, i);
+      if (assets.mesh_recs[inst.mesh.value].skeleton != inst.skeleton.value) return fail(StatusCode::AssetMismatch, i);
     }
     if (stack.empty() &&
         (!std::isfinite(inst.time) || !std::isfinite(inst.speed) || !std::isfinite(inst.time * inst.speed))) {
@@ -196,7 +198,7 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
       return fail(StatusCode::NonAffineTransform, i);
     }
 
-    const SkeletonRec& sk = assets.skeleton_recs[inst.skeleton];
+    const SkeletonRec& sk = assets.skeleton_recs[inst.skeleton.value];
     const bool skinned = fo.skin_vertices && inst.mesh != kNoMesh;
     // A hierarchy level's joints are one loop of the workgroup scheme, which cannot be split.
     const uint64_t level_cost = kLoopOverhead + (uint64_t(sk.widest_level) + limits.workgroup_size - 1) / limits.workgroup_size;
@@ -207,7 +209,7 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
     const uint64_t locals = limits.compose == ComposeScheme::InstancePerLane ? 0 : align_up(48ull * sk.joint_count, align);
     uint64_t size[kFrameBufferCount] = {locals, align_up(64ull * sk.joint_count, align), 0, 0};
     Placement& p = placements[i];
-    p.skeleton = inst.skeleton;
+    p.skeleton = inst.skeleton.value;
     p.joints = sk.joint_count;
     p.skinned = skinned;
     p.vertices = 0;
@@ -215,10 +217,10 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
     p.attributes = 0;
     p.segment = kNoSegment;
     p.rank = 0;
-    p.mesh = skinned ? inst.mesh : kNoMesh;
+    p.mesh = skinned ? inst.mesh.value : kNoMesh.value;
     p.morphed = false;
     if (skinned) {
-      const MeshRec& m = assets.mesh_recs[inst.mesh];
+      const MeshRec& m = assets.mesh_recs[inst.mesh.value];
       if (m.morph_targets != 0) {
         const float* w = instance_morph_weights(assets, inst, fo);
         if (w == nullptr) return fail(StatusCode::BadMorphWeights, i);
@@ -254,7 +256,7 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
       cursor[b] += size[b];
     }
     pass.max_joints = std::max(pass.max_joints, sk.joint_count);
-    if (skinned) pass.max_skin = std::max(pass.max_skin, assets.mesh_recs[inst.mesh].skin_count);
+    if (skinned) pass.max_skin = std::max(pass.max_skin, assets.mesh_recs[inst.mesh.value].skin_count);
     pass.max_levels = std::max(pass.max_levels, sk.level_count);
     if (layered) {
       layer_records += uint32_t(stack.size());
@@ -262,7 +264,7 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
       pass.joint_cost = std::max(pass.joint_cost, layered_joint_cost(assets, stack));
       pass.layer_setup = std::max(pass.layer_setup, layered_setup_cost(assets, stack));
     } else {
-      pass.joint_cost = std::max(pass.joint_cost, clip == kNoClip ? kLoopOverhead : assets.clip_recs[clip].joint_cost);
+      pass.joint_cost = std::max(pass.joint_cost, clip == kNoClip ? kLoopOverhead : assets.clip_recs[clip.value].joint_cost);
     }
     pass.level_cost = std::max(pass.level_cost, uint32_t(level_cost));
   }
@@ -294,7 +296,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
   uint32_t chunk_count = 0;
   uint32_t morph_cursor = 0;  // texels of morph_weights written
   // Skinned instances are sorted by mesh and, within it, unmorphed before morphed (Placement::morphed).
-  const auto sort_key = [&](uint32_t i) { return 2 * in[i].mesh + (placements[i].morphed ? 1u : 0u); };
+  const auto sort_key = [&](uint32_t i) { return 2 * in[i].mesh.value + (placements[i].morphed ? 1u : 0u); };
   uint32_t layer_cursor = 0;
   runs.clear();
   segments.clear();
@@ -323,7 +325,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
       }
       uint64_t skinmat_at = pass.base[kSkinmat], vertex_at = pass.base[kVertexOut];
       for (uint32_t k = 0; k < sum;) {
-        const uint32_t mesh = in[order[k]].mesh;
+        const uint32_t mesh = in[order[k]].mesh.value;
         const uint32_t key = sort_key(order[k]);
         const bool morphed = placements[order[k]].morphed;
         const MeshRec& m = assets.mesh_recs[mesh];
@@ -346,7 +348,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
         }
         // A culled frame's segment starts at a chunk: a new pass or mesh, or a full segment.
         if (cull && (segments.empty() || segments.back().pass != uint32_t(&pass - passes.data()) ||
-                     in[cull_order[segments.back().list_base]].mesh != mesh || segments.back().variant != variant ||
+                     in[cull_order[segments.back().list_base]].mesh.value != mesh || segments.back().variant != variant ||
                      segments.back().count >= kMaxGroups * kChunkInstances)) {
           segments.push_back({uint32_t(&pass - passes.data()), chunk_count, listed, 0, m.vertex_count, variant});
           c.list_base = listed;
@@ -414,7 +416,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
     for (uint32_t i = pass.first; i < pass.first + pass.count; ++i) {
       const Instance& inst = in[i];
       const Placement& p = placements[i];
-      const SkeletonRec& sk = assets.skeleton_recs[inst.skeleton];
+      const SkeletonRec& sk = assets.skeleton_recs[inst.skeleton.value];
       GpuInstance r{};
       r.joint_base = sk.joint_base;
       r.joint_count = sk.joint_count;
@@ -425,7 +427,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
       r.local_r = uint32_t(p.offset[kLocals] / 16);
       r.world_r = uint32_t(p.offset[kWorld] / 16);
       if (p.skinned) {
-        const MeshRec& m = assets.mesh_recs[inst.mesh];
+        const MeshRec& m = assets.mesh_recs[inst.mesh.value];
         r.skin_base = m.skin_base;
         r.skin_count = m.skin_count;
         r.skinmat_w = uint32_t((p.offset[kSkinmat] - pass.base[kSkinmat]) / 16);
@@ -433,9 +435,9 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
       }
       if (inst.layer_count == 1 && is_single_clip(layers[inst.layer_first])) {
         const Layer& l = layers[inst.layer_first];
-        const ClipRec& c = assets.clip_recs[l.clip];
+        const ClipRec& c = assets.clip_recs[l.clip.value];
         r.track_base = c.track_base;
-        r.time = clip_local_time(l.time, l.speed, l.wrap, c.duration);
+        r.time = clip_local_time(float(l.time), float(l.speed), l.wrap, c.duration);
         r.flags = single_clip_flags(c);
       } else if (inst.layer_count > 0) {
         // Normal layers first, then the additive ones, each in stack order: the blend is the same
@@ -452,16 +454,16 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
             if ((l.mode == LayerMode::Additive) != (pass_kind == 1)) continue;
             layer_records[layer_cursor++] = layer_record(assets, l);
             normal += pass_kind == 0 ? 1 : 0;
-            dense = dense && (assets.clip_recs[l.clip].flags & kInstanceDenseClip) != 0;
-            linear = linear && assets.clip_recs[l.clip].dense_linear;
+            dense = dense && (assets.clip_recs[l.clip.value].flags & kInstanceDenseClip) != 0;
+            linear = linear && assets.clip_recs[l.clip.value].dense_linear;
           }
         }
         r.flags = (dense ? kInstanceLayersDense : 0u) | (dense && linear ? kInstanceLayersLinear : 0u) |
                   (normal << kInstanceNormalShift);
       } else {
-        if (inst.clip != kNoClip) r.track_base = assets.clip_recs[inst.clip].track_base;
-        r.time = inst.clip == kNoClip ? 0.0f : clip_local_time(inst, assets.clip_recs[inst.clip].duration);
-        r.flags = inst.clip == kNoClip ? 0u : single_clip_flags(assets.clip_recs[inst.clip]);
+        if (inst.clip != kNoClip) r.track_base = assets.clip_recs[inst.clip.value].track_base;
+        r.time = inst.clip == kNoClip ? 0.0f : clip_local_time(inst, assets.clip_recs[inst.clip.value].duration);
+        r.flags = inst.clip == kNoClip ? 0u : single_clip_flags(assets.clip_recs[inst.clip.value]);
       }
       r.world = inst.world;
       // LOD: a joint count of 0 makes the pose kernels skip the instance; its joints stay.

@@ -17,7 +17,8 @@ bool in_unit_range(double w) { return std::isfinite(w) && w >= 0.0 && w <= 1.0; 
 
 std::string quoted(const std::string& name) { return "'" + name + "'"; }
 
-void check_clip(uint32_t clip, const Skeleton& skeleton, std::span<const Clip> clips, const char* what) {
+void check_clip(ClipId id, const Skeleton& skeleton, std::span<const Clip> clips, const char* what) {
+  const uint32_t clip = id.value;
   if (clip >= clips.size()) {
     throw Error(std::string(what) + " " + std::to_string(clip),
                 "no such clip (there are " + std::to_string(clips.size()) + ")");
@@ -117,14 +118,20 @@ double first_key_time(const Clip& clip) {
   return std::isfinite(first) ? first : 0.0;
 }
 
-LayerReference layer_reference(const Layer& layer, std::span<const Clip> clips) {
-  if (layer.reference) return *layer.reference;
-  if (layer.clip >= clips.size()) throw Error("clip " + std::to_string(layer.clip), "no such clip");
-  return LayerReference{layer.clip, first_key_time(clips[layer.clip])};
+LayerReference layer_reference(const Layer& layer, std::span<const LayerReference> references,
+                               std::span<const Clip> clips) {
+  if (layer.reference != kNoReference) {
+    if (layer.reference.value >= references.size()) {
+      throw Error("reference " + std::to_string(layer.reference.value), "no such reference");
+    }
+    return references[layer.reference.value];
+  }
+  if (layer.clip.value >= clips.size()) throw Error("clip " + std::to_string(layer.clip.value), "no such clip");
+  return LayerReference{layer.clip, first_key_time(clips[layer.clip.value])};
 }
 
 void validate_layer(const Layer& layer, const Skeleton& skeleton, std::span<const Clip> clips,
-                    std::span<const JointMask> masks) {
+                    std::span<const JointMask> masks, std::span<const LayerReference> references) {
   check_clip(layer.clip, skeleton, clips, "clip");
   if (!std::isfinite(layer.time)) throw Error("time", number_text(layer.time) + " is not finite");
   if (!std::isfinite(layer.speed)) throw Error("speed", number_text(layer.speed) + " is not finite");
@@ -140,12 +147,12 @@ void validate_layer(const Layer& layer, const Skeleton& skeleton, std::span<cons
   if (layer.mode != LayerMode::Normal && layer.mode != LayerMode::Additive) {
     throw Error("mode", "unknown layer mode " + std::to_string(int(layer.mode)));
   }
-  if (layer.mask) {
-    const std::string item = "mask " + std::to_string(*layer.mask);
-    if (*layer.mask >= masks.size()) {
+  if (layer.mask != kNoMask) {
+    const std::string item = "mask " + std::to_string(layer.mask.value);
+    if (layer.mask.value >= masks.size()) {
       throw Error(item, "no such mask (there are " + std::to_string(masks.size()) + ")");
     }
-    const JointMask& mask = masks[*layer.mask];
+    const JointMask& mask = masks[layer.mask.value];
     if (mask.weights.size() != skeleton.joint_count() || mask.skeleton != skeleton_fingerprint(skeleton)) {
       throw Error(item, "is of another skeleton");
     }
@@ -156,11 +163,16 @@ void validate_layer(const Layer& layer, const Skeleton& skeleton, std::span<cons
       }
     }
   }
-  if (layer.reference) {
+  if (layer.reference != kNoReference) {
     if (layer.mode != LayerMode::Additive) throw Error("reference", "only an additive layer has a reference");
-    check_clip(layer.reference->clip, skeleton, clips, "reference clip");
-    if (!std::isfinite(layer.reference->time)) {
-      throw Error("reference time", number_text(layer.reference->time) + " is not finite");
+    if (layer.reference.value >= references.size()) {
+      throw Error("reference " + std::to_string(layer.reference.value),
+                  "no such reference (there are " + std::to_string(references.size()) + ")");
+    }
+    const LayerReference& reference = references[layer.reference.value];
+    check_clip(reference.clip, skeleton, clips, "reference clip");
+    if (!std::isfinite(reference.time)) {
+      throw Error("reference time", number_text(reference.time) + " is not finite");
     }
   }
 }
@@ -173,7 +185,7 @@ void validate_layer_stack(const LayerStack& stack, const Skeleton& skeleton, std
   }
   for (size_t k = 0; k < stack.layers.size(); ++k) {
     try {
-      validate_layer(stack.layers[k], skeleton, clips, masks);
+      validate_layer(stack.layers[k], skeleton, clips, masks, stack.references);
     } catch (const Error& e) {
       throw Error("layer " + std::to_string(k) + ": " + e.item(), e.problem(), e.code());
     }

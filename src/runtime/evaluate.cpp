@@ -107,12 +107,12 @@ StreamedPose evaluate_cpu_streamed(const io::Asset& asset, std::optional<size_t>
   return out;
 }
 
-GpuClips::GpuClips(gpu::Evaluator& evaluator, const io::Asset& asset, uint32_t skeleton)
-    : evaluator_(&evaluator), asset_(&asset), skeleton_(skeleton), ids_(asset.clips.size(), gpu::kNoClip) {}
+GpuClips::GpuClips(gpu::Evaluator& evaluator, const io::Asset& asset, SkeletonId skeleton)
+    : evaluator_(&evaluator), asset_(&asset), skeleton_(skeleton), ids_(asset.clips.size(), kNoClip) {}
 
-uint32_t GpuClips::operator[](size_t clip) const {
+ClipId GpuClips::operator[](size_t clip) const {
   if (clip >= ids_.size()) throw Error("clip " + std::to_string(clip), "no such clip");
-  if (ids_[clip] == gpu::kNoClip) ids_[clip] = evaluator_->add_clip(skeleton_, asset_->clips[clip]);
+  if (ids_[clip] == kNoClip) ids_[clip] = evaluator_->add_clip(skeleton_, asset_->clips[clip]);
   return ids_[clip];
 }
 
@@ -136,11 +136,11 @@ std::vector<float> flat_morph_weights(const MorphWeights& weights) {
 // morph_weights: per mesh, as clip_morph_weights / layer_morph_weights give them.
 void run_gpu_frame(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
                    std::optional<size_t> clip, double time, bool dual_quaternion, const MorphWeights& morph_weights,
-                   std::span<const gpu::Layer> layers = {}, std::span<const IkRequest> ik = {}) {
+                   std::span<const Layer> layers = {}, std::span<const IkRequest> ik = {}) {
   const std::vector<float> weights = flat_morph_weights(morph_weights);
   gpu::Instance instance;
   instance.skeleton = uploaded.skeleton;
-  instance.clip = clip ? uploaded.clips[*clip] : gpu::kNoClip;
+  instance.clip = clip ? uploaded.clips[*clip] : kNoClip;
   instance.time = float(time);
   instance.layer_count = uint32_t(layers.size());
   instance.ik_count = uint32_t(ik.size());
@@ -194,28 +194,26 @@ GpuStreamedPose evaluate_gpu_streamed(gpu::Evaluator& evaluator, const GpuAsset&
   return out;
 }
 
-std::vector<gpu::Layer> upload_layer_stack(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const LayerStack& stack,
-                                           const std::vector<JointMask>& masks) {
-  std::vector<uint32_t> mask_ids;
+std::vector<Layer> upload_layer_stack(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const LayerStack& stack,
+                                      const std::vector<JointMask>& masks) {
+  std::vector<MaskId> mask_ids;
   for (const JointMask& m : masks) mask_ids.push_back(evaluator.add_mask(uploaded.skeleton, m));
-  std::vector<gpu::Layer> out;
-  for (const Layer& l : stack.layers) {
-    gpu::Layer g;
-    g.clip = uploaded.clips[l.clip];
-    g.time = float(l.time);
-    g.speed = float(l.speed);
-    g.wrap = l.wrap;
-    g.weight = float(l.weight);
-    g.mode = l.mode;
-    if (l.mask) g.mask = mask_ids.at(*l.mask);
-    if (l.reference) g.reference = evaluator.add_reference_pose(uploaded.clips[l.reference->clip], l.reference->time);
-    out.push_back(g);
+  std::vector<ReferenceId> reference_ids;
+  for (const LayerReference& r : stack.references) {
+    reference_ids.push_back(evaluator.add_reference_pose(uploaded.clips[r.clip.value], r.time));
+  }
+  std::vector<Layer> out;
+  for (Layer l : stack.layers) {
+    l.clip = uploaded.clips[l.clip.value];
+    if (l.mask != kNoMask) l.mask = mask_ids.at(l.mask.value);
+    if (l.reference != kNoReference) l.reference = reference_ids.at(l.reference.value);
+    out.push_back(l);
   }
   return out;
 }
 
 GpuStreamedPose evaluate_gpu_layers_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
-                                             std::span<const gpu::Layer> layers, const MorphWeights& morph_weights,
+                                             std::span<const Layer> layers, const MorphWeights& morph_weights,
                                              bool dual_quaternion) {
   run_gpu_frame(evaluator, uploaded, asset, std::nullopt, 0.0, dual_quaternion, morph_weights, layers);
   GpuStreamedPose out;
@@ -225,7 +223,7 @@ GpuStreamedPose evaluate_gpu_layers_streamed(gpu::Evaluator& evaluator, const Gp
 }
 
 GpuStreamedPose evaluate_gpu_ik_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
-                                         std::optional<size_t> clip, double time, std::span<const gpu::Layer> layers,
+                                         std::optional<size_t> clip, double time, std::span<const Layer> layers,
                                          const MorphWeights& morph_weights, std::span<const IkRequest> ik,
                                          bool dual_quaternion, std::vector<bool>& reached) {
   run_gpu_frame(evaluator, uploaded, asset, clip, time, dual_quaternion, morph_weights, layers, ik);
@@ -245,7 +243,7 @@ GpuStreamedPose evaluate_gpu_ik_streamed(gpu::Evaluator& evaluator, const GpuAss
 }
 
 AssetPose evaluate_gpu_layers(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
-                              std::span<const gpu::Layer> layers, const MorphWeights& morph_weights, bool dual_quaternion) {
+                              std::span<const Layer> layers, const MorphWeights& morph_weights, bool dual_quaternion) {
   run_gpu_frame(evaluator, uploaded, asset, std::nullopt, 0.0, dual_quaternion, morph_weights, layers);
   return read_gpu_pose(evaluator, asset, 0, &morph_weights);
 }

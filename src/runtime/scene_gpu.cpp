@@ -128,10 +128,14 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin, 
   std::vector<GpuAsset> models;
   models.reserve(s.models.size());
   for (const io::Asset& asset : s.models) models.push_back(upload_asset(evaluator, asset));
-  std::vector<std::vector<uint32_t>> masks(s.characters.size());
+  std::vector<std::vector<MaskId>> masks(s.characters.size());
+  std::vector<std::vector<ReferenceId>> references(s.characters.size());
   for (size_t c = 0; c < s.characters.size(); ++c) {
     const scene::Character& ch = s.characters[c];
     for (const JointMask& m : ch.masks) masks[c].push_back(evaluator.add_mask(models[ch.model].skeleton, m));
+    for (const LayerReference& r : ch.references) {
+      references[c].push_back(evaluator.add_reference_pose(models[ch.model].clips[r.clip.value], r.time));
+    }
   }
 
   // Capacity, before the batch allocates anything (lavapipe would overcommit host memory instead).
@@ -151,7 +155,7 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin, 
   }
 
   std::vector<gpu::Instance> instances;
-  std::vector<gpu::Layer> layers;
+  std::vector<Layer> layers;
   gpu::AgentScene as;
   as.fps = float(s.fps);
   for (const scene::Character& ch : s.characters) {
@@ -184,7 +188,7 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin, 
     const uint32_t layer_first = uint32_t(layers.size());
     // Planned at weight 0 (a full single layer would run as a plain clip); the stage sets weights.
     auto base_layer = [&](uint32_t clip) {
-      gpu::Layer l;
+      Layer l;
       l.clip = model.clips[clip];
       l.wrap = WrapMode::Loop;
       l.weight = 0.0f;
@@ -193,18 +197,18 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin, 
     for (const scene::LocomotionClip& c : ch.locomotion.clips) layers.push_back(base_layer(c.clip));
     if (ch.locomotion.idle) layers.push_back(base_layer(ch.locomotion.idle->clip));
     for (const Layer& own : agent.layers) {
-      gpu::Layer l;
-      l.clip = model.clips[own.clip];
-      l.mask = own.mask ? masks[agent.character].at(*own.mask) : gpu::kNoMask;
+      Layer l;
+      l.clip = model.clips[own.clip.value];
+      l.mask = own.mask != kNoMask ? masks[agent.character].at(own.mask.value) : kNoMask;
       l.mode = own.mode;
       l.wrap = own.wrap;
-      l.weight = float(own.weight);
-      l.speed = float(own.speed);
-      if (own.mode == LayerMode::Additive && own.reference) {
-        l.reference = evaluator.add_reference_pose(model.clips[own.reference->clip], own.reference->time);
+      l.weight = own.weight;
+      l.speed = own.speed;
+      if (own.mode == LayerMode::Additive && own.reference != kNoReference) {
+        l.reference = references[agent.character].at(own.reference.value);
       }
       layers.push_back(l);
-      in.own_layers.push_back({float(own.speed), float(asset.clips[own.clip].duration), own.wrap});
+      in.own_layers.push_back({float(own.speed), float(asset.clips[own.clip.value].duration), own.wrap});
     }
     in.instance_first = uint32_t(instances.size());
     first_instance_[a - first_] = in.instance_first;
@@ -212,7 +216,7 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin, 
     for (size_t k = 0; k < count; ++k) {
       gpu::Instance inst;
       inst.skeleton = model.skeleton;
-      inst.mesh = model.meshes.empty() ? gpu::kNoMesh : model.meshes[k];
+      inst.mesh = model.meshes.empty() ? kNoMesh : model.meshes[k];
       inst.layer_first = layer_first;
       inst.layer_count = uint32_t(stack_size(s, a));
       instances.push_back(inst);
@@ -367,7 +371,7 @@ void GpuScene::run_frame(uint64_t frame) {
     size_t k = 0;
     if (ch.locomotion.idle) g.later_times[k++] = local_time(t, 1.0, WrapMode::Loop, ch.locomotion.idle->duration);
     for (const Layer& l : agent.layers) {
-      if (k < g.later_times.size()) g.later_times[k++] = local_time(t, l.speed, l.wrap, asset.clips[l.clip].duration);
+      if (k < g.later_times.size()) g.later_times[k++] = local_time(t, l.speed, l.wrap, asset.clips[l.clip.value].duration);
     }
   }
   stage_->set_frame(frame, motion_);

@@ -153,20 +153,21 @@ void agent_layer_stack(const Scene& scene, const AgentFrame& frame, LayerStack& 
   const Agent& a = scene.agents[frame.agent];
   const BlendSpace& space = scene.characters[a.character].locomotion;
   out.layers.clear();
+  out.references = scene.characters[a.character].references;
   Layer first;
   const LocomotionClip& c0 = space.clips[frame.blend.first];
-  first.clip = c0.clip;
+  first.clip = ClipId(c0.clip);
   first.time = frame.phase * c0.duration;
   first.wrap = WrapMode::Loop;
   first.weight = frame.blend.weight_first;
   out.layers.push_back(first);
   Layer second;
   if (frame.blend.second_is_idle) {
-    second.clip = space.idle->clip;
+    second.clip = ClipId(space.idle->clip);
     second.time = frame.time;  // idle loops in scene time
   } else {
     const LocomotionClip& c1 = space.clips[frame.blend.second];
-    second.clip = c1.clip;
+    second.clip = ClipId(c1.clip);
     second.time = frame.phase * c1.duration;
   }
   second.wrap = WrapMode::Loop;

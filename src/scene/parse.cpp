@@ -66,21 +66,32 @@ SpeedSpec parse_speed(const Reader& r, const json& v, const std::string& where) 
   return s;
 }
 
-// Masks are shared by every layer of a character that asks for the same weights.
-uint32_t add_mask(Character& ch, JointMask mask, std::map<std::vector<float>, uint32_t>& index) {
-  const auto it = index.find(mask.weights);
-  if (it != index.end()) return it->second;
+// A character's masks and references, each stored once however many layers ask for it.
+struct LayerAssetIndex {
+  std::map<std::vector<float>, uint32_t> masks;            // weights -> Character::masks entry
+  std::map<std::pair<uint32_t, double>, uint32_t> references;  // (clip, time) -> Character::references entry
+};
+
+MaskId add_mask(Character& ch, JointMask mask, LayerAssetIndex& index) {
+  const auto it = index.masks.find(mask.weights);
+  if (it != index.masks.end()) return MaskId(it->second);
   ch.masks.push_back(std::move(mask));
   const uint32_t k = uint32_t(ch.masks.size() - 1);
-  index.emplace(ch.masks.back().weights, k);
-  return k;
+  index.masks.emplace(ch.masks.back().weights, k);
+  return MaskId(k);
+}
+
+ReferenceId add_reference(Character& ch, const LayerReference& reference, LayerAssetIndex& index) {
+  const auto [it, added] = index.references.try_emplace({reference.clip.value, reference.time}, uint32_t(ch.references.size()));
+  if (added) ch.references.push_back(reference);
+  return ReferenceId(it->second);
 }
 
 Layer parse_layer(const Reader& r, const json& v, const std::string& where, const io::Asset& asset, Character& ch,
-                  std::map<std::vector<float>, uint32_t>& masks) {
+                  LayerAssetIndex& index) {
   r.object(v, where, {"clip", "weight", "mode", "mask", "reference", "speed", "wrap"});
   Layer l;
-  l.clip = detail::find_clip(r, r.require(v, where, "clip"), member(where, "clip"), asset);
+  l.clip = ClipId(detail::find_clip(r, r.require(v, where, "clip"), member(where, "clip"), asset));
   if (const json* w = Reader::find(v, "weight")) {
     l.weight = r.number(*w, member(where, "weight"));
     if (l.weight < 0.0 || l.weight > 1.0) r.fail(member(where, "weight"), "must be in [0, 1], got " + Reader::format(l.weight));
@@ -109,7 +120,7 @@ Layer parse_layer(const Reader& r, const json& v, const std::string& where, cons
     }
     for (const MaskEntry& e : entries) detail::find_joint(r, e.joint, mw, asset);  // unknown / ambiguous names
     try {
-      l.mask = add_mask(ch, build_joint_mask(asset.skeleton, entries), masks);
+      l.mask = add_mask(ch, build_joint_mask(asset.skeleton, entries), index);
     } catch (const Error& e) {
       rethrow_at(r, mw, e);
     }
@@ -118,12 +129,12 @@ Layer parse_layer(const Reader& r, const json& v, const std::string& where, cons
     const std::string rw = member(where, "reference");
     r.object(*ref, rw, {"clip", "time"});
     LayerReference lr;
-    lr.clip = detail::find_clip(r, r.require(*ref, rw, "clip"), member(rw, "clip"), asset);
+    lr.clip = ClipId(detail::find_clip(r, r.require(*ref, rw, "clip"), member(rw, "clip"), asset));
     lr.time = r.number(r.require(*ref, rw, "time"), member(rw, "time"));
-    l.reference = lr;
+    l.reference = add_reference(ch, lr, index);
   }
   try {
-    validate_layer(l, asset.skeleton, asset.clips, ch.masks);
+    validate_layer(l, asset.skeleton, asset.clips, ch.masks, ch.references);
   } catch (const Error& e) {
     rethrow_at(r, where, e);
   }
@@ -172,7 +183,7 @@ void check_look_at_targets(const Reader& r, const Scene& scene) {
 }
 
 Agent parse_agent(const Reader& r, const json& v, const std::string& where, Scene& scene,
-                  std::vector<std::map<std::vector<float>, uint32_t>>& masks) {
+                  std::vector<LayerAssetIndex>& index) {
   r.object(v, where, {"character", "start", "phase", "end", "path", "speed", "layers", "look_at"});
   Agent a;
   a.character = find_character(r, r.require(v, where, "character"), member(where, "character"), scene);
@@ -204,7 +215,7 @@ Agent parse_agent(const Reader& r, const json& v, const std::string& where, Scen
       r.fail(lw, "more than " + std::to_string(kMaxAgentLayers) + " layers (SPEC 9's 8, less the 2 locomotion layers)");
     }
     for (size_t k = 0; k < layers->size(); ++k) {
-      a.layers.push_back(parse_layer(r, (*layers)[k], indexed(lw, k), asset, ch, masks[a.character]));
+      a.layers.push_back(parse_layer(r, (*layers)[k], indexed(lw, k), asset, ch, index[a.character]));
     }
   }
   if (const json* look = Reader::find(v, "look_at")) a.look_at = parse_look_at(r, *look, member(where, "look_at"), asset);
@@ -278,7 +289,7 @@ Scene parse_scene(std::string_view text, const std::string& file_name, const std
   const json* agents = Reader::find(doc, "agents");
   const json* crowd = Reader::find(doc, "crowd");
   if (!agents && !crowd) r.fail("", "missing required key 'agents' (or 'crowd')");
-  std::vector<std::map<std::vector<float>, uint32_t>> masks(scene.characters.size());
+  std::vector<LayerAssetIndex> index(scene.characters.size());
   if (agents) {
     if (!agents->is_array()) r.fail("agents", "must be an array of agents");
     if (agents->size() > kMaxAgents) {
@@ -289,7 +300,7 @@ Scene parse_scene(std::string_view text, const std::string& file_name, const std
     const size_t budget = 16 * text.size() + (size_t(64) << 20);
     size_t held = 0;
     for (size_t i = 0; i < agents->size(); ++i) {
-      scene.agents.push_back(parse_agent(r, (*agents)[i], indexed("agents", i), scene, masks));
+      scene.agents.push_back(parse_agent(r, (*agents)[i], indexed("agents", i), scene, index));
       held += sizeof(Agent) + path_bytes(scene.agents.back().path);
       if (held > budget) {
         r.fail(indexed("agents", i) + ".path", "the scene's paths need more than 16 x the file's size + 64 MiB of memory");

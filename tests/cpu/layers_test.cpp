@@ -73,7 +73,7 @@ Clip ramp_clip(const Skeleton& s, glm::vec3 t0, glm::vec3 t1, glm::quat r0, glm:
 
 Layer normal(uint32_t clip, double weight, double time = 0.5) {
   Layer l;
-  l.clip = clip;
+  l.clip = ClipId(clip);
   l.weight = weight;
   l.time = time;
   return l;
@@ -105,7 +105,14 @@ struct Fixture {
   Skeleton skeleton = test_skeleton();
   std::vector<Clip> clips;
   std::vector<JointMask> masks;
-  LocalPose run(const std::vector<Layer>& layers) const { return sample_layer_stack(skeleton, clips, masks, {layers}); }
+  std::vector<LayerReference> references;  // LayerStack::references of every run
+  LocalPose run(const std::vector<Layer>& layers) const {
+    return sample_layer_stack(skeleton, clips, masks, {layers, references});
+  }
+  ReferenceId add_reference(uint32_t clip, double time) {
+    references.push_back({ClipId(clip), time});
+    return ReferenceId(uint32_t(references.size() - 1));
+  }
 };
 
 TEST(Layers, OneFullLayerIsTheSingleClipBitForBit) {
@@ -189,7 +196,7 @@ TEST(Layers, MaskCutsASubtreeAndADeeperEntryOverrides) {
   f.clips.push_back(constant_clip(f.skeleton, glm::vec3(5, 0, 0), about_z(0), glm::vec3(1)));
   f.masks.push_back(build_joint_mask(f.skeleton, {{"spine", 1.0f}, {"head", 0.25f}}));
   Layer masked = normal(1, 1.0);
-  masked.mask = 0;
+  masked.mask = MaskId(0);
   const LocalPose p = f.run({normal(0, 1.0), masked});
   const LocalPose base = sample_clip(f.skeleton, &f.clips[0], 0.5, WrapMode::Clamp);
   // root and leg: the mask gives 0, the first layer alone, bit for bit.
@@ -222,7 +229,7 @@ TEST(Layers, AdditiveAgainstItsOwnReferenceAtTheReferenceTimeIsTheBasePose) {
   expect_same_pose(f.run({normal(0, 1.0, 0.37), additive(1, 1.0, 0.0)}), base);
   // An explicit reference {clip 1, 0.6}, the layer at 0.6.
   Layer a = additive(1, 0.8, 0.6);
-  a.reference = LayerReference{1, 0.6};
+  a.reference = f.add_reference(1, 0.6);
   expect_same_pose(f.run({normal(0, 1.0, 0.37), a}), base);
   // The same with the additive layer listed first: normal layers blend first.
   expect_same_pose(f.run({a, normal(0, 1.0, 0.37)}), base);
@@ -310,17 +317,19 @@ TEST(Layers, BadInputIsAnError) {
   expect_error({normal(7, 1.0)}, "layer 0: clip 7: no such clip");
   expect_error({normal(1, 1.0)}, "layer 0: clip 1: is of another skeleton");
   Layer masked = normal(0, 1.0);
-  masked.mask = 1;
+  masked.mask = MaskId(1);
   expect_error({masked}, "layer 0: mask 1: is of another skeleton");
-  masked.mask = 5;
+  masked.mask = MaskId(5);
   expect_error({masked}, "layer 0: mask 5: no such mask");
   Layer a = additive(0, 1.0, 0.0);
-  a.reference = LayerReference{1, 0.0};
+  a.reference = f.add_reference(1, 0.0);
   expect_error({normal(0, 1.0), a}, "layer 1: reference clip 1: is of another skeleton");
-  a.reference = LayerReference{0, std::nan("")};
+  a.reference = f.add_reference(0, std::nan(""));
   expect_error({normal(0, 1.0), a}, "layer 1: reference time");
+  a.reference = ReferenceId(7);
+  expect_error({normal(0, 1.0), a}, "layer 1: reference 7: no such reference (there are 2)");
   Layer n = normal(0, 1.0);
-  n.reference = LayerReference{0, 0.0};
+  n.reference = f.add_reference(0, 0.0);
   expect_error({n}, "only an additive layer has a reference");
   Layer t = normal(0, 1.0, std::numeric_limits<double>::infinity());
   expect_error({t}, "layer 0: time");
@@ -329,7 +338,7 @@ TEST(Layers, BadInputIsAnError) {
   expect_error({t}, "time * speed");
   // A hand-made mask with a weight out of range.
   f.masks[0].weights[2] = 1.5f;
-  masked.mask = 0;
+  masked.mask = MaskId(0);
   expect_error({masked}, "layer 0: mask 0: joint 2: weight 1.5");
   // An unknown mask joint name, a bad entry weight.
   EXPECT_THROW(build_joint_mask(f.skeleton, {{"tail", 1.0f}}), Error);

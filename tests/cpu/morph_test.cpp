@@ -136,20 +136,20 @@ TEST(Morph, LayeredWeightsBlendLikeTranslations) {
   }
   LayerStack stack;
   Layer a;
-  a.clip = 0;
+  a.clip = ClipId(0);
   a.weight = 0.5;
   stack.layers = {a};
   // 0.5 * 1 + (1 - 0.5) * 0.2.
   EXPECT_NEAR(sample_layer_morph_weights(m, sk, clips, {}, stack)[0], 0.6, 1e-7);
   Layer b;
-  b.clip = 1;
+  b.clip = ClipId(1);
   b.time = 0.5;  // 0.4
   b.weight = 1.0;
   stack.layers = {a, b};
   // W = 1.5 >= 1: (0.5 * 1 + 1 * 0.4) / 1.5.
   EXPECT_NEAR(sample_layer_morph_weights(m, sk, clips, {}, stack)[0], 0.9 / 1.5, 1e-7);
   Layer add;
-  add.clip = 1;
+  add.clip = ClipId(1);
   add.time = 1.0;  // 0.8; reference: its first key, 0
   add.weight = 0.5;
   add.mode = LayerMode::Additive;

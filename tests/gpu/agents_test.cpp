@@ -49,10 +49,10 @@ class AgentStageTest : public GpuTest {
   gpu::ResidentTables prepare(size_t agents, uint32_t layers) {
     gpu::Evaluator& ev = make_evaluator();
     const Character w1 = make_w1_character();
-    const uint32_t skeleton = ev.add_skeleton(w1.skeleton);
-    const uint32_t clip = ev.add_clip(skeleton, w1.clip);
+    const SkeletonId skeleton = ev.add_skeleton(w1.skeleton);
+    const ClipId clip = ev.add_clip(skeleton, w1.clip);
     std::vector<gpu::Instance> instances(agents);
-    std::vector<gpu::Layer> stack(agents * layers);
+    std::vector<Layer> stack(agents * layers);
     for (size_t a = 0; a < agents; ++a) {
       instances[a].skeleton = skeleton;
       instances[a].layer_first = uint32_t(a * layers);

@@ -16,10 +16,10 @@ TEST_F(AssetUpload, ManyClipsUploadEachKeyABoundedNumberOfTimes) {
   o.warm_pipelines = false;
   gpu::Evaluator& ev = make_evaluator(o);
   const Character w1 = make_w1_character();
-  const uint32_t s = ev.add_skeleton(w1.skeleton);
+  const SkeletonId s = ev.add_skeleton(w1.skeleton);
   const uint64_t after_skeleton = ev.asset_upload_bytes();
   Clip c = w1.clip;
-  std::vector<uint32_t> ids;
+  std::vector<ClipId> ids;
   for (int k = 0; k < 300; ++k) {
     for (JointTracks& jt : c.joints)
       for (size_t i = 0; i < jt.translation.values.size(); ++i) jt.translation.values[i].x += 1e-4f;
@@ -31,8 +31,8 @@ TEST_F(AssetUpload, ManyClipsUploadEachKeyABoundedNumberOfTimes) {
   const uint64_t uploaded = ev.asset_upload_bytes() - after_skeleton;
   std::printf("300 clips: %.1f MB uploaded for %.1f MB of clips\n", uploaded / 1e6, 300.0 * per_clip / 1e6);
   EXPECT_LT(uploaded, 4 * 300 * per_clip);
-  const uint32_t m = ev.add_mesh(s, w1.mesh);
-  for (uint32_t clip : {ids.front(), ids[150], ids.back()}) {
+  const MeshId m = ev.add_mesh(s, w1.mesh);
+  for (ClipId clip : {ids.front(), ids[150], ids.back()}) {
     expect_pass(gpu::run_conformance(ev, w1_crowd(s, clip, m, 8, 3, w1.clip.duration)));
   }
 }
@@ -43,7 +43,7 @@ TEST_F(AssetUpload, SharedKeysAreStoredOnce) {
   gpu::Evaluator& ev = make_evaluator();
   Random rng(12);
   const Skeleton sk = random_skeleton(rng, 400, 10, 2);
-  const uint32_t s = ev.add_skeleton(sk);
+  const SkeletonId s = ev.add_skeleton(sk);
   const auto rot = random_track<glm::quat>(rng, Interpolation::Linear, 500, false, [&](uint32_t, glm::quat) { return rng.rotation(); });
   const auto tr = random_track<glm::vec3>(rng, Interpolation::Linear, 500, false, [&](uint32_t, glm::vec3) { return rng.vec3(-0.2, 0.2); });
   Clip c;
@@ -58,14 +58,14 @@ TEST_F(AssetUpload, SharedKeysAreStoredOnce) {
     for (size_t i = 0; i < jt.scale.values.size(); ++i) jt.scale.values[i] = glm::vec3(1.0f) + jt.scale.values[i] * 0.1f;
   }
   const uint64_t before = ev.asset_upload_bytes();
-  const uint32_t cid = ev.add_clip(s, c);
+  const ClipId cid = ev.add_clip(s, c);
   const uint64_t uploaded = ev.asset_upload_bytes() - before;
   // 3 value arrays and one time array of 500 keys, plus 2 descriptor texels per track.
   const uint64_t expected = 3 * 500 * 16 + 500 * 4 + 1200 * 32;
   std::printf("shared sampler: %llu bytes uploaded (%llu expected, %llu without sharing)\n", (unsigned long long)uploaded,
               (unsigned long long)expected, (unsigned long long)(1200 * 500 * 20));
   EXPECT_LE(uploaded, 2 * expected + 4096);
-  const uint32_t mid = ev.add_mesh(s, random_mesh(rng, sk, 200, 4));
+  const MeshId mid = ev.add_mesh(s, random_mesh(rng, sk, 200, 4));
   std::vector<gpu::Instance> batch(5);
   for (uint32_t i = 0; i < batch.size(); ++i) {
     batch[i].skeleton = s;

@@ -12,9 +12,9 @@ class Conformance : public GpuTest {};
 TEST_F(Conformance, W1ManyTimesLinearBlend) {
   gpu::Evaluator& ev = make_evaluator();
   const Character w1 = make_w1_character();
-  const uint32_t s = ev.add_skeleton(w1.skeleton);
-  const uint32_t c = ev.add_clip(s, w1.clip);
-  const uint32_t m = ev.add_mesh(s, w1.mesh);
+  const SkeletonId s = ev.add_skeleton(w1.skeleton);
+  const ClipId c = ev.add_clip(s, w1.clip);
+  const MeshId m = ev.add_mesh(s, w1.mesh);
   // 64 instances x 4 frames: 256 distinct times across the clip, on the W1 grid.
   for (size_t frame : {0, 17, 45, 119}) {
     const auto batch = w1_crowd(s, c, m, 64, frame, w1.clip.duration);
@@ -25,9 +25,9 @@ TEST_F(Conformance, W1ManyTimesLinearBlend) {
 TEST_F(Conformance, W1DualQuaternion) {
   gpu::Evaluator& ev = make_evaluator();
   const Character w1 = make_w1_character();
-  const uint32_t s = ev.add_skeleton(w1.skeleton);
-  const uint32_t c = ev.add_clip(s, w1.clip);
-  const uint32_t m = ev.add_mesh(s, w1.mesh);
+  const SkeletonId s = ev.add_skeleton(w1.skeleton);
+  const ClipId c = ev.add_clip(s, w1.clip);
+  const MeshId m = ev.add_mesh(s, w1.mesh);
   gpu::ConformanceOptions o;
   o.frame.skinning = gpu::SkinningMethod::DualQuaternion;
   expect_pass(gpu::run_conformance(ev, w1_crowd(s, c, m, 48, 7, w1.clip.duration), o));
@@ -56,10 +56,10 @@ TEST_F(Conformance, W1DenseStepAndCubicSingleClips) {
     to_cubic(jt.rotation);
     to_cubic(jt.scale);
   }
-  const uint32_t s = ev.add_skeleton(w1.skeleton);
-  const uint32_t m = ev.add_mesh(s, w1.mesh);
+  const SkeletonId s = ev.add_skeleton(w1.skeleton);
+  const MeshId m = ev.add_mesh(s, w1.mesh);
   for (const Clip* clip : {&step, &cubic}) {
-    const uint32_t c = ev.add_clip(s, *clip);
+    const ClipId c = ev.add_clip(s, *clip);
     // Frame 17 of the W1 grid with per-instance offsets: times between keys.
     expect_pass(gpu::run_conformance(ev, w1_crowd(s, c, m, 32, 17, clip->duration)));
   }
@@ -90,7 +90,7 @@ std::vector<float> some_key_times(const Clip& c) {
 
 // Times before the first key, exactly on keys, inside, after the last key, and looping
 // (forwards, backwards, several periods), at several speeds.
-std::vector<gpu::Instance> varied_instances(Random& rng, uint32_t skeleton, uint32_t clip, uint32_t mesh, const Clip& c,
+std::vector<gpu::Instance> varied_instances(Random& rng, SkeletonId skeleton, ClipId clip, MeshId mesh, const Clip& c,
                                             uint32_t count) {
   const std::vector<float> keys = some_key_times(c);
   std::vector<gpu::Instance> out;
@@ -132,12 +132,12 @@ class RandomizedConformance : public GpuTest {
       const Skeleton s = random_skeleton(rng, rc.joints, rc.depth, rc.roots, rc.shuffle);
       const Clip c = random_clip(rng, s, shape);
       const SkinnedMesh m = random_mesh(rng, s, rc.vertices, rc.influences, rc.normals, rc.tangents);
-      const uint32_t sid = ev.add_skeleton(s);
-      const uint32_t cid = ev.add_clip(sid, c);
-      const uint32_t mid = ev.add_mesh(sid, m);
+      const SkeletonId sid = ev.add_skeleton(s);
+      const ClipId cid = ev.add_clip(sid, c);
+      const MeshId mid = ev.add_mesh(sid, m);
       auto batch = varied_instances(rng, sid, cid, mid, ev.clip(cid), 12);
-      batch[0].clip = gpu::kNoClip;  // rest pose
-      batch[1].mesh = gpu::kNoMesh;  // pose only
+      batch[0].clip = kNoClip;  // rest pose
+      batch[1].mesh = kNoMesh;  // pose only
       per_case.push_back(std::move(batch));
     }
     std::vector<gpu::Instance> mixed;
@@ -221,8 +221,8 @@ TEST_F(RandomizedConformance, PoseOnlyBeyond128MiB) {
   Random rng(77);
   const Skeleton s = random_skeleton(rng, 1024, 64, 3);
   const Clip c = random_clip(rng, s);
-  const uint32_t sid = ev.add_skeleton(s);
-  const uint32_t cid = ev.add_clip(sid, c);
+  const SkeletonId sid = ev.add_skeleton(s);
+  const ClipId cid = ev.add_clip(sid, c);
   // 2200 instances x 1024 joints x 64 bytes = 137 MiB of joint matrices (> maxStorageBufferRange).
   std::vector<gpu::Instance> batch(2200);
   for (uint32_t i = 0; i < batch.size(); ++i) {

@@ -151,9 +151,9 @@ TEST(Context, AdoptsCallerHandles) {
     EXPECT_FALSE(ctx.owns_handles());
     gpu::Evaluator ev(ctx);
     const Character w1 = make_w1_character();
-    const uint32_t s = ev.add_skeleton(w1.skeleton);
-    const uint32_t c = ev.add_clip(s, w1.clip);
-    const uint32_t m = ev.add_mesh(s, w1.mesh);
+    const SkeletonId s = ev.add_skeleton(w1.skeleton);
+    const ClipId c = ev.add_clip(s, w1.clip);
+    const MeshId m = ev.add_mesh(s, w1.mesh);
     std::vector<gpu::Instance> batch(8);
     for (uint32_t i = 0; i < batch.size(); ++i) {
       batch[i] = {s, c, m, 0.1f * float(i), 1.0f, WrapMode::Loop, w1_instance_world(i, batch.size())};

@@ -20,8 +20,8 @@ class Culling : public test::GpuTest {
   void setup(size_t count, bool skin, gpu::CullerOptions options = {}) {
     w1 = make_w1_character();
     gpu::Evaluator& ev = make_evaluator();
-    const uint32_t s = ev.add_skeleton(w1.skeleton);
-    const uint32_t c = ev.add_clip(s, w1.clip);
+    const SkeletonId s = ev.add_skeleton(w1.skeleton);
+    const ClipId c = ev.add_clip(s, w1.clip);
     mesh = ev.add_mesh(s, w1.mesh);
     instances = test::w1_crowd(s, c, mesh, count, 3, w1.clip.duration);
     gpu::FrameOptions fo;
@@ -94,7 +94,7 @@ class Culling : public test::GpuTest {
   }
 
   Character w1;
-  uint32_t mesh = 0;
+  MeshId mesh;
   std::vector<gpu::Instance> instances;
   std::unique_ptr<gpu::Culler> culler;
   std::vector<cpu::InstanceBounds> cpu_bounds;
@@ -183,9 +183,9 @@ TEST_F(Culling, MixedMeshesWithReorderedJoints) {
   const Clip rig_clip = test::random_clip(rng, rig);
   const SkinnedMesh rig_mesh = test::random_mesh(rng, rig, 500, 4);
   gpu::Evaluator& ev = make_evaluator();
-  const uint32_t s0 = ev.add_skeleton(w1.skeleton), s1 = ev.add_skeleton(rig);
-  const uint32_t c0 = ev.add_clip(s0, w1.clip), c1 = ev.add_clip(s1, rig_clip);
-  const uint32_t m0 = ev.add_mesh(s0, w1.mesh), m1 = ev.add_mesh(s1, rig_mesh);
+  const SkeletonId s0 = ev.add_skeleton(w1.skeleton), s1 = ev.add_skeleton(rig);
+  const ClipId c0 = ev.add_clip(s0, w1.clip), c1 = ev.add_clip(s1, rig_clip);
+  const MeshId m0 = ev.add_mesh(s0, w1.mesh), m1 = ev.add_mesh(s1, rig_mesh);
   constexpr uint32_t kCount = 400;
   for (uint32_t i = 0; i < kCount; ++i) {
     const bool w = i % 2 == 0;

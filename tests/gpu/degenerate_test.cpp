@@ -68,9 +68,9 @@ TEST_F(Degenerate, MirroredJointsDualQuaternionMatchTheCpu) {
                                  {trs({0, 0, 0}, glm::quat(1, 0, 0, 0), {1, 1, 1}), trs({0.5f, 0, 0}, q, {-1, 1, 1}),
                                   trs({0, 0.5f, 0}, glm::angleAxis(0.3f, glm::normalize(glm::vec3(0, 1, 1))), {1, 1.5f, 1}),
                                   trs({0, 0, 0.5f}, q, {1, -2, 1}), trs({0.2f, 0, 0}, q, {-1, -1, -1})});
-  const uint32_t sid = ev.add_skeleton(s);
+  const SkeletonId sid = ev.add_skeleton(s);
   for (bool tangents : {false, true}) {
-    const uint32_t mid = ev.add_mesh(sid, cloud(rng, 5, 400, 3, tangents));
+    const MeshId mid = ev.add_mesh(sid, cloud(rng, 5, 400, 3, tangents));
     std::vector<Instance> batch(2);
     for (Instance& i : batch) i.skeleton = sid, i.mesh = mid;
     batch[1].world = glm::rotate(glm::mat4(1.0f), 1.0f, glm::vec3(0, 1, 0));
@@ -95,7 +95,7 @@ TEST_F(Degenerate, ZeroAndFlatScaleJointsFollowSpec3) {
                                   trs({0, 0.5f, 0}, glm::angleAxis(0.4f, glm::normalize(glm::vec3(0, 1, 1))), {1, 0, 1}),
                                   trs({0, 0, 0.5f}, q, {1, 2, 0.5f}),
                                   trs({0.1f, 0, 0}, q, {1, 1, 1})});
-  const uint32_t sid = ev.add_skeleton(s);
+  const SkeletonId sid = ev.add_skeleton(s);
   SkinnedMesh m;
   m.name = "hidden parts";
   m.skin_joints = {0, 1, 2, 3, 4};
@@ -115,7 +115,7 @@ TEST_F(Degenerate, ZeroAndFlatScaleJointsFollowSpec3) {
       m.weights.push_back(weight);
     }
   }
-  const uint32_t mid = ev.add_mesh(sid, m);
+  const MeshId mid = ev.add_mesh(sid, m);
   Instance inst;
   inst.skeleton = sid;
   inst.mesh = mid;
@@ -177,12 +177,12 @@ TEST_F(Degenerate, NonFiniteResultsAreAnError) {
   Random rng(4);
   gpu::Evaluator& ev = make_evaluator();
   const Skeleton s = skeleton_of({-1, 0}, {trs({0, 0, 0}, glm::quat(1, 0, 0, 0), {1, 1, 1}), trs({2, 0, 0}, glm::quat(1, 0, 0, 0), {1, 1, 1})});
-  const uint32_t sid = ev.add_skeleton(s);
+  const SkeletonId sid = ev.add_skeleton(s);
   SkinnedMesh ok_mesh = cloud(rng, 2, 50, 2, true);
   SkinnedMesh big_ib = ok_mesh;
   big_ib.inverse_bind = {glm::mat4(1.0f), glm::scale(glm::mat4(1.0f), glm::vec3(3e38f))};
-  const uint32_t ok = ev.add_mesh(sid, ok_mesh);
-  const uint32_t big = ev.add_mesh(sid, big_ib);
+  const MeshId ok = ev.add_mesh(sid, ok_mesh);
+  const MeshId big = ev.add_mesh(sid, big_ib);
   std::vector<Instance> batch(3);
   for (Instance& i : batch) i.skeleton = sid, i.mesh = ok;
   for (auto method : {gpu::SkinningMethod::LinearBlend, gpu::SkinningMethod::DualQuaternion}) {
@@ -227,12 +227,12 @@ TEST_F(Degenerate, HugeJointsAreRightOrAnError) {
   Random rng(21);
   gpu::Evaluator& ev = make_evaluator();
   const Skeleton s = skeleton_of({-1}, {trs({0, 0, 0}, glm::quat(1, 0, 0, 0), {1, 1, 1})});
-  const uint32_t sid = ev.add_skeleton(s);
+  const SkeletonId sid = ev.add_skeleton(s);
   SkinnedMesh m = cloud(rng, 1, 20, 1, false);
   for (glm::vec3& p : m.positions) p *= 1e-20f;
   const glm::mat4 r = glm::mat4_cast(glm::angleAxis(1.1f, glm::normalize(glm::vec3(1, -2, 2))));
   m.inverse_bind = {glm::scale(glm::mat4(1.0f), glm::vec3(1e20f)) * r};
-  const uint32_t mid = ev.add_mesh(sid, m);
+  const MeshId mid = ev.add_mesh(sid, m);
   Instance inst;
   inst.skeleton = sid;
   inst.mesh = mid;

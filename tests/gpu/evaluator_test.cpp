@@ -7,10 +7,26 @@
 
 #include "vkskin/model/error.hpp"
 
+#include <type_traits>
+
 namespace vkskin::test {
 namespace {
 
 using gpu::StatusCode;
+
+// Typed ids (model/ids.hpp): the evaluator takes each kind only where it belongs; a clip id where
+// a skeleton or mesh id is expected does not compile.
+using gpu::Evaluator;
+static_assert(std::is_invocable_v<decltype(&Evaluator::add_mesh), Evaluator&, SkeletonId, const SkinnedMesh&>);
+static_assert(!std::is_invocable_v<decltype(&Evaluator::add_mesh), Evaluator&, ClipId, const SkinnedMesh&>);
+static_assert(!std::is_invocable_v<decltype(&Evaluator::add_mesh), Evaluator&, uint32_t, const SkinnedMesh&>);
+static_assert(!std::is_invocable_v<decltype(&Evaluator::add_clip), Evaluator&, MeshId, const Clip&>);
+static_assert(!std::is_invocable_v<decltype(&Evaluator::add_reference_pose), Evaluator&, MaskId, double>);
+static_assert(std::is_same_v<std::invoke_result_t<decltype(&Evaluator::add_clip), Evaluator&, SkeletonId, const Clip&>, ClipId>);
+static_assert(!std::is_invocable_v<decltype(&Evaluator::mesh), const Evaluator&, ClipId>);
+static_assert(!std::is_assignable_v<decltype(gpu::Instance::mesh)&, ClipId> &&
+              !std::is_assignable_v<decltype(gpu::Instance::clip)&, MeshId> &&
+              !std::is_assignable_v<decltype(gpu::Instance::skeleton)&, uint32_t>);
 
 class EvaluatorErrors : public GpuTest {
  protected:
@@ -40,7 +56,9 @@ class EvaluatorErrors : public GpuTest {
     return evaluator->evaluate(batch);
   }
   Skeleton skeleton_a;
-  uint32_t sa = 0, sb = 0, ca = 0, cb = 0, ma = 0;
+  SkeletonId sa, sb;
+  ClipId ca, cb;
+  MeshId ma;
 };
 
 TEST_F(EvaluatorErrors, GoodBatchWorks) {
@@ -98,15 +116,15 @@ TEST_F(EvaluatorErrors, EmptyBatch) {
 
 TEST_F(EvaluatorErrors, UnknownIds) {
   gpu::Instance i = good();
-  i.skeleton = 7;
+  i.skeleton = SkeletonId(7);
   gpu::Status s = run_with(i);
   EXPECT_EQ(s.code, StatusCode::UnknownSkeleton);
   EXPECT_EQ(s.instance, 2u);
   i = good();
-  i.clip = 42;
+  i.clip = ClipId(42);
   EXPECT_EQ(run_with(i, 0).code, StatusCode::UnknownClip);
   i = good();
-  i.mesh = 3;
+  i.mesh = MeshId(3);
   s = run_with(i, 3);
   EXPECT_EQ(s.code, StatusCode::UnknownMesh);
   EXPECT_EQ(s.instance, 3u);
@@ -150,7 +168,7 @@ TEST_F(EvaluatorErrors, NonFiniteTimeAndTransform) {
 
 TEST_F(EvaluatorErrors, BatchLargerThanDeviceMemory) {
   Random rng(9);
-  const uint32_t big = evaluator->add_skeleton(random_skeleton(rng, 1024, 16, 1));
+  const SkeletonId big = evaluator->add_skeleton(random_skeleton(rng, 1024, 16, 1));
   // 1024 joints x 112 bytes x 40,000 instances = 4.6 GB, more than the device heap.
   const uint64_t need = 40000ull * 1024 * 112;
   ASSERT_GT(need, ctx->device_local_heap_size());
@@ -166,7 +184,7 @@ TEST_F(EvaluatorErrors, InstanceLargerThanOneBinding) {
   gpu::EvaluatorOptions o;
   o.max_binding_bytes = 512;  // a 10-joint skeleton needs 640 bytes of joint matrices
   evaluator = std::make_unique<gpu::Evaluator>(*ctx, o);
-  const uint32_t s = evaluator->add_skeleton(skeleton_a);
+  const SkeletonId s = evaluator->add_skeleton(skeleton_a);
   std::vector<gpu::Instance> batch(2);
   batch[0].skeleton = batch[1].skeleton = s;
   EXPECT_EQ(evaluator->evaluate(batch).code, StatusCode::BatchTooLarge);
@@ -190,7 +208,7 @@ TEST_F(EvaluatorErrors, InvalidAssetsThrow) {
   Clip short_clip;
   short_clip.joints.resize(3);
   EXPECT_THROW(evaluator->add_clip(sa, short_clip), Error);
-  EXPECT_THROW(evaluator->add_clip(99, short_clip), Error);
+  EXPECT_THROW(evaluator->add_clip(SkeletonId(99), short_clip), Error);
   Random rng(3);
   SkinnedMesh bad = random_mesh(rng, skeleton_a, 10, 2);
   bad.joint_indices[4] = 1000;
@@ -244,9 +262,9 @@ TEST_F(FenceTimeout, TimedOutFrameIsAnErrorAndFreesNothingInUse) {
   o.warm_pipelines = false;
   gpu::Evaluator& ev = make_evaluator(o);
   const Character w1 = make_w1_character();
-  const uint32_t s = ev.add_skeleton(w1.skeleton);
-  const uint32_t c = ev.add_clip(s, w1.clip);
-  const uint32_t m = ev.add_mesh(s, w1.mesh);
+  const SkeletonId s = ev.add_skeleton(w1.skeleton);
+  const ClipId c = ev.add_clip(s, w1.clip);
+  const MeshId m = ev.add_mesh(s, w1.mesh);
   const std::vector<gpu::Instance> crowd = w1_crowd(s, c, m, 64, 3, w1.clip.duration);
   const gpu::Status st = ev.evaluate(crowd);
   EXPECT_EQ(st.code, StatusCode::Timeout) << gpu::describe(st);

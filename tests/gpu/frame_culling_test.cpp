@@ -100,7 +100,9 @@ class FrameCulling : public test::GpuTest {
   }
 
   Character w1;
-  uint32_t skeleton = 0, clip = 0, mesh = 0;
+  SkeletonId skeleton;
+  ClipId clip;
+  MeshId mesh;
   std::vector<gpu::Instance> instances;
   MeshBounds bounds;
 };
@@ -207,14 +209,14 @@ TEST_F(FrameCulling, PassesAndMixedInstances) {
   rigid.joint_indices.clear();
   rigid.weights.clear();
   rigid.influences_per_vertex = 0;
-  uint32_t rigid_mesh = gpu::kNoMesh;
+  MeshId rigid_mesh = kNoMesh;
   try {
     rigid_mesh = evaluator->add_mesh(skeleton, rigid);
   } catch (const Error&) {
     // The evaluator may refuse a skin without joints; then only pose-only instances are mixed in.
   }
-  for (size_t i = 0; i < instances.size(); i += 7) instances[i].mesh = gpu::kNoMesh;
-  if (rigid_mesh != gpu::kNoMesh) instances[3].mesh = rigid_mesh;
+  for (size_t i = 0; i < instances.size(); i += 7) instances[i].mesh = kNoMesh;
+  if (rigid_mesh != kNoMesh) instances[3].mesh = rigid_mesh;
   ASSERT_TRUE(evaluator->evaluate(instances).ok());
   EXPECT_GT(evaluator->timings().passes, 10u);
   const Frame unculled = read();
@@ -228,7 +230,7 @@ TEST_F(FrameCulling, PassesAndMixedInstances) {
     if (instances[i].mesh != mesh) {
       EXPECT_FALSE(evaluator->culled(i)) << i;  // nothing to cull, or no bound
       EXPECT_EQ(culled.positions[i], unculled.positions[i]) << i;
-      visible += instances[i].mesh != gpu::kNoMesh ? 1 : 0;
+      visible += instances[i].mesh != kNoMesh ? 1 : 0;
       continue;
     }
     ++skinned;

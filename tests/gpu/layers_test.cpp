@@ -11,7 +11,6 @@ namespace vkskin::test {
 namespace {
 
 using gpu::Instance;
-using gpu::Layer;
 
 class Layers : public GpuTest {};
 
@@ -24,9 +23,9 @@ bool same_bits(const std::vector<glm::mat4>& a, const std::vector<glm::mat4>& b)
 TEST_F(Layers, SingleTermStacksAreTheSingleClipBitForBit) {
   gpu::Evaluator& ev = make_evaluator();
   const Character w1 = make_w1_character();
-  const uint32_t s = ev.add_skeleton(w1.skeleton);
-  const uint32_t c = ev.add_clip(s, w1.clip);
-  const uint32_t m = ev.add_mesh(s, w1.mesh);
+  const SkeletonId s = ev.add_skeleton(w1.skeleton);
+  const ClipId c = ev.add_clip(s, w1.clip);
+  const MeshId m = ev.add_mesh(s, w1.mesh);
   std::vector<Instance> batch = w1_crowd(s, c, m, 3, 5, w1.clip.duration);
   std::vector<Layer> layers;
   for (uint32_t i = 1; i < 3; ++i) {
@@ -60,9 +59,9 @@ TEST_F(Layers, SingleTermStacksAreTheSingleClipBitForBit) {
 TEST_F(Layers, SingleClipInstancesAreUnchangedInALayeredBatch) {
   gpu::Evaluator& ev = make_evaluator();
   const Character w1 = make_w1_character();
-  const uint32_t s = ev.add_skeleton(w1.skeleton);
-  const uint32_t c = ev.add_clip(s, w1.clip);
-  std::vector<Instance> batch = w1_crowd(s, c, gpu::kNoMesh, 2, 9, w1.clip.duration);
+  const SkeletonId s = ev.add_skeleton(w1.skeleton);
+  const ClipId c = ev.add_clip(s, w1.clip);
+  std::vector<Instance> batch = w1_crowd(s, c, kNoMesh, 2, 9, w1.clip.duration);
   ASSERT_TRUE(ev.evaluate(std::span(batch.data(), 1), {}).ok());
   const auto alone = ev.joint_world(0);
   Layer half{c};
@@ -78,10 +77,10 @@ TEST_F(Layers, MaskedOffJointsKeepTheirRestAndMasksFollowTheCallersOrder) {
   gpu::Evaluator& ev = make_evaluator();
   Random rng(11);
   const Skeleton sk = random_skeleton(rng, 40, 6, 2, true);
-  const uint32_t s = ev.add_skeleton(sk);
-  const uint32_t c = ev.add_clip(s, random_clip(rng, sk));
+  const SkeletonId s = ev.add_skeleton(sk);
+  const ClipId c = ev.add_clip(s, random_clip(rng, sk));
   JointMask mask = build_joint_mask(sk, {{sk.names[7], 1.0f}});
-  const uint32_t mk = ev.add_mask(s, mask);
+  const MaskId mk = ev.add_mask(s, mask);
   Instance inst{s};
   inst.layer_count = 1;
   Layer l{c};
@@ -103,8 +102,11 @@ TEST_F(Layers, MaskedOffJointsKeepTheirRestAndMasksFollowTheCallersOrder) {
 }
 
 struct Pool {
-  uint32_t skeleton, mesh;
-  std::vector<uint32_t> clips, masks, references;
+  SkeletonId skeleton;
+  MeshId mesh;
+  std::vector<ClipId> clips;
+  std::vector<MaskId> masks;
+  std::vector<ReferenceId> references;
   std::vector<float> durations;
 };
 
@@ -231,9 +233,9 @@ TEST_F(Layers, NegatedQuaternionsBlendAsTheSameRotation) {
     for (glm::quat& q : v) q = -q;
     jt.rotation.values = v;
   }
-  const uint32_t s = ev.add_skeleton(w1.skeleton);
-  const uint32_t c = ev.add_clip(s, w1.clip);
-  const uint32_t n = ev.add_clip(s, negated);
+  const SkeletonId s = ev.add_skeleton(w1.skeleton);
+  const ClipId c = ev.add_clip(s, w1.clip);
+  const ClipId n = ev.add_clip(s, negated);
   Instance inst{s};
   inst.layer_count = 2;
   Layer a{c}, b{n};

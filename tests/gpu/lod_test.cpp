@@ -41,16 +41,20 @@ TEST_F(Lod, UpdatesStaggeredAndErrorWithinTheBound) {
   const Character w1 = make_w1_character();
   gpu::Evaluator& lod_ev = make_evaluator();
   gpu::Evaluator exact_ev(*ctx);
-  uint32_t ids[2][3];
+  struct Ids {
+    SkeletonId skeleton;
+    ClipId clip;
+    MeshId mesh;
+  } ids[2];
   for (gpu::Evaluator* ev : {&lod_ev, &exact_ev}) {
-    uint32_t* id = ids[ev == &lod_ev ? 0 : 1];
-    id[0] = ev->add_skeleton(w1.skeleton);
-    id[1] = ev->add_clip(id[0], w1.clip);
-    id[2] = ev->add_mesh(id[0], w1.mesh);
+    Ids& id = ids[ev == &lod_ev ? 0 : 1];
+    id.skeleton = ev->add_skeleton(w1.skeleton);
+    id.clip = ev->add_clip(id.skeleton, w1.clip);
+    id.mesh = ev->add_mesh(id.skeleton, w1.mesh);
   }
-  ASSERT_EQ(ids[0][0], ids[1][0]);
+  ASSERT_EQ(ids[0].skeleton, ids[1].skeleton);
   constexpr uint32_t kCount = 49, kFrames = 12;
-  std::vector<gpu::Instance> instances = test::w1_crowd(ids[0][0], ids[0][1], ids[0][2], kCount, 0, w1.clip.duration);
+  std::vector<gpu::Instance> instances = test::w1_crowd(ids[0].skeleton, ids[0].clip, ids[0].mesh, kCount, 0, w1.clip.duration);
   const std::vector<gpu::Instance> start = instances;
   gpu::FrameOptions fo;
   fo.lod.enabled = true;

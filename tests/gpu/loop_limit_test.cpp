@@ -86,11 +86,11 @@ SkinnedMesh spread_mesh(Random& rng, const Skeleton& s, uint32_t vertices) {
   return m;
 }
 
-std::vector<gpu::Instance> instances(uint32_t skeleton, uint32_t clip, uint32_t mesh, uint32_t count, float time) {
+std::vector<gpu::Instance> instances(SkeletonId skeleton, ClipId clip, MeshId mesh, uint32_t count, float time) {
   std::vector<gpu::Instance> out(count);
   for (uint32_t i = 0; i < count; ++i) {
     out[i].skeleton = skeleton;
-    out[i].clip = i == 0 ? gpu::kNoClip : clip;
+    out[i].clip = i == 0 ? kNoClip : clip;
     out[i].mesh = mesh;
     out[i].time = time + 0.25f * float(i);  // exact lerp fractions: the chain stays exact
     out[i].world = glm::translate(glm::mat4(1.0f), glm::vec3(float(i), 0.0f, 0.0f));
@@ -117,9 +117,9 @@ TEST_F(LoopLimit, SkeletonsAt16384And16385Joints) {
       Random rng(joints + uint32_t(shape));
       gpu::Evaluator& ev = make_evaluator();
       const Skeleton s = shaped_skeleton(rng, shape, joints);
-      const uint32_t sid = ev.add_skeleton(s);
-      const uint32_t cid = ev.add_clip(sid, small_clip(rng, s, shape != Shape::Chain));
-      const uint32_t mid = ev.add_mesh(sid, spread_mesh(rng, s, 300));
+      const SkeletonId sid = ev.add_skeleton(s);
+      const ClipId cid = ev.add_clip(sid, small_clip(rng, s, shape != Shape::Chain));
+      const MeshId mid = ev.add_mesh(sid, spread_mesh(rng, s, 300));
       const auto batch = instances(sid, cid, mid, 3, 0.25f);
       check(ev, batch, gpu::SkinningMethod::LinearBlend);
       check(ev, batch, gpu::SkinningMethod::DualQuaternion);
@@ -153,9 +153,9 @@ TEST_F(LoopLimit, ThousandsOfJointsWith512NonUniformKeysEveryScheme) {
     eo.compose = scheme;
     gpu::Evaluator& ev = make_evaluator(eo);
     const Skeleton s = random_skeleton(rng, 3000, 8, 4);
-    const uint32_t sid = ev.add_skeleton(s);
-    const uint32_t cid = ev.add_clip(sid, searching_clip(rng, s, 512));
-    const uint32_t mid = ev.add_mesh(sid, spread_mesh(rng, s, 200));
+    const SkeletonId sid = ev.add_skeleton(s);
+    const ClipId cid = ev.add_clip(sid, searching_clip(rng, s, 512));
+    const MeshId mid = ev.add_mesh(sid, spread_mesh(rng, s, 200));
     auto batch = instances(sid, cid, mid, 4, 7.0f);
     batch[0].clip = cid;
     check(ev, batch, gpu::SkinningMethod::LinearBlend);
@@ -176,20 +176,20 @@ TEST_F(LoopLimit, EightLayersOfSearchingClipsOnThousandsOfJointsEveryScheme) {
     eo.compose = scheme;
     gpu::Evaluator& ev = make_evaluator(eo);
     const Skeleton s = random_skeleton(rng, 3000, 8, 4);
-    const uint32_t sid = ev.add_skeleton(s);
-    const uint32_t c0 = ev.add_clip(sid, searching_clip(rng, s, 512));
-    const uint32_t c1 = ev.add_clip(sid, searching_clip(rng, s, 512));
-    const uint32_t mask = ev.add_mask(sid, build_joint_mask(s, {{s.names[0], 0.75f}, {s.names[5], 0.25f}}));
-    std::vector<gpu::Layer> layers;
+    const SkeletonId sid = ev.add_skeleton(s);
+    const ClipId c0 = ev.add_clip(sid, searching_clip(rng, s, 512));
+    const ClipId c1 = ev.add_clip(sid, searching_clip(rng, s, 512));
+    const MaskId mask = ev.add_mask(sid, build_joint_mask(s, {{s.names[0], 0.75f}, {s.names[5], 0.25f}}));
+    std::vector<Layer> layers;
     for (uint32_t k = 0; k < 8; ++k) {
-      gpu::Layer l{k % 2 == 0 ? c0 : c1};
+      Layer l{k % 2 == 0 ? c0 : c1};
       l.time = 0.3f + 0.41f * float(k);
       l.weight = 0.2f + 0.1f * float(k);
       l.mode = k >= 4 ? LayerMode::Additive : LayerMode::Normal;
       if (k % 3 == 1) l.mask = mask;
       layers.push_back(l);
     }
-    std::vector<gpu::Instance> batch = instances(sid, c0, gpu::kNoMesh, 2, 1.0f);
+    std::vector<gpu::Instance> batch = instances(sid, c0, kNoMesh, 2, 1.0f);
     for (gpu::Instance& inst : batch) inst.layer_count = 8;
     gpu::ConformanceOptions o;
     o.frame.skin_vertices = false;
@@ -208,9 +208,9 @@ TEST_F(LoopLimit, DeepAndWideSkeletonsEveryScheme) {
       eo.compose = scheme;
       gpu::Evaluator& ev = make_evaluator(eo);
       const Skeleton s = shaped_skeleton(rng, shape, 20000);
-      const uint32_t sid = ev.add_skeleton(s);
-      const uint32_t cid = ev.add_clip(sid, small_clip(rng, s, shape != Shape::Chain));
-      check(ev, instances(sid, cid, gpu::kNoMesh, 3, 0.25f), gpu::SkinningMethod::LinearBlend, false);
+      const SkeletonId sid = ev.add_skeleton(s);
+      const ClipId cid = ev.add_clip(sid, small_clip(rng, s, shape != Shape::Chain));
+      check(ev, instances(sid, cid, kNoMesh, 3, 0.25f), gpu::SkinningMethod::LinearBlend, false);
     }
   }
 }
@@ -222,7 +222,7 @@ TEST_F(LoopLimit, WorkgroupSchemeRejectsALevelTooWide) {
   eo.compose = gpu::ComposeScheme::WorkgroupPerInstance;
   eo.workgroup_size = 1;
   gpu::Evaluator& ev = make_evaluator(eo);
-  const uint32_t sid = ev.add_skeleton(shaped_skeleton(rng, Shape::Roots, gpu::kLoopBudget + 10));
+  const SkeletonId sid = ev.add_skeleton(shaped_skeleton(rng, Shape::Roots, gpu::kLoopBudget + 10));
   gpu::Instance inst;
   inst.skeleton = sid;
   const gpu::Status st = ev.evaluate(std::span(&inst, 1), {});
@@ -268,9 +268,9 @@ TEST_F(LoopLimit, HundredThousandJointBvhSkinned) {
   ASSERT_EQ(asset.clips.size(), 1u);
   Random rng(1);
   gpu::Evaluator& ev = make_evaluator();
-  const uint32_t sid = ev.add_skeleton(asset.skeleton);
-  const uint32_t cid = ev.add_clip(sid, asset.clips[0]);
-  const uint32_t mid = ev.add_mesh(sid, spread_mesh(rng, asset.skeleton, 2000));
+  const SkeletonId sid = ev.add_skeleton(asset.skeleton);
+  const ClipId cid = ev.add_clip(sid, asset.clips[0]);
+  const MeshId mid = ev.add_mesh(sid, spread_mesh(rng, asset.skeleton, 2000));
   const auto batch = instances(sid, cid, mid, 2, 0.7f);
   check(ev, batch, gpu::SkinningMethod::LinearBlend);
   check(ev, batch, gpu::SkinningMethod::DualQuaternion);

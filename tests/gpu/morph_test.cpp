@@ -81,7 +81,7 @@ class Morph : public GpuTest {
     }
   }
 
-  std::vector<Instance> batch_of(uint32_t sid, uint32_t cid, uint32_t mid, size_t count) const {
+  std::vector<Instance> batch_of(SkeletonId sid, ClipId cid, MeshId mid, size_t count) const {
     std::vector<Instance> batch(count);
     for (uint32_t i = 0; i < count; ++i) {
       batch[i].skeleton = sid, batch[i].clip = cid, batch[i].mesh = mid;
@@ -107,7 +107,9 @@ TEST_F(Morph, OneTargetAtHalfWeightAndTwoTargetsSumming) {
   SkinnedMesh mesh = random_mesh(*rng, skeleton, 200, 4, true, true);
   mesh.morph_targets = {dense_target(*rng, mesh, 0.4f), dense_target(*rng, mesh, 0.4f)};
   mesh.morph_weights = {0.0f, 0.0f};
-  const uint32_t sid = ev.add_skeleton(skeleton), cid = ev.add_clip(sid, clip), mid = ev.add_mesh(sid, mesh);
+  const SkeletonId sid = ev.add_skeleton(skeleton);
+  const ClipId cid = ev.add_clip(sid, clip);
+  const MeshId mid = ev.add_mesh(sid, mesh);
   const std::vector<Instance> rest = batch_of(sid, cid, mid, 1);
   ASSERT_TRUE(ev.evaluate(rest, {}).ok());
   const gpu::SkinnedOutput unmorphed = ev.skinned_vertices(0);
@@ -135,11 +137,13 @@ TEST_F(Morph, SparseTargetMovesOnlyItsThreeVertices) {
   SkinnedMesh mesh = random_mesh(*rng, skeleton, 300, 4, true, false);
   mesh.morph_targets = {sparse_target(*rng, mesh, {3, 150, 299})};
   mesh.morph_weights = {0.8f};  // the mesh's default, used without morph_first
-  const uint32_t sid = ev.add_skeleton(skeleton), cid = ev.add_clip(sid, clip), mid = ev.add_mesh(sid, mesh);
+  const SkeletonId sid = ev.add_skeleton(skeleton);
+  const ClipId cid = ev.add_clip(sid, clip);
+  const MeshId mid = ev.add_mesh(sid, mesh);
   SkinnedMesh plain = mesh;
   plain.morph_targets.clear();
   plain.morph_weights.clear();
-  const uint32_t plain_id = ev.add_mesh(sid, plain);
+  const MeshId plain_id = ev.add_mesh(sid, plain);
   std::vector<Instance> batch = batch_of(sid, cid, mid, 2);
   batch[1].mesh = plain_id;
   batch[1].time = batch[0].time;
@@ -162,8 +166,9 @@ TEST_F(Morph, AllZeroWeightsSkinAsTheMeshWithoutTargets) {
   SkinnedMesh plain = mesh;
   plain.morph_targets.clear();
   plain.morph_weights.clear();
-  const uint32_t sid = ev.add_skeleton(skeleton), cid = ev.add_clip(sid, clip);
-  const uint32_t mid = ev.add_mesh(sid, mesh), plain_id = ev.add_mesh(sid, plain);
+  const SkeletonId sid = ev.add_skeleton(skeleton);
+  const ClipId cid = ev.add_clip(sid, clip);
+  const MeshId mid = ev.add_mesh(sid, mesh), plain_id = ev.add_mesh(sid, plain);
   // 20 instances alternating zero and non-zero weights, so that sorting splits them into chunks
   // with and without MORPH; then the plain mesh at the same poses.
   std::vector<Instance> batch = batch_of(sid, cid, mid, 20);
@@ -203,7 +208,9 @@ TEST_F(Morph, SixtyFourTargetsOnFewVerticesPerInstanceWeights) {
     mesh.morph_targets.push_back(sparse_target(*rng, mesh, vertices));
   }
   mesh.morph_weights.assign(64, 0.0f);
-  const uint32_t sid = ev.add_skeleton(skeleton), cid = ev.add_clip(sid, clip), mid = ev.add_mesh(sid, mesh);
+  const SkeletonId sid = ev.add_skeleton(skeleton);
+  const ClipId cid = ev.add_clip(sid, clip);
+  const MeshId mid = ev.add_mesh(sid, mesh);
   std::vector<Instance> batch = batch_of(sid, cid, mid, 21);
   std::vector<float> weights;
   std::vector<std::vector<double>> expected(batch.size());
@@ -245,7 +252,9 @@ TEST_F(Morph, BadWeightsAndTooManyTargetsPerVertexAreErrors) {
   SkinnedMesh mesh = random_mesh(*rng, skeleton, 10, 4, true, false);
   mesh.morph_targets = {sparse_target(*rng, mesh, {1, 2}), sparse_target(*rng, mesh, {2})};
   mesh.morph_weights = {0.0f, 0.0f};
-  const uint32_t sid = ev.add_skeleton(skeleton), cid = ev.add_clip(sid, clip), mid = ev.add_mesh(sid, mesh);
+  const SkeletonId sid = ev.add_skeleton(skeleton);
+  const ClipId cid = ev.add_clip(sid, clip);
+  const MeshId mid = ev.add_mesh(sid, mesh);
   std::vector<Instance> batch = batch_of(sid, cid, mid, 1);
   const std::vector<float> weights = {0.5f, std::nanf("")};
   gpu::FrameOptions fo;

@@ -47,8 +47,8 @@ TEST_F(Redo, RegularVerticesThroughTheSecondDispatchAreBitIdentical) {
   Random rng(17);
   gpu::Evaluator& ev = make_evaluator();
   const Skeleton s = random_skeleton(rng, 24, 6, 1);
-  const uint32_t sid = ev.add_skeleton(s);
-  const uint32_t clip = ev.add_clip(sid, random_clip(rng, s));
+  const SkeletonId sid = ev.add_skeleton(s);
+  const ClipId clip = ev.add_clip(sid, random_clip(rng, s));
   struct Shape {
     uint32_t influences;
     bool tangents;
@@ -56,7 +56,7 @@ TEST_F(Redo, RegularVerticesThroughTheSecondDispatchAreBitIdentical) {
   for (const Shape shape : {Shape{4, false}, Shape{8, true}, Shape{20, true}}) {
     SCOPED_TRACE(std::to_string(shape.influences) + " influences" + (shape.tangents ? ", tangents" : ""));
     const SkinnedMesh mesh = random_mesh(rng, s, 300, shape.influences, true, shape.tangents);
-    const uint32_t mid = ev.add_mesh(sid, mesh);
+    const MeshId mid = ev.add_mesh(sid, mesh);
     std::vector<Instance> batch(20);
     for (uint32_t i = 0; i < batch.size(); ++i) {
       batch[i].skeleton = sid, batch[i].clip = clip, batch[i].mesh = mid;
@@ -86,9 +86,9 @@ TEST_F(Redo, RegularVerticesThroughTheSecondDispatchAreBitIdentical) {
 TEST_F(Redo, CulledFramesRedoTheVisibleRows) {
   const Character w1 = make_w1_character();
   gpu::Evaluator& ev = make_evaluator();
-  const uint32_t sid = ev.add_skeleton(w1.skeleton);
-  const uint32_t clip = ev.add_clip(sid, w1.clip);
-  const uint32_t mid = ev.add_mesh(sid, w1.mesh);
+  const SkeletonId sid = ev.add_skeleton(w1.skeleton);
+  const ClipId clip = ev.add_clip(sid, w1.clip);
+  const MeshId mid = ev.add_mesh(sid, w1.mesh);
   const std::vector<Instance> batch = w1_crowd(sid, clip, mid, 40, 3, w1.clip.duration);
   gpu::FrameOptions fo;
   fo.cull = true;

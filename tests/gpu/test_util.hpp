@@ -78,7 +78,7 @@ class Random {
 // A forest of `joints` joints with `roots` roots whose deepest chain has `depth` joints.
 // shuffle: store joints in a random order (children before parents) to exercise the reorder.
 // The W1 crowd of SPEC 5: `count` instances on the grid at frame `frame` of the time rule.
-inline std::vector<gpu::Instance> w1_crowd(uint32_t skeleton, uint32_t clip, uint32_t mesh, size_t count, size_t frame,
+inline std::vector<gpu::Instance> w1_crowd(SkeletonId skeleton, ClipId clip, MeshId mesh, size_t count, size_t frame,
                                            double duration) {
   std::vector<gpu::Instance> out(count);
   for (size_t i = 0; i < count; ++i) {

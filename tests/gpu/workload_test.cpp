@@ -15,9 +15,9 @@ TEST_F(Workloads, W1FullCrowdBothSkinningMethods) {
   opt.max_binding_bytes = kBinding128MiB;
   gpu::Evaluator& ev = make_evaluator(opt);
   const Character w1 = make_w1_character();
-  const uint32_t s = ev.add_skeleton(w1.skeleton);
-  const uint32_t c = ev.add_clip(s, w1.clip);
-  const uint32_t m = ev.add_mesh(s, w1.mesh);
+  const SkeletonId s = ev.add_skeleton(w1.skeleton);
+  const ClipId c = ev.add_clip(s, w1.clip);
+  const MeshId m = ev.add_mesh(s, w1.mesh);
   for (auto method : {gpu::SkinningMethod::LinearBlend, gpu::SkinningMethod::DualQuaternion}) {
     gpu::ConformanceOptions o;
     o.frame.skinning = method;
@@ -37,12 +37,12 @@ TEST_F(Workloads, W2PoseOnlyEveryComposeScheme) {
     gpu::EvaluatorOptions eo;
     eo.compose = scheme;
     gpu::Evaluator& ev = make_evaluator(eo);
-    const uint32_t s = ev.add_skeleton(w1.skeleton);
-    const uint32_t c = ev.add_clip(s, w1.clip);
+    const SkeletonId s = ev.add_skeleton(w1.skeleton);
+    const ClipId c = ev.add_clip(s, w1.clip);
     gpu::ConformanceOptions o;
     o.frame.skin_vertices = false;
     o.instance_stride = 499;
-    expect_pass(gpu::run_conformance(ev, w1_crowd(s, c, gpu::kNoMesh, 10000, 3, w1.clip.duration), o));
+    expect_pass(gpu::run_conformance(ev, w1_crowd(s, c, kNoMesh, 10000, 3, w1.clip.duration), o));
     EXPECT_EQ(ev.timings().joints, 10000u * 64u);
     EXPECT_EQ(ev.timings().vertices, 0u);
   }

@@ -72,8 +72,8 @@ class FramePlanTest : public ::testing::Test {
   PackedAssets assets;
   FramePlan plan;
 
-  uint32_t add_mesh(uint32_t skeleton, const SkinnedMesh& m) {
-    const uint32_t id = assets.add_mesh(assets.prepare_mesh(skeleton, m), sink);
+  MeshId add_mesh(SkeletonId skeleton, const SkinnedMesh& m) {
+    const MeshId id{assets.add_mesh(assets.prepare_mesh(skeleton.value, m), sink)};
     plan.set_mesh_count(assets.meshes.size());
     return id;
   }
@@ -83,12 +83,12 @@ class FramePlanTest : public ::testing::Test {
 };
 
 TEST_F(FramePlanTest, LoopBudgetBlocksOfTheReadmeTable) {
-  const uint32_t s = assets.add_skeleton(chain(100), sink);
+  const SkeletonId s{assets.add_skeleton(chain(100), sink)};
   const Character w1 = make_w1_character();
-  const uint32_t ws = assets.add_skeleton(w1.skeleton, sink);
-  const uint32_t wc = assets.add_clip(ws, w1.clip, sink);
+  const SkeletonId ws{assets.add_skeleton(w1.skeleton, sink)};
+  const ClipId wc{assets.add_clip(ws.value, w1.clip, sink)};
   ASSERT_EQ(w1.clip.joints.front().rotation.times.size(), 61u);
-  const uint32_t kc = assets.add_clip(s, keyed_clip(assets.skeletons[s], 512), sink);
+  const ClipId kc{assets.add_clip(s.value, keyed_clip(assets.skeletons[s.value], 512), sink)};
 
   // Rest pose: 3,072 joints per pose dispatch.
   ASSERT_TRUE(run(lavapipe_like(), {Instance{s}}).ok());
@@ -119,8 +119,8 @@ TEST_F(FramePlanTest, LoopBudgetBlocksOfTheReadmeTable) {
 }
 
 TEST_F(FramePlanTest, LevelBlocksOfTheWorkgroupScheme) {
-  const uint32_t c = assets.add_skeleton(chain(300), sink);  // 300 levels of one joint
-  const uint32_t f = assets.add_skeleton(fan(6401), sink);   // 2 levels, 6,400 joints wide
+  const SkeletonId c{assets.add_skeleton(chain(300), sink)};  // 300 levels of one joint
+  const SkeletonId f{assets.add_skeleton(fan(6401), sink)};   // 2 levels, 6,400 joints wide
   ASSERT_TRUE(run(lavapipe_like(ComposeScheme::WorkgroupPerInstance), {Instance{c}}).ok());
   EXPECT_EQ(plan.passes[0].max_levels, 300u);
   EXPECT_EQ(level_block(plan.passes[0]), kLoopBudget / (8 + 1));
@@ -129,7 +129,7 @@ TEST_F(FramePlanTest, LevelBlocksOfTheWorkgroupScheme) {
 }
 
 TEST_F(FramePlanTest, PassesSplitAtMaxBindingBytes) {
-  const uint32_t s = assets.add_skeleton(chain(10), sink);  // 640 bytes of world matrices
+  const SkeletonId s{assets.add_skeleton(chain(10), sink)};  // 640 bytes of world matrices
   PlanLimits l = lavapipe_like();
   l.align = 256;                  // each instance's matrices take 768 bytes
   l.max_range = 3 * 768;          // three instances per binding
@@ -165,7 +165,7 @@ TEST_F(FramePlanTest, PassesSplitAtMaxBindingBytes) {
 }
 
 TEST_F(FramePlanTest, BatchTooLarge) {
-  const uint32_t s = assets.add_skeleton(chain(10), sink);
+  const SkeletonId s{assets.add_skeleton(chain(10), sink)};
   PlanLimits l = lavapipe_like();
   l.align = 256;
   l.max_range = 512;  // below one instance's 768 bytes
@@ -186,7 +186,7 @@ TEST_F(FramePlanTest, BatchTooLarge) {
 }
 
 TEST_F(FramePlanTest, OutOfDeviceMemoryComesFirst) {
-  const uint32_t s = assets.add_skeleton(chain(10), sink);
+  const SkeletonId s{assets.add_skeleton(chain(10), sink)};
   PlanLimits l = lavapipe_like();
   l.heap_bytes = 10 * 640 - 1;
   l.max_texel_elements = 1;  // would be BatchTooLarge too
@@ -198,19 +198,19 @@ TEST_F(FramePlanTest, OutOfDeviceMemoryComesFirst) {
 }
 
 TEST_F(FramePlanTest, BatchChecksNameTheInstance) {
-  const uint32_t a = assets.add_skeleton(chain(3), sink);
-  const uint32_t b = assets.add_skeleton(chain(4), sink);
-  const uint32_t clip_b = assets.add_clip(b, keyed_clip(assets.skeletons[b], 3), sink);
-  const uint32_t mesh_b = add_mesh(b, mesh(3, 2));
+  const SkeletonId a{assets.add_skeleton(chain(3), sink)};
+  const SkeletonId b{assets.add_skeleton(chain(4), sink)};
+  const ClipId clip_b{assets.add_clip(b.value, keyed_clip(assets.skeletons[b.value], 3), sink)};
+  const MeshId mesh_b{add_mesh(b, mesh(3, 2))};
   auto check = [&](Instance bad, StatusCode code) {
     const PlanStatus st = run(lavapipe_like(), {Instance{a}, Instance{a}, bad});
     EXPECT_EQ(st.code, code);
     EXPECT_EQ(st.instance, 2u);
   };
-  check(Instance{7}, StatusCode::UnknownSkeleton);
-  check(Instance{a, 5}, StatusCode::UnknownClip);
+  check(Instance{SkeletonId(7)}, StatusCode::UnknownSkeleton);
+  check(Instance{a, ClipId(5)}, StatusCode::UnknownClip);
   check(Instance{a, clip_b}, StatusCode::AssetMismatch);
-  check(Instance{b, kNoClip, 9}, StatusCode::UnknownMesh);
+  check(Instance{b, kNoClip, MeshId(9)}, StatusCode::UnknownMesh);
   check(Instance{a, kNoClip, mesh_b}, StatusCode::AssetMismatch);
   Instance t{a};
   t.time = NAN;
@@ -228,8 +228,8 @@ TEST_F(FramePlanTest, BatchChecksNameTheInstance) {
 
 TEST_F(FramePlanTest, ChunkInstancesBoundsEachChunk) {
   // PlanLimits::chunk_instances (EvaluatorOptions): 40 instances of one mesh in chunks of 6.
-  const uint32_t s = assets.add_skeleton(chain(4), sink);
-  const uint32_t m0 = add_mesh(s, mesh(100, 4, 4));
+  const SkeletonId s{assets.add_skeleton(chain(4), sink)};
+  const MeshId m0{add_mesh(s, mesh(100, 4, 4))};
   std::vector<Instance> in(40, Instance{s, kNoClip, m0});
   PlanLimits limits = lavapipe_like();
   limits.chunk_instances = 6;
@@ -244,9 +244,9 @@ TEST_F(FramePlanTest, ChunkInstancesBoundsEachChunk) {
 }
 
 TEST_F(FramePlanTest, ChunksGroupAPassesSkinnedInstancesByMesh) {
-  const uint32_t s = assets.add_skeleton(chain(4), sink);
-  const uint32_t m0 = add_mesh(s, mesh(100, 4, 4));   // 1 influence texel
-  const uint32_t m1 = add_mesh(s, mesh(300, 2, 12));  // 3 influence texels: another pipeline
+  const SkeletonId s{assets.add_skeleton(chain(4), sink)};
+  const MeshId m0{add_mesh(s, mesh(100, 4, 4))};   // 1 influence texel
+  const MeshId m1{add_mesh(s, mesh(300, 2, 12))};  // 3 influence texels: another pipeline
   // 40 instances of m0 and 5 of m1, interleaved, one pose-only instance between them.
   std::vector<Instance> in;
   for (uint32_t i = 0; i < 45; ++i) in.push_back(Instance{s, kNoClip, i % 9 == 4 ? m1 : m0});
@@ -314,8 +314,8 @@ TEST_F(FramePlanTest, ChunksGroupAPassesSkinnedInstancesByMesh) {
 }
 
 TEST_F(FramePlanTest, InstanceRecordsCarryClipTimeAndWorld) {
-  const uint32_t s = assets.add_skeleton(chain(3), sink);
-  const uint32_t c = assets.add_clip(s, keyed_clip(assets.skeletons[s], 4), sink);
+  const SkeletonId s{assets.add_skeleton(chain(3), sink)};
+  const ClipId c{assets.add_clip(s.value, keyed_clip(assets.skeletons[s.value], 4), sink)};
   Instance i{s, c};
   i.time = 0.5f;
   i.speed = 2.0f;
@@ -326,10 +326,10 @@ TEST_F(FramePlanTest, InstanceRecordsCarryClipTimeAndWorld) {
   std::vector<GpuInstance> records(2);
   std::vector<GpuChunk> chunks(2);
   plan.write_tables(assets, in, {}, records.data(), chunks.data());
-  EXPECT_EQ(records[0].track_base, assets.skeleton_recs[s].rest_track_base);
-  EXPECT_EQ(records[1].track_base, assets.clip_recs[c].track_base);
-  EXPECT_EQ(records[1].time, clip_local_time(i, assets.clip_recs[c].duration));
-  EXPECT_LT(records[1].time, assets.clip_recs[c].duration);
+  EXPECT_EQ(records[0].track_base, assets.skeleton_recs[s.value].rest_track_base);
+  EXPECT_EQ(records[1].track_base, assets.clip_recs[c.value].track_base);
+  EXPECT_EQ(records[1].time, clip_local_time(i, assets.clip_recs[c.value].duration));
+  EXPECT_LT(records[1].time, assets.clip_recs[c.value].duration);
   EXPECT_EQ(records[1].world, i.world);
   EXPECT_EQ(records[1].joint_count, 3u);
 }
@@ -338,7 +338,7 @@ TEST_F(FramePlanTest, InstanceRecordsCarryClipTimeAndWorld) {
 // come first in chunks without MORPH, the others in MORPH chunks whose weights are laid out rank
 // after rank from the chunk's texel; the mesh's vertices are followed by the CSR headers and entries.
 TEST_F(FramePlanTest, MorphChunksSplitZeroWeightsAndLayOutWeightsByRank) {
-  const uint32_t s = assets.add_skeleton(chain(2), sink);
+  const SkeletonId s{assets.add_skeleton(chain(2), sink)};
   SkinnedMesh m = mesh(4, 1);
   MorphTarget a, b;
   a.vertices = {0, 2};
@@ -347,8 +347,8 @@ TEST_F(FramePlanTest, MorphChunksSplitZeroWeightsAndLayOutWeightsByRank) {
   b.positions = {glm::vec3(0, 3, 0)};
   m.morph_targets = {a, b};
   m.morph_weights = {0.0f, 0.0f};
-  const uint32_t id = add_mesh(s, m);
-  const MeshRec& rec = assets.mesh_recs[id];
+  const MeshId id{add_mesh(s, m)};
+  const MeshRec& rec = assets.mesh_recs[id.value];
   EXPECT_EQ(rec.morph_targets, 2u);
   EXPECT_EQ(rec.morph_entries, 3u);
   // Headers (first, count): v0 (0, 1), v1 (1, 0), v2 (1, 2), v3 (3, 0); entries in target order.

@@ -35,16 +35,16 @@ class LayerPlan : public ::testing::Test {
  protected:
   void SetUp() override {
     w1 = make_w1_character();
-    s = assets.add_skeleton(w1.skeleton, sink);
-    c = assets.add_clip(s, w1.clip, sink);
+    s = SkeletonId(assets.add_skeleton(w1.skeleton, sink));
+    c = ClipId(assets.add_clip(s.value, w1.clip, sink));
     Skeleton other = w1.skeleton;
     other.names[0] = "other hips";
-    s2 = assets.add_skeleton(other, sink);
-    c2 = assets.add_clip(s2, w1.clip, sink);
-    mask = assets.add_mask(s, build_joint_mask(w1.skeleton, {{"clavicle_l", 0.5f}}), sink);
-    mask2 = assets.add_mask(s2, build_joint_mask(other, {{"clavicle_l", 1.0f}}), sink);
-    ref = assets.add_reference_pose(c, 0.5, sink);
-    ref2 = assets.add_reference_pose(c2, 0.5, sink);
+    s2 = SkeletonId(assets.add_skeleton(other, sink));
+    c2 = ClipId(assets.add_clip(s2.value, w1.clip, sink));
+    mask = MaskId(assets.add_mask(s.value, build_joint_mask(w1.skeleton, {{"clavicle_l", 0.5f}}), sink));
+    mask2 = MaskId(assets.add_mask(s2.value, build_joint_mask(other, {{"clavicle_l", 1.0f}}), sink));
+    ref = ReferenceId(assets.add_reference_pose(c.value, 0.5, sink));
+    ref2 = ReferenceId(assets.add_reference_pose(c2.value, 0.5, sink));
   }
   PlanStatus run(const std::vector<Instance>& in, const std::vector<Layer>& layers) {
     return plan.plan(limits(), assets, in, layers, {}, 0);
@@ -67,7 +67,10 @@ class LayerPlan : public ::testing::Test {
   NoDevice sink;
   PackedAssets assets;
   FramePlan plan;
-  uint32_t s, c, s2, c2, mask, mask2, ref, ref2;
+  SkeletonId s, s2;
+  ClipId c, c2;
+  MaskId mask, mask2;
+  ReferenceId ref, ref2;
 };
 
 TEST_F(LayerPlan, ErrorsNameTheInstanceAndTheLayer) {
@@ -87,16 +90,16 @@ TEST_F(LayerPlan, ErrorsNameTheInstanceAndTheLayer) {
   l.time = 3e38f;
   l.speed = 10.0f;
   expect_error(l, StatusCode::NonFiniteTime);
-  expect_error(Layer{99}, StatusCode::UnknownClip);
+  expect_error(Layer{ClipId(99)}, StatusCode::UnknownClip);
   expect_error(Layer{c2}, StatusCode::AssetMismatch);
   l = Layer{c};
-  l.mask = 7;
+  l.mask = MaskId(7);
   expect_error(l, StatusCode::UnknownMask);
   l.mask = mask2;
   expect_error(l, StatusCode::AssetMismatch);
   l = Layer{c};
   l.mode = LayerMode::Additive;
-  l.reference = 9;
+  l.reference = ReferenceId(9);
   expect_error(l, StatusCode::UnknownReference);
   l.reference = ref2;
   expect_error(l, StatusCode::AssetMismatch);
@@ -122,7 +125,7 @@ TEST_F(LayerPlan, ErrorsNameTheInstanceAndTheLayer) {
   EXPECT_EQ(run({stack(1, 8)}, nine).code, StatusCode::Ok);
   // The instance's own clip and time are not used by a stack (not checked either).
   Instance ignored = stack(0, 2);
-  ignored.clip = 1234;
+  ignored.clip = ClipId(1234);
   ignored.time = std::numeric_limits<float>::quiet_NaN();
   EXPECT_EQ(run({ignored}, nine).code, StatusCode::Ok);
 }
@@ -130,7 +133,7 @@ TEST_F(LayerPlan, ErrorsNameTheInstanceAndTheLayer) {
 // Per layered joint: 8 + 2 per layer + each layer's clip cost (+ 9 for an additive slerp); before
 // the joint loop 8 + 1 per layer + each clip cost; the fused kernel adds 8 per joint.
 TEST_F(LayerPlan, LoopBudgetOfLayeredJoints) {
-  ASSERT_EQ(assets.clip_recs[c].joint_cost, 41u);  // W1: 61 keys
+  ASSERT_EQ(assets.clip_recs[c.value].joint_cost, 41u);  // W1: 61 keys
   Layer a{c}, b{c}, add{c}, spine{c};
   a.weight = 0.3f;
   b.weight = 0.7f;
@@ -153,9 +156,9 @@ TEST_F(LayerPlan, LoopBudgetOfLayeredJoints) {
     chain.parents.push_back(j - 1);
     chain.rest.push_back(Transform{});
   }
-  const uint32_t cs = assets.add_skeleton(chain, sink);
-  const uint32_t kc = assets.add_clip(cs, keyed_clip(assets.skeletons[cs], 512), sink);
-  ASSERT_EQ(assets.clip_recs[kc].joint_cost, 50u);
+  const SkeletonId cs{assets.add_skeleton(chain, sink)};
+  const ClipId kc{assets.add_clip(cs.value, keyed_clip(assets.skeletons[cs.value], 512), sink)};
+  ASSERT_EQ(assets.clip_recs[kc.value].joint_cost, 50u);
   Layer heavy{kc};
   heavy.mode = LayerMode::Additive;
   Instance i{cs};
@@ -197,16 +200,16 @@ TEST_F(LayerPlan, LayerRecordsAndTheSingleClipMapping) {
   plan.write_tables(assets, in, layers, {}, records.data(), chunks.data(), recs.data());
   EXPECT_EQ(records[0].layer_base, 0u);
   EXPECT_EQ(records[0].layer_count, 3u);
-  EXPECT_EQ(recs[0].track_base, assets.clip_recs[c].track_base);
+  EXPECT_EQ(recs[0].track_base, assets.clip_recs[c.value].track_base);
   EXPECT_EQ(recs[0].flags, kLayerDenseClip);
   EXPECT_EQ(recs[0].time, 0.5f);
   EXPECT_EQ(recs[0].weight, 0.75f);
-  EXPECT_EQ(recs[0].mask_base, assets.mask_recs[mask].base);
+  EXPECT_EQ(recs[0].mask_base, assets.mask_recs[mask.value].base);
   EXPECT_EQ(recs[1].flags, kLayerDenseClip | kLayerAdditive);
   EXPECT_EQ(recs[1].time, 0.5f);
   EXPECT_EQ(recs[1].mask_base, kLayerNoMask);
-  EXPECT_EQ(recs[1].ref_base, assets.clip_recs[c].ref_base);  // the first key
-  EXPECT_EQ(recs[2].ref_base, assets.reference_recs[ref].base);
+  EXPECT_EQ(recs[1].ref_base, assets.clip_recs[c.value].ref_base);  // the first key
+  EXPECT_EQ(recs[2].ref_base, assets.reference_recs[ref.value].base);
   EXPECT_NE(recs[1].ref_base, recs[2].ref_base);
   // The one-layer stack is written as the single clip, record for record.
   EXPECT_EQ(records[1].layer_count, 0u);
@@ -221,36 +224,36 @@ TEST_F(LayerPlan, MasksAreRemappedAndReferencesSampledAtUpload) {
   rev.names = {"c", "b", "a"};
   rev.parents = {1, 2, -1};
   rev.rest.assign(3, Transform{});
-  const uint32_t rs = assets.add_skeleton(rev, sink);
-  const std::vector<int32_t>& order = assets.skeleton_recs[rs].old_to_new;
+  const SkeletonId rs{assets.add_skeleton(rev, sink)};
+  const std::vector<int32_t>& order = assets.skeleton_recs[rs.value].old_to_new;
   ASSERT_NE(order[0], 0);
-  const uint32_t m = assets.add_mask(rs, build_joint_mask(rev, {{"b", 0.25f}}), sink);
-  const std::vector<float>& stored = assets.masks[m].weights;
+  const MaskId m{assets.add_mask(rs.value, build_joint_mask(rev, {{"b", 0.25f}}), sink)};
+  const std::vector<float>& stored = assets.masks[m.value].weights;
   EXPECT_EQ(stored[order[0]], 0.25f);  // c, below b
   EXPECT_EQ(stored[order[1]], 0.25f);
   EXPECT_EQ(stored[order[2]], 0.0f);
-  for (uint32_t j = 0; j < 3; ++j) EXPECT_EQ(assets.arrays.masks[assets.mask_recs[m].base + j], stored[j]);
+  for (uint32_t j = 0; j < 3; ++j) EXPECT_EQ(assets.arrays.masks[assets.mask_recs[m.value].base + j], stored[j]);
   // Wrong skeleton, size or weights are refused, and leave nothing behind.
   const size_t before = assets.arrays.masks.size();
-  EXPECT_THROW(assets.add_mask(rs, build_joint_mask(w1.skeleton, {{"hips", 1.0f}}), sink), Error);
+  EXPECT_THROW(assets.add_mask(rs.value, build_joint_mask(w1.skeleton, {{"hips", 1.0f}}), sink), Error);
   JointMask bad = build_joint_mask(rev, {{"a", 1.0f}});
   bad.weights[1] = 2.0f;
-  EXPECT_THROW(assets.add_mask(rs, bad, sink), Error);
+  EXPECT_THROW(assets.add_mask(rs.value, bad, sink), Error);
   bad.weights[1] = std::numeric_limits<float>::quiet_NaN();
-  EXPECT_THROW(assets.add_mask(rs, bad, sink), Error);
+  EXPECT_THROW(assets.add_mask(rs.value, bad, sink), Error);
   bad.weights.pop_back();
-  EXPECT_THROW(assets.add_mask(rs, bad, sink), Error);
+  EXPECT_THROW(assets.add_mask(rs.value, bad, sink), Error);
   EXPECT_EQ(assets.arrays.masks.size(), before);
 
   // The reference pose is the CPU reference's sample, rounded once.
-  const cpu::LocalPose pose = cpu::sample_clip(assets.skeletons[s], &assets.clips[c], 0.5, WrapMode::Clamp);
-  const uint32_t base = assets.reference_recs[ref].base;
+  const cpu::LocalPose pose = cpu::sample_clip(assets.skeletons[s.value], &assets.clips[c.value], 0.5, WrapMode::Clamp);
+  const uint32_t base = assets.reference_recs[ref.value].base;
   for (uint32_t j = 0; j < 64; ++j) {
     EXPECT_EQ(assets.arrays.reference_poses[base + 3 * j], glm::vec4(glm::vec3(pose.translation[j]), 0.0f));
     EXPECT_EQ(assets.arrays.reference_poses[base + 3 * j + 1].w, float(pose.rotation[j].w));
     EXPECT_EQ(assets.arrays.reference_poses[base + 3 * j + 2], glm::vec4(glm::vec3(pose.scale[j]), 0.0f));
   }
-  EXPECT_THROW(assets.add_reference_pose(c, std::nan(""), sink), Error);
+  EXPECT_THROW(assets.add_reference_pose(c.value, std::nan(""), sink), Error);
   EXPECT_THROW(assets.add_reference_pose(77, 0.0, sink), Error);
 }
 

@@ -72,7 +72,7 @@ TEST(ErrorCode, KeptWhenRethrownWithContext) {
   }
   LayerStack bad_clip;
   bad_clip.layers.resize(2);
-  bad_clip.layers[1].clip = 5;
+  bad_clip.layers[1].clip = ClipId(5);
   try {
     validate_layer_stack(bad_clip, w1.skeleton, {&w1.clip, 1}, {});
     ADD_FAILURE() << "clip 5 of 1 validated";

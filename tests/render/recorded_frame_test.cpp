@@ -26,9 +26,9 @@ namespace {
 class RecordedFrameTest : public test::GpuTest {
  protected:
   std::vector<gpu::Instance> w1_instances(gpu::Evaluator& ev, const Character& w1) {
-    const uint32_t skeleton = ev.add_skeleton(w1.skeleton);
-    const uint32_t clip = ev.add_clip(skeleton, w1.clip);
-    const uint32_t mesh = ev.add_mesh(skeleton, w1.mesh);
+    const SkeletonId skeleton = ev.add_skeleton(w1.skeleton);
+    const ClipId clip = ev.add_clip(skeleton, w1.clip);
+    const MeshId mesh = ev.add_mesh(skeleton, w1.mesh);
     std::vector<gpu::Instance> instances(3);
     for (size_t i = 0; i < instances.size(); ++i) {
       instances[i].skeleton = skeleton;
@@ -149,7 +149,7 @@ TEST_F(RecordedFrameTest, MisuseIsAStatus) {
   EXPECT_EQ(ev.record_frame(VK_NULL_HANDLE, instances).code, gpu::StatusCode::NullCommandBuffer);
   // A bad table is refused at record time, before anything is recorded.
   std::vector<gpu::Instance> bad = instances;
-  bad[1].clip = 77;
+  bad[1].clip = ClipId(77);
   vk::CommandSlot slot = vk::make_command_slot(*ctx, VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT);
   VkCommandBufferBeginInfo begin{};
   begin.sType = VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO;

@@ -35,8 +35,8 @@ class RenderTest : public test::GpuTest {
     Posed p;
     p.asset = io::load_model(std::string(VKSKIN_MODELS_DIR) + "/" + name);
     gpu::Evaluator& ev = make_evaluator();
-    const uint32_t skeleton = ev.add_skeleton(p.asset.skeleton);
-    const uint32_t clip_id = ev.add_clip(skeleton, p.asset.clips[clip]);
+    const SkeletonId skeleton = ev.add_skeleton(p.asset.skeleton);
+    const ClipId clip_id = ev.add_clip(skeleton, p.asset.clips[clip]);
     const float t = float(time);
     const cpu::LocalPose local = cpu::sample_clip(p.asset.skeleton, &p.asset.clips[clip], double(t), WrapMode::Clamp);
     const std::vector<glm::dmat4> world = cpu::compose(p.asset.skeleton, local);
@@ -200,8 +200,8 @@ TEST_F(RenderTest, SeveralInstancesOfDifferentMeshes) {
   const glm::vec3 colors[] = {{0.8f, 0.3f, 0.2f}, {0.2f, 0.6f, 0.3f}, {0.2f, 0.3f, 0.8f}};
   for (int k = 0; k < 3; ++k) {
     const io::Asset& a = *models[k];
-    const uint32_t sk = ev.add_skeleton(a.skeleton);
-    const uint32_t clip = ev.add_clip(sk, a.clips[0]);
+    const SkeletonId sk = ev.add_skeleton(a.skeleton);
+    const ClipId clip = ev.add_clip(sk, a.clips[0]);
     gpu::Instance in;
     in.skeleton = sk;
     in.clip = clip;
@@ -376,9 +376,9 @@ bool inside(const PixelBox& b, uint32_t x, uint32_t y) { return int(x) >= b.x0 &
 render::Picture draw_placed(gpu::Evaluator& ev, render::Renderer& renderer, const io::Asset& man,
                             uint32_t mesh, const glm::mat4& world, std::optional<render::Camera> camera) {
   gpu::Instance in;
-  in.skeleton = 0;
-  in.clip = 0;
-  in.mesh = 0;
+  in.skeleton = SkeletonId(0);
+  in.clip = ClipId(0);
+  in.mesh = MeshId(0);
   in.time = 0.4f;
   in.world = world;
   EXPECT_TRUE(ev.evaluate(std::span(&in, 1)).ok());
@@ -399,9 +399,9 @@ TEST_F(RenderTest, GroundIsFixedInTheWorld) {
   // and place (a character at full size, one at 1/100 elsewhere, one 100 times larger far away).
   const io::Asset man = io::load_model(std::string(VKSKIN_MODELS_DIR) + "/CesiumMan.glb");
   gpu::Evaluator& ev = make_evaluator();
-  ASSERT_EQ(ev.add_skeleton(man.skeleton), 0u);
-  ASSERT_EQ(ev.add_clip(0, man.clips[0]), 0u);
-  ASSERT_EQ(ev.add_mesh(0, man.meshes[0]), 0u);
+  ASSERT_EQ(ev.add_skeleton(man.skeleton), SkeletonId(0));
+  ASSERT_EQ(ev.add_clip(SkeletonId(0), man.clips[0]), ClipId(0));
+  ASSERT_EQ(ev.add_mesh(SkeletonId(0), man.meshes[0]), MeshId(0));
   render::Renderer renderer(*ctx);
   const uint32_t mesh = renderer.add_mesh(man.meshes[0]);
   const render::Camera camera{glm::vec3(2.5f, 1.6f, 4.0f), glm::vec3(0.0f, 0.5f, 0.0f), 40.0f};
@@ -440,8 +440,8 @@ TEST_F(RenderTest, GroundBrightnessDoesNotDependOnTheScale) {
   const io::Asset man = io::load_model(std::string(VKSKIN_MODELS_DIR) + "/CesiumMan.glb");
   gpu::Evaluator& ev = make_evaluator();
   ev.add_skeleton(man.skeleton);
-  ev.add_clip(0, man.clips[0]);
-  ev.add_mesh(0, man.meshes[0]);
+  ev.add_clip(SkeletonId(0), man.clips[0]);
+  ev.add_mesh(SkeletonId(0), man.meshes[0]);
   render::Renderer renderer(*ctx);
   const uint32_t mesh = renderer.add_mesh(man.meshes[0]);
   std::vector<double> means;

@@ -113,9 +113,9 @@ TEST(SceneLocomotion, NormalAgentLayerEndsAtWOverOnePlusW) {
   LayerStack stack;
   agent_layer_stack(s, f, stack);
   ASSERT_EQ(stack.layers.size(), 3u);
-  EXPECT_EQ(stack.layers[0].clip, 1u);  // Walk at phase * duration
+  EXPECT_EQ(stack.layers[0].clip, ClipId(1));  // Walk at phase * duration
   EXPECT_DOUBLE_EQ(stack.layers[0].time, f.phase * fox.clips[1].duration);
-  EXPECT_EQ(stack.layers[2].clip, 0u);  // Survey at scene time x its speed
+  EXPECT_EQ(stack.layers[2].clip, ClipId(0));  // Survey at scene time x its speed
   EXPECT_DOUBLE_EQ(stack.layers[2].time, 1.5);
   EXPECT_DOUBLE_EQ(stack.layers[2].speed, 0.5);
   const cpu::LocalPose got = cpu::sample_layer_stack(fox.skeleton, fox.clips, s.characters[0].masks, stack);
@@ -141,7 +141,7 @@ TEST(SceneLocomotion, IdleLoopsInSceneTime) {
   LayerStack stack;
   agent_layer_stack(s, f, stack);
   ASSERT_EQ(stack.layers.size(), 2u);
-  EXPECT_EQ(stack.layers[1].clip, 0u);
+  EXPECT_EQ(stack.layers[1].clip, ClipId(0));
   EXPECT_DOUBLE_EQ(stack.layers[1].time, 0.2);
   EXPECT_EQ(stack.layers[1].wrap, WrapMode::Loop);
   const cpu::LocalPose got = cpu::sample_layer_stack(fox.skeleton, fox.clips, s.characters[0].masks, stack);

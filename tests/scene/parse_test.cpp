@@ -201,7 +201,8 @@ TEST(SceneParse, BadLayersAreErrors) {
             "{ \"clip\": \"Survey\", \"weight\": 0.2, \"mask\": {\"b_Neck_04\": 0.5, \"b_Head_05\": 1} } ]")));
   ASSERT_EQ(s.agents[0].layers.size(), 3u);
   EXPECT_EQ(s.characters[0].masks.size(), 2u);
-  EXPECT_EQ(*s.agents[0].layers[0].mask, *s.agents[0].layers[1].mask);
+  EXPECT_EQ(s.agents[0].layers[0].mask, s.agents[0].layers[1].mask);
+  EXPECT_NE(s.agents[0].layers[0].mask, kNoMask);
 }
 
 TEST(SceneParse, ModelPathsFollowTheRules) {

@@ -6,6 +6,7 @@
 
 #include "vkskin/cpu/bounds.hpp"
 #include "vkskin/model/clip.hpp"
+#include "vkskin/model/ids.hpp"
 #include "vkskin/model/ik.hpp"
 #include "vkskin/model/layers.hpp"
 
@@ -17,25 +18,21 @@
 
 namespace vkskin::gpu {
 
-constexpr uint32_t kNoClip = std::numeric_limits<uint32_t>::max();  ///< rest pose
-constexpr uint32_t kNoMesh = std::numeric_limits<uint32_t>::max();  ///< pose only
-constexpr uint32_t kNoMask = std::numeric_limits<uint32_t>::max();  ///< a layer without mask: weight 1 everywhere
-/// An additive layer without an explicit reference: its own clip at its first key time (SPEC 9).
-constexpr uint32_t kNoReference = std::numeric_limits<uint32_t>::max();
 constexpr uint32_t kMaxInstanceLayers = uint32_t(kMaxLayers);  ///< 8
 /// An instance without its own morph weights: its mesh's default weights (SPEC 14).
 constexpr uint32_t kDefaultMorphWeights = std::numeric_limits<uint32_t>::max();
 
 struct Instance {
-  uint32_t skeleton = 0;
-  uint32_t clip = kNoClip;  ///< a clip added for this skeleton, or kNoClip
-  uint32_t mesh = kNoMesh;  ///< a mesh added for this skeleton, or kNoMesh
+  SkeletonId skeleton{0};
+  ClipId clip = kNoClip;  ///< a clip added for this skeleton, or kNoClip (rest pose)
+  MeshId mesh = kNoMesh;  ///< a mesh added for this skeleton, or kNoMesh (pose only)
   float time = 0.0f;        ///< seconds; the clip is sampled at wrap(time * speed)
   float speed = 1.0f;
   WrapMode wrap = WrapMode::Clamp;
   glm::mat4 world{1.0f};    ///< root transform applied to every root joint
   /// A layer stack (SPEC 9): layers [layer_first, layer_first + layer_count) of the span given to
-  /// Evaluator::evaluate. 0 = the single clip above; otherwise clip, time, speed and wrap above are
+  /// Evaluator::evaluate (vkskin::Layer with the evaluator's ids: add_clip, add_mask,
+  /// add_reference_pose, all of this skeleton). 0 = the single clip above; otherwise clip, time, speed and wrap above are
   /// not used. At most kMaxInstanceLayers. Instances may share layer records.
   uint32_t layer_first = 0;
   uint32_t layer_count = 0;
@@ -73,19 +70,6 @@ struct FootLockState {
   glm::vec3 target{0.0f};       ///< P
   float weight = 0.0f;
   glm::vec3 unlocked_end{0.0f};  ///< the end joint's world position before IK, last frame
-};
-
-/// One layer of an instance's stack (SPEC 9), the GPU's counterpart of vkskin::Layer: ids are the
-/// evaluator's (add_clip, add_mask, add_reference_pose), all of the instance's skeleton.
-struct Layer {
-  uint32_t clip = 0;
-  uint32_t mask = kNoMask;            ///< add_mask id, or kNoMask
-  uint32_t reference = kNoReference;  ///< additive only: add_reference_pose id, or the clip's first key
-  LayerMode mode = LayerMode::Normal;
-  WrapMode wrap = WrapMode::Clamp;
-  float time = 0.0f;                  ///< the clip is sampled at wrap(time * speed), as an instance
-  float speed = 1.0f;
-  float weight = 1.0f;                ///< in [0, 1]
 };
 
 enum class SkinningMethod : uint8_t { LinearBlend, DualQuaternion };

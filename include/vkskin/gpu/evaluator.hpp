@@ -137,17 +137,17 @@ class Evaluator {
 
   /// Validates a copy (validate_skeleton, which may reorder joints parent-before-child; clips and
   /// meshes for it are given in the caller's order and remapped) and uploads it. Throws on bad input.
-  uint32_t add_skeleton(const Skeleton& skeleton);
-  uint32_t add_clip(uint32_t skeleton, const Clip& clip);
-  uint32_t add_mesh(uint32_t skeleton, const SkinnedMesh& mesh);
+  SkeletonId add_skeleton(const Skeleton& skeleton);
+  ClipId add_clip(SkeletonId skeleton, const Clip& clip);
+  MeshId add_mesh(SkeletonId skeleton, const SkinnedMesh& mesh);
   /// Layer stacks (SPEC 9; docs/layers.md, "Layered poses"). A mask is given in the caller's joint order,
   /// built for the skeleton as the caller gave it (build_joint_mask: its fingerprint must match);
   /// it is stored once in the evaluator's joint order. A reference pose is `clip` sampled once by
   /// the CPU reference in double at `time` (clamped) and stored as float T, R, S per joint; every
   /// clip also gets one at its first key time, the default of an additive layer. Both throw
   /// vkskin::Error on bad input.
-  uint32_t add_mask(uint32_t skeleton, const JointMask& mask);
-  uint32_t add_reference_pose(uint32_t clip, double time);
+  MaskId add_mask(SkeletonId skeleton, const JointMask& mask);
+  ReferenceId add_reference_pose(ClipId clip, double time);
 
   /// Grows the frame buffers for batches up to these totals (optional: evaluate grows on demand).
   void reserve(uint32_t instances, uint64_t joints, uint64_t skin_joints, uint64_t vertices, bool tangents = false);
@@ -237,18 +237,18 @@ class Evaluator {
   size_t skeleton_count() const;
   size_t clip_count() const;
   size_t mesh_count() const;
-  const Skeleton& skeleton(uint32_t id) const;
-  const Clip& clip(uint32_t id) const;
-  const SkinnedMesh& mesh(uint32_t id) const;
-  uint32_t clip_skeleton(uint32_t clip) const;
-  uint32_t mesh_skeleton(uint32_t mesh) const;
+  const Skeleton& skeleton(SkeletonId id) const;
+  const Clip& clip(ClipId id) const;
+  const SkinnedMesh& mesh(MeshId id) const;
+  SkeletonId clip_skeleton(ClipId clip) const;
+  SkeletonId mesh_skeleton(MeshId mesh) const;
   size_t mask_count() const;
-  const JointMask& mask(uint32_t id) const;  ///< in the evaluator's joint order (validated skeleton's fingerprint)
-  uint32_t mask_skeleton(uint32_t mask) const;
+  const JointMask& mask(MaskId id) const;  ///< in the evaluator's joint order (validated skeleton's fingerprint)
+  SkeletonId mask_skeleton(MaskId mask) const;
   size_t reference_count() const;
-  LayerReference reference(uint32_t id) const;  ///< {clip id, time}
+  LayerReference reference(ReferenceId id) const;  ///< {clip id, time}
   /// old_to_new of validate_skeleton: the caller's joint j is the evaluator's joint_order(s)[j].
-  const std::vector<int32_t>& joint_order(uint32_t skeleton) const;
+  const std::vector<int32_t>& joint_order(SkeletonId skeleton) const;
 
   vk::Context& context() const { return ctx_; }
   uint64_t device_memory_bytes() const;  ///< asset + frame buffers

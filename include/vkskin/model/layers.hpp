@@ -1,20 +1,19 @@
 // SPDX-License-Identifier: MIT
 // Layered poses (SPEC section 9): joint masks and layer stacks, as plain data in the style of
-// ozz-animation's jobs — the evaluator (cpu::sample_layer_stack, later the GPU) takes a stack, the
-// skeleton, its clips and its masks, and keeps no state between calls. validate_layer_stack() is
-// the one check of a stack against those assets; it throws vkskin::Error naming the layer.
+// ozz-animation's jobs — the CPU reference (cpu::sample_layer_stack) takes a stack, the skeleton,
+// its clips and its masks, and keeps no state between calls. validate_layer_stack() is the one
+// check of a stack against those assets; it throws vkskin::Error naming the layer.
 //
-// GPU-friendly on purpose: a layer refers to its clip, mask and reference clip by index into the
-// lists the evaluator is given (no pointers), every field is a fixed-size scalar, and a stack holds
-// at most kMaxLayers, so a kernel can mirror a stack as kMaxLayers fixed-size records plus a count
-// and a mask as one float per joint.
+// One Layer type for both backends: a layer refers to its clip, mask and reference by typed id
+// (no pointers), every field is a fixed-size scalar, and a stack holds at most kMaxLayers, so the
+// GPU evaluator takes the same layers (its own ids) and packs them as fixed-size records.
 #pragma once
 
 #include "vkskin/model/clip.hpp"
+#include "vkskin/model/ids.hpp"
 #include "vkskin/model/skeleton.hpp"
 
 #include <cstdint>
-#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -47,43 +46,56 @@ enum class LayerMode : uint8_t { Normal = 0, Additive = 1 };
 const char* layer_mode_name(LayerMode mode);  ///< "normal", "additive"
 
 /// The pose an additive layer is measured against: `clip` sampled at `time`, clamped (no speed, no
-/// wrap).
+/// wrap). `clip` as Layer::clip: an index into the clip list on the CPU, an evaluator clip id on the GPU.
 struct LayerReference {
-  uint32_t clip = 0;  ///< index into the clip list
-  double time = 0.0;
+  ClipId clip{0};     ///< the clip sampled
+  double time = 0.0;  ///< seconds, clamped to the clip
 };
 
+/// One layer of a stack (SPEC 9), the same type for the CPU reference and the GPU evaluator. What
+/// the ids refer to depends on the backend (docs/layers.md, "Ids"):
+///  - CPU reference (cpu::sample_layer_stack, validate_layer): indices into the lists it is given:
+///    `clip` into the clips, `mask` into the masks, `reference` into LayerStack::references;
+///  - GPU evaluator (gpu::Evaluator::evaluate's layer span): the evaluator's ids, all of the
+///    instance's skeleton: add_clip, add_mask, add_reference_pose.
+/// upload_layer_stack (vkskin/runtime/evaluate.hpp) maps a stack of the first kind over a loaded
+/// asset to layers of the second. The evaluator rounds time, speed and weight to float when it packs
+/// its records.
 struct Layer {
-  uint32_t clip = 0;                ///< index into the clip list
-  double time = 0.0;                ///< seconds; the clip is sampled at wrap(time * speed), as an instance
-  double speed = 1.0;
-  WrapMode wrap = WrapMode::Clamp;
-  double weight = 1.0;              ///< in [0, 1]
-  std::optional<uint32_t> mask;     ///< index into the mask list; none: weight 1 on every joint
-  LayerMode mode = LayerMode::Normal;
-  /// Additive layers only; none: the layer's own clip at its first key time (first_key_time()).
-  std::optional<LayerReference> reference;
+  ClipId clip{0};                       ///< the clip sampled
+  double time = 0.0;                    ///< seconds; the clip is sampled at wrap(time * speed), as an instance
+  double speed = 1.0;                   ///< time scale
+  WrapMode wrap = WrapMode::Clamp;      ///< how time * speed maps onto the clip
+  double weight = 1.0;                  ///< in [0, 1]
+  MaskId mask = kNoMask;                ///< kNoMask: weight 1 on every joint
+  LayerMode mode = LayerMode::Normal;   ///< normal (blended) or additive (applied on top)
+  /// Additive layers only; kNoReference: the layer's own clip at its first key time (first_key_time()).
+  ReferenceId reference = kNoReference;
 };
 
+/// A stack of layers for the CPU reference, with the explicit references its additive layers use.
 struct LayerStack {
   std::vector<Layer> layers;  ///< at most kMaxLayers; stack order matters for signs and additives
+  std::vector<LayerReference> references;  ///< Layer::reference indexes this
 };
 
 /// The smallest first-key time of any track of the clip (0 for a clip without tracks).
 double first_key_time(const Clip& clip);
 
-/// The reference of an additive layer, the default filled in.
-LayerReference layer_reference(const Layer& layer, std::span<const Clip> clips);
+/// The reference of an additive layer (`references[layer.reference]`), the default filled in.
+LayerReference layer_reference(const Layer& layer, std::span<const LayerReference> references,
+                               std::span<const Clip> clips);
 
-/// One layer against the skeleton and the assets; errors name the problem only (the caller adds
-/// which layer). Checks: clip index in range and of the skeleton's joint count, finite time, speed
-/// and time * speed, weight finite in [0, 1], known wrap and mode, mask index in range and built
-/// for this skeleton, reference only on an additive layer, its clip in range and of this skeleton,
-/// its time finite.
+/// One layer against the skeleton and the assets (ids as indices: Layer); errors name the problem
+/// only (the caller adds which layer). Checks: clip index in range and of the skeleton's joint
+/// count, finite time, speed and time * speed, weight finite in [0, 1], known wrap and mode, mask
+/// index in range and built for this skeleton, reference only on an additive layer, its index in
+/// range, its clip in range and of this skeleton, its time finite.
 void validate_layer(const Layer& layer, const Skeleton& skeleton, std::span<const Clip> clips,
-                    std::span<const JointMask> masks);
+                    std::span<const JointMask> masks, std::span<const LayerReference> references);
 
-/// At most kMaxLayers layers, each as validate_layer (errors name "layer K", K from 0).
+/// At most kMaxLayers layers, each as validate_layer against the stack's references (errors name
+/// "layer K", K from 0).
 void validate_layer_stack(const LayerStack& stack, const Skeleton& skeleton, std::span<const Clip> clips,
                           std::span<const JointMask> masks);
 

@@ -55,22 +55,22 @@ StreamedPose evaluate_cpu_streamed(const io::Asset& asset, std::optional<size_t>
 class GpuClips {
  public:
   GpuClips() = default;
-  GpuClips(gpu::Evaluator& evaluator, const io::Asset& asset, uint32_t skeleton);
-  uint32_t operator[](size_t clip) const;  ///< uploads on first use; throws as Evaluator::add_clip
+  GpuClips(gpu::Evaluator& evaluator, const io::Asset& asset, SkeletonId skeleton);
+  ClipId operator[](size_t clip) const;  ///< uploads on first use; throws as Evaluator::add_clip
   size_t size() const { return ids_.size(); }
 
  private:
   gpu::Evaluator* evaluator_ = nullptr;
   const io::Asset* asset_ = nullptr;
-  uint32_t skeleton_ = 0;
-  mutable std::vector<uint32_t> ids_;  ///< gpu::kNoClip until uploaded
+  SkeletonId skeleton_;
+  mutable std::vector<ClipId> ids_;  ///< kNoClip until uploaded
 };
 
 /// The asset's skeleton and meshes uploaded once to an evaluator; clips on first use.
 struct GpuAsset {
-  uint32_t skeleton = 0;
-  GpuClips clips;                ///< parallel to Asset::clips
-  std::vector<uint32_t> meshes;  ///< parallel to Asset::meshes
+  SkeletonId skeleton;
+  GpuClips clips;              ///< parallel to Asset::clips
+  std::vector<MeshId> meshes;  ///< parallel to Asset::meshes
 };
 GpuAsset upload_asset(gpu::Evaluator& evaluator, const io::Asset& asset);
 
@@ -87,27 +87,29 @@ struct GpuStreamedPose {
 GpuStreamedPose evaluate_gpu_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
                                       std::optional<size_t> clip, double time, bool dual_quaternion = false);
 
-/// A layer stack over the asset's clips and `masks` (as resolve_layers gives it) as GPU layer
-/// records: its clips uploaded on first use, its masks and explicit references uploaded now.
-std::vector<gpu::Layer> upload_layer_stack(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const LayerStack& stack,
+/// A layer stack over the asset's clips and `masks` (ids as indices: Asset::clips, `masks`,
+/// stack.references) as the same layers with the evaluator's ids: clip k becomes uploaded.clips[k]
+/// (uploaded on first use), mask k and reference k the ids add_mask and add_reference_pose give
+/// them now; time, speed and weight are kept (the evaluator rounds them to float).
+std::vector<Layer> upload_layer_stack(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const LayerStack& stack,
                                            const std::vector<JointMask>& masks);
 /// A layered pose on the GPU as evaluate_gpu_streamed gives a clip's: every instance (one per
 /// skinned primitive) blends the same records.
 /// morph_weights: the stack's (layer_morph_weights), per mesh.
 GpuStreamedPose evaluate_gpu_layers_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
-                                             std::span<const gpu::Layer> layers, const MorphWeights& morph_weights,
+                                             std::span<const Layer> layers, const MorphWeights& morph_weights,
                                              bool dual_quaternion = false);
 
 /// IK (SPEC 13) on the GPU: a clip's pose (`layers` empty) or a layer stack's, with `ik` applied on
 /// every instance; `reached` per request. A straight chain without mid_axis throws
 /// Error("ik request K: mid_axis", ...) as cpu::apply_ik does.
 GpuStreamedPose evaluate_gpu_ik_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
-                                         std::optional<size_t> clip, double time, std::span<const gpu::Layer> layers,
+                                         std::optional<size_t> clip, double time, std::span<const Layer> layers,
                                          const MorphWeights& morph_weights, std::span<const IkRequest> ik,
                                          bool dual_quaternion, std::vector<bool>& reached);
 
 AssetPose evaluate_gpu_layers(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
-                              std::span<const gpu::Layer> layers, const MorphWeights& morph_weights,
+                              std::span<const Layer> layers, const MorphWeights& morph_weights,
                               bool dual_quaternion = false);
 
 /// Reads back one character of the last GPU frame: instances first .. first + meshes - 1 hold its

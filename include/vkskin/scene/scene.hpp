@@ -50,6 +50,7 @@ struct Character {
   std::vector<uint32_t> feet;    ///< skeleton joints
   double height = 0.0;           ///< character_height() of the skeleton, model units
   std::vector<JointMask> masks;  ///< the masks its agents' layers use (Layer::mask indexes this)
+  std::vector<LayerReference> references;  ///< its agents' layers' explicit references (Layer::reference indexes this)
   std::optional<FootLock> foot_lock;  ///< SPEC 13 (scene/foot_lock.hpp); off by default
 };
 
@@ -61,7 +62,7 @@ struct Agent {
   Path path;
   SpeedSpec speed;
   MotionProfile motion;       ///< the speed resolved against the path
-  std::vector<Layer> layers;  ///< agent layers (clip / mask indices into the character's model / masks)
+  std::vector<Layer> layers;  ///< agent layers (clip / mask / reference indices into the character's model / masks / references)
   std::optional<LookAt> look_at;  ///< SPEC 13 (scene/foot_lock.hpp)
 };
 
