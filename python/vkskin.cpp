@@ -250,7 +250,7 @@ std::optional<LayerInput> parse_layers(const io::Asset& asset, const py::object&
       const std::string key = py::isinstance<py::str>(key_object) ? key_object.cast<std::string>() : std::string("?");
       const std::string field = item + ": " + key;
       if (key == "clip") {
-        layer.clip = uint32_t(layer_clip(asset, value, field));
+        layer.clip = ClipId(uint32_t(layer_clip(asset, value, field)));
       } else if (key == "time") {
         layer.time = layer_number(value, field);
         time_given = true;
@@ -269,7 +269,7 @@ std::optional<LayerInput> parse_layers(const io::Asset& asset, const py::object&
       } else if (key == "mask") {
         if (value.is_none()) continue;
         out.masks.push_back(layer_mask(asset, value, field));
-        layer.mask = uint32_t(out.masks.size() - 1);
+        layer.mask = MaskId(uint32_t(out.masks.size() - 1));
       } else if (key == "reference") {
         if (!py::isinstance<py::dict>(value)) throw invalid(field, "expected a dict {\"clip\", \"time\"}");
         LayerReference ref;
@@ -277,7 +277,7 @@ std::optional<LayerInput> parse_layers(const io::Asset& asset, const py::object&
         for (const auto& [rk, rv] : value.cast<py::dict>()) {
           const std::string rkey = py::isinstance<py::str>(rk) ? rk.cast<std::string>() : std::string("?");
           if (rkey == "clip") {
-            ref.clip = uint32_t(layer_clip(asset, rv, field + ": clip"));
+            ref.clip = ClipId(uint32_t(layer_clip(asset, rv, field + ": clip")));
             has_clip = true;
           } else if (rkey == "time") {
             ref.time = layer_number(rv, field + ": time");
@@ -286,13 +286,14 @@ std::optional<LayerInput> parse_layers(const io::Asset& asset, const py::object&
           }
         }
         if (!has_clip) throw invalid(field + ": clip", "is required");
-        layer.reference = ref;
+        out.stack.references.push_back(ref);
+        layer.reference = ReferenceId(uint32_t(out.stack.references.size() - 1));
       } else {
         throw invalid(field, "unknown key (expected clip, time, speed, wrap, weight, mode, mask, reference)");
       }
     }
     try {
-      validate_layer(layer, asset.skeleton, asset.clips, out.masks);
+      validate_layer(layer, asset.skeleton, asset.clips, out.masks, out.stack.references);
     } catch (const Error& e) {  // an argument, not a file: invalid_argument
       throw invalid(item + (e.item().empty() ? "" : ": " + e.item()), e.problem());
     }
@@ -805,17 +806,17 @@ class Gpu {
     const GpuAsset& ids = upload(model);
     const size_t per = std::max<size_t>(1, ids.meshes.size());
     const size_t n = r.table.size();
-    std::vector<gpu::Layer> stack_records;
+    std::vector<Layer> stack_records;
     if (r.layers) stack_records = layer_records(model, ids, *r.layers);
     std::vector<gpu::Instance> instances;
-    std::vector<gpu::Layer> records;
+    std::vector<Layer> records;
     std::vector<float> weights;
     instances.reserve(n * per);
     last_morph_weights_.clear();
     for (size_t i = 0; i < n; ++i) {
       gpu::Instance instance;
       instance.skeleton = ids.skeleton;
-      instance.clip = r.table.clip[i] ? ids.clips[*r.table.clip[i]] : gpu::kNoClip;
+      instance.clip = r.table.clip[i] ? ids.clips[*r.table.clip[i]] : kNoClip;
       instance.time = float(r.table.time[i]);
       instance.world = glm::mat4(r.table.world[i]);
       instance.ik_count = uint32_t(r.ik.requests.size());
@@ -823,8 +824,8 @@ class Gpu {
         instance.layer_first = uint32_t(records.size());
         instance.layer_count = uint32_t(stack_records.size());
         for (size_t k = 0; k < stack_records.size(); ++k) {
-          gpu::Layer g = stack_records[k];
-          if (!r.layers->time_given[k]) g.time = float(r.table.time[i]);
+          Layer g = stack_records[k];
+          if (!r.layers->time_given[k]) g.time = r.table.time[i];
           records.push_back(g);
         }
         last_morph_weights_.push_back(layer_morph_weights(asset, r.layers->masks, r.layers->at(r.table.time[i])));
@@ -832,7 +833,7 @@ class Gpu {
         last_morph_weights_.push_back(clip_morph_weights(asset, r.table.clip[i], r.table.time[i]));
       }
       for (size_t k = 0; k < per; ++k) {
-        instance.mesh = ids.meshes.empty() ? gpu::kNoMesh : ids.meshes[k];
+        instance.mesh = ids.meshes.empty() ? kNoMesh : ids.meshes[k];
         instance.morph_first = uint32_t(weights.size());
         if (!ids.meshes.empty()) {
           for (double w : last_morph_weights_.back().at(k)) weights.push_back(float(w));
@@ -863,32 +864,27 @@ class Gpu {
 
   // The stack's GPU records; masks and explicit references are uploaded once per distinct value
   // (a script calling evaluate in a loop must not grow the evaluator).
-  std::vector<gpu::Layer> layer_records(const Model& model, const GpuAsset& ids, const LayerInput& layers) {
-    std::vector<gpu::Layer> out;
-    for (const Layer& l : layers.stack.layers) {
-      gpu::Layer g;
-      g.clip = ids.clips[l.clip];
-      g.time = float(l.time);
-      g.speed = float(l.speed);
-      g.wrap = l.wrap;
-      g.weight = float(l.weight);
-      g.mode = l.mode;
-      if (l.mask) {
-        const std::vector<float>& w = layers.masks.at(*l.mask).weights;
-        auto key = std::make_pair(model.asset.get(), w);
+  std::vector<Layer> layer_records(const Model& model, const GpuAsset& ids, const LayerInput& layers) {
+    std::vector<Layer> out;
+    for (Layer l : layers.stack.layers) {
+      l.clip = ids.clips[l.clip.value];
+      if (l.mask != kNoMask) {
+        const JointMask& mask = layers.masks.at(l.mask.value);
+        const auto key = std::make_pair(model.asset.get(), mask.weights);
         auto it = masks_.find(key);
-        if (it == masks_.end()) it = masks_.emplace(key, evaluator_->add_mask(ids.skeleton, layers.masks[*l.mask])).first;
-        g.mask = it->second;
+        if (it == masks_.end()) it = masks_.emplace(key, evaluator_->add_mask(ids.skeleton, mask)).first;
+        l.mask = it->second;
       }
-      if (l.reference) {
-        const auto key = std::make_tuple(model.asset.get(), l.reference->clip, l.reference->time);
+      if (l.reference != kNoReference) {
+        const LayerReference& ref = layers.stack.references.at(l.reference.value);
+        const auto key = std::make_tuple(model.asset.get(), ref.clip, ref.time);
         auto it = references_.find(key);
         if (it == references_.end()) {
-          it = references_.emplace(key, evaluator_->add_reference_pose(ids.clips[l.reference->clip], l.reference->time)).first;
+          it = references_.emplace(key, evaluator_->add_reference_pose(ids.clips[ref.clip.value], ref.time)).first;
         }
-        g.reference = it->second;
+        l.reference = it->second;
       }
-      out.push_back(g);
+      out.push_back(l);
     }
     return out;
   }
@@ -967,8 +963,8 @@ class Gpu {
   std::map<const io::Asset*, Upload> uploads_;
   std::map<const io::Asset*, std::vector<uint32_t>> render_meshes_;
   std::vector<SceneRun> scenes_;
-  std::map<std::pair<const io::Asset*, std::vector<float>>, uint32_t> masks_;
-  std::map<std::tuple<const io::Asset*, uint32_t, double>, uint32_t> references_;
+  std::map<std::pair<const io::Asset*, std::vector<float>>, MaskId> masks_;
+  std::map<std::tuple<const io::Asset*, ClipId, double>, ReferenceId> references_;
   size_t last_instances_ = 0;
   std::vector<MorphWeights> last_morph_weights_;  // per table instance, per mesh
   std::vector<std::vector<bool>> last_reached_;   // per table instance (empty without IK)
