@@ -15,7 +15,8 @@
 
 namespace vkskin {
 
-struct ConformanceReport {
+/// [[nodiscard]]: a check's verdict; dropping it hides a failure.
+struct [[nodiscard]] ConformanceReport {
   gpu::QuantityError joints, positions, normals;
   /// QuantityError::worst_instance indexes these: "<case>" for joints, "<case> primitive P" for
   /// vertices.

@@ -138,7 +138,7 @@ void compare_agent_state(const scene::Scene& scene, size_t agent, const gpu::Age
 /// Poses of `count` agents spread over the scene (first and last included) of the GPU's frame
 /// `frame`, against the CPU reference (its own phase); positions are held to SPEC 6 times the
 /// character's scale.
-ConformanceReport check_scene_agents(const scene::Scene& scene, const GpuScene& gpu, uint64_t frame, uint32_t count,
-                                     AgentStateErrors* state_errors = nullptr);
+[[nodiscard]] ConformanceReport check_scene_agents(const scene::Scene& scene, const GpuScene& gpu, uint64_t frame,
+                                                   uint32_t count, AgentStateErrors* state_errors = nullptr);
 
 }  // namespace vkskin

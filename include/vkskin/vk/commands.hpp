@@ -25,7 +25,7 @@ CommandSlot make_command_slot(const Context& ctx, VkCommandPoolCreateFlags flags
 /// the submitted work still runs on its command buffer and buffers, which the caller frees as its
 /// error unwinds (freeing them earlier was a use-after-free under lavapipe's queue thread).
 /// Returns the result of the timed wait. timeout_ns == UINT64_MAX: ctx.fence_timeout_ns().
-VkResult wait_for_fence(Context& ctx, VkFence fence, uint64_t timeout_ns = UINT64_MAX);
+[[nodiscard]] VkResult wait_for_fence(Context& ctx, VkFence fence, uint64_t timeout_ns = UINT64_MAX);
 
 /// A pool of `count` timestamp queries, or an empty handle when the queue has no timestamps.
 UniqueQueryPool make_timestamp_pool(const Context& ctx, uint32_t count);
