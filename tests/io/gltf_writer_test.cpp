@@ -4,6 +4,7 @@
 // io::load_gltf and evaluated by the CPU reference at k / fps: it must give the source's world
 // matrices and skinned vertices within SPEC 6. Shards merge into the unsharded bytes; bad shard
 // sets are refused; the Khronos validator reports no errors.
+#include "vkskin/cpu/morph.hpp"
 #include "vkskin/cpu/reference.hpp"
 #include "vkskin/io/asset.hpp"
 #include "vkskin/io/gltf_writer.hpp"
@@ -16,6 +17,7 @@
 #include <sys/wait.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -250,6 +252,59 @@ TEST(GltfWriter, MergeRefusesMixedMissingAndOverlappingShards) {
   Synthetic moved = s;
   moved.characters[0].meshes[0].positions[7].x += 0.25f;
   expect_merge_error({a, write_bake_glb(make_input(moved, 2, 4, 0, frames))}, "other characters");
+}
+
+// SPEC 14: a morphed character (CesiumManMorph, 4 targets: sparse, dense, quantized) baked for
+// three agents: agent 0's weights change every frame (a weights channel of every key), agent 1's
+// are constant (one key), agent 2's equal the mesh's defaults (no channel). Read back by the
+// importer, every agent's mesh has the source's targets (deltas to float rounding of the
+// dequantized values, so exactly) and its weights at each key time are the ones written.
+TEST(GltfWriter, MorphTargetsAndWeightsChannelsRoundTrip) {
+  const uint32_t frame_begin = 2, frame_end = 7;
+  Synthetic s = make_synthetic("CesiumManMorph.glb", 3, frame_begin, frame_end);
+  const SkinnedMesh& source = s.characters[0].meshes.at(0);
+  ASSERT_EQ(source.morph_targets.size(), 4u);
+  ASSERT_EQ(morph_weight_count(s.characters[0]), 4u);
+  const auto weights = [&](uint32_t agent, uint32_t f) {
+    if (agent == 0) return std::vector<float>{0.1f * float(f), 0.5f, 1.0f - 0.1f * float(f), 0.25f * float(f % 3)};
+    if (agent == 1) return std::vector<float>{0.3f, 0.0f, 0.7f, 0.2f};
+    return source.morph_weights;
+  };
+  for (uint32_t a = 0; a < 3; ++a) {
+    for (uint32_t f = frame_begin; f < frame_end; ++f) {
+      const std::vector<float> w = weights(a, f);
+      s.agents[a].morph_weights.insert(s.agents[a].morph_weights.end(), w.begin(), w.end());
+    }
+  }
+  const auto path = scratch("morph.glb");
+  write_file(path, write_bake_glb(make_input(s, 0, 3, frame_begin, frame_end)));
+  const Asset baked = load_gltf(path);
+  ASSERT_EQ(baked.primitives.size(), 3u);
+  ASSERT_EQ(baked.clips.size(), 1u);
+  for (uint32_t a = 0; a < 3; ++a) {
+    SCOPED_TRACE("agent " + std::to_string(a));
+    const SkinnedMesh& m = baked.meshes.at(baked.primitives[a].mesh_index);
+    ASSERT_EQ(m.morph_targets.size(), 4u);
+    EXPECT_EQ(m.morph_weights, source.morph_weights);
+    for (size_t t = 0; t < 4; ++t) {
+      // Dense in the file, sparse again in memory: the same (vertex, delta) entries.
+      EXPECT_EQ(m.morph_targets[t].vertices, source.morph_targets[t].vertices) << "target " << t;
+      EXPECT_EQ(m.morph_targets[t].positions, source.morph_targets[t].positions) << "target " << t;
+      EXPECT_EQ(m.morph_targets[t].normals, source.morph_targets[t].normals) << "target " << t;
+    }
+    const JointTracks& tracks = baked.clips[0].joints.at(size_t(m.morph_joint));
+    EXPECT_EQ(tracks.weights.times.size(), a == 0 ? size_t(frame_end - frame_begin) : a == 1 ? 1u : 0u);
+    for (uint32_t f = frame_begin; f < frame_end; ++f) {
+      const std::vector<double> got = cpu::sample_morph_weights(m, &baked.clips[0], double(float(f / kFps)));
+      const std::vector<float> want = weights(a, f);
+      for (size_t t = 0; t < 4; ++t) EXPECT_EQ(got[t], double(want[t])) << "frame " << f << " weight " << t;
+    }
+  }
+  // One weight per frame and target, finite: else an error naming the agent.
+  s.agents[1].morph_weights.pop_back();
+  EXPECT_THROW(write_bake_glb(make_input(s, 0, 3, frame_begin, frame_end)), Error);
+  s.agents[1].morph_weights.push_back(std::nanf(""));
+  EXPECT_THROW(write_bake_glb(make_input(s, 0, 3, frame_begin, frame_end)), Error);
 }
 
 TEST(GltfWriter, InputIsValidated) {
