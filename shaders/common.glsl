@@ -126,8 +126,11 @@ struct IkRec {
   vec4 twist;   // (sin(t / 2), cos(t / 2), t != 0, 0)
 };
 layout(std430, set = 0, binding = 28) buffer IkRequests { IkRec iks[]; };
-// Per instance (first IkRec, count), then every request's subtree: joint | tag << IK_TAG_SHIFT.
-layout(std430, set = 0, binding = 29) readonly buffer IkLists { uint ik_lists[]; };
+// Per instance (first IkRec, count), then every request's subtree: joint | tag << IK_TAG_SHIFT,
+// then the per-frame work lists of ik.comp (written by its step dispatch, headers zeroed per frame).
+layout(std430, set = 0, binding = 29) buffer IkLists { uint ik_lists[]; };
+// The IkRec records again, as 8 uvec4 texels each (ik.comp's reads: branch-free gathers).
+layout(set = 0, binding = 30) uniform usamplerBuffer ik_texels;
 
 layout(push_constant) uniform Push {
   uint first_instance;  // this pass's instances: [first_instance, first_instance + instance_count)

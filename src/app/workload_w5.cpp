@@ -102,7 +102,7 @@ nlohmann::ordered_json run_w5_ik(vk::Context& ctx, const BenchArgs& args, uint32
   eo.compose = args.compose;
   gpu::Evaluator ev_plain(ctx, eo), ev_locked(ctx, eo);
   GpuScene g_plain(ev_plain, plain, true, &wide), g_locked(ev_locked, locked, true, &wide);
-  std::vector<double> pose_plain, pose_locked, frame_plain, frame_locked;
+  std::vector<double> pose_plain, pose_locked, frame_plain, frame_locked, ik_only, ik_share;
   const uint64_t first = 90;  // 3 s in: most agents walk
   size_t locked_legs = 0;
   for (uint32_t k = 0; k < args.warmup + args.frames; ++k) {
@@ -111,6 +111,11 @@ nlohmann::ordered_json run_w5_ik(vk::Context& ctx, const BenchArgs& args, uint32
     if (k < args.warmup) continue;
     pose_plain.push_back(ev_plain.timings().pose_stage_ms);
     pose_locked.push_back(ev_locked.timings().pose_stage_ms);
+    // The IK dispatches' own timestamps, against the rest of the same frame's pose stage: a
+    // share that the load of a busy machine changes less than the difference of two runs.
+    const double ik = ev_locked.timings().ik_ms, rest = ev_locked.timings().pose_stage_ms - ik;
+    ik_only.push_back(ik);
+    ik_share.push_back(rest > 0.0 ? ik / rest : 0.0);
     frame_plain.push_back(ev_plain.timings().wall_ms);
     frame_locked.push_back(ev_locked.timings().wall_ms);
   }
@@ -128,6 +133,8 @@ nlohmann::ordered_json run_w5_ik(vk::Context& ctx, const BenchArgs& args, uint32
   j["frame_ms_no_ik"] = summary_json(summarize(frame_plain));
   j["ik_stage_ms"] = with - without;
   j["ik_fraction_of_pose"] = without > 0.0 ? (with - without) / without : 0.0;
+  j["ik_dispatch_ms"] = summary_json(summarize(ik_only));
+  j["ik_dispatch_fraction_of_pose"] = summary_json(summarize(ik_share));
   j["locked_legs_last_frame"] = locked_legs;
   return j;
 }
@@ -161,6 +168,8 @@ void print_w5(const nlohmann::ordered_json& j) {
                 "frames: IK %.3f ms = %.1f%% of the pose stage\n",
                 double(k["pose_stage_ms"]["median"]), double(k["pose_stage_ms_no_ik"]["median"]), double(k["ik_stage_ms"]),
                 100.0 * double(k["ik_fraction_of_pose"]));
+    std::printf("W5   IK dispatches' own timestamps: %.3f ms = %.1f%% of the rest of the same frames' pose stage\n",
+                double(k["ik_dispatch_ms"]["median"]), 100.0 * double(k["ik_dispatch_fraction_of_pose"]["median"]));
   }
   std::printf("W5   culling pays when frame <= (visible/N + 0.1) x no-culling frame = %.3f ms: measured %.3f ms, %s\n",
               double(j["culling_target_ms"]), double(j["frame_ms"]["median"]), bool(j["culling_pays"]) ? "met" : "not met");

@@ -122,13 +122,19 @@ void FrameBuffers::create_flag_buffer(vk::Context& ctx, uint64_t bytes) {
 
 void FrameBuffers::create_ik_buffers(vk::Context& ctx, uint32_t records, uint32_t list_words) {
   if (records > cap_ik) {
-    vk::Buffer grown(ctx, uint64_t(records) * sizeof(GpuIk), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::HostMapped);
+    vk::Buffer grown(ctx, uint64_t(records) * sizeof(GpuIk),
+                     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, vk::MemoryUse::HostMapped);
     std::memset(grown.mapped(), 0, grown.size());
+    ik_view.reset();
     ik_buffer = std::move(grown);
+    ik_view = vk::make_texel_view(ctx, ik_buffer, VK_FORMAT_R32G32B32A32_UINT, ik_buffer.size());
     cap_ik = records;
   }
   if (list_words > cap_ik_list) {
-    vk::Buffer grown(ctx, uint64_t(list_words) * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::HostMapped);
+    // Also ik.comp's work lists: indirect dispatches, headers zeroed by vkCmdFillBuffer.
+    vk::Buffer grown(ctx, uint64_t(list_words) * 4,
+                     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
+                     vk::MemoryUse::HostMapped);
     std::memset(grown.mapped(), 0, grown.size());
     ik_list_buffer = std::move(grown);
     cap_ik_list = list_words;

@@ -54,6 +54,7 @@ struct FrameBuffers {
   // IK (SPEC 13): GpuIk records, and per instance (ik_base, ik_count) followed by the subtree
   // lists, both host-mapped storage, grown on demand.
   vk::Buffer ik_buffer, ik_list_buffer;
+  vk::UniqueBufferView ik_view;  // the GpuIk records as uvec4 texels (ik.comp's reads)
   uint32_t cap_ik = 0, cap_ik_list = 0;
   vk::Buffer status_buffer;  // GpuFrameStatus, host-mapped: zeroed before a submit, read after the fence
   vk::UniqueBufferView chunk_view;  // the chunk table is read per lane, so through texels

@@ -83,17 +83,25 @@ struct Evaluator::Impl final : ArraySink {
       ik_record_count[i] = x.ik_count;
       records += x.ik_count;
       plan.ik_slots = std::max(plan.ik_slots, x.ik_count);
+      // ik.comp's step dispatch loops over an instance's requests.
+      if (uint64_t(x.ik_count) + kLoopOverhead > kLoopBudget) return fail(StatusCode::LoopLimit, i);
     }
     if (records == 0) return {};
+    // ik.comp's work lists after the subtrees: per pass and slot a 4-word header, then per slot
+    // one entry per instance of the batch (a pass's from its first instance on).
+    plan.ik_work_header = uint32_t(words);
+    plan.ik_work_entries = plan.ik_work_header + 4 * uint32_t(plan.passes.size()) * plan.ik_slots;
+    words += 4 * uint64_t(plan.passes.size()) * plan.ik_slots + uint64_t(plan.ik_slots) * in.size();
     if (records > UINT32_MAX / 2 || words > UINT32_MAX / 2) return fail(StatusCode::BatchTooLarge);
+    if (records * (sizeof(GpuIk) / 16) > limits.max_texel_elements) return fail(StatusCode::BatchTooLarge);
     try {
       const VkPipeline created = pipelines.create_ik_pipeline();
       if (created != VK_NULL_HANDLE && opt.warm_pipelines) {
-        const VkPipeline one[1] = {created};
-        recorder.warm_up(one);
+        const VkPipeline both[2] = {created, pipelines.p_ik_step.get()};
+        recorder.warm_up(both);
       }
       if (records > frames.cap_ik || words > frames.cap_ik_list) {
-        frames.create_ik_buffers(ctx, uint32_t(std::max<uint64_t>(records, 2ull * frames.cap_ik)),
+        frames.create_ik_buffers(ctx, uint32_t(std::max<uint64_t>(records, std::min<uint64_t>(2ull * frames.cap_ik, limits.max_texel_elements / 8))),
                                  uint32_t(std::max<uint64_t>(words, 2ull * frames.cap_ik_list)));
         write_all_sets();
       }

@@ -116,7 +116,10 @@ class FramePlan {
   uint64_t totals[kFrameBufferCount] = {};  // bytes of each frame buffer the batch needs
   uint32_t layer_records = 0;  // GpuLayer records of the batch's layered instances
   uint64_t flag_bytes = 0;     // the redo buffer the batch needs (write_tables)
-  uint32_t ik_slots = 0;  // IK (SPEC 13): the most requests of one instance; one ik.comp dispatch per slot
+  uint32_t ik_slots = 0;  // IK (SPEC 13): the most requests of one instance; one ik.comp solve dispatch per slot
+  // ik.comp's work lists in the IK list buffer (words): the headers (4 words per pass and slot) and
+  // the entries (one per batch instance and slot).
+  uint32_t ik_work_header = 0, ik_work_entries = 0;
   // Culled frames (write_tables): the segments, and per list_base + rank the instance.
   std::vector<CullSegmentPlan> segments;
   std::vector<uint32_t> cull_order;

@@ -23,7 +23,7 @@ void Descriptors::create(VkDevice device, uint64_t max_binding_range) {
   const VkDescriptorSetLayout set_layout = layout.set_layout.get();
 
   const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 10 * kMaxPasses},
-                                         {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 20 * kMaxPasses}};
+                                         {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 21 * kMaxPasses}};
   VkDescriptorPoolCreateInfo dpci{};
   dpci.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
   dpci.maxSets = kMaxPasses;
@@ -69,6 +69,7 @@ void Descriptors::write_all_sets(VkDevice device, const AssetArrays& a, const Fr
   texel_views[kReferencePoses] = a.reference_poses.view.get();
   texel_views[kCullList] = cull.list != VK_NULL_HANDLE ? cull.list : a.skin_joints.view.get();
   texel_views[kCullSegments] = cull.segments != VK_NULL_HANDLE ? cull.segments : f.chunk_view.get();
+  texel_views[kIkTexels] = f.ik_view.get();
   texel_views[kCullOrder] = cull.order != VK_NULL_HANDLE ? cull.order : a.skin_joints.view.get();
   VkDescriptorBufferInfo infos[kBindingCount] = {};
   infos[kInstances] = {f.instance_buffer.get(), 0, VK_WHOLE_SIZE};
@@ -126,7 +127,7 @@ void Descriptors::write_pass_sets(VkDevice device, const FrameBuffers& f, std::s
 
 vk::UniquePipeline Pipelines::make_pipeline(std::span<const uint32_t> code, uint32_t method, uint32_t variant,
                                             bool layered, bool culled, bool redo) {
-  // constant_id 0 workgroup size, 1 skinning method, 2-4 skin.comp's mesh layout, 5 LAYERED of
+  // constant_id 0 workgroup size, 1 skinning method (ik.comp: IK_STEP), 2-4 skin.comp's mesh layout, 5 LAYERED of
   // pose.comp / sample.comp (layer stacks; false compiles the single-clip kernel alone), 6 CULLED
   // and 7 REDO of skin.comp, 8 its MORPH (variants from kMorphVariant on).
   const uint32_t layout = variant % kMorphVariant;
@@ -167,6 +168,7 @@ VkPipeline Pipelines::create_layered_pipeline() {
 VkPipeline Pipelines::create_ik_pipeline() {
   if (p_ik) return VK_NULL_HANDLE;
   p_ik = make_pipeline(shaders::ik, 0);
+  p_ik_step = make_pipeline(shaders::ik, 1);
   return p_ik.get();
 }
 

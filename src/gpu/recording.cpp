@@ -93,6 +93,17 @@ void Recorder::record_skin(const FramePlan& plan, const FrameOptions& fo, const 
     grid();
   });
   // The redo dispatches read the regions' counts and indirect commands, and overwrite rows.
+  indirect_barrier();
+  const VkBuffer flags = frames.flag_buffer.get();
+  each_dispatch([&](Push& p, uint32_t pass, uint32_t variant, auto&&) {
+    bind(pl.redo_pipeline(method, variant), pass);
+    push(p);
+    vkCmdDispatchIndirect(cmd_, flags, passes[pass].flag_offset + 4ull * p.flag_header);
+  });
+}
+
+// Compute writes before indirect dispatches that read their commands (and the data).
+void Recorder::indirect_barrier() const {
   VkMemoryBarrier mb{};
   mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
   mb.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
@@ -100,12 +111,6 @@ void Recorder::record_skin(const FramePlan& plan, const FrameOptions& fo, const 
   vkCmdPipelineBarrier(cmd_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
                        VK_PIPELINE_STAGE_DRAW_INDIRECT_BIT | VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, 0, 1, &mb, 0, nullptr,
                        0, nullptr);
-  const VkBuffer flags = frames.flag_buffer.get();
-  each_dispatch([&](Push& p, uint32_t pass, uint32_t variant, auto&&) {
-    bind(pl.redo_pipeline(method, variant), pass);
-    push(p);
-    vkCmdDispatchIndirect(cmd_, flags, passes[pass].flag_offset + 4ull * p.flag_header);
-  });
 }
 
 void Recorder::bind(VkPipeline pipeline, uint32_t set) const {
@@ -157,12 +162,17 @@ void Recorder::record_into(VkCommandBuffer cmd, const FramePlan& plan, const Fra
   if (queries) vkCmdResetQueryPool(cmd_, queries.get(), 0, kQueries);
   const uint32_t wg = opt.workgroup_size;
   timestamp(0, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT);
-  if (fo.skin_vertices) {
-    // The redo regions' headers start empty (skin.comp's appends fill them).
+  if (fo.skin_vertices || plan.ik_slots > 0) {
+    // The redo regions' headers start empty (skin.comp's appends fill them), and so do ik.comp's
+    // work lists.
     for (const Pass& pass : passes) {
-      if (pass.flag_header_bytes != 0) {
+      if (pass.flag_header_bytes != 0 && fo.skin_vertices) {
         vkCmdFillBuffer(cmd_, frames.flag_buffer.get(), pass.flag_offset, pass.flag_header_bytes, 0);
       }
+    }
+    if (plan.ik_slots > 0) {
+      vkCmdFillBuffer(cmd_, frames.ik_list_buffer.get(), 4ull * plan.ik_work_header,
+                      16ull * passes.size() * plan.ik_slots, 0);
     }
     VkMemoryBarrier mb{};
     mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
@@ -215,15 +225,32 @@ void Recorder::record_into(VkCommandBuffer cmd, const FramePlan& plan, const Fra
       }
     }
   }
-  // IK (SPEC 13) after composition: one dispatch per request slot, in order, each lane one
-  // instance's request (its loop is the request's subtree, bounded by kLoopBudget on the host).
+  // IK (SPEC 13) after composition (shaders/ik.comp): the step dispatch (a lane per instance)
+  // steps the foot locks and lists each slot's requests with work, then one indirect solve
+  // dispatch per request slot, in order, a lane per listed instance (its loop is the request's
+  // subtree, bounded by kLoopBudget on the host).
+  timestamp(7, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT);
   if (plan.ik_slots > 0) {
+    const uint32_t batch = passes.empty() ? 0 : passes.back().first + passes.back().count;
+    const auto header = [&](uint32_t p, uint32_t r) { return plan.ik_work_header + 4 * (p * plan.ik_slots + r); };
+    compute_barrier();
     for (uint32_t p = 0; p < passes.size(); ++p) {
-      bind(pl.p_ik.get(), p);
-      for (uint32_t r = 0; r < plan.ik_slots; ++r) {
-        compute_barrier();
-        push(passes[p].first, passes[p].count, 0, 0, r, 1);
-        vkCmdDispatch(cmd_, (passes[p].count + wg - 1) / wg, 1, 1);
+      bind(pl.p_ik_step.get(), p);
+      Push s{passes[p].first, passes[p].count, 0, 0, 0, batch};
+      s.flag_header = header(p, 0);
+      s.flag_base = plan.ik_work_entries;
+      push(s);
+      vkCmdDispatch(cmd_, (passes[p].count + wg - 1) / wg, 1, 1);
+    }
+    for (uint32_t r = 0; r < plan.ik_slots; ++r) {
+      indirect_barrier();
+      for (uint32_t p = 0; p < passes.size(); ++p) {
+        bind(pl.p_ik.get(), p);
+        Push s{passes[p].first, passes[p].count, 0, 0, r, 1};
+        s.flag_header = header(p, r);
+        s.flag_base = plan.ik_work_entries + r * batch + passes[p].first;
+        push(s);
+        vkCmdDispatchIndirect(cmd_, frames.ik_list_buffer.get(), 4ull * header(p, r));
       }
     }
     compute_barrier();
@@ -291,6 +318,7 @@ void Recorder::read_timings(FrameTimings& t) const {
   t.sample_ms = ms(4, 1);
   t.compose_ms = ms(1, 5) + ms(6, 2);
   t.pose_stage_ms = ms(4, 5);
+  t.ik_ms = ms(7, 5);
   t.cull_ms = culled_ ? ms(5, 6) : 0.0;
   t.skin_ms = ms(2, 3);
   t.gpu_total_ms = ms(0, 3);

@@ -46,7 +46,7 @@ class Recorder {
 
  private:
   // top, pose, skinning matrices, skin, end; 4: after the pre-stage; 5, 6: around the cull
-  static constexpr uint32_t kQueries = 7;
+  static constexpr uint32_t kQueries = 8;
   vk::Context& ctx;
   const EvaluatorOptions& opt;
   const Descriptors& descriptors;
@@ -65,6 +65,7 @@ class Recorder {
   void record_skin(const FramePlan& plan, const FrameOptions& fo, const Culler* culler) const;
   void bind(VkPipeline pipeline, uint32_t set) const;
   void timestamp(uint32_t query, VkPipelineStageFlagBits stage) const;
+  void indirect_barrier() const;
 };
 
 }  // namespace vkskin::gpu

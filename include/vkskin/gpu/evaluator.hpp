@@ -70,6 +70,7 @@ struct FrameTimings {
   bool gpu_valid = false;  ///< false when the queue has no timestamps
   double sample_ms = 0.0, compose_ms = 0.0, skin_ms = 0.0, gpu_total_ms = 0.0;
   double pose_stage_ms = 0.0;  ///< sample + compose + IK (the pose stage proper, without skinning matrices)
+  double ik_ms = 0.0;  ///< the IK part of pose_stage_ms (SPEC 13: ik.comp's dispatches), 0 without IK requests
   double wall_ms = 0.0;    ///< host time of evaluate(): checks, table upload, recording, submit, wait
   double upload_ms = 0.0;  ///< host: validating the batch and writing the instance/chunk tables
   double record_ms = 0.0;  ///< host: recording the command buffer
