@@ -91,7 +91,7 @@ void step_instance(uint i) {
       uint flags = uint(params.w);
       vec3 hip = load_origin(wr + joints.y * 4u), knee = load_origin(wr + joints.z * 4u);
       vec3 ankle = load_origin(wr + joints.w * 4u);
-      step_foot_lock(hip, knee, ankle, dot(row_y, ankle - root[3].xyz), params, target, flags);
+      step_foot_lock(hip, knee, ankle, dot(row_y, ankle - root[3].xyz), params, ik_f(k, 7u).w != 0.0, target, flags);
       iks[k].target = target;
       iks[k].up.w = float(flags);
       iks[k].offset = vec4(ankle, 0.0);

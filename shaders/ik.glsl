@@ -182,14 +182,27 @@ vec4 limited(vec4 c, vec2 half_limit) {
   return vec4(c.xyz * (half_limit.y / s), half_limit.x);
 }
 
+// follow_target of src/scene/foot_lock.cpp: P moved toward the animated ankle a by the least
+// fraction that brings it within `limit` of the hip.
+vec3 follow_target(vec3 p, vec3 a, vec3 hip, float limit) {
+  vec3 u = p - hip, v = a - p;
+  float qa = dot(v, v), qb = dot(u, v), qc = dot(u, u) - limit * limit;
+  float root = sqrt(max(0.0, qb * qb - qa * qc));
+  float s = -qb + root > 0.0 ? min(1.0, qc / (-qb + root)) : 1.0;
+  return p + s * v;
+}
+
 // scene::step_foot_locks of src/scene/foot_lock.cpp for one leg: the lock state (P, weight) and
 // flags (1 locked, 2 planted) stepped by one frame from the unlocked hip, knee and ankle.
-void step_foot_lock(vec3 hip, vec3 knee, vec3 ankle, float model_y, vec4 params, inout vec4 target_weight,
+void step_foot_lock(vec3 hip, vec3 knee, vec3 ankle, float model_y, vec4 params, bool follow, inout vec4 target_weight,
                     inout uint flags) {
   bool planted = model_y <= params.x;
   float limit = params.z * (distance(hip, knee) + distance(knee, ankle));
   if ((flags & 1u) != 0u) {
-    if (!planted || distance(target_weight.xyz, hip) > limit) {
+    bool beyond = distance(target_weight.xyz, hip) > limit;
+    if (planted && beyond && follow) {
+      target_weight.xyz = distance(ankle, hip) <= limit ? follow_target(target_weight.xyz, ankle, hip, limit) : ankle;
+    } else if (!planted || beyond) {
       flags &= ~1u;
       target_weight.w = max(0.0, target_weight.w - params.y);
     }

@@ -143,6 +143,7 @@ struct Evaluator::Impl final : ArraySink {
         if (drive.kind == IkDrive::Kind::FootLock && !aim) {
           g.type |= kIkFootLock;
           g.up = glm::vec4(drive.plant_y, drive.fall, drive.reach, 0.0f);
+          g.twist.w = drive.follow ? 1.0f : 0.0f;  // IK_FOOT_LOCK: twist.w = follow
         } else if (drive.kind == IkDrive::Kind::TargetInstance && aim && drive.target_instance < in.size()) {
           g.type |= kIkTargetInstance;
           g.pad = drive.target_instance;

@@ -111,8 +111,9 @@ struct GpuIk {
 static_assert(sizeof(GpuIk) == 128);
 constexpr uint32_t kIkAim = 1, kIkHasMidAxis = 2;  // IK_AIM, IK_HAS_MID_AXIS of shaders/ik.glsl
 // IK_FOOT_LOCK (up = (plant_y, fall, reach, locked + 2 planted), target = (P, weight), offset.xyz
-// = the unlocked end), IK_KEEP_END (tag 4 below), IK_TARGET_INSTANCE (pad = the instance),
-// IK_LIMIT (aim: pole.w, offset.w = cos, sin of half the largest turn).
+// = the unlocked end, twist.w = 1 for FootLock::follow), IK_KEEP_END (tag 4 below),
+// IK_TARGET_INSTANCE (pad = the instance), IK_LIMIT (aim: pole.w, offset.w = cos, sin of half
+// the largest turn).
 constexpr uint32_t kIkFootLock = 4, kIkKeepEnd = 8, kIkTargetInstance = 16, kIkLimit = 32;
 constexpr uint32_t kIkReached = 1, kIkStraight = 2;  // IK_REACHED, IK_STRAIGHT
 constexpr uint32_t kIkTagShift = 24;  // IK_TAG_*: 0 below mid, 1 start, 2 mid, 3 below start only, 4 end and below (keep end)

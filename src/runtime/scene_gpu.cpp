@@ -247,6 +247,7 @@ GpuScene::GpuScene(gpu::Evaluator& evaluator, const scene::Scene& s, bool skin, 
 
         d.fall = float(fall);
         d.reach = float(ch.foot_lock->reach);
+        d.follow = ch.foot_lock->follow;
         agent_drives.push_back(d);
       }
     }

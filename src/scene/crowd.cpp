@@ -23,6 +23,7 @@ void generate_crowd(const CrowdSpec& crowd, std::vector<Agent>& agents) {
                              " beyond SPEC 10's limits (10^6 agents, 256 points)");
   }
   SplitMix64 rng{crowd.seed};
+  const size_t first = agents.size();
   agents.reserve(agents.size() + crowd.count);
   // SPEC 10's memory budget for the crowd: 64 MiB + 4 KiB per agent + 64 bytes per path point,
   // against what the agents really hold (the vector's slots and each path's tables). Checked as
@@ -45,6 +46,9 @@ void generate_crowd(const CrowdSpec& crowd, std::vector<Agent>& agents) {
     a.phase = rng.uniform();
     a.speed = crowd.speed;
     a.speed.cruise = crowd.cruise.x + (crowd.cruise.y - crowd.cruise.x) * rng.uniform();
+    // The look-at draws nothing from the stream: a crowd with one is the same crowd without it.
+    a.look_at = crowd.look_at;
+    if (a.look_at && crowd.look_at_next) a.look_at->agent = uint32_t(first + (i + 1) % crowd.count);
     PathSpec spec;
     spec.type = crowd.path_type;
     spec.points.reserve(crowd.path_points);

@@ -18,6 +18,17 @@ glm::dvec3 origin(const glm::dmat4& m) { return glm::dvec3(m[3]); }
 
 std::string leg_item(size_t k) { return "legs[" + std::to_string(k) + "]"; }
 
+// `follow`: P moved toward the animated ankle A by the least fraction s in [0, 1] that brings it
+// within `limit` of the hip H, the smaller root of |P - H + s (A - P)|^2 = limit^2 (written
+// c / (-b + sqrt(b^2 - a c)), exact where a is small); A itself within the limit.
+glm::dvec3 follow_target(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& hip, double limit) {
+  const glm::dvec3 u = p - hip, v = a - p;
+  const double qa = glm::dot(v, v), qb = glm::dot(u, v), qc = glm::dot(u, u) - limit * limit;
+  const double root = std::sqrt(std::max(0.0, qb * qb - qa * qc));
+  const double s = -qb + root > 0.0 ? std::min(1.0, qc / (-qb + root)) : 1.0;
+  return p + s * v;
+}
+
 // The ankle's lowest model-space y in one clip, sampled as SPEC 10's `auto` analysis
 // (t_i = i D / 1000).
 double lowest_y(const io::Asset& asset, const Clip& clip, uint32_t ankle) {
@@ -151,7 +162,11 @@ void step_foot_locks(const Scene& scene, const AgentFrame& frame, std::span<cons
       const bool planted = (to_model * glm::dvec4(ankle, 1.0)).y <= plant_height(ch, leg, weights);
       const double limit = lock.reach * (glm::distance(hip, knee) + glm::distance(knee, ankle));
       if (s.locked) {
-        if (!planted || glm::distance(s.target, hip) > limit) {
+        const bool beyond = glm::distance(s.target, hip) > limit;
+        if (planted && beyond && lock.follow) {
+          // Where the animated ankle itself is beyond the reach, P is the animated ankle.
+          s.target = glm::distance(ankle, hip) <= limit ? follow_target(s.target, ankle, hip, limit) : ankle;
+        } else if (!planted || beyond) {
           s.locked = false;
           s.weight = std::max(0.0, s.weight - fall);
         }

@@ -132,13 +132,18 @@ Layer parse_layer(const Reader& r, const json& v, const std::string& where, cons
 
 // SPEC 13: {target: [x, y, z] | {agent: k}, joint, forward, up, offset, weight, limit_deg}; the
 // vectors and weight pass model/ik's checks of an aim request. An agent target is checked once
-// every agent exists (check_look_at_targets).
-LookAt parse_look_at(const Reader& r, const json& v, const std::string& where, const io::Asset& asset) {
+// every agent exists (check_look_at_targets). A crowd's (next != nullptr) target may also be
+// "next", each crowd agent looking at the next one.
+LookAt parse_look_at(const Reader& r, const json& v, const std::string& where, const io::Asset& asset,
+                     bool* next = nullptr) {
   r.object(v, where, {"target", "joint", "forward", "up", "offset", "weight", "limit_deg"});
   LookAt l;
   const json& target = r.require(v, where, "target");
   const std::string tw = member(where, "target");
-  if (target.is_object()) {
+  if (next != nullptr && target.is_string()) {
+    if (r.string(target, tw) != "next") r.fail(tw, "must be [x, y, z], {\"agent\": k} or \"next\"");
+    *next = true;
+  } else if (target.is_object()) {
     r.object(target, tw, {"agent"});
     l.agent = uint32_t(r.integer(r.require(target, tw, "agent"), member(tw, "agent"), 0, kMaxAgents - 1));
   } else {
@@ -169,6 +174,18 @@ void check_look_at_targets(const Reader& r, const Scene& scene) {
     }
     if (*l->agent == i) r.fail(item, "an agent cannot look at itself");
   }
+}
+
+// The crowd's look-at (SPEC 10's crowd block, docs/ik.md): an agent target must be one of the
+// file's agents (a crowd agent would look at itself); "next" needs two crowd agents.
+void parse_crowd_look_at(const Reader& r, const json& v, const Scene& scene, CrowdSpec& c) {
+  const std::string w = "crowd.look_at";
+  c.look_at = parse_look_at(r, v, w, scene.models[scene.characters[c.character].model], &c.look_at_next);
+  if (c.look_at->agent && *c.look_at->agent >= scene.agents.size()) {
+    r.fail(w + ".target.agent", "agent " + std::to_string(*c.look_at->agent) + " is not one of the file's " +
+                                    std::to_string(scene.agents.size()) + " agents (for crowd agents use \"next\")");
+  }
+  if (c.look_at_next && c.count < 2) r.fail(w + ".target", "\"next\" needs a crowd of at least 2 agents");
 }
 
 Agent parse_agent(const Reader& r, const json& v, const std::string& where, Scene& scene,
@@ -214,7 +231,7 @@ Agent parse_agent(const Reader& r, const json& v, const std::string& where, Scen
 CrowdSpec parse_crowd(const Reader& r, const json& v, const Scene& scene) {
   const std::string w = "crowd";
   r.object(v, w, {"character", "count", "seed", "area", "path_points", "cruise", "path_type", "ease_in", "ease_out",
-                  "ramp", "end"});
+                  "ramp", "end", "look_at"});
   CrowdSpec c;
   c.character = find_character(r, r.require(v, w, "character"), "crowd.character", scene);
   c.count = size_t(r.integer(r.require(v, w, "count"), "crowd.count", 1, kMaxCrowdCount));
@@ -242,6 +259,7 @@ CrowdSpec parse_crowd(const Reader& r, const json& v, const Scene& scene) {
   if (const json* e = Reader::find(v, "ease_out")) c.speed.ease_out = r.duration(*e, "crowd.ease_out");
   if (const json* e = Reader::find(v, "ramp")) c.speed.ramp = Ramp(r.choice(*e, "crowd.ramp", kRampNames));
   if (const json* e = Reader::find(v, "end")) c.end = EndMode(r.choice(*e, "crowd.end", kEndNames));
+  if (const json* look = Reader::find(v, "look_at")) parse_crowd_look_at(r, *look, scene, c);
   return c;
 }
 

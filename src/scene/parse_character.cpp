@@ -104,15 +104,17 @@ uint32_t load_model_once(const Reader& r, const std::string& rel, const std::str
   return uint32_t(scene.models.size() - 1);
 }
 
-// SPEC 13: `true` (the defaults), `false` (off) or {legs: [[hip, knee, ankle], ...], release, reach}.
+// SPEC 13: `true` (the defaults), `false` (off) or {legs: [[hip, knee, ankle], ...], release, reach,
+// follow}.
 std::optional<FootLock> parse_foot_lock(const Reader& r, const json& v, const std::string& where, const io::Asset& asset,
                                         const Character& ch) {
   std::vector<std::array<uint32_t, 3>> legs;
   double release = 0.15, reach = 0.98;
+  bool follow = false;
   if (v.is_boolean()) {
     if (!v.get<bool>()) return std::nullopt;
   } else {
-    r.object(v, where, {"legs", "release", "reach"});
+    r.object(v, where, {"legs", "release", "reach", "follow"});
     if (const json* l = Reader::find(v, "legs")) {
       const std::string lw = member(where, "legs");
       if (!l->is_array() || l->empty() || l->size() > 16) r.fail(lw, "must be an array of 1 to 16 [hip, knee, ankle] joint names");
@@ -127,9 +129,12 @@ std::optional<FootLock> parse_foot_lock(const Reader& r, const json& v, const st
     }
     if (const json* x = Reader::find(v, "release")) release = r.duration(*x, member(where, "release"));
     if (const json* x = Reader::find(v, "reach")) reach = r.number_in(*x, member(where, "reach"), 1e-3, 1.0);
+    if (const json* x = Reader::find(v, "follow")) follow = r.boolean(*x, member(where, "follow"));
   }
   try {
-    return make_foot_lock(asset, ch, legs, release, reach);
+    FootLock lock = make_foot_lock(asset, ch, legs, release, reach);
+    lock.follow = follow;
+    return lock;
   } catch (const Error& e) {
     r.fail(member(where, e.item()), e.problem());
   }

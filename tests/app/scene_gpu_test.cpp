@@ -117,6 +117,26 @@ TEST_F(SceneGpu, ExampleScenesMatchTheCpuReference) {
   EXPECT_LE(locate, 1e-6);
 }
 
+// A crowd whose agents look at the next one (docs/ik.md, the crowd's look_at) and lock their
+// feet with `follow`: lock states every frame, poses (heads turned to agents of the crowd) every
+// 28 frames within SPEC 6 on the GPU.
+TEST_F(SceneGpu, CrowdLookAtAndFollowingFootLocksMatchTheCpuReference) {
+  const std::string text = R"({"format": "vkskin-scene/1", "fps": 30,
+    "characters": {"fox": {"model": "Fox.glb", "scale": 0.02, "forward": [0, 0, 1],
+      "locomotion": [{"clip": "Walk", "speed": "auto"}, {"clip": "Run", "speed": "auto"}],
+      "feet": ["b_LeftFoot02_018", "b_RightFoot02_022"],
+      "foot_lock": {"legs": [["b_LeftLeg01_015", "b_LeftLeg02_016", "b_LeftFoot02_018"],
+                             ["b_RightLeg01_019", "b_RightLeg02_020", "b_RightFoot02_022"]], "reach": 0.98, "follow": true}}},
+    "crowd": {"character": "fox", "count": 5, "seed": 3, "area": [10, 10], "path_points": 4, "cruise": [0.8, 2.5],
+      "look_at": {"target": "next", "joint": "b_Head_05", "forward": [1, 0, 0], "up": [0, 1, 0], "limit_deg": 60}}})";
+  const scene::Scene s = scene::parse_scene(text, "crowd_look.json", VKSKIN_MODELS_DIR);
+  ASSERT_EQ(s.agents.size(), 5u);
+  ASSERT_TRUE(s.agents[4].look_at && s.agents[4].look_at->agent);
+  EXPECT_EQ(*s.agents[4].look_at->agent, 0u);
+  double locate = 0.0;
+  check_whole_scene(*this, s, 120, 7, locate);
+}
+
 TEST_F(SceneGpu, PlazaCrowdAgentStateAndPoses) {
   const scene::Scene s = scene::load_scene(example("plaza.json"));
   ASSERT_EQ(s.agents.size(), 2000u);

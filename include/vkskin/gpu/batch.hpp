@@ -65,6 +65,7 @@ struct IkDrive {
   Kind kind = Kind::Fixed;
   float plant_y = 0.0f, fall = 1.0f, reach = 1.0f;
   uint32_t target_instance = 0;
+  bool follow = false;  ///< FootLock: P follows the end within reach instead of a release (scene::FootLock::follow)
 };
 
 /// A foot lock's state in a resident batch (Evaluator::resident_foot_lock); also what its frame saw.

@@ -24,6 +24,10 @@ struct FootLock {
   std::vector<LockLeg> legs;
   double release = 0.15;  ///< seconds over which a released lock's weight falls to 0
   double reach = 0.98;    ///< a lock is released when |P - hip| > reach (l1 + l2)
+  /// Instead of that release while the foot is planted, P follows the animated ankle: it moves
+  /// toward it just far enough to stay within reach, or onto it where the animated ankle itself
+  /// is out of reach (docs/ik.md, "follow"); released only when the foot lifts.
+  bool follow = false;
 };
 
 struct LookAt {

@@ -81,6 +81,10 @@ struct CrowdSpec {
   PathType path_type = PathType::CatmullRom;
   SpeedSpec speed;              ///< ease_in / ease_out / ramp of every crowd agent (cruise drawn)
   EndMode end = EndMode::Stop;
+  /// SPEC 13: every crowd agent's look-at (docs/ik.md); with look_at_next, crowd agent i looks at
+  /// crowd agent (i + 1) mod count, else at look_at's point or file agent.
+  std::optional<LookAt> look_at;
+  bool look_at_next = false;  ///< the crowd's look-at target is "next"
 };
 
 struct Scene {
