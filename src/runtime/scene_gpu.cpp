@@ -39,7 +39,7 @@ std::vector<PrimitiveResult> by_mesh(const io::Asset& asset, const scene::AgentP
   for (size_t p = 0; p < asset.primitives.size() && p < per_primitive.size(); ++p) {
     const size_t m = asset.primitives[p].mesh_index;
     if (m >= out.size() || done[m]) continue;
-    out[m] = {per_primitive[p].positions, per_primitive[p].normals, {}};
+    out[m] = {per_primitive[p].positions, per_primitive[p].normals, {}, {}};
     if (m < pose.morph_weights.size()) out[m].morph_weights = pose.morph_weights[m];
     done[m] = true;
   }
