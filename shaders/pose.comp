@@ -1,6 +1,9 @@
 // SPDX-License-Identifier: MIT
 #version 450
 #extension GL_GOOGLE_include_directive : require
+#ifdef PACKED_WORLD_STORES
+#extension GL_ARB_gpu_shader_int64 : require
+#endif
 // Stages 1 and 2a fused (ComposeScheme::InstancePerLane, the default): one instance per lane
 // walks its joints in parent-before-child order, samples each joint and composes it onto its
 // parent's world matrix, writing only the world matrices: no locals round trip through memory.
@@ -11,6 +14,14 @@
 #include "quat.glsl"
 #include "sampling.glsl"
 #include "layers.glsl"
+
+#ifdef PACKED_WORLD_STORES
+// The same bytes as world_out, 32 per element: on lavapipe every store instruction is a loop over
+// the lanes, so a world matrix takes 2 stores instead of 4 (docs/performance-log.md).
+layout(std430, set = 0, binding = 8) buffer WorldOutPairs { u64vec4 world_out_pairs[]; };
+uint64_t bits_of(float low, float high) { return packUint2x32(uvec2(floatBitsToUint(low), floatBitsToUint(high))); }
+u64vec4 bits_of(vec4 a, vec4 b) { return u64vec4(bits_of(a.x, a.y), bits_of(a.z, a.w), bits_of(b.x, b.y), bits_of(b.z, b.w)); }
+#endif
 
 mat4 load_world(uint o) { return mat4(world_out[o], world_out[o + 1u], world_out[o + 2u], world_out[o + 3u]); }
 
@@ -27,10 +38,16 @@ void compose_joint(uint joint_base, uint j, uint ww, mat4 root, vec4 translation
   }
   mat4 w = affine_mul(p, local);
   uint o = ww + j * 4u;
+#ifdef PACKED_WORLD_STORES
+  // o is a multiple of 4 (64-byte joint matrices at 16-byte aligned instance places).
+  world_out_pairs[o >> 1u] = bits_of(w[0], w[1]);
+  world_out_pairs[(o >> 1u) + 1u] = bits_of(w[2], w[3]);
+#else
   world_out[o] = w[0];
   world_out[o + 1u] = w[1];
   world_out[o + 2u] = w[2];
   world_out[o + 3u] = w[3];
+#endif
   // Columns 0-2 have w = 0 and column 3 has w = 1, so one max per column covers all 12 values.
   exponents = max(max(exponent_bits(w[0]), exponent_bits(w[1])), max(exponent_bits(w[2]), exponents));
   exponents = max(exponents, exponent_bits(w[3]));

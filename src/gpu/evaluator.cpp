@@ -462,7 +462,12 @@ Evaluator::Evaluator(vk::Context& ctx, EvaluatorOptions options) : ctx_(ctx), im
   if (ctx.device_lost()) throw VulkanError("Evaluator", VK_ERROR_DEVICE_LOST);
 
   m.descriptors.create(ctx.device(), pl.max_range);
-  m.pipelines.create(ctx.device(), m.descriptors.layout.pipeline_layout.get(), options.workgroup_size, options.compose);
+  // 32-byte world stores where this device has shaderInt64 and the context enabled it (a device
+  // the caller created may not have: it keeps the 16-byte stores).
+  VkPhysicalDeviceFeatures features{};
+  vkGetPhysicalDeviceFeatures(ctx.physical_device(), &features);
+  const bool packed = ctx.owns_handles() && features.shaderInt64 == VK_TRUE;
+  m.pipelines.create(ctx.device(), m.descriptors.layout.pipeline_layout.get(), options.workgroup_size, options.compose, packed);
   m.recorder.create();
   m.sync(m.assets.arrays);
   m.create_table_buffers(1);

@@ -135,15 +135,20 @@ vk::UniquePipeline Pipelines::make_pipeline(std::span<const uint32_t> code, uint
   return vk::make_compute_pipeline(device, pipeline_layout, code, constants);
 }
 
-void Pipelines::create(VkDevice dev, VkPipelineLayout layout, uint32_t wg, ComposeScheme scheme) {
+std::span<const uint32_t> Pipelines::pose_code() const {
+  return packed_world_stores ? std::span<const uint32_t>(shaders::pose_packed) : std::span<const uint32_t>(shaders::pose);
+}
+
+void Pipelines::create(VkDevice dev, VkPipelineLayout layout, uint32_t wg, ComposeScheme scheme, bool packed) {
   device = dev;
+  packed_world_stores = packed;
   pipeline_layout = layout;
   workgroup_size = wg;
   compose = scheme;
   // Only the chosen scheme's kernels: creating a pipeline costs ~9 ms on lavapipe (cold start).
   switch (compose) {
     case ComposeScheme::InstancePerLane:
-      p_pose = make_pipeline(shaders::pose, 0);
+      p_pose = make_pipeline(pose_code(), 0);
       break;
     case ComposeScheme::InstancePerLaneTwoPass:
       p_sample = make_pipeline(shaders::sample, 0);
@@ -160,7 +165,7 @@ void Pipelines::create(VkDevice dev, VkPipelineLayout layout, uint32_t wg, Compo
 VkPipeline Pipelines::create_layered_pipeline() {
   vk::UniquePipeline& p = compose == ComposeScheme::InstancePerLane ? p_pose_layered : p_sample_layered;
   if (p) return VK_NULL_HANDLE;
-  p = make_pipeline(compose == ComposeScheme::InstancePerLane ? shaders::pose : shaders::sample, 0, 0, true);
+  p = make_pipeline(compose == ComposeScheme::InstancePerLane ? pose_code() : std::span<const uint32_t>(shaders::sample), 0, 0, true);
   return p.get();
 }
 

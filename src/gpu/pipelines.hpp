@@ -44,6 +44,7 @@ struct Pipelines {
   VkPipelineLayout pipeline_layout = VK_NULL_HANDLE;
   uint32_t workgroup_size = 64;
   ComposeScheme compose = ComposeScheme::InstancePerLane;
+  bool packed_world_stores = false;
   vk::UniquePipeline p_pose, p_sample, p_compose, p_compose_levels, p_skinmat[2];
   // The pose / sample kernel with layer stacks (LAYERED = true), used for passes that have any.
   vk::UniquePipeline p_pose_layered, p_sample_layered;
@@ -53,7 +54,9 @@ struct Pipelines {
   vk::UniquePipeline p_skin[kSkinKinds][kSkinVariants];
 
   // Only the chosen scheme's kernels, and skin_matrices for both methods.
-  void create(VkDevice device, VkPipelineLayout layout, uint32_t workgroup_size, ComposeScheme compose);
+  // packed_world_stores: the pose kernels' variant with 32-byte stores (needs shaderInt64 enabled).
+  void create(VkDevice device, VkPipelineLayout layout, uint32_t workgroup_size, ComposeScheme compose,
+              bool packed_world_stores);
   // Creates the skinning pipeline of a kind for a mesh layout; null when it existed. A mesh's
   // layout gets the linear blend kinds when it is added, the others when a frame first needs them
   // (each costs a JIT compile on lavapipe).
@@ -74,6 +77,7 @@ struct Pipelines {
   std::vector<VkPipeline> frame_pipelines() const;  // all but the skinning ones, for warm-up
 
  private:
+  std::span<const uint32_t> pose_code() const;
   vk::UniquePipeline make_pipeline(std::span<const uint32_t> code, uint32_t method, uint32_t variant = 0,
                                    bool layered = false, bool culled = false, bool redo = false);
 };

@@ -246,6 +246,12 @@ Context::Context(const ContextOptions& options)
     dci.sType = VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO;
     dci.queueCreateInfoCount = 1;
     dci.pQueueCreateInfos = &qci;
+    // shaderInt64 where the device has it: the pose kernel then stores a world matrix in two
+    // 32-byte stores (gpu::Evaluator checks the same support, for devices it created).
+    VkPhysicalDeviceFeatures supported{}, enabled{};
+    vkGetPhysicalDeviceFeatures(physical_device_, &supported);
+    enabled.shaderInt64 = supported.shaderInt64;
+    dci.pEnabledFeatures = &enabled;
     vk_check(vkCreateDevice(physical_device_, &dci, nullptr, &device_), "vkCreateDevice");
     vkGetDeviceQueue(device_, queue_family_, 0, &queue_);
     query_device();

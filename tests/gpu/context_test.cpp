@@ -3,6 +3,8 @@
 #include "vkskin/cpu/reference.hpp"
 #include "test_util.hpp"
 
+#include <cstring>
+
 #include <cstdlib>
 
 namespace vkskin::test {
@@ -159,6 +161,24 @@ TEST(Context, AdoptsCallerHandles) {
       batch[i] = {s, c, m, 0.1f * float(i), 1.0f, WrapMode::Loop, w1_instance_world(i, batch.size())};
     }
     expect_pass(gpu::run_conformance(ev, batch));
+    // This device was created without shaderInt64, so the evaluator keeps the pose kernel's
+    // 16-byte world stores; a context of its own enables the feature where the device has it and
+    // stores 32 bytes at a time (docs/gpu.md): the same joint matrices, bit for bit.
+    vk::Context own;
+    gpu::Evaluator own_ev(own);
+    EXPECT_EQ(own_ev.add_skeleton(w1.skeleton), s);
+    EXPECT_EQ(own_ev.add_clip(s, w1.clip), c);
+    EXPECT_EQ(own_ev.add_mesh(s, w1.mesh), m);
+    gpu::FrameOptions pose_only;
+    pose_only.skin_vertices = false;
+    ASSERT_TRUE(ev.evaluate(batch, pose_only).ok());
+    ASSERT_TRUE(own_ev.evaluate(batch, pose_only).ok());
+    for (uint32_t i = 0; i < batch.size(); ++i) {
+      const std::vector<glm::mat4> a = ev.joint_world(i), b = own_ev.joint_world(i);
+      ASSERT_EQ(a.size(), b.size());
+      EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(glm::mat4)), 0) << "instance " << i;
+    }
+    ASSERT_TRUE(ev.evaluate(batch).ok());  // the skinned frame the checks below read
     // The output can be bound by the caller as a vertex buffer.
     const gpu::OutputRange r = ev.vertex_range(5);
     EXPECT_NE(r.buffer, VkBuffer(VK_NULL_HANDLE));
