@@ -142,7 +142,9 @@ TEST_F(Morph, ResidentBatchTakesNewWeightsBetweenFrames) {
   SkinnedMesh mesh = random_mesh(*rng, skeleton, 150, 4, true, true);
   mesh.morph_targets = {dense_target(*rng, mesh, 0.4f), sparse_target(*rng, mesh, {1, 20, 77, 149})};
   mesh.morph_weights = {0.25f, 0.5f};
-  const uint32_t sid = ev.add_skeleton(skeleton), cid = ev.add_clip(sid, clip), mid = ev.add_mesh(sid, mesh);
+  const SkeletonId sid = ev.add_skeleton(skeleton);
+  const ClipId cid = ev.add_clip(sid, clip);
+  const MeshId mid = ev.add_mesh(sid, mesh);
   std::vector<Instance> batch = batch_of(sid, cid, mid, 3);
   batch[0].morph_first = 0;
   batch[1].morph_first = 2;  // batch[2] keeps kDefaultMorphWeights
