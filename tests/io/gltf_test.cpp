@@ -67,7 +67,7 @@ TEST(Gltf, AllSampleModelsLoad) {
       ADD_FAILURE() << e.what();
     }
   }
-  EXPECT_EQ(loaded, 30u);
+  EXPECT_EQ(loaded, 31u);  // data/models, CesiumManMorph.glb included
 }
 
 struct Counts {
