@@ -849,14 +849,10 @@ class Gpu {
     if (!status) throw Error(asset.file_name + ": gpu", gpu::describe(status));
     last_instances_ = instances.size();
     for (size_t i = 0; i < n && !r.ik.requests.empty(); ++i) {
-      std::vector<bool>& reached = last_reached_.emplace_back();
-      for (uint32_t k = 0; k < r.ik.requests.size(); ++k) {
-        const gpu::Evaluator::IkOutcome outcome = evaluator_->ik_outcome(uint32_t(i * per), k);
-        if (outcome.straight_chain) {
-          throw Error(r.ik.label + ": ik request " + std::to_string(k) + ": mid_axis",
-                      "omitted, and the chain is straight in this pose (no bend to take the hinge from)");
-        }
-        reached.push_back(outcome.reached);
+      try {
+        last_reached_.push_back(gpu_ik_reached(*evaluator_, uint32_t(i * per), r.ik.requests.size()));
+      } catch (const Error& e) {
+        rethrow_ik(e, r.ik);
       }
     }
     return per;

@@ -246,20 +246,25 @@ GpuStreamedPose evaluate_gpu_layers_streamed(gpu::Evaluator& evaluator, const Gp
   return out;
 }
 
-GpuStreamedPose evaluate_gpu_ik_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
-                                         std::optional<size_t> clip, double time, std::span<const Layer> layers,
-                                         const MorphWeights& morph_weights, std::span<const IkRequest> ik,
-                                         bool dual_quaternion, std::vector<bool>& reached) {
-  run_gpu_frame(evaluator, uploaded, asset, clip, time, dual_quaternion, morph_weights, layers, ik);
-  reached.clear();
-  for (uint32_t k = 0; k < ik.size(); ++k) {
-    const gpu::Evaluator::IkOutcome outcome = evaluator.ik_outcome(0, k);
+std::vector<bool> gpu_ik_reached(const gpu::Evaluator& evaluator, uint32_t instance, size_t request_count) {
+  std::vector<bool> reached;
+  for (uint32_t k = 0; k < request_count; ++k) {
+    const gpu::Evaluator::IkOutcome outcome = evaluator.ik_outcome(instance, k);
     if (outcome.straight_chain) {
       throw Error("ik request " + std::to_string(k) + ": mid_axis",
                   "omitted, and the chain is straight in this pose (no bend to take the hinge from)");
     }
     reached.push_back(outcome.reached);
   }
+  return reached;
+}
+
+GpuStreamedPose evaluate_gpu_ik_streamed(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const io::Asset& asset,
+                                         std::optional<size_t> clip, double time, std::span<const Layer> layers,
+                                         const MorphWeights& morph_weights, std::span<const IkRequest> ik,
+                                         bool dual_quaternion, std::vector<bool>& reached) {
+  run_gpu_frame(evaluator, uploaded, asset, clip, time, dual_quaternion, morph_weights, layers, ik);
+  reached = gpu_ik_reached(evaluator, 0, ik.size());
   GpuStreamedPose out;
   out.joint_world = evaluator.joint_world(0);
   out.primitives = read_gpu_primitives(evaluator, asset, 0, &morph_weights);

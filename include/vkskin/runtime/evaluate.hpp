@@ -118,6 +118,11 @@ GpuStreamedPose evaluate_gpu_layers_streamed(gpu::Evaluator& evaluator, const Gp
                                              std::span<const Layer> layers, const MorphWeights& morph_weights,
                                              bool dual_quaternion = false);
 
+/// SPEC 13's `reached` of instance `instance`'s first `request_count` IK requests in the last GPU
+/// frame. A straight chain without mid_axis throws Error("ik request K: mid_axis", ...) as
+/// cpu::apply_ik does.
+std::vector<bool> gpu_ik_reached(const gpu::Evaluator& evaluator, uint32_t instance, size_t request_count);
+
 /// IK (SPEC 13) on the GPU: a clip's pose (`layers` empty) or a layer stack's, with `ik` applied on
 /// every instance; `reached` per request. A straight chain without mid_axis throws
 /// Error("ik request K: mid_axis", ...) as cpu::apply_ik does.
