@@ -46,7 +46,9 @@ else
   work=$(mktemp -d "${TMPDIR:-/tmp}/vkskin-ab.XXXXXX")
   keep_work=0
 fi
-runs=${AB_OUT:-$work/runs}
+# Each run's JSON goes to its own folder unless AB_OUT names one, so that two A/B runs sharing
+# AB_BUILD_DIR do not overwrite each other's results.
+if [ -n "${AB_OUT:-}" ]; then runs=$AB_OUT; else runs=$(mktemp -d "$work/runs.XXXXXX"); fi
 mkdir -p "$runs"
 added=()
 cleanup() {
@@ -63,7 +65,10 @@ command -v ccache >/dev/null 2>&1 && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=cca
 
 # Sets `exe` to SHA's vkskin executable, building it first where needed.
 build() {
-  local sha=$1 src="$work/src-$1"
+  local sha=$1 src="$work/src-$1" lock
+  # One build of a commit at a time, where A/B runs share AB_BUILD_DIR.
+  exec {lock}>"$work/.build-$sha.lock"
+  command -v flock >/dev/null 2>&1 && flock "$lock"
   if [ ! -d "$src" ]; then
     git -C "$root" worktree add --detach "$src" "$sha" >/dev/null 2>&1 || { echo "error: git worktree add $sha failed" >&2; exit 1; }
     added+=("$src")
@@ -80,6 +85,7 @@ build() {
     exit 1
   fi
   exe="$src/build/src/app/vkskin"
+  exec {lock}>&-
 }
 
 # "." is this checkout as it is (its build/, brought up to date): uncommitted changes included.
