@@ -803,11 +803,13 @@ class Gpu {
   // every IK request. Returns per; last_morph_weights_ / last_reached_ hold what the frame used.
   size_t run_table(const Model& model, const PoseRequest& r) {
     const io::Asset& asset = *model.asset;
-    const GpuAsset& ids = upload(model);
+    GpuAsset& ids = upload(model);
     const size_t per = std::max<size_t>(1, ids.meshes.size());
     const size_t n = r.table.size();
+    // Masks and references are uploaded once per distinct value (GpuAsset's caches): a script
+    // calling evaluate in a loop does not grow the evaluator.
     std::vector<Layer> stack_records;
-    if (r.layers) stack_records = layer_records(model, ids, *r.layers);
+    if (r.layers) stack_records = upload_layer_stack(*evaluator_, ids, r.layers->stack, r.layers->masks);
     std::vector<gpu::Instance> instances;
     std::vector<Layer> records;
     std::vector<float> weights;
@@ -858,34 +860,7 @@ class Gpu {
     return per;
   }
 
-  // The stack's GPU records; masks and explicit references are uploaded once per distinct value
-  // (a script calling evaluate in a loop must not grow the evaluator).
-  std::vector<Layer> layer_records(const Model& model, const GpuAsset& ids, const LayerInput& layers) {
-    std::vector<Layer> out;
-    for (Layer l : layers.stack.layers) {
-      l.clip = ids.clips[l.clip.value];
-      if (l.mask != kNoMask) {
-        const JointMask& mask = layers.masks.at(l.mask.value);
-        const auto key = std::make_pair(model.asset.get(), mask.weights);
-        auto it = masks_.find(key);
-        if (it == masks_.end()) it = masks_.emplace(key, evaluator_->add_mask(ids.skeleton, mask)).first;
-        l.mask = it->second;
-      }
-      if (l.reference != kNoReference) {
-        const LayerReference& ref = layers.stack.references.at(l.reference.value);
-        const auto key = std::make_tuple(model.asset.get(), ref.clip, ref.time);
-        auto it = references_.find(key);
-        if (it == references_.end()) {
-          it = references_.emplace(key, evaluator_->add_reference_pose(ids.clips[ref.clip.value], ref.time)).first;
-        }
-        l.reference = it->second;
-      }
-      out.push_back(l);
-    }
-    return out;
-  }
-
-  const GpuAsset& upload(const Model& model) {
+  GpuAsset& upload(const Model& model) {
     auto it = uploads_.find(model.asset.get());
     if (it == uploads_.end()) {
       it = uploads_.emplace(model.asset.get(), Upload{model.asset, upload_asset(*evaluator_, *model.asset)}).first;
@@ -959,8 +934,6 @@ class Gpu {
   std::map<const io::Asset*, Upload> uploads_;
   std::map<const io::Asset*, std::vector<uint32_t>> render_meshes_;
   std::vector<SceneRun> scenes_;
-  std::map<std::pair<const io::Asset*, std::vector<float>>, MaskId> masks_;
-  std::map<std::tuple<const io::Asset*, ClipId, double>, ReferenceId> references_;
   size_t last_instances_ = 0;
   std::vector<MorphWeights> last_morph_weights_;  // per table instance, per mesh
   std::vector<std::vector<bool>> last_reached_;   // per table instance (empty without IK)

@@ -204,7 +204,7 @@ int run_conform(const ConformArgs& args) {
     const std::vector<ResolvedLayers> stacks = layered ? stacks_to_check(args, asset) : std::vector<ResolvedLayers>{};
     if (layered) clips.clear();
     GpuSession session(args.device, asset.file_name);
-    const GpuAsset uploaded = upload_asset(session.evaluator(), asset);
+    GpuAsset uploaded = upload_asset(session.evaluator(), asset);
     ConformanceReport report;
     for (size_t k = 0; k < stacks.size(); ++k) {
       const ResolvedLayers& s = stacks[k];

@@ -102,7 +102,7 @@ int run_crowd(const CrowdArgs& args) {
       GpuSession session(args.device, asset.file_name);
       gpu::Evaluator& evaluator = session.evaluator();
       device_name = session.context().device_name();
-      const GpuAsset uploaded = upload_asset(evaluator, asset);
+      GpuAsset uploaded = upload_asset(evaluator, asset);
       const std::vector<MeshId>& mesh_ids = uploaded.meshes;
       const size_t per_character = std::max<size_t>(1, mesh_ids.size());
       std::vector<gpu::Instance> instances(size_t(crowd.characters) * per_character);

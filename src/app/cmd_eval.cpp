@@ -220,7 +220,7 @@ int run_eval_posed(const EvalArgs& args, const std::string& file) {
       GpuStreamedPose pose;
       {
         GpuSession session(args.device, asset.file_name);
-        const GpuAsset uploaded = upload_asset(session.evaluator(), asset);
+        GpuAsset uploaded = upload_asset(session.evaluator(), asset);
         const std::vector<Layer> records =
             layers ? upload_layer_stack(session.evaluator(), uploaded, layers->stack, layers->masks) : std::vector<Layer>{};
         const MorphWeights weights = layers ? layer_morph_weights(asset, layers->masks, layers->stack)

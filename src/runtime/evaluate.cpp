@@ -218,19 +218,26 @@ GpuStreamedPose evaluate_gpu_streamed(gpu::Evaluator& evaluator, const GpuAsset&
   return out;
 }
 
-std::vector<Layer> upload_layer_stack(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const LayerStack& stack,
+std::vector<Layer> upload_layer_stack(gpu::Evaluator& evaluator, GpuAsset& uploaded, const LayerStack& stack,
                                       const std::vector<JointMask>& masks) {
-  std::vector<MaskId> mask_ids;
-  for (const JointMask& m : masks) mask_ids.push_back(evaluator.add_mask(uploaded.skeleton, m));
-  std::vector<ReferenceId> reference_ids;
-  for (const LayerReference& r : stack.references) {
-    reference_ids.push_back(evaluator.add_reference_pose(uploaded.clips[r.clip.value], r.time));
-  }
   std::vector<Layer> out;
   for (Layer l : stack.layers) {
     l.clip = uploaded.clips[l.clip.value];
-    if (l.mask != kNoMask) l.mask = mask_ids.at(l.mask.value);
-    if (l.reference != kNoReference) l.reference = reference_ids.at(l.reference.value);
+    if (l.mask != kNoMask) {
+      const JointMask& mask = masks.at(l.mask.value);
+      const auto key = std::pair{mask.skeleton, mask.weights};
+      auto it = uploaded.masks.find(key);
+      if (it == uploaded.masks.end()) it = uploaded.masks.emplace(key, evaluator.add_mask(uploaded.skeleton, mask)).first;
+      l.mask = it->second;
+    }
+    if (l.reference != kNoReference) {
+      const LayerReference& ref = stack.references.at(l.reference.value);
+      auto it = uploaded.references.find({ref.clip, ref.time});
+      if (it == uploaded.references.end()) {
+        it = uploaded.references.emplace(std::pair{ref.clip, ref.time}, evaluator.add_reference_pose(uploaded.clips[ref.clip.value], ref.time)).first;
+      }
+      l.reference = it->second;
+    }
     out.push_back(l);
   }
   return out;

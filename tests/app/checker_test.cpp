@@ -36,7 +36,10 @@ io::Asset small_asset() {
 vkskin::AssetPose small_pose() {
   vkskin::AssetPose pose;
   pose.node_world = {glm::dmat4(1.0), glm::translate(glm::dmat4(1.0), glm::dvec3(1, 2, 3))};
-  pose.primitives.push_back({{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}}});
+  vkskin::PrimitiveResult primitive;
+  primitive.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  primitive.normals = {{0, 0, 1}, {0, 0, 1}, {0, 0, 1}};
+  pose.primitives.push_back(primitive);
   return pose;
 }
 

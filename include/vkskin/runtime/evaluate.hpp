@@ -10,6 +10,7 @@
 
 #include <glm/glm.hpp>
 
+#include <map>
 #include <optional>
 #include <span>
 #include <vector>
@@ -89,6 +90,10 @@ struct GpuAsset {
   SkeletonId skeleton;
   GpuClips clips;              ///< parallel to Asset::clips
   std::vector<MeshId> meshes;  ///< parallel to Asset::meshes
+  /// The masks and reference poses upload_layer_stack has uploaded, by value: a stack uploaded
+  /// again (a script evaluating in a loop) reuses them instead of growing the evaluator.
+  std::map<std::pair<uint64_t, std::vector<float>>, MaskId> masks;  ///< by (JointMask::skeleton, weights)
+  std::map<std::pair<ClipId, double>, ReferenceId> references;  ///< by (Asset::clips index, time)
 };
 GpuAsset upload_asset(gpu::Evaluator& evaluator, const io::Asset& asset);
 
@@ -107,10 +112,11 @@ GpuStreamedPose evaluate_gpu_streamed(gpu::Evaluator& evaluator, const GpuAsset&
 
 /// A layer stack over the asset's clips and `masks` (ids as indices: Asset::clips, `masks`,
 /// stack.references) as the same layers with the evaluator's ids: clip k becomes uploaded.clips[k]
-/// (uploaded on first use), mask k and reference k the ids add_mask and add_reference_pose give
-/// them now; time, speed and weight are kept (the evaluator rounds them to float).
-std::vector<Layer> upload_layer_stack(gpu::Evaluator& evaluator, const GpuAsset& uploaded, const LayerStack& stack,
-                                           const std::vector<JointMask>& masks);
+/// (uploaded on first use), a mask or reference the id add_mask or add_reference_pose gave it on
+/// its first upload (uploaded.masks, uploaded.references); time, speed and weight are kept (the
+/// evaluator rounds them to float).
+std::vector<Layer> upload_layer_stack(gpu::Evaluator& evaluator, GpuAsset& uploaded, const LayerStack& stack,
+                                      const std::vector<JointMask>& masks);
 /// A layered pose on the GPU as evaluate_gpu_streamed gives a clip's: every instance (one per
 /// skinned primitive) blends the same records.
 /// morph_weights: the stack's (layer_morph_weights), per mesh.
