@@ -1,0 +1,140 @@
+// SPDX-License-Identifier: MIT
+// vkskin_shader_ab: a same-process A/B of two builds of the skinning kernel (shaders/skin.comp) on
+// W1. Two evaluators on one device, one skinning with SPIR-V A and one with B, evaluate the same
+// 1024-character frame alternately (A B, then B A, ...); per pair the ratio of their skin-stage
+// GPU times. Neighbouring frames of one process see the same machine load, so on the shared
+// 2-core machine the ratio's quartiles stay within a few percent where two processes alternated
+// by bench/ab.sh spread by tens of percent (docs/measuring.md).
+//
+//   vkskin_shader_ab [--dqs] [--frames N] A.spv|- B.spv|-
+//
+// "-" is the built-in kernel. A variant is compiled by hand, e.g.
+//   glslangValidator -V --target-env vulkan1.2 -Ishaders -o /tmp/b.spv /tmp/variant/skin.comp
+// It must keep skin.comp's bindings, push constants and specialization constants.
+#include "vkskin/gpu/evaluator.hpp"
+#include "vkskin/model/w1.hpp"
+#include "vkskin/vk/context.hpp"
+
+#include "shaders/embedded.hpp"
+
+#include <dlfcn.h>
+#include <vulkan/vulkan.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace {
+
+// The SPIR-V that replaces the built-in skinning kernel in the modules created now (empty: none).
+std::vector<uint32_t> g_replacement;
+
+bool is_builtin_skin(const VkShaderModuleCreateInfo& ci) {
+  const std::span<const uint32_t> skin = vkskin::shaders::skin;
+  return ci.codeSize == skin.size_bytes() && std::memcmp(ci.pCode, skin.data(), ci.codeSize) == 0;
+}
+
+std::vector<uint32_t> read_spirv(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw std::runtime_error(path + ": cannot open");
+  const std::vector<char> bytes((std::istreambuf_iterator<char>(f)), {});
+  if (bytes.empty() || bytes.size() % 4 != 0) throw std::runtime_error(path + ": not a SPIR-V file");
+  std::vector<uint32_t> words(bytes.size() / 4);
+  std::memcpy(words.data(), bytes.data(), bytes.size());
+  if (words[0] != 0x07230203u) throw std::runtime_error(path + ": no SPIR-V magic number");
+  return words;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+// Interposes the loader's vkCreateShaderModule (the executable's definition binds first): the
+// library's skinning module gets g_replacement's code where one is set.
+extern "C" VKAPI_ATTR VkResult VKAPI_CALL vkCreateShaderModule(VkDevice device, const VkShaderModuleCreateInfo* info,
+                                                               const VkAllocationCallbacks* allocator,
+                                                               VkShaderModule* module) {
+  static const auto next = reinterpret_cast<PFN_vkCreateShaderModule>(dlsym(RTLD_NEXT, "vkCreateShaderModule"));
+  if (next == nullptr) return VK_ERROR_INITIALIZATION_FAILED;
+  if (g_replacement.empty() || !is_builtin_skin(*info)) return next(device, info, allocator, module);
+  VkShaderModuleCreateInfo replaced = *info;
+  replaced.codeSize = g_replacement.size() * sizeof(uint32_t);
+  replaced.pCode = g_replacement.data();
+  return next(device, &replaced, allocator, module);
+}
+
+int main(int argc, char** argv) {
+  using namespace vkskin;
+  try {
+    bool dqs = false;
+    int frames = 30;
+    std::vector<std::string> spv;
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      if (a == "--dqs") {
+        dqs = true;
+      } else if (a == "--frames" && i + 1 < argc) {
+        frames = std::stoi(argv[++i]);
+      } else {
+        spv.push_back(a);
+      }
+    }
+    if (spv.size() != 2 || frames < 1) {
+      std::fprintf(stderr, "usage: vkskin_shader_ab [--dqs] [--frames N] A.spv|- B.spv|-\n");
+      return 2;
+    }
+    vk::Context ctx;
+    const Character w1 = make_w1_character();
+    gpu::FrameOptions fo;
+    if (dqs) fo.skinning = gpu::SkinningMethod::DualQuaternion;
+    std::unique_ptr<gpu::Evaluator> ev[2];
+    std::vector<gpu::Instance> batch(1024);
+    for (int k = 0; k < 2; ++k) {
+      g_replacement = spv[k] == "-" ? std::vector<uint32_t>{} : read_spirv(spv[k]);
+      ev[k] = std::make_unique<gpu::Evaluator>(ctx);
+      const SkeletonId s = ev[k]->add_skeleton(w1.skeleton);
+      const ClipId c = ev[k]->add_clip(s, w1.clip);
+      const MeshId m = ev[k]->add_mesh(s, w1.mesh);
+      for (uint32_t i = 0; i < batch.size(); ++i) {
+        batch[i] = {s, c, m, float(w1_instance_time(i, 0, w1.clip.duration)), 1.0f, WrapMode::Loop,
+                    w1_instance_world(i, batch.size())};
+      }
+      // Creates the method's skinning pipelines (with this evaluator's code) and JIT-compiles them.
+      for (int f = 0; f < 2; ++f) {
+        const gpu::Status st = ev[k]->evaluate(batch, fo);
+        if (!st.ok()) throw std::runtime_error(gpu::describe(st));
+      }
+    }
+    g_replacement.clear();
+    std::vector<double> ms[2], ratio;
+    uint32_t redone[2] = {0, 0};
+    for (int f = 0; f < frames; ++f) {
+      for (int j = 0; j < 2; ++j) {
+        const int k = f % 2 == 0 ? j : 1 - j;
+        const gpu::Status st = ev[k]->evaluate(batch, fo);
+        if (!st.ok()) throw std::runtime_error(gpu::describe(st));
+        ms[k].push_back(ev[k]->timings().skin_ms);
+        redone[k] = ev[k]->timings().redone_rows;
+      }
+      ratio.push_back(ms[1].back() / ms[0].back());
+    }
+    std::vector<double> sorted = ratio;
+    std::sort(sorted.begin(), sorted.end());
+    std::printf("W1 %s, %d frame pairs: skin stage A %.2f ms, B %.2f ms (medians); B/A median %.3f, quartiles %.3f-%.3f; "
+                "redone rows A %u, B %u\n",
+                dqs ? "dual quaternion" : "linear blend", frames, median(ms[0]), median(ms[1]), median(ratio),
+                sorted[sorted.size() / 4], sorted[(3 * sorted.size()) / 4], redone[0], redone[1]);
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: vkskin_shader_ab: %s\n", e.what());
+    return 1;
+  }
+}
