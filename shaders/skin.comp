@@ -152,8 +152,11 @@ void main() {
   vec4 bind_position = vec4(texelFetch(vertices, int(vb)).xyz, 1.0);
   vec3 bind_normal = HAS_NORMALS ? texelFetch(vertices, int(vb + 1u)).xyz : vec3(0.0);
   vec4 bind_tangent = HAS_TANGENTS ? texelFetch(vertices, int(vb + (HAS_NORMALS ? 2u : 1u))) : vec4(0.0);
-  MorphEntries morph_entries;  // MORPH: the vertex's targets, read once for the chunk's instances
-  if (MORPH) morph_entries = morph_load(mesh.x, vertex_count, VERTEX_TEXELS, v, HAS_NORMALS, HAS_TANGENTS);
+  // MORPH: the vertex's targets, read once for the chunk's instances; an unculled first dispatch
+  // streams the weights of its consecutive ranks (morph.glsl).
+  MorphEntries morph_entries;
+  bool morph_streamed = !REDO && !culled;
+  if (MORPH) morph_entries = morph_load(mesh.x, vertex_count, VERTEX_TEXELS, v, HAS_NORMALS, HAS_TANGENTS, morph_streamed, extra.z, extra.w);
   // Loaded once for all instances (a dynamic group count reloads them per instance).
   uvec4 joints0 = texelFetch(influence_joints, int(ibase));
   vec4 weights0 = texelFetch(influence_weights, int(ibase));
@@ -171,7 +174,9 @@ void main() {
     vec3 normal = bind_normal;
     vec4 tangent = bind_tangent;
     if (MORPH) {
-      morph_vertex(morph_entries, extra.z + rank * extra.w, VERTEX_TEXELS, HAS_NORMALS, HAS_TANGENTS, position, normal, tangent);
+      morph_vertex(morph_entries, extra.z, extra.w, rank, count, morph_streamed, REDO, VERTEX_TEXELS, HAS_NORMALS, HAS_TANGENTS,
+                   position, normal, tangent);
+      flagged = flagged || (!REDO && !morph_complete(morph_entries));  // entries beyond the cached: the second's
     }
     vec3 p = vec3(0.0), n = vec3(0.0), t = vec3(0.0);
     vec4 real = vec4(0.0), dual = vec4(0.0), pivot = vec4(0.0);

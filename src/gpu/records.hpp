@@ -31,6 +31,9 @@ constexpr uint32_t kSkinVariants = 2 * kMorphVariant;
 // once per instance of a chunk, so 16 x (kMaxMorphEntries + slack) stays inside kLoopBudget
 // (docs/morph.md). A mesh with a vertex moved by more targets is refused at upload.
 constexpr uint32_t kMaxMorphEntries = 2048;
+// Morph weights are stored transposed (docs/morph.md): one chunk-table texel holds one target's
+// weights of 4 consecutive ranks (MORPH_RANK_GROUP of shaders/morph.glsl).
+constexpr uint32_t kMorphRankGroup = 4;
 constexpr uint32_t kInstanceDenseClip = 1;  // INSTANCE_DENSE_CLIP of shaders/common.glsl
 constexpr uint32_t kLayerDenseClip = 1;     // LAYER_DENSE_CLIP of shaders/common.glsl (= kInstanceDenseClip)
 constexpr uint32_t kLayerAdditive = 2;      // LAYER_ADDITIVE
@@ -122,8 +125,9 @@ struct GpuChunk {
   uint32_t skinmat_r, skinmat_step, vertex_w, vertex_step;
   uint32_t count;
   uint32_t list_base;  // a cull segment's first chunk: the segment's first entry in the cull list / order
-  // MORPH chunks (docs/morph.md): the chunk-table texel of rank 0's first morph weight (one texel
-  // per weight, x = float bits; rank r's at + r * morph_targets), and the mesh's target count.
+  // MORPH chunks (docs/morph.md): the chunk-table texel of rank 0's first morph weight, and the
+  // mesh's target count. Rank r's weight of target t is component r % 4 (float bits) of texel
+  // morph_weights + (r / 4) * morph_targets + t.
   uint32_t morph_weights, morph_targets;
 };
 static_assert(sizeof(GpuChunk) == 48);

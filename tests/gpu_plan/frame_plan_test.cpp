@@ -386,9 +386,12 @@ TEST_F(FramePlanTest, MorphChunksSplitZeroWeightsAndLayOutWeightsByRank) {
   EXPECT_EQ(chunks[1].count, 2u);
   EXPECT_EQ(chunks[1].morph_weights, 100u);
   EXPECT_EQ(chunks[1].morph_targets, 2u);
-  // Ranks 0, 1 of the MORPH chunk are instances 1 and 3.
-  const float want[4] = {0.5f, 0, 0.25f, -1};
-  for (int k = 0; k < 4; ++k) EXPECT_EQ(texels[k].x, std::bit_cast<uint32_t>(want[k])) << k;
+  // Ranks 0, 1 of the MORPH chunk are instances 1 and 3, stored transposed: texel t holds target
+  // t's weights of ranks 0..3 (2 and 3 unused, zero); the chunk's one rank group uses 2 texels.
+  const uint32_t want[2][4] = {{std::bit_cast<uint32_t>(0.5f), std::bit_cast<uint32_t>(0.25f), 0, 0},
+                               {std::bit_cast<uint32_t>(0.0f), std::bit_cast<uint32_t>(-1.0f), 0, 0}};
+  for (int t = 0; t < 2; ++t) EXPECT_EQ(texels[t], glm::uvec4(want[t][0], want[t][1], want[t][2], want[t][3])) << t;
+  EXPECT_EQ(texels[2], glm::uvec4(7)) << "texels past the chunk's rank group are not written";
   EXPECT_EQ(plan.placements[1].offset[kVertexOut] + plan.placements[1].size[kVertexOut], plan.placements[3].offset[kVertexOut]);
   // The cull segments split there too.
   ASSERT_EQ(plan.segments.size(), 2u);
@@ -401,6 +404,66 @@ TEST_F(FramePlanTest, MorphChunksSplitZeroWeightsAndLayOutWeightsByRank) {
   in[3].morph_first = 0;
   fo.morph_weights = nan;
   EXPECT_EQ(run(lavapipe_like(), in, fo).code, StatusCode::BadMorphWeights);
+}
+
+// The transposed weights with chunks of 6 (not a multiple of the 4 ranks per texel): 10 morphed
+// instances of a 3-target mesh in chunks of 6 and 4, each chunk starting a rank group and a cull
+// segment (so that segment rank r's group is r / 4 in both); a resident batch records per texel
+// component its weight's index.
+TEST_F(FramePlanTest, MorphWeightGroupsStartAtEveryChunk) {
+  const SkeletonId s{assets.add_skeleton(chain(2), sink)};
+  SkinnedMesh m = mesh(4, 1);
+  m.morph_targets.resize(3);
+  for (MorphTarget& t : m.morph_targets) {
+    t.vertices = {1};
+    t.positions = {glm::vec3(1, 0, 0)};
+  }
+  m.morph_weights = {0.0f, 0.0f, 0.0f};
+  const MeshId id{add_mesh(s, m)};
+  std::vector<float> weights(30);
+  for (size_t k = 0; k < weights.size(); ++k) weights[k] = 1.0f + float(k);  // instance i, target t: 1 + 3 i + t
+  std::vector<Instance> in(10);
+  for (uint32_t i = 0; i < 10; ++i) {
+    in[i].skeleton = s;
+    in[i].mesh = id;
+    in[i].morph_first = 3 * i;
+  }
+  FrameOptions fo;
+  fo.morph_weights = weights;
+  PlanLimits limits = lavapipe_like();
+  limits.chunk_instances = 6;
+  plan.morph_every_target = true;
+  ASSERT_TRUE(run(limits, in, fo).ok());
+  EXPECT_EQ(plan.morph_texels, 30u);  // the bound: one texel per (instance, target)
+  std::vector<GpuInstance> records(10);
+  std::vector<GpuChunk> chunks(10);
+  std::vector<glm::uvec4> texels(plan.morph_texels, glm::uvec4(7));
+  plan.write_tables(assets, in, {}, fo, records.data(), chunks.data(), nullptr, texels.data(), 0);
+  ASSERT_EQ(plan.runs.size(), 1u);
+  ASSERT_EQ(plan.runs[0].chunk_count, 2u);
+  EXPECT_EQ(chunks[0].count, 6u);
+  EXPECT_EQ(chunks[1].count, 4u);
+  EXPECT_EQ(chunks[0].morph_weights, 0u);
+  EXPECT_EQ(chunks[1].morph_weights, 6u);  // after chunk 0's 2 groups of 3 texels
+  ASSERT_EQ(plan.segments.size(), 2u);
+  EXPECT_EQ(plan.segments[1].chunk, 1u);
+  // Chunk c's rank r (instance 6 c + r) of target t: component r % 4 of texel base + (r / 4) 3 + t.
+  for (uint32_t i = 0; i < 10; ++i) {
+    const uint32_t c = i / 6, r = i % 6;
+    for (uint32_t t = 0; t < 3; ++t) {
+      const uint32_t texel = chunks[c].morph_weights + (r / 4) * 3 + t;
+      EXPECT_EQ(texels[texel][r % 4], std::bit_cast<uint32_t>(weights[3 * i + t])) << i << " " << t;
+      EXPECT_EQ(plan.morph_sources[4 * texel + r % 4], 3 * i + t) << i << " " << t;
+    }
+  }
+  // Chunk 0's second group holds ranks 4, 5 only: the other components are zero, without a source.
+  for (uint32_t t = 0; t < 3; ++t) {
+    EXPECT_EQ(texels[3 + t][2], 0u);
+    EXPECT_EQ(texels[3 + t][3], 0u);
+    EXPECT_EQ(plan.morph_sources[4 * (3 + t) + 2], UINT32_MAX);
+  }
+  EXPECT_EQ(plan.morph_sources.size(), 4u * 9);  // the 9 texels written
+  EXPECT_EQ(texels[9], glm::uvec4(7));
 }
 
 }  // namespace
