@@ -6,12 +6,11 @@
 //   vertex_count texels (first entry, entry count, 0, 0) as floats, one per vertex;
 //   then the entries, VERTEX_TEXELS texels each: (dp.xyz, target), (dn.xyz, 0) with normals,
 //   (dt.xyz, 0) with tangents; a vertex's entries are the targets that move it, ascending.
-// Weights, transposed: one chunk-table texel holds one target's weights (float bits) of
-// MORPH_RANK_GROUP consecutive ranks: rank r's of target t is component r % 4 of texel
-// 2.z + (r / 4) * 2.w + t (chunk texel 2: z the chunk's first weight texel, w the target count).
-// So a thread reads its vertex's entries only, never all targets; the upload bounds the entries
-// per vertex (kMaxMorphEntries, records.hpp) so that the entry loop, run once per instance of the
-// chunk, stays inside gallivm's iteration limit.
+// Weights, as windows: chunk-table texel 2.z + r * 2.w + t (chunk texel 2: z the first weight
+// texel, w the target count) holds target t's weights (float bits) of rank r and the next 3 ranks
+// of the cull segment. So a thread reads its vertex's entries only, never all targets; the
+// upload bounds the entries per vertex (kMaxMorphEntries, records.hpp) so that the entry loop,
+// run once per instance of the chunk, stays inside gallivm's iteration limit.
 #ifndef VKSKIN_MORPH_GLSL
 #define VKSKIN_MORPH_GLSL
 
@@ -33,27 +32,23 @@ vec3 morph_normalized(vec3 v) {
 // per instance. (A loop costs one pass on lavapipe even where no lane enters it.) Empty slots
 // hold zero deltas of target 0.
 #define MORPH_CACHED 8
-#define MORPH_RANK_GROUP 4
+#define MORPH_WINDOW 4
 struct MorphEntries {
   uint entry, count;  // the vertex's first entry texel and its entry count
   vec4 dp[MORPH_CACHED];  // xyz delta, w target
   vec3 dn[MORPH_CACHED];
   vec3 dt[MORPH_CACHED];
-  // Streamed weights (morph_vertex's `streamed`): now[e].x is the current rank's weight of entry
-  // e, .yzw the next ranks' of its group; next[e] the following group's, fetched two entries per
-  // rank.
-  vec4 now[MORPH_CACHED];
-  vec4 next[MORPH_CACHED];
+  // Streamed weights (morph_vertex's `streamed`): entry e's weights of the next 3 ranks, from its
+  // last window.
+  vec3 ahead[MORPH_CACHED];
 };
 
-// The texel of target `target`'s weights of the rank group holding rank `rank`.
-uint morph_weight_texel(uint weights, uint targets, uint rank, float target) {
-  return weights + (rank / uint(MORPH_RANK_GROUP)) * targets + uint(target);
+// Target `target`'s window of rank `rank`: its weights of ranks rank..rank+3.
+vec4 morph_window(uint weights, uint targets, uint rank, float target) {
+  return uintBitsToFloat(texelFetch(chunk_table, int(weights + rank * targets + uint(target))));
 }
-vec4 morph_weight_group(uint texel) { return uintBitsToFloat(texelFetch(chunk_table, int(texel))); }
-float morph_component(vec4 w, uint lane) { return lane == 0u ? w.x : lane == 1u ? w.y : lane == 2u ? w.z : w.w; }
 
-// The vertex's cached entries, and with `streamed` its first rank group's weights.
+// The vertex's cached entries, and with `streamed` rank 0's windows of entries 2..7.
 MorphEntries morph_load(uint vertex_base, uint vertex_count, uint vertex_texels, uint v, bool has_normals, bool has_tangents,
                         bool streamed, uint weights, uint targets) {
   MorphEntries m;
@@ -68,8 +63,8 @@ MorphEntries morph_load(uint vertex_base, uint vertex_count, uint vertex_texels,
     m.dp[e] = have ? texelFetch(vertices, int(at)) : vec4(0.0);
     m.dn[e] = has_normals && have ? texelFetch(vertices, int(at + 1u)).xyz : vec3(0.0);
     m.dt[e] = has_tangents && have ? texelFetch(vertices, int(at + (has_normals ? 2u : 1u))).xyz : vec3(0.0);
-    m.now[e] = streamed ? morph_weight_group(morph_weight_texel(weights, targets, 0u, m.dp[e].w)) : vec4(0.0);
-    m.next[e] = vec4(0.0);
+    // Entries 0 and 1 take their rank-0 window in morph_vertex's first call.
+    m.ahead[e] = streamed && e >= 2 ? morph_window(weights, targets, 0u, m.dp[e].w).xyz : vec3(0.0);
   }
   return m;
 }
@@ -78,41 +73,42 @@ MorphEntries morph_load(uint vertex_base, uint vertex_count, uint vertex_texels,
 bool morph_complete(MorphEntries m) { return m.count <= uint(MORPH_CACHED); }
 
 // p' = p + sum_e w_e dp_e, n' = normalize(n + sum_e w_e dn_e), tangent xyz likewise, over the
-// vertex's entries (the cached ones only unless `all_entries`), with rank `rank`'s weights from
-// chunk-table texel `weights` on (morph_weight_texel). `streamed` (an unculled chunk's first
-// dispatch, called for ranks 0, 1, ..., count - 1 in turn): the weights come from m.now, and
-// each call fetches 2 texels of the next rank group, so a group of 4 ranks costs 8 weight
-// gathers instead of 32; otherwise (culled ranks are not consecutive) one gather per entry.
-void morph_vertex(inout MorphEntries m, uint weights, uint targets, uint rank, uint count, bool streamed, bool all_entries,
+// vertex's entries (the cached ones only unless `all_entries`), with rank `rank`'s weights.
+// `streamed` (an unculled chunk's first dispatch, called for ranks 0, 1, ..., in turn): each call
+// reads the windows of 2 entries (2 (rank % 4) and the next), which last them 4 ranks, and takes
+// the others' weights from m.ahead: 2 weight gathers per rank instead of 8. Otherwise (culled
+// ranks are not consecutive) one gather per entry.
+void morph_vertex(inout MorphEntries m, uint weights, uint targets, uint rank, bool streamed, bool all_entries,
                   uint vertex_texels, bool has_normals, bool has_tangents,
                   inout vec4 position, inout vec3 normal, inout vec4 tangent) {
-  uint lane = rank % uint(MORPH_RANK_GROUP);
-  uint group = weights + (rank / uint(MORPH_RANK_GROUP)) * targets;
+  uint row = weights + rank * targets;  // rank's windows
+  vec4 fresh0 = vec4(0.0), fresh1 = vec4(0.0);
+  uint lane = rank % uint(MORPH_WINDOW);
+  if (streamed) {
+    float t0 = lane == 0u ? m.dp[0].w : lane == 1u ? m.dp[2].w : lane == 2u ? m.dp[4].w : m.dp[6].w;
+    float t1 = lane == 0u ? m.dp[1].w : lane == 1u ? m.dp[3].w : lane == 2u ? m.dp[5].w : m.dp[7].w;
+    fresh0 = uintBitsToFloat(texelFetch(chunk_table, int(row + uint(t0))));
+    fresh1 = uintBitsToFloat(texelFetch(chunk_table, int(row + uint(t1))));
+  }
   vec3 dp = vec3(0.0), dn = vec3(0.0), dt = vec3(0.0);
   for (int e = 0; e < MORPH_CACHED; ++e) {
-    float w = streamed ? m.now[e].x : morph_component(morph_weight_group(group + uint(m.dp[e].w)), lane);
+    float w;
+    if (streamed) {
+      vec4 window = lane == uint(e / 2) ? ((e & 1) == 0 ? fresh0 : fresh1) : vec4(m.ahead[e], 0.0);
+      w = window.x;
+      m.ahead[e] = window.yzw;
+    } else {
+      w = uintBitsToFloat(texelFetch(chunk_table, int(row + uint(m.dp[e].w))).x);
+    }
     dp += w * m.dp[e].xyz;
     if (has_normals) dn += w * m.dn[e];
     if (has_tangents) dt += w * m.dt[e];
-  }
-  if (streamed) {
-    // This call fetches entries 2 lane, 2 lane + 1 of the next group (the last one again past the
-    // chunk's end) into the end of the shifting m.next, which holds the 8 in order after lane 3.
-    uint last = (count - 1u) / uint(MORPH_RANK_GROUP);
-    uint ahead = weights + min(rank / uint(MORPH_RANK_GROUP) + 1u, last) * targets;
-    float t0 = lane == 0u ? m.dp[0].w : lane == 1u ? m.dp[2].w : lane == 2u ? m.dp[4].w : m.dp[6].w;
-    float t1 = lane == 0u ? m.dp[1].w : lane == 1u ? m.dp[3].w : lane == 2u ? m.dp[5].w : m.dp[7].w;
-    for (int e = 0; e < MORPH_CACHED - 2; ++e) m.next[e] = m.next[e + 2];
-    m.next[MORPH_CACHED - 2] = morph_weight_group(ahead + uint(t0));
-    m.next[MORPH_CACHED - 1] = morph_weight_group(ahead + uint(t1));
-    bool turn = lane == uint(MORPH_RANK_GROUP) - 1u;
-    for (int e = 0; e < MORPH_CACHED; ++e) m.now[e] = turn ? m.next[e] : m.now[e].yzwx;
   }
   if (all_entries) {
     for (uint e = uint(MORPH_CACHED); e < m.count; ++e) {
       uint at = m.entry + e * vertex_texels;
       vec4 d = texelFetch(vertices, int(at));
-      float w = morph_component(morph_weight_group(group + uint(d.w)), lane);
+      float w = uintBitsToFloat(texelFetch(chunk_table, int(row + uint(d.w))).x);
       dp += w * d.xyz;
       if (has_normals) dn += w * texelFetch(vertices, int(at + 1u)).xyz;
       if (has_tangents) dt += w * texelFetch(vertices, int(at + (has_normals ? 2u : 1u))).xyz;

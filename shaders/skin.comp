@@ -174,7 +174,7 @@ void main() {
     vec3 normal = bind_normal;
     vec4 tangent = bind_tangent;
     if (MORPH) {
-      morph_vertex(morph_entries, extra.z, extra.w, rank, count, morph_streamed, REDO, VERTEX_TEXELS, HAS_NORMALS, HAS_TANGENTS,
+      morph_vertex(morph_entries, extra.z, extra.w, rank, morph_streamed, REDO, VERTEX_TEXELS, HAS_NORMALS, HAS_TANGENTS,
                    position, normal, tangent);
       flagged = flagged || (!REDO && !morph_complete(morph_entries));  // entries beyond the cached: the second's
     }

@@ -766,11 +766,11 @@ Status Evaluator::set_resident_morph_weights(std::span<const float> weights) {
   for (uint32_t src : sources) {
     if (src != UINT32_MAX && !std::isfinite(weights[src])) return fail(StatusCode::BadMorphWeights);
   }
-  // Per weight texel component its source (write_tables' transposed layout, 4 ranks per texel).
+  // Per weight texel component its source (write_tables' windows: each weight is in up to 4 texels).
   glm::uvec4* texels = m.frames.morph_weights();
   for (size_t k = 0; k < sources.size(); ++k) {
     if (sources[k] == UINT32_MAX) continue;
-    texels[k / kMorphRankGroup][k % kMorphRankGroup] = std::bit_cast<uint32_t>(weights[sources[k]]);
+    texels[k / kMorphWindow][k % kMorphWindow] = std::bit_cast<uint32_t>(weights[sources[k]]);
   }
   return {};
 }

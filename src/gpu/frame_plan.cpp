@@ -298,8 +298,8 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
   uint32_t chunk_count = 0;
   uint32_t morph_cursor = 0;  // texels of morph_weights written
   // Resident batches only, once per batch: per weight (texel component) its source, UINT32_MAX
-  // for the defaults and the unused components of a chunk's last rank group.
-  if (morph_every_target) morph_sources.assign(4 * morph_texels, UINT32_MAX);
+  // for the defaults and for the components past a cull segment's last rank.
+  if (morph_every_target) morph_sources.assign(size_t(kMorphWindow) * morph_texels, UINT32_MAX);
   // Skinned instances are sorted by mesh and, within it, unmorphed before morphed (Placement::morphed).
   const auto sort_key = [&](uint32_t i) { return 2 * in[i].mesh.value + (placements[i].morphed ? 1u : 0u); };
   uint32_t layer_cursor = 0;
@@ -351,33 +351,34 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
           c.morph_weights = morph_texel_base + morph_cursor;
           c.morph_targets = m.morph_targets;
         }
-        // A culled frame's segment starts at a chunk: a new pass or mesh, or a full segment; with
-        // morph weights also where the segment's ranks so far do not fill their last rank group
-        // (chunk_instances not a multiple of 4), so that every chunk starts a group.
+        // A culled frame's segment starts at a chunk: a new pass or mesh, or a full segment.
         if (cull && (segments.empty() || segments.back().pass != uint32_t(&pass - passes.data()) ||
                      in[cull_order[segments.back().list_base]].mesh.value != mesh || segments.back().variant != variant ||
-                     segments.back().count >= kMaxGroups * kChunkInstances ||
-                     (morphed && segments.back().count % kMorphRankGroup != 0))) {
+                     segments.back().count >= kMaxGroups * kChunkInstances)) {
           segments.push_back({uint32_t(&pass - passes.data()), chunk_count, listed, 0, m.vertex_count, variant});
           c.list_base = listed;
         }
         while (k < sum && c.count < chunk_instances && sort_key(order[k]) == key) {
           Placement& p = placements[order[k]];
           if (morphed) {
-            // Rank r's weight of target t: component r % 4 of texel c.morph_weights + (r / 4) *
-            // targets + t, in a culled segment too (its chunks' instances are consecutive ranks and
-            // each chunk starts a rank group). A group's texels are cleared by its first rank.
+            // Rank r's window of target t, texel c.morph_weights + r * targets + t, holds the
+            // weights of ranks r..r+3 of the cull segment (its chunks' instances are consecutive
+            // ranks; 0 past its end): this rank's weight goes to component 0 of its own window
+            // and to component i of the windows of the i earlier ranks (i <= 3) of its segment.
             const float* w = instance_morph_weights(assets, in[order[k]], fo);
-            const uint32_t lane = c.count % kMorphRankGroup;
-            const uint32_t group = morph_cursor + (c.count / kMorphRankGroup) * m.morph_targets;
+            const uint32_t earlier = cull ? std::min(kMorphWindow - 1, segments.back().count) : 0u;
+            const uint32_t first = in[order[k]].morph_first;
             for (uint32_t t = 0; t < m.morph_targets; ++t) {
+              const uint32_t own = morph_cursor + t;
+              const uint32_t bits = std::bit_cast<uint32_t>(w[t]);
+              morph_weights[own] = glm::uvec4(bits, 0u, 0u, 0u);
+              for (uint32_t i = 1; i <= earlier; ++i) morph_weights[own - i * m.morph_targets][i] = bits;
               if (morph_every_target) {
-                const uint32_t first = in[order[k]].morph_first;
-                morph_sources[kMorphRankGroup * (group + t) + lane] = first == kDefaultMorphWeights ? UINT32_MAX : first + t;
+                const uint32_t source = first == kDefaultMorphWeights ? UINT32_MAX : first + t;
+                for (uint32_t i = 0; i <= earlier; ++i) morph_sources[kMorphWindow * (own - i * m.morph_targets) + i] = source;
               }
-              if (lane == 0) morph_weights[group + t] = glm::uvec4(0u);
-              morph_weights[group + t][lane] = std::bit_cast<uint32_t>(w[t]);
             }
+            morph_cursor += m.morph_targets;
           }
           if (cull) {
             CullSegmentPlan& seg = segments.back();
@@ -392,7 +393,6 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
           ++c.count;
           ++k;
         }
-        if (morphed) morph_cursor += (c.count + kMorphRankGroup - 1) / kMorphRankGroup * m.morph_targets;
         if (runs.size() > pass.run_first && runs.back().variant == variant && runs.back().chunk_count < kMaxGroups) {
           SkinRun& run = runs.back();
           ++run.chunk_count;
@@ -489,7 +489,6 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
       records[i] = r;
     }
   }
-  if (morph_every_target) morph_sources.resize(kMorphRankGroup * size_t(morph_cursor));  // the texels written
 }
 
 }  // namespace vkskin::gpu

@@ -128,14 +128,14 @@ class FramePlan {
   bool lod_reuse = false;
   uint32_t lod_skipped = 0;
   uint32_t chunk_instances = kChunkInstances;  // plan()'s PlanLimits::chunk_instances, for write_tables
-  // Chunk-table texels for the morphed instances' weights, after the chunks: one per target and
-  // instance, a bound on write_tables' transposed layout (4 ranks per texel, docs/morph.md).
+  // Chunk-table texels of the morphed instances' weights, after the chunks: one window (the weights
+  // of 4 consecutive ranks, docs/morph.md) per target and instance.
   uint64_t morph_texels = 0;
   // Resident batches (set by the caller before plan): every instance of a mesh with targets is
   // morphed whatever its weights, so that the weights can change between frames without a new
-  // plan; write_tables then records per weight (texel component, 4 per texel of the texels it
-  // wrote) its index into FrameOptions::morph_weights (morph_sources; UINT32_MAX for the mesh's
-  // defaults, which do not change, and for components no rank uses).
+  // plan; write_tables then records per weight texel component (4 per texel) its index into
+  // FrameOptions::morph_weights (morph_sources; UINT32_MAX for the mesh's defaults, which do not
+  // change, and for the components past a cull segment's last rank).
   bool morph_every_target = false;
   std::vector<uint32_t> morph_sources;
 

@@ -31,9 +31,9 @@ constexpr uint32_t kSkinVariants = 2 * kMorphVariant;
 // once per instance of a chunk, so 16 x (kMaxMorphEntries + slack) stays inside kLoopBudget
 // (docs/morph.md). A mesh with a vertex moved by more targets is refused at upload.
 constexpr uint32_t kMaxMorphEntries = 2048;
-// Morph weights are stored transposed (docs/morph.md): one chunk-table texel holds one target's
-// weights of 4 consecutive ranks (MORPH_RANK_GROUP of shaders/morph.glsl).
-constexpr uint32_t kMorphRankGroup = 4;
+// Morph weights are stored as windows (docs/morph.md): the chunk-table texel of a rank and target
+// holds that target's weights of the rank and the next 3 (MORPH_WINDOW of shaders/morph.glsl).
+constexpr uint32_t kMorphWindow = 4;
 constexpr uint32_t kInstanceDenseClip = 1;  // INSTANCE_DENSE_CLIP of shaders/common.glsl
 constexpr uint32_t kLayerDenseClip = 1;     // LAYER_DENSE_CLIP of shaders/common.glsl (= kInstanceDenseClip)
 constexpr uint32_t kLayerAdditive = 2;      // LAYER_ADDITIVE
@@ -125,9 +125,9 @@ struct GpuChunk {
   uint32_t skinmat_r, skinmat_step, vertex_w, vertex_step;
   uint32_t count;
   uint32_t list_base;  // a cull segment's first chunk: the segment's first entry in the cull list / order
-  // MORPH chunks (docs/morph.md): the chunk-table texel of rank 0's first morph weight, and the
-  // mesh's target count. Rank r's weight of target t is component r % 4 (float bits) of texel
-  // morph_weights + (r / 4) * morph_targets + t.
+  // MORPH chunks (docs/morph.md): the chunk-table texel of rank 0's first morph weight window, and
+  // the mesh's target count. Texel morph_weights + r * morph_targets + t holds the weights (float
+  // bits) of target t of ranks r, r + 1, r + 2, r + 3 of the cull segment.
   uint32_t morph_weights, morph_targets;
 };
 static_assert(sizeof(GpuChunk) == 48);

@@ -335,8 +335,8 @@ TEST_F(FramePlanTest, InstanceRecordsCarryClipTimeAndWorld) {
 }
 
 // Morph targets (docs/morph.md): within a mesh with targets, instances whose weights are all 0
-// come first in chunks without MORPH, the others in MORPH chunks whose weights are laid out rank
-// after rank from the chunk's texel; the mesh's vertices are followed by the CSR headers and entries.
+// come first in chunks without MORPH, the others in MORPH chunks whose weight windows are laid out
+// rank after rank from the chunk's texel; the mesh's vertices are followed by the CSR headers and entries.
 TEST_F(FramePlanTest, MorphChunksSplitZeroWeightsAndLayOutWeightsByRank) {
   const SkeletonId s{assets.add_skeleton(chain(2), sink)};
   SkinnedMesh m = mesh(4, 1);
@@ -386,12 +386,13 @@ TEST_F(FramePlanTest, MorphChunksSplitZeroWeightsAndLayOutWeightsByRank) {
   EXPECT_EQ(chunks[1].count, 2u);
   EXPECT_EQ(chunks[1].morph_weights, 100u);
   EXPECT_EQ(chunks[1].morph_targets, 2u);
-  // Ranks 0, 1 of the MORPH chunk are instances 1 and 3, stored transposed: texel t holds target
-  // t's weights of ranks 0..3 (2 and 3 unused, zero); the chunk's one rank group uses 2 texels.
-  const uint32_t want[2][4] = {{std::bit_cast<uint32_t>(0.5f), std::bit_cast<uint32_t>(0.25f), 0, 0},
-                               {std::bit_cast<uint32_t>(0.0f), std::bit_cast<uint32_t>(-1.0f), 0, 0}};
-  for (int t = 0; t < 2; ++t) EXPECT_EQ(texels[t], glm::uvec4(want[t][0], want[t][1], want[t][2], want[t][3])) << t;
-  EXPECT_EQ(texels[2], glm::uvec4(7)) << "texels past the chunk's rank group are not written";
+  // Ranks 0, 1 of the MORPH chunk are instances 1 and 3; texel r * 2 + t is target t's window of
+  // rank r: its weights of ranks r..r+3, 0 past the last.
+  const auto bits = [](float f) { return std::bit_cast<uint32_t>(f); };
+  EXPECT_EQ(texels[0], glm::uvec4(bits(0.5f), bits(0.25f), 0, 0));
+  EXPECT_EQ(texels[1], glm::uvec4(bits(0.0f), bits(-1.0f), 0, 0));
+  EXPECT_EQ(texels[2], glm::uvec4(bits(0.25f), 0, 0, 0));
+  EXPECT_EQ(texels[3], glm::uvec4(bits(-1.0f), 0, 0, 0));
   EXPECT_EQ(plan.placements[1].offset[kVertexOut] + plan.placements[1].size[kVertexOut], plan.placements[3].offset[kVertexOut]);
   // The cull segments split there too.
   ASSERT_EQ(plan.segments.size(), 2u);
@@ -406,11 +407,11 @@ TEST_F(FramePlanTest, MorphChunksSplitZeroWeightsAndLayOutWeightsByRank) {
   EXPECT_EQ(run(lavapipe_like(), in, fo).code, StatusCode::BadMorphWeights);
 }
 
-// The transposed weights with chunks of 6 (not a multiple of the 4 ranks per texel): 10 morphed
-// instances of a 3-target mesh in chunks of 6 and 4, each chunk starting a rank group and a cull
-// segment (so that segment rank r's group is r / 4 in both); a resident batch records per texel
-// component its weight's index.
-TEST_F(FramePlanTest, MorphWeightGroupsStartAtEveryChunk) {
+// The weight windows with chunks of 6: 10 morphed instances of a 3-target mesh in chunks of 6
+// and 4 of one cull segment; texel r * 3 + t of the segment (rank r, target t) holds target t's
+// weights of segment ranks r..r+3, across the chunk boundary (a culled row reads segment ranks),
+// 0 past the last; a resident batch records per texel component its weight's index.
+TEST_F(FramePlanTest, MorphWeightWindowsSpanTheCullSegment) {
   const SkeletonId s{assets.add_skeleton(chain(2), sink)};
   SkinnedMesh m = mesh(4, 1);
   m.morph_targets.resize(3);
@@ -434,7 +435,7 @@ TEST_F(FramePlanTest, MorphWeightGroupsStartAtEveryChunk) {
   limits.chunk_instances = 6;
   plan.morph_every_target = true;
   ASSERT_TRUE(run(limits, in, fo).ok());
-  EXPECT_EQ(plan.morph_texels, 30u);  // the bound: one texel per (instance, target)
+  EXPECT_EQ(plan.morph_texels, 30u);
   std::vector<GpuInstance> records(10);
   std::vector<GpuChunk> chunks(10);
   std::vector<glm::uvec4> texels(plan.morph_texels, glm::uvec4(7));
@@ -444,26 +445,19 @@ TEST_F(FramePlanTest, MorphWeightGroupsStartAtEveryChunk) {
   EXPECT_EQ(chunks[0].count, 6u);
   EXPECT_EQ(chunks[1].count, 4u);
   EXPECT_EQ(chunks[0].morph_weights, 0u);
-  EXPECT_EQ(chunks[1].morph_weights, 6u);  // after chunk 0's 2 groups of 3 texels
-  ASSERT_EQ(plan.segments.size(), 2u);
-  EXPECT_EQ(plan.segments[1].chunk, 1u);
-  // Chunk c's rank r (instance 6 c + r) of target t: component r % 4 of texel base + (r / 4) 3 + t.
-  for (uint32_t i = 0; i < 10; ++i) {
-    const uint32_t c = i / 6, r = i % 6;
+  EXPECT_EQ(chunks[1].morph_weights, 18u);  // rank 6's windows
+  ASSERT_EQ(plan.segments.size(), 1u);
+  ASSERT_EQ(plan.morph_sources.size(), 4u * 30);
+  for (uint32_t r = 0; r < 10; ++r) {
     for (uint32_t t = 0; t < 3; ++t) {
-      const uint32_t texel = chunks[c].morph_weights + (r / 4) * 3 + t;
-      EXPECT_EQ(texels[texel][r % 4], std::bit_cast<uint32_t>(weights[3 * i + t])) << i << " " << t;
-      EXPECT_EQ(plan.morph_sources[4 * texel + r % 4], 3 * i + t) << i << " " << t;
+      for (uint32_t i = 0; i < 4; ++i) {
+        const bool past = r + i >= 10;
+        const uint32_t want = past ? 0u : std::bit_cast<uint32_t>(weights[3 * (r + i) + t]);
+        EXPECT_EQ(texels[3 * r + t][i], want) << r << " " << t << " " << i;
+        EXPECT_EQ(plan.morph_sources[4 * (3 * r + t) + i], past ? UINT32_MAX : 3 * (r + i) + t) << r << " " << t << " " << i;
+      }
     }
   }
-  // Chunk 0's second group holds ranks 4, 5 only: the other components are zero, without a source.
-  for (uint32_t t = 0; t < 3; ++t) {
-    EXPECT_EQ(texels[3 + t][2], 0u);
-    EXPECT_EQ(texels[3 + t][3], 0u);
-    EXPECT_EQ(plan.morph_sources[4 * (3 + t) + 2], UINT32_MAX);
-  }
-  EXPECT_EQ(plan.morph_sources.size(), 4u * 9);  // the 9 texels written
-  EXPECT_EQ(texels[9], glm::uvec4(7));
 }
 
 }  // namespace
