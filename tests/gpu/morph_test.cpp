@@ -3,7 +3,8 @@
 // reference (cpu::skin_morphed, double) within SPEC 6 tolerances, on hand-built meshes: one target
 // at weight 0.5, two targets summing, a sparse target touching 3 vertices, instances whose weights
 // are all 0 (the unmorphed pipelines, bit for bit the mesh without targets), 64 targets on few
-// vertices with per-instance weights (two chunk rows, culled and redone frames), and the errors.
+// vertices with per-instance weights (two chunk rows, culled and redone frames), the streamed
+// weight windows over three chunk rows, and the errors.
 #include "vkskin/cpu/morph.hpp"
 #include "vkskin/cpu/reference.hpp"
 #include "gpu/records.hpp"
@@ -285,6 +286,57 @@ TEST_F(Morph, SixtyFourTargetsOnFewVerticesPerInstanceWeights) {
     }
   }
   EXPECT_EQ(ev.timings().redone_rows, 2 * mesh.vertex_count());
+}
+
+// The streamed weight windows of an unculled first dispatch (docs/morph.md): vertex v < 39 is
+// moved by v % 9 of 10 targets (0..8 entries, so every pair of cached slots takes its windows),
+// vertex 39 by all 10 (beyond the 8 cached: its rows go to the second dispatch); 37 instances
+// with weights differing per (instance, target) in 3 chunk rows (16, 16, 5: windows reaching past
+// a chunk's end). Against the CPU reference; the culled frame (one gather per entry and rank)
+// gives the same bits; only vertex 39's 3 rows are redone.
+TEST_F(Morph, StreamedWeightWindowsOverThreeChunkRows) {
+  gpu::Evaluator& ev = make_evaluator();
+  SkinnedMesh mesh = random_mesh(*rng, skeleton, 40, 4, true, false);
+  for (uint32_t k = 0; k < 10; ++k) {
+    std::vector<uint32_t> vertices;
+    for (uint32_t v = 0; v < 40; ++v) {
+      if (v == 39 || (7 * v + k) % 10 < v % 9) vertices.push_back(v);
+    }
+    mesh.morph_targets.push_back(sparse_target(*rng, mesh, vertices));
+  }
+  mesh.morph_weights.assign(10, 0.0f);
+  const SkeletonId sid = ev.add_skeleton(skeleton);
+  const ClipId cid = ev.add_clip(sid, clip);
+  const MeshId mid = ev.add_mesh(sid, mesh);
+  std::vector<Instance> batch = batch_of(sid, cid, mid, 37);
+  std::vector<float> weights;
+  std::vector<std::vector<double>> expected(batch.size());
+  for (uint32_t i = 0; i < batch.size(); ++i) {
+    batch[i].morph_first = uint32_t(weights.size());
+    for (uint32_t k = 0; k < 10; ++k) {
+      const float w = float(rng->uniform(-1.0, 1.0));
+      weights.push_back(w);
+      expected[i].push_back(w);
+    }
+  }
+  gpu::FrameOptions fo;
+  fo.morph_weights = weights;
+  ASSERT_TRUE(ev.evaluate(batch, fo).ok());
+  expect_matches_cpu(mesh, batch, expected);
+  EXPECT_EQ(ev.timings().redone_rows, 3u);
+  std::vector<gpu::SkinnedOutput> first;
+  for (uint32_t i = 0; i < batch.size(); ++i) first.push_back(ev.skinned_vertices(i));
+  gpu::FrameOptions culled = fo;
+  culled.cull = true;
+  culled.frustum = cpu::make_frustum({{27, 5, 80}, {27, 0, -2}, 90.0, 1.0, 0.1, 1000.0});
+  ASSERT_TRUE(ev.evaluate(batch, culled).ok());
+  EXPECT_EQ(ev.timings().visible_instances, batch.size());
+  for (uint32_t i = 0; i < batch.size(); ++i) {
+    const gpu::SkinnedOutput again = ev.skinned_vertices(i);
+    ASSERT_EQ(again.positions.size(), first[i].positions.size()) << "instance " << i;
+    EXPECT_EQ(0, std::memcmp(again.positions.data(), first[i].positions.data(), 12 * again.positions.size())) << i;
+    EXPECT_EQ(0, std::memcmp(again.normals.data(), first[i].normals.data(), 12 * again.normals.size())) << i;
+  }
 }
 
 TEST_F(Morph, BadWeightsAndTooManyTargetsPerVertexAreErrors) {
