@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <bit>
 #include <cstring>
 #include <new>
 
@@ -296,7 +297,9 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
                              glm::uvec4* morph_weights, uint32_t morph_texel_base) {
   uint32_t chunk_count = 0;
   uint32_t morph_cursor = 0;  // texels of morph_weights written
-  if (morph_every_target) morph_sources.resize(morph_texels);  // resident batches only: once per batch
+  // Resident batches only, once per batch: per weight (texel component) its source, UINT32_MAX
+  // for the defaults and for the components past a cull segment's last rank.
+  if (morph_every_target) morph_sources.assign(size_t(kMorphWindow) * morph_texels, UINT32_MAX);
   // Skinned instances are sorted by mesh and, within it, unmorphed before morphed (Placement::morphed).
   const auto sort_key = [&](uint32_t i) { return 2 * in[i].mesh.value + (placements[i].morphed ? 1u : 0u); };
   uint32_t layer_cursor = 0;
@@ -358,18 +361,24 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
         while (k < sum && c.count < chunk_instances && sort_key(order[k]) == key) {
           Placement& p = placements[order[k]];
           if (morphed) {
-            // Rank r's weights at c.morph_weights + r * targets, in a culled segment too (its
-            // chunks' instances are consecutive ranks).
+            // Rank r's window of target t, texel c.morph_weights + r * targets + t, holds the
+            // weights of ranks r..r+3 of the cull segment (its chunks' instances are consecutive
+            // ranks; 0 past its end): this rank's weight goes to component 0 of its own window
+            // and to component i of the windows of the i earlier ranks (i <= 3) of its segment.
             const float* w = instance_morph_weights(assets, in[order[k]], fo);
+            const uint32_t earlier = cull ? std::min(kMorphWindow - 1, segments.back().count) : 0u;
+            const uint32_t first = in[order[k]].morph_first;
             for (uint32_t t = 0; t < m.morph_targets; ++t) {
+              const uint32_t own = morph_cursor + t;
+              const uint32_t bits = std::bit_cast<uint32_t>(w[t]);
+              morph_weights[own] = glm::uvec4(bits, 0u, 0u, 0u);
+              for (uint32_t i = 1; i <= earlier; ++i) morph_weights[own - i * m.morph_targets][i] = bits;
               if (morph_every_target) {
-                const uint32_t first = in[order[k]].morph_first;
-                morph_sources[morph_cursor] = first == kDefaultMorphWeights ? UINT32_MAX : first + t;
+                const uint32_t source = first == kDefaultMorphWeights ? UINT32_MAX : first + t;
+                for (uint32_t i = 0; i <= earlier; ++i) morph_sources[kMorphWindow * (own - i * m.morph_targets) + i] = source;
               }
-              uint32_t bits = 0;
-              std::memcpy(&bits, &w[t], 4);
-              morph_weights[morph_cursor++] = glm::uvec4(bits, 0u, 0u, 0u);
             }
+            morph_cursor += m.morph_targets;
           }
           if (cull) {
             CullSegmentPlan& seg = segments.back();

@@ -335,8 +335,8 @@ TEST_F(FramePlanTest, InstanceRecordsCarryClipTimeAndWorld) {
 }
 
 // Morph targets (docs/morph.md): within a mesh with targets, instances whose weights are all 0
-// come first in chunks without MORPH, the others in MORPH chunks whose weights are laid out rank
-// after rank from the chunk's texel; the mesh's vertices are followed by the CSR headers and entries.
+// come first in chunks without MORPH, the others in MORPH chunks whose weight windows are laid out
+// rank after rank from the chunk's texel; the mesh's vertices are followed by the CSR headers and entries.
 TEST_F(FramePlanTest, MorphChunksSplitZeroWeightsAndLayOutWeightsByRank) {
   const SkeletonId s{assets.add_skeleton(chain(2), sink)};
   SkinnedMesh m = mesh(4, 1);
@@ -386,9 +386,13 @@ TEST_F(FramePlanTest, MorphChunksSplitZeroWeightsAndLayOutWeightsByRank) {
   EXPECT_EQ(chunks[1].count, 2u);
   EXPECT_EQ(chunks[1].morph_weights, 100u);
   EXPECT_EQ(chunks[1].morph_targets, 2u);
-  // Ranks 0, 1 of the MORPH chunk are instances 1 and 3.
-  const float want[4] = {0.5f, 0, 0.25f, -1};
-  for (int k = 0; k < 4; ++k) EXPECT_EQ(texels[k].x, std::bit_cast<uint32_t>(want[k])) << k;
+  // Ranks 0, 1 of the MORPH chunk are instances 1 and 3; texel r * 2 + t is target t's window of
+  // rank r: its weights of ranks r..r+3, 0 past the last.
+  const auto bits = [](float f) { return std::bit_cast<uint32_t>(f); };
+  EXPECT_EQ(texels[0], glm::uvec4(bits(0.5f), bits(0.25f), 0, 0));
+  EXPECT_EQ(texels[1], glm::uvec4(bits(0.0f), bits(-1.0f), 0, 0));
+  EXPECT_EQ(texels[2], glm::uvec4(bits(0.25f), 0, 0, 0));
+  EXPECT_EQ(texels[3], glm::uvec4(bits(-1.0f), 0, 0, 0));
   EXPECT_EQ(plan.placements[1].offset[kVertexOut] + plan.placements[1].size[kVertexOut], plan.placements[3].offset[kVertexOut]);
   // The cull segments split there too.
   ASSERT_EQ(plan.segments.size(), 2u);
@@ -401,6 +405,59 @@ TEST_F(FramePlanTest, MorphChunksSplitZeroWeightsAndLayOutWeightsByRank) {
   in[3].morph_first = 0;
   fo.morph_weights = nan;
   EXPECT_EQ(run(lavapipe_like(), in, fo).code, StatusCode::BadMorphWeights);
+}
+
+// The weight windows with chunks of 6: 10 morphed instances of a 3-target mesh in chunks of 6
+// and 4 of one cull segment; texel r * 3 + t of the segment (rank r, target t) holds target t's
+// weights of segment ranks r..r+3, across the chunk boundary (a culled row reads segment ranks),
+// 0 past the last; a resident batch records per texel component its weight's index.
+TEST_F(FramePlanTest, MorphWeightWindowsSpanTheCullSegment) {
+  const SkeletonId s{assets.add_skeleton(chain(2), sink)};
+  SkinnedMesh m = mesh(4, 1);
+  m.morph_targets.resize(3);
+  for (MorphTarget& t : m.morph_targets) {
+    t.vertices = {1};
+    t.positions = {glm::vec3(1, 0, 0)};
+  }
+  m.morph_weights = {0.0f, 0.0f, 0.0f};
+  const MeshId id{add_mesh(s, m)};
+  std::vector<float> weights(30);
+  for (size_t k = 0; k < weights.size(); ++k) weights[k] = 1.0f + float(k);  // instance i, target t: 1 + 3 i + t
+  std::vector<Instance> in(10);
+  for (uint32_t i = 0; i < 10; ++i) {
+    in[i].skeleton = s;
+    in[i].mesh = id;
+    in[i].morph_first = 3 * i;
+  }
+  FrameOptions fo;
+  fo.morph_weights = weights;
+  PlanLimits limits = lavapipe_like();
+  limits.chunk_instances = 6;
+  plan.morph_every_target = true;
+  ASSERT_TRUE(run(limits, in, fo).ok());
+  EXPECT_EQ(plan.morph_texels, 30u);
+  std::vector<GpuInstance> records(10);
+  std::vector<GpuChunk> chunks(10);
+  std::vector<glm::uvec4> texels(plan.morph_texels, glm::uvec4(7));
+  plan.write_tables(assets, in, {}, fo, records.data(), chunks.data(), nullptr, texels.data(), 0);
+  ASSERT_EQ(plan.runs.size(), 1u);
+  ASSERT_EQ(plan.runs[0].chunk_count, 2u);
+  EXPECT_EQ(chunks[0].count, 6u);
+  EXPECT_EQ(chunks[1].count, 4u);
+  EXPECT_EQ(chunks[0].morph_weights, 0u);
+  EXPECT_EQ(chunks[1].morph_weights, 18u);  // rank 6's windows
+  ASSERT_EQ(plan.segments.size(), 1u);
+  ASSERT_EQ(plan.morph_sources.size(), 4u * 30);
+  for (uint32_t r = 0; r < 10; ++r) {
+    for (uint32_t t = 0; t < 3; ++t) {
+      for (uint32_t i = 0; i < 4; ++i) {
+        const bool past = r + i >= 10;
+        const uint32_t want = past ? 0u : std::bit_cast<uint32_t>(weights[3 * (r + i) + t]);
+        EXPECT_EQ(texels[3 * r + t][i], want) << r << " " << t << " " << i;
+        EXPECT_EQ(plan.morph_sources[4 * (3 * r + t) + i], past ? UINT32_MAX : 3 * (r + i) + t) << r << " " << t << " " << i;
+      }
+    }
+  }
 }
 
 }  // namespace
