@@ -1,12 +1,12 @@
 // SPDX-License-Identifier: MIT
 // vkskin_shader_ab: a same-process A/B of two builds of the skinning kernel (shaders/skin.comp) on
-// W1. Two evaluators on one device, one skinning with SPIR-V A and one with B, evaluate the same
+// W1 (or W6 with --w6: W1 with 32 morph targets, 8 non-zero per character). Two evaluators on one device, one skinning with SPIR-V A and one with B, evaluate the same
 // 1024-character frame alternately (A B, then B A, ...); per pair the ratio of their skin-stage
 // GPU times. Neighbouring frames of one process see the same machine load, so on the shared
 // 2-core machine the ratio's quartiles stay within a few percent where two processes alternated
 // by bench/ab.sh spread by tens of percent (docs/measuring.md).
 //
-//   vkskin_shader_ab [--dqs] [--frames N] A.spv|- B.spv|-
+//   vkskin_shader_ab [--dqs] [--w6] [--frames N] A.spv|- B.spv|-
 //
 // "-" is the built-in kernel. A variant is compiled by hand, e.g.
 //   glslangValidator -V --target-env vulkan1.2 -Ishaders -o /tmp/b.spv /tmp/variant/skin.comp
@@ -15,6 +15,7 @@
 #include "vkskin/model/w1.hpp"
 #include "vkskin/vk/context.hpp"
 
+#include "app/workload_w6.hpp"
 #include "shaders/embedded.hpp"
 
 #include <dlfcn.h>
@@ -74,13 +75,15 @@ extern "C" VKAPI_ATTR VkResult VKAPI_CALL vkCreateShaderModule(VkDevice device, 
 int main(int argc, char** argv) {
   using namespace vkskin;
   try {
-    bool dqs = false;
+    bool dqs = false, w6 = false;
     int frames = 30;
     std::vector<std::string> spv;
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
       if (a == "--dqs") {
         dqs = true;
+      } else if (a == "--w6") {
+        w6 = true;
       } else if (a == "--frames" && i + 1 < argc) {
         frames = std::stoi(argv[++i]);
       } else {
@@ -88,13 +91,19 @@ int main(int argc, char** argv) {
       }
     }
     if (spv.size() != 2 || frames < 1) {
-      std::fprintf(stderr, "usage: vkskin_shader_ab [--dqs] [--frames N] A.spv|- B.spv|-\n");
+      std::fprintf(stderr, "usage: vkskin_shader_ab [--dqs] [--w6] [--frames N] A.spv|- B.spv|-\n");
       return 2;
     }
     vk::Context ctx;
     const Character w1 = make_w1_character();
+    const SkinnedMesh mesh = w6 ? app::w6_mesh(w1.mesh) : w1.mesh;
     gpu::FrameOptions fo;
     if (dqs) fo.skinning = gpu::SkinningMethod::DualQuaternion;
+    std::vector<float> morph_weights;
+    if (w6) {
+      app::w6_weights(1024, 0, w1.clip.duration, morph_weights);
+      fo.morph_weights = morph_weights;
+    }
     std::unique_ptr<gpu::Evaluator> ev[2];
     std::vector<gpu::Instance> batch(1024);
     for (int k = 0; k < 2; ++k) {
@@ -102,10 +111,11 @@ int main(int argc, char** argv) {
       ev[k] = std::make_unique<gpu::Evaluator>(ctx);
       const SkeletonId s = ev[k]->add_skeleton(w1.skeleton);
       const ClipId c = ev[k]->add_clip(s, w1.clip);
-      const MeshId m = ev[k]->add_mesh(s, w1.mesh);
+      const MeshId m = ev[k]->add_mesh(s, mesh);
       for (uint32_t i = 0; i < batch.size(); ++i) {
         batch[i] = {s, c, m, float(w1_instance_time(i, 0, w1.clip.duration)), 1.0f, WrapMode::Loop,
                     w1_instance_world(i, batch.size())};
+        if (w6) batch[i].morph_first = i * app::kW6Targets;
       }
       // Creates the method's skinning pipelines (with this evaluator's code) and JIT-compiles them.
       for (int f = 0; f < 2; ++f) {
@@ -128,9 +138,9 @@ int main(int argc, char** argv) {
     }
     std::vector<double> sorted = ratio;
     std::sort(sorted.begin(), sorted.end());
-    std::printf("W1 %s, %d frame pairs: skin stage A %.2f ms, B %.2f ms (medians); B/A median %.3f, quartiles %.3f-%.3f; "
+    std::printf("%s %s, %d frame pairs: skin stage A %.2f ms, B %.2f ms (medians); B/A median %.3f, quartiles %.3f-%.3f; "
                 "redone rows A %u, B %u\n",
-                dqs ? "dual quaternion" : "linear blend", frames, median(ms[0]), median(ms[1]), median(ratio),
+                w6 ? "W6" : "W1", dqs ? "dual quaternion" : "linear blend", frames, median(ms[0]), median(ms[1]), median(ratio),
                 sorted[sorted.size() / 4], sorted[(3 * sorted.size()) / 4], redone[0], redone[1]);
     return 0;
   } catch (const std::exception& e) {
