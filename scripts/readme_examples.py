@@ -1,14 +1,14 @@
 #!/usr/bin/env python3
 # SPDX-License-Identifier: MIT
 # The README's code examples are files the tests build and run (examples/embed/quickstart.cpp,
-# examples/python/quickstart.py). --check (a ctest test) fails when a README block differs from
+# examples/python/quickstart.py, examples/ik/fox_leg_and_head.json). --check (a ctest test) fails when a README block differs from
 # its file; --write copies the files into the README. A block is the first fenced block after the
 # line that names its file in backticks.
 import pathlib
 import sys
 
 ROOT = pathlib.Path(__file__).resolve().parent.parent
-EXAMPLES = ['examples/embed/quickstart.cpp', 'examples/python/quickstart.py']
+EXAMPLES = ['examples/embed/quickstart.cpp', 'examples/python/quickstart.py', 'examples/ik/fox_leg_and_head.json']
 
 
 def blocks(lines):

@@ -94,3 +94,28 @@ TEST(IkCli, EachBadRequestIsOneErrorLine) {
 }
 
 }  // namespace
+
+// The README's request file (examples/ik/fox_leg_and_head.json) on the Fox: the left hind ankle
+// lands on its target and the head's forward (+X) points at its own.
+TEST(IkCli, ReadmeExampleReachesOnTheFox) {
+  const std::string file = std::string(VKSKIN_EXAMPLES_DIR) + "/ik/fox_leg_and_head.json";
+  const CliRun run = run_vkskin("eval " + model("Fox.glb") + " --clip Walk --time 0.25 --backend cpu --ik '" + file + "'");
+  ASSERT_EQ(run.status, 0) << run.err;
+  const nlohmann::json j = nlohmann::json::parse(run.out);
+  EXPECT_EQ(j["ik"], nlohmann::json::parse(R"([{"reached": true}, {"reached": true}])"));
+  const nlohmann::json requests = nlohmann::json::parse(read_text(file))["ik"];
+  const auto& ankle = j["nodes"][20];
+  ASSERT_EQ(ankle["name"], "b_LeftFoot01_017");
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(ankle["world"][12 + k].get<double>(), requests[0]["target"][k].get<double>(), 1e-9);
+  const auto& head = j["nodes"][8]["world"];
+  ASSERT_EQ(j["nodes"][8]["name"], "b_Head_05");
+  double to[3], forward[3], to_len = 0, forward_len = 0, dot = 0;
+  for (int k = 0; k < 3; ++k) {
+    to[k] = requests[1]["target"][k].get<double>() - head[12 + k].get<double>();
+    forward[k] = head[k].get<double>();
+    to_len += to[k] * to[k];
+    forward_len += forward[k] * forward[k];
+    dot += to[k] * forward[k];
+  }
+  EXPECT_NEAR(dot / std::sqrt(to_len * forward_len), 1.0, 1e-12);
+}
