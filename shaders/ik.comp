@@ -2,25 +2,33 @@
 #extension GL_GOOGLE_include_directive : require
 // SPDX-License-Identifier: MIT
 // IK (SPEC 13) after composition, in two kinds of dispatch (docs/ik.md, "GPU"):
-// - IK_STEP (one dispatch, a lane per instance): steps every foot lock of the instance on the
-//   unlocked pose (as the CPU reference does, before any request is solved), and lists each
-//   request with work to do in its slot's work list (a compacted list of instances, counted into
-//   the slot's VkDispatchIndirectCommand). A two_bone request of weight 0 (an unlocked leg) is no
-//   work: its result is written here and nothing else happens to it.
-// - solve (one indirect dispatch per request slot, in slot order, so requests run in order): a
-//   lane per listed instance solves its request on the world matrices the pose stage (and earlier
-//   slots) left, then recomposes the request's subtree in place from the host's list of it: a
-//   corrected joint takes its old world times S^-1 c S (c between its rotation and its scale, as
-//   r_local * c), every other joint below moves with its nearest corrected ancestor.
+// - IK_KERNEL_STEP (one dispatch, a lane per instance): steps every foot lock of the instance on
+//   the unlocked pose (as the CPU reference does, before any request is solved), and lists each
+//   request with work to do in its slot's work list of its kind (a compacted list of instances,
+//   counted into the list's VkDispatchIndirectCommand). A two_bone request of weight 0 (an
+//   unlocked leg) is no work: its result is written here and nothing else happens to it. A
+//   request marked IK_DIRECT (its slot is solved by a direct dispatch) is left alone.
+// - solve (per request slot, in slot order, so requests run in order; one kernel per kind,
+//   IK_KERNEL_TWO_BONE or IK_KERNEL_AIM): indirect over a work list, or direct over the pass's
+//   instances where every one has a request of that kind in the slot and none is a foot lock (the
+//   host decides, FramePlan::ik_slot_modes). A lane solves its request on the world matrices the
+//   pose stage (and earlier slots) left, then recomposes the request's subtree in place from the
+//   host's list of it: a corrected joint takes its old world times S^-1 c S (c between its
+//   rotation and its scale, as r_local * c), every other joint below moves with its nearest
+//   corrected ancestor.
 // lavapipe runs both sides of every branch for the 8 lanes of a subgroup, so skipping in a branch
-// saves nothing; the compacted lists make skipped work cost no lane at all. World matrices are
-// read through the world_in texels (branch-free gathers), written through world_out. The loops
-// (requests of an instance, a subtree) are bounded by kLoopBudget on the host.
+// saves nothing: the compacted lists make skipped work cost no lane at all, and a kernel per kind
+// runs one solver, not both. World matrices are read through the world_in texels (branch-free
+// gathers), written through world_out. The loops (requests of an instance, a subtree) are bounded
+// by kLoopBudget on the host.
 #include "common.glsl"
 #include "quat.glsl"
 #include "ik.glsl"
 
-layout(constant_id = 1) const uint IK_STEP = 0;
+#define IK_KERNEL_TWO_BONE 0u
+#define IK_KERNEL_STEP 1u
+#define IK_KERNEL_AIM 2u
+layout(constant_id = 1) const uint IK_KERNEL = IK_KERNEL_TWO_BONE;
 
 // Record k's texel n (IkRec, common.glsl): 0 type, start, mid, end; 1 list_base, list_count,
 // result, pad; 2 target; 3 pole; 4 axis; 5 up; 6 offset; 7 twist. Writes go through iks[k].
@@ -60,21 +68,23 @@ mat4 corrected(mat4 world, vec3 s, vec4 c) {
   return mat4(vec4(w3[0], 0.0), vec4(w3[1], 0.0), vec4(w3[2], 0.0), world[3]);
 }
 
-// Work list of slot r (push constants of the step dispatch: flag_header = slot 0's header word,
-// 4 words per slot, {x, y, z} a VkDispatchIndirectCommand and the entry count; flag_base = slot
-// 0's entries, block_count words per slot, this pass's from first_instance on).
-void append_work(uint r, uint i) {
-  uint header = pc.flag_header + 4u * r;
+// Work list `list` = 2 slot + kind (0 two_bone, 1 aim) (push constants of the step dispatch:
+// flag_header = list 0's header word, 4 words per list, {x, y, z} a VkDispatchIndirectCommand and
+// the entry count; flag_base = list 0's entries, block_count words per list, this pass's from
+// first_instance on).
+void append_work(uint list, uint i) {
+  uint header = pc.flag_header + 4u * list;
   uint e = atomicAdd(ik_lists[header + 3u], 1u);
   if (e % WORKGROUP_SIZE == 0u) atomicAdd(ik_lists[header], 1u);
   if (e == 0u) {
     ik_lists[header + 1u] = 1u;
     ik_lists[header + 2u] = 1u;
   }
-  ik_lists[pc.flag_base + r * pc.block_count + pc.first_instance + e] = i;
+  ik_lists[pc.flag_base + list * pc.block_count + pc.first_instance + e] = i;
 }
 
 void step_instance(uint i) {
+  // count: the records up to the last one not IK_DIRECT (the host's).
   uint first = ik_lists[2u * i], count = ik_lists[2u * i + 1u];
   if (count == 0u) return;
   uint wr = instances[i].world_r;
@@ -97,52 +107,68 @@ void step_instance(uint i) {
       iks[k].offset = vec4(ankle, 0.0);
     }
     // two_bone with weight 0: no correction, not reached, nothing else computed (docs/ik.md).
-    if ((joints.x & IK_AIM) == 0u && !(target.w > 0.0)) {
-      iks[k].result = 0u;
-    } else {
-      append_work(r, i);
+    bool aim = (joints.x & IK_AIM) != 0u;
+    if ((joints.x & IK_DIRECT) == 0u) {
+      if (!aim && !(target.w > 0.0)) {
+        iks[k].result = 0u;
+      } else {
+        append_work(2u * r + (aim ? 1u : 0u), i);
+      }
     }
   }
 }
 
-void solve_request(uint i, uint k) {
-  uint joint_base = instances[i].joint_base;
-  uint ww = instances[i].world_w, wr = instances[i].world_r;
-  mat4 root = instances[i].world;
-  uvec4 joints = ik_u(k, 0u);  // type, start, mid, end
-  uint type = joints.x, start = joints.y, mid = joints.z;
-  vec4 target = ik_f(k, 2u), pole = ik_f(k, 3u), axis = ik_f(k, 4u), twist = ik_f(k, 7u);
-  mat4 ws = load_world(wr + start * 4u);
-  vec4 c_start, c_mid = IK_IDENTITY;
+// Entry e of a request's subtree list: the joint (the list starts at the request's top joint).
+uint subtree_joint(uint base, uint e) { return ik_lists[base + e] & ((1u << IK_TAG_SHIFT) - 1u); }
+
+// The aim of record k, then its subtree: the aimed joint corrected, every joint below it moved
+// with it (the list's other tags are all IK_TAG_BELOW_START).
+void solve_aim_request(uint i, uint k, uint joint_base, uint ww, uint wr, mat4 root, uvec4 joints, vec4 target,
+                       vec4 pole, vec4 axis, vec4 twist) {
+  uint start = joints.y;
+  mat4 ws = load_world(wr + start * 4u), inv_start = affine_inverse(ws);
+  vec4 offset = ik_f(k, 6u), c;
   uint result;
-  mat4 wm = ws, we = ws;
-  if ((type & IK_AIM) != 0u) {
-    vec4 offset = ik_f(k, 6u);
-    if ((type & IK_TARGET_INSTANCE) != 0u) target.xyz = instances[ik_u(k, 1u).w].world[3].xyz;
-    solve_aim(ws, axis.xyz, ik_f(k, 5u).xyz, offset.xyz, target, pole.xyz, twist, c_start, result);
-    if ((type & IK_LIMIT) != 0u) c_start = limited(c_start, vec2(pole.w, offset.w));
-  } else {
-    wm = load_world(wr + mid * 4u);
-    we = load_world(wr + joints.w * 4u);
-    if ((type & IK_FOOT_LOCK) != 0u) {
-      pole = vec4(lock_pole(ws[3].xyz, wm[3].xyz, we[3].xyz, mat3(wm), axis.xyz), pole.w);
-    }
-    solve_two_bone(ws, wm, we, type, axis.xyz, target, pole, twist, c_start, c_mid, result);
-  }
+  if ((joints.x & IK_TARGET_INSTANCE) != 0u) target.xyz = instances[ik_u(k, 1u).w].world[3].xyz;
+  solve_aim(ws, inv_start, axis.xyz, ik_f(k, 5u).xyz, offset.xyz, target, pole.xyz, twist, c, result);
+  if ((joints.x & IK_LIMIT) != 0u) c = limited(c, vec2(pole.w, offset.w));
   iks[k].result = result;
   // An identity correction leaves the pose bit for bit (weight 0 is the input pose).
+  if (c == IK_IDENTITY) return;
+  mat4 ws_new = corrected(ws, local_scale(joint_base, wr, root, start, ws), c);
+  mat4 move = affine_mul(ws_new, inv_start);
+  uvec4 exponents = uvec4(0u);
+  uvec2 list = ik_u(k, 1u).xy;  // list_base, list_count
+  store_world(ww + start * 4u, ws_new, exponents);
+  for (uint e = 1u; e < list.y; ++e) {
+    uint j = subtree_joint(list.x, e);
+    store_world(ww + j * 4u, affine_mul(move, load_world(wr + j * 4u)), exponents);
+  }
+  if (has_non_finite(exponents)) report_non_finite(STATUS_WORLD, i);
+}
+
+// The two_bone request of record k, then its subtree by tag.
+void solve_two_bone_request(uint i, uint k, uint joint_base, uint ww, uint wr, mat4 root, uvec4 joints, vec4 target,
+                            vec4 pole, vec4 axis, vec4 twist) {
+  uint type = joints.x, start = joints.y, mid = joints.z;
+  mat4 ws = load_world(wr + start * 4u), wm = load_world(wr + mid * 4u), we = load_world(wr + joints.w * 4u);
+  mat4 inv_start = affine_inverse(ws), inv_mid = affine_inverse(wm);
+  vec4 c_start, c_mid;
+  uint result;
+  if ((type & IK_FOOT_LOCK) != 0u) pole = vec4(lock_pole(ws[3].xyz, wm[3].xyz, we[3].xyz, mat3(wm), axis.xyz), pole.w);
+  solve_two_bone(ws, wm, we, inv_start, inv_mid, type, axis.xyz, target, pole, twist, c_start, c_mid, result);
+  iks[k].result = result;
   if (c_start == IK_IDENTITY && c_mid == IK_IDENTITY) return;
   mat4 ws_new = corrected(ws, local_scale(joint_base, wr, root, start, ws), c_start);
-  mat4 move_start = ws_new * affine_inverse(ws);
-  mat4 wm_new = corrected(move_start * wm, local_scale(joint_base, wr, root, mid, wm), c_mid);
-  mat4 move_mid = wm_new * affine_inverse(wm);
+  mat4 move_start = affine_mul(ws_new, inv_start);
+  mat4 wm_new = corrected(affine_mul(move_start, wm), local_scale(joint_base, wr, root, mid, wm), c_mid);
+  mat4 move_mid = affine_mul(wm_new, inv_mid);
   // IK_KEEP_END: the end's new origin with its old rotation (its local rotation recomputed).
   vec3 end_shift = transform_point(move_mid, we[3].xyz) - we[3].xyz;
   uvec4 exponents = uvec4(0u);
   uvec2 list = ik_u(k, 1u).xy;  // list_base, list_count
-  uint base = list.x, n = list.y;
-  for (uint e = 0u; e < n; ++e) {
-    uint entry = ik_lists[base + e];
+  for (uint e = 0u; e < list.y; ++e) {
+    uint entry = ik_lists[list.x + e];
     uint j = entry & ((1u << IK_TAG_SHIFT) - 1u);
     uint tag = entry >> IK_TAG_SHIFT;
     mat4 w;
@@ -151,22 +177,44 @@ void solve_request(uint i, uint k) {
       w[3].xyz += end_shift;
     } else {
       w = tag == IK_TAG_START ? ws_new
-                              : (tag == IK_TAG_MID ? wm_new : (tag == IK_TAG_BELOW_MID ? move_mid : move_start) * load_world(wr + j * 4u));
+                              : (tag == IK_TAG_MID ? wm_new : affine_mul(tag == IK_TAG_BELOW_MID ? move_mid : move_start, load_world(wr + j * 4u)));
     }
     store_world(ww + j * 4u, w, exponents);
   }
   if (has_non_finite(exponents)) report_non_finite(STATUS_WORLD, i);
 }
 
+// A corrected joint takes world * S^-1 c S (corrected), every other joint of the subtree moves
+// with its nearest corrected ancestor: new * inverse(old), the inverses the solvers used.
+void solve_request(uint i, uint k) {
+  uint joint_base = instances[i].joint_base;
+  uint ww = instances[i].world_w, wr = instances[i].world_r;
+  mat4 root = instances[i].world;
+  uvec4 joints = ik_u(k, 0u);  // type, start, mid, end
+  vec4 target = ik_f(k, 2u), pole = ik_f(k, 3u), axis = ik_f(k, 4u), twist = ik_f(k, 7u);
+  if (IK_KERNEL == IK_KERNEL_AIM) {
+    solve_aim_request(i, k, joint_base, ww, wr, root, joints, target, pole, axis, twist);
+  } else {
+    solve_two_bone_request(i, k, joint_base, ww, wr, root, joints, target, pole, axis, twist);
+  }
+}
+
 void main() {
   if (pc.instance_count == 0u) return;  // a warm-up dispatch (Recorder::warm_up)
   uint lane = gl_GlobalInvocationID.x;
-  if (IK_STEP != 0u) {
+  if (IK_KERNEL == IK_KERNEL_STEP) {
     if (lane < pc.instance_count) step_instance(pc.first_instance + lane);
     return;
   }
-  // Slot pc.block_first: flag_header = its header word, flag_base = its first entry.
-  if (lane >= ik_lists[pc.flag_header + 3u]) return;
-  uint i = ik_lists[pc.flag_base + lane];
+  // Slot pc.block_first. group_count 1: direct, a lane per instance of the pass; else over the
+  // work list whose header word is flag_header and first entry flag_base.
+  uint i;
+  if (pc.group_count == 1u) {
+    if (lane >= pc.instance_count) return;
+    i = pc.first_instance + lane;
+  } else {
+    if (lane >= ik_lists[pc.flag_header + 3u]) return;
+    i = ik_lists[pc.flag_base + lane];
+  }
   solve_request(i, ik_lists[2u * i] + pc.block_first);
 }

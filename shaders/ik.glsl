@@ -14,6 +14,7 @@
 #define IK_KEEP_END 8u       // two_bone: the end keeps its world rotation (IK_TAG_END)
 #define IK_TARGET_INSTANCE 16u  // aim: target = instances[pad].world translation
 #define IK_LIMIT 32u         // aim: largest turn, (cos, sin) of its half in (pole.w, offset.w)
+#define IK_DIRECT 64u        // solved by a direct dispatch over its pass (ik.comp): the step leaves it alone
 #define IK_REACHED 1u        // IkRec::result bits
 #define IK_STRAIGHT 2u       // two_bone without mid_axis on a straight chain (an error on the host)
 #define IK_TAG_SHIFT 24u     // ik_lists entry: joint | tag << 24
@@ -78,16 +79,16 @@ vec4 weighted(vec4 c, float weight) {
 // twist: (sin(t / 2), cos(t / 2)) from the host (double), z = 1 when the twist is not 0.
 vec4 twist_about(vec3 unit_axis, vec4 twist) { return vec4(unit_axis * twist.x, twist.y); }
 
-// solve_two_bone of src/cpu/ik.cpp on float world matrices.
-void solve_two_bone(mat4 start_world, mat4 mid_world, mat4 end_world, uint type, vec3 given_axis, vec4 target_weight,
-                    vec4 pole_soften, vec4 twist, out vec4 c_start, out vec4 c_mid, out uint result) {
+// solve_two_bone of src/cpu/ik.cpp on float world matrices (inv_start, inv_mid: the affine
+// inverses of start_world and mid_world, which the caller reuses).
+void solve_two_bone(mat4 start_world, mat4 mid_world, mat4 end_world, mat4 inv_start, mat4 inv_mid, uint type,
+                    vec3 given_axis, vec4 target_weight, vec4 pole_soften, vec4 twist, out vec4 c_start,
+                    out vec4 c_mid, out uint result) {
   c_start = IK_IDENTITY;
   c_mid = IK_IDENTITY;
   result = 0u;
   float weight = target_weight.w;
   if (!(weight > 0.0) || ik_singular(start_world) || ik_singular(mid_world)) return;
-  mat4 inv_start = affine_inverse(start_world);
-  mat4 inv_mid = affine_inverse(mid_world);
   vec3 start_mid_ms = -transform_point(inv_mid, start_world[3].xyz);
   vec3 mid_end_ms = transform_point(inv_mid, end_world[3].xyz);
   vec3 mid_axis = given_axis;
@@ -146,13 +147,12 @@ void solve_two_bone(mat4 start_world, mat4 mid_world, mat4 end_world, uint type,
   c_mid = weighted(c_mid, weight);
 }
 
-// solve_aim of src/cpu/ik.cpp.
-void solve_aim(mat4 joint_world, vec3 forward_in, vec3 up_in, vec3 offset, vec4 target_weight, vec3 pole, vec4 twist,
-               out vec4 c, out uint result) {
+// solve_aim of src/cpu/ik.cpp (inv: the affine inverse of joint_world).
+void solve_aim(mat4 joint_world, mat4 inv, vec3 forward_in, vec3 up_in, vec3 offset, vec4 target_weight, vec3 pole,
+               vec4 twist, out vec4 c, out uint result) {
   c = IK_IDENTITY;
   result = 0u;
   if (ik_singular(joint_world)) return;
-  mat4 inv = affine_inverse(joint_world);
   vec3 t = transform_point(inv, target_weight.xyz);
   float t2 = dot(t, t);
   float along = dot(forward_in, offset);

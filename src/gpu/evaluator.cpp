@@ -89,18 +89,20 @@ struct Evaluator::Impl final : ArraySink {
       if (uint64_t(x.ik_count) + kLoopOverhead > kLoopBudget) return fail(StatusCode::LoopLimit, i);
     }
     if (records == 0) return {};
-    // ik.comp's work lists after the subtrees: per pass and slot a 4-word header, then per slot
-    // one entry per instance of the batch (a pass's from its first instance on).
+    plan_ik_slots(in, ik, drives);
+    // ik.comp's work lists after the subtrees: per pass, slot and kind a 4-word header, then per
+    // slot and kind one entry per instance of the batch (a pass's from its first instance on).
+    const uint64_t work_lists = 2ull * plan.ik_slots;
     plan.ik_work_header = uint32_t(words);
-    plan.ik_work_entries = plan.ik_work_header + 4 * uint32_t(plan.passes.size()) * plan.ik_slots;
-    words += 4 * uint64_t(plan.passes.size()) * plan.ik_slots + uint64_t(plan.ik_slots) * in.size();
+    plan.ik_work_entries = plan.ik_work_header + 4 * uint32_t(plan.passes.size() * work_lists);
+    words += 4 * uint64_t(plan.passes.size()) * work_lists + work_lists * in.size();
     if (records > UINT32_MAX / 2 || words > UINT32_MAX / 2) return fail(StatusCode::BatchTooLarge);
     if (records * (sizeof(GpuIk) / 16) > limits.max_texel_elements) return fail(StatusCode::BatchTooLarge);
     try {
       const VkPipeline created = pipelines.create_ik_pipeline();
       if (created != VK_NULL_HANDLE && opt.warm_pipelines) {
-        const VkPipeline both[2] = {created, pipelines.p_ik_step.get()};
-        recorder.warm_up(both);
+        const VkPipeline all[3] = {created, pipelines.p_ik_step.get(), pipelines.p_ik_aim.get()};
+        recorder.warm_up(all);
       }
       if (records > frames.cap_ik || words > frames.cap_ik_list) {
         frames.create_ik_buffers(ctx, uint32_t(std::max<uint64_t>(records, std::min<uint64_t>(2ull * frames.cap_ik, limits.max_texel_elements / 8))),
@@ -115,10 +117,18 @@ struct Evaluator::Impl final : ArraySink {
     GpuIk* out = frames.iks();
     uint32_t* lists = frames.ik_lists();
     uint32_t cursor = 2 * uint32_t(in.size());
+    uint32_t pass = 0;
     for (uint32_t i = 0; i < in.size(); ++i) {
-      lists[2 * i] = ik_record_first[i];
-      lists[2 * i + 1] = ik_record_count[i];
+      while (pass + 1 < plan.passes.size() && i >= plan.passes[pass].first + plan.passes[pass].count) ++pass;
+      const uint8_t* modes = plan.ik_slot_modes.data() + size_t(pass) * plan.ik_slots;
       const Instance& x = in[i];
+      // The step dispatch visits the records up to the last one that is not solved directly.
+      uint32_t step_count = 0;
+      for (uint32_t k = 0; k < x.ik_count; ++k) {
+        if ((modes[k] & (kIkSlotDirectTwoBone | kIkSlotDirectAim)) == 0) step_count = k + 1;
+      }
+      lists[2 * i] = ik_record_first[i];
+      lists[2 * i + 1] = step_count;
       const Skeleton& sk = assets.skeletons[x.skeleton.value];
       for (uint32_t k = 0; k < x.ik_count; ++k) {
         const IkRequest r = map_request(ik[x.ik_first + k], assets.skeleton_recs[x.skeleton.value].old_to_new);
@@ -150,6 +160,7 @@ struct Evaluator::Impl final : ArraySink {
           g.type |= kIkTargetInstance;
           g.pad = drive.target_instance;
         }
+        if ((modes[k] & (kIkSlotDirectTwoBone | kIkSlotDirectAim)) != 0) g.type |= kIkDirect;
         g.list_base = cursor;
         mark_subtree(sk, r);
         const uint32_t top = g.start;
@@ -162,6 +173,32 @@ struct Evaluator::Impl final : ArraySink {
       }
     }
     return {};
+  }
+
+  // plan.ik_slot_modes: per pass and slot, direct where every instance of the pass has a request
+  // of one kind in the slot and none is a foot lock (its work is known on the host), else the
+  // step's work lists of the kinds there.
+  void plan_ik_slots(std::span<const Instance> in, std::span<const IkRequest> ik, std::span<const IkDrive> drives) {
+    plan.ik_slot_modes.assign(plan.passes.size() * size_t(plan.ik_slots), 0);
+    for (size_t p = 0; p < plan.passes.size(); ++p) {
+      const Pass& pass = plan.passes[p];
+      for (uint32_t r = 0; r < plan.ik_slots; ++r) {
+        bool every = pass.count > 0, lock = false;
+        uint8_t kinds = 0;
+        for (uint32_t i = pass.first; i < pass.first + pass.count; ++i) {
+          if (in[i].ik_count <= r) {
+            every = false;
+            continue;
+          }
+          const uint32_t q = in[i].ik_first + r;
+          const bool aim = ik[q].type == IkType::Aim;
+          kinds |= aim ? kIkSlotAimList : kIkSlotTwoBoneList;
+          lock = lock || (!aim && !drives.empty() && drives[q].kind == IkDrive::Kind::FootLock);
+        }
+        const bool direct = every && !lock && (kinds == kIkSlotAimList || kinds == kIkSlotTwoBoneList);
+        plan.ik_slot_modes[p * plan.ik_slots + r] = direct ? uint8_t(kinds << 2) : kinds;
+      }
+    }
   }
 
   // ik_inside: 1 for the joints below the request's top joint (itself included), 2 below mid

@@ -108,6 +108,8 @@ uint32_t skin_matrix_block(SkinningMethod method);
 
 // A frame's plan; its scratch is sized by reserve (or on demand by plan), so that planning a batch
 // no larger than before allocates nothing.
+constexpr uint8_t kIkSlotTwoBoneList = 1, kIkSlotAimList = 2, kIkSlotDirectTwoBone = 4, kIkSlotDirectAim = 8;
+
 class FramePlan {
  public:
   std::vector<Placement> placements;  // per instance
@@ -116,9 +118,14 @@ class FramePlan {
   uint64_t totals[kFrameBufferCount] = {};  // bytes of each frame buffer the batch needs
   uint32_t layer_records = 0;  // GpuLayer records of the batch's layered instances
   uint64_t flag_bytes = 0;     // the redo buffer the batch needs (write_tables)
-  uint32_t ik_slots = 0;  // IK (SPEC 13): the most requests of one instance; one ik.comp solve dispatch per slot
-  // ik.comp's work lists in the IK list buffer (words): the headers (4 words per pass and slot) and
-  // the entries (one per batch instance and slot).
+  uint32_t ik_slots = 0;  // IK (SPEC 13): the most requests of one instance; ik.comp solves slot after slot
+  // Per pass and slot (pass * ik_slots + slot), how ik.comp solves the slot's requests:
+  // kIkSlotTwoBoneList / kIkSlotAimList, indirect over the step's work list of that kind, or
+  // kIkSlotDirectTwoBone / kIkSlotDirectAim, one dispatch over the pass where every instance has
+  // a request of that kind there and none is a foot lock (no list, no step).
+  std::vector<uint8_t> ik_slot_modes;
+  // ik.comp's work lists in the IK list buffer (words): the headers (4 words per pass, slot and
+  // kind) and the entries (one per batch instance, slot and kind).
   uint32_t ik_work_header = 0, ik_work_entries = 0;
   // Culled frames (write_tables): the segments, and per list_base + rank the instance.
   std::vector<CullSegmentPlan> segments;

@@ -127,7 +127,7 @@ void Descriptors::write_pass_sets(VkDevice device, const FrameBuffers& f, std::s
 
 vk::UniquePipeline Pipelines::make_pipeline(std::span<const uint32_t> code, uint32_t method, uint32_t variant,
                                             bool layered, bool culled, bool redo) {
-  // constant_id 0 workgroup size, 1 skinning method (ik.comp: IK_STEP), 2-4 skin.comp's mesh layout, 5 LAYERED of
+  // constant_id 0 workgroup size, 1 skinning method (ik.comp: IK_KERNEL), 2-4 skin.comp's mesh layout, 5 LAYERED of
   // pose.comp / sample.comp (layer stacks; false compiles the single-clip kernel alone), 6 CULLED
   // and 7 REDO of skin.comp, 8 its MORPH (variants from kMorphVariant on).
   const uint32_t layout = variant % kMorphVariant;
@@ -174,6 +174,7 @@ VkPipeline Pipelines::create_ik_pipeline() {
   if (p_ik) return VK_NULL_HANDLE;
   p_ik = make_pipeline(shaders::ik, 0);
   p_ik_step = make_pipeline(shaders::ik, 1);
+  p_ik_aim = make_pipeline(shaders::ik, 2);
   return p_ik.get();
 }
 

@@ -48,7 +48,9 @@ struct Pipelines {
   vk::UniquePipeline p_pose, p_sample, p_compose, p_compose_levels, p_skinmat[2];
   // The pose / sample kernel with layer stacks (LAYERED = true), used for passes that have any.
   vk::UniquePipeline p_pose_layered, p_sample_layered;
-  vk::UniquePipeline p_ik, p_ik_step;  // ik.comp's solve and step kernels, created on the first batch with IK requests
+  // ik.comp's kernels (IK_KERNEL): the two_bone solve, the step, the aim solve, created on the first
+  // batch with IK requests.
+  vk::UniquePipeline p_ik, p_ik_step, p_ik_aim;
   // Skinning pipelines per kind (records.hpp's SkinKind) and mesh layout, created when a mesh
   // first needs one.
   vk::UniquePipeline p_skin[kSkinKinds][kSkinVariants];

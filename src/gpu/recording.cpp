@@ -172,7 +172,7 @@ void Recorder::record_into(VkCommandBuffer cmd, const FramePlan& plan, const Fra
     }
     if (plan.ik_slots > 0) {
       vkCmdFillBuffer(cmd_, frames.ik_list_buffer.get(), 4ull * plan.ik_work_header,
-                      16ull * passes.size() * plan.ik_slots, 0);
+                      16ull * passes.size() * 2 * plan.ik_slots, 0);
     }
     VkMemoryBarrier mb{};
     mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
@@ -226,15 +226,21 @@ void Recorder::record_into(VkCommandBuffer cmd, const FramePlan& plan, const Fra
     }
   }
   // IK (SPEC 13) after composition (shaders/ik.comp): the step dispatch (a lane per instance)
-  // steps the foot locks and lists each slot's requests with work, then one indirect solve
-  // dispatch per request slot, in order, a lane per listed instance (its loop is the request's
-  // subtree, bounded by kLoopBudget on the host).
+  // steps the foot locks and lists each slot's requests with work by kind, then per request slot,
+  // in order, the solve dispatches of its kinds (FramePlan::ik_slot_modes): indirect over a list,
+  // a lane per listed instance, or direct over the pass (the lane's loop is the request's subtree,
+  // bounded by kLoopBudget on the host).
   timestamp(7, VK_PIPELINE_STAGE_BOTTOM_OF_PIPE_BIT);
   if (plan.ik_slots > 0) {
     const uint32_t batch = passes.empty() ? 0 : passes.back().first + passes.back().count;
-    const auto header = [&](uint32_t p, uint32_t r) { return plan.ik_work_header + 4 * (p * plan.ik_slots + r); };
+    // List 2 r + kind (0 two_bone, 1 aim) of pass p.
+    const auto header = [&](uint32_t p, uint32_t list) { return plan.ik_work_header + 4 * (p * 2 * plan.ik_slots + list); };
+    const auto mode = [&](uint32_t p, uint32_t r) { return plan.ik_slot_modes[size_t(p) * plan.ik_slots + r]; };
     compute_barrier();
     for (uint32_t p = 0; p < passes.size(); ++p) {
+      bool listed = false;
+      for (uint32_t r = 0; r < plan.ik_slots; ++r) listed = listed || (mode(p, r) & (kIkSlotTwoBoneList | kIkSlotAimList)) != 0;
+      if (!listed) continue;
       bind(pl.p_ik_step.get(), p);
       Push s{passes[p].first, passes[p].count, 0, 0, 0, batch};
       s.flag_header = header(p, 0);
@@ -245,12 +251,23 @@ void Recorder::record_into(VkCommandBuffer cmd, const FramePlan& plan, const Fra
     for (uint32_t r = 0; r < plan.ik_slots; ++r) {
       indirect_barrier();
       for (uint32_t p = 0; p < passes.size(); ++p) {
-        bind(pl.p_ik.get(), p);
-        Push s{passes[p].first, passes[p].count, 0, 0, r, 1};
-        s.flag_header = header(p, r);
-        s.flag_base = plan.ik_work_entries + r * batch + passes[p].first;
-        push(s);
-        vkCmdDispatchIndirect(cmd_, frames.ik_list_buffer.get(), 4ull * header(p, r));
+        for (uint32_t kind = 0; kind < 2; ++kind) {
+          const uint8_t m = mode(p, r);
+          const bool direct = (m & (kIkSlotDirectTwoBone << kind)) != 0;
+          if (!direct && (m & (kIkSlotTwoBoneList << kind)) == 0) continue;
+          bind(kind == 0 ? pl.p_ik.get() : pl.p_ik_aim.get(), p);
+          // group_count 1: the direct dispatch (ik.comp).
+          Push s{passes[p].first, passes[p].count, 0, direct ? 1u : 0u, r, 1};
+          const uint32_t list = 2 * r + kind;
+          s.flag_header = header(p, list);
+          s.flag_base = plan.ik_work_entries + list * batch + passes[p].first;
+          push(s);
+          if (direct) {
+            vkCmdDispatch(cmd_, (passes[p].count + wg - 1) / wg, 1, 1);
+          } else {
+            vkCmdDispatchIndirect(cmd_, frames.ik_list_buffer.get(), 4ull * header(p, list));
+          }
+        }
       }
     }
     compute_barrier();

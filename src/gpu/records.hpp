@@ -115,6 +115,7 @@ constexpr uint32_t kIkAim = 1, kIkHasMidAxis = 2;  // IK_AIM, IK_HAS_MID_AXIS of
 // IK_TARGET_INSTANCE (pad = the instance), IK_LIMIT (aim: pole.w, offset.w = cos, sin of half
 // the largest turn).
 constexpr uint32_t kIkFootLock = 4, kIkKeepEnd = 8, kIkTargetInstance = 16, kIkLimit = 32;
+constexpr uint32_t kIkDirect = 64;  // IK_DIRECT: its slot is solved by a direct dispatch (FramePlan::ik_slot_modes)
 constexpr uint32_t kIkReached = 1, kIkStraight = 2;  // IK_REACHED, IK_STRAIGHT
 constexpr uint32_t kIkTagShift = 24;  // IK_TAG_*: 0 below mid, 1 start, 2 mid, 3 below start only, 4 end and below (keep end)
 struct GpuChunk {
