@@ -28,20 +28,22 @@ foreach(name ${VKSKIN_SHADERS})
   list(APPEND spv_files "${spv}")
 endforeach()
 
-# pose.comp again with 32-byte world-matrix stores (shaderInt64; src/gpu/pipelines.cpp picks it).
-set(spv "${spv_dir}/pose_packed.spv")
-add_custom_command(
-  OUTPUT "${spv}"
-  COMMAND ${CMAKE_COMMAND} -E make_directory "${spv_dir}"
-  COMMAND ${CMAKE_COMMAND} -E rm -f "${spv}"
-  COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 -DPACKED_WORLD_STORES -I${CMAKE_CURRENT_SOURCE_DIR} -o "${spv}"
-          "${CMAKE_CURRENT_SOURCE_DIR}/pose.comp"
-  COMMAND ${CMAKE_COMMAND} -DSPV=${spv} -P "${CMAKE_CURRENT_SOURCE_DIR}/check_spirv.cmake"
-  DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/pose.comp" ${shader_includes} "${CMAKE_CURRENT_SOURCE_DIR}/check_spirv.cmake"
-  COMMENT "glslangValidator pose.comp -DPACKED_WORLD_STORES"
-  VERBATIM)
-list(APPEND spv_files "${spv}")
-list(APPEND VKSKIN_SHADERS pose_packed)
+# pose.comp and ik.comp again with 32-byte stores (shaderInt64; src/gpu/pipelines.cpp picks them).
+foreach(name pose ik)
+  set(spv "${spv_dir}/${name}_packed.spv")
+  add_custom_command(
+    OUTPUT "${spv}"
+    COMMAND ${CMAKE_COMMAND} -E make_directory "${spv_dir}"
+    COMMAND ${CMAKE_COMMAND} -E rm -f "${spv}"
+    COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.2 -DPACKED_WORLD_STORES -I${CMAKE_CURRENT_SOURCE_DIR} -o "${spv}"
+            "${CMAKE_CURRENT_SOURCE_DIR}/${name}.comp"
+    COMMAND ${CMAKE_COMMAND} -DSPV=${spv} -P "${CMAKE_CURRENT_SOURCE_DIR}/check_spirv.cmake"
+    DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${name}.comp" ${shader_includes} "${CMAKE_CURRENT_SOURCE_DIR}/check_spirv.cmake"
+    COMMENT "glslangValidator ${name}.comp -DPACKED_WORLD_STORES"
+    VERBATIM)
+  list(APPEND spv_files "${spv}")
+  list(APPEND VKSKIN_SHADERS ${name}_packed)
+endforeach()
 
 foreach(file ${VKSKIN_GRAPHICS_SHADERS})
   string(REPLACE "." "_" name "${file}")

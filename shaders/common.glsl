@@ -119,8 +119,8 @@ struct IkRec {
   uint result;  // IK_REACHED | IK_STRAIGHT
   uint pad;
   vec4 target;  // w = weight
-  vec4 pole;    // w = soften
-  vec4 axis;    // mid_axis (two_bone) or forward (aim)
+  vec4 pole;    // aim: w = cos of half the largest turn; foot lock: (the unlocked end, flags)
+  vec4 axis;    // mid_axis (two_bone, w = soften) or forward (aim)
   vec4 up;
   vec4 offset;
   vec4 twist;   // (sin(t / 2), cos(t / 2), t != 0, 0)

@@ -24,6 +24,13 @@
 #include "common.glsl"
 #include "quat.glsl"
 #include "ik.glsl"
+#ifdef PACKED_WORLD_STORES
+#include "packed.glsl"
+// The same bytes as world_out and iks, 32 per element (ik_packed.spv, where the device has
+// shaderInt64): a world matrix in 2 stores instead of 4, a lock state in 1 instead of 2.
+layout(std430, set = 0, binding = 8) buffer WorldOutPairs { u64vec4 world_out_pairs[]; };
+layout(std430, set = 0, binding = 28) buffer IkRequestPairs { u64vec4 ik_pairs[]; };
+#endif
 
 #define IK_KERNEL_TWO_BONE 0u
 #define IK_KERNEL_STEP 1u
@@ -31,7 +38,8 @@
 layout(constant_id = 1) const uint IK_KERNEL = IK_KERNEL_TWO_BONE;
 
 // Record k's texel n (IkRec, common.glsl): 0 type, start, mid, end; 1 list_base, list_count,
-// result, pad; 2 target; 3 pole; 4 axis; 5 up; 6 offset; 7 twist. Writes go through iks[k].
+// result, pad; 2 target; 3 pole; 4 axis; 5 up; 6 offset; 7 twist. Writes go through iks[k]. A foot
+// lock's state is texels 2-3: (P, weight), (the unlocked ankle, flags), written at once.
 uvec4 ik_u(uint k, uint n) { return texelFetch(ik_texels, int(8u * k + n)); }
 vec4 ik_f(uint k, uint n) { return uintBitsToFloat(ik_u(k, n)); }
 
@@ -43,10 +51,16 @@ mat4 load_world(uint r) {
 vec3 load_origin(uint r) { return texelFetch(world_in, int(r + 3u)).xyz; }
 
 void store_world(uint o, mat4 w, inout uvec4 exponents) {
+#ifdef PACKED_WORLD_STORES
+  // o is a multiple of 4 (64-byte joint matrices at 16-byte aligned instance places).
+  world_out_pairs[o >> 1u] = bits_of(w[0], w[1]);
+  world_out_pairs[(o >> 1u) + 1u] = bits_of(w[2], w[3]);
+#else
   world_out[o] = w[0];
   world_out[o + 1u] = w[1];
   world_out[o + 2u] = w[2];
   world_out[o + 3u] = w[3];
+#endif
   exponents = max(max(exponent_bits(w[0]), exponent_bits(w[1])), max(exponent_bits(w[2]), exponents));
   exponents = max(exponents, exponent_bits(w[3]));
 }
@@ -83,6 +97,16 @@ void append_work(uint list, uint i) {
   ik_lists[pc.flag_base + list * pc.block_count + pc.first_instance + e] = i;
 }
 
+// A foot lock's state (texels 2-3 of record k): P and the weight, the unlocked ankle and the flags.
+void store_lock_state(uint k, vec4 target_weight, vec3 ankle, uint flags) {
+#ifdef PACKED_WORLD_STORES
+  ik_pairs[4u * k + 1u] = bits_of(target_weight, vec4(ankle, float(flags)));
+#else
+  iks[k].target = target_weight;
+  iks[k].pole = vec4(ankle, float(flags));
+#endif
+}
+
 void step_instance(uint i) {
   // count: the records up to the last one not IK_DIRECT (the host's).
   uint first = ik_lists[2u * i], count = ik_lists[2u * i + 1u];
@@ -98,13 +122,11 @@ void step_instance(uint i) {
     if ((joints.x & IK_FOOT_LOCK) != 0u) {
       // Scenes: the lock steps once per frame here, on the unlocked pose (ik.glsl step_foot_lock).
       vec4 params = ik_f(k, 5u);
-      uint flags = uint(params.w);
+      uint flags = uint(ik_f(k, 3u).w);
       vec3 hip = load_origin(wr + joints.y * 4u), knee = load_origin(wr + joints.z * 4u);
       vec3 ankle = load_origin(wr + joints.w * 4u);
       step_foot_lock(hip, knee, ankle, dot(row_y, ankle - root[3].xyz), params, ik_f(k, 7u).w != 0.0, target, flags);
-      iks[k].target = target;
-      iks[k].up.w = float(flags);
-      iks[k].offset = vec4(ankle, 0.0);
+      store_lock_state(k, target, ankle, flags);
     }
     // two_bone with weight 0: no correction, not reached, nothing else computed (docs/ik.md).
     bool aim = (joints.x & IK_AIM) != 0u;
@@ -155,8 +177,10 @@ void solve_two_bone_request(uint i, uint k, uint joint_base, uint ww, uint wr, m
   mat4 inv_start = affine_inverse(ws), inv_mid = affine_inverse(wm);
   vec4 c_start, c_mid;
   uint result;
-  if ((type & IK_FOOT_LOCK) != 0u) pole = vec4(lock_pole(ws[3].xyz, wm[3].xyz, we[3].xyz, mat3(wm), axis.xyz), pole.w);
-  solve_two_bone(ws, wm, we, inv_start, inv_mid, type, axis.xyz, target, pole, twist, c_start, c_mid, result);
+  // soften in axis.w; a foot lock's pole from the pose (its record's pole texel holds its state).
+  if ((type & IK_FOOT_LOCK) != 0u) pole.xyz = lock_pole(ws[3].xyz, wm[3].xyz, we[3].xyz, mat3(wm), axis.xyz);
+  solve_two_bone(ws, wm, we, inv_start, inv_mid, type, axis.xyz, target, vec4(pole.xyz, axis.w), twist, c_start, c_mid,
+                 result);
   iks[k].result = result;
   if (c_start == IK_IDENTITY && c_mid == IK_IDENTITY) return;
   mat4 ws_new = corrected(ws, local_scale(joint_base, wr, root, start, ws), c_start);

@@ -1,9 +1,6 @@
 // SPDX-License-Identifier: MIT
 #version 450
 #extension GL_GOOGLE_include_directive : require
-#ifdef PACKED_WORLD_STORES
-#extension GL_ARB_gpu_shader_int64 : require
-#endif
 // Stages 1 and 2a fused (ComposeScheme::InstancePerLane, the default): one instance per lane
 // walks its joints in parent-before-child order, samples each joint and composes it onto its
 // parent's world matrix, writing only the world matrices: no locals round trip through memory.
@@ -16,11 +13,9 @@
 #include "layers.glsl"
 
 #ifdef PACKED_WORLD_STORES
-// The same bytes as world_out, 32 per element: on lavapipe every store instruction is a loop over
-// the lanes, so a world matrix takes 2 stores instead of 4 (docs/performance-log.md).
+#include "packed.glsl"
+// The same bytes as world_out, 32 per element: a world matrix takes 2 stores instead of 4.
 layout(std430, set = 0, binding = 8) buffer WorldOutPairs { u64vec4 world_out_pairs[]; };
-uint64_t bits_of(float low, float high) { return packUint2x32(uvec2(floatBitsToUint(low), floatBitsToUint(high))); }
-u64vec4 bits_of(vec4 a, vec4 b) { return u64vec4(bits_of(a.x, a.y), bits_of(a.z, a.w), bits_of(b.x, b.y), bits_of(b.z, b.w)); }
 #endif
 
 mat4 load_world(uint o) { return mat4(world_out[o], world_out[o + 1u], world_out[o + 2u], world_out[o + 3u]); }

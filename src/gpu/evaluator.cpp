@@ -141,8 +141,8 @@ struct Evaluator::Impl final : ArraySink {
         g.mid = aim ? r.joint : r.mid;
         g.end = aim ? r.joint : r.end;
         g.target = glm::vec4(glm::vec3(r.target), float(r.weight));
-        g.pole = glm::vec4(glm::vec3(r.pole), float(r.soften));
-        g.axis = glm::vec4(glm::vec3(aim ? r.forward : r.mid_axis), 0.0f);
+        g.pole = glm::vec4(glm::vec3(r.pole), 0.0f);
+        g.axis = glm::vec4(glm::vec3(aim ? r.forward : r.mid_axis), aim ? 0.0f : float(r.soften));
         g.up = glm::vec4(glm::vec3(r.up), 0.0f);
         g.offset = glm::vec4(glm::vec3(r.offset), 0.0f);
         g.twist = glm::vec4(float(std::sin(0.5 * r.twist)), float(std::cos(0.5 * r.twist)), r.twist != 0.0 ? 1.0f : 0.0f, 0.0f);
@@ -155,6 +155,7 @@ struct Evaluator::Impl final : ArraySink {
         if (drive.kind == IkDrive::Kind::FootLock && !aim) {
           g.type |= kIkFootLock;
           g.up = glm::vec4(drive.plant_y, drive.fall, drive.reach, 0.0f);
+          g.pole = glm::vec4(0.0f);  // the state: unlocked end, flags (the solve computes the pole)
           g.twist.w = drive.follow ? 1.0f : 0.0f;  // IK_FOOT_LOCK: twist.w = follow
         } else if (drive.kind == IkDrive::Kind::TargetInstance && aim && drive.target_instance < in.size()) {
           g.type |= kIkTargetInstance;
@@ -957,8 +958,8 @@ FootLockState Evaluator::resident_foot_lock(uint32_t instance, uint32_t request)
   }
   const GpuIk& g = m.frames.iks()[m.ik_record_first[instance] + request];
   if ((g.type & kIkFootLock) == 0) throw Error("foot lock", "the request is not a foot lock");
-  const uint32_t flags = uint32_t(g.up.w);
-  return {(flags & 1u) != 0, (flags & 2u) != 0, glm::vec3(g.target), g.target.w, glm::vec3(g.offset)};
+  const uint32_t flags = uint32_t(g.pole.w);
+  return {(flags & 1u) != 0, (flags & 2u) != 0, glm::vec3(g.target), g.target.w, glm::vec3(g.pole)};
 }
 
 void Evaluator::set_resident_foot_lock(uint32_t instance, uint32_t request, const FootLockState& state) {
@@ -969,7 +970,7 @@ void Evaluator::set_resident_foot_lock(uint32_t instance, uint32_t request, cons
   GpuIk& g = m.frames.iks()[m.ik_record_first[instance] + request];
   if ((g.type & kIkFootLock) == 0) throw Error("foot lock", "the request is not a foot lock");
   g.target = glm::vec4(state.target, state.weight);
-  g.up.w = float((state.locked ? 1u : 0u) | (state.planted ? 2u : 0u));
+  g.pole.w = float((state.locked ? 1u : 0u) | (state.planted ? 2u : 0u));
 }
 
 void Evaluator::set_resident_plant_height(uint32_t instance, uint32_t request, float plant_y) {

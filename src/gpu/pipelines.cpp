@@ -172,9 +172,11 @@ VkPipeline Pipelines::create_layered_pipeline() {
 
 VkPipeline Pipelines::create_ik_pipeline() {
   if (p_ik) return VK_NULL_HANDLE;
-  p_ik = make_pipeline(shaders::ik, 0);
-  p_ik_step = make_pipeline(shaders::ik, 1);
-  p_ik_aim = make_pipeline(shaders::ik, 2);
+  const std::span<const uint32_t> code =
+      packed_world_stores ? std::span<const uint32_t>(shaders::ik_packed) : std::span<const uint32_t>(shaders::ik);
+  p_ik = make_pipeline(code, 0);
+  p_ik_step = make_pipeline(code, 1);
+  p_ik_aim = make_pipeline(code, 2);
   return p_ik.get();
 }
 

@@ -56,7 +56,7 @@ struct Pipelines {
   vk::UniquePipeline p_skin[kSkinKinds][kSkinVariants];
 
   // Only the chosen scheme's kernels, and skin_matrices for both methods.
-  // packed_world_stores: the pose kernels' variant with 32-byte stores (needs shaderInt64 enabled).
+  // packed_world_stores: the pose and IK kernels' variants with 32-byte stores (needs shaderInt64 enabled).
   void create(VkDevice device, VkPipelineLayout layout, uint32_t workgroup_size, ComposeScheme compose,
               bool packed_world_stores);
   // Creates the skinning pipeline of a kind for a mesh layout; null when it existed. A mesh's

@@ -102,16 +102,17 @@ struct GpuIk {
   uint32_t result;  // kIkReached | kIkStraight
   uint32_t pad;
   glm::vec4 target;  // w = weight
-  glm::vec4 pole;    // w = soften
-  glm::vec4 axis;    // mid_axis (two_bone) or forward (aim)
+  glm::vec4 pole;    // aim: w = cos of half the largest turn (IK_LIMIT); foot lock: its state (below)
+  glm::vec4 axis;    // mid_axis (two_bone, w = soften) or forward (aim)
   glm::vec4 up;
   glm::vec4 offset;
   glm::vec4 twist;   // (sin(t / 2), cos(t / 2), t != 0, 0)
 };
 static_assert(sizeof(GpuIk) == 128);
 constexpr uint32_t kIkAim = 1, kIkHasMidAxis = 2;  // IK_AIM, IK_HAS_MID_AXIS of shaders/ik.glsl
-// IK_FOOT_LOCK (up = (plant_y, fall, reach, locked + 2 planted), target = (P, weight), offset.xyz
-// = the unlocked end, twist.w = 1 for FootLock::follow), IK_KEEP_END (tag 4 below),
+// IK_FOOT_LOCK (up = (plant_y, fall, reach, 0), the state in target = (P, weight) and pole = (the
+// unlocked end, locked + 2 planted), one 32-byte store; twist.w = 1 for FootLock::follow),
+// IK_KEEP_END (tag 4 below),
 // IK_TARGET_INSTANCE (pad = the instance), IK_LIMIT (aim: pole.w, offset.w = cos, sin of half
 // the largest turn).
 constexpr uint32_t kIkFootLock = 4, kIkKeepEnd = 8, kIkTargetInstance = 16, kIkLimit = 32;

@@ -111,6 +111,90 @@ TEST(Context, NoDriverIsOneClearError) {
   EXPECT_EQ(cpu::compose(w1.skeleton, pose).size(), 64u);
 }
 
+// IK (SPEC 13) on both variants of ik.comp: `plain` on a device without shaderInt64, `packed`
+// (32-byte stores: world matrices in 2, a foot lock's state in 1). A resident batch with a foot lock
+// on the left leg (planted on even instances, never on odd ones) and a look-at of the head at the
+// next instance: the lock is moved between frames, the ankle must land on it, and both variants
+// give the same joint matrices, lock states and outcomes, bit for bit.
+void expect_same_resident_ik(gpu::Evaluator& plain, gpu::Evaluator& packed, std::vector<gpu::Instance> batch) {
+  const uint32_t n = uint32_t(batch.size());
+  std::vector<IkRequest> ik;
+  std::vector<gpu::IkDrive> drives;
+  for (uint32_t i = 0; i < n; ++i) {
+    batch[i].ik_first = uint32_t(ik.size());
+    batch[i].ik_count = 2;
+    IkRequest leg;  // W1's thigh_l, calf_l, foot_l; built straight, so the hinge is given
+    leg.start = 48;
+    leg.mid = 49;
+    leg.end = 50;
+    leg.has_mid_axis = true;
+    leg.mid_axis = {1.0, 0.0, 0.0};
+    leg.keep_end_rotation = true;
+    leg.weight = 0.0;
+    gpu::IkDrive lock;
+    lock.kind = gpu::IkDrive::Kind::FootLock;
+    lock.plant_y = i % 2 == 0 ? 1e6f : -1e6f;
+    lock.fall = 0.25f;
+    IkRequest look;
+    look.type = IkType::Aim;
+    look.joint = 6;  // head
+    look.forward = {0.0, 0.0, 1.0};
+    look.max_angle = 1.0;
+    gpu::IkDrive follow;
+    follow.kind = gpu::IkDrive::Kind::TargetInstance;
+    follow.target_instance = (i + 1) % n;
+    ik.insert(ik.end(), {leg, look});
+    drives.insert(drives.end(), {lock, follow});
+  }
+  gpu::FrameOptions pose_only;
+  pose_only.skin_vertices = false;
+  gpu::Evaluator* evs[2] = {&plain, &packed};
+  for (gpu::Evaluator* ev : evs) {
+    ASSERT_TRUE(ev->prepare_resident(batch, {}, ik, drives, pose_only).ok());
+    ASSERT_TRUE(ev->evaluate_resident().ok());  // frame 0: the planted legs lock where they stand
+  }
+  std::vector<glm::vec3> moved(n);
+  for (uint32_t i = 0; i < n; ++i) {
+    const gpu::FootLockState s = plain.resident_foot_lock(i, 0);
+    ASSERT_EQ(s.locked, i % 2 == 0) << "instance " << i;
+    EXPECT_EQ(s.weight, i % 2 == 0 ? 1.0f : 0.0f);
+    if (!s.locked) continue;
+    gpu::FootLockState m = s;
+    // A tenth of the way to the hip, and a little aside: within the leg's reach.
+    const glm::vec3 hip = glm::vec3(plain.joint_world(i)[48][3]);
+    moved[i] = s.target + 0.1f * (hip - s.target) + glm::vec3(0.01f, 0.0f, 0.01f);
+    m.target = moved[i];
+    for (gpu::Evaluator* ev : evs) ev->set_resident_foot_lock(i, 0, m);
+  }
+  for (gpu::Evaluator* ev : evs) ASSERT_TRUE(ev->evaluate_resident().ok());
+  for (uint32_t i = 0; i < n; ++i) {
+    const std::vector<glm::mat4> a = plain.joint_world(i), b = packed.joint_world(i);
+    ASSERT_EQ(a.size(), b.size());
+    EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(glm::mat4)), 0) << "instance " << i;
+    const gpu::FootLockState sa = plain.resident_foot_lock(i, 0), sb = packed.resident_foot_lock(i, 0);
+    EXPECT_EQ(std::memcmp(&sa.target, &sb.target, sizeof(sa.target)), 0) << "instance " << i;
+    EXPECT_EQ(sa.locked, sb.locked);
+    EXPECT_EQ(sa.planted, sb.planted);
+    EXPECT_EQ(sa.weight, sb.weight);
+    EXPECT_EQ(std::memcmp(&sa.unlocked_end, &sb.unlocked_end, sizeof(sa.unlocked_end)), 0) << "instance " << i;
+    for (uint32_t k = 0; k < 2; ++k) {
+      EXPECT_EQ(plain.ik_outcome(i, k).reached, packed.ik_outcome(i, k).reached) << "instance " << i << " request " << k;
+    }
+    EXPECT_TRUE(plain.ik_outcome(i, 1).reached) << "instance " << i;  // the look-at can always aim
+    if (i % 2 == 0) {
+      EXPECT_TRUE(sa.locked) << "instance " << i;
+      // W1's joints scale (not rigid), so a reached target is only approached: the ankle at least
+      // halves its distance to the moved lock.
+      const float before = glm::length(sa.unlocked_end - moved[i]), after = glm::length(glm::vec3(a[50][3]) - moved[i]);
+      EXPECT_LT(after, 0.5f * before) << "instance " << i;
+    } else {
+      EXPECT_FALSE(sa.locked);
+      EXPECT_FALSE(plain.ik_outcome(i, 0).reached);
+      EXPECT_EQ(glm::vec3(a[50][3]), sa.unlocked_end) << "instance " << i;  // no IK on an unlocked leg
+    }
+  }
+}
+
 // Bring-your-own-device: the caller creates instance, device and queue with the plain C API.
 TEST(Context, AdoptsCallerHandles) {
   VkApplicationInfo app{};
@@ -178,6 +262,7 @@ TEST(Context, AdoptsCallerHandles) {
       ASSERT_EQ(a.size(), b.size());
       EXPECT_EQ(std::memcmp(a.data(), b.data(), a.size() * sizeof(glm::mat4)), 0) << "instance " << i;
     }
+    expect_same_resident_ik(ev, own_ev, batch);
     ASSERT_TRUE(ev.evaluate(batch).ok());  // the skinned frame the checks below read
     // The output can be bound by the caller as a vertex buffer.
     const gpu::OutputRange r = ev.vertex_range(5);
