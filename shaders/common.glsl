@@ -131,6 +131,15 @@ layout(std430, set = 0, binding = 28) buffer IkRequests { IkRec iks[]; };
 layout(std430, set = 0, binding = 29) buffer IkLists { uint ik_lists[]; };
 // The IkRec records again, as 8 uvec4 texels each (ik.comp's reads: branch-free gathers).
 layout(set = 0, binding = 30) uniform usamplerBuffer ik_texels;
+// The InstanceRec records again, as 8 uvec4 texels each (ik.comp's per-lane reads: a mat4 from
+// the storage binding is 16 loops over the lanes on lavapipe). Texel 1: local_w, world_w,
+// local_r, world_r; texels 4-7: the root transform's columns.
+layout(set = 0, binding = 31) uniform usamplerBuffer instance_texels;
+uvec4 instance_texel(uint i, uint n) { return texelFetch(instance_texels, int(8u * i + n)); }
+mat4 instance_root(uint i) {
+  return mat4(uintBitsToFloat(instance_texel(i, 4u)), uintBitsToFloat(instance_texel(i, 5u)),
+              uintBitsToFloat(instance_texel(i, 6u)), uintBitsToFloat(instance_texel(i, 7u)));
+}
 
 layout(push_constant) uniform Push {
   uint first_instance;  // this pass's instances: [first_instance, first_instance + instance_count)

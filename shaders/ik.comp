@@ -111,8 +111,8 @@ void step_instance(uint i) {
   // count: the records up to the last one not IK_DIRECT (the host's).
   uint first = ik_lists[2u * i], count = ik_lists[2u * i + 1u];
   if (count == 0u) return;
-  uint wr = instances[i].world_r;
-  mat4 root = instances[i].world;
+  uint wr = instance_texel(i, 1u).w;  // world_r
+  mat4 root = instance_root(i);
   // Model-space y = row 1 of inverse(mat3(root)) (a cofactor row over the determinant) . (p - t).
   vec3 row_y = cross(root[2].xyz, root[0].xyz) / dot(root[0].xyz, cross(root[1].xyz, root[2].xyz));
   for (uint r = 0u; r < count; ++r) {
@@ -151,7 +151,7 @@ void solve_aim_request(uint i, uint k, uint joint_base, uint ww, uint wr, mat4 r
   mat4 ws = load_world(wr + start * 4u), inv_start = affine_inverse(ws);
   vec4 offset = ik_f(k, 6u), c;
   uint result;
-  if ((joints.x & IK_TARGET_INSTANCE) != 0u) target.xyz = instances[ik_u(k, 1u).w].world[3].xyz;
+  if ((joints.x & IK_TARGET_INSTANCE) != 0u) target.xyz = uintBitsToFloat(instance_texel(ik_u(k, 1u).w, 7u).xyz);
   solve_aim(ws, inv_start, axis.xyz, ik_f(k, 5u).xyz, offset.xyz, target, pole.xyz, twist, c, result);
   if ((joints.x & IK_LIMIT) != 0u) c = limited(c, vec2(pole.w, offset.w));
   iks[k].result = result;
@@ -211,9 +211,10 @@ void solve_two_bone_request(uint i, uint k, uint joint_base, uint ww, uint wr, m
 // A corrected joint takes world * S^-1 c S (corrected), every other joint of the subtree moves
 // with its nearest corrected ancestor: new * inverse(old), the inverses the solvers used.
 void solve_request(uint i, uint k) {
-  uint joint_base = instances[i].joint_base;
-  uint ww = instances[i].world_w, wr = instances[i].world_r;
-  mat4 root = instances[i].world;
+  uint joint_base = instance_texel(i, 0u).x;
+  uvec4 places = instance_texel(i, 1u);  // local_w, world_w, local_r, world_r
+  uint ww = places.y, wr = places.w;
+  mat4 root = instance_root(i);
   uvec4 joints = ik_u(k, 0u);  // type, start, mid, end
   vec4 target = ik_f(k, 2u), pole = ik_f(k, 3u), axis = ik_f(k, 4u), twist = ik_f(k, 7u);
   if (IK_KERNEL == IK_KERNEL_AIM) {

@@ -89,10 +89,12 @@ void FrameBuffers::create_frame_buffer(vk::Context& ctx, uint32_t b, uint64_t by
 }
 
 void FrameBuffers::create_table_buffers(vk::Context& ctx, uint32_t instances, uint64_t morph_texels) {
+  instance_view.reset();
   instance_buffer = vk::Buffer();
   chunk_buffer = vk::Buffer();
-  instance_buffer = vk::Buffer(ctx, uint64_t(instances) * sizeof(GpuInstance), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT,
-                               vk::MemoryUse::HostMapped);
+  instance_buffer = vk::Buffer(ctx, uint64_t(instances) * sizeof(GpuInstance),
+                               VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, vk::MemoryUse::HostMapped);
+  instance_view = vk::make_texel_view(ctx, instance_buffer, VK_FORMAT_R32G32B32A32_UINT, instance_buffer.size());
   chunk_view.reset();
   chunk_buffer = vk::Buffer(ctx, uint64_t(instances) * sizeof(GpuChunk) + 16 * morph_texels, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
                             vk::MemoryUse::HostMapped);

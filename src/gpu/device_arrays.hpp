@@ -58,6 +58,7 @@ struct FrameBuffers {
   uint32_t cap_ik = 0, cap_ik_list = 0;
   vk::Buffer status_buffer;  // GpuFrameStatus, host-mapped: zeroed before a submit, read after the fence
   vk::UniqueBufferView chunk_view;  // the chunk table is read per lane, so through texels
+  vk::UniqueBufferView instance_view;  // the instance records as float texels (ik.comp's root reads)
   // skin.comp's redo regions (common.glsl's SkinFlags): headers, then entries; device-local.
   vk::Buffer flag_buffer;
   uint64_t cap_flag_bytes = 0;

@@ -98,6 +98,8 @@ struct Evaluator::Impl final : ArraySink {
     words += 4 * uint64_t(plan.passes.size()) * work_lists + work_lists * in.size();
     if (records > UINT32_MAX / 2 || words > UINT32_MAX / 2) return fail(StatusCode::BatchTooLarge);
     if (records * (sizeof(GpuIk) / 16) > limits.max_texel_elements) return fail(StatusCode::BatchTooLarge);
+    // ik.comp reads the instance records through texels too (instance_texels).
+    if (uint64_t(in.size()) * (sizeof(GpuInstance) / 16) > limits.max_texel_elements) return fail(StatusCode::BatchTooLarge);
     try {
       const VkPipeline created = pipelines.create_ik_pipeline();
       if (created != VK_NULL_HANDLE && opt.warm_pipelines) {

@@ -23,7 +23,7 @@ void Descriptors::create(VkDevice device, uint64_t max_binding_range) {
   const VkDescriptorSetLayout set_layout = layout.set_layout.get();
 
   const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 10 * kMaxPasses},
-                                         {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 21 * kMaxPasses}};
+                                         {VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, 22 * kMaxPasses}};
   VkDescriptorPoolCreateInfo dpci{};
   dpci.sType = VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO;
   dpci.maxSets = kMaxPasses;
@@ -70,6 +70,7 @@ void Descriptors::write_all_sets(VkDevice device, const AssetArrays& a, const Fr
   texel_views[kCullList] = cull.list != VK_NULL_HANDLE ? cull.list : a.skin_joints.view.get();
   texel_views[kCullSegments] = cull.segments != VK_NULL_HANDLE ? cull.segments : f.chunk_view.get();
   texel_views[kIkTexels] = f.ik_view.get();
+  texel_views[kInstanceTexels] = f.instance_view.get();
   texel_views[kCullOrder] = cull.order != VK_NULL_HANDLE ? cull.order : a.skin_joints.view.get();
   VkDescriptorBufferInfo infos[kBindingCount] = {};
   infos[kInstances] = {f.instance_buffer.get(), 0, VK_WHOLE_SIZE};

@@ -14,7 +14,8 @@ enum Binding : uint32_t {
   kInstances, kParents, kRest, kTracks, kTimes, kValues, kLocalsOut, kLocalsIn, kWorldOut, kWorldIn,
   kSkinJoints, kInverseBinds, kSkinmatOut, kSkinmatIn, kVertices, kInfluenceJoints, kInfluenceWeights,
   kVerticesOut, kChunks, kLevels, kFrameStatus, kLayers, kMasks, kReferencePoses,
-  kCullList, kCullSegments, kCullOrder, kSkinFlags, kIkRequests, kIkLists, kIkTexels, kBindingCount
+  kCullList, kCullSegments, kCullOrder, kSkinFlags, kIkRequests, kIkLists, kIkTexels,
+  kInstanceTexels, kBindingCount
 };
 
 // The four per-instance frame buffers written through storage bindings.
