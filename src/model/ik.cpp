@@ -21,8 +21,18 @@ void check_finite(const glm::dvec3& v, const char* field) {
   if (!finite(v)) throw Error(field, "is not finite");
 }
 
-void check_non_zero(const glm::dvec3& v, const char* field) {
+// Finite and within kIkMaxCoordinate (the GPU's float32 solver overflows far beyond).
+void check_in_range(const glm::dvec3& v, const char* field) {
   check_finite(v, field);
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(v[i]) > kIkMaxCoordinate) {
+      throw Error(field, vec_text(v) + " has a coordinate beyond 1e7 (float32 range of the GPU solver)");
+    }
+  }
+}
+
+void check_non_zero(const glm::dvec3& v, const char* field) {
+  check_in_range(v, field);
   if (glm::length(v) == 0.0) throw Error(field, "is the zero vector");
 }
 
@@ -61,7 +71,7 @@ bool is_descendant(const Skeleton& skeleton, uint32_t joint, uint32_t ancestor) 
 
 void validate_ik_request(const IkRequest& r, const Skeleton& skeleton) {
   if (r.type != IkType::TwoBone && r.type != IkType::Aim) throw Error("type", "is not two_bone or aim");
-  check_finite(r.target, "target");
+  check_in_range(r.target, "target");
   check_non_zero(r.pole, "pole");
   if (!std::isfinite(r.weight) || r.weight < 0.0 || r.weight > 1.0) {
     throw Error("weight", number_text(r.weight) + " is not a finite number in [0, 1]");
@@ -71,7 +81,7 @@ void validate_ik_request(const IkRequest& r, const Skeleton& skeleton) {
     check_joint(r.joint, skeleton, "joint");
     check_unit(r.forward, "forward");
     check_non_zero(r.up, "up");
-    check_finite(r.offset, "offset");
+    check_in_range(r.offset, "offset");
     if (!(r.max_angle >= 0.0 && r.max_angle <= 3.141592653589793)) {
       throw Error("limit", number_text(r.max_angle) + " rad is not in [0, pi]");
     }

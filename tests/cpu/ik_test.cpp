@@ -395,6 +395,15 @@ TEST(IkRequests, ValidationNamesTheRequestAndField) {
   r = ok;
   r.target = {nan, 0, 0};
   EXPECT_EQ(item_of(r), "ik request 1: target");
+  // Beyond kIkMaxCoordinate (the GPU's float32 solver gave wrong corrections without an error).
+  r = ok;
+  r.target = {1e30, 1, 0};
+  EXPECT_EQ(item_of(r), "ik request 1: target");
+  r.target = {-1e7, 1e7, 0};
+  EXPECT_EQ(item_of(r), "accepted");
+  r = ok;
+  r.pole = {1e300, 0, 0};
+  EXPECT_EQ(item_of(r), "ik request 1: pole");
   r = ok;
   r.weight = 1.5;
   EXPECT_EQ(item_of(r), "ik request 1: weight");
@@ -412,6 +421,12 @@ TEST(IkRequests, ValidationNamesTheRequestAndField) {
   a = aim({0, 0, 5});
   a.up = {0, 0, 0};
   EXPECT_EQ(item_of(a), "ik request 1: up");
+  a = aim({0, 0, 5});
+  a.up = {0, -2e7, 0};
+  EXPECT_EQ(item_of(a), "ik request 1: up");
+  a = aim({0, 0, 5});
+  a.offset = {1e300, 1e300, 0};  // made reached = true from a NaN across2 before
+  EXPECT_EQ(item_of(a), "ik request 1: offset");
   a = aim({0, 0, 5});
   a.joint = 5;
   EXPECT_EQ(item_of(a), "ik request 1: joint");

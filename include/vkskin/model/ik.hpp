@@ -24,6 +24,10 @@ inline constexpr double kIkUnitTolerance = 1e-3;
 /// A chain whose default hinge would come from |cross(end - mid, mid - start)| <= this * l1 l2 is
 /// straight: it has no bend to take mid_axis from (SPEC 13).
 inline constexpr double kIkStraightChain = 1e-4;
+/// Largest |coordinate| of a request's target, pole, up and offset: the GPU solves in float32,
+/// where products of such vectors (|t|^2, |u| |v| in a shortest arc) overflow from ~1e19 on and
+/// gave wrong corrections without an error; 1e7 is SPEC 10's bound on path points (docs/ik.md).
+inline constexpr double kIkMaxCoordinate = 1e7;
 
 struct IkRequest {
   IkType type = IkType::TwoBone;
@@ -51,7 +55,8 @@ struct IkRequest {
 
 /// Throws vkskin::Error(field, problem): joints out of range or repeated, mid not a descendant of
 /// start or end not of mid (two_bone), a non-finite number, a zero pole (or up), a mid_axis or
-/// forward that is zero or not within kIkUnitTolerance of length 1, a weight outside [0, 1].
+/// forward that is zero or not within kIkUnitTolerance of length 1, a weight outside [0, 1], a
+/// target, pole, up or offset coordinate beyond kIkMaxCoordinate.
 void validate_ik_request(const IkRequest& request, const Skeleton& skeleton);
 /// Each request as validate_ik_request; the item names it: "ik request K: FIELD".
 void validate_ik_requests(std::span<const IkRequest> requests, const Skeleton& skeleton);
