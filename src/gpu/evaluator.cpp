@@ -131,9 +131,11 @@ struct Evaluator::Impl final : ArraySink {
         g.mid = aim ? r.joint : r.mid;
         g.end = aim ? r.joint : r.end;
         g.target = glm::vec4(glm::vec3(r.target), float(r.weight));
-        g.pole = glm::vec4(glm::vec3(r.pole), float(r.soften));
+        // pole and up are directions: normalized in double, so a tiny or huge one (validated
+        // non-zero and finite) does not underflow or overflow the kernel's float32 cross products.
+        g.pole = glm::vec4(glm::vec3(glm::normalize(r.pole)), float(r.soften));
         g.axis = glm::vec4(glm::vec3(aim ? r.forward : r.mid_axis), 0.0f);
-        g.up = glm::vec4(glm::vec3(r.up), 0.0f);
+        g.up = glm::vec4(glm::vec3(glm::normalize(r.up)), 0.0f);
         g.offset = glm::vec4(glm::vec3(r.offset), 0.0f);
         g.twist = glm::vec4(float(std::sin(0.5 * r.twist)), float(std::cos(0.5 * r.twist)), r.twist != 0.0 ? 1.0f : 0.0f, 0.0f);
         if (aim && r.max_angle < 3.141592653589793) {

@@ -262,6 +262,36 @@ TEST(Cli, CrowdOnAFileAndOnTheCpu) {
   EXPECT_NE(cpu.out.find("skinned vertices/s"), std::string::npos);
 }
 
+// A pole's length does not matter (SPEC 13 uses its direction); the GPU once took a tiny one as
+// given, its float32 cross product underflowed to zero and the pole's turn (R2) was skipped.
+TEST(Cli, IkPoleOfAnyLengthGivesTheCpuPoseOnTheGpu) {
+  const fs::path dir = scratch_dir();
+  const fs::path model = dir / "line.gltf";
+  std::ofstream(model) << R"({"asset": {"version": "2.0"}, "nodes": [
+    {"name": "a", "children": [1]}, {"name": "b", "translation": [0, 1, 0], "children": [2]},
+    {"name": "c", "translation": [0, 1, 0]}]})";
+  const auto world_of = [&](const std::string& pole, const char* backend) {
+    std::ofstream(dir / "req.json") << R"({"ik": [{"type": "two_bone", "start": "a", "mid": "b", "end": "c",
+        "target": [1, 1, 0], "mid_axis": [0, 0, 1], "pole": )" + pole + "}]}";
+    const CliRun run = run_vkskin("eval " + quote(model) + " --time 0 --validate --backend " + backend + " --ik " +
+                                  quote(dir / "req.json"));
+    EXPECT_EQ(run.status, 0) << run.err;
+    return nlohmann::json::parse(run.out.empty() ? "{}" : run.out)["nodes"][1]["world"];
+  };
+  const nlohmann::json unit = world_of("[0, 0, 1]", "cpu");
+  ASSERT_EQ(unit.size(), 16u);
+  // The pole +z turns the elbow off the xy plane.
+  EXPECT_GT(std::abs(unit[14].get<double>()), 0.5);
+  for (const char* pole : {"[0, 0, 1e-30]", "[0, 0, 1e6]"}) {
+    for (const char* backend : {"cpu", "gpu"}) {
+      SCOPED_TRACE(std::string(pole) + " " + backend);
+      const nlohmann::json w = world_of(pole, backend);
+      ASSERT_EQ(w.size(), 16u);
+      for (size_t i = 0; i < 16; ++i) EXPECT_NEAR(w[i].get<double>(), unit[i].get<double>(), 1e-5) << i;
+    }
+  }
+}
+
 }  // namespace
 
 // Two nodes with the same mesh and skin: two primitives in SPEC 4 order, one decoded mesh, and
