@@ -111,6 +111,11 @@ class Reader {
       if (!e.is_number()) fail(what + " contains " + show(e) + ", not a number");
       const double d = e.get<double>();
       if (!std::isfinite(d)) fail(what + " is not finite");
+      // Node and mesh numbers are stored as float: 1e300 would become inf and be reported later
+      // as a "not finite" rest transform or default weight, far from the field that holds it.
+      if (std::abs(d) > double(std::numeric_limits<float>::max())) {
+        fail(what + " contains " + show(e) + ", beyond float32 range");
+      }
       out.push_back(d);
     }
     return out;

@@ -201,6 +201,14 @@ TEST(MorphImport, BadTargetsAreErrorsNamingThem) {
   EXPECT_NE(load_error_of(replaced(f, R"("weights":[0.25,0.5,1])", R"("weights":[0.25])"))
                 .find("node 0: weights has 1 entries for 3 morph targets"),
             std::string::npos);
+  // A default weight or node number beyond float32 range names its field (it was "default weight
+  // is not finite" on the primitive, or "rest transform is not finite").
+  EXPECT_NE(load_error_of(replaced(f, R"("weights":[1,1,1])", R"("weights":[1,1e300,1])"))
+                .find("morph.gltf: mesh 0: weights contains 1e+300, beyond float32 range"),
+            std::string::npos);
+  EXPECT_NE(load_error_of(replaced(f, R"("translation":[10,0,0])", R"("translation":[10,-4e38,0])"))
+                .find("morph.gltf: node 0: translation contains -4e+38, beyond float32 range"),
+            std::string::npos);
   // The sparse target's accessor with 5 elements for 4 vertices.
   EXPECT_NE(load_error_of(replaced(f, R"("componentType":5126,"count":4,"type":"VEC3","sparse")",
                                    R"("componentType":5126,"count":5,"type":"VEC3","sparse")"))
