@@ -292,6 +292,40 @@ TEST(Cli, IkPoleOfAnyLengthGivesTheCpuPoseOnTheGpu) {
   }
 }
 
+// Known GPU bug (shaders/ik.glsl solve_two_bone, left to the kernel's owners; enable when fixed):
+// a target far beyond reach with soften in [0.9, 1) leaves the softened chain straight to within
+// ~1e-10 (L - d' = ds 81 / (a + 3)^4), but the kernel takes cos_new = (l1^2 + l2^2 - d'^2) /
+// (2 l1 l2) in float: the cancellation leaves ~1e-7 of noise near -1, and the half angle
+// sqrt(0.5 (1 + c)) turns it into ~5e-4 rad at the knee. Measured here: 3.9e-4 (soften 0.99) and
+// 4.0e-4 (0.9975) in the mid's world matrix, 30x SPEC 6's 1.3e-5; `conform CesiumMan.glb --ik
+// random --seed 6` fails by 21x for the same reason (a leg at soften 0.9975). A cure: 1 + cos_new =
+// (L - d')(L + d') / (2 l1 l2) with L - d' taken from the softening term, not from d'.
+TEST(Cli, DISABLED_IkSoftenedTargetFarBeyondReachGivesTheCpuPoseOnTheGpu) {
+  const fs::path dir = scratch_dir();
+  const fs::path model = dir / "leg.gltf";
+  std::ofstream(model) << R"({"asset": {"version": "2.0"}, "nodes": [
+    {"name": "a", "children": [1]}, {"name": "b", "translation": [0, 0.41, 0], "children": [2]},
+    {"name": "c", "translation": [0.37, 0, 0]}]})";
+  for (const char* soften : {"0.99", "0.9975"}) {
+    SCOPED_TRACE(soften);
+    std::ofstream(dir / "req.json") << R"({"ik": [{"type": "two_bone", "start": "a", "mid": "b", "end": "c",
+        "target": [0.3, 3.0, 0.2], "mid_axis": [0, 0, 1], "soften": )" + std::string(soften) + "}]}";
+    nlohmann::json world[2];
+    for (int b = 0; b < 2; ++b) {
+      const CliRun run = run_vkskin("eval " + quote(model) + " --time 0 --validate --backend " + (b ? "gpu" : "cpu") +
+                                    " --ik " + quote(dir / "req.json"));
+      ASSERT_EQ(run.status, 0) << run.err;
+      world[b] = nlohmann::json::parse(run.out)["nodes"];
+    }
+    // SPEC 6: 1e-5 (1 + largest |translation|), the chain reaching towards (0.3, 3, 0.2).
+    for (size_t n = 0; n < 3; ++n) {
+      for (size_t i = 0; i < 16; ++i) {
+        EXPECT_NEAR(world[1][n]["world"][i].get<double>(), world[0][n]["world"][i].get<double>(), 1.8e-5) << n << " " << i;
+      }
+    }
+  }
+}
+
 }  // namespace
 
 // Two nodes with the same mesh and skin: two primitives in SPEC 4 order, one decoded mesh, and
