@@ -26,7 +26,7 @@ void check_in_range(const glm::dvec3& v, const char* field) {
   check_finite(v, field);
   for (int i = 0; i < 3; ++i) {
     if (std::abs(v[i]) > kIkMaxCoordinate) {
-      throw Error(field, vec_text(v) + " has a coordinate beyond 1e7 (float32 range of the GPU solver)");
+      throw Error(field, vec_text(v) + " has a coordinate beyond 1e9 (float32 range of the GPU solver)");
     }
   }
 }

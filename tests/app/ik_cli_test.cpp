@@ -79,11 +79,11 @@ TEST(IkCli, EachBadRequestIsOneErrorLine) {
       {R"({"ik": [{"type": "look", "joint": "c"}]})", "req.json: ik request 0: type: is not \"two_bone\" or \"aim\""},
       // The line is straight: without mid_axis there is no bend to take the hinge from.
       {R"({"ik": [{)" + chain + R"(}]})", "req.json: ik request 0: mid_axis: omitted, and the chain is straight"},
-      // Beyond 1e7: the GPU's float32 solver turned such targets into wrong poses without an error.
+      // Beyond 1e9: the GPU's float32 solver turned such targets into wrong poses without an error.
       {R"({"ik": [{"type": "aim", "joint": "c", "target": [1e30, 1e30, 1e30]}]})",
-       "req.json: ik request 0: target: [1e+30, 1e+30, 1e+30] has a coordinate beyond 1e7"},
+       "req.json: ik request 0: target: [1e+30, 1e+30, 1e+30] has a coordinate beyond 1e9"},
       {R"({"ik": [{)" + chain + R"(, "pole": [0, 1e300, 0], "mid_axis": [0, 0, 1]}]})",
-       "req.json: ik request 0: pole: [0, 1e+300, 0] has a coordinate beyond 1e7"},
+       "req.json: ik request 0: pole: [0, 1e+300, 0] has a coordinate beyond 1e9"},
       {R"({"ik": [)", "req.json: "},
       {R"({"ik": {}})", "req.json: ik: is missing or not an array"},
   };

@@ -399,7 +399,7 @@ TEST(IkRequests, ValidationNamesTheRequestAndField) {
   r = ok;
   r.target = {1e30, 1, 0};
   EXPECT_EQ(item_of(r), "ik request 1: target");
-  r.target = {-1e7, 1e7, 0};
+  r.target = {-1e9, 1e9, 0};
   EXPECT_EQ(item_of(r), "accepted");
   r = ok;
   r.pole = {1e300, 0, 0};
@@ -422,7 +422,7 @@ TEST(IkRequests, ValidationNamesTheRequestAndField) {
   a.up = {0, 0, 0};
   EXPECT_EQ(item_of(a), "ik request 1: up");
   a = aim({0, 0, 5});
-  a.up = {0, -2e7, 0};
+  a.up = {0, -2e9, 0};
   EXPECT_EQ(item_of(a), "ik request 1: up");
   a = aim({0, 0, 5});
   a.offset = {1e300, 1e300, 0};  // made reached = true from a NaN across2 before

@@ -24,10 +24,10 @@ inline constexpr double kIkUnitTolerance = 1e-3;
 /// A chain whose default hinge would come from |cross(end - mid, mid - start)| <= this * l1 l2 is
 /// straight: it has no bend to take mid_axis from (SPEC 13).
 inline constexpr double kIkStraightChain = 1e-4;
-/// Largest |coordinate| of a request's target, pole, up and offset: the GPU solves in float32,
-/// where products of such vectors (|t|^2, |u| |v| in a shortest arc) overflow from ~1e19 on and
-/// gave wrong corrections without an error; 1e7 is SPEC 10's bound on path points (docs/ik.md).
-inline constexpr double kIkMaxCoordinate = 1e7;
+/// Largest |coordinate| of a request's target, pole, up and offset: the GPU solves in float32, where
+/// a target at 1e30 (|t| and |t|^2 inf) gave wrong corrections without an error. 1e9 leaves a
+/// scene's generated requests room (SPEC 10 paths stay within 1e7 m, plus the character; docs/ik.md).
+inline constexpr double kIkMaxCoordinate = 1e9;
 
 struct IkRequest {
   IkType type = IkType::TwoBone;
