@@ -262,21 +262,31 @@ TEST(Cli, CrowdOnAFileAndOnTheCpu) {
   EXPECT_NE(cpu.out.find("skinned vertices/s"), std::string::npos);
 }
 
+// Chain a -> b -> c (b at b_translation from a, c at c_translation from b), no animation; then
+// `eval --ik` of one two_bone request on a, b, c with `fields` added, its nodes' JSON.
+fs::path chain_model(const fs::path& dir, const std::string& b_translation, const std::string& c_translation) {
+  const fs::path model = dir / "chain.gltf";
+  std::ofstream(model) << R"({"asset": {"version": "2.0"}, "nodes": [
+    {"name": "a", "children": [1]}, {"name": "b", "translation": )" + b_translation + R"(, "children": [2]},
+    {"name": "c", "translation": )" + c_translation + "}]}";
+  return model;
+}
+
+nlohmann::json chain_ik_nodes(const fs::path& model, const std::string& fields, const char* backend) {
+  const fs::path request = model.parent_path() / "req.json";
+  std::ofstream(request) << R"({"ik": [{"type": "two_bone", "start": "a", "mid": "b", "end": "c", "mid_axis": [0, 0, 1], )" +
+                                fields + "}]}";
+  const CliRun run = run_vkskin("eval " + quote(model) + " --time 0 --validate --backend " + backend + " --ik " + quote(request));
+  EXPECT_EQ(run.status, 0) << run.err;
+  return nlohmann::json::parse(run.out.empty() ? "{}" : run.out)["nodes"];
+}
+
 // A pole's length does not matter (SPEC 13 uses its direction); the GPU once took a tiny one as
 // given, its float32 cross product underflowed to zero and the pole's turn (R2) was skipped.
 TEST(Cli, IkPoleOfAnyLengthGivesTheCpuPoseOnTheGpu) {
-  const fs::path dir = scratch_dir();
-  const fs::path model = dir / "line.gltf";
-  std::ofstream(model) << R"({"asset": {"version": "2.0"}, "nodes": [
-    {"name": "a", "children": [1]}, {"name": "b", "translation": [0, 1, 0], "children": [2]},
-    {"name": "c", "translation": [0, 1, 0]}]})";
+  const fs::path model = chain_model(scratch_dir(), "[0, 1, 0]", "[0, 1, 0]");
   const auto world_of = [&](const std::string& pole, const char* backend) {
-    std::ofstream(dir / "req.json") << R"({"ik": [{"type": "two_bone", "start": "a", "mid": "b", "end": "c",
-        "target": [1, 1, 0], "mid_axis": [0, 0, 1], "pole": )" + pole + "}]}";
-    const CliRun run = run_vkskin("eval " + quote(model) + " --time 0 --validate --backend " + backend + " --ik " +
-                                  quote(dir / "req.json"));
-    EXPECT_EQ(run.status, 0) << run.err;
-    return nlohmann::json::parse(run.out.empty() ? "{}" : run.out)["nodes"][1]["world"];
+    return chain_ik_nodes(model, R"("target": [1, 1, 0], "pole": )" + pole, backend)[1]["world"];
   };
   const nlohmann::json unit = world_of("[0, 0, 1]", "cpu");
   ASSERT_EQ(unit.size(), 16u);
@@ -301,26 +311,16 @@ TEST(Cli, IkPoleOfAnyLengthGivesTheCpuPoseOnTheGpu) {
 // random --seed 6` fails by 21x for the same reason (a leg at soften 0.9975). A cure: 1 + cos_new =
 // (L - d')(L + d') / (2 l1 l2) with L - d' taken from the softening term, not from d'.
 TEST(Cli, DISABLED_IkSoftenedTargetFarBeyondReachGivesTheCpuPoseOnTheGpu) {
-  const fs::path dir = scratch_dir();
-  const fs::path model = dir / "leg.gltf";
-  std::ofstream(model) << R"({"asset": {"version": "2.0"}, "nodes": [
-    {"name": "a", "children": [1]}, {"name": "b", "translation": [0, 0.41, 0], "children": [2]},
-    {"name": "c", "translation": [0.37, 0, 0]}]})";
+  const fs::path model = chain_model(scratch_dir(), "[0, 0.41, 0]", "[0.37, 0, 0]");
   for (const char* soften : {"0.99", "0.9975"}) {
     SCOPED_TRACE(soften);
-    std::ofstream(dir / "req.json") << R"({"ik": [{"type": "two_bone", "start": "a", "mid": "b", "end": "c",
-        "target": [0.3, 3.0, 0.2], "mid_axis": [0, 0, 1], "soften": )" + std::string(soften) + "}]}";
-    nlohmann::json world[2];
-    for (int b = 0; b < 2; ++b) {
-      const CliRun run = run_vkskin("eval " + quote(model) + " --time 0 --validate --backend " + (b ? "gpu" : "cpu") +
-                                    " --ik " + quote(dir / "req.json"));
-      ASSERT_EQ(run.status, 0) << run.err;
-      world[b] = nlohmann::json::parse(run.out)["nodes"];
-    }
+    const std::string fields = R"("target": [0.3, 3.0, 0.2], "soften": )" + std::string(soften);
+    const nlohmann::json cpu = chain_ik_nodes(model, fields, "cpu"), gpu = chain_ik_nodes(model, fields, "gpu");
+    ASSERT_EQ(gpu.size(), 3u);
     // SPEC 6: 1e-5 (1 + largest |translation|), the chain reaching towards (0.3, 3, 0.2).
     for (size_t n = 0; n < 3; ++n) {
       for (size_t i = 0; i < 16; ++i) {
-        EXPECT_NEAR(world[1][n]["world"][i].get<double>(), world[0][n]["world"][i].get<double>(), 1.8e-5) << n << " " << i;
+        EXPECT_NEAR(gpu[n]["world"][i].get<double>(), cpu[n]["world"][i].get<double>(), 1.8e-5) << n << " " << i;
       }
     }
   }

@@ -195,28 +195,25 @@ std::string replaced(std::string s, const std::string& from, const std::string& 
 // SPEC 8: counts are checked before anything is read, and the message names the item.
 TEST(MorphImport, BadTargetsAreErrorsNamingThem) {
   const std::string f = morph_file();
-  EXPECT_NE(load_error_of(replaced(f, R"("weights":[1,1,1])", R"("weights":[1,1])"))
-                .find("morph.gltf: mesh 0: weights has 2 entries for 3 morph targets"),
-            std::string::npos);
-  EXPECT_NE(load_error_of(replaced(f, R"("weights":[0.25,0.5,1])", R"("weights":[0.25])"))
-                .find("node 0: weights has 1 entries for 3 morph targets"),
-            std::string::npos);
+  // The file with `from` replaced by `to` fails to load with an error containing `message`.
+  const auto expect_error = [&f](const std::string& from, const std::string& to, const std::string& message) {
+    const std::string error = load_error_of(replaced(f, from, to));
+    EXPECT_NE(error.find(message), std::string::npos) << error;
+  };
+  expect_error(R"("weights":[1,1,1])", R"("weights":[1,1])", "morph.gltf: mesh 0: weights has 2 entries for 3 morph targets");
+  expect_error(R"("weights":[0.25,0.5,1])", R"("weights":[0.25])", "node 0: weights has 1 entries for 3 morph targets");
   // A default weight or node number beyond float32 range names its field (it was "default weight
   // is not finite" on the primitive, or "rest transform is not finite").
-  EXPECT_NE(load_error_of(replaced(f, R"("weights":[1,1,1])", R"("weights":[1,1e300,1])"))
-                .find("morph.gltf: mesh 0: weights contains 1e+300, beyond float32 range"),
-            std::string::npos);
-  EXPECT_NE(load_error_of(replaced(f, R"("translation":[10,0,0])", R"("translation":[10,-4e38,0])"))
-                .find("morph.gltf: node 0: translation contains -4e+38, beyond float32 range"),
-            std::string::npos);
+  expect_error(R"("weights":[1,1,1])", R"("weights":[1,1e300,1])",
+               "morph.gltf: mesh 0: weights contains 1e+300, beyond float32 range");
+  expect_error(R"("translation":[10,0,0])", R"("translation":[10,-4e38,0])",
+               "morph.gltf: node 0: translation contains -4e+38, beyond float32 range");
   // The sparse target's accessor with 5 elements for 4 vertices.
-  EXPECT_NE(load_error_of(replaced(f, R"("componentType":5126,"count":4,"type":"VEC3","sparse")",
-                                   R"("componentType":5126,"count":5,"type":"VEC3","sparse")"))
-                .find("morph.gltf: mesh 0 primitive 0 target 1: POSITION accessor 4 has 5 elements, POSITION has 4"),
-            std::string::npos);
+  expect_error(R"("componentType":5126,"count":4,"type":"VEC3","sparse")",
+               R"("componentType":5126,"count":5,"type":"VEC3","sparse")",
+               "morph.gltf: mesh 0 primitive 0 target 1: POSITION accessor 4 has 5 elements, POSITION has 4");
   // 15 weights output values for 2 CUBICSPLINE keys of 3 weights (18 needed).
-  EXPECT_NE(load_error_of(replaced(f, R"("count":18)", R"("count":15)")).find("has 15 elements for 2 keys of 3 morph weights"),
-            std::string::npos);
+  expect_error(R"("count":18)", R"("count":15)", "has 15 elements for 2 keys of 3 morph weights");
 }
 
 }  // namespace
