@@ -43,6 +43,12 @@ bool ik_singular(mat4 m) {
 vec4 axis_acos(vec3 unit_axis, float c, float sign) {
   return vec4(unit_axis * (sign * sqrt(max(0.0, 0.5 * (1.0 - c)))), sqrt(max(0.0, 0.5 * (1.0 + c))));
 }
+// The same rotation from 1 - c and 1 + c given apart (each in [0, 2]), where c itself would lose
+// them to rounding: near c = -1 a float c keeps 1 + c only to ~1e-7, whose square root turns the
+// knee by ~5e-4 rad.
+vec4 axis_acos_halves(vec3 unit_axis, float one_minus_c, float one_plus_c, float sign) {
+  return normalize(vec4(unit_axis * (sign * sqrt(0.5 * one_minus_c)), sqrt(0.5 * one_plus_c)));
+}
 
 // The rotation about `unit_axis` by atan2(s, c) (s >= 0): the half angle from (s, 1 + c) or,
 // past 90 degrees where 1 + c cancels, from (1 - c, s).
@@ -53,7 +59,7 @@ vec4 axis_atan2(vec3 unit_axis, float s, float c) {
 }
 
 vec4 shortest_arc(vec3 u, vec3 v) {
-  float norms = sqrt(dot(u, u) * dot(v, v));
+  float norms = length(u) * length(v);  // not sqrt(|u|^2 |v|^2): that overflows past |u| |v| ~ 1.8e19
   if (!(norms > 0.0)) return IK_IDENTITY;
   float real = norms + dot(u, v);
   if (real < 1e-6 * norms) {
@@ -113,19 +119,28 @@ void solve_two_bone(mat4 start_world, mat4 mid_world, mat4 end_world, mat4 inv_s
   float da = (l1 + l2) * clamp(pole_soften.w, 0.0, 1.0);
   float ds = l1 + l2 - da;
   float d_soft = d;
+  float gap = l1 + l2 - d;  // (l1 + l2) - d_soft, kept apart for the knee's 1 + cos below
   if (d > da && d > 0.0 && ds > 0.0) {
     float a = (d - da) / ds;
     float a3 = (a + 3.0) * (a + 3.0);
-    d_soft = da + ds - ds * 81.0 / (a3 * a3);
+    gap = ds * 81.0 / (a3 * a3);
+    d_soft = da + ds - gap;
     target_ss *= d_soft / d;
   }
   if (weight >= 1.0 && d <= da && d > abs(l1 - l2)) result = IK_REACHED;
 
-  float cos_new = clamp((l1 * l1 + l2 * l2 - d_soft * d_soft) / (2.0 * l1 * l2), -1.0, 1.0);
+  // Law of cosines, cos_new = (l1^2 + l2^2 - d_soft^2) / (2 l1 l2), as 1 + cos_new =
+  // ((l1 + l2) - d_soft)((l1 + l2) + d_soft) / (2 l1 l2) and 1 - cos_new =
+  // (d_soft - |l1 - l2|)(d_soft + |l1 - l2|) / (2 l1 l2): a softened target far beyond reach
+  // leaves a gap of ~1e-10 that c itself could not hold.
+  float inv_2l1l2 = 1.0 / (2.0 * l1 * l2);
+  float l_diff = abs(l1 - l2);
+  float one_plus_new = clamp(gap * (l1 + l2 + d_soft) * inv_2l1l2, 0.0, 2.0);
+  float one_minus_new = clamp((d_soft - l_diff) * (d_soft + l_diff) * inv_2l1l2, 0.0, 2.0);
   float d_old = length(start_end_ss);
   float cos_old = clamp((l1 * l1 + l2 * l2 - d_old * d_old) / (2.0 * l1 * l2), -1.0, 1.0);
   float bent = dot(cross(start_mid_ms, mid_axis), mid_end_ms) < 0.0 ? -1.0 : 1.0;
-  c_mid = quat_mul(axis_acos(mid_axis, cos_new, 1.0), quat_conjugate(axis_acos(mid_axis, cos_old, bent)));
+  c_mid = quat_mul(axis_acos_halves(mid_axis, one_minus_new, one_plus_new, 1.0), quat_conjugate(axis_acos(mid_axis, cos_old, bent)));
 
   mat3 to_start = mat3(inv_start) * mat3(mid_world);
   vec3 mid_end_ss_new = to_start * quat_rotate(c_mid, mid_end_ms);

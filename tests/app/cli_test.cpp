@@ -302,15 +302,12 @@ TEST(Cli, IkPoleOfAnyLengthGivesTheCpuPoseOnTheGpu) {
   }
 }
 
-// Known GPU bug (shaders/ik.glsl solve_two_bone, left to the kernel's owners; enable when fixed):
-// a target far beyond reach with soften in [0.9, 1) leaves the softened chain straight to within
-// ~1e-10 (L - d' = ds 81 / (a + 3)^4), but the kernel takes cos_new = (l1^2 + l2^2 - d'^2) /
-// (2 l1 l2) in float: the cancellation leaves ~1e-7 of noise near -1, and the half angle
-// sqrt(0.5 (1 + c)) turns it into ~5e-4 rad at the knee. Measured here: 3.9e-4 (soften 0.99) and
-// 4.0e-4 (0.9975) in the mid's world matrix, 30x SPEC 6's 1.3e-5; `conform CesiumMan.glb --ik
-// random --seed 6` fails by 21x for the same reason (a leg at soften 0.9975). A cure: 1 + cos_new =
-// (L - d')(L + d') / (2 l1 l2) with L - d' taken from the softening term, not from d'.
-TEST(Cli, DISABLED_IkSoftenedTargetFarBeyondReachGivesTheCpuPoseOnTheGpu) {
+// A target far beyond reach with soften in [0.9, 1) leaves the softened chain straight to within
+// ~1e-10 (L - d' = ds 81 / (a + 3)^4). A float cos_new = (l1^2 + l2^2 - d'^2) / (2 l1 l2) keeps
+// 1 + cos_new only to ~1e-7, and the half angle sqrt(0.5 (1 + c)) turned that into ~5e-4 rad at
+// the knee (3.9e-4 in the mid's world matrix, 30x SPEC 6); shaders/ik.glsl now takes 1 + cos_new
+// from the gap itself.
+TEST(Cli, IkSoftenedTargetFarBeyondReachGivesTheCpuPoseOnTheGpu) {
   const fs::path model = chain_model(scratch_dir(), "[0, 0.41, 0]", "[0.37, 0, 0]");
   for (const char* soften : {"0.99", "0.9975"}) {
     SCOPED_TRACE(soften);
