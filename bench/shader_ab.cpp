@@ -18,59 +18,17 @@
 #include "app/workload_w6.hpp"
 #include "shaders/embedded.hpp"
 
-#include <dlfcn.h>
-#include <vulkan/vulkan.h>
+#include "bench/spirv_swap.hpp"
 
-#include <algorithm>
 #include <cstdio>
-#include <cstring>
-#include <fstream>
 #include <memory>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
-namespace {
-
-// The SPIR-V that replaces the built-in skinning kernel in the modules created now (empty: none).
-std::vector<uint32_t> g_replacement;
-
-bool is_builtin_skin(const VkShaderModuleCreateInfo& ci) {
-  const std::span<const uint32_t> skin = vkskin::shaders::skin;
-  return ci.codeSize == skin.size_bytes() && std::memcmp(ci.pCode, skin.data(), ci.codeSize) == 0;
-}
-
-std::vector<uint32_t> read_spirv(const std::string& path) {
-  std::ifstream f(path, std::ios::binary);
-  if (!f) throw std::runtime_error(path + ": cannot open");
-  const std::vector<char> bytes((std::istreambuf_iterator<char>(f)), {});
-  if (bytes.empty() || bytes.size() % 4 != 0) throw std::runtime_error(path + ": not a SPIR-V file");
-  std::vector<uint32_t> words(bytes.size() / 4);
-  std::memcpy(words.data(), bytes.data(), bytes.size());
-  if (words[0] != 0x07230203u) throw std::runtime_error(path + ": no SPIR-V magic number");
-  return words;
-}
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
-}  // namespace
-
-// Interposes the loader's vkCreateShaderModule (the executable's definition binds first): the
-// library's skinning module gets g_replacement's code where one is set.
-extern "C" VKAPI_ATTR VkResult VKAPI_CALL vkCreateShaderModule(VkDevice device, const VkShaderModuleCreateInfo* info,
-                                                               const VkAllocationCallbacks* allocator,
-                                                               VkShaderModule* module) {
-  static const auto next = reinterpret_cast<PFN_vkCreateShaderModule>(dlsym(RTLD_NEXT, "vkCreateShaderModule"));
-  if (next == nullptr) return VK_ERROR_INITIALIZATION_FAILED;
-  if (g_replacement.empty() || !is_builtin_skin(*info)) return next(device, info, allocator, module);
-  VkShaderModuleCreateInfo replaced = *info;
-  replaced.codeSize = g_replacement.size() * sizeof(uint32_t);
-  replaced.pCode = g_replacement.data();
-  return next(device, &replaced, allocator, module);
-}
+namespace vkskin::bench {
+std::span<const uint32_t> swapped_kernel() { return shaders::skin; }
+}  // namespace vkskin::bench
 
 int main(int argc, char** argv) {
   using namespace vkskin;
@@ -107,7 +65,7 @@ int main(int argc, char** argv) {
     std::unique_ptr<gpu::Evaluator> ev[2];
     std::vector<gpu::Instance> batch(1024);
     for (int k = 0; k < 2; ++k) {
-      g_replacement = spv[k] == "-" ? std::vector<uint32_t>{} : read_spirv(spv[k]);
+      bench::set_replacement(spv[k] == "-" ? std::vector<uint32_t>{} : bench::read_spirv(spv[k]));
       ev[k] = std::make_unique<gpu::Evaluator>(ctx);
       const SkeletonId s = ev[k]->add_skeleton(w1.skeleton);
       const ClipId c = ev[k]->add_clip(s, w1.clip);
@@ -123,7 +81,7 @@ int main(int argc, char** argv) {
         if (!st.ok()) throw std::runtime_error(gpu::describe(st));
       }
     }
-    g_replacement.clear();
+    bench::set_replacement({});
     std::vector<double> ms[2], ratio;
     uint32_t redone[2] = {0, 0};
     for (int f = 0; f < frames; ++f) {
@@ -136,12 +94,11 @@ int main(int argc, char** argv) {
       }
       ratio.push_back(ms[1].back() / ms[0].back());
     }
-    std::vector<double> sorted = ratio;
-    std::sort(sorted.begin(), sorted.end());
+    const bench::Spread r = bench::spread(ratio);
     std::printf("%s %s, %d frame pairs: skin stage A %.2f ms, B %.2f ms (medians); B/A median %.3f, quartiles %.3f-%.3f; "
                 "redone rows A %u, B %u\n",
-                w6 ? "W6" : "W1", dqs ? "dual quaternion" : "linear blend", frames, median(ms[0]), median(ms[1]), median(ratio),
-                sorted[sorted.size() / 4], sorted[(3 * sorted.size()) / 4], redone[0], redone[1]);
+                w6 ? "W6" : "W1", dqs ? "dual quaternion" : "linear blend", frames, bench::median(ms[0]), bench::median(ms[1]), r.median,
+                r.low, r.high, redone[0], redone[1]);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: vkskin_shader_ab: %s\n", e.what());
