@@ -104,6 +104,16 @@ double largest_change(const gpu::SkinnedOutput& a, const gpu::SkinnedOutput& b) 
   return d;
 }
 
+// Every instance's skinned output of the evaluator's last frame equals `first`, bit for bit.
+void expect_same_bits(const gpu::Evaluator& ev, const std::vector<gpu::SkinnedOutput>& first) {
+  for (uint32_t i = 0; i < first.size(); ++i) {
+    const gpu::SkinnedOutput again = ev.skinned_vertices(i);
+    ASSERT_EQ(again.positions.size(), first[i].positions.size()) << "instance " << i;
+    EXPECT_EQ(0, std::memcmp(again.positions.data(), first[i].positions.data(), 12 * again.positions.size())) << i;
+    EXPECT_EQ(0, std::memcmp(again.normals.data(), first[i].normals.data(), 12 * again.normals.size())) << i;
+  }
+}
+
 TEST_F(Morph, OneTargetAtHalfWeightAndTwoTargetsSumming) {
   gpu::Evaluator& ev = make_evaluator();
   SkinnedMesh mesh = random_mesh(*rng, skeleton, 200, 4, true, true);
@@ -278,12 +288,7 @@ TEST_F(Morph, SixtyFourTargetsOnFewVerticesPerInstanceWeights) {
   for (const gpu::FrameOptions* o : {&culled, &redo}) {
     ASSERT_TRUE(ev.evaluate(batch, *o).ok());
     EXPECT_EQ(ev.timings().visible_instances, batch.size());
-    for (uint32_t i = 0; i < batch.size(); ++i) {
-      const gpu::SkinnedOutput again = ev.skinned_vertices(i);
-      ASSERT_EQ(again.positions.size(), first[i].positions.size()) << "instance " << i;
-      EXPECT_EQ(0, std::memcmp(again.positions.data(), first[i].positions.data(), 12 * again.positions.size())) << i;
-      EXPECT_EQ(0, std::memcmp(again.normals.data(), first[i].normals.data(), 12 * again.normals.size())) << i;
-    }
+    expect_same_bits(ev, first);
   }
   EXPECT_EQ(ev.timings().redone_rows, 2 * mesh.vertex_count());
 }
@@ -331,12 +336,7 @@ TEST_F(Morph, StreamedWeightWindowsOverThreeChunkRows) {
   culled.frustum = cpu::make_frustum({{27, 5, 80}, {27, 0, -2}, 90.0, 1.0, 0.1, 1000.0});
   ASSERT_TRUE(ev.evaluate(batch, culled).ok());
   EXPECT_EQ(ev.timings().visible_instances, batch.size());
-  for (uint32_t i = 0; i < batch.size(); ++i) {
-    const gpu::SkinnedOutput again = ev.skinned_vertices(i);
-    ASSERT_EQ(again.positions.size(), first[i].positions.size()) << "instance " << i;
-    EXPECT_EQ(0, std::memcmp(again.positions.data(), first[i].positions.data(), 12 * again.positions.size())) << i;
-    EXPECT_EQ(0, std::memcmp(again.normals.data(), first[i].normals.data(), 12 * again.normals.size())) << i;
-  }
+  expect_same_bits(ev, first);
 }
 
 TEST_F(Morph, BadWeightsAndTooManyTargetsPerVertexAreErrors) {
