@@ -38,14 +38,9 @@ bool ik_singular(mat4 m) {
   return is_singular(m3, determinant(m3));
 }
 
-// Rotation by angle theta = acos(c) (c in [-1, 1], theta in [0, pi]) about a unit axis, times
-// `sign` (+-1) for -theta: half-angle cosine and sine from c.
-vec4 axis_acos(vec3 unit_axis, float c, float sign) {
-  return vec4(unit_axis * (sign * sqrt(max(0.0, 0.5 * (1.0 - c)))), sqrt(max(0.0, 0.5 * (1.0 + c))));
-}
-// The same rotation from 1 - c and 1 + c given apart (each in [0, 2]), where c itself would lose
-// them to rounding: near c = -1 a float c keeps 1 + c only to ~1e-7, whose square root turns the
-// knee by ~5e-4 rad.
+// Rotation by angle theta = acos(c) (theta in [0, pi]) about a unit axis, times `sign` (+-1) for
+// -theta, from 1 - c and 1 + c given apart (each in [0, 2]): near c = -1 a float c keeps 1 + c only
+// to ~1e-7, whose square root would turn a knee by ~5e-4 rad.
 vec4 axis_acos_halves(vec3 unit_axis, float one_minus_c, float one_plus_c, float sign) {
   return normalize(vec4(unit_axis * (sign * sqrt(0.5 * one_minus_c)), sqrt(0.5 * one_plus_c)));
 }
@@ -137,10 +132,16 @@ void solve_two_bone(mat4 start_world, mat4 mid_world, mat4 end_world, mat4 inv_s
   float l_diff = abs(l1 - l2);
   float one_plus_new = clamp(gap * (l1 + l2 + d_soft) * inv_2l1l2, 0.0, 2.0);
   float one_minus_new = clamp((d_soft - l_diff) * (d_soft + l_diff) * inv_2l1l2, 0.0, 2.0);
-  float d_old = length(start_end_ss);
-  float cos_old = clamp((l1 * l1 + l2 * l2 - d_old * d_old) / (2.0 * l1 * l2), -1.0, 1.0);
+  // The pose's knee angle, acos(cos_old) of the same law, is pi minus the angle between the bones,
+  // taken here from atan2(|b1 x b2|, b1 . b2) (half-angle form as axis_atan2): for a nearly
+  // straight leg the law's 1 + cos_old is lost to the float pose's rounding (~1e-4 rad at the knee).
   float bent = dot(cross(start_mid_ms, mid_axis), mid_end_ms) < 0.0 ? -1.0 : 1.0;
-  c_mid = quat_mul(axis_acos_halves(mid_axis, one_minus_new, one_plus_new, 1.0), quat_conjugate(axis_acos(mid_axis, cos_old, bent)));
+  vec3 bone1 = start_mid_ss, bone2 = start_end_ss - start_mid_ss;
+  float bones_sin = length(cross(bone1, bone2)), bones_cos = dot(bone1, bone2), bones_len = l1 * l2;
+  // (sin, cos) of half the angle between the bones = (cos, sin) of half the knee angle.
+  vec2 half_bones = normalize(bones_cos >= 0.0 ? vec2(bones_sin, bones_len + bones_cos) : vec2(bones_len - bones_cos, bones_sin));
+  vec4 knee_old = vec4(mid_axis * (bent * half_bones.y), half_bones.x);
+  c_mid = quat_mul(axis_acos_halves(mid_axis, one_minus_new, one_plus_new, 1.0), quat_conjugate(knee_old));
 
   mat3 to_start = mat3(inv_start) * mat3(mid_world);
   vec3 mid_end_ss_new = to_start * quat_rotate(c_mid, mid_end_ms);

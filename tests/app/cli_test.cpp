@@ -323,6 +323,25 @@ TEST(Cli, IkSoftenedTargetFarBeyondReachGivesTheCpuPoseOnTheGpu) {
   }
 }
 
+// A leg animated nearly straight (its bones 8e-4 rad from a line): the law of cosines' 1 + cos of
+// the pose's knee (~3e-7) is lost to float rounding, whose square root turned the knee's old angle
+// by ~1e-4 rad on the GPU (conform --ik random on the Fox, W1 and BrainStem); shaders/ik.glsl now
+// takes that angle from the bones' cross and dot products.
+TEST(Cli, IkOnANearlyStraightPoseGivesTheCpuPoseOnTheGpu) {
+  const fs::path model = chain_model(scratch_dir(), "[0, 0.41, 0]", "[0.0003, 0.37, 0]");
+  for (const char* fields : {R"("target": [0.3, 0.5, 0.2], "soften": 0.5)", R"("target": [0.5, 0.4, -0.1])"}) {
+    SCOPED_TRACE(fields);
+    const nlohmann::json cpu = chain_ik_nodes(model, fields, "cpu"), gpu = chain_ik_nodes(model, fields, "gpu");
+    ASSERT_EQ(gpu.size(), 3u);
+    // SPEC 6: 1e-5 (1 + largest |translation|).
+    for (size_t n = 0; n < 3; ++n) {
+      for (size_t i = 0; i < 16; ++i) {
+        EXPECT_NEAR(gpu[n]["world"][i].get<double>(), cpu[n]["world"][i].get<double>(), 1.5e-5) << n << " " << i;
+      }
+    }
+  }
+}
+
 }  // namespace
 
 // Two nodes with the same mesh and skin: two primitives in SPEC 4 order, one decoded mesh, and
