@@ -127,11 +127,6 @@ struct Evaluator::Impl final : ArraySink {
       const Instance& x = in[i];
       // The step dispatch visits the records up to the last one that is not solved directly.
       uint32_t step_count = 0;
-      for (uint32_t k = 0; k < x.ik_count; ++k) {
-        if ((modes[k] & (kIkSlotDirectTwoBone | kIkSlotDirectAim)) == 0) step_count = k + 1;
-      }
-      lists[2 * i] = ik_record_first[i];
-      lists[2 * i + 1] = step_count;
       const Skeleton& sk = assets.skeletons[x.skeleton.value];
       for (uint32_t k = 0; k < x.ik_count; ++k) {
         const IkRequest r = map_request(ik[x.ik_first + k], assets.skeleton_recs[x.skeleton.value].old_to_new);
@@ -166,7 +161,11 @@ struct Evaluator::Impl final : ArraySink {
           g.type |= kIkTargetInstance;
           g.pad = drive.target_instance;
         }
-        if ((modes[k] & (kIkSlotDirectTwoBone | kIkSlotDirectAim)) != 0) g.type |= kIkDirect;
+        if ((modes[k] & (kIkSlotDirectTwoBone | kIkSlotDirectAim)) != 0) {
+          g.type |= kIkDirect;
+        } else {
+          step_count = k + 1;
+        }
         g.list_base = cursor;
         mark_subtree(sk, r);
         const uint32_t top = g.start;
@@ -177,6 +176,8 @@ struct Evaluator::Impl final : ArraySink {
         }
         g.list_count = cursor - g.list_base;
       }
+      lists[2 * i] = ik_record_first[i];
+      lists[2 * i + 1] = step_count;
     }
     return {};
   }
