@@ -45,13 +45,15 @@ vec4 axis_acos_halves(vec3 unit_axis, float one_minus_c, float one_plus_c, float
   return normalize(vec4(unit_axis * (sign * sqrt(0.5 * one_minus_c)), sqrt(0.5 * one_plus_c)));
 }
 
-// The rotation about `unit_axis` by atan2(s, c) (s >= 0): the half angle from (s, 1 + c) or,
-// past 90 degrees where 1 + c cancels, from (1 - c, s).
-vec4 axis_atan2(vec3 unit_axis, float s, float c) {
-  vec2 h = c >= 0.0 ? vec2(s, 1.0 + c) : vec2(1.0 - c, s);
+// The rotation about `unit_axis` by atan2(s, c) (s >= 0; s and c the sine and cosine times
+// `scale`, so that a product of lengths need not be divided out): the half angle from
+// (s, scale + c) or, past 90 degrees where scale + c cancels, from (scale - c, s).
+vec4 axis_atan2(vec3 unit_axis, float s, float c, float scale) {
+  vec2 h = c >= 0.0 ? vec2(s, scale + c) : vec2(scale - c, s);
   h = normalize(h);
   return vec4(unit_axis * h.x, h.y);
 }
+vec4 axis_atan2(vec3 unit_axis, float s, float c) { return axis_atan2(unit_axis, s, c, 1.0); }
 
 vec4 shortest_arc(vec3 u, vec3 v) {
   float norms = length(u) * length(v);  // not sqrt(|u|^2 |v|^2): that overflows past |u| |v| ~ 1.8e19
@@ -132,15 +134,13 @@ void solve_two_bone(mat4 start_world, mat4 mid_world, mat4 end_world, mat4 inv_s
   float l_diff = abs(l1 - l2);
   float one_plus_new = clamp(gap * (l1 + l2 + d_soft) * inv_2l1l2, 0.0, 2.0);
   float one_minus_new = clamp((d_soft - l_diff) * (d_soft + l_diff) * inv_2l1l2, 0.0, 2.0);
-  // The pose's knee angle, acos(cos_old) of the same law, is pi minus the angle between the bones,
-  // taken here from atan2(|b1 x b2|, b1 . b2) (half-angle form as axis_atan2): for a nearly
-  // straight leg the law's 1 + cos_old is lost to the float pose's rounding (~1e-4 rad at the knee).
+  // The pose's knee angle, acos(cos_old) of the same law, taken as atan2 of the sine and cosine
+  // between the bones at the knee (mid -> start, mid -> end): for a nearly straight leg the law's
+  // 1 + cos_old is lost to the float pose's rounding (~1e-4 rad at the knee).
   float bent = dot(cross(start_mid_ms, mid_axis), mid_end_ms) < 0.0 ? -1.0 : 1.0;
   vec3 bone1 = start_mid_ss, bone2 = start_end_ss - start_mid_ss;
-  float bones_sin = length(cross(bone1, bone2)), bones_cos = dot(bone1, bone2), bones_len = l1 * l2;
-  // (sin, cos) of half the angle between the bones = (cos, sin) of half the knee angle.
-  vec2 half_bones = normalize(bones_cos >= 0.0 ? vec2(bones_sin, bones_len + bones_cos) : vec2(bones_len - bones_cos, bones_sin));
-  vec4 knee_old = vec4(mid_axis * (bent * half_bones.y), half_bones.x);
+  float bones = l1 * l2;  // |bone1| |bone2|
+  vec4 knee_old = axis_atan2(mid_axis * bent, length(cross(bone1, bone2)), -dot(bone1, bone2), bones);
   c_mid = quat_mul(axis_acos_halves(mid_axis, one_minus_new, one_plus_new, 1.0), quat_conjugate(knee_old));
 
   mat3 to_start = mat3(inv_start) * mat3(mid_world);
