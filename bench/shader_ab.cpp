@@ -6,7 +6,12 @@
 // 2-core machine the ratio's quartiles stay within a few percent where two processes alternated
 // by bench/ab.sh spread by tens of percent (docs/measuring.md).
 //
-//   vkskin_shader_ab [--dqs] [--w6] [--frames N] A.spv|- B.spv|-
+//   vkskin_shader_ab [--dqs] [--w6] [--cull [X]] [--frames N] A.spv|- B.spv|-
+//
+// --cull runs culled frames (the CULLED pipelines, W5's case): the characters' grid places are
+// shuffled over the instances (a fixed permutation), so that, as in W5's random crowd, the
+// culled ones are spread over every chunk, and one plane x >= X m (default 13; the others far
+// away) keeps about 78% of them (the visible count is printed; X = -100 keeps all).
 //
 // "-" is the built-in kernel. A variant is compiled by hand, e.g.
 //   glslangValidator -V --target-env vulkan1.2 -Ishaders -o /tmp/b.spv /tmp/variant/skin.comp
@@ -20,8 +25,11 @@
 
 #include "bench/spirv_swap.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <memory>
+#include <numeric>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -33,7 +41,8 @@ std::span<const uint32_t> swapped_kernel() { return shaders::skin; }
 int main(int argc, char** argv) {
   using namespace vkskin;
   try {
-    bool dqs = false, w6 = false;
+    bool dqs = false, w6 = false, cull = false, uncull_b = false;
+    double cull_x = 13.0;
     int frames = 30;
     std::vector<std::string> spv;
     for (int i = 1; i < argc; ++i) {
@@ -42,6 +51,16 @@ int main(int argc, char** argv) {
         dqs = true;
       } else if (a == "--w6") {
         w6 = true;
+      } else if (a == "--uncull-b") {
+        uncull_b = true;
+      } else if (a == "--cull") {
+        cull = true;
+        if (i + 1 < argc && argv[i + 1][0] != '-' && argv[i + 1][0] != '/' && std::string(argv[i + 1]).find(".spv") == std::string::npos) {
+          cull_x = std::stod(argv[++i]);
+        } else if (i + 1 < argc && std::string(argv[i + 1]).size() > 1 && argv[i + 1][0] == '-' && argv[i + 1][1] >= '0' &&
+                   argv[i + 1][1] <= '9') {
+          cull_x = std::stod(argv[++i]);
+        }
       } else if (a == "--frames" && i + 1 < argc) {
         frames = std::stoi(argv[++i]);
       } else {
@@ -49,7 +68,7 @@ int main(int argc, char** argv) {
       }
     }
     if (spv.size() != 2 || frames < 1) {
-      std::fprintf(stderr, "usage: vkskin_shader_ab [--dqs] [--w6] [--frames N] A.spv|- B.spv|-\n");
+      std::fprintf(stderr, "usage: vkskin_shader_ab [--dqs] [--w6] [--cull [X]] [--frames N] A.spv|- B.spv|-\n");
       return 2;
     }
     vk::Context ctx;
@@ -62,8 +81,18 @@ int main(int argc, char** argv) {
       app::w6_weights(1024, 0, w1.clip.duration, morph_weights);
       fo.morph_weights = morph_weights;
     }
+    gpu::FrameOptions fo_b = fo;
     std::unique_ptr<gpu::Evaluator> ev[2];
     std::vector<gpu::Instance> batch(1024);
+    std::vector<size_t> place(batch.size());
+    std::iota(place.begin(), place.end(), size_t(0));
+    if (cull) {
+      std::mt19937 rng(5);
+      std::shuffle(place.begin(), place.end(), rng);
+      fo.cull = true;
+      for (cpu::Plane& p : fo.frustum.planes) p = {{0.0, 1.0, 0.0}, 1e6};
+      fo.frustum.planes[0] = {{1.0, 0.0, 0.0}, -cull_x};
+    }
     for (int k = 0; k < 2; ++k) {
       bench::set_replacement(spv[k] == "-" ? std::vector<uint32_t>{} : bench::read_spirv(spv[k]));
       ev[k] = std::make_unique<gpu::Evaluator>(ctx);
@@ -72,33 +101,34 @@ int main(int argc, char** argv) {
       const MeshId m = ev[k]->add_mesh(s, mesh);
       for (uint32_t i = 0; i < batch.size(); ++i) {
         batch[i] = {s, c, m, float(w1_instance_time(i, 0, w1.clip.duration)), 1.0f, WrapMode::Loop,
-                    w1_instance_world(i, batch.size())};
+                    w1_instance_world(place[i], batch.size())};
         if (w6) batch[i].morph_first = i * app::kW6Targets;
       }
       // Creates the method's skinning pipelines (with this evaluator's code) and JIT-compiles them.
       for (int f = 0; f < 2; ++f) {
-        const gpu::Status st = ev[k]->evaluate(batch, fo);
+        const gpu::Status st = ev[k]->evaluate(batch, k == 1 && uncull_b ? fo_b : fo);
         if (!st.ok()) throw std::runtime_error(gpu::describe(st));
       }
     }
     bench::set_replacement({});
     std::vector<double> ms[2], ratio;
-    uint32_t redone[2] = {0, 0};
+    uint32_t redone[2] = {0, 0}, visible = 0;
     for (int f = 0; f < frames; ++f) {
       for (int j = 0; j < 2; ++j) {
         const int k = f % 2 == 0 ? j : 1 - j;
-        const gpu::Status st = ev[k]->evaluate(batch, fo);
+        const gpu::Status st = ev[k]->evaluate(batch, k == 1 && uncull_b ? fo_b : fo);
         if (!st.ok()) throw std::runtime_error(gpu::describe(st));
         ms[k].push_back(ev[k]->timings().skin_ms);
         redone[k] = ev[k]->timings().redone_rows;
+        visible = ev[k]->timings().visible_instances;
       }
       ratio.push_back(ms[1].back() / ms[0].back());
     }
     const bench::Spread r = bench::spread(ratio);
     std::printf("%s %s, %d frame pairs: skin stage A %.2f ms, B %.2f ms (medians); B/A median %.3f, quartiles %.3f-%.3f; "
-                "redone rows A %u, B %u\n",
+                "redone rows A %u, B %u; visible %u of %zu\n",
                 w6 ? "W6" : "W1", dqs ? "dual quaternion" : "linear blend", frames, bench::median(ms[0]), bench::median(ms[1]), r.median,
-                r.low, r.high, redone[0], redone[1]);
+                r.low, r.high, redone[0], redone[1], cull ? visible : uint32_t(batch.size()), batch.size());
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: vkskin_shader_ab: %s\n", e.what());

@@ -97,9 +97,20 @@ layout(set = 0, binding = 22) uniform samplerBuffer masks;
 layout(set = 0, binding = 23) uniform samplerBuffer reference_poses;
 // Culled frames (docs/gpu.md, "Culling and LOD"), written by cull.comp: per cull segment (a pass's
 // skinned instances of one mesh, ranked in chunk order) the visible ranks from the segment's
-// list_base (chunk texel 2.y of its first chunk), in no particular order; per segment 2 texels,
-// texel 0 = {visible count, skin_matrices' indirect dispatch}; and the instance of each rank.
+// list_base (chunk texel 2.y of its first chunk, a multiple of 16), in no particular order, 4 per
+// texel; from pc.cull_windows (W) for skin.comp, per window of 16 consecutive ranks of a segment
+// (ranks 16 w .. 16 w + 15, window list_base / 16 + w) the mask of its visible ranks at W + window,
+// and the segment's windows with a visible rank at W + W / 16 + list_base / 16 (in no particular
+// order); per segment 2 texels, texel 0 = {visible count, skin_matrices' indirect dispatch},
+// texel 1 = {skin's indirect dispatch (x, listed windows, 1), listed windows}; and the instance of
+// each rank.
 layout(set = 0, binding = 24) uniform usamplerBuffer cull_list;
+// Entry e of the visible-rank list.
+uint cull_list_entry(uint e) {
+  uvec4 q = texelFetch(cull_list, int(e >> 2u));
+  uint c = e & 3u;
+  return c < 2u ? (c == 0u ? q.x : q.y) : (c == 2u ? q.z : q.w);
+}
 layout(set = 0, binding = 25) uniform usamplerBuffer cull_segments;
 layout(set = 0, binding = 26) uniform usamplerBuffer cull_order;
 #define NO_SEGMENT 0xffffffffu
@@ -157,6 +168,7 @@ layout(push_constant) uniform Push {
   uint flag_header;
   uint flag_base;
   uint redo_all;
+  uint cull_windows;  // culled skin dispatches: W, the window masks' first entry in cull_list
 } pc;
 
 #define STATUS_WORLD 1u     // a joint world matrix is not finite

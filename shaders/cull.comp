@@ -30,12 +30,13 @@ layout(std430, set = 0, binding = 6) buffer Visible {
 };
 // Evaluator frames (docs/gpu.md, "Culling and LOD"): per instance 1 = visible (host-mapped, read after
 // the fence); per segment {visible count, skin_matrices' VkDispatchIndirectCommand}, {skin's
-// VkDispatchIndirectCommand, 0}; the segment's static {list_base, vertex workgroups}; the visible
-// ranks of each segment from its list_base.
+// VkDispatchIndirectCommand, listed windows}; the segment's static {list_base, vertex workgroups};
+// the visible ranks of each segment from its list_base, then skin.comp's window masks and lists.
 layout(std430, set = 0, binding = 7) writeonly buffer Flags { uint flags[]; };
 layout(std430, set = 0, binding = 8) buffer Segments { uvec4 segments[]; };
 layout(std430, set = 0, binding = 9) readonly buffer SegmentInfo { uvec4 segment_info[]; };
-layout(std430, set = 0, binding = 10) writeonly buffer SegmentList { uint segment_list[]; };
+// Also from window_base W the window masks and lists (common.glsl's cull_list), zeroed by the host.
+layout(std430, set = 0, binding = 10) buffer SegmentList { uint segment_list[]; };
 #define NO_SEGMENT 0xffffffffu
 #define CHUNK_INSTANCES 16u
 
@@ -48,7 +49,7 @@ layout(push_constant) uniform Push {
   uint group_divisor;  // visible instances per indirect workgroup
   uint segment_count;  // evaluator frames: cull segments, 0 for a standalone cull
   uint segment_divisor;  // skin_matrices' workgroup size
-  uint pad;
+  uint window_base;      // evaluator frames: W, a multiple of 64
 } pc;
 
 // cpu::kBoundsPadding.
@@ -73,7 +74,8 @@ void main() {
     if (i < pc.segment_count) {
       uint n = segments[2u * i].x;
       segments[2u * i] = uvec4(n, (n + pc.segment_divisor - 1u) / pc.segment_divisor, 1u, 1u);
-      segments[2u * i + 1u] = uvec4(segment_info[i].y, (n + CHUNK_INSTANCES - 1u) / CHUNK_INSTANCES, 1u, 0u);
+      uint windows = segments[2u * i + 1u].w;
+      segments[2u * i + 1u] = uvec4(segment_info[i].y, windows, 1u, windows);
     }
     return;
   }
@@ -141,6 +143,16 @@ void main() {
   if (keep) visible[atomicAdd(visible_count, 1u)] = i;
   if (pc.segment_count != 0u) {
     flags[i] = keep ? 1u : 0u;
-    if (keep && inst.z != NO_SEGMENT) segment_list[segment_info[inst.z].x + atomicAdd(segments[2u * inst.z].x, 1u)] = inst.w;
+    if (keep && inst.z != NO_SEGMENT) {
+      uint list_base = segment_info[inst.z].x;
+      segment_list[list_base + atomicAdd(segments[2u * inst.z].x, 1u)] = inst.w;
+      // skin.comp's rows: the rank's window gets its bit; the first bit lists the window.
+      uint window = inst.w / CHUNK_INSTANCES;
+      uint before = atomicOr(segment_list[pc.window_base + list_base / CHUNK_INSTANCES + window], 1u << (inst.w % CHUNK_INSTANCES));
+      if (before == 0u) {
+        uint row = atomicAdd(segments[2u * inst.z + 1u].w, 1u);
+        segment_list[pc.window_base + pc.window_base / CHUNK_INSTANCES + list_base / CHUNK_INSTANCES + row] = window;
+      }
+    }
   }
 }

@@ -129,8 +129,8 @@ void main() {
     v = gl_GlobalInvocationID.x;
     row = gl_WorkGroupID.y;
   }
-  // A culled frame's indirect dispatch (pc.segment): row y skins visible entries [16 y, 16 y + 16)
-  // of the segment, whose first chunk (pc.group_base) has the mesh and rank 0's places.
+  // A culled frame's indirect dispatch (pc.segment): row y skins the visible ranks of the y-th
+  // listed window of the segment, whose first chunk (pc.group_base) has the mesh and rank 0's places.
   bool culled = REDO ? pc.segment != NO_SEGMENT : CULLED;
   uint c = (pc.group_base + (culled ? 0u : row)) * CHUNK_TEXELS;
   uvec4 mesh = texelFetch(chunk_table, int(c));
@@ -141,11 +141,17 @@ void main() {
   uint ibase = mesh.z + v * groups;
   uvec4 extra = texelFetch(chunk_table, int(c + 2u));
   uint count = extra.x;
-  uint slot = 0u;
+  // Culled: row y is a window of 16 consecutive ranks of the segment with a visible one (cull.comp
+  // lists them), its mask the visible ranks; the loop walks the set bits. One read of the window
+  // and one of its mask per thread: with a rank per instance from memory (a gather, or 16 ranks
+  // held in registers) the culled pipeline cost 9% more per skinned vertex than the unculled one
+  // (docs/performance-log.md, "Culled skin pipeline").
+  uint mask = 0u, rank_base = 0u;
   if (culled) {
-    uint visible = texelFetch(cull_segments, int(2u * pc.segment)).x;
-    slot = row * uint(CHUNK_INSTANCES);
-    count = visible > slot ? min(uint(CHUNK_INSTANCES), visible - slot) : 0u;
+    uint window = cull_list_entry(pc.cull_windows + pc.cull_windows / 16u + (extra.y >> 4u) + row);
+    mask = cull_list_entry(pc.cull_windows + (extra.y >> 4u) + window);
+    count = bitCount(mask);
+    rank_base = window * uint(CHUNK_INSTANCES);
   }
 
   uint vb = mesh.x + v * VERTEX_TEXELS;
@@ -168,7 +174,11 @@ void main() {
   for (uint k = 0u; k < count; ++k) {
     // The chunk's instances lie at a constant stride in skinmat and in the output (placed so).
     // Culled: the k-th visible entry's rank in its segment, which places it as k places an instance.
-    uint rank = culled ? texelFetch(cull_list, int(extra.y + slot + k)).x : k;
+    uint rank = k;
+    if (culled) {
+      rank = rank_base + uint(findLSB(mask));
+      mask &= mask - 1u;
+    }
     uint base = places.x + rank * places.y;
     vec4 position = bind_position;
     vec3 normal = bind_normal;

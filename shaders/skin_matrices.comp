@@ -20,7 +20,7 @@ void main() {
     // A culled frame's indirect dispatch: a lane per visible entry of the segment (cull.comp).
     if (lane >= texelFetch(cull_segments, int(2u * pc.segment)).x) return;
     uint list_base = texelFetch(chunk_table, int(pc.group_base * CHUNK_TEXELS + 2u)).y;
-    i = texelFetch(cull_order, int(list_base + texelFetch(cull_list, int(list_base + lane)).x)).x;
+    i = texelFetch(cull_order, int(list_base + cull_list_entry(list_base + lane))).x;
   } else if (lane >= pc.instance_count) {
     return;
   }

@@ -26,7 +26,7 @@ constexpr uint32_t kOtherLoopIterations = 64;
 // Mirrors Push of shaders/cull.comp.
 struct CullPush {
   glm::vec4 planes[6];
-  uint32_t instance_count, block_first, block_count, finish, group_divisor, segment_count, segment_divisor, pad;
+  uint32_t instance_count, block_first, block_count, finish, group_divisor, segment_count, segment_divisor, window_base;
 };
 static_assert(sizeof(CullPush) == 128);
 
@@ -151,12 +151,29 @@ void Culler::grow(uint32_t instances) {
                             VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
                         vk::MemoryUse::DeviceLocal);
   flags_ = vk::Buffer(ctx_, uint64_t(capacity) * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, vk::MemoryUse::HostMapped);
-  list_ = vk::Buffer(ctx_, uint64_t(capacity) * 4, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT,
+  capacity_ = capacity;
+  descriptors_dirty_ = true;
+  ++generation_;
+}
+
+void Culler::grow_list(uint32_t entries) {
+  if (entries <= list_capacity_) return;
+  // The ranks, then per window of kChunkInstances entries its mask, then the window lists
+  // (common.glsl's cull_list): a multiple of 64 keeps each part whole RGBA32UI texels.
+  const uint32_t capacity = uint32_t(align_up(std::max(entries, list_capacity_ * 2), 64));
+  const uint64_t words = uint64_t(capacity) + 2ull * (capacity / kChunkInstances);
+  if (words * 4 > ctx_.properties().limits.maxStorageBufferRange || words / 4 > ctx_.properties().limits.maxTexelBufferElements) {
+    throw Error("culler: " + std::to_string(entries) + " list entries", "exceed maxStorageBufferRange or maxTexelBufferElements");
+  }
+  vkQueueWaitIdle(ctx_.queue());
+  list_ = vk::Buffer(ctx_, words * 4,
+                     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT,
                      vk::MemoryUse::DeviceLocal);
   order_ = vk::Buffer(ctx_, uint64_t(capacity) * 4, VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT, vk::MemoryUse::HostMapped);
-  list_view_ = vk::make_texel_view(ctx_, list_, VK_FORMAT_R32_UINT);
+  // 4 ranks per texel (common.glsl's cull_list; segments start at kCullListAlign entries).
+  list_view_ = vk::make_texel_view(ctx_, list_, VK_FORMAT_R32G32B32A32_UINT);
   order_view_ = vk::make_texel_view(ctx_, order_, VK_FORMAT_R32_UINT);
-  capacity_ = capacity;
+  list_capacity_ = capacity;
   descriptors_dirty_ = true;
   ++generation_;
 }
@@ -188,10 +205,12 @@ void Culler::prepare(std::span<const CullInstance> instances, VkBuffer world, Vk
                      std::span<const CullSegment> segments, std::span<const uint32_t> order, uint32_t segment_divisor) {
   if (instances.empty()) throw Error("culler", "no instances");
   if (segment_divisor == 0) throw Error("culler", "segment_divisor must be > 0");
-  if (order.size() > instances.size()) throw Error("culler", "order longer than the batch");
+  if (order.size() > cull_list_capacity(uint32_t(std::min<size_t>(instances.size(), UINT32_MAX / 8))))
+    throw Error("culler", "order longer than the batch's list");
   if (world == VK_NULL_HANDLE || world_bytes == 0 || world_bytes % 16 != 0) throw Error("culler", "no world buffer, or its size is not whole vec4s");
   if (world_bytes / 16 > ctx_.properties().limits.maxTexelBufferElements) throw Error("culler", "world buffer exceeds maxTexelBufferElements");
   grow(uint32_t(instances.size()));
+  grow_list(uint32_t(std::max<size_t>(order.size(), 1)));
   auto* table = static_cast<glm::uvec4*>(instance_buffer_.mapped());
   if (table == nullptr) throw Error("culler", "instance table is not host-mapped");
   max_skin_joints_ = 0;
@@ -265,8 +284,12 @@ void Culler::record(VkCommandBuffer cmd, const cpu::Frustum& frustum, uint32_t g
   push.group_divisor = std::max(1u, group_divisor);
   push.segment_count = segment_count_;
   push.segment_divisor = segment_divisor_;
+  push.window_base = window_base();
   vkCmdFillBuffer(cmd, visible_.get(), 0, sizeof(CullHeader), 0u);
-  if (segment_count_ > 0) vkCmdFillBuffer(cmd, segments_.get(), 0, segment_count_ * kSegmentBytes, 0u);
+  if (segment_count_ > 0) {
+    vkCmdFillBuffer(cmd, segments_.get(), 0, segment_count_ * kSegmentBytes, 0u);
+    vkCmdFillBuffer(cmd, list_.get(), 4ull * window_base(), 4ull * (window_base() / kChunkInstances), 0u);
+  }
   VkMemoryBarrier mb{};
   mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
   mb.srcAccessMask = VK_ACCESS_TRANSFER_WRITE_BIT;
@@ -364,18 +387,16 @@ bool FrameCuller::prepare(vk::Context& ctx, const PackedAssets& assets, const Fr
     mesh_.push_back(mesh.skin_joints.empty() ? unbounded_ : culler_->add_mesh(mesh));
   }
   if (instances_.size() < count) instances_.resize(count);
-  uint32_t listed = 0;
   for (size_t i = 0; i < count; ++i) {
     const Placement& p = plan.placements[i];
     instances_[i] = {p.skinned ? mesh_[p.mesh] : unbounded_, p.offset[kWorld], p.joints, p.segment, p.rank};
-    listed += p.segment != kNoSegment ? 1 : 0;
   }
   segments_.resize(plan.segments.size());
   for (size_t k = 0; k < plan.segments.size(); ++k) {
     const CullSegmentPlan& seg = plan.segments[k];
     segments_[k] = {seg.list_base, (seg.vertex_count + workgroup_size - 1) / workgroup_size};
   }
-  culler_->prepare(std::span(instances_.data(), count), world, world_bytes, segments_, std::span(plan.cull_order.data(), listed),
+  culler_->prepare(std::span(instances_.data(), count), world, world_bytes, segments_, std::span(plan.cull_order.data(), plan.cull_list_size),
                    workgroup_size);
   if (culler_->generation() == generation_) return false;
   generation_ = culler_->generation();

@@ -121,7 +121,10 @@ class Culler {
   static constexpr VkDeviceSize kSkinMatrixRecord = 4;  // offsets within a segment
   static constexpr VkDeviceSize kSkinRecord = 16;
   VkBufferView segment_view() const { return segments_view_.get(); }  // RGBA32UI, 2 texels per segment
-  VkBufferView list_view() const { return list_view_.get(); }         // R32UI
+  VkBufferView list_view() const { return list_view_.get(); }         // RGBA32UI: 4 entries per texel
+  // The entry where skin.comp's window masks start in the list (common.glsl's cull_list); the
+  // window lists follow at window_base() + window_base() / kChunkInstances.
+  uint32_t window_base() const { return list_capacity_; }
   VkBufferView order_view() const { return order_view_.get(); }       // R32UI
   // Per instance of the last evaluator frame, 1 = visible (host-mapped: valid after its fence).
   const uint32_t* visible_flags() const { return static_cast<const uint32_t*>(flags_.mapped()); }
@@ -136,6 +139,7 @@ class Culler {
  private:
   void grow(uint32_t instances);
   void grow_segments(uint32_t segments);
+  void grow_list(uint32_t entries);
   void write_descriptors();
 
   vk::Context& ctx_;
@@ -156,7 +160,7 @@ class Culler {
   // Evaluator frames.
   vk::Buffer flags_, segments_, segment_info_, list_, order_;
   vk::UniqueBufferView segments_view_, list_view_, order_view_;
-  uint32_t segment_capacity_ = 0, segment_count_ = 0, segment_divisor_ = 64;
+  uint32_t segment_capacity_ = 0, segment_count_ = 0, segment_divisor_ = 64, list_capacity_ = 0;
   uint64_t generation_ = 0;
 
   vk::ComputeLayout layout_;

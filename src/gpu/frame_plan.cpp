@@ -106,6 +106,11 @@ uint32_t layered_setup_cost(const PackedAssets& assets, std::span<const Layer> s
   return cost;
 }
 
+uint32_t cull_list_capacity(uint32_t instances) {
+  // A segment per chunk at most, each padded to kCullListAlign (segments <= instances + kMaxPasses).
+  return instances + (kCullListAlign - 1) * (instances + kMaxPasses);
+}
+
 uint64_t align_up(uint64_t v, uint64_t a) { return (v + a - 1) / a * a; }
 
 uint32_t lod_period(const LodOptions& lod, const glm::mat4& world) noexcept {
@@ -141,7 +146,7 @@ void FramePlan::size_scratch(uint32_t instances) {
   order.resize(instances);
   runs.reserve(instances + kMaxPasses);  // a run holds at least one chunk of at least one instance
   segments.reserve(instances + kMaxPasses);
-  cull_order.resize(instances);
+  cull_order.resize(cull_list_capacity(instances));
 }
 
 PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets, std::span<const Instance> in,
@@ -155,7 +160,7 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
       order.resize(in.size());
       runs.reserve(in.size() + kMaxPasses);
       segments.reserve(in.size() + kMaxPasses);
-      cull_order.resize(in.size());
+      cull_order.resize(cull_list_capacity(uint32_t(in.size())));
     } catch (const std::bad_alloc&) {
       return {StatusCode::OutOfDeviceMemory, UINT32_MAX, true};
     }
@@ -355,6 +360,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
         if (cull && (segments.empty() || segments.back().pass != uint32_t(&pass - passes.data()) ||
                      in[cull_order[segments.back().list_base]].mesh.value != mesh || segments.back().variant != variant ||
                      segments.back().count >= kMaxGroups * kChunkInstances)) {
+          listed = uint32_t(align_up(listed, kCullListAlign));
           segments.push_back({uint32_t(&pass - passes.data()), chunk_count, listed, 0, m.vertex_count, variant});
           c.list_base = listed;
         }
@@ -489,6 +495,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
       records[i] = r;
     }
   }
+  cull_list_size = listed;
 }
 
 }  // namespace vkskin::gpu

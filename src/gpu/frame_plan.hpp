@@ -86,6 +86,13 @@ struct CullSegmentPlan {
   uint32_t flag_header = 0, flag_base = 0;  // as SkinRun's
 };
 
+// A cull segment's list_base is a multiple of this, so that its windows of kChunkInstances
+// consecutive ranks (skin.comp's culled rows) are whole windows of the list.
+constexpr uint32_t kCullListAlign = kChunkInstances;
+// Entries of cull_order (and of the culler's visible-rank list) a batch of `instances` may need,
+// padding included.
+uint32_t cull_list_capacity(uint32_t instances);
+
 // Whether a frame culls: culling asked, vertices skinned, linear blend (no GPU DQS bound).
 bool frame_culls(const FrameOptions& fo);
 
@@ -130,6 +137,7 @@ class FramePlan {
   // Culled frames (write_tables): the segments, and per list_base + rank the instance.
   std::vector<CullSegmentPlan> segments;
   std::vector<uint32_t> cull_order;
+  uint32_t cull_list_size = 0;  // entries of cull_order the last write_tables used, padding included
   // LOD (FrameOptions::lod): set by the caller when the previous frame's joints may be reused
   // (same layout, it succeeded); write_tables counts the instances whose pose it skipped.
   bool lod_reuse = false;
