@@ -138,6 +138,35 @@ TEST_F(FrameCulling, VisibleSetIsTheCpuReferencesAndOutputsAreUnchanged) {
   EXPECT_FALSE(evaluator->culled(0));
 }
 
+// Every visible instance's vertices come from the culled frame itself: an unculled frame of other
+// times overwrites every output first, so that a visible instance the culled skin dispatch missed
+// or placed at another's rank keeps wrong values. The characters' grid places are shuffled over
+// the instances (as W5's random crowd), so that the culled ones leave gaps in most windows of 16
+// consecutive ranks (skin.comp's culled rows).
+TEST_F(FrameCulling, VisibleOutputsComeFromTheCulledFrameWithCulledOnesSpreadOverTheRows) {
+  setup(320);
+  std::vector<glm::mat4> worlds;
+  for (const gpu::Instance& in : instances) worlds.push_back(in.world);
+  for (size_t i = 0; i < instances.size(); ++i) instances[i].world = worlds[(i * 97) % instances.size()];
+  ASSERT_TRUE(evaluator->evaluate(instances).ok());
+  const Frame unculled = read();
+  std::vector<gpu::Instance> other = instances;
+  for (gpu::Instance& in : other) in.time += 0.3f;
+  ASSERT_TRUE(evaluator->evaluate(other).ok());
+  const cpu::Frustum f = cpu::make_frustum({{20, 6, -8}, {20, 0, 24}, 40.0, 16.0 / 9.0, 0.5, 40.0});
+  ASSERT_TRUE(evaluator->evaluate(instances, culled_options(f)).ok());
+  const size_t visible = check(f, unculled, read());
+  EXPECT_GT(visible, 80u);
+  EXPECT_LT(visible, 280u);
+  size_t mixed = 0;  // windows of 16 consecutive instances (one mesh, one pass: their ranks) with both
+  for (uint32_t w = 0; w + 16 <= instances.size(); w += 16) {
+    size_t kept = 0;
+    for (uint32_t i = w; i < w + 16; ++i) kept += evaluator->culled(i) ? 0 : 1;
+    mixed += kept > 0 && kept < 16 ? 1 : 0;
+  }
+  EXPECT_GE(mixed, 10u);
+}
+
 // 50 camera positions with the W5 scene's lens (fov 40 degrees, 16:9) orbiting and crossing a
 // moving crowd of 300: the GPU path never culls an instance with a vertex in view.
 TEST_F(FrameCulling, SweepOf50CamerasHasNoFalseCulls) {
