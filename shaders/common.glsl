@@ -97,13 +97,11 @@ layout(set = 0, binding = 22) uniform samplerBuffer masks;
 layout(set = 0, binding = 23) uniform samplerBuffer reference_poses;
 // Culled frames (docs/gpu.md, "Culling and LOD"), written by cull.comp: per cull segment (a pass's
 // skinned instances of one mesh, ranked in chunk order) the visible ranks from the segment's
-// list_base (chunk texel 2.y of its first chunk, a multiple of 16), in no particular order, 4 per
-// texel; from pc.cull_windows (W) for skin.comp, per window of 16 consecutive ranks of a segment
-// (ranks 16 w .. 16 w + 15, window list_base / 16 + w) the mask of its visible ranks at W + window,
-// and the segment's windows with a visible rank at W + W / 16 + list_base / 16 (in no particular
-// order); per segment 2 texels, texel 0 = {visible count, skin_matrices' indirect dispatch},
-// texel 1 = {skin's indirect dispatch (x, listed windows, 1), listed windows}; and the instance of
-// each rank.
+// list_base (chunk texel 2.y of its first chunk, a multiple of 32), in no particular order, 4 per
+// texel; from texel pc.cull_rows + list_base, skin.comp's rows of the segment: {first rank, mask
+// of the visible ranks first..first + 31, of the next 32, their count (<= 16)}, in rank order; per
+// segment 2 texels, texel 0 = {visible count, skin_matrices' indirect dispatch}, texel 1 = {skin's
+// indirect dispatch (x, rows, 1), rows}; and the instance of each rank.
 layout(set = 0, binding = 24) uniform usamplerBuffer cull_list;
 // Entry e of the visible-rank list.
 uint cull_list_entry(uint e) {
@@ -168,7 +166,7 @@ layout(push_constant) uniform Push {
   uint flag_header;
   uint flag_base;
   uint redo_all;
-  uint cull_windows;  // culled skin dispatches: W, the window masks' first entry in cull_list
+  uint cull_rows;  // culled skin dispatches: the texel of the rows in cull_list (Culler::row_texel_base)
 } pc;
 
 #define STATUS_WORLD 1u     // a joint world matrix is not finite

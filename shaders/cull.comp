@@ -30,12 +30,13 @@ layout(std430, set = 0, binding = 6) buffer Visible {
 };
 // Evaluator frames (docs/gpu.md, "Culling and LOD"): per instance 1 = visible (host-mapped, read after
 // the fence); per segment {visible count, skin_matrices' VkDispatchIndirectCommand}, {skin's
-// VkDispatchIndirectCommand, listed windows}; the segment's static {list_base, vertex workgroups};
-// the visible ranks of each segment from its list_base, then skin.comp's window masks and lists.
+// VkDispatchIndirectCommand, rows}; the segment's static {list_base, vertex workgroups, ranks};
+// the visible ranks of each segment from its list_base, then the rank masks and skin.comp's rows.
 layout(std430, set = 0, binding = 7) writeonly buffer Flags { uint flags[]; };
 layout(std430, set = 0, binding = 8) buffer Segments { uvec4 segments[]; };
 layout(std430, set = 0, binding = 9) readonly buffer SegmentInfo { uvec4 segment_info[]; };
-// Also from window_base W the window masks and lists (common.glsl's cull_list), zeroed by the host.
+// Also from window_base W the segments' visible-rank masks (32 ranks per word, a segment's from W +
+// list_base / 32; zeroed by the host) and then skin.comp's rows (common.glsl's cull_list).
 layout(std430, set = 0, binding = 10) buffer SegmentList { uint segment_list[]; };
 #define NO_SEGMENT 0xffffffffu
 #define CHUNK_INSTANCES 16u
@@ -49,7 +50,7 @@ layout(push_constant) uniform Push {
   uint group_divisor;  // visible instances per indirect workgroup
   uint segment_count;  // evaluator frames: cull segments, 0 for a standalone cull
   uint segment_divisor;  // skin_matrices' workgroup size
-  uint window_base;      // evaluator frames: W, a multiple of 64
+  uint window_base;      // evaluator frames: W, a multiple of 128; the rows follow at W + W / 32
 } pc;
 
 // cpu::kBoundsPadding.
@@ -74,8 +75,50 @@ void main() {
     if (i < pc.segment_count) {
       uint n = segments[2u * i].x;
       segments[2u * i] = uvec4(n, (n + pc.segment_divisor - 1u) / pc.segment_divisor, 1u, 1u);
-      uint windows = segments[2u * i + 1u].w;
-      segments[2u * i + 1u] = uvec4(segment_info[i].y, windows, 1u, windows);
+      // skin.comp's rows, in rank order: runs of up to CHUNK_INSTANCES visible ranks within 64
+      // consecutive ones, each {first rank, mask of ranks first..first + 31, of the next 32, count}.
+      // One loop over the visible ranks (the host caps a segment at kMaxCullSegment ranks).
+      uint list_base = segment_info[i].x, ranks = segment_info[i].z;
+      uint masks = pc.window_base + list_base / 32u, row_words = pc.window_base + pc.window_base / 32u + 4u * list_base;
+      uint rows = 0u, first = 0u, lo = 0u, hi = 0u, in_row = 0u, word = 0u, bits = 0u;
+      uint words = (ranks + 31u) / 32u;
+      while (word < words || bits != 0u) {
+        if (bits == 0u) {
+          bits = segment_list[masks + word];
+          ++word;
+          continue;
+        }
+        uint r = 32u * (word - 1u) + uint(findLSB(bits));
+        bits &= bits - 1u;
+        if (in_row == CHUNK_INSTANCES || (in_row != 0u && r >= first + 64u)) {
+          segment_list[row_words + 4u * rows] = first;
+          segment_list[row_words + 4u * rows + 1u] = lo;
+          segment_list[row_words + 4u * rows + 2u] = hi;
+          segment_list[row_words + 4u * rows + 3u] = in_row;
+          ++rows;
+          in_row = 0u;
+        }
+        if (in_row == 0u) {
+          first = r;
+          lo = 0u;
+          hi = 0u;
+        }
+        uint offset = r - first;
+        if (offset < 32u) {
+          lo |= 1u << offset;
+        } else {
+          hi |= 1u << (offset - 32u);
+        }
+        ++in_row;
+      }
+      if (in_row != 0u) {
+        segment_list[row_words + 4u * rows] = first;
+        segment_list[row_words + 4u * rows + 1u] = lo;
+        segment_list[row_words + 4u * rows + 2u] = hi;
+        segment_list[row_words + 4u * rows + 3u] = in_row;
+        ++rows;
+      }
+      segments[2u * i + 1u] = uvec4(segment_info[i].y, rows, 1u, rows);
     }
     return;
   }
@@ -146,13 +189,8 @@ void main() {
     if (keep && inst.z != NO_SEGMENT) {
       uint list_base = segment_info[inst.z].x;
       segment_list[list_base + atomicAdd(segments[2u * inst.z].x, 1u)] = inst.w;
-      // skin.comp's rows: the rank's window gets its bit; the first bit lists the window.
-      uint window = inst.w / CHUNK_INSTANCES;
-      uint before = atomicOr(segment_list[pc.window_base + list_base / CHUNK_INSTANCES + window], 1u << (inst.w % CHUNK_INSTANCES));
-      if (before == 0u) {
-        uint row = atomicAdd(segments[2u * inst.z + 1u].w, 1u);
-        segment_list[pc.window_base + pc.window_base / CHUNK_INSTANCES + list_base / CHUNK_INSTANCES + row] = window;
-      }
+      // For skin.comp's rows (the FINISH pass): the rank's bit in the segment's mask.
+      atomicOr(segment_list[pc.window_base + list_base / 32u + inst.w / 32u], 1u << (inst.w % 32u));
     }
   }
 }

@@ -129,8 +129,8 @@ void main() {
     v = gl_GlobalInvocationID.x;
     row = gl_WorkGroupID.y;
   }
-  // A culled frame's indirect dispatch (pc.segment): row y skins the visible ranks of the y-th
-  // listed window of the segment, whose first chunk (pc.group_base) has the mesh and rank 0's places.
+  // A culled frame's indirect dispatch (pc.segment): row y skins the visible ranks of the
+  // segment's row y, whose first chunk (pc.group_base) has the mesh and rank 0's places.
   bool culled = REDO ? pc.segment != NO_SEGMENT : CULLED;
   uint c = (pc.group_base + (culled ? 0u : row)) * CHUNK_TEXELS;
   uvec4 mesh = texelFetch(chunk_table, int(c));
@@ -141,17 +141,18 @@ void main() {
   uint ibase = mesh.z + v * groups;
   uvec4 extra = texelFetch(chunk_table, int(c + 2u));
   uint count = extra.x;
-  // Culled: row y is a window of 16 consecutive ranks of the segment with a visible one (cull.comp
-  // lists them), its mask the visible ranks; the loop walks the set bits. One read of the window
-  // and one of its mask per thread: with a rank per instance from memory (a gather, or 16 ranks
-  // held in registers) the culled pipeline cost 9% more per skinned vertex than the unculled one
-  // (docs/performance-log.md, "Culled skin pipeline").
-  uint mask = 0u, rank_base = 0u;
+  // Culled: row y of the segment's rows (cull.comp): up to 16 visible ranks within 64 consecutive
+  // ones as 2 masks from its first rank; the loop walks their bits. One read per thread: with a
+  // rank per instance read from memory (a gather, or 16 ranks held in registers) the culled
+  // pipeline cost 9% more per skinned vertex than the unculled one (docs/performance-log.md,
+  // "Culled skin rows").
+  uint rank_base = 0u, mask_lo = 0u, mask_hi = 0u;
   if (culled) {
-    uint window = cull_list_entry(pc.cull_windows + pc.cull_windows / 16u + (extra.y >> 4u) + row);
-    mask = cull_list_entry(pc.cull_windows + (extra.y >> 4u) + window);
-    count = bitCount(mask);
-    rank_base = window * uint(CHUNK_INSTANCES);
+    uvec4 r = texelFetch(cull_list, int(pc.cull_rows + extra.y + row));
+    rank_base = r.x;
+    mask_lo = r.y;
+    mask_hi = r.z;
+    count = r.w;
   }
 
   uint vb = mesh.x + v * VERTEX_TEXELS;
@@ -176,8 +177,11 @@ void main() {
     // Culled: the k-th visible entry's rank in its segment, which places it as k places an instance.
     uint rank = k;
     if (culled) {
-      rank = rank_base + uint(findLSB(mask));
-      mask &= mask - 1u;
+      bool low = mask_lo != 0u;
+      uint bit = uint(findLSB(low ? mask_lo : mask_hi));
+      rank = rank_base + (low ? bit : 32u + bit);
+      mask_lo = low ? mask_lo & (mask_lo - 1u) : mask_lo;
+      mask_hi = low ? mask_hi : mask_hi & (mask_hi - 1u);
     }
     uint base = places.x + rank * places.y;
     vec4 position = bind_position;

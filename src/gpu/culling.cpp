@@ -158,10 +158,10 @@ void Culler::grow(uint32_t instances) {
 
 void Culler::grow_list(uint32_t entries) {
   if (entries <= list_capacity_) return;
-  // The ranks, then per window of kChunkInstances entries its mask, then the window lists
-  // (common.glsl's cull_list): a multiple of 64 keeps each part whole RGBA32UI texels.
-  const uint32_t capacity = uint32_t(align_up(std::max(entries, list_capacity_ * 2), 64));
-  const uint64_t words = uint64_t(capacity) + 2ull * (capacity / kChunkInstances);
+  // The ranks, their masks (32 per word), then skin.comp's rows, 4 words each, at most one per
+  // rank (common.glsl's cull_list): a multiple of 128 keeps each part whole RGBA32UI texels.
+  const uint32_t capacity = uint32_t(align_up(std::max(entries, list_capacity_ * 2), 128));
+  const uint64_t words = uint64_t(capacity) + capacity / 32 + 4ull * capacity;
   if (words * 4 > ctx_.properties().limits.maxStorageBufferRange || words / 4 > ctx_.properties().limits.maxTexelBufferElements) {
     throw Error("culler: " + std::to_string(entries) + " list entries", "exceed maxStorageBufferRange or maxTexelBufferElements");
   }
@@ -232,7 +232,13 @@ void Culler::prepare(std::span<const CullInstance> instances, VkBuffer world, Vk
   auto* info = static_cast<glm::uvec4*>(segment_info_.mapped());
   auto* order_table = static_cast<uint32_t*>(order_.mapped());
   if (info == nullptr || order_table == nullptr) throw Error("culler", "segment tables are not host-mapped");
-  for (size_t s = 0; s < segments.size(); ++s) info[s] = glm::uvec4(segments[s].list_base, segments[s].vertex_groups, 0u, 0u);
+  for (size_t s = 0; s < segments.size(); ++s) {
+    if (segments[s].ranks > kMaxCullSegment || segments[s].list_base % kCullListAlign != 0 ||
+        segments[s].list_base + uint64_t(segments[s].ranks) > order.size()) {
+      throw Error("culler: segment " + std::to_string(s), "ranks beyond kMaxCullSegment or the list");
+    }
+    info[s] = glm::uvec4(segments[s].list_base, segments[s].vertex_groups, segments[s].ranks, 0u);
+  }
   if (!order.empty()) std::memcpy(order_table, order.data(), order.size() * 4);
   segment_count_ = uint32_t(segments.size());
   segment_divisor_ = segment_divisor;
@@ -288,7 +294,7 @@ void Culler::record(VkCommandBuffer cmd, const cpu::Frustum& frustum, uint32_t g
   vkCmdFillBuffer(cmd, visible_.get(), 0, sizeof(CullHeader), 0u);
   if (segment_count_ > 0) {
     vkCmdFillBuffer(cmd, segments_.get(), 0, segment_count_ * kSegmentBytes, 0u);
-    vkCmdFillBuffer(cmd, list_.get(), 4ull * window_base(), 4ull * (window_base() / kChunkInstances), 0u);
+    vkCmdFillBuffer(cmd, list_.get(), 4ull * window_base(), 4ull * (window_base() / 32), 0u);
   }
   VkMemoryBarrier mb{};
   mb.sType = VK_STRUCTURE_TYPE_MEMORY_BARRIER;
@@ -394,7 +400,7 @@ bool FrameCuller::prepare(vk::Context& ctx, const PackedAssets& assets, const Fr
   segments_.resize(plan.segments.size());
   for (size_t k = 0; k < plan.segments.size(); ++k) {
     const CullSegmentPlan& seg = plan.segments[k];
-    segments_[k] = {seg.list_base, (seg.vertex_count + workgroup_size - 1) / workgroup_size};
+    segments_[k] = {seg.list_base, (seg.vertex_count + workgroup_size - 1) / workgroup_size, seg.count};
   }
   culler_->prepare(std::span(instances_.data(), count), world, world_bytes, segments_, std::span(plan.cull_order.data(), plan.cull_list_size),
                    workgroup_size);

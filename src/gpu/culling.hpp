@@ -56,6 +56,7 @@ constexpr uint32_t kNoCullSegment = 0xffffffffu;
 // list_base (segments do not overlap), and its skin dispatch has vertex_groups workgroups in x.
 struct CullSegment {
   uint32_t list_base = 0, vertex_groups = 0;
+  uint32_t ranks = 0;  // the segment's ranks (at most kMaxCullSegment)
 };
 
 // The visible buffer's layout (cull.comp's Visible): a 32-byte header, then one uint per instance.
@@ -122,9 +123,10 @@ class Culler {
   static constexpr VkDeviceSize kSkinRecord = 16;
   VkBufferView segment_view() const { return segments_view_.get(); }  // RGBA32UI, 2 texels per segment
   VkBufferView list_view() const { return list_view_.get(); }         // RGBA32UI: 4 entries per texel
-  // The entry where skin.comp's window masks start in the list (common.glsl's cull_list); the
-  // window lists follow at window_base() + window_base() / kChunkInstances.
+  // The entry where the segments' rank masks start in the list (cull.comp), and the RGBA32UI
+  // texel where skin.comp's rows start (common.glsl's cull_list).
   uint32_t window_base() const { return list_capacity_; }
+  uint32_t row_texel_base() const { return (list_capacity_ + list_capacity_ / 32) / 4; }
   VkBufferView order_view() const { return order_view_.get(); }       // R32UI
   // Per instance of the last evaluator frame, 1 = visible (host-mapped: valid after its fence).
   const uint32_t* visible_flags() const { return static_cast<const uint32_t*>(flags_.mapped()); }

@@ -106,6 +106,10 @@ uint32_t layered_setup_cost(const PackedAssets& assets, std::span<const Layer> s
   return cost;
 }
 
+uint32_t cull_segment_rows(uint32_t ranks) {
+  return std::min(ranks, ranks / kChunkInstances + (ranks + 63) / 64 + 1);
+}
+
 uint32_t cull_list_capacity(uint32_t instances) {
   // A segment per chunk at most, each padded to kCullListAlign (segments <= instances + kMaxPasses).
   return instances + (kCullListAlign - 1) * (instances + kMaxPasses);
@@ -359,7 +363,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
         // A culled frame's segment starts at a chunk: a new pass or mesh, or a full segment.
         if (cull && (segments.empty() || segments.back().pass != uint32_t(&pass - passes.data()) ||
                      in[cull_order[segments.back().list_base]].mesh.value != mesh || segments.back().variant != variant ||
-                     segments.back().count >= kMaxGroups * kChunkInstances)) {
+                     segments.back().count >= kMaxCullSegment)) {
           listed = uint32_t(align_up(listed, kCullListAlign));
           segments.push_back({uint32_t(&pass - passes.data()), chunk_count, listed, 0, m.vertex_count, variant});
           c.list_base = listed;
@@ -411,7 +415,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
     }
     pass.run_count = uint32_t(runs.size()) - pass.run_first;
     // Redo regions: each dispatch appends at most one entry per vertex and row, a row being a
-    // chunk of a run, or 16 visible entries of a segment.
+    // chunk of a run, or a row of visible ranks of a segment (cull_segment_rows).
     const uint32_t headers = (pass.run_count + uint32_t(segments.size() - segment_first)) * kFlagHeaderWords;
     uint64_t run_words = headers, segment_words = headers;
     uint32_t header = 0;
@@ -427,7 +431,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
       CullSegmentPlan& seg = segments[s];
       seg.flag_header = header;
       seg.flag_base = uint32_t(segment_words);
-      const uint64_t rows = (seg.count + kChunkInstances - 1) / kChunkInstances;
+      const uint64_t rows = cull_segment_rows(seg.count);
       segment_words += uint64_t(kFlagEntryWords) * rows * seg.vertex_count;
     }
     pass.flag_header_bytes = 4 * headers;

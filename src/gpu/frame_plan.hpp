@@ -80,15 +80,23 @@ struct Placement {
 
 // A culled frame's segment (docs/gpu.md, "Culling and LOD"): the skinned instances of one mesh in one
 // pass, in chunk order from the chunk `chunk` (rank r at its places + r * step), at most
-// kMaxGroups chunks of instances, so that the indirect skin dispatch's rows stay within the limit.
+// kMaxCullSegment ranks.
 struct CullSegmentPlan {
   uint32_t pass, chunk, list_base, count, vertex_count, variant;
   uint32_t flag_header = 0, flag_base = 0;  // as SkinRun's
 };
 
-// A cull segment's list_base is a multiple of this, so that its windows of kChunkInstances
-// consecutive ranks (skin.comp's culled rows) are whole windows of the list.
-constexpr uint32_t kCullListAlign = kChunkInstances;
+// A cull segment's list_base is a multiple of this, so that its visible-rank mask (32 ranks per
+// word, cull.comp) starts at a word.
+constexpr uint32_t kCullListAlign = 32;
+// Ranks of one cull segment at most: cull.comp's FINISH lane walks a segment's visible ranks in
+// one loop (loop iterations <= ranks + ranks / 32, under gallivm's 65,535), and its rows stay
+// within kMaxGroups.
+constexpr uint32_t kMaxCullSegment = 32768;
+// The rows of a culled segment's skin dispatch (cull.comp): runs of up to kChunkInstances visible
+// ranks within 64 consecutive ranks, so at most floor(c / 16) full rows, ceil(c / 64) ended by
+// the span, and the last one.
+uint32_t cull_segment_rows(uint32_t ranks);
 // Entries of cull_order (and of the culler's visible-rank list) a batch of `instances` may need,
 // padding included.
 uint32_t cull_list_capacity(uint32_t instances);

@@ -65,7 +65,7 @@ void Recorder::record_skin(const FramePlan& plan, const FrameOptions& fo, const 
         const Pass& pass = passes[seg.pass];
         Push p{pass.first, pass.count, seg.chunk, 0, 0, 0};
         p.segment = s;
-        p.cull_windows = culler->window_base();
+        p.cull_rows = culler->row_texel_base();
         p.flag_header = seg.flag_header;
         p.flag_base = seg.flag_base;
         dispatch(p, seg.pass, seg.variant, [&] {

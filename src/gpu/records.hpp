@@ -144,7 +144,7 @@ struct Push {
   uint32_t segment = kNoSegment;      // culled frames: the cull segment of an indirect dispatch
   uint32_t flag_header = 0, flag_base = 0;  // skin dispatches: their redo region in skin_flags (words)
   uint32_t redo_all = 0;                    // tests: every vertex row goes to the second dispatch
-  uint32_t cull_windows = 0;                // culled skin dispatches: Culler::window_base()
+  uint32_t cull_rows = 0;                   // culled skin dispatches: Culler::row_texel_base()
 };
 static_assert(sizeof(Push) == 44);
 
