@@ -165,6 +165,13 @@ TEST_F(FrameCulling, VisibleOutputsComeFromTheCulledFrameWithCulledOnesSpreadOve
     mixed += kept > 0 && kept < 16 ? 1 : 0;
   }
   EXPECT_GE(mixed, 10u);
+  // A narrow view keeps few, most more than 64 ranks apart: rows ended by their span (cull.comp).
+  ASSERT_TRUE(evaluator->evaluate(other).ok());
+  const cpu::Frustum narrow = cpu::make_frustum({{20, 6, -8}, {20, 0, 24}, 6.0, 1.0, 0.5, 40.0});
+  ASSERT_TRUE(evaluator->evaluate(instances, culled_options(narrow)).ok());
+  const size_t few = check(narrow, unculled, read());
+  EXPECT_GT(few, 2u);
+  EXPECT_LT(few, 80u);  // 16 of them span more than 64 ranks
 }
 
 // 50 camera positions with the W5 scene's lens (fov 40 degrees, 16:9) orbiting and crossing a
