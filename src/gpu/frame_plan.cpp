@@ -107,7 +107,7 @@ uint32_t layered_setup_cost(const PackedAssets& assets, std::span<const Layer> s
 }
 
 uint32_t cull_segment_rows(uint32_t ranks) {
-  return std::min(ranks, ranks / kChunkInstances + (ranks + 63) / 64 + 1);
+  return (ranks + kChunkInstances - 1) / kChunkInstances;
 }
 
 uint32_t cull_list_capacity(uint32_t instances) {

@@ -93,9 +93,9 @@ constexpr uint32_t kCullListAlign = 32;
 // one loop (loop iterations <= ranks + ranks / 32, under gallivm's 65,535), and its rows stay
 // within kMaxGroups.
 constexpr uint32_t kMaxCullSegment = 32768;
-// The rows of a culled segment's skin dispatch (cull.comp): runs of up to kChunkInstances visible
-// ranks within 64 consecutive ranks, so at most floor(c / 16) full rows, ceil(c / 64) ended by
-// the span, and the last one.
+// The rows of a culled segment's skin dispatch (cull.comp) at most: runs of up to kChunkInstances
+// visible ranks within 64 consecutive ranks. Each row but the last starts at least 16 ranks
+// before the next (16 distinct ranks, or ended by the 64-rank span), so ceil(ranks / 16).
 uint32_t cull_segment_rows(uint32_t ranks);
 // Entries of cull_order (and of the culler's visible-rank list) a batch of `instances` may need,
 // padding included.

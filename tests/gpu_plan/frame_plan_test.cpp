@@ -313,6 +313,40 @@ TEST_F(FramePlanTest, ChunksGroupAPassesSkinnedInstancesByMesh) {
   EXPECT_EQ(plan.placements[0].size[kSkinmat], 4u * 4 * 16);
 }
 
+// Cull segments (culled frames, cull.comp): list_base a multiple of kCullListAlign (the rank masks
+// start at a word), at most kMaxCullSegment ranks each (cull.comp's FINISH loop), their list ranges
+// disjoint inside cull_order, and the redo regions sized for ceil(ranks / 16) rows.
+TEST_F(FramePlanTest, CullSegmentsAreAlignedAndCapped) {
+  const SkeletonId s{assets.add_skeleton(chain(2), sink)};
+  const MeshId m0{add_mesh(s, mesh(1, 1, 4))};
+  const MeshId m1{add_mesh(s, mesh(3, 1, 4))};
+  std::vector<Instance> in;
+  for (uint32_t i = 0; i < 40001; ++i) in.push_back(Instance{s, kNoClip, m0});
+  for (uint32_t i = 0; i < 5; ++i) in.push_back(Instance{s, kNoClip, m1});
+  ASSERT_TRUE(run(lavapipe_like(), in).ok());
+  std::vector<GpuInstance> records(in.size());
+  std::vector<GpuChunk> chunks(in.size());
+  plan.write_tables(assets, in, {}, records.data(), chunks.data());
+  ASSERT_EQ(plan.passes.size(), 1u);
+  ASSERT_EQ(plan.segments.size(), 3u);
+  const uint32_t counts[3] = {kMaxCullSegment, 40001 - kMaxCullSegment, 5};
+  const uint32_t bases[3] = {0, kMaxCullSegment, 40032};  // 40001 aligned up to 32
+  for (uint32_t k = 0; k < 3; ++k) {
+    EXPECT_EQ(plan.segments[k].count, counts[k]) << k;
+    EXPECT_EQ(plan.segments[k].list_base, bases[k]) << k;
+    EXPECT_EQ(plan.segments[k].list_base % kCullListAlign, 0u) << k;
+  }
+  EXPECT_EQ(plan.cull_list_size, bases[2] + 5);
+  EXPECT_LE(plan.cull_list_size, plan.cull_order.size());
+  EXPECT_EQ(plan.cull_order[bases[1]], kMaxCullSegment);  // rank 0 of the second segment
+  EXPECT_EQ(plan.cull_order[bases[2] + 4], 40005u);
+  // Rows: 2048 for the full segment, 453 for the rest of m0, 1 for m1's 5.
+  EXPECT_EQ(cull_segment_rows(kMaxCullSegment), 2048u);
+  EXPECT_EQ(cull_segment_rows(40001 - kMaxCullSegment), 453u);
+  EXPECT_EQ(cull_segment_rows(5), 1u);
+  EXPECT_EQ(cull_segment_rows(0), 0u);
+}
+
 TEST_F(FramePlanTest, InstanceRecordsCarryClipTimeAndWorld) {
   const SkeletonId s{assets.add_skeleton(chain(3), sink)};
   const ClipId c{assets.add_clip(s.value, keyed_clip(assets.skeletons[s.value], 4), sink)};
