@@ -6,12 +6,13 @@
 // 2-core machine the ratio's quartiles stay within a few percent where two processes alternated
 // by bench/ab.sh spread by tens of percent (docs/measuring.md).
 //
-//   vkskin_shader_ab [--dqs] [--w6] [--cull [X]] [--frames N] A.spv|- B.spv|-
+//   vkskin_shader_ab [--dqs] [--w6] [--cull [X]] [--uncull-b] [--frames N] A.spv|- B.spv|-
 //
 // --cull runs culled frames (the CULLED pipelines, W5's case): the characters' grid places are
 // shuffled over the instances (a fixed permutation), so that, as in W5's random crowd, the
 // culled ones are spread over every chunk, and one plane x >= X m (default 13; the others far
-// away) keeps about 78% of them (the visible count is printed; X = -100 keeps all).
+// away) keeps 832 of the 1024 (the visible count is printed; X = -100 keeps all). --uncull-b
+// runs B's evaluator unculled: the culled pipeline against the unculled one in one process.
 //
 // "-" is the built-in kernel. A variant is compiled by hand, e.g.
 //   glslangValidator -V --target-env vulkan1.2 -Ishaders -o /tmp/b.spv /tmp/variant/skin.comp
@@ -27,6 +28,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 #include <numeric>
 #include <random>
@@ -55,11 +57,12 @@ int main(int argc, char** argv) {
         uncull_b = true;
       } else if (a == "--cull") {
         cull = true;
-        if (i + 1 < argc && argv[i + 1][0] != '-' && argv[i + 1][0] != '/' && std::string(argv[i + 1]).find(".spv") == std::string::npos) {
-          cull_x = std::stod(argv[++i]);
-        } else if (i + 1 < argc && std::string(argv[i + 1]).size() > 1 && argv[i + 1][0] == '-' && argv[i + 1][1] >= '0' &&
-                   argv[i + 1][1] <= '9') {
-          cull_x = std::stod(argv[++i]);
+        // An optional number follows (X may be negative: -100 keeps every instance).
+        char* end = nullptr;
+        const double x = i + 1 < argc ? std::strtod(argv[i + 1], &end) : 0.0;
+        if (end != nullptr && end != argv[i + 1] && *end == '\0') {
+          cull_x = x;
+          ++i;
         }
       } else if (a == "--frames" && i + 1 < argc) {
         frames = std::stoi(argv[++i]);
@@ -68,7 +71,7 @@ int main(int argc, char** argv) {
       }
     }
     if (spv.size() != 2 || frames < 1) {
-      std::fprintf(stderr, "usage: vkskin_shader_ab [--dqs] [--w6] [--cull [X]] [--frames N] A.spv|- B.spv|-\n");
+      std::fprintf(stderr, "usage: vkskin_shader_ab [--dqs] [--w6] [--cull [X]] [--uncull-b] [--frames N] A.spv|- B.spv|-\n");
       return 2;
     }
     vk::Context ctx;
