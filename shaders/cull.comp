@@ -64,6 +64,14 @@ float spectral_norm_bound(mat3 a) {
   return sqrt(min(d.x + d.y + d.z, rows));
 }
 
+// One of skin.comp's rows: {first rank, mask of ranks first..first + 31, of the next 32, count}.
+void write_row(uint at, uvec4 row) {
+  segment_list[at] = row.x;
+  segment_list[at + 1u] = row.y;
+  segment_list[at + 2u] = row.z;
+  segment_list[at + 3u] = row.w;
+}
+
 void main() {
   uint i = gl_GlobalInvocationID.x;
   if (pc.finish != 0u) {
@@ -91,10 +99,7 @@ void main() {
         uint r = 32u * (word - 1u) + uint(findLSB(bits));
         bits &= bits - 1u;
         if (in_row == CHUNK_INSTANCES || (in_row != 0u && r >= first + 64u)) {
-          segment_list[row_words + 4u * rows] = first;
-          segment_list[row_words + 4u * rows + 1u] = lo;
-          segment_list[row_words + 4u * rows + 2u] = hi;
-          segment_list[row_words + 4u * rows + 3u] = in_row;
+          write_row(row_words + 4u * rows, uvec4(first, lo, hi, in_row));
           ++rows;
           in_row = 0u;
         }
@@ -112,10 +117,7 @@ void main() {
         ++in_row;
       }
       if (in_row != 0u) {
-        segment_list[row_words + 4u * rows] = first;
-        segment_list[row_words + 4u * rows + 1u] = lo;
-        segment_list[row_words + 4u * rows + 2u] = hi;
-        segment_list[row_words + 4u * rows + 3u] = in_row;
+        write_row(row_words + 4u * rows, uvec4(first, lo, hi, in_row));
         ++rows;
       }
       segments[2u * i + 1u] = uvec4(segment_info[i].y, rows, 1u, rows);
