@@ -200,8 +200,8 @@ mat3 nearest_rotation(mat3 m) {
 // math::polar_decompose and SPEC 3: a mirrored m (det < 0) has an orthogonal factor Q with
 // det Q = -1, used as (-Q)(-S); a singular m (SPEC 3's test, as cpu::skin_dual_quaternion) takes
 // the nearest proper rotation (nearest_rotation, math::nearest_rotation_decompose) and stretch =
-// sym(rotation^T m), so that m = rotation * stretch still holds. Either branch runs at most 20 loop
-// iterations (its share of the kernel's loop budget, see common.glsl).
+// sym(rotation^T m), so that m = rotation * stretch still holds. The branches loop at most 12 and 20
+// times; lanes that diverge run both (the host counts 33 per joint against the loop budget).
 void polar_decompose(mat3 m, out mat3 rotation, out mat3 stretch) {
   float det = determinant(m);
   if (is_singular(m, det)) {

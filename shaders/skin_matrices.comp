@@ -6,7 +6,8 @@
 // from them: arithmetic is cheaper than 3 more gathers there); dual quaternion stores the rigid
 // part as a unit dual quaternion and the polar stretch (the CPU reference's two-phase scheme).
 // Skin joints [block_first, block_first + block_count) per dispatch: with dual quaternions each
-// costs up to 21 loop iterations (polar_decompose), so the host sizes blocks by that.
+// costs up to 33 loop iterations (polar_decompose's Newton and, in a SIMD group that also holds a
+// singular joint, nearest_rotation's sweeps), so the host sizes blocks by that.
 #include "common.glsl"
 #include "quat.glsl"
 

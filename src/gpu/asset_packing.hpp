@@ -20,10 +20,11 @@ namespace vkskin::gpu {
 // Loop iterations per unit of work, counted generously against kLoopBudget (every loop the
 // kernel runs for the unit, plus kLoopOverhead for loops the compiler may add): a key search
 // over n keys runs ceil(log2 n) + 1 times, slerp's 8-term series (if not unrolled) 8 times,
-// polar_decompose's Newton iteration at most 20 times.
+// polar_decompose's Newton iteration at most 20 times plus its exit, and nearest_rotation's 12
+// Jacobi sweeps: a SIMD group whose lanes hold singular and regular joints at once runs both.
 constexpr uint32_t kLoopOverhead = 8;
 constexpr uint32_t kSlerpIterations = 9;
-constexpr uint32_t kPolarIterations = 21;
+constexpr uint32_t kPolarIterations = 21 + 12;
 
 struct SkeletonRec {
   uint32_t joint_base, joint_count, rest_track_base, level_base;

@@ -115,7 +115,7 @@ TEST_F(FramePlanTest, LoopBudgetBlocksOfTheReadmeTable) {
 
   EXPECT_EQ(compose_block(), 6144u);
   EXPECT_EQ(skin_matrix_block(SkinningMethod::LinearBlend), 6144u);
-  EXPECT_EQ(skin_matrix_block(SkinningMethod::DualQuaternion), 1694u);
+  EXPECT_EQ(skin_matrix_block(SkinningMethod::DualQuaternion), kLoopBudget / (8 + 21 + 12));  // 1198
 }
 
 TEST_F(FramePlanTest, LevelBlocksOfTheWorkgroupScheme) {
