@@ -6,9 +6,12 @@
 // 2-core machine the ratio's quartiles stay within a few percent where two processes alternated
 // by bench/ab.sh spread by tens of percent (docs/measuring.md).
 //
-//   vkskin_shader_ab [--dqs] [--w6] [--frames N] A.spv|- B.spv|-
+//   vkskin_shader_ab [--dqs | --lbs-vs-dqs] [--skin-matrices] [--w6] [--frames N] A.spv|- B.spv|-
 //
-// "-" is the built-in kernel. A variant is compiled by hand, e.g.
+// "-" is the built-in kernel. --lbs-vs-dqs skins A with linear blend and B with dual quaternions
+// (issue 17's DQS / LBS ratio in one process); the per-pair ratio of the whole frame's GPU time
+// (pose stage, skinning matrices, skinning) is printed beside the skin stage's. --skin-matrices
+// swaps shaders/skin_matrices.comp instead (its time is in the frame's, not the skin stage's). A variant is compiled by hand, e.g.
 //   glslangValidator -V --target-env vulkan1.2 -Ishaders -o /tmp/b.spv /tmp/variant/skin.comp
 // It must keep skin.comp's bindings, push constants and specialization constants.
 #include "vkskin/gpu/evaluator.hpp"
@@ -20,6 +23,8 @@
 
 #include "bench/spirv_swap.hpp"
 
+#include <time.h>
+
 #include <cstdio>
 #include <memory>
 #include <stdexcept>
@@ -27,19 +32,36 @@
 #include <vector>
 
 namespace vkskin::bench {
-std::span<const uint32_t> swapped_kernel() { return shaders::skin; }
+namespace {
+bool swap_skin_matrices = false;  // --skin-matrices
+}
+std::span<const uint32_t> swapped_kernel() { return swap_skin_matrices ? shaders::skin_matrices : shaders::skin; }
 }  // namespace vkskin::bench
+
+namespace {
+// CPU time of the whole process (lavapipe's worker threads included): a frame's work, without the
+// time its threads waited for a core on a loaded machine.
+double process_cpu_ms() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return 1e3 * double(t.tv_sec) + 1e-6 * double(t.tv_nsec);
+}
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace vkskin;
   try {
-    bool dqs = false, w6 = false;
+    bool dqs = false, lbs_vs_dqs = false, w6 = false;
     int frames = 30;
     std::vector<std::string> spv;
     for (int i = 1; i < argc; ++i) {
       const std::string a = argv[i];
       if (a == "--dqs") {
         dqs = true;
+      } else if (a == "--lbs-vs-dqs") {
+        lbs_vs_dqs = true;
+      } else if (a == "--skin-matrices") {
+        bench::swap_skin_matrices = true;
       } else if (a == "--w6") {
         w6 = true;
       } else if (a == "--frames" && i + 1 < argc) {
@@ -49,18 +71,20 @@ int main(int argc, char** argv) {
       }
     }
     if (spv.size() != 2 || frames < 1) {
-      std::fprintf(stderr, "usage: vkskin_shader_ab [--dqs] [--w6] [--frames N] A.spv|- B.spv|-\n");
+      std::fprintf(stderr, "usage: vkskin_shader_ab [--dqs | --lbs-vs-dqs] [--skin-matrices] [--w6] [--frames N] A.spv|- B.spv|-\n");
       return 2;
     }
     vk::Context ctx;
     const Character w1 = make_w1_character();
     const SkinnedMesh mesh = w6 ? app::w6_mesh(w1.mesh) : w1.mesh;
-    gpu::FrameOptions fo;
-    if (dqs) fo.skinning = gpu::SkinningMethod::DualQuaternion;
+    gpu::FrameOptions fo[2];
+    for (int k = 0; k < 2; ++k) {
+      if (dqs || (lbs_vs_dqs && k == 1)) fo[k].skinning = gpu::SkinningMethod::DualQuaternion;
+    }
     std::vector<float> morph_weights;
     if (w6) {
       app::w6_weights(1024, 0, w1.clip.duration, morph_weights);
-      fo.morph_weights = morph_weights;
+      for (gpu::FrameOptions& o : fo) o.morph_weights = morph_weights;
     }
     std::unique_ptr<gpu::Evaluator> ev[2];
     std::vector<gpu::Instance> batch(1024);
@@ -77,28 +101,41 @@ int main(int argc, char** argv) {
       }
       // Creates the method's skinning pipelines (with this evaluator's code) and JIT-compiles them.
       for (int f = 0; f < 2; ++f) {
-        const gpu::Status st = ev[k]->evaluate(batch, fo);
+        const gpu::Status st = ev[k]->evaluate(batch, fo[k]);
         if (!st.ok()) throw std::runtime_error(gpu::describe(st));
       }
     }
     bench::set_replacement({});
-    std::vector<double> ms[2], ratio;
+    std::vector<double> ms[2], total_ms[2], rest_ms[2], cpu_ms[2], ratio, total_ratio, rest_ratio, cpu_ratio;
     uint32_t redone[2] = {0, 0};
     for (int f = 0; f < frames; ++f) {
       for (int j = 0; j < 2; ++j) {
         const int k = f % 2 == 0 ? j : 1 - j;
-        const gpu::Status st = ev[k]->evaluate(batch, fo);
+        const double cpu_before = process_cpu_ms();
+        const gpu::Status st = ev[k]->evaluate(batch, fo[k]);
         if (!st.ok()) throw std::runtime_error(gpu::describe(st));
+        cpu_ms[k].push_back(process_cpu_ms() - cpu_before);
         ms[k].push_back(ev[k]->timings().skin_ms);
+        total_ms[k].push_back(ev[k]->timings().gpu_total_ms);
+        rest_ms[k].push_back(total_ms[k].back() - ms[k].back());
         redone[k] = ev[k]->timings().redone_rows;
       }
       ratio.push_back(ms[1].back() / ms[0].back());
+      total_ratio.push_back(total_ms[1].back() / total_ms[0].back());
+      rest_ratio.push_back(rest_ms[1].back() / rest_ms[0].back());
+      cpu_ratio.push_back(cpu_ms[1].back() / cpu_ms[0].back());
     }
-    const bench::Spread r = bench::spread(ratio);
+    const bench::Spread r = bench::spread(ratio), rt = bench::spread(total_ratio), rr = bench::spread(rest_ratio), rc = bench::spread(cpu_ratio);
     std::printf("%s %s, %d frame pairs: skin stage A %.2f ms, B %.2f ms (medians); B/A median %.3f, quartiles %.3f-%.3f; "
                 "redone rows A %u, B %u\n",
-                w6 ? "W6" : "W1", dqs ? "dual quaternion" : "linear blend", frames, bench::median(ms[0]), bench::median(ms[1]), r.median,
-                r.low, r.high, redone[0], redone[1]);
+                w6 ? "W6" : "W1", lbs_vs_dqs ? "A linear blend, B dual quaternion" : (dqs ? "dual quaternion" : "linear blend"),
+                frames, bench::median(ms[0]), bench::median(ms[1]), r.median, r.low, r.high, redone[0], redone[1]);
+    std::printf("  frame GPU time A %.2f ms, B %.2f ms (medians); B/A median %.3f, quartiles %.3f-%.3f\n",
+                bench::median(total_ms[0]), bench::median(total_ms[1]), rt.median, rt.low, rt.high);
+    std::printf("  the rest (pose stage, skinning matrices) A %.2f ms, B %.2f ms (medians); B/A median %.3f, quartiles %.3f-%.3f\n",
+                bench::median(rest_ms[0]), bench::median(rest_ms[1]), rr.median, rr.low, rr.high);
+    std::printf("  process CPU time per frame A %.2f ms, B %.2f ms (medians); B/A median %.3f, quartiles %.3f-%.3f\n",
+                bench::median(cpu_ms[0]), bench::median(cpu_ms[1]), rc.median, rc.low, rc.high);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: vkskin_shader_ab: %s\n", e.what());
