@@ -82,6 +82,56 @@ TEST_F(Degenerate, MirroredJointsDualQuaternionMatchTheCpu) {
   }
 }
 
+// The hemisphere pivot is the first influence with weight (SPEC 3 via the CPU reference), on the
+// GPU too: four rotations of 145 degrees whose quaternions have pairwise negative dot products
+// (as coverage_test.cpp's AntipodalBlendPivotsOnTheFirstNonZeroInfluence, with A now opposite to
+// B), so a pivot taken from a weightless slot, or a slot tested before its pivot, flips the wrong
+// terms and moves the vertex by about its distance from the joints.
+TEST_F(Degenerate, DualQuaternionPivotIsTheFirstWeightedInfluence) {
+  gpu::Evaluator& ev = make_evaluator();
+  const float w = 0.3f, s = std::sqrt(1.0f - w * w), c120 = -0.5f, s120 = std::sqrt(3.0f) / 2.0f;
+  // glm::quat(w, x, y, z).
+  const Skeleton sk = skeleton_of({-1, -1, -1, -1}, {trs({0, 0, 0.5f}, glm::quat(w, -s, 0, 0), {1, 1, 1}),
+                                                      trs({1, 0, 0}, glm::quat(w, s, 0, 0), {1, 1, 1}),
+                                                      trs({0, 2, 0}, glm::quat(w, s * c120, s * s120, 0), {1, 1, 1}),
+                                                      trs({0, 0, 3}, glm::quat(w, s * c120, -s * s120, 0), {1, 1, 1})});
+  const SkeletonId sid = ev.add_skeleton(sk);
+  SkinnedMesh m;
+  m.name = "pivots";
+  m.skin_joints = {0, 1, 2, 3};
+  m.influences_per_vertex = 4;
+  // Weightless first slot(s), then the pivot; a weighted first slot; a pivot in the last slot.
+  const std::vector<std::array<std::pair<uint32_t, float>, 4>> slots = {
+      {{{0, 0.0f}, {1, 0.2f}, {2, 0.3f}, {3, 0.5f}}}, {{{0, 0.0f}, {0, 0.0f}, {1, 0.6f}, {2, 0.4f}}},
+      {{{1, 0.2f}, {0, 0.3f}, {2, 0.25f}, {3, 0.25f}}}, {{{2, 0.0f}, {3, 0.0f}, {0, 0.0f}, {1, 1.0f}}}};
+  Random rng(5);
+  for (const auto& vertex : slots) {
+    m.positions.push_back(rng.vec3(-1, 1));
+    m.normals.push_back(rng.unit());
+    for (auto [joint, weight] : vertex) {
+      m.joint_indices.push_back(joint);
+      m.weights.push_back(weight);
+    }
+  }
+  const MeshId mid = ev.add_mesh(sid, m);
+  Instance inst;
+  inst.skeleton = sid;
+  inst.mesh = mid;
+  gpu::FrameOptions fo;
+  fo.skinning = gpu::SkinningMethod::DualQuaternion;
+  const gpu::Status st = ev.evaluate(std::span(&inst, 1), fo);
+  ASSERT_TRUE(st.ok()) << gpu::describe(st);
+  EXPECT_EQ(ev.timings().redone_rows, 0u);  // regular joints: the first dispatch's result
+  const gpu::SkinnedOutput out = ev.skinned_vertices(0);
+  const SkinnedMesh& gm = ev.mesh(mid);
+  const auto world = cpu::compose(ev.skeleton(sid), cpu::rest_pose(ev.skeleton(sid)), glm::dmat4(1.0));
+  const cpu::SkinnedVertices ref = cpu::skin_dual_quaternion(gm, cpu::skinning_matrices(gm, world));
+  for (size_t v = 0; v < slots.size(); ++v) {
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(out.positions[v][c], ref.positions[v][c], 1e-5) << "vertex " << v;
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(out.normals[v][c], ref.normals[v][c], gpu::kNormalTolerance) << "vertex " << v;
+  }
+}
+
 bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
 TEST_F(Degenerate, ZeroAndFlatScaleJointsFollowSpec3) {
