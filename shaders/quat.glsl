@@ -116,7 +116,8 @@ vec4 canonical_sign(vec4 q) {
 
 // The hemisphere rule of dual quaternion skinning (cpu::kHemisphereTie): a term is flipped when
 // dot(pivot, q) < -1e-5; rotations 180 degrees apart are a tie and keep their canonical sign.
-float hemisphere_sign(vec4 pivot, vec4 q) { return dot(pivot, q) < -1e-5 ? -1.0 : 1.0; }
+bool hemisphere_flips(vec4 pivot, vec4 q) { return dot(pivot, q) < -1e-5; }
+float hemisphere_sign(vec4 pivot, vec4 q) { return hemisphere_flips(pivot, q) ? -1.0 : 1.0; }
 
 // SPEC 3's singular joint: |det(J3)| <= 1e-12 * max(1, |J3|^3), |J3| the largest absolute element
 // (the CPU reference applies the same rule). Such a joint adds nothing to normals.

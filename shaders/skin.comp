@@ -186,7 +186,7 @@ void main() {
     // SPEC 3 as the CPU reference: singular joints add nothing to normals or tangents; a vertex
     // whose regular terms are absent or cancel falls back to the cofactor of its blended matrix
     // (B t for tangents), then to the bind direction.
-    bool any_singular = false;
+    float singular_weight = 0.0;  // dual quaternion: sum of w over singular influences
     float n_scale = 0.0, t_scale = 0.0;
     for (uint g = 0u; g < MAX_GROUPS; ++g) {
       if (g >= groups) break;
@@ -224,19 +224,24 @@ void main() {
           }
         } else {
           vec4 r = skinmat(m);
-          // The pivot is the first influence with weight (as the CPU reference), chosen without branches.
-          bool take = !have_pivot && w != 0.0;
-          pivot = take ? r : pivot;
-          have_pivot = have_pivot || take;
-          // Blend in the pivot's hemisphere so that q and -q do not cancel (ties: quat.glsl).
-          float ws = hemisphere_sign(pivot, r) * w;
+          // Blend in the pivot's hemisphere so that q and -q do not cancel (ties: quat.glsl). The
+          // pivot is the first influence with weight (as the CPU reference); the sign is +1 up to
+          // and including it (dot(q, q) >= 0, dot(0, q) = 0), so only later influences are tested
+          // and, until one has weight, `pivot` follows r unused: no test in the first slot and
+          // no take flag (1.5-2% of the first dispatch, docs/performance-log.md).
+          float ws = have_pivot && hemisphere_flips(pivot, r) ? -w : w;
+          pivot = have_pivot ? pivot : r;
+          have_pivot = have_pivot || w != 0.0;
           real += ws * r;
           dual += ws * skinmat(m + 1u);
           vec4 st0 = skinmat(m + 2u);
           mat3 stretch = stretch_from_texels(st0, skinmat(m + 3u));
           s3 += w * stretch;
-          // skin_matrices.comp marks singular joints in the first stretch column's w.
-          if (HAS_NORMALS || HAS_TANGENTS) any_singular = any_singular || (w != 0.0 && st0.w != 0.0);
+          // skin_matrices.comp marks singular joints with 1 in the first stretch texel's w (0
+          // otherwise). Weights are finite and >= 0 (validate_mesh), so the sum of w times the
+          // mark cannot cancel: non-zero exactly where a weighted influence is singular, for one
+          // FMA per influence instead of two tests.
+          if (HAS_NORMALS || HAS_TANGENTS) singular_weight += w * st0.w;
         }
       }
     }
@@ -284,7 +289,7 @@ void main() {
         // J3_i = R_i S_i, then the bind direction. (lavapipe runs this block for every lane,
         // taken or not, even behind a subgroupAny test: in the first dispatch it doubled the
         // dual quaternion skin stage. See README.)
-        bool rare = any_singular || (REDO ? is_singular(s3, det_s) : may_be_singular(s3, det_s));
+        bool rare = singular_weight != 0.0 || (REDO ? is_singular(s3, det_s) : may_be_singular(s3, det_s));
         redo = rare;
         if (REDO) {
           uint rare_groups = rare ? groups : 0u;
