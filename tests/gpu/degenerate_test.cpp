@@ -54,6 +54,25 @@ SkinnedMesh cloud(Random& rng, uint32_t joints, uint32_t vertices, uint32_t slot
   return m;
 }
 
+// Mesh m with a vertex per entry of `vertices`: its (joint, weight) slots, a random place and
+// normal (and tangent, w = -1) from Random(seed).
+template <size_t N>
+SkinnedMesh with_vertices(SkinnedMesh m, const std::vector<std::array<std::pair<uint32_t, float>, N>>& vertices,
+                          uint32_t seed, bool tangents) {
+  Random rng(seed);
+  m.influences_per_vertex = N;
+  for (const auto& slots : vertices) {
+    m.positions.push_back(rng.vec3(-1, 1));
+    m.normals.push_back(rng.unit());
+    if (tangents) m.tangents.push_back(glm::vec4(rng.unit(), -1.0f));
+    for (auto [joint, weight] : slots) {
+      m.joint_indices.push_back(joint);
+      m.weights.push_back(weight);
+    }
+  }
+  return m;
+}
+
 class Degenerate : public GpuTest {};
 
 // Joints 1 and 3 are mirrored along different axes (scale x -1, scale y -2) under the same
@@ -99,21 +118,11 @@ TEST_F(Degenerate, DualQuaternionPivotIsTheFirstWeightedInfluence) {
   SkinnedMesh m;
   m.name = "pivots";
   m.skin_joints = {0, 1, 2, 3};
-  m.influences_per_vertex = 4;
   // Weightless first slot(s), then the pivot; a weighted first slot; a pivot in the last slot.
   const std::vector<std::array<std::pair<uint32_t, float>, 4>> slots = {
       {{{0, 0.0f}, {1, 0.2f}, {2, 0.3f}, {3, 0.5f}}}, {{{0, 0.0f}, {0, 0.0f}, {1, 0.6f}, {2, 0.4f}}},
       {{{1, 0.2f}, {0, 0.3f}, {2, 0.25f}, {3, 0.25f}}}, {{{2, 0.0f}, {3, 0.0f}, {0, 0.0f}, {1, 1.0f}}}};
-  Random rng(5);
-  for (const auto& vertex : slots) {
-    m.positions.push_back(rng.vec3(-1, 1));
-    m.normals.push_back(rng.unit());
-    for (auto [joint, weight] : vertex) {
-      m.joint_indices.push_back(joint);
-      m.weights.push_back(weight);
-    }
-  }
-  const MeshId mid = ev.add_mesh(sid, m);
+  const MeshId mid = ev.add_mesh(sid, with_vertices(m, slots, 5, false));
   Instance inst;
   inst.skeleton = sid;
   inst.mesh = mid;
@@ -149,23 +158,12 @@ TEST_F(Degenerate, ZeroAndFlatScaleJointsFollowSpec3) {
   SkinnedMesh m;
   m.name = "hidden parts";
   m.skin_joints = {0, 1, 2, 3, 4};
-  m.influences_per_vertex = 2;
   // (joint, weight) pairs per vertex: half on a hidden joint, a weight-0 slot naming one, only
   // hidden joints, only the flat one, two hidden ones, and ordinary vertices.
   const std::vector<std::array<std::pair<uint32_t, float>, 2>> slots = {
       {{{3, 0.5f}, {1, 0.5f}}}, {{{3, 1.0f}, {1, 0.0f}}}, {{{1, 1.0f}, {4, 0.0f}}}, {{{2, 1.0f}, {0, 0.0f}}},
       {{{1, 0.5f}, {2, 0.5f}}}, {{{4, 0.7f}, {1, 0.3f}}}, {{{0, 0.6f}, {3, 0.4f}}}, {{{2, 0.2f}, {3, 0.8f}}}};
-  Random rng(9);
-  for (size_t v = 0; v < slots.size(); ++v) {
-    m.positions.push_back(rng.vec3(-1, 1));
-    m.normals.push_back(rng.unit());
-    m.tangents.push_back(glm::vec4(rng.unit(), -1.0f));
-    for (auto [joint, weight] : slots[v]) {
-      m.joint_indices.push_back(joint);
-      m.weights.push_back(weight);
-    }
-  }
-  const MeshId mid = ev.add_mesh(sid, m);
+  const MeshId mid = ev.add_mesh(sid, with_vertices(m, slots, 9, true));
   Instance inst;
   inst.skeleton = sid;
   inst.mesh = mid;
