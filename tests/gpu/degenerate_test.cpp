@@ -27,7 +27,7 @@ Transform trs(glm::vec3 t, glm::quat r, glm::vec3 s) {
 
 Skeleton skeleton_of(std::vector<int32_t> parents, std::vector<Transform> rest) {
   Skeleton s;
-  for (size_t j = 0; j < parents.size(); ++j) s.names.push_back("j" + std::to_string(j));
+  for (size_t j = 0; j < parents.size(); ++j) s.names.push_back(std::string("j").append(std::to_string(j)));
   s.parents = std::move(parents);
   s.rest = std::move(rest);
   return s;
