@@ -30,12 +30,14 @@ layout(std430, set = 0, binding = 6) buffer Visible {
 };
 // Evaluator frames (docs/gpu.md, "Culling and LOD"): per instance 1 = visible (host-mapped, read after
 // the fence); per segment {visible count, skin_matrices' VkDispatchIndirectCommand}, {skin's
-// VkDispatchIndirectCommand, 0}; the segment's static {list_base, vertex workgroups}; the visible
-// ranks of each segment from its list_base.
+// VkDispatchIndirectCommand, rows}; the segment's static {list_base, vertex workgroups, ranks};
+// the visible ranks of each segment from its list_base, then the rank masks and skin.comp's rows.
 layout(std430, set = 0, binding = 7) writeonly buffer Flags { uint flags[]; };
 layout(std430, set = 0, binding = 8) buffer Segments { uvec4 segments[]; };
 layout(std430, set = 0, binding = 9) readonly buffer SegmentInfo { uvec4 segment_info[]; };
-layout(std430, set = 0, binding = 10) writeonly buffer SegmentList { uint segment_list[]; };
+// Also from window_base W the segments' visible-rank masks (32 ranks per word, a segment's from W +
+// list_base / 32; zeroed by the host) and then skin.comp's rows (common.glsl's cull_list).
+layout(std430, set = 0, binding = 10) buffer SegmentList { uint segment_list[]; };
 #define NO_SEGMENT 0xffffffffu
 #define CHUNK_INSTANCES 16u
 
@@ -48,7 +50,7 @@ layout(push_constant) uniform Push {
   uint group_divisor;  // visible instances per indirect workgroup
   uint segment_count;  // evaluator frames: cull segments, 0 for a standalone cull
   uint segment_divisor;  // skin_matrices' workgroup size
-  uint pad;
+  uint window_base;      // evaluator frames: W, a multiple of 128; the rows follow at W + W / 32
 } pc;
 
 // cpu::kBoundsPadding.
@@ -62,6 +64,14 @@ float spectral_norm_bound(mat3 a) {
   return sqrt(min(d.x + d.y + d.z, rows));
 }
 
+// One of skin.comp's rows: {first rank, mask of ranks first..first + 31, of the next 32, count}.
+void write_row(uint at, uvec4 row) {
+  segment_list[at] = row.x;
+  segment_list[at + 1u] = row.y;
+  segment_list[at + 2u] = row.z;
+  segment_list[at + 3u] = row.w;
+}
+
 void main() {
   uint i = gl_GlobalInvocationID.x;
   if (pc.finish != 0u) {
@@ -73,7 +83,44 @@ void main() {
     if (i < pc.segment_count) {
       uint n = segments[2u * i].x;
       segments[2u * i] = uvec4(n, (n + pc.segment_divisor - 1u) / pc.segment_divisor, 1u, 1u);
-      segments[2u * i + 1u] = uvec4(segment_info[i].y, (n + CHUNK_INSTANCES - 1u) / CHUNK_INSTANCES, 1u, 0u);
+      // skin.comp's rows, in rank order: runs of up to CHUNK_INSTANCES visible ranks within 64
+      // consecutive ones, each {first rank, mask of ranks first..first + 31, of the next 32, count}.
+      // One loop over the visible ranks (the host caps a segment at kMaxCullSegment ranks).
+      uint list_base = segment_info[i].x, ranks = segment_info[i].z;
+      uint masks = pc.window_base + list_base / 32u, row_words = pc.window_base + pc.window_base / 32u + 4u * list_base;
+      uint rows = 0u, first = 0u, lo = 0u, hi = 0u, in_row = 0u, word = 0u, bits = 0u;
+      uint words = (ranks + 31u) / 32u;
+      while (word < words || bits != 0u) {
+        if (bits == 0u) {
+          bits = segment_list[masks + word];
+          ++word;
+          continue;
+        }
+        uint r = 32u * (word - 1u) + uint(findLSB(bits));
+        bits &= bits - 1u;
+        if (in_row == CHUNK_INSTANCES || (in_row != 0u && r >= first + 64u)) {
+          write_row(row_words + 4u * rows, uvec4(first, lo, hi, in_row));
+          ++rows;
+          in_row = 0u;
+        }
+        if (in_row == 0u) {
+          first = r;
+          lo = 0u;
+          hi = 0u;
+        }
+        uint offset = r - first;
+        if (offset < 32u) {
+          lo |= 1u << offset;
+        } else {
+          hi |= 1u << (offset - 32u);
+        }
+        ++in_row;
+      }
+      if (in_row != 0u) {
+        write_row(row_words + 4u * rows, uvec4(first, lo, hi, in_row));
+        ++rows;
+      }
+      segments[2u * i + 1u] = uvec4(segment_info[i].y, rows, 1u, rows);
     }
     return;
   }
@@ -141,6 +188,11 @@ void main() {
   if (keep) visible[atomicAdd(visible_count, 1u)] = i;
   if (pc.segment_count != 0u) {
     flags[i] = keep ? 1u : 0u;
-    if (keep && inst.z != NO_SEGMENT) segment_list[segment_info[inst.z].x + atomicAdd(segments[2u * inst.z].x, 1u)] = inst.w;
+    if (keep && inst.z != NO_SEGMENT) {
+      uint list_base = segment_info[inst.z].x;
+      segment_list[list_base + atomicAdd(segments[2u * inst.z].x, 1u)] = inst.w;
+      // For skin.comp's rows (the FINISH pass): the rank's bit in the segment's mask.
+      atomicOr(segment_list[pc.window_base + list_base / 32u + inst.w / 32u], 1u << (inst.w % 32u));
+    }
   }
 }

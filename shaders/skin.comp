@@ -129,8 +129,8 @@ void main() {
     v = gl_GlobalInvocationID.x;
     row = gl_WorkGroupID.y;
   }
-  // A culled frame's indirect dispatch (pc.segment): row y skins visible entries [16 y, 16 y + 16)
-  // of the segment, whose first chunk (pc.group_base) has the mesh and rank 0's places.
+  // A culled frame's indirect dispatch (pc.segment): row y skins the visible ranks of the
+  // segment's row y, whose first chunk (pc.group_base) has the mesh and rank 0's places.
   bool culled = REDO ? pc.segment != NO_SEGMENT : CULLED;
   uint c = (pc.group_base + (culled ? 0u : row)) * CHUNK_TEXELS;
   uvec4 mesh = texelFetch(chunk_table, int(c));
@@ -141,11 +141,18 @@ void main() {
   uint ibase = mesh.z + v * groups;
   uvec4 extra = texelFetch(chunk_table, int(c + 2u));
   uint count = extra.x;
-  uint slot = 0u;
+  // Culled: row y of the segment's rows (cull.comp): up to 16 visible ranks within 64 consecutive
+  // ones as 2 masks from its first rank; the loop walks their bits. One read per thread: with a
+  // rank per instance read from memory (a gather, or 16 ranks held in registers) the culled
+  // pipeline cost 9% more per skinned vertex than the unculled one (docs/performance-log.md,
+  // "Culled skin rows").
+  uint rank_base = 0u, mask_lo = 0u, mask_hi = 0u;
   if (culled) {
-    uint visible = texelFetch(cull_segments, int(2u * pc.segment)).x;
-    slot = row * uint(CHUNK_INSTANCES);
-    count = visible > slot ? min(uint(CHUNK_INSTANCES), visible - slot) : 0u;
+    uvec4 r = texelFetch(cull_list, int(pc.cull_rows + extra.y + row));
+    rank_base = r.x;
+    mask_lo = r.y;
+    mask_hi = r.z;
+    count = r.w;
   }
 
   uint vb = mesh.x + v * VERTEX_TEXELS;
@@ -168,7 +175,14 @@ void main() {
   for (uint k = 0u; k < count; ++k) {
     // The chunk's instances lie at a constant stride in skinmat and in the output (placed so).
     // Culled: the k-th visible entry's rank in its segment, which places it as k places an instance.
-    uint rank = culled ? texelFetch(cull_list, int(extra.y + slot + k)).x : k;
+    uint rank = k;
+    if (culled) {
+      bool low = mask_lo != 0u;
+      uint bit = uint(findLSB(low ? mask_lo : mask_hi));
+      rank = rank_base + (low ? bit : 32u + bit);
+      mask_lo = low ? mask_lo & (mask_lo - 1u) : mask_lo;
+      mask_hi = low ? mask_hi : mask_hi & (mask_hi - 1u);
+    }
     uint base = places.x + rank * places.y;
     vec4 position = bind_position;
     vec3 normal = bind_normal;

@@ -106,6 +106,15 @@ uint32_t layered_setup_cost(const PackedAssets& assets, std::span<const Layer> s
   return cost;
 }
 
+uint32_t cull_segment_rows(uint32_t ranks) {
+  return (ranks + kChunkInstances - 1) / kChunkInstances;
+}
+
+uint32_t cull_list_capacity(uint32_t instances) {
+  // A segment per chunk at most, each padded to kCullListAlign (segments <= instances + kMaxPasses).
+  return instances + (kCullListAlign - 1) * (instances + kMaxPasses);
+}
+
 uint64_t align_up(uint64_t v, uint64_t a) { return (v + a - 1) / a * a; }
 
 uint32_t lod_period(const LodOptions& lod, const glm::mat4& world) noexcept {
@@ -141,7 +150,7 @@ void FramePlan::size_scratch(uint32_t instances) {
   order.resize(instances);
   runs.reserve(instances + kMaxPasses);  // a run holds at least one chunk of at least one instance
   segments.reserve(instances + kMaxPasses);
-  cull_order.resize(instances);
+  cull_order.resize(cull_list_capacity(instances));
 }
 
 PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets, std::span<const Instance> in,
@@ -155,7 +164,7 @@ PlanStatus FramePlan::plan(const PlanLimits& limits, const PackedAssets& assets,
       order.resize(in.size());
       runs.reserve(in.size() + kMaxPasses);
       segments.reserve(in.size() + kMaxPasses);
-      cull_order.resize(in.size());
+      cull_order.resize(cull_list_capacity(uint32_t(in.size())));
     } catch (const std::bad_alloc&) {
       return {StatusCode::OutOfDeviceMemory, UINT32_MAX, true};
     }
@@ -354,7 +363,8 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
         // A culled frame's segment starts at a chunk: a new pass or mesh, or a full segment.
         if (cull && (segments.empty() || segments.back().pass != uint32_t(&pass - passes.data()) ||
                      in[cull_order[segments.back().list_base]].mesh.value != mesh || segments.back().variant != variant ||
-                     segments.back().count >= kMaxGroups * kChunkInstances)) {
+                     segments.back().count >= kMaxCullSegment)) {
+          listed = uint32_t(align_up(listed, kCullListAlign));
           segments.push_back({uint32_t(&pass - passes.data()), chunk_count, listed, 0, m.vertex_count, variant});
           c.list_base = listed;
         }
@@ -405,7 +415,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
     }
     pass.run_count = uint32_t(runs.size()) - pass.run_first;
     // Redo regions: each dispatch appends at most one entry per vertex and row, a row being a
-    // chunk of a run, or 16 visible entries of a segment.
+    // chunk of a run, or a row of visible ranks of a segment (cull_segment_rows).
     const uint32_t headers = (pass.run_count + uint32_t(segments.size() - segment_first)) * kFlagHeaderWords;
     uint64_t run_words = headers, segment_words = headers;
     uint32_t header = 0;
@@ -421,7 +431,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
       CullSegmentPlan& seg = segments[s];
       seg.flag_header = header;
       seg.flag_base = uint32_t(segment_words);
-      const uint64_t rows = (seg.count + kChunkInstances - 1) / kChunkInstances;
+      const uint64_t rows = cull_segment_rows(seg.count);
       segment_words += uint64_t(kFlagEntryWords) * rows * seg.vertex_count;
     }
     pass.flag_header_bytes = 4 * headers;
@@ -489,6 +499,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
       records[i] = r;
     }
   }
+  cull_list_size = listed;
 }
 
 }  // namespace vkskin::gpu

@@ -80,11 +80,26 @@ struct Placement {
 
 // A culled frame's segment (docs/gpu.md, "Culling and LOD"): the skinned instances of one mesh in one
 // pass, in chunk order from the chunk `chunk` (rank r at its places + r * step), at most
-// kMaxGroups chunks of instances, so that the indirect skin dispatch's rows stay within the limit.
+// kMaxCullSegment ranks.
 struct CullSegmentPlan {
   uint32_t pass, chunk, list_base, count, vertex_count, variant;
   uint32_t flag_header = 0, flag_base = 0;  // as SkinRun's
 };
+
+// A cull segment's list_base is a multiple of this, so that its visible-rank mask (32 ranks per
+// word, cull.comp) starts at a word.
+constexpr uint32_t kCullListAlign = 32;
+// Ranks of one cull segment at most: cull.comp's FINISH lane walks a segment's visible ranks in
+// one loop (loop iterations <= ranks + ranks / 32, under gallivm's 65,535), and its rows stay
+// within kMaxGroups.
+constexpr uint32_t kMaxCullSegment = 32768;
+// The rows of a culled segment's skin dispatch (cull.comp) at most: runs of up to kChunkInstances
+// visible ranks within 64 consecutive ranks. Each row but the last starts at least 16 ranks
+// before the next (16 distinct ranks, or ended by the 64-rank span), so ceil(ranks / 16).
+uint32_t cull_segment_rows(uint32_t ranks);
+// Entries of cull_order (and of the culler's visible-rank list) a batch of `instances` may need,
+// padding included.
+uint32_t cull_list_capacity(uint32_t instances);
 
 // Whether a frame culls: culling asked, vertices skinned, linear blend (no GPU DQS bound).
 bool frame_culls(const FrameOptions& fo);
@@ -130,6 +145,7 @@ class FramePlan {
   // Culled frames (write_tables): the segments, and per list_base + rank the instance.
   std::vector<CullSegmentPlan> segments;
   std::vector<uint32_t> cull_order;
+  uint32_t cull_list_size = 0;  // entries of cull_order the last write_tables used, padding included
   // LOD (FrameOptions::lod): set by the caller when the previous frame's joints may be reused
   // (same layout, it succeeded); write_tables counts the instances whose pose it skipped.
   bool lod_reuse = false;
