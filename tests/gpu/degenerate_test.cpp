@@ -27,7 +27,7 @@ Transform trs(glm::vec3 t, glm::quat r, glm::vec3 s) {
 
 Skeleton skeleton_of(std::vector<int32_t> parents, std::vector<Transform> rest) {
   Skeleton s;
-  for (size_t j = 0; j < parents.size(); ++j) s.names.push_back("j" + std::to_string(j));
+  for (size_t j = 0; j < parents.size(); ++j) s.names.push_back(std::string("j").append(std::to_string(j)));
   s.parents = std::move(parents);
   s.rest = std::move(rest);
   return s;
@@ -49,6 +49,25 @@ SkinnedMesh cloud(Random& rng, uint32_t joints, uint32_t vertices, uint32_t slot
     for (uint32_t s = 0; s < slots; ++s) {
       m.joint_indices.push_back(rng.index(joints));
       m.weights.push_back(w[s] / sum);
+    }
+  }
+  return m;
+}
+
+// Mesh m with a vertex per entry of `vertices`: its (joint, weight) slots, a random place and
+// normal (and tangent, w = -1) from Random(seed).
+template <size_t N>
+SkinnedMesh with_vertices(SkinnedMesh m, const std::vector<std::array<std::pair<uint32_t, float>, N>>& vertices,
+                          uint32_t seed, bool tangents) {
+  Random rng(seed);
+  m.influences_per_vertex = N;
+  for (const auto& slots : vertices) {
+    m.positions.push_back(rng.vec3(-1, 1));
+    m.normals.push_back(rng.unit());
+    if (tangents) m.tangents.push_back(glm::vec4(rng.unit(), -1.0f));
+    for (auto [joint, weight] : slots) {
+      m.joint_indices.push_back(joint);
+      m.weights.push_back(weight);
     }
   }
   return m;
@@ -82,6 +101,46 @@ TEST_F(Degenerate, MirroredJointsDualQuaternionMatchTheCpu) {
   }
 }
 
+// The hemisphere pivot is the first influence with weight (SPEC 3 via the CPU reference), on the
+// GPU too: four rotations of 145 degrees whose quaternions have pairwise negative dot products
+// (as coverage_test.cpp's AntipodalBlendPivotsOnTheFirstNonZeroInfluence, with A now opposite to
+// B), so a pivot taken from a weightless slot, or a slot tested before its pivot, flips the wrong
+// terms and moves the vertex by about its distance from the joints.
+TEST_F(Degenerate, DualQuaternionPivotIsTheFirstWeightedInfluence) {
+  gpu::Evaluator& ev = make_evaluator();
+  const float w = 0.3f, s = std::sqrt(1.0f - w * w), c120 = -0.5f, s120 = std::sqrt(3.0f) / 2.0f;
+  // glm::quat(w, x, y, z).
+  const Skeleton sk = skeleton_of({-1, -1, -1, -1}, {trs({0, 0, 0.5f}, glm::quat(w, -s, 0, 0), {1, 1, 1}),
+                                                      trs({1, 0, 0}, glm::quat(w, s, 0, 0), {1, 1, 1}),
+                                                      trs({0, 2, 0}, glm::quat(w, s * c120, s * s120, 0), {1, 1, 1}),
+                                                      trs({0, 0, 3}, glm::quat(w, s * c120, -s * s120, 0), {1, 1, 1})});
+  const SkeletonId sid = ev.add_skeleton(sk);
+  SkinnedMesh m;
+  m.name = "pivots";
+  m.skin_joints = {0, 1, 2, 3};
+  // Weightless first slot(s), then the pivot; a weighted first slot; a pivot in the last slot.
+  const std::vector<std::array<std::pair<uint32_t, float>, 4>> slots = {
+      {{{0, 0.0f}, {1, 0.2f}, {2, 0.3f}, {3, 0.5f}}}, {{{0, 0.0f}, {0, 0.0f}, {1, 0.6f}, {2, 0.4f}}},
+      {{{1, 0.2f}, {0, 0.3f}, {2, 0.25f}, {3, 0.25f}}}, {{{2, 0.0f}, {3, 0.0f}, {0, 0.0f}, {1, 1.0f}}}};
+  const MeshId mid = ev.add_mesh(sid, with_vertices(m, slots, 5, false));
+  Instance inst;
+  inst.skeleton = sid;
+  inst.mesh = mid;
+  gpu::FrameOptions fo;
+  fo.skinning = gpu::SkinningMethod::DualQuaternion;
+  const gpu::Status st = ev.evaluate(std::span(&inst, 1), fo);
+  ASSERT_TRUE(st.ok()) << gpu::describe(st);
+  EXPECT_EQ(ev.timings().redone_rows, 0u);  // regular joints: the first dispatch's result
+  const gpu::SkinnedOutput out = ev.skinned_vertices(0);
+  const SkinnedMesh& gm = ev.mesh(mid);
+  const auto world = cpu::compose(ev.skeleton(sid), cpu::rest_pose(ev.skeleton(sid)), glm::dmat4(1.0));
+  const cpu::SkinnedVertices ref = cpu::skin_dual_quaternion(gm, cpu::skinning_matrices(gm, world));
+  for (size_t v = 0; v < slots.size(); ++v) {
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(out.positions[v][c], ref.positions[v][c], 1e-5) << "vertex " << v;
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(out.normals[v][c], ref.normals[v][c], gpu::kNormalTolerance) << "vertex " << v;
+  }
+}
+
 bool finite(const glm::vec3& v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 
 TEST_F(Degenerate, ZeroAndFlatScaleJointsFollowSpec3) {
@@ -99,23 +158,12 @@ TEST_F(Degenerate, ZeroAndFlatScaleJointsFollowSpec3) {
   SkinnedMesh m;
   m.name = "hidden parts";
   m.skin_joints = {0, 1, 2, 3, 4};
-  m.influences_per_vertex = 2;
   // (joint, weight) pairs per vertex: half on a hidden joint, a weight-0 slot naming one, only
   // hidden joints, only the flat one, two hidden ones, and ordinary vertices.
   const std::vector<std::array<std::pair<uint32_t, float>, 2>> slots = {
       {{{3, 0.5f}, {1, 0.5f}}}, {{{3, 1.0f}, {1, 0.0f}}}, {{{1, 1.0f}, {4, 0.0f}}}, {{{2, 1.0f}, {0, 0.0f}}},
       {{{1, 0.5f}, {2, 0.5f}}}, {{{4, 0.7f}, {1, 0.3f}}}, {{{0, 0.6f}, {3, 0.4f}}}, {{{2, 0.2f}, {3, 0.8f}}}};
-  Random rng(9);
-  for (size_t v = 0; v < slots.size(); ++v) {
-    m.positions.push_back(rng.vec3(-1, 1));
-    m.normals.push_back(rng.unit());
-    m.tangents.push_back(glm::vec4(rng.unit(), -1.0f));
-    for (auto [joint, weight] : slots[v]) {
-      m.joint_indices.push_back(joint);
-      m.weights.push_back(weight);
-    }
-  }
-  const MeshId mid = ev.add_mesh(sid, m);
+  const MeshId mid = ev.add_mesh(sid, with_vertices(m, slots, 9, true));
   Instance inst;
   inst.skeleton = sid;
   inst.mesh = mid;
