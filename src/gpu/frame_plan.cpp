@@ -363,7 +363,7 @@ void FramePlan::write_tables(const PackedAssets& assets, std::span<const Instanc
         // A culled frame's segment starts at a chunk: a new pass or mesh, or a full segment.
         if (cull && (segments.empty() || segments.back().pass != uint32_t(&pass - passes.data()) ||
                      in[cull_order[segments.back().list_base]].mesh.value != mesh || segments.back().variant != variant ||
-                     segments.back().count >= kMaxCullSegment)) {
+                     segments.back().count + chunk_instances > kMaxCullSegment)) {
           listed = uint32_t(align_up(listed, kCullListAlign));
           segments.push_back({uint32_t(&pass - passes.data()), chunk_count, listed, 0, m.vertex_count, variant});
           c.list_base = listed;

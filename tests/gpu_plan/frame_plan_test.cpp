@@ -347,6 +347,25 @@ TEST_F(FramePlanTest, CullSegmentsAreAlignedAndCapped) {
   EXPECT_EQ(cull_segment_rows(0), 0u);
 }
 
+// With fewer instances per chunk (EvaluatorOptions::chunk_instances, 3 here: 32,766 is the largest
+// multiple under the cap) a segment still ends before kMaxCullSegment ranks: the culler refuses a
+// longer one, which failed a culled frame of 32,769 or more instances of one mesh.
+TEST_F(FramePlanTest, CullSegmentsStayCappedWithSmallChunks) {
+  const SkeletonId s{assets.add_skeleton(chain(2), sink)};
+  const MeshId m{add_mesh(s, mesh(1, 1, 4))};
+  const std::vector<Instance> in(32770, Instance{s, kNoClip, m});
+  PlanLimits limits = lavapipe_like();
+  limits.chunk_instances = 3;
+  ASSERT_TRUE(run(limits, in).ok());
+  std::vector<GpuInstance> records(in.size());
+  std::vector<GpuChunk> chunks(in.size());
+  plan.write_tables(assets, in, {}, records.data(), chunks.data());
+  ASSERT_EQ(plan.segments.size(), 2u);
+  EXPECT_EQ(plan.segments[0].count, 32766u);
+  EXPECT_EQ(plan.segments[1].count, 4u);
+  EXPECT_EQ(plan.segments[1].list_base, 32768u);
+}
+
 TEST_F(FramePlanTest, InstanceRecordsCarryClipTimeAndWorld) {
   const SkeletonId s{assets.add_skeleton(chain(3), sink)};
   const ClipId c{assets.add_clip(s.value, keyed_clip(assets.skeletons[s.value], 4), sink)};
