@@ -293,20 +293,23 @@ struct Evaluator::Impl final : ArraySink {
   // The cull of a planned, culled frame: culler tables from the plan's placements and segments.
   Status prepare_cull(uint32_t count) {
     bool changed = false;
+    Status failed{};
     try {
       changed = cull.prepare(ctx, assets, plan, count, frames.frame[kWorld].get(), frames.frame[kWorld].size(), opt.workgroup_size);
     } catch (const VulkanError& e) {
-      return from_vk(e.result());
+      failed = from_vk(e.result());
     } catch (const std::bad_alloc&) {
-      return fail(StatusCode::OutOfDeviceMemory, UINT32_MAX, VK_ERROR_OUT_OF_HOST_MEMORY);
+      failed = fail(StatusCode::OutOfDeviceMemory, UINT32_MAX, VK_ERROR_OUT_OF_HOST_MEMORY);
     } catch (const Error&) {
-      return fail(StatusCode::BatchTooLarge);  // a world buffer beyond the texel limit, a table beyond a binding
+      failed = fail(StatusCode::BatchTooLarge);  // a world buffer beyond the texel limit, a table beyond a binding
     }
-    if (changed) {
+    // A prepare that threw may have replaced the culler's buffers first: the sets must not keep
+    // their destroyed views for the next (unculled) frame.
+    if (changed || !failed.ok()) {
       write_all_sets();  // resets the pass ranges too
       descriptors.write_pass_sets(ctx.device(), frames, plan.passes);
     }
-    return {};
+    return failed;
   }
 
   // After the fence: skinned (visible) instances and their vertices.
