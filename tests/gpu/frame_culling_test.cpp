@@ -283,5 +283,37 @@ TEST_F(FrameCulling, PassesAndMixedInstances) {
   EXPECT_LT(visible, skinned);
 }
 
+// Fewer instances per chunk (EvaluatorOptions::chunk_instances 3): 32,770 instances of a 3-vertex
+// mesh make a segment of 32,766 ranks (the largest multiple of 3 within kMaxCullSegment) and one
+// of 4. The culled frame is refused without the cap rule of FramePlan::write_tables (a segment of
+// 32,769 ranks); every other instance visible, outputs bit for bit the unculled frame's.
+TEST_F(FrameCulling, SmallChunksKeepSegmentsUnderTheCap) {
+  test::Random rng(5);
+  const Skeleton skel = test::random_skeleton(rng, 3, 2, 1);
+  gpu::EvaluatorOptions o;
+  o.chunk_instances = 3;
+  gpu::Evaluator& ev = make_evaluator(o);
+  const SkeletonId s = ev.add_skeleton(skel);
+  const ClipId c = ev.add_clip(s, test::random_clip(rng, skel));
+  const MeshId m = ev.add_mesh(s, test::random_mesh(rng, skel, 3, 2));
+  std::vector<gpu::Instance> batch(32770, gpu::Instance{s, c, m});
+  for (uint32_t i = 0; i < batch.size(); ++i) {
+    batch[i].time = 0.01f * float(i % 89);
+    batch[i].world = glm::translate(glm::mat4(1.0f), i % 2 == 0 ? glm::vec3(0.0f) : glm::vec3(1000, 0, 0));
+  }
+  ASSERT_TRUE(ev.evaluate(batch).ok());
+  std::vector<std::vector<glm::vec3>> unculled;
+  for (uint32_t i = 0; i < batch.size(); i += 2) unculled.push_back(ev.skinned_vertices(i).positions);
+  const gpu::Status st = ev.evaluate(batch, culled_options(cpu::make_frustum({{0, 0, -20}, {0, 0, 0}, 40.0, 1.0, 0.5, 60.0})));
+  ASSERT_TRUE(st.ok()) << st.message();
+  EXPECT_EQ(ev.timings().visible_instances, batch.size() / 2);
+  size_t wrong = 0;
+  for (uint32_t i = 0; i < batch.size(); ++i) {
+    if (ev.culled(i) != (i % 2 == 1)) ++wrong;
+    if (i % 2 == 0 && ev.skinned_vertices(i).positions != unculled[i / 2]) ++wrong;
+  }
+  EXPECT_EQ(wrong, 0u);
+}
+
 }  // namespace
 }  // namespace vkskin
