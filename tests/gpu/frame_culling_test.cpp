@@ -315,5 +315,47 @@ TEST_F(FrameCulling, SmallChunksKeepSegmentsUnderTheCap) {
   EXPECT_EQ(wrong, 0u);
 }
 
+// skin.comp's rows at their limits (cull.comp's FINISH pass: up to 16 visible ranks within 64
+// consecutive ones): 130 instances of a 3-vertex mesh (their ranks), visible at the origin, culled
+// 1 km away, in patterns whose rows end exactly at the 64-rank span or the 16th rank. An unculled
+// frame of other times overwrites the outputs before each culled one.
+TEST_F(FrameCulling, RowsEndAtTheirSpanAndCount) {
+  test::Random rng(11);
+  const Skeleton skel = test::random_skeleton(rng, 3, 2, 1);
+  gpu::Evaluator& ev = make_evaluator();
+  const SkeletonId s = ev.add_skeleton(skel);
+  const ClipId c = ev.add_clip(s, test::random_clip(rng, skel));
+  const MeshId m = ev.add_mesh(s, test::random_mesh(rng, skel, 3, 2));
+  const cpu::Frustum f = cpu::make_frustum({{0, 0, -20}, {0, 0, 0}, 40.0, 1.0, 0.5, 60.0});
+  const std::vector<std::vector<uint32_t>> patterns = {
+      {0, 64, 128},        // one per row, each at the previous row's span end
+      {0, 63, 64, 127},    // ranks 63 and 127 as a row's last rank (second mask's bit 31)
+      {1, 65, 66, 129},    // first rank not at 0
+      {0, 4, 8, 12, 16, 20, 24, 28, 32, 36, 40, 44, 48, 52, 56, 60, 64, 68},  // 16 within 61, then 64
+      {10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 74, 75},  // 17 in a run
+  };
+  std::vector<gpu::Instance> batch(130, gpu::Instance{s, c, m});
+  for (const std::vector<uint32_t>& visible : patterns) {
+    std::vector<bool> seen(batch.size(), false);
+    for (uint32_t r : visible) seen[r] = true;
+    for (uint32_t i = 0; i < batch.size(); ++i) {
+      batch[i].time = 0.01f * float(i);
+      batch[i].world = glm::translate(glm::mat4(1.0f), seen[i] ? glm::vec3(0.0f) : glm::vec3(1000, 0, 0));
+    }
+    ASSERT_TRUE(ev.evaluate(batch).ok());
+    std::vector<std::vector<glm::vec3>> unculled;
+    for (uint32_t i = 0; i < batch.size(); ++i) unculled.push_back(ev.skinned_vertices(i).positions);
+    std::vector<gpu::Instance> other = batch;
+    for (gpu::Instance& in : other) in.time += 0.3f;
+    ASSERT_TRUE(ev.evaluate(other).ok());
+    ASSERT_TRUE(ev.evaluate(batch, culled_options(f)).ok());
+    EXPECT_EQ(ev.timings().visible_instances, visible.size());
+    for (uint32_t i = 0; i < batch.size(); ++i) {
+      EXPECT_EQ(ev.culled(i), !seen[i]) << "pattern from " << visible.front() << ", instance " << i;
+      if (seen[i]) EXPECT_EQ(ev.skinned_vertices(i).positions, unculled[i]) << "pattern from " << visible.front() << ", instance " << i;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace vkskin
