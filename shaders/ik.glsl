@@ -33,6 +33,12 @@ mat4 affine_inverse(mat4 m) {
 
 vec3 transform_point(mat4 m, vec3 p) { return mat3(m) * p + m[3].xyz; }
 
+// p in the space of joint `world` (inv its affine inverse), as transform_point(inv, p), but with
+// the difference taken first: inv's translation -(R^-1 t) cancels R^-1 p to within float
+// rounding of |p| (1e-7 m at 1.5 m from the origin, 2e-5 rad in the direction to a target 5 mm
+// away), while p - t is exact or rounded relative to the difference itself.
+vec3 joint_space_point(mat4 inv, mat4 world, vec3 p) { return mat3(inv) * (p - world[3].xyz); }
+
 bool ik_singular(mat4 m) {
   mat3 m3 = mat3(m);
   return is_singular(m3, determinant(m3));
@@ -92,8 +98,8 @@ void solve_two_bone(mat4 start_world, mat4 mid_world, mat4 end_world, mat4 inv_s
   result = 0u;
   float weight = target_weight.w;
   if (!(weight > 0.0) || ik_singular(start_world) || ik_singular(mid_world)) return;
-  vec3 start_mid_ms = -transform_point(inv_mid, start_world[3].xyz);
-  vec3 mid_end_ms = transform_point(inv_mid, end_world[3].xyz);
+  vec3 start_mid_ms = -joint_space_point(inv_mid, mid_world, start_world[3].xyz);
+  vec3 mid_end_ms = joint_space_point(inv_mid, mid_world, end_world[3].xyz);
   vec3 mid_axis = given_axis;
   if ((type & IK_HAS_MID_AXIS) == 0u) {
     vec3 axis = cross(mid_end_ms, start_mid_ms);
@@ -105,13 +111,13 @@ void solve_two_bone(mat4 start_world, mat4 mid_world, mat4 end_world, mat4 inv_s
       return;
     }  // a straight locked leg bends about its rest hinge (given_axis)
   }
-  vec3 start_mid_ss = transform_point(inv_start, mid_world[3].xyz);
-  vec3 start_end_ss = transform_point(inv_start, end_world[3].xyz);
+  vec3 start_mid_ss = joint_space_point(inv_start, start_world, mid_world[3].xyz);
+  vec3 start_end_ss = joint_space_point(inv_start, start_world, end_world[3].xyz);
   float l1 = length(start_mid_ss);
   float l2 = length(start_end_ss - start_mid_ss);
   if (!(l1 > 0.0) || !(l2 > 0.0)) return;
 
-  vec3 target_ss = transform_point(inv_start, target_weight.xyz);
+  vec3 target_ss = joint_space_point(inv_start, start_world, target_weight.xyz);
   float d = length(target_ss);
   float da = (l1 + l2) * clamp(pole_soften.w, 0.0, 1.0);
   float ds = l1 + l2 - da;
@@ -169,7 +175,7 @@ void solve_aim(mat4 joint_world, mat4 inv, vec3 forward_in, vec3 up_in, vec3 off
   c = IK_IDENTITY;
   result = 0u;
   if (ik_singular(joint_world)) return;
-  vec3 t = transform_point(inv, target_weight.xyz);
+  vec3 t = joint_space_point(inv, joint_world, target_weight.xyz);
   float t2 = dot(t, t);
   float along = dot(forward_in, offset);
   float across2 = dot(offset, offset) - along * along;

@@ -342,6 +342,52 @@ TEST(Cli, IkOnANearlyStraightPoseGivesTheCpuPoseOnTheGpu) {
   }
 }
 
+
+// A chain 1.5 m from the origin with bones of 2.0 and 1.5 mm, its start turned 30 degrees about
+// z, and targets 2.4 mm from its start. Every joint position is a float exactly (the first bone
+// lies on the start's rotation axis, the mid turns back), so the float pose is the exact one. The
+// kernel took a target (and the bones) into the start's space as R^-1 p + the inverse's
+// translation, two terms of 1.5 m cancelling to 2.4 mm, which left ~1e-7 m of rounding: ~4e-5
+// rad in the direction to the target. shaders/ik.glsl now rotates p - t (exact here).
+TEST(Cli, IkTargetNearAJointFarFromTheOriginGivesTheCpuPoseOnTheGpu) {
+  const fs::path dir = scratch_dir();
+  const fs::path model = dir / "far_chain.gltf";
+  std::ofstream(model) << R"({"asset": {"version": "2.0"}, "nodes": [
+    {"name": "a", "translation": [1.5, 0.25, 0], "rotation": [0, 0, 0.25881904510252076, 0.96592582628906829], "children": [1]},
+    {"name": "b", "translation": [0, 0, 0.001953125], "rotation": [0, 0, -0.25881904510252076, 0.96592582628906829],
+     "children": [2]}, {"name": "c", "translation": [0.00146484375, 0, 0]}]})";
+  const char* requests[] = {
+      R"({"type": "two_bone", "start": "a", "mid": "b", "end": "c", "mid_axis": [0, -1, 0],
+          "target": [1.4990234375, 0.2509765625, 0.001953125], "pole": [0, 0, 1]})",
+      R"({"type": "aim", "joint": "a", "target": [1.5009765625, 0.251953125, -0.0009765625], "up": [0, 0, 1]})"};
+  const CliRun plain = run_vkskin("eval " + quote(model) + " --time 0 --backend cpu");
+  ASSERT_EQ(plain.status, 0) << plain.err;
+  const nlohmann::json rest = nlohmann::json::parse(plain.out)["nodes"];
+  for (const char* r : requests) {
+    SCOPED_TRACE(r);
+    const fs::path request = dir / "far_req.json";
+    std::ofstream(request) << R"({"ik": [)" << r << "]}";
+    nlohmann::json nodes[2];
+    for (int b = 0; b < 2; ++b) {
+      const CliRun run = run_vkskin("eval " + quote(model) + " --time 0 --validate --backend " + (b == 0 ? "cpu" : "gpu") +
+                                    " --ik " + quote(request));
+      ASSERT_EQ(run.status, 0) << run.err;
+      nodes[b] = nlohmann::json::parse(run.out)["nodes"];
+      ASSERT_EQ(nodes[b].size(), 3u);
+    }
+    // The request turns the start.
+    double turned = 0.0;
+    for (size_t i = 0; i < 9; ++i) turned = std::max(turned, std::abs(nodes[0][0]["world"][i].get<double>() - rest[0]["world"][i].get<double>()));
+    EXPECT_GT(turned, 0.1);
+    // SPEC 6: 1e-5 (1 + largest |translation|) = 2.5e-5.
+    for (size_t n = 0; n < 3; ++n) {
+      for (size_t i = 0; i < 16; ++i) {
+        EXPECT_NEAR(nodes[1][n]["world"][i].get<double>(), nodes[0][n]["world"][i].get<double>(), 2.5e-5) << n << " " << i;
+      }
+    }
+  }
+}
+
 }  // namespace
 
 // Two nodes with the same mesh and skin: two primitives in SPEC 4 order, one decoded mesh, and
