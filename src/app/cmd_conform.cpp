@@ -4,6 +4,7 @@
 #include "app/common.hpp"
 #include "vkskin/runtime/compare.hpp"
 #include "app/gpu_session.hpp"
+#include "app/ik_random.hpp"
 #include "app/layers_cli.hpp"
 #include "vkskin/cpu/ik.hpp"
 #include "vkskin/cpu/layers.hpp"
@@ -105,79 +106,6 @@ std::vector<ResolvedLayers> stacks_to_check(const ConformArgs& args, const io::A
   return out;
 }
 
-// --ik random at one pose: up to 4 requests, two_bone on chains (a joint, its parent and
-// grandparent with non-zero bones) with targets between |l1 - l2| + 5% and 95% of the softened
-// reach (reachable) or at 1.1-1.6 times the chain length (beyond) from the start, random poles, random explicit mid_axis; and aims at random points with random offsets. Reachability is kept 5% away from its
-// boundaries so that float rounding cannot flip `reached`.
-std::vector<IkRequest> random_requests(const io::Asset& asset, const std::vector<glm::dmat4>& world, std::mt19937& rng) {
-  auto uniform = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
-  auto unit = [&] {
-    glm::dvec3 v;
-    do v = glm::dvec3(uniform(-1, 1), uniform(-1, 1), uniform(-1, 1));
-    while (glm::length(v) < 0.1 || glm::length(v) > 1.0);
-    return glm::normalize(v);
-  };
-  const Skeleton& sk = asset.skeleton;
-  std::vector<uint32_t> chains;  // end joints of chains
-  for (uint32_t j = 0; j < sk.joint_count(); ++j) {
-    const int32_t p = sk.parents[j];
-    if (p < 0 || sk.parents[size_t(p)] < 0) continue;
-    const uint32_t g = uint32_t(sk.parents[size_t(p)]);
-    const double l1 = glm::length(glm::dvec3(world[p][3] - world[g][3]));
-    const double l2 = glm::length(glm::dvec3(world[j][3] - world[p][3]));
-    if (l1 > 1e-6 && l2 > 1e-6) chains.push_back(j);
-  }
-  std::vector<IkRequest> out;
-  const size_t count = 1 + std::uniform_int_distribution<size_t>(0, 3)(rng);
-  for (size_t k = 0; k < count; ++k) {
-    IkRequest r;
-    const glm::dvec3 pole = unit();
-    r.pole = pole;
-    r.weight = uniform(0, 1) < 0.6 ? 1.0 : uniform(0.0, 1.0);
-    r.twist = uniform(0, 1) < 0.5 ? 0.0 : uniform(-3.0, 3.0);
-    if (!chains.empty() && uniform(0, 1) < 0.7) {
-      r.type = IkType::TwoBone;
-      r.end = chains[std::uniform_int_distribution<size_t>(0, chains.size() - 1)(rng)];
-      r.mid = uint32_t(sk.parents[r.end]);
-      r.start = uint32_t(sk.parents[r.mid]);
-      const glm::dvec3 s(world[r.start][3]);
-      const double l1 = glm::length(glm::dvec3(world[r.mid][3]) - s);
-      const double l2 = glm::length(glm::dvec3(world[r.end][3]) - glm::dvec3(world[r.mid][3]));
-      r.soften = uniform(0, 1) < 0.5 ? 1.0 : uniform(0.5, 1.0);
-      const double lo = std::abs(l1 - l2) + 0.05 * (l1 + l2), hi = 0.95 * r.soften * (l1 + l2);
-      const double d = uniform(0, 1) < 0.6 && lo < hi ? uniform(lo, hi) : uniform(1.1, 1.6) * (l1 + l2);
-      r.target = s + unit() * d;
-      r.has_mid_axis = true;
-      r.mid_axis = unit();
-    } else {
-      r.type = IkType::Aim;
-      r.joint = uint32_t(std::uniform_int_distribution<size_t>(0, sk.joint_count() - 1)(rng));
-      const glm::dvec3 at(world[r.joint][3]);
-      const double reach = 1.0 + glm::length(at);
-      r.target = at + unit() * reach * uniform(0.2, 1.0);
-      r.forward = unit();
-      r.up = unit();
-      if (uniform(0, 1) < 0.5) r.offset = unit() * reach * 0.01;
-    }
-    out.push_back(r);
-  }
-  return out;
-}
-
-// A request as the GPU gets it: every number rounded to float once.
-IkRequest as_float(IkRequest r) {
-  const auto f = [](glm::dvec3 v) { return glm::dvec3(glm::vec3(v)); };
-  r.target = f(r.target);
-  r.pole = f(r.pole);
-  r.mid_axis = f(r.mid_axis);
-  r.forward = f(r.forward);
-  r.up = f(r.up);
-  r.offset = f(r.offset);
-  r.weight = double(float(r.weight));
-  r.soften = double(float(r.soften));
-  return r;
-}
-
 AssetPose to_asset_pose(const io::Asset& asset, GpuStreamedPose&& pose) {
   AssetPose out;
   for (int32_t joint : asset.joint_of_node) out.node_world.push_back(glm::dmat4(pose.joint_world[size_t(joint)]));
@@ -244,8 +172,8 @@ int run_conform(const ConformArgs& args) {
         // IK (SPEC 13): both backends correct the same pose with the float requests the GPU gets.
         cpu::LocalPose local = cpu::sample_clip(asset.skeleton, clip ? &asset.clips[*clip] : nullptr, time, WrapMode::Clamp);
         std::vector<glm::dmat4> world = cpu::compose(asset.skeleton, local);
-        std::vector<IkRequest> requests = ik_random ? random_requests(asset, world, ik_rng) : ik_file;
-        for (IkRequest& r : requests) r = as_float(r);
+        std::vector<IkRequest> requests = ik_random ? random_ik_requests(asset, local, world, ik_rng) : ik_file;
+        for (IkRequest& r : requests) r = float_request(r);
         const std::vector<bool> cpu_reached = cpu::apply_ik(asset.skeleton, local, world, requests);
         std::vector<bool> gpu_reached;
         const MorphWeights weights = clip_morph_weights(asset, clip, time);

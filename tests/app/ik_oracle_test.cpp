@@ -77,6 +77,12 @@ TEST(IkOracleGpu, ConformIkRandom) {
     EXPECT_EQ(run.status, 0) << run.out << run.err;
     EXPECT_NE(run.out.find("reached differs in 0\n"), std::string::npos) << run.out;
   }
+  // W1 (no file): seeds 6 and 26 drew targets 5.3 and 3.1 mm from the start of a 5 cm chain 1.6 m
+  // out (2.45x and 1.65x SPEC 6, the float pose's limit); the generator now draws conditioned ones.
+  for (const char* seed : {"6", "26"}) {
+    const CliRun run = run_vkskin(std::string("conform --ik random --validate --seed ") + seed);
+    EXPECT_EQ(run.status, 0) << seed << run.out << run.err;
+  }
 }
 
 // The GPU reports a straight chain without mid_axis as the CPU does.
