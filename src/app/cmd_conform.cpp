@@ -155,7 +155,7 @@ int run_conform(const ConformArgs& args) {
     std::vector<IkRequest> ik_file;
     if (args.ik && !ik_random) ik_file = io::load_ik_requests(*args.ik, asset);
     std::mt19937 ik_rng(args.seed);
-    uint64_t ik_requests = 0, ik_reached_mismatch = 0;
+    uint64_t ik_requests = 0, ik_two_bone = 0, ik_reached = 0, ik_reached_mismatch = 0;
     for (const std::optional<size_t>& clip : clips) {
       const std::vector<double> times = clip ? conformance_times(asset.clips[*clip]) : std::vector<double>{0.0};
       for (double t : times) {
@@ -181,13 +181,18 @@ int run_conform(const ConformArgs& args) {
                                                                       weights, requests, args.dual_quaternion, gpu_reached));
         const AssetPose cpu = evaluate_cpu_pose(asset, local, args.dual_quaternion, glm::dmat4(1.0), &weights);
         ik_requests += requests.size();
-        for (size_t k = 0; k < requests.size(); ++k) ik_reached_mismatch += cpu_reached[k] != gpu_reached[k] ? 1 : 0;
+        for (size_t k = 0; k < requests.size(); ++k) {
+          ik_reached_mismatch += cpu_reached[k] != gpu_reached[k] ? 1 : 0;
+          ik_two_bone += requests[k].type == IkType::TwoBone ? 1 : 0;
+          ik_reached += cpu_reached[k] ? 1 : 0;
+        }
         compare_pose(asset, gpu, cpu, std::string(label) + " ik " + std::to_string(requests.size()), report);
       }
     }
     if (args.ik) {
-      std::printf("ik: %llu requests, reached differs in %llu\n", static_cast<unsigned long long>(ik_requests),
-                  static_cast<unsigned long long>(ik_reached_mismatch));
+      const auto n = [](uint64_t v) { return static_cast<unsigned long long>(v); };
+      std::printf("ik: %llu requests (%llu two_bone, %llu aim; %llu reached), reached differs in %llu\n", n(ik_requests),
+                  n(ik_two_bone), n(ik_requests - ik_two_bone), n(ik_reached), n(ik_reached_mismatch));
     }
     session.check_validation(asset.file_name);
     std::printf("vkskin conform: %s on %s, %s%s\n", file.c_str(), printable(session.context().device_name()).c_str(),

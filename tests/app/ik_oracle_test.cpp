@@ -76,6 +76,19 @@ TEST(IkOracleGpu, ConformIkRandom) {
     const CliRun run = run_vkskin("conform " + model(text.substr(0, space)) + text.substr(space));
     EXPECT_EQ(run.status, 0) << run.out << run.err;
     EXPECT_NE(run.out.find("reached differs in 0\n"), std::string::npos) << run.out;
+    // Both kinds drawn, some two_bone reached and some not.
+    unsigned long long requests = 0, two_bone = 0, aims = 0, reached = 0;
+    const size_t line = run.out.find("ik: ");
+    ASSERT_NE(line, std::string::npos) << run.out;
+    ASSERT_EQ(std::sscanf(run.out.c_str() + line, "ik: %llu requests (%llu two_bone, %llu aim; %llu reached)", &requests,
+                          &two_bone, &aims, &reached),
+              4)
+        << run.out;
+    EXPECT_EQ(requests, two_bone + aims);
+    EXPECT_GT(two_bone, 0u);
+    EXPECT_GT(aims, 0u);
+    EXPECT_GT(reached, 0u);
+    EXPECT_LT(reached, requests);
   }
   // W1 (no file): seeds 6 and 26 drew targets 5.3 and 3.1 mm from the start of a 5 cm chain 1.6 m
   // out (2.45x and 1.65x SPEC 6, the float pose's limit); the generator now draws conditioned ones.
