@@ -179,8 +179,10 @@ void solve_two_bone_request(uint i, uint k, uint joint_base, uint ww, uint wr, m
   uint result;
   // soften in axis.w; a foot lock's pole from the pose (its record's pole texel holds its state).
   if ((type & IK_FOOT_LOCK) != 0u) pole.xyz = lock_pole(ws[3].xyz, wm[3].xyz, we[3].xyz, mat3(wm), axis.xyz);
-  solve_two_bone(ws, wm, we, inv_start, inv_mid, type, axis.xyz, target, vec4(pole.xyz, axis.w), twist, c_start, c_mid,
-                 result);
+  // A lock that `follow` put on its reach sphere: the target's distance is the reach (ik.glsl).
+  float on_reach = (type & IK_FOOT_LOCK) != 0u && (uint(pole.w) & IK_LOCK_ON_REACH) != 0u ? ik_f(k, 5u).z : 0.0;
+  solve_two_bone(ws, wm, we, inv_start, inv_mid, type, axis.xyz, target, vec4(pole.xyz, axis.w), twist, on_reach, c_start,
+                 c_mid, result);
   iks[k].result = result;
   if (c_start == IK_IDENTITY && c_mid == IK_IDENTITY) return;
   mat4 ws_new = corrected(ws, local_scale(joint_base, wr, root, start, ws), c_start);

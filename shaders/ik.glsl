@@ -23,6 +23,7 @@
 #define IK_TAG_MID 2u
 #define IK_TAG_BELOW_START 3u  // a joint below start, not below mid: moves with start
 #define IK_TAG_END 4u        // IK_KEEP_END: the end and below move by the end's translation only
+#define IK_LOCK_ON_REACH 4u  // lock state flag: `follow` put P on the reach sphere this frame
 
 const vec4 IK_IDENTITY = vec4(0.0, 0.0, 0.0, 1.0);
 
@@ -90,9 +91,13 @@ vec4 twist_about(vec3 unit_axis, vec4 twist) { return vec4(unit_axis * twist.x, 
 
 // solve_two_bone of src/cpu/ik.cpp on float world matrices (inv_start, inv_mid: the affine
 // inverses of start_world and mid_world, which the caller reuses).
+// on_reach > 0: the target is known to lie at on_reach (l1 + l2) from the start (a foot lock that
+// `follow` put on its reach sphere), which is taken instead of its float distance: for a straight
+// leg (reach 1) L - d measured in float is rounding (~3e-7 L), whose square root in the knee's
+// half angle turned the knee by ~1e-3 rad where the CPU's double distance leaves it straight.
 void solve_two_bone(mat4 start_world, mat4 mid_world, mat4 end_world, mat4 inv_start, mat4 inv_mid, uint type,
-                    vec3 given_axis, vec4 target_weight, vec4 pole_soften, vec4 twist, out vec4 c_start,
-                    out vec4 c_mid, out uint result) {
+                    vec3 given_axis, vec4 target_weight, vec4 pole_soften, vec4 twist, float on_reach,
+                    out vec4 c_start, out vec4 c_mid, out uint result) {
   c_start = IK_IDENTITY;
   c_mid = IK_IDENTITY;
   result = 0u;
@@ -121,8 +126,12 @@ void solve_two_bone(mat4 start_world, mat4 mid_world, mat4 end_world, mat4 inv_s
   float d = length(target_ss);
   float da = (l1 + l2) * clamp(pole_soften.w, 0.0, 1.0);
   float ds = l1 + l2 - da;
-  float d_soft = d;
   float gap = l1 + l2 - d;  // (l1 + l2) - d_soft, kept apart for the knee's 1 + cos below
+  if (on_reach > 0.0) {
+    d = on_reach * (l1 + l2);
+    gap = (1.0 - on_reach) * (l1 + l2);
+  }
+  float d_soft = d;
   if (d > da && d > 0.0 && ds > 0.0) {
     float a = (d - da) / ds;
     float a3 = (a + 3.0) * (a + 3.0);
@@ -204,26 +213,29 @@ vec4 limited(vec4 c, vec2 half_limit) {
   return vec4(c.xyz * (half_limit.y / s), half_limit.x);
 }
 
-// follow_target of src/scene/foot_lock.cpp: P moved toward the animated ankle a by the least
-// fraction that brings it within `limit` of the hip.
-vec3 follow_target(vec3 p, vec3 a, vec3 hip, float limit) {
+// follow_target of src/scene/foot_lock.cpp: the least fraction s by which P moved toward the
+// animated ankle a brings it within `limit` of the hip (P + s (a - P); s < 1: on the sphere).
+float follow_fraction(vec3 p, vec3 a, vec3 hip, float limit) {
   vec3 u = p - hip, v = a - p;
   float qa = dot(v, v), qb = dot(u, v), qc = dot(u, u) - limit * limit;
   float root = sqrt(max(0.0, qb * qb - qa * qc));
-  float s = -qb + root > 0.0 ? min(1.0, qc / (-qb + root)) : 1.0;
-  return p + s * v;
+  return -qb + root > 0.0 ? min(1.0, qc / (-qb + root)) : 1.0;
 }
 
 // scene::step_foot_locks of src/scene/foot_lock.cpp for one leg: the lock state (P, weight) and
-// flags (1 locked, 2 planted) stepped by one frame from the unlocked hip, knee and ankle.
+// flags (1 locked, 2 planted, IK_LOCK_ON_REACH) stepped by one frame from the unlocked hip, knee
+// and ankle.
 void step_foot_lock(vec3 hip, vec3 knee, vec3 ankle, float model_y, vec4 params, bool follow, inout vec4 target_weight,
                     inout uint flags) {
   bool planted = model_y <= params.x;
   float limit = params.z * (distance(hip, knee) + distance(knee, ankle));
+  flags &= ~IK_LOCK_ON_REACH;
   if ((flags & 1u) != 0u) {
     bool beyond = distance(target_weight.xyz, hip) > limit;
     if (planted && beyond && follow) {
-      target_weight.xyz = distance(ankle, hip) <= limit ? follow_target(target_weight.xyz, ankle, hip, limit) : ankle;
+      float s = distance(ankle, hip) <= limit ? follow_fraction(target_weight.xyz, ankle, hip, limit) : 1.0;
+      target_weight.xyz += s * (ankle - target_weight.xyz);
+      if (s < 1.0) flags |= IK_LOCK_ON_REACH;
     } else if (!planted || beyond) {
       flags &= ~1u;
       target_weight.w = max(0.0, target_weight.w - params.y);

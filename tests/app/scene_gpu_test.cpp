@@ -14,7 +14,9 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
+#include <string>
 
 using namespace vkskin;
 
@@ -135,6 +137,22 @@ TEST_F(SceneGpu, CrowdLookAtAndFollowingFootLocksMatchTheCpuReference) {
   EXPECT_EQ(*s.agents[4].look_at->agent, 0u);
   double locate = 0.0;
   check_whole_scene(*this, s, 120, 7, locate);
+}
+
+// fox_paths with `follow` at reach 1: a planted lock beyond reach is held on the reach sphere, a
+// straight leg, where the knee's float law of cosines (L - d: rounding) turned the knee by ~1e-3
+// rad, 1.1-4.8x SPEC 6 at 12 of 28 frames between 140 and 400. The step now flags P on the sphere
+// and the solve takes d = reach L (shaders/ik.glsl, IK_LOCK_ON_REACH). Poses every 20 frames.
+TEST_F(SceneGpu, FollowingFootLocksAtFullReachMatchTheCpuReference) {
+  std::ifstream in(example("fox_paths.json"));
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string shipped = R"("reach": 1.0 })";
+  const size_t at = text.find(shipped);
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, shipped.size(), R"("reach": 1.0, "follow": true })");
+  const scene::Scene s = scene::parse_scene(text, "fox_follow.json", VKSKIN_SCENES_DIR);
+  double locate = 0.0;
+  check_whole_scene(*this, s, 241, 5, locate);
 }
 
 TEST_F(SceneGpu, PlazaCrowdAgentStateAndPoses) {
