@@ -56,11 +56,10 @@ Drawn draw_and_check(const io::Asset& asset) {
           const double l1 = glm::length(glm::dvec3(world[r.mid][3]) - s);
           const double l2 = glm::length(glm::dvec3(world[r.end][3]) - glm::dvec3(world[r.mid][3]));
           const double d = glm::length(r.target - s);
-          // The lever-arm bound (docs/ik.md): the chain's float offset e from the target turns the
-          // start by about e / d, which must stay within kIkConditionLimit of SPEC 6's
-          // 1e-5 (1 + largest |translation|). W1 is unscaled and its joints below the root sit
-          // within |root| + 1.8 m of the origin, so |start| + ... bounds the path's largest origin
-          // from below by |start|.
+          // The lever-arm bound (docs/ik.md): the chain's float offset e from the target (4 u times
+          // the largest origin on the start's path, or the chain if longer) turns the start by
+          // about e / d; W1's joints are unscaled, so that is the turn of its 3x3 elements, which
+          // must stay within kIkConditionLimit of SPEC 6's 1e-5 (1 + largest |translation|).
           double path = 0.0;
           for (int32_t j = int32_t(r.start); j >= 0; j = sk.parents[size_t(j)]) {
             path = std::max(path, glm::length(glm::dvec3(world[size_t(j)][3])));
