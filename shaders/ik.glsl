@@ -62,15 +62,21 @@ vec4 axis_atan2(vec3 unit_axis, float s, float c, float scale) {
 }
 vec4 axis_atan2(vec3 unit_axis, float s, float c) { return axis_atan2(unit_axis, s, c, 1.0); }
 
+// The CPU's (cross(u, v), |u||v| + u.v), normalized, from h = u/|u| + v/|v|: for nearly opposite
+// u and v both cross(u, v) and |u||v| + u.v are float sums that cancel (~1e-7 of |u||v| left, 7e-5
+// rad at 0.15 degrees from opposite), while h is exact where they cancel and gives the same
+// quaternion as (cross(u/|u|, h), |h|^2 / 2).
 vec4 shortest_arc(vec3 u, vec3 v) {
-  float norms = length(u) * length(v);  // not sqrt(|u|^2 |v|^2): that overflows past |u| |v| ~ 1.8e19
-  if (!(norms > 0.0)) return IK_IDENTITY;
-  float real = norms + dot(u, v);
-  if (real < 1e-6 * norms) {
+  float lu = length(u), lv = length(v);
+  if (!(lu > 0.0) || !(lv > 0.0)) return IK_IDENTITY;
+  vec3 uh = u / lu;
+  vec3 h = uh + v / lv;
+  float real = 0.5 * dot(h, h);  // 1 + cos
+  if (real < 1e-6) {
     vec3 t = abs(u.x) > abs(u.z) ? vec3(-u.y, u.x, 0.0) : vec3(0.0, -u.z, u.y);
     return normalize(vec4(t, 0.0));
   }
-  return normalize(vec4(cross(u, v), real));
+  return normalize(vec4(cross(uh, h), real));
 }
 
 // The rotation about unit_axis turning plane normal n onto r (SPEC 13 step 3).

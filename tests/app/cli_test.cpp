@@ -388,6 +388,38 @@ TEST(Cli, IkTargetNearAJointFarFromTheOriginGivesTheCpuPoseOnTheGpu) {
   }
 }
 
+// An aim whose target lies 0.15 degrees from straight behind `forward` (sin 2.7e-3): the shortest
+// arc's 1 + cos (3.6e-6) and its axis, the cross product of nearly opposite vectors, were both
+// float sums that cancel, off by ~1e-7 absolute: 7e-5 rad in the turn on the GPU, 2.3x SPEC 6
+// (conform Animation_Skin_06.glb --ik random --seed 18). shaders/ik.glsl now takes them from
+// h = u/|u| + v/|v| (exact where u and v nearly cancel): cross(u/|u|, h) and |h|^2 / 2.
+TEST(Cli, IkAimAtATargetNearlyBehindGivesTheCpuPoseOnTheGpu) {
+  const fs::path dir = scratch_dir();
+  const fs::path model = chain_model(dir, "[0, 0.3, 0]", "[0, 0.3, 0]");
+  const fs::path request = dir / "behind_req.json";
+  for (const char* target : {"[0.0028, 0.0012, -1.07]", "[-0.0009, 0.0025, -0.6]"}) {
+    SCOPED_TRACE(target);
+    std::ofstream(request) << R"({"ik": [{"type": "aim", "joint": "a", "forward": [0, 0, 1], "up": [0, 1, 0],
+                                "pole": [0.3, 1, 0.2], "target": )" << target << "}]}";
+    nlohmann::json nodes[2];
+    for (int b = 0; b < 2; ++b) {
+      const CliRun run = run_vkskin("eval " + quote(model) + " --time 0 --validate --backend " + (b == 0 ? "cpu" : "gpu") +
+                                    " --ik " + quote(request));
+      ASSERT_EQ(run.status, 0) << run.err;
+      nodes[b] = nlohmann::json::parse(run.out)["nodes"];
+      ASSERT_EQ(nodes[b].size(), 3u);
+    }
+    // The aim turns a about half a turn: its z axis (world[8..10]) points along the target.
+    EXPECT_LT(nodes[0][0]["world"][10].get<double>(), -0.99);
+    // SPEC 6: 1e-5 (1 + largest |translation|), translations within 0.6 of the origin.
+    for (size_t n = 0; n < 3; ++n) {
+      for (size_t i = 0; i < 16; ++i) {
+        EXPECT_NEAR(nodes[1][n]["world"][i].get<double>(), nodes[0][n]["world"][i].get<double>(), 1.6e-5) << n << " " << i;
+      }
+    }
+  }
+}
+
 }  // namespace
 
 // Two nodes with the same mesh and skin: two primitives in SPEC 4 order, one decoded mesh, and
