@@ -103,8 +103,12 @@ IkRequest float_request(IkRequest r) {
 }
 
 double ik_condition(const io::Asset& asset, const std::vector<glm::dmat4>& world, const IkRequest& request) {
-  const double turn = rounding_turn(asset, world, request);
-  if (!(turn > 0.0)) return std::isnan(turn) ? INFINITY : 0.0;
+  const Corrections c = solve(request, world);
+  // An identity correction leaves the pose bit for bit: nothing to round.
+  const glm::dquat identity(1.0, 0.0, 0.0, 0.0);
+  if (c.top == identity && c.mid == identity) return 0.0;
+  const double turn = std::hypot(rounding_turn(asset, world, request), kSolveRotationUlps * kUnitRoundoff);
+  if (std::isnan(turn)) return INFINITY;
   const Skeleton& sk = asset.skeleton;
   const uint32_t top = ik_top_joint(request);
   const glm::dvec3 origin(world[top][3]);

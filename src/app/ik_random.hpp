@@ -20,6 +20,9 @@ namespace vkskin::app {
 inline constexpr double kUnitRoundoff = 0x1p-24;
 inline constexpr double kPosePositionUlps = 4.0;
 inline constexpr double kPoseRotationUlps = 8.0;
+// The float32 solve's own rounding of a correction, as a turn (rad, units of 2^-24): what applying
+// any correction to a joint adds (measured: 0.5-1 on AnimatedMorphCube's joint of scale 100).
+inline constexpr double kSolveRotationUlps = 4.0;
 // A drawn request may add at most this fraction of a SPEC 6 tolerance through that rounding (the
 // pose itself and the requests before it take some of the rest).
 inline constexpr double kIkConditionLimit = 0.25;
@@ -30,8 +33,8 @@ IkRequest float_request(IkRequest r);
 // The largest error a float32 solve of `request` on `world` (the double pose, skeleton order)
 // should add, over its SPEC 6 tolerance: the request's corrections are solved again with each
 // input joint's origin moved by its float rounding (above) along +-x, y, z and its 3x3 turned by
-// its rounding about x, y, z; the root-sum-square of the corrections' change (rad) times the
-// largest lever it turns (a subtree joint's distance or scale, a skinned vertex's distance) is
+// its rounding about x, y, z; the root-sum-square of the corrections' change (rad) and of the
+// solve's own rounding (kSolveRotationUlps) times the largest lever it turns (a subtree joint's distance or scale, a skinned vertex's distance) is
 // compared with the joint, position and normal tolerances of SPEC 6. 0 for a request without
 // a correction (weight 0).
 double ik_condition(const io::Asset& asset, const std::vector<glm::dmat4>& world, const IkRequest& request);
