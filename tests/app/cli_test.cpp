@@ -388,8 +388,8 @@ TEST(Cli, IkTargetNearAJointFarFromTheOriginGivesTheCpuPoseOnTheGpu) {
   }
 }
 
-// An aim whose target lies 0.15 degrees from straight behind `forward` (sin 2.7e-3): the shortest
-// arc's 1 + cos (3.6e-6) and its axis, the cross product of nearly opposite vectors, were both
+// An aim whose target lies 0.16 degrees from straight behind `forward` (sin 2.8e-3): the shortest
+// arc's 1 + cos (4e-6) and its axis, the cross product of nearly opposite vectors, were both
 // float sums that cancel, off by ~1e-7 absolute: 7e-5 rad in the turn on the GPU, 2.3x SPEC 6
 // (conform Animation_Skin_06.glb --ik random --seed 18). shaders/ik.glsl now takes them from
 // h = u/|u| + v/|v| (exact where u and v nearly cancel): cross(u/|u|, h) and |h|^2 / 2.
