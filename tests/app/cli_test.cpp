@@ -272,13 +272,28 @@ fs::path chain_model(const fs::path& dir, const std::string& b_translation, cons
   return model;
 }
 
+// `eval MODEL --time 0 --ik REQUEST` on one backend: its nodes' JSON.
+nlohmann::json eval_ik_nodes(const fs::path& model, const fs::path& request, const char* backend) {
+  const CliRun run = run_vkskin("eval " + quote(model) + " --time 0 --validate --backend " + backend + " --ik " + quote(request));
+  EXPECT_EQ(run.status, 0) << run.err;
+  return nlohmann::json::parse(run.out.empty() ? "{}" : run.out)["nodes"];
+}
+
 nlohmann::json chain_ik_nodes(const fs::path& model, const std::string& fields, const char* backend) {
   const fs::path request = model.parent_path() / "req.json";
   std::ofstream(request) << R"({"ik": [{"type": "two_bone", "start": "a", "mid": "b", "end": "c", "mid_axis": [0, 0, 1], )" +
                                 fields + "}]}";
-  const CliRun run = run_vkskin("eval " + quote(model) + " --time 0 --validate --backend " + backend + " --ik " + quote(request));
-  EXPECT_EQ(run.status, 0) << run.err;
-  return nlohmann::json::parse(run.out.empty() ? "{}" : run.out)["nodes"];
+  return eval_ik_nodes(model, request, backend);
+}
+
+// Every element of the GPU's world matrices within `bound` of the CPU's, node by node.
+void expect_worlds_near(const nlohmann::json& gpu, const nlohmann::json& cpu, double bound) {
+  ASSERT_EQ(gpu.size(), cpu.size());
+  for (size_t n = 0; n < cpu.size(); ++n) {
+    for (size_t i = 0; i < 16; ++i) {
+      EXPECT_NEAR(gpu[n]["world"][i].get<double>(), cpu[n]["world"][i].get<double>(), bound) << n << " " << i;
+    }
+  }
 }
 
 // A pole's length does not matter (SPEC 13 uses its direction); the GPU once took a tiny one as
@@ -367,24 +382,14 @@ TEST(Cli, IkTargetNearAJointFarFromTheOriginGivesTheCpuPoseOnTheGpu) {
     SCOPED_TRACE(r);
     const fs::path request = dir / "far_req.json";
     std::ofstream(request) << R"({"ik": [)" << r << "]}";
-    nlohmann::json nodes[2];
-    for (int b = 0; b < 2; ++b) {
-      const CliRun run = run_vkskin("eval " + quote(model) + " --time 0 --validate --backend " + (b == 0 ? "cpu" : "gpu") +
-                                    " --ik " + quote(request));
-      ASSERT_EQ(run.status, 0) << run.err;
-      nodes[b] = nlohmann::json::parse(run.out)["nodes"];
-      ASSERT_EQ(nodes[b].size(), 3u);
-    }
+    const nlohmann::json cpu = eval_ik_nodes(model, request, "cpu"), gpu = eval_ik_nodes(model, request, "gpu");
+    ASSERT_EQ(cpu.size(), 3u);
     // The request turns the start.
     double turned = 0.0;
-    for (size_t i = 0; i < 9; ++i) turned = std::max(turned, std::abs(nodes[0][0]["world"][i].get<double>() - rest[0]["world"][i].get<double>()));
+    for (size_t i = 0; i < 9; ++i) turned = std::max(turned, std::abs(cpu[0]["world"][i].get<double>() - rest[0]["world"][i].get<double>()));
     EXPECT_GT(turned, 0.1);
     // SPEC 6: 1e-5 (1 + largest |translation|) = 2.5e-5.
-    for (size_t n = 0; n < 3; ++n) {
-      for (size_t i = 0; i < 16; ++i) {
-        EXPECT_NEAR(nodes[1][n]["world"][i].get<double>(), nodes[0][n]["world"][i].get<double>(), 2.5e-5) << n << " " << i;
-      }
-    }
+    expect_worlds_near(gpu, cpu, 2.5e-5);
   }
 }
 
@@ -401,22 +406,12 @@ TEST(Cli, IkAimAtATargetNearlyBehindGivesTheCpuPoseOnTheGpu) {
     SCOPED_TRACE(target);
     std::ofstream(request) << R"({"ik": [{"type": "aim", "joint": "a", "forward": [0, 0, 1], "up": [0, 1, 0],
                                 "pole": [0.3, 1, 0.2], "target": )" << target << "}]}";
-    nlohmann::json nodes[2];
-    for (int b = 0; b < 2; ++b) {
-      const CliRun run = run_vkskin("eval " + quote(model) + " --time 0 --validate --backend " + (b == 0 ? "cpu" : "gpu") +
-                                    " --ik " + quote(request));
-      ASSERT_EQ(run.status, 0) << run.err;
-      nodes[b] = nlohmann::json::parse(run.out)["nodes"];
-      ASSERT_EQ(nodes[b].size(), 3u);
-    }
+    const nlohmann::json cpu = eval_ik_nodes(model, request, "cpu"), gpu = eval_ik_nodes(model, request, "gpu");
+    ASSERT_EQ(cpu.size(), 3u);
     // The aim turns a about half a turn: its z axis (world[8..10]) points along the target.
-    EXPECT_LT(nodes[0][0]["world"][10].get<double>(), -0.99);
+    EXPECT_LT(cpu[0]["world"][10].get<double>(), -0.99);
     // SPEC 6: 1e-5 (1 + largest |translation|), translations within 0.6 of the origin.
-    for (size_t n = 0; n < 3; ++n) {
-      for (size_t i = 0; i < 16; ++i) {
-        EXPECT_NEAR(nodes[1][n]["world"][i].get<double>(), nodes[0][n]["world"][i].get<double>(), 1.6e-5) << n << " " << i;
-      }
-    }
+    expect_worlds_near(gpu, cpu, 1.6e-5);
   }
 }
 
