@@ -52,28 +52,40 @@ glm::dmat4 turned(const glm::dmat4& m, int axis, double angle) {
 // The corrections' change (rad, root-sum-square over the rounding directions) under the pose's
 // float rounding: the chain moved as a whole against the target by its path's rounding (the
 // errors of the joints above it, which start, mid and end share), each input origin alone by the
-// rounding of its own stored value, each input 3x3 turned by its rounding.
+// rounding of its own stored value, each input 3x3 turned by its rounding; and under the solve's
+// rounding of the request's own directions (pole, mid_axis, forward, up), each turned by
+// kPoseRotationUlps: a float cross product of nearly parallel vectors keeps their angle only to
+// that (up nearly opposite forward left the Fox's seed 38 at 0.64x where the pose predicted 0.04).
 double rounding_turn(const io::Asset& asset, const std::vector<glm::dmat4>& world, const IkRequest& r) {
   const Corrections base = solve(r, world);
   const bool two_bone = r.type == IkType::TwoBone;
-  std::vector<uint32_t> inputs = two_bone ? std::vector<uint32_t>{r.start, r.mid, r.end} : std::vector<uint32_t>{r.joint};
+  const std::vector<uint32_t> inputs = two_bone ? std::vector<uint32_t>{r.start, r.mid, r.end} : std::vector<uint32_t>{r.joint};
   const double chain = two_bone ? glm::length(glm::dvec3(world[r.mid][3] - world[r.start][3])) +
                                       glm::length(glm::dvec3(world[r.end][3] - world[r.mid][3]))
                                 : 0.0;
   const double shared = kPosePositionUlps * kUnitRoundoff * std::max(path_scale(asset.skeleton, world, inputs[0]), chain);
+  const double angle = kPoseRotationUlps * kUnitRoundoff;
   std::vector<glm::dmat4> moved = world;
+  IkRequest moved_request = r;
   double sum = 0.0;
   // One rounding direction: the larger change of the two signs, squared into the sum.
   const auto add = [&](auto&& move) {
     double worst = 0.0;
     for (double sign : {-1.0, 1.0}) {
       moved = world;
+      moved_request = r;
       move(sign);
-      const Corrections c = solve(r, moved);
+      const Corrections c = solve(moved_request, moved);
       worst = std::max(worst, turn_between(c.top, base.top) + turn_between(c.mid, base.mid));
     }
     sum += worst * worst;
   };
+  std::vector<glm::dvec3 IkRequest::*> directions = {&IkRequest::pole};
+  if (two_bone) {
+    directions.push_back(&IkRequest::mid_axis);
+  } else {
+    directions.insert(directions.end(), {&IkRequest::forward, &IkRequest::up});
+  }
   for (int axis = 0; axis < 3; ++axis) {
     add([&](double sign) {
       for (uint32_t j : inputs) moved[j][3][axis] += sign * shared;
@@ -81,7 +93,10 @@ double rounding_turn(const io::Asset& asset, const std::vector<glm::dmat4>& worl
     for (uint32_t j : inputs) {
       const double own = kUnitRoundoff * std::max(glm::length(glm::dvec3(world[j][3])), chain);
       add([&](double sign) { moved[j][3][axis] += sign * own; });
-      add([&](double sign) { moved[j] = turned(world[j], axis, sign * kPoseRotationUlps * kUnitRoundoff); });
+      add([&](double sign) { moved[j] = turned(world[j], axis, sign * angle); });
+    }
+    for (glm::dvec3 IkRequest::*v : directions) {
+      add([&](double sign) { moved_request.*v = glm::dvec3(turned(glm::dmat4(1.0), axis, sign * angle) * glm::dvec4(r.*v, 0.0)); });
     }
   }
   return std::sqrt(sum);
