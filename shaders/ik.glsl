@@ -23,6 +23,7 @@
 #define IK_TAG_MID 2u
 #define IK_TAG_BELOW_START 3u  // a joint below start, not below mid: moves with start
 #define IK_TAG_END 4u        // IK_KEEP_END: the end and below move by the end's translation only
+#define IK_LOCK_ON_REACH 4u  // lock state flag: `follow` put P on the reach sphere this frame
 
 const vec4 IK_IDENTITY = vec4(0.0, 0.0, 0.0, 1.0);
 
@@ -32,6 +33,12 @@ mat4 affine_inverse(mat4 m) {
 }
 
 vec3 transform_point(mat4 m, vec3 p) { return mat3(m) * p + m[3].xyz; }
+
+// p in the space of joint `world` (inv its affine inverse), as transform_point(inv, p), but with
+// the difference taken first: inv's translation -(R^-1 t) cancels R^-1 p to within float
+// rounding of |p| (1e-7 m at 1.5 m from the origin, 2e-5 rad in the direction to a target 5 mm
+// away), while p - t is exact or rounded relative to the difference itself.
+vec3 joint_space_point(mat4 inv, mat4 world, vec3 p) { return mat3(inv) * (p - world[3].xyz); }
 
 bool ik_singular(mat4 m) {
   mat3 m3 = mat3(m);
@@ -55,15 +62,21 @@ vec4 axis_atan2(vec3 unit_axis, float s, float c, float scale) {
 }
 vec4 axis_atan2(vec3 unit_axis, float s, float c) { return axis_atan2(unit_axis, s, c, 1.0); }
 
+// The CPU's (cross(u, v), |u||v| + u.v), normalized, from h = u/|u| + v/|v|: for nearly opposite
+// u and v both cross(u, v) and |u||v| + u.v are float sums that cancel (~1e-7 of |u||v| left, 7e-5
+// rad at 0.15 degrees from opposite), while h is exact where they cancel and gives the same
+// quaternion as (cross(u/|u|, h), |h|^2 / 2).
 vec4 shortest_arc(vec3 u, vec3 v) {
-  float norms = length(u) * length(v);  // not sqrt(|u|^2 |v|^2): that overflows past |u| |v| ~ 1.8e19
-  if (!(norms > 0.0)) return IK_IDENTITY;
-  float real = norms + dot(u, v);
-  if (real < 1e-6 * norms) {
+  float lu = length(u), lv = length(v);
+  if (!(lu > 0.0) || !(lv > 0.0)) return IK_IDENTITY;
+  vec3 uh = u / lu;
+  vec3 h = uh + v / lv;
+  float real = 0.5 * dot(h, h);  // 1 + cos
+  if (real < 1e-6) {
     vec3 t = abs(u.x) > abs(u.z) ? vec3(-u.y, u.x, 0.0) : vec3(0.0, -u.z, u.y);
     return normalize(vec4(t, 0.0));
   }
-  return normalize(vec4(cross(u, v), real));
+  return normalize(vec4(cross(uh, h), real));
 }
 
 // The rotation about unit_axis turning plane normal n onto r (SPEC 13 step 3).
@@ -84,16 +97,20 @@ vec4 twist_about(vec3 unit_axis, vec4 twist) { return vec4(unit_axis * twist.x, 
 
 // solve_two_bone of src/cpu/ik.cpp on float world matrices (inv_start, inv_mid: the affine
 // inverses of start_world and mid_world, which the caller reuses).
+// on_reach > 0: the target is known to lie at on_reach (l1 + l2) from the start (a foot lock that
+// `follow` put on its reach sphere), which is taken instead of its float distance: for a straight
+// leg (reach 1) L - d measured in float is rounding (~3e-7 L), whose square root in the knee's
+// half angle turned the knee by ~1e-3 rad where the CPU's double distance leaves it straight.
 void solve_two_bone(mat4 start_world, mat4 mid_world, mat4 end_world, mat4 inv_start, mat4 inv_mid, uint type,
-                    vec3 given_axis, vec4 target_weight, vec4 pole_soften, vec4 twist, out vec4 c_start,
-                    out vec4 c_mid, out uint result) {
+                    vec3 given_axis, vec4 target_weight, vec4 pole_soften, vec4 twist, float on_reach,
+                    out vec4 c_start, out vec4 c_mid, out uint result) {
   c_start = IK_IDENTITY;
   c_mid = IK_IDENTITY;
   result = 0u;
   float weight = target_weight.w;
   if (!(weight > 0.0) || ik_singular(start_world) || ik_singular(mid_world)) return;
-  vec3 start_mid_ms = -transform_point(inv_mid, start_world[3].xyz);
-  vec3 mid_end_ms = transform_point(inv_mid, end_world[3].xyz);
+  vec3 start_mid_ms = -joint_space_point(inv_mid, mid_world, start_world[3].xyz);
+  vec3 mid_end_ms = joint_space_point(inv_mid, mid_world, end_world[3].xyz);
   vec3 mid_axis = given_axis;
   if ((type & IK_HAS_MID_AXIS) == 0u) {
     vec3 axis = cross(mid_end_ms, start_mid_ms);
@@ -105,18 +122,22 @@ void solve_two_bone(mat4 start_world, mat4 mid_world, mat4 end_world, mat4 inv_s
       return;
     }  // a straight locked leg bends about its rest hinge (given_axis)
   }
-  vec3 start_mid_ss = transform_point(inv_start, mid_world[3].xyz);
-  vec3 start_end_ss = transform_point(inv_start, end_world[3].xyz);
+  vec3 start_mid_ss = joint_space_point(inv_start, start_world, mid_world[3].xyz);
+  vec3 start_end_ss = joint_space_point(inv_start, start_world, end_world[3].xyz);
   float l1 = length(start_mid_ss);
   float l2 = length(start_end_ss - start_mid_ss);
   if (!(l1 > 0.0) || !(l2 > 0.0)) return;
 
-  vec3 target_ss = transform_point(inv_start, target_weight.xyz);
+  vec3 target_ss = joint_space_point(inv_start, start_world, target_weight.xyz);
   float d = length(target_ss);
   float da = (l1 + l2) * clamp(pole_soften.w, 0.0, 1.0);
   float ds = l1 + l2 - da;
-  float d_soft = d;
   float gap = l1 + l2 - d;  // (l1 + l2) - d_soft, kept apart for the knee's 1 + cos below
+  if (on_reach > 0.0) {
+    d = on_reach * (l1 + l2);
+    gap = (1.0 - on_reach) * (l1 + l2);
+  }
+  float d_soft = d;
   if (d > da && d > 0.0 && ds > 0.0) {
     float a = (d - da) / ds;
     float a3 = (a + 3.0) * (a + 3.0);
@@ -169,7 +190,7 @@ void solve_aim(mat4 joint_world, mat4 inv, vec3 forward_in, vec3 up_in, vec3 off
   c = IK_IDENTITY;
   result = 0u;
   if (ik_singular(joint_world)) return;
-  vec3 t = transform_point(inv, target_weight.xyz);
+  vec3 t = joint_space_point(inv, joint_world, target_weight.xyz);
   float t2 = dot(t, t);
   float along = dot(forward_in, offset);
   float across2 = dot(offset, offset) - along * along;
@@ -198,26 +219,29 @@ vec4 limited(vec4 c, vec2 half_limit) {
   return vec4(c.xyz * (half_limit.y / s), half_limit.x);
 }
 
-// follow_target of src/scene/foot_lock.cpp: P moved toward the animated ankle a by the least
-// fraction that brings it within `limit` of the hip.
-vec3 follow_target(vec3 p, vec3 a, vec3 hip, float limit) {
+// follow_target of src/scene/foot_lock.cpp: the least fraction s by which P moved toward the
+// animated ankle a brings it within `limit` of the hip (P + s (a - P); s < 1: on the sphere).
+float follow_fraction(vec3 p, vec3 a, vec3 hip, float limit) {
   vec3 u = p - hip, v = a - p;
   float qa = dot(v, v), qb = dot(u, v), qc = dot(u, u) - limit * limit;
   float root = sqrt(max(0.0, qb * qb - qa * qc));
-  float s = -qb + root > 0.0 ? min(1.0, qc / (-qb + root)) : 1.0;
-  return p + s * v;
+  return -qb + root > 0.0 ? min(1.0, qc / (-qb + root)) : 1.0;
 }
 
 // scene::step_foot_locks of src/scene/foot_lock.cpp for one leg: the lock state (P, weight) and
-// flags (1 locked, 2 planted) stepped by one frame from the unlocked hip, knee and ankle.
+// flags (1 locked, 2 planted, IK_LOCK_ON_REACH) stepped by one frame from the unlocked hip, knee
+// and ankle.
 void step_foot_lock(vec3 hip, vec3 knee, vec3 ankle, float model_y, vec4 params, bool follow, inout vec4 target_weight,
                     inout uint flags) {
   bool planted = model_y <= params.x;
   float limit = params.z * (distance(hip, knee) + distance(knee, ankle));
+  flags &= ~IK_LOCK_ON_REACH;
   if ((flags & 1u) != 0u) {
     bool beyond = distance(target_weight.xyz, hip) > limit;
     if (planted && beyond && follow) {
-      target_weight.xyz = distance(ankle, hip) <= limit ? follow_target(target_weight.xyz, ankle, hip, limit) : ankle;
+      float s = distance(ankle, hip) <= limit ? follow_fraction(target_weight.xyz, ankle, hip, limit) : 1.0;
+      target_weight.xyz += s * (ankle - target_weight.xyz);
+      if (s < 1.0) flags |= IK_LOCK_ON_REACH;
     } else if (!planted || beyond) {
       flags &= ~1u;
       target_weight.w = max(0.0, target_weight.w - params.y);

@@ -272,13 +272,28 @@ fs::path chain_model(const fs::path& dir, const std::string& b_translation, cons
   return model;
 }
 
+// `eval MODEL --time 0 --ik REQUEST` on one backend: its nodes' JSON.
+nlohmann::json eval_ik_nodes(const fs::path& model, const fs::path& request, const char* backend) {
+  const CliRun run = run_vkskin("eval " + quote(model) + " --time 0 --validate --backend " + backend + " --ik " + quote(request));
+  EXPECT_EQ(run.status, 0) << run.err;
+  return nlohmann::json::parse(run.out.empty() ? "{}" : run.out)["nodes"];
+}
+
 nlohmann::json chain_ik_nodes(const fs::path& model, const std::string& fields, const char* backend) {
   const fs::path request = model.parent_path() / "req.json";
   std::ofstream(request) << R"({"ik": [{"type": "two_bone", "start": "a", "mid": "b", "end": "c", "mid_axis": [0, 0, 1], )" +
                                 fields + "}]}";
-  const CliRun run = run_vkskin("eval " + quote(model) + " --time 0 --validate --backend " + backend + " --ik " + quote(request));
-  EXPECT_EQ(run.status, 0) << run.err;
-  return nlohmann::json::parse(run.out.empty() ? "{}" : run.out)["nodes"];
+  return eval_ik_nodes(model, request, backend);
+}
+
+// Every element of the GPU's world matrices within `bound` of the CPU's, node by node.
+void expect_worlds_near(const nlohmann::json& gpu, const nlohmann::json& cpu, double bound) {
+  ASSERT_EQ(gpu.size(), cpu.size());
+  for (size_t n = 0; n < cpu.size(); ++n) {
+    for (size_t i = 0; i < 16; ++i) {
+      EXPECT_NEAR(gpu[n]["world"][i].get<double>(), cpu[n]["world"][i].get<double>(), bound) << n << " " << i;
+    }
+  }
 }
 
 // A pole's length does not matter (SPEC 13 uses its direction); the GPU once took a tiny one as
@@ -339,6 +354,64 @@ TEST(Cli, IkOnANearlyStraightPoseGivesTheCpuPoseOnTheGpu) {
         EXPECT_NEAR(gpu[n]["world"][i].get<double>(), cpu[n]["world"][i].get<double>(), 1.5e-5) << n << " " << i;
       }
     }
+  }
+}
+
+
+// A chain 1.5 m from the origin with bones of 2.0 and 1.5 mm, its start turned 30 degrees about
+// z, and targets 2.4 mm from its start. Every joint position is a float exactly (the first bone
+// lies on the start's rotation axis, the mid turns back), so the float pose is the exact one. The
+// kernel took a target (and the bones) into the start's space as R^-1 p + the inverse's
+// translation, two terms of 1.5 m cancelling to 2.4 mm, which left ~1e-7 m of rounding: ~4e-5
+// rad in the direction to the target. shaders/ik.glsl now rotates p - t (exact here).
+TEST(Cli, IkTargetNearAJointFarFromTheOriginGivesTheCpuPoseOnTheGpu) {
+  const fs::path dir = scratch_dir();
+  const fs::path model = dir / "far_chain.gltf";
+  std::ofstream(model) << R"({"asset": {"version": "2.0"}, "nodes": [
+    {"name": "a", "translation": [1.5, 0.25, 0], "rotation": [0, 0, 0.25881904510252076, 0.96592582628906829], "children": [1]},
+    {"name": "b", "translation": [0, 0, 0.001953125], "rotation": [0, 0, -0.25881904510252076, 0.96592582628906829],
+     "children": [2]}, {"name": "c", "translation": [0.00146484375, 0, 0]}]})";
+  const char* requests[] = {
+      R"({"type": "two_bone", "start": "a", "mid": "b", "end": "c", "mid_axis": [0, -1, 0],
+          "target": [1.4990234375, 0.2509765625, 0.001953125], "pole": [0, 0, 1]})",
+      R"({"type": "aim", "joint": "a", "target": [1.5009765625, 0.251953125, -0.0009765625], "up": [0, 0, 1]})"};
+  const CliRun plain = run_vkskin("eval " + quote(model) + " --time 0 --backend cpu");
+  ASSERT_EQ(plain.status, 0) << plain.err;
+  const nlohmann::json rest = nlohmann::json::parse(plain.out)["nodes"];
+  for (const char* r : requests) {
+    SCOPED_TRACE(r);
+    const fs::path request = dir / "far_req.json";
+    std::ofstream(request) << R"({"ik": [)" << r << "]}";
+    const nlohmann::json cpu = eval_ik_nodes(model, request, "cpu"), gpu = eval_ik_nodes(model, request, "gpu");
+    ASSERT_EQ(cpu.size(), 3u);
+    // The request turns the start.
+    double turned = 0.0;
+    for (size_t i = 0; i < 9; ++i) turned = std::max(turned, std::abs(cpu[0]["world"][i].get<double>() - rest[0]["world"][i].get<double>()));
+    EXPECT_GT(turned, 0.1);
+    // SPEC 6: 1e-5 (1 + largest |translation|) = 2.5e-5.
+    expect_worlds_near(gpu, cpu, 2.5e-5);
+  }
+}
+
+// An aim whose target lies 0.16 degrees from straight behind `forward` (sin 2.8e-3): the shortest
+// arc's 1 + cos (4e-6) and its axis, the cross product of nearly opposite vectors, were both
+// float sums that cancel, off by ~1e-7 absolute: 7e-5 rad in the turn on the GPU, 2.3x SPEC 6
+// (conform Animation_Skin_06.glb --ik random --seed 18). shaders/ik.glsl now takes them from
+// h = u/|u| + v/|v| (exact where u and v nearly cancel): cross(u/|u|, h) and |h|^2 / 2.
+TEST(Cli, IkAimAtATargetNearlyBehindGivesTheCpuPoseOnTheGpu) {
+  const fs::path dir = scratch_dir();
+  const fs::path model = chain_model(dir, "[0, 0.3, 0]", "[0, 0.3, 0]");
+  const fs::path request = dir / "behind_req.json";
+  for (const char* target : {"[0.0028, 0.0012, -1.07]", "[-0.0009, 0.0025, -0.6]"}) {
+    SCOPED_TRACE(target);
+    std::ofstream(request) << R"({"ik": [{"type": "aim", "joint": "a", "forward": [0, 0, 1], "up": [0, 1, 0],
+                                "pole": [0.3, 1, 0.2], "target": )" << target << "}]}";
+    const nlohmann::json cpu = eval_ik_nodes(model, request, "cpu"), gpu = eval_ik_nodes(model, request, "gpu");
+    ASSERT_EQ(cpu.size(), 3u);
+    // The aim turns a about half a turn: its z axis (world[8..10]) points along the target.
+    EXPECT_LT(cpu[0]["world"][10].get<double>(), -0.99);
+    // SPEC 6: 1e-5 (1 + largest |translation|), translations within 0.6 of the origin.
+    expect_worlds_near(gpu, cpu, 1.6e-5);
   }
 }
 
