@@ -4,6 +4,7 @@
 #include "vkskin/cpu/ik.hpp"
 #include "vkskin/gpu/conformance.hpp"
 #include "vkskin/math/quat.hpp"
+#include "vkskin/math/rotation.hpp"
 
 #include <algorithm>
 #include <array>
@@ -27,12 +28,6 @@ Corrections solve(const IkRequest& r, const std::vector<glm::dmat4>& world) {
   return {cpu::solve_aim(r, world[r.joint]).joint, glm::dquat(1.0, 0.0, 0.0, 0.0)};
 }
 
-// The angle between two rotations (either sign of each quaternion): 2 |vec(a conj(b))|.
-double turn_between(const glm::dquat& a, const glm::dquat& b) {
-  const glm::dquat d = quat_mul(a, quat_conjugate(b));
-  return 2.0 * std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
-}
-
 // The largest origin on the joint's path from the root: what its float origin is rounded against.
 double path_scale(const Skeleton& sk, const std::vector<glm::dmat4>& world, uint32_t joint) {
   double largest = 0.0;
@@ -42,12 +37,7 @@ double path_scale(const Skeleton& sk, const std::vector<glm::dmat4>& world, uint
   return largest;
 }
 
-glm::dmat4 turned(const glm::dmat4& m, int axis, double angle) {
-  glm::dvec3 a(0.0);
-  a[axis] = 1.0;
-  const double s = std::sin(0.5 * angle);
-  return m * glm::dmat4(glm::mat3_cast(glm::dquat(std::cos(0.5 * angle), a.x * s, a.y * s, a.z * s)));
-}
+glm::dmat4 turned(const glm::dmat4& m, int axis, double angle) { return m * glm::dmat4(axis_rotation_matrix(axis, angle)); }
 
 // The corrections' change (rad, root-sum-square over the rounding directions) under the pose's
 // float rounding: the chain moved as a whole against the target by its path's rounding (the
@@ -76,7 +66,7 @@ double rounding_turn(const io::Asset& asset, const std::vector<glm::dmat4>& worl
       moved_request = r;
       move(sign);
       const Corrections c = solve(moved_request, moved);
-      worst = std::max(worst, turn_between(c.top, base.top) + turn_between(c.mid, base.mid));
+      worst = std::max(worst, quat_rotation_angle_between(c.top, base.top) + quat_rotation_angle_between(c.mid, base.mid));
     }
     sum += worst * worst;
   };
