@@ -121,10 +121,11 @@ uint32_t compose_block();
 uint32_t level_block(const Pass& pass);
 uint32_t skin_matrix_block(SkinningMethod method);
 
-// A frame's plan; its scratch is sized by reserve (or on demand by plan), so that planning a batch
-// no larger than before allocates nothing.
+// FramePlan::ik_slot_modes' bits.
 constexpr uint8_t kIkSlotTwoBoneList = 1, kIkSlotAimList = 2, kIkSlotDirectTwoBone = 4, kIkSlotDirectAim = 8;
 
+// A frame's plan; its scratch is sized by reserve (or on demand by plan), so that planning a batch
+// no larger than before allocates nothing.
 class FramePlan {
  public:
   std::vector<Placement> placements;  // per instance
