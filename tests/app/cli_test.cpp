@@ -330,11 +330,7 @@ TEST(Cli, IkSoftenedTargetFarBeyondReachGivesTheCpuPoseOnTheGpu) {
     const nlohmann::json cpu = chain_ik_nodes(model, fields, "cpu"), gpu = chain_ik_nodes(model, fields, "gpu");
     ASSERT_EQ(gpu.size(), 3u);
     // SPEC 6: 1e-5 (1 + largest |translation|), the chain reaching towards (0.3, 3, 0.2).
-    for (size_t n = 0; n < 3; ++n) {
-      for (size_t i = 0; i < 16; ++i) {
-        EXPECT_NEAR(gpu[n]["world"][i].get<double>(), cpu[n]["world"][i].get<double>(), 1.8e-5) << n << " " << i;
-      }
-    }
+    expect_worlds_near(gpu, cpu, 1.8e-5);
   }
 }
 
@@ -349,11 +345,7 @@ TEST(Cli, IkOnANearlyStraightPoseGivesTheCpuPoseOnTheGpu) {
     const nlohmann::json cpu = chain_ik_nodes(model, fields, "cpu"), gpu = chain_ik_nodes(model, fields, "gpu");
     ASSERT_EQ(gpu.size(), 3u);
     // SPEC 6: 1e-5 (1 + largest |translation|).
-    for (size_t n = 0; n < 3; ++n) {
-      for (size_t i = 0; i < 16; ++i) {
-        EXPECT_NEAR(gpu[n]["world"][i].get<double>(), cpu[n]["world"][i].get<double>(), 1.5e-5) << n << " " << i;
-      }
-    }
+    expect_worlds_near(gpu, cpu, 1.5e-5);
   }
 }
 
