@@ -209,6 +209,28 @@ TEST_F(Morph, SparseTargetMovesOnlyItsThreeVertices) {
   }
 }
 
+// Per-instance morph weights weight(i, k) of `targets` targets, called in instance then target
+// order: sets each instance's morph_first; the flat list for FrameOptions::morph_weights and each
+// instance's weights for the CPU reference.
+struct InstanceWeights {
+  std::vector<float> flat;
+  std::vector<std::vector<double>> per_instance;
+};
+template <class Weight>
+InstanceWeights set_instance_weights(std::vector<Instance>& batch, uint32_t targets, Weight&& weight) {
+  InstanceWeights out;
+  out.per_instance.resize(batch.size());
+  for (uint32_t i = 0; i < batch.size(); ++i) {
+    batch[i].morph_first = uint32_t(out.flat.size());
+    for (uint32_t k = 0; k < targets; ++k) {
+      const float w = weight(i, k);
+      out.flat.push_back(w);
+      out.per_instance[i].push_back(w);
+    }
+  }
+  return out;
+}
+
 TEST_F(Morph, AllZeroWeightsSkinAsTheMeshWithoutTargets) {
   gpu::Evaluator& ev = make_evaluator();
   SkinnedMesh mesh = random_mesh(*rng, skeleton, 150, 8, true, true);
@@ -223,14 +245,9 @@ TEST_F(Morph, AllZeroWeightsSkinAsTheMeshWithoutTargets) {
   // 20 instances alternating zero and non-zero weights, so that sorting splits them into chunks
   // with and without MORPH; then the plain mesh at the same poses.
   std::vector<Instance> batch = batch_of(sid, cid, mid, 20);
-  std::vector<float> weights;
-  std::vector<std::vector<double>> expected;
-  for (uint32_t i = 0; i < 20; ++i) {
-    batch[i].morph_first = uint32_t(weights.size());
-    const float a = i % 2 == 0 ? 0.0f : 0.1f * float(i % 7), b = i % 2 == 0 ? 0.0f : -0.5f;
-    weights.insert(weights.end(), {a, b});
-    expected.push_back({double(a), double(b)});
-  }
+  const auto [weights, expected] = set_instance_weights(batch, 2, [](uint32_t i, uint32_t k) {
+    return i % 2 == 0 ? 0.0f : (k == 0 ? 0.1f * float(i % 7) : -0.5f);
+  });
   std::vector<Instance> plain_batch = batch;
   for (Instance& x : plain_batch) x.mesh = plain_id;
   batch.insert(batch.end(), plain_batch.begin(), plain_batch.end());
@@ -263,16 +280,9 @@ TEST_F(Morph, SixtyFourTargetsOnFewVerticesPerInstanceWeights) {
   const ClipId cid = ev.add_clip(sid, clip);
   const MeshId mid = ev.add_mesh(sid, mesh);
   std::vector<Instance> batch = batch_of(sid, cid, mid, 21);
-  std::vector<float> weights;
-  std::vector<std::vector<double>> expected(batch.size());
-  for (uint32_t i = 0; i < batch.size(); ++i) {
-    batch[i].morph_first = uint32_t(weights.size());
-    for (int k = 0; k < 64; ++k) {
-      const float w = rng->chance(0.25) ? float(rng->uniform(-1.0, 1.0)) : 0.0f;
-      weights.push_back(w);
-      expected[i].push_back(w);
-    }
-  }
+  const auto [weights, expected] = set_instance_weights(batch, 64, [&](uint32_t, uint32_t) {
+    return rng->chance(0.25) ? float(rng->uniform(-1.0, 1.0)) : 0.0f;
+  });
   gpu::FrameOptions fo;
   fo.morph_weights = weights;
   ASSERT_TRUE(ev.evaluate(batch, fo).ok());
@@ -314,16 +324,7 @@ TEST_F(Morph, StreamedWeightWindowsOverThreeChunkRows) {
   const ClipId cid = ev.add_clip(sid, clip);
   const MeshId mid = ev.add_mesh(sid, mesh);
   std::vector<Instance> batch = batch_of(sid, cid, mid, 37);
-  std::vector<float> weights;
-  std::vector<std::vector<double>> expected(batch.size());
-  for (uint32_t i = 0; i < batch.size(); ++i) {
-    batch[i].morph_first = uint32_t(weights.size());
-    for (uint32_t k = 0; k < 10; ++k) {
-      const float w = float(rng->uniform(-1.0, 1.0));
-      weights.push_back(w);
-      expected[i].push_back(w);
-    }
-  }
+  const auto [weights, expected] = set_instance_weights(batch, 10, [&](uint32_t, uint32_t) { return float(rng->uniform(-1.0, 1.0)); });
   gpu::FrameOptions fo;
   fo.morph_weights = weights;
   ASSERT_TRUE(ev.evaluate(batch, fo).ok());
